@@ -25,6 +25,9 @@ if(TARGET cleave_bullet)
     target_compile_definitions(${name} PRIVATE CLEAVE_TEST_DATA="${CLEAVE_TEST_DATA}" CLEAVE_ASSETS="${CLEAVE_ASSETS}")
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS plugin)
   endforeach()
+  add_test(NAME readme_bullet_example_matches COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_readme_example.sh
+    "## Using the Bullet plugin" tests/plugin/test_readme_bullet_example.cpp)
+  set_tests_properties(readme_bullet_example_matches PROPERTIES LABELS plugin)
 endif()
 
 add_test(NAME readme_example_matches COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_readme_example.sh)
