@@ -38,6 +38,7 @@ struct BodySpec {
   std::string name;
   std::string keyPath;  // "bodies[2]", for errors found after parsing (mesh loading, cooking)
   MeshSource mesh;
+  std::string preset;     // "fast", "balanced", "accurate" or empty; already applied to the fields below
   double density = 1000;  // kg/m³
   int rings = 1;
   Vec3 position = Vec3::Zero();

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "cleave/presets.h"
 #include "cleave/surface_mesh.h"
 #include "json_reader.h"
 
@@ -164,18 +165,22 @@ void readPlasticity(JsonObject& parent, PlasticitySettings& p) {
   o.finish();
 }
 
-BodySettings readSettings(JsonObject& parent, const Vec3& gravity) {
-  BodySettings s;
+// `base` holds the defaults of every field: BodySettings{} or a preset's; the scene's gravity replaces
+// its gravity (a preset chooses solver settings, not the environment).
+BodySettings readSettings(JsonObject& parent, const Vec3& gravity, const BodySettings& base) {
+  BodySettings s = base;
   s.gravity = gravity;
   const Json* v = parent.child("settings");
   if (!v) return s;
   JsonObject o(*v, parent.path("settings"), parent.errors());
   s.iterations = o.integer("iterations", s.iterations, 1, 10000);
   s.stiffness = o.number("stiffness", s.stiffness, 0, 1);
-  s.rotationSource = o.choice("rotationSource", "apq", {"apq", "deformationGradient"}) == "apq"
+  s.rotationSource = o.choice("rotationSource", s.rotationSource == RotationSource::Apq ? "apq" : "deformationGradient",
+                              {"apq", "deformationGradient"}) == "apq"
                          ? RotationSource::Apq
                          : RotationSource::DeformationGradient;
-  s.rotationMethod = o.choice("rotationMethod", "svd", {"svd", "warmQuaternion"}) == "svd"
+  s.rotationMethod = o.choice("rotationMethod", s.rotationMethod == RotationMethod::Svd ? "svd" : "warmQuaternion",
+                              {"svd", "warmQuaternion"}) == "svd"
                          ? RotationMethod::Svd
                          : RotationMethod::WarmQuaternion;
   s.quaternionIterations = o.integer("quaternionIterations", s.quaternionIterations, 1, 1000);
@@ -222,12 +227,25 @@ void readBody(const Json& value, const std::string& path, const Scene& scene, Co
   b.keyPath = path;
   b.name = o.string("name", "body" + std::to_string(out.size()));
   b.mesh = readMesh(o, ctx);
-  b.density = o.number("density", 1000, 1e-3, 1e6);
-  b.rings = o.integer("rings", 1, 1, 16);
+  // A preset gives the defaults of the cook settings (rings, density) and of "settings"; keys the
+  // body writes explicitly override it.
+  PresetSettings base;
+  if (o.has("preset")) {
+    b.preset = o.string("preset", "");
+    if (const auto p = presetFromName(b.preset)) {
+      base = presetSettings(*p);
+    } else if (o.child("preset")->is_string()) {
+      o.errors().add(o.path("preset"), "unknown preset \"" + b.preset +
+                                           "\": must be one of \"fast\", \"balanced\", \"accurate\" (cleave/presets.h)");
+      b.preset.clear();
+    }
+  }
+  b.density = o.number("density", base.cook.density, 1e-3, 1e6);
+  b.rings = o.integer("rings", base.cook.rings, 1, 16);
   b.position = o.vec3("position", Vec3::Zero(), kBound);
   b.rotation = readRotation(o, "rotation");
   b.velocity = o.vec3("velocity", Vec3::Zero(), kBound);
-  b.settings = readSettings(o, scene.gravity);
+  b.settings = readSettings(o, scene.gravity, base.body);
   b.coupling = readCoupling(o);
   b.pins = readPins(o);
   b.collide = o.boolean("collide", b.pins.empty());

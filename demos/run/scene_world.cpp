@@ -72,7 +72,7 @@ Result<std::unique_ptr<SceneWorld>> SceneWorld::create(const Scene& scene, TaskS
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       log(b.name + ": " + std::to_string(asset->mesh.vertexCount()) + " particles, " +
           std::to_string(asset->mesh.tetCount()) + " tets, " + std::to_string(asset->clusters.count()) + " clusters (" +
-          std::to_string(b.rings) + "-ring), built in " + std::to_string(int(s * 1000)) + " ms");
+          std::to_string(b.rings) + "-ring" + (b.preset.empty() ? "" : ", preset " + b.preset) + "), built in " + std::to_string(int(s * 1000)) + " ms");
     }
     WorldBody wb;
     wb.name = b.name;
