@@ -26,12 +26,9 @@
 //       fragments (printed as [note], not asserted; asserted: no fragment spans two groups).
 //   L2  Shatter/shatter_small_box_surfaces: with crack surfaces on, a fragment stops being closed at
 //       step 27 of shattering (the first 20 steps hold: fracture_small_box_surfaces).
-//   L3  Quarantine.SubnormalTimeStep...: fixed in the core (dt outside [1e-9, 1] s ignored); kept as a guard.
-//   L4  Quarantine.HugeVelocity...: a finite absurd state is simulated, not frozen.
-//   L5  Quarantine.NaNVelocity... / InfiniteForce...: the freeze keeps the undone step's non-finite
-//       velocities (checked last, so the freeze itself is enforced).
-// Figures (Release, this machine): 78 core cells + 5 quarantine tests; 76 pass, 1 cell (L2) and the
-// L4/L5 checks skip; about 12 s CPU.
+//   (L3, L4 and the core half of L5 are fixed; their Quarantine tests assert unconditionally.)
+// Figures (Release, this machine): 73 core cells + 6 quarantine tests; 78 pass, 1 cell (L2) skips;
+// about 10 s CPU.
 #include <gtest/gtest.h>
 
 #include <cfenv>
@@ -515,30 +512,27 @@ Body quarantineBody() {
   return b;
 }
 
+// Body::step checks the state against kMaxCoordinate/kMaxSpeed/kMaxForce before any arithmetic and
+// freezes the body at rest: positions untouched (bit-identical), velocities and forces zero.
 void expectQuarantined(Body& b, const std::vector<Vec3>& before, std::int64_t stepsBefore) {
   EXPECT_TRUE(b.isFrozen());
-  EXPECT_EQ(b.stepCount(), stepsBefore) << "the bad step must be undone";
+  EXPECT_EQ(b.stepCount(), stepsBefore) << "the bad step must not run";
   for (int i = 0; i < b.particleCount(); ++i) {
     ASSERT_TRUE(isFinite(b.positions()[i])) << "particle " << i;
-    // The step works relative to particle 0 and adds it back, so the undo is exact only to rounding.
-    EXPECT_LT((b.positions()[i] - before[i]).norm(), 1e-12) << "particle " << i << " moved in the undone step";
+    EXPECT_EQ(b.positions()[i], before[i]) << "particle " << i << " moved in the refused step";
+    EXPECT_EQ(b.velocities()[i], Vec3::Zero()) << "particle " << i << ": a frozen body is at rest";
   }
+  EXPECT_EQ(b.kineticEnergy(), 0.0);
+  EXPECT_EQ(b.linearMomentum(), Vec3::Zero());
   // Frozen stays frozen: later steps do nothing, the surface stays finite.
   b.step(1.0 / 60);
   EXPECT_EQ(b.stepCount(), stepsBefore);
+  for (int i = 0; i < b.particleCount(); ++i) EXPECT_EQ(b.positions()[i], before[i]) << "particle " << i;
   for (const Vec3& x : b.surface().positions) EXPECT_TRUE(isFinite(x));
-  // Last, since it skips: everything above is enforced even while this limit stands.
-  bool velocitiesFinite = true;
-  for (const Vec3& v : b.velocities()) velocitiesFinite = velocitiesFinite && isFinite(v);
-  if (!velocitiesFinite && !std::getenv("CLEAVE_RUN_LIMITS")) {
-    GTEST_SKIP() << "documented limit (docs/limits.md) L5: a frozen body keeps the non-finite velocities of the "
-                    "undone step (positions are restored, velocities are not)";
-  }
-  EXPECT_TRUE(velocitiesFinite);
 }
 
 // A value no setter accepts, written straight into the state (as memory corruption or a bug would):
-// the step overflows in shape matching, and the body must freeze at its last good state.
+// finite but beyond kMaxSpeed, so it would overflow shape matching; the body must freeze instead.
 TEST(Quarantine, HugeVelocityInStateFreezesTheBody) {
   Body b = quarantineBody();
   const std::vector<Vec3> before(b.positions().begin(), b.positions().end());
@@ -546,10 +540,27 @@ TEST(Quarantine, HugeVelocityInStateFreezesTheBody) {
   b.state().v[7] = Vec3(1e300, -1e300, 1e300);
   TrapsOff off;
   b.step(1.0 / 60);
-  if (!b.isFrozen() && !std::getenv("CLEAVE_RUN_LIMITS"))
-    GTEST_SKIP() << "documented limit (docs/limits.md) L4: the step freezes on non-finite values only; a finite "
-                    "state beyond kMaxCoordinate/kMaxSpeed is simulated (positions reach 1e296 m)";
   expectQuarantined(b, before, steps);
+}
+
+TEST(Quarantine, HugeCoordinateInStateFreezesTheBody) {
+  Body b = quarantineBody();
+  const std::vector<Vec3> before(b.positions().begin(), b.positions().end());
+  const std::int64_t steps = b.stepCount();
+  b.state().x[2].x() = 2 * kMaxCoordinate;
+  TrapsOff off;
+  b.step(1.0 / 60);
+  EXPECT_TRUE(b.isFrozen());
+  EXPECT_EQ(b.stepCount(), steps);
+  // The one out-of-bounds particle goes back to its rest position (last resort); the others stay put.
+  for (int i = 0; i < b.particleCount(); ++i) {
+    ASSERT_TRUE(isFinite(b.positions()[i])) << "particle " << i;
+    EXPECT_LT(b.positions()[i].norm(), kMaxCoordinate) << "particle " << i;
+    if (i != 2) {
+      EXPECT_EQ(b.positions()[i], before[i]) << "particle " << i;
+    }
+    EXPECT_EQ(b.velocities()[i], Vec3::Zero()) << "particle " << i;
+  }
 }
 
 TEST(Quarantine, NaNVelocityInStateFreezesTheBody) {
@@ -584,18 +595,30 @@ TEST(Quarantine, SettersRejectWhatWouldPoisonTheState) {
   EXPECT_FALSE(b.isFrozen());
 }
 
-// A subnormal time step passes step()'s dt > 0 check; (p − x)/dt then overflows in the velocity update,
-// after the finiteness check on the prediction.
-TEST(Quarantine, SubnormalTimeStepNeverLeavesNonFiniteVelocities) {
+// A subnormal time step would overflow (p − x)/dt in the velocity update; step() ignores every dt
+// outside [kMinTimeStep, kMaxTimeStep] (and non-finite ones): nothing moves, the body does not freeze.
+TEST(Quarantine, TimeStepsOutOfRangeAreIgnored) {
   Body b = quarantineBody();
+  const std::vector<Vec3> x(b.positions().begin(), b.positions().end());
+  const std::vector<Vec3> v(b.velocities().begin(), b.velocities().end());
+  const std::int64_t steps = b.stepCount();
   TrapsOff off;
-  b.step(1e-320);
-  bool finite = true;
-  for (const Vec3& v : b.velocities()) finite = finite && isFinite(v);
-  if (!finite && !std::getenv("CLEAVE_RUN_LIMITS"))
-    GTEST_SKIP() << "documented limit (docs/limits.md) L3: a subnormal dt gives non-finite velocities without freezing";
-  EXPECT_TRUE(finite);
-  EXPECT_TRUE(b.isFrozen() || finite);
+  for (double dt : {1e-320, kMinTimeStep / 2, 0.0, -1.0 / 60, 2 * kMaxTimeStep, std::numeric_limits<double>::infinity(),
+                    std::numeric_limits<double>::quiet_NaN()}) {
+    b.step(dt);
+    EXPECT_EQ(b.stepCount(), steps) << "dt = " << dt;
+    EXPECT_FALSE(b.isFrozen()) << "dt = " << dt;
+    for (int i = 0; i < b.particleCount(); ++i) {
+      ASSERT_EQ(b.positions()[i], x[i]) << "dt = " << dt << ", particle " << i;
+      ASSERT_EQ(b.velocities()[i], v[i]) << "dt = " << dt << ", particle " << i;
+    }
+  }
+  // The ends of the range are steps.
+  b.step(kMinTimeStep);
+  b.step(kMaxTimeStep);
+  EXPECT_EQ(b.stepCount(), steps + 2);
+  EXPECT_FALSE(b.isFrozen());
+  for (const Vec3& vi : b.velocities()) EXPECT_TRUE(isFinite(vi));
 }
 
 INSTANTIATE_TEST_SUITE_P(TimeStep, Extremes, ::testing::ValuesIn(timeStepCells()), cellName);
