@@ -92,9 +92,14 @@ double FractureGeometry::pieceRestVolume(int p) const {
 
 int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const std::vector<int>& seedTets,
                                  const std::vector<int>& sideParticles, const std::vector<Vec3>& particleRest,
-                                 double snapDistance) {
-  // Signed distance with simulation of simplicity: nodes within snapDistance count as on the + side,
-  // so no node lies on the plane and no piece is cut through a vertex.
+                                 double snapDistance, double reuseDistance) {
+  const double onPlane = std::max(snapDistance, reuseDistance);
+  // Signed distance. A particle within snapDistance of the plane counts as on its + side (simulation
+  // of simplicity; cluster splitting sorts particles by the same rule). A fracture node (massless)
+  // within reuseDistance lies on the plane (0): edges at it are not cut again and the crack passes
+  // through it (§5.2: reuse existing fracture-surface vertices), so a crack snapped through an
+  // existing vertex (§5.1) makes no near-coincident nodes and no zero-volume slivers whose
+  // orientation is rounding noise.
   auto dist = [&](const Vec3& x) {
     const double d = (x - point).dot(normal);
     return d > -snapDistance && d < snapDistance ? std::max(d, snapDistance) : d;
@@ -103,24 +108,65 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
   std::vector<std::uint8_t> known(nodeRest.size(), 0);
   auto nodeDist = [&](int n) {
     if (!known[n]) {
-      d[n] = dist(nodeRest[n]);
+      if (n < particleCount) {
+        d[n] = dist(nodeRest[n]);
+      } else {
+        const double dn = (nodeRest[n] - point).dot(normal);
+        d[n] = std::abs(dn) < onPlane ? 0.0 : dn;
+      }
       known[n] = 1;
     }
     return d[n];
   };
+  auto opposite = [](double a, double b) { return (a > 0 && b < 0) || (a < 0 && b > 0); };
   auto straddles = [&](int p) {
     bool pos = false, neg = false;
-    for (int n : pieces[p]) (nodeDist(n) > 0 ? pos : neg) = true;
+    for (int n : pieces[p]) {
+      const double dn = nodeDist(n);
+      pos |= dn > 0;
+      neg |= dn < 0;
+    }
     return pos && neg;
   };
 
   // Pieces to divide: the seeds' pieces crossing the plane. Pieces outside the seeds that share a
   // cut edge are closed off (conforming refinement, no crack), so a crack stays a local patch.
-  std::vector<int> queue;
+  std::vector<int> queue, whole;
   for (int t : seedTets)
-    for (int p : originPieces[t])
-      if (straddles(p)) queue.push_back(p);
-  if (queue.empty()) return 0;
+    for (int p : originPieces[t]) (straddles(p) ? queue : whole).push_back(p);
+  // A face of three reused nodes lies on the plane: between pieces on its two sides it is a crack face.
+  int retagged = 0;
+  {
+    std::vector<int> ab, abc;
+    for (int p : whole) {
+      int off = -1, zeros = 0;
+      for (int k = 0; k < 4; ++k) {
+        if (nodeDist(pieces[p][k]) == 0) ++zeros;
+        else off = k;
+      }
+      if (zeros != 3 || nodeDist(pieces[p][off]) < 0) continue;  // found once, from the + side
+      const int a = pieces[p][kTetFace[off][0]], b = pieces[p][kTetFace[off][1]], c = pieces[p][kTetFace[off][2]];
+      ab.clear();
+      abc.clear();
+      std::set_intersection(nodePieces[a].begin(), nodePieces[a].end(), nodePieces[b].begin(), nodePieces[b].end(),
+                            std::back_inserter(ab));
+      std::set_intersection(ab.begin(), ab.end(), nodePieces[c].begin(), nodePieces[c].end(), std::back_inserter(abc));
+      for (int q : abc) {
+        if (q == p) continue;
+        for (int k = 0; k < 4; ++k) {
+          const int nq = pieces[q][k];
+          if (nq == a || nq == b || nq == c || nodeDist(nq) >= 0) continue;
+          faceTag[p][off] = kFaceFracture;
+          faceTag[q][k] = kFaceFracture;
+          ++retagged;
+        }
+      }
+    }
+  }
+  if (queue.empty()) {
+    if (retagged > 0) ++cutCount;
+    return 0;
+  }
   std::sort(queue.begin(), queue.end());
   queue.erase(std::unique(queue.begin(), queue.end()), queue.end());
 
@@ -129,7 +175,7 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
   for (int p : queue)
     for (const auto& e : kTetEdge) {
       const int a = pieces[p][e[0]], b = pieces[p][e[1]];
-      if ((nodeDist(a) > 0) != (nodeDist(b) > 0)) cutEdges.emplace_back(std::min(a, b), std::max(a, b));
+      if (opposite(nodeDist(a), nodeDist(b))) cutEdges.emplace_back(std::min(a, b), std::max(a, b));
     }
   std::sort(cutEdges.begin(), cutEdges.end());
   cutEdges.erase(std::unique(cutEdges.begin(), cutEdges.end()), cutEdges.end());
@@ -186,6 +232,22 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
     }
   };
 
+  // A piece with particle corners follows one of them (the nearest to its centroid, lowest id on a
+  // tie): a piece anchored to a particle it does not hold would stay with that particle when a later
+  // crack separates the two without cutting the piece, and its particle corners would then belong to
+  // another fragment than the piece (non-manifold surfaces, chips). Returns -1 without particle corners.
+  auto ownCornerAnchor = [&](const Tet& nodes) {
+    const Vec3 centroid = (nodeRest[nodes[0]] + nodeRest[nodes[1]] + nodeRest[nodes[2]] + nodeRest[nodes[3]]) / 4;
+    int best = -1;
+    double bestD = std::numeric_limits<double>::infinity();
+    for (int n : nodes)
+      if (n < particleCount) {
+        const double dn = (particleRest[n] - centroid).squaredNorm();
+        if (dn < bestD || (dn == bestD && n < best)) bestD = dn, best = n;
+      }
+    return best;
+  };
+
   std::vector<SubTet> sub;
   std::vector<int> anchors;
   for (int p : queue) {
@@ -203,6 +265,10 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
       const Vec3 centroid =
           (nodeRest[st.nodes[0]] + nodeRest[st.nodes[1]] + nodeRest[st.nodes[2]] + nodeRest[st.nodes[3]]) / 4;
       const bool plus = st.side > 0;
+      if (const int own = ownCornerAnchor(st.nodes); own >= 0) {
+        anchors.push_back(own);
+        continue;
+      }
       int best = -1;
       double bestD = std::numeric_limits<double>::infinity();
       for (int k = 0; k < 4; ++k)
@@ -226,6 +292,11 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
   // triangles; two: corner triangle + quad split through its lowest id) and cone to the centroid.
   for (int p : closure) {
     const Tet parent = pieces[p];
+    // Not cracked: a sub-piece follows its own particle corner, else the parent's anchor.
+    auto closureAnchor = [&, parentAnchor = anchor[p]](const Tet& nodes) {
+      const int own = ownCornerAnchor(nodes);
+      return own >= 0 ? own : parentAnchor;
+    };
     int splitEdge = -1, splitCount = 0;
     for (int e = 0; e < 6; ++e)
       if (cutNodeOf(parent[kTetEdge[e][0]], parent[kTetEdge[e][1]]) >= 0) splitEdge = e, ++splitCount;
@@ -243,7 +314,8 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
         st.side = 1;
         sub.push_back(st);
       }
-      anchors.assign(2, anchor[p]);
+      anchors.clear();
+      for (const SubTet& st : sub) anchors.push_back(closureAnchor(st.nodes));
       replacePiece(p, sub, anchors);
       continue;
     }
@@ -288,7 +360,8 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
         }
       }
     }
-    anchors.assign(sub.size(), anchor[p]);
+    anchors.clear();
+    for (const SubTet& st : sub) anchors.push_back(closureAnchor(st.nodes));
     replacePiece(p, sub, anchors);
   }
   ++cutCount;
@@ -323,150 +396,175 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   std::vector<std::uint8_t> hasParticle(np, 0);
   for (int p = 0; p < np; ++p)
     for (int n : pieces[p]) hasParticle[p] |= n < particleCount;
-  // Classify face pairs; then re-anchor groups of pieces that openings would leave without any
-  // particle corner (slivers between cracks) to the neighbour across their first open face, and
-  // classify again. Bounded rounds; each one only merges such orphans.
-  for (int round = 0; round < 8; ++round) {
-    gluedPairs.clear();
-    openPairs.clear();
-    openApart.clear();
-    single.clear();
-    for (size_t i = 0; i < faces.size();) {
-      size_t j = i + 1;
-      while (j < faces.size() && faces[j].key == faces[i].key) ++j;
-      if (j - i == 1) {
-        single.push_back(i);
-      } else {
-        // Conforming division gives at most two pieces per face; pair them in order.
-        for (size_t a = i; a + 1 < j; a += 2) {
-          const FaceRec& fa = faces[a];
-          const FaceRec& fb = faces[a + 1];
-          // A crack face opens once the particles its pieces follow share no cluster; any face opens
-          // between pieces following different particle groups, so fragments follow the groups.
-          const int aa = anchor[fa.piece], ab = anchor[fb.piece];
-          const bool crack = faceTag[fa.piece][fa.face] == kFaceFracture && faceTag[fb.piece][fb.face] == kFaceFracture;
-          const bool apart = particleGroup && (*particleGroup)[aa] != (*particleGroup)[ab];
-          const bool open = apart || (crack && !shareCluster(memberships, aa, ab));
-          (open ? openPairs : gluedPairs).emplace_back(a, a + 1);
-          if (open) openApart.push_back(apart);
-        }
-        if ((j - i) % 2) single.push_back(j - 1);
-      }
-      i = j;
-    }
-    // Within one particle group a crack opens only as a slit: a crack face that would cut pieces off
-    // from the rest of their group stays closed (Kruskal order over the sorted faces: deterministic).
-    Dsu joined(static_cast<size_t>(np));
-    for (const auto& [a, b] : gluedPairs) joined.unite(faces[a].piece, faces[b].piece);
-    std::vector<std::pair<size_t, size_t>> stillOpen;
-    std::vector<std::uint8_t> stillApart;
-    for (size_t k = 0; k < openPairs.size(); ++k) {
-      const int pa = faces[openPairs[k].first].piece, pb = faces[openPairs[k].second].piece;
-      if (!openApart[k] && joined.find(pa) != joined.find(pb)) {
-        joined.unite(pa, pb);
-        gluedPairs.push_back(openPairs[k]);
-      } else {
-        stillOpen.push_back(openPairs[k]);
-        stillApart.push_back(openApart[k]);
-      }
-    }
-    openPairs.swap(stillOpen);
-    openApart.swap(stillApart);
-    std::vector<std::uint8_t> rootHasParticle(np, 0);
-    for (int p = 0; p < np; ++p) rootHasParticle[joined.find(p)] |= hasParticle[p];
-    std::vector<int> adopt(np, -1);  // orphan root → anchor to take
-    bool orphans = false;
-    for (const auto& [a, b] : openPairs) {
-      const int pa = faces[a].piece, pb = faces[b].piece;
-      const int ra = joined.find(pa), rb = joined.find(pb);
-      if (!rootHasParticle[ra] && rootHasParticle[rb] && adopt[ra] < 0) adopt[ra] = anchor[pb], orphans = true;
-      if (!rootHasParticle[rb] && rootHasParticle[ra] && adopt[rb] < 0) adopt[rb] = anchor[pa], orphans = true;
-    }
-    if (!orphans) break;
-    for (int p = 0; p < np; ++p)
-      if (const int r = joined.find(p); adopt[r] >= 0) anchor[p] = adopt[r];
-  }
+  // Passes: classify and emit; where a face between two particle groups still pinches the surface
+  // (a piece of one group wedged between pieces of another around an edge), a particle-free piece
+  // there joins the group across that face, and the pass repeats. Pieces with particle corners
+  // never change group.
   auto faceVerts = [&](const FaceRec& f) {
     return Tri{cornerVertex[f.piece][kTetFace[f.face][0]], cornerVertex[f.piece][kTetFace[f.face][1]],
                cornerVertex[f.piece][kTetFace[f.face][2]]};
   };
-
-  // An open crack face whose vertices are all still held together elsewhere would pinch the surface
-  // into a non-manifold edge; such faces stay closed until their neighbourhood opens too.
-  std::vector<std::uint8_t> heldClosed(openPairs.size(), 0);
+  std::vector<std::uint8_t> pinched, heldClosed;
   std::vector<size_t> emitted;
-  for (int round = 0;; ++round) {
-    Dsu slots(static_cast<size_t>(np) * 4);
-    auto glue = [&](const FaceRec& fa, const FaceRec& fb) {
-      for (int n : fa.key) slots.unite(fa.piece * 4 + cornerOf(fa.piece, n), fb.piece * 4 + cornerOf(fb.piece, n));
-    };
-    for (const auto& [a, b] : gluedPairs) glue(faces[a], faces[b]);
-    for (size_t k = 0; k < openPairs.size(); ++k)
-      if (heldClosed[k]) glue(faces[openPairs[k].first], faces[openPairs[k].second]);
-    // Surface vertices: one per class of corner slots.
-    cornerVertex.assign(np, {-1, -1, -1, -1});
-    vertexNode.clear();
-    vertexParent.clear();
-    vertexOffset.clear();
-    std::vector<int> rootVertex(static_cast<size_t>(np) * 4, -1);
-    std::vector<double> parentDist;
-    for (int p = 0; p < np; ++p)
-      for (int k = 0; k < 4; ++k) {
-        const int r = slots.find(p * 4 + k);
-        if (rootVertex[r] < 0) {
-          rootVertex[r] = static_cast<int>(vertexNode.size());
-          vertexNode.push_back(pieces[p][k]);
-          vertexParent.push_back(-1);
-          parentDist.push_back(std::numeric_limits<double>::infinity());
-        }
-        const int v = rootVertex[r];
-        cornerVertex[p][k] = v;
-        const int node = pieces[p][k];
-        if (node < particleCount) {
-          vertexParent[v] = node;
-          parentDist[v] = 0;
+  bool any = false;
+  for (int pass = 0;; ++pass) {
+    // Classify face pairs; then re-anchor groups of pieces that openings would leave without any
+    // particle corner (slivers between cracks) to the neighbour across their first open face, and
+    // classify again. Bounded rounds; each one only merges such orphans.
+    for (int round = 0; round < 8; ++round) {
+      gluedPairs.clear();
+      openPairs.clear();
+      openApart.clear();
+      single.clear();
+      for (size_t i = 0; i < faces.size();) {
+        size_t j = i + 1;
+        while (j < faces.size() && faces[j].key == faces[i].key) ++j;
+        if (j - i == 1) {
+          single.push_back(i);
         } else {
-          const double dd = (particleRest[anchor[p]] - nodeRest[node]).squaredNorm();
-          if (dd < parentDist[v] || (dd == parentDist[v] && anchor[p] < vertexParent[v])) {
-            parentDist[v] = dd;
-            vertexParent[v] = anchor[p];
+          // Conforming division gives at most two pieces per face; pair them in order.
+          for (size_t a = i; a + 1 < j; a += 2) {
+            const FaceRec& fa = faces[a];
+            const FaceRec& fb = faces[a + 1];
+            // A crack face opens once the particles its pieces follow share no cluster; any face opens
+            // between pieces following different particle groups, so fragments follow the groups.
+            const int aa = anchor[fa.piece], ab = anchor[fb.piece];
+            const bool crack = faceTag[fa.piece][fa.face] == kFaceFracture && faceTag[fb.piece][fb.face] == kFaceFracture;
+            const bool apart = particleGroup && (*particleGroup)[aa] != (*particleGroup)[ab];
+            const bool open = apart || (crack && !shareCluster(memberships, aa, ab));
+            (open ? openPairs : gluedPairs).emplace_back(a, a + 1);
+            if (open) openApart.push_back(apart);
+          }
+          if ((j - i) % 2) single.push_back(j - 1);
+        }
+        i = j;
+      }
+      // Within one particle group a crack opens only as a slit: a crack face that would cut pieces off
+      // from the rest of their group stays closed (Kruskal order over the sorted faces: deterministic).
+      Dsu joined(static_cast<size_t>(np));
+      for (const auto& [a, b] : gluedPairs) joined.unite(faces[a].piece, faces[b].piece);
+      std::vector<std::pair<size_t, size_t>> stillOpen;
+      std::vector<std::uint8_t> stillApart;
+      for (size_t k = 0; k < openPairs.size(); ++k) {
+        const int pa = faces[openPairs[k].first].piece, pb = faces[openPairs[k].second].piece;
+        if (!openApart[k] && joined.find(pa) != joined.find(pb)) {
+          joined.unite(pa, pb);
+          gluedPairs.push_back(openPairs[k]);
+        } else {
+          stillOpen.push_back(openPairs[k]);
+          stillApart.push_back(openApart[k]);
+        }
+      }
+      openPairs.swap(stillOpen);
+      openApart.swap(stillApart);
+      std::vector<std::uint8_t> rootHasParticle(np, 0);
+      for (int p = 0; p < np; ++p) rootHasParticle[joined.find(p)] |= hasParticle[p];
+      std::vector<int> adopt(np, -1);  // orphan root → anchor to take
+      bool orphans = false;
+      for (const auto& [a, b] : openPairs) {
+        const int pa = faces[a].piece, pb = faces[b].piece;
+        const int ra = joined.find(pa), rb = joined.find(pb);
+        if (!rootHasParticle[ra] && rootHasParticle[rb] && adopt[ra] < 0) adopt[ra] = anchor[pb], orphans = true;
+        if (!rootHasParticle[rb] && rootHasParticle[ra] && adopt[rb] < 0) adopt[rb] = anchor[pa], orphans = true;
+      }
+      if (!orphans) break;
+      for (int p = 0; p < np; ++p)
+        if (const int r = joined.find(p); adopt[r] >= 0) anchor[p] = adopt[r];
+    }
+
+    // An open crack face whose vertices are all still held together elsewhere would pinch the surface
+    // into a non-manifold edge; such faces stay closed until their neighbourhood opens too.
+    heldClosed.assign(openPairs.size(), 0);
+    for (int round = 0;; ++round) {
+      Dsu slots(static_cast<size_t>(np) * 4);
+      auto glue = [&](const FaceRec& fa, const FaceRec& fb) {
+        for (int n : fa.key) slots.unite(fa.piece * 4 + cornerOf(fa.piece, n), fb.piece * 4 + cornerOf(fb.piece, n));
+      };
+      for (const auto& [a, b] : gluedPairs) glue(faces[a], faces[b]);
+      for (size_t k = 0; k < openPairs.size(); ++k)
+        if (heldClosed[k]) glue(faces[openPairs[k].first], faces[openPairs[k].second]);
+      // Surface vertices: one per class of corner slots.
+      cornerVertex.assign(np, {-1, -1, -1, -1});
+      vertexNode.clear();
+      vertexParent.clear();
+      vertexOffset.clear();
+      std::vector<int> rootVertex(static_cast<size_t>(np) * 4, -1);
+      std::vector<double> parentDist;
+      for (int p = 0; p < np; ++p)
+        for (int k = 0; k < 4; ++k) {
+          const int r = slots.find(p * 4 + k);
+          if (rootVertex[r] < 0) {
+            rootVertex[r] = static_cast<int>(vertexNode.size());
+            vertexNode.push_back(pieces[p][k]);
+            vertexParent.push_back(-1);
+            parentDist.push_back(std::numeric_limits<double>::infinity());
+          }
+          const int v = rootVertex[r];
+          cornerVertex[p][k] = v;
+          const int node = pieces[p][k];
+          if (node < particleCount) {
+            vertexParent[v] = node;
+            parentDist[v] = 0;
+          } else {
+            const double dd = (particleRest[anchor[p]] - nodeRest[node]).squaredNorm();
+            if (dd < parentDist[v] || (dd == parentDist[v] && anchor[p] < vertexParent[v])) {
+              parentDist[v] = dd;
+              vertexParent[v] = anchor[p];
+            }
           }
         }
-      }
-    vertexOffset.resize(vertexNode.size());
-    for (size_t v = 0; v < vertexNode.size(); ++v)
-      vertexOffset[v] = nodeRest[vertexNode[v]] - particleRest[vertexParent[v]];
+      vertexOffset.resize(vertexNode.size());
+      for (size_t v = 0; v < vertexNode.size(); ++v)
+        vertexOffset[v] = nodeRest[vertexNode[v]] - particleRest[vertexParent[v]];
 
-    // Surface faces: unmatched faces, and both sides of each open crack face pair.
-    emitted = single;
-    for (size_t k = 0; k < openPairs.size(); ++k) {
-      if (heldClosed[k]) continue;
-      Tri ta = faceVerts(faces[openPairs[k].first]), tb = faceVerts(faces[openPairs[k].second]);
-      std::sort(ta.begin(), ta.end());
-      std::sort(tb.begin(), tb.end());
-      if (ta == tb) continue;  // every vertex still shared: the two faces coincide and cancel
-      emitted.push_back(openPairs[k].first);
-      emitted.push_back(openPairs[k].second);
-    }
-    std::vector<std::pair<std::pair<int, int>, size_t>> directed;
-    for (size_t i : emitted) {
-      const Tri t = faceVerts(faces[i]);
-      for (int k = 0; k < 3; ++k) directed.push_back({{t[k], t[(k + 1) % 3]}, i});
-    }
-    std::sort(directed.begin(), directed.end());
-    std::vector<std::uint8_t> pinched(faces.size(), 0);
-    bool any = false;
-    for (size_t i = 1; i < directed.size(); ++i)
-      if (directed[i].first == directed[i - 1].first) {
-        pinched[directed[i].second] = pinched[directed[i - 1].second] = 1;
-        any = true;
+      // Surface faces: unmatched faces, and both sides of each open crack face pair.
+      emitted = single;
+      for (size_t k = 0; k < openPairs.size(); ++k) {
+        if (heldClosed[k]) continue;
+        Tri ta = faceVerts(faces[openPairs[k].first]), tb = faceVerts(faces[openPairs[k].second]);
+        std::sort(ta.begin(), ta.end());
+        std::sort(tb.begin(), tb.end());
+        if (ta == tb) continue;  // every vertex still shared: the two faces coincide and cancel
+        emitted.push_back(openPairs[k].first);
+        emitted.push_back(openPairs[k].second);
       }
-    if (!any || round > 64) break;
-    bool changed = false;
-    for (size_t k = 0; k < openPairs.size(); ++k)
-      if (!heldClosed[k] && !openApart[k] && (pinched[openPairs[k].first] || pinched[openPairs[k].second]))
-        heldClosed[k] = 1, changed = true;  // pieces of different groups never glue again
-    if (!changed) break;
+      std::vector<std::pair<std::pair<int, int>, size_t>> directed;
+      for (size_t i : emitted) {
+        const Tri t = faceVerts(faces[i]);
+        for (int k = 0; k < 3; ++k) directed.push_back({{t[k], t[(k + 1) % 3]}, i});
+      }
+      std::sort(directed.begin(), directed.end());
+      pinched.assign(faces.size(), 0);
+      any = false;
+      for (size_t i = 1; i < directed.size(); ++i)
+        if (directed[i].first == directed[i - 1].first) {
+          pinched[directed[i].second] = pinched[directed[i - 1].second] = 1;
+          any = true;
+        }
+      if (!any || round > 64) break;
+      bool changed = false;
+      for (size_t k = 0; k < openPairs.size(); ++k)
+        if (!heldClosed[k] && !openApart[k] && (pinched[openPairs[k].first] || pinched[openPairs[k].second]))
+          heldClosed[k] = 1, changed = true;  // pieces of different groups never glue again
+      if (!changed) break;
+    }
+    if (!any || pass >= 16) break;
+    std::vector<int> adopt(np, -1);
+    bool moved = false;
+    for (size_t k = 0; k < openPairs.size(); ++k) {
+      if (!openApart[k] || !(pinched[openPairs[k].first] || pinched[openPairs[k].second])) continue;
+      const int pa = faces[openPairs[k].first].piece, pb = faces[openPairs[k].second].piece;
+      // The particle-free piece moves; of two particle-free pieces, the higher-numbered one.
+      int from = -1, to = -1;
+      if (!hasParticle[pa] && (hasParticle[pb] || pa > pb)) from = pa, to = pb;
+      else if (!hasParticle[pb]) from = pb, to = pa;
+      if (from < 0 || adopt[from] >= 0) continue;
+      adopt[from] = anchor[to];
+      moved = true;
+    }
+    if (!moved) break;
+    for (int p = 0; p < np; ++p)
+      if (adopt[p] >= 0) anchor[p] = adopt[p];
   }
   Dsu frag(static_cast<size_t>(np));
   for (const auto& [a, b] : gluedPairs) frag.unite(faces[a].piece, faces[b].piece);

@@ -17,6 +17,10 @@
 
 namespace cleave {
 
+// Fracture nodes this close to a new crack plane (× the mesh's mean edge length) are reused by it
+// (§5.2) rather than cut around.
+constexpr double kFractureNodeReuse = 0.1;
+
 struct FractureGeometry {
   int particleCount = 0;
   // Nodes.
@@ -49,10 +53,13 @@ struct FractureGeometry {
   // stays a local patch whose edge is the crack front.
   // Anchors of new pieces: the nearest particle corner on their side, else the parent's anchor if on
   // their side, else the nearest of `sideParticles` (particles of the split clusters) on their side.
+  // Particles within snapDistance of the plane count as on its + side; fracture nodes within
+  // max(snapDistance, reuseDistance) lie on it and are reused (§5.2), and faces of three such nodes
+  // between pieces on the two sides become crack faces.
   // Returns the number of pieces divided.
   int cutByPlane(const Vec3& point, const Vec3& normal, const std::vector<int>& seedTets,
                  const std::vector<int>& sideParticles, const std::vector<Vec3>& particleRest,
-                 double snapDistance);
+                 double snapDistance, double reuseDistance = 0);
 
   // Recomputes open faces, surface vertices, fragments and surface triangles. `memberships` gives
   // each particle's clusters (a crack face opens when its two anchors share none); with

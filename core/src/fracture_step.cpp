@@ -110,21 +110,25 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
         if (blended.norm() > 1e-6) n = blended.normalized();
       }
     }
-    // §5.1: pass through the nearest existing fracture-surface node near the cluster centre.
+    // §5.1: pass through the nearest existing fracture-surface vertex near the cluster centre (a node
+    // on a crack face; the centroids of conforming refinement are not fracture-surface vertices).
     if (surfaces && fs.snapRadius > 0) {
       const FractureGeometry& g = f.geometry;
       double best = fs.snapRadius * edge;
       int bestNode = -1;
       for (int k = s.clusters.tetOffsets[b]; k < s.clusters.tetOffsets[b + 1]; ++k)
         for (int p : g.originPieces[s.clusters.tets[k]])
-          for (int node : g.pieces[p])
-            if (node >= g.particleCount) {
+          for (int face = 0; face < 4; ++face) {
+            if (g.faceTag[p][face] != kFaceFracture) continue;
+            for (int c : kTetFace[face]) {
+              const int node = g.pieces[p][c];
               const double dd = (g.nodeRest[node] - o).norm();
               if (dd < best || (dd == best && node < bestNode)) {
                 best = dd;
                 bestNode = node;
               }
             }
+          }
       if (bestNode >= 0) o = g.nodeRest[bestNode];
     }
     // The broken cluster and its overlapping clusters, each split only if both sides keep members.
@@ -240,7 +244,8 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
       seedTets.erase(std::unique(seedTets.begin(), seedTets.end()), seedTets.end());
       std::sort(sideParticles.begin(), sideParticles.end());
       sideParticles.erase(std::unique(sideParticles.begin(), sideParticles.end()), sideParticles.end());
-      f.geometry.cutByPlane(plans[pi].point, plans[pi].normal, seedTets, sideParticles, rest, snapEpsilon);
+      f.geometry.cutByPlane(plans[pi].point, plans[pi].normal, seedTets, sideParticles, rest, snapEpsilon,
+                            kFractureNodeReuse * edge);
     }
   }
 

@@ -11,7 +11,8 @@ namespace {
 
 struct Node {
   int id;
-  std::uint8_t mask;  // parent corners this node is made of (corner k → bit k; cut edge (k,l) → bits k|l)
+  std::uint8_t mask;     // parent corners this node is made of (corner k → bit k; cut edge (k,l) → bits k|l)
+  bool onPlane = false;  // a cut node, or a corner lying on the plane
 };
 
 void emit(const Node (&t)[4], int side, const std::array<std::uint8_t, 4>& parentTag,
@@ -31,8 +32,7 @@ void emit(const Node (&t)[4], int side, const std::array<std::uint8_t, 4>& paren
       while (u & (1u << missing)) ++missing;
       s.faceTag[f] = parentTag[missing];  // lies inside the parent's face opposite `missing`
     } else {
-      auto isCut = [](const Node& x) { return __builtin_popcount(x.mask) == 2; };
-      s.faceTag[f] = (isCut(a) && isCut(b) && isCut(c)) ? kFaceFracture : kFaceInterior;
+      s.faceTag[f] = (a.onPlane && b.onPlane && c.onPlane) ? kFaceFracture : kFaceInterior;
     }
   }
   out.push_back(s);
@@ -70,13 +70,48 @@ int edgeIndex(int a, int b) {
 
 void divideTet(const Tet& nodes, const std::array<std::uint8_t, 4>& faceTag, const std::array<double, 4>& d,
                const std::array<int, 6>& cutNode, const std::vector<Vec3>& rest, std::vector<SubTet>& out) {
-  auto corner = [&](int k) { return Node{nodes[k], static_cast<std::uint8_t>(1u << k)}; };
+  auto corner = [&](int k) { return Node{nodes[k], static_cast<std::uint8_t>(1u << k), d[k] == 0}; };
   auto cut = [&](int a, int b) {
-    return Node{cutNode[edgeIndex(a, b)], static_cast<std::uint8_t>((1u << a) | (1u << b))};
+    return Node{cutNode[edgeIndex(a, b)], static_cast<std::uint8_t>((1u << a) | (1u << b)), true};
   };
-  int plus[4], minus[4], np = 0, nm = 0;
-  for (int k = 0; k < 4; ++k) (d[k] > 0 ? plus[np++] : minus[nm++]) = k;
+  int plus[4], minus[4], zero[4], np = 0, nm = 0, nz = 0;
+  for (int k = 0; k < 4; ++k) {
+    if (d[k] > 0) plus[np++] = k;
+    else if (d[k] < 0) minus[nm++] = k;
+    else zero[nz++] = k;
+  }
   if (np == 0 || nm == 0) return;
+  if (nz == 2) {
+    // Plane along the edge of the two zero corners: one cut edge, two tets.
+    const int a = plus[0], b = minus[0];
+    const Node m = cut(a, b), z0 = corner(zero[0]), z1 = corner(zero[1]);
+    emit({corner(a), m, z0, z1}, 1, faceTag, rest, out);
+    emit({corner(b), m, z0, z1}, -1, faceTag, rest, out);
+    return;
+  }
+  if (nz == 1) {
+    // Plane through the zero corner z and two cut edges from the lone corner l: a tet on l's side
+    // and a pyramid (apex z, quad base in the face opposite z) on the other, its base split through
+    // its lowest node id as a wedge's quads are.
+    const bool lonePlus = np == 1;
+    const int l = lonePlus ? plus[0] : minus[0];
+    const int* pair = lonePlus ? minus : plus;
+    const int side = lonePlus ? 1 : -1;
+    const Node z = corner(zero[0]), L = corner(l), b = corner(pair[0]), c = corner(pair[1]);
+    const Node mb = cut(l, pair[0]), mc = cut(l, pair[1]);
+    emit({z, L, mb, mc}, side, faceTag, rest, out);
+    const Node q[4] = {b, c, mc, mb};  // the base quad in cyclic order
+    int lo = 0;
+    for (int k = 1; k < 4; ++k)
+      if (q[k].id < q[lo].id) lo = k;
+    const Node& q0 = q[lo];
+    const Node& q1 = q[(lo + 1) % 4];
+    const Node& q2 = q[(lo + 2) % 4];
+    const Node& q3 = q[(lo + 3) % 4];
+    emit({z, q0, q1, q2}, -side, faceTag, rest, out);
+    emit({z, q0, q2, q3}, -side, faceTag, rest, out);
+    return;
+  }
   if (np == 1 || nm == 1) {
     const bool lonePlus = np == 1;
     const int a = lonePlus ? plus[0] : minus[0];

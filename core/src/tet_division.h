@@ -22,9 +22,10 @@ struct SubTet {
 };
 
 // Divides the tet `nodes` (positively oriented, face tags `faceTag`) whose corners have signed
-// plane distances `d` (none zero; at least one of each sign) into 4 (one corner apart: a tet + a
-// wedge of 3 tets) or 6 tets (two and two: two wedges). cutNode[e] is the node on edge kTetEdge[e]
-// (used only for edges whose ends differ in sign). Wedges are split into tets with each quad face
+// plane distances `d` (at least one of each strict sign; 0 = the corner lies on the plane) into
+// 4 (one corner apart: a tet + a wedge of 3 tets) or 6 tets (two and two: two wedges); with one
+// corner on the plane into 3 (a tet + a pyramid of 2), with two into 2. cutNode[e] is the node on
+// edge kTetEdge[e] (used only for edges whose ends have strictly opposite signs). Wedges are split into tets with each quad face
 // divided through its lowest node id (Dompierre et al. 1999), so neighbours' shared faces match.
 // Faces on the plane are tagged kFaceFracture; faces inside parent faces inherit the parent's tag.
 // Sub-tets with non-positive rest volume (only when nodes nearly coincide) are still returned,

@@ -209,5 +209,9 @@ TEST(Fracture, CrackRoughnessOfThePaperConfigurations) {
   // Fewer iterations give a rougher crack (paper Fig. 7c). The paper's other trend — 2-ring flattest —
   // does not hold here yet (see the README's limitations); it is printed, not asserted.
   EXPECT_GT(oneRing5.roughness, oneRing30.roughness);
-  for (const PullResult* r : {&oneRing30, &twoRing30, &oneRing5}) EXPECT_GE(r->groups, 2);
+  for (const PullResult* r : {&oneRing30, &twoRing30, &oneRing5}) {
+    EXPECT_GE(r->groups, 2);
+    EXPECT_TRUE(r->closed);  // every fragment surface closed and 2-manifold
+    EXPECT_EQ(r->fragments, r->groups);  // fragments are the particle groups: no particle-free chips
+  }
 }

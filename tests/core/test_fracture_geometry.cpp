@@ -40,6 +40,13 @@ void expectSound(const FractureGeometry& g, const TetMesh& mesh, double volume0,
   std::vector<std::vector<Tri>> perFragment(g.fragmentCount);
   for (size_t t = 0; t < g.surfaceTriangles.size(); ++t) perFragment[g.surfaceFragment[t]].push_back(g.surfaceTriangles[t]);
   for (int f = 0; f < g.fragmentCount; ++f) EXPECT_TRUE(isClosedManifold(perFragment[f])) << when << " fragment " << f;
+  // A piece holding particles follows one of them, so no later crack can leave it with another group.
+  for (int p = 0; p < static_cast<int>(g.pieces.size()); ++p) {
+    bool holds = false, anchoredToOwn = false;
+    for (int n : g.pieces[p])
+      if (n < g.particleCount) holds = true, anchoredToOwn |= n == g.anchor[p];
+    EXPECT_TRUE(!holds || anchoredToOwn) << when << " piece " << p << " follows particle " << g.anchor[p];
+  }
   for (size_t v = 0; v < g.vertexNode.size(); ++v) {
     ASSERT_GE(g.vertexParent[v], 0) << "orphaned fracture vertex " << v;
     ASSERT_LT(g.vertexParent[v], mesh.vertexCount());
@@ -127,4 +134,45 @@ TEST(FractureGeometry, AThroughCutMakesTwoFragmentsWithFractureFaces) {
   EXPECT_GT(fractureArea[0], 1.0);
   EXPECT_NEAR(fractureArea[0], fractureArea[1], 1e-9);
   expectSound(g, mesh, 1.0, "through cut");
+}
+
+// §5.1 snaps a crack to pass exactly through an existing fracture-surface vertex. Such a vertex is
+// reused (it lies on the new plane), never cut around: otherwise every snapped crack adds nodes a
+// snap distance away from it and slivers of zero volume whose orientation is rounding noise, and
+// the fragment surfaces (particles grouped by side of every plane) stop being 2-manifold.
+TEST(FractureGeometry, CracksSnappedThroughFractureVerticesReuseThem) {
+  const TetMesh mesh = makeBox(Vec3(1, 1, 1), Eigen::Vector3i(4, 4, 4)).value();
+  const double volume0 = totalRestVolume(mesh);
+  FractureGeometry g;
+  g.initialise(mesh.rest, mesh.tets, mesh.boundaryFaces);
+  std::vector<int> all(mesh.vertexCount()), tets(mesh.tetCount());
+  for (int i = 0; i < mesh.vertexCount(); ++i) all[i] = i;
+  for (int t = 0; t < mesh.tetCount(); ++t) tets[t] = t;
+  const double snap = 1e-7 * 0.25;  // as the body uses: 1e-7 × mean edge length
+  std::vector<int> side(mesh.vertexCount(), 0);  // particle group: side pattern against every plane
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> n(-1, 1);
+  Vec3 point(0.01, 0.02, -0.03);
+  for (int crack = 0; crack < 12; ++crack) {
+    Vec3 normal(n(rng), n(rng), n(rng));
+    normal.normalize();
+    g.cutByPlane(point, normal, tets, all, mesh.rest, snap, kFractureNodeReuse * 0.25);
+    for (int i = 0; i < mesh.vertexCount(); ++i) side[i] = 2 * side[i] + ((mesh.rest[i] - point).dot(normal) > -snap ? 1 : 0);
+    // The next crack passes through the fracture vertex nearest a random point, as §5.1 snaps it.
+    const Vec3 target(0.4 * n(rng), 0.4 * n(rng), 0.4 * n(rng));
+    int next = -1;
+    for (int p = 0; p < static_cast<int>(g.pieces.size()); ++p)
+      for (int f = 0; f < 4; ++f)
+        if (g.faceTag[p][f] == kFaceFracture)
+          for (int c : kTetFace[f])
+            if (next < 0 || (g.nodeRest[g.pieces[p][c]] - target).norm() < (g.nodeRest[next] - target).norm()) next = g.pieces[p][c];
+    ASSERT_GE(next, g.particleCount);
+    point = g.nodeRest[next];
+  }
+  for (int a = g.particleCount; a < g.nodeCount(); ++a)
+    for (int b = a + 1; b < g.nodeCount(); ++b)
+      ASSERT_GT((g.nodeRest[a] - g.nodeRest[b]).norm(), 10 * snap) << "near-coincident nodes " << a << ", " << b;
+  g.rebuildTopology(memberships(mesh.vertexCount(), false), mesh.rest, &side);
+  EXPECT_GT(g.fragmentCount, 12);
+  expectSound(g, mesh, volume0, "snapped cracks, grouped by side");
 }

@@ -87,3 +87,62 @@ TEST(TetDivision, PlanesThroughAVertexOrAlongAnEdgeStayPositive) {
     EXPECT_NEAR(sum, 1.0 / 6, 1e-12 / 6) << pl.what;
   }
 }
+
+// Corners on the plane (d = 0, fracture nodes a crack reuses): one zero corner gives a tet and a
+// pyramid of 2, two give 2 tets; the cross-section (a triangle through the zero corners) is tagged
+// once per side and the pieces still fill the tet exactly.
+TEST(TetDivision, CornersOnThePlaneAreReusedNotCut) {
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> u(0.05, 0.95);
+  int configurations = 0;
+  for (int code = 0; code < 81; ++code) {  // every corner −, 0 or +
+    std::array<int, 4> sign;
+    int np = 0, nm = 0, nz = 0;
+    for (int k = 0, c = code; k < 4; ++k, c /= 3) {
+      sign[k] = c % 3 - 1;
+      np += sign[k] > 0, nm += sign[k] < 0, nz += sign[k] == 0;
+    }
+    if (nz == 0 || np == 0 || nm == 0) continue;
+    for (int trial = 0; trial < 20; ++trial) {
+      std::vector<Vec3> rest = unitTet();
+      rest[2] += Vec3(u(rng), u(rng), u(rng)) * 0.3;
+      const double v0 = signedTetVolume(rest[0], rest[1], rest[2], rest[3]);
+      std::array<double, 4> d;
+      for (int k = 0; k < 4; ++k) d[k] = sign[k] * u(rng);
+      std::array<int, 6> cut{};
+      int cuts = 0;
+      for (int e = 0; e < 6; ++e) {
+        const int a = kTetEdge[e][0], b = kTetEdge[e][1];
+        cut[e] = -1;
+        if (d[a] * d[b] < 0) {
+          cut[e] = static_cast<int>(rest.size());
+          rest.push_back(rest[a] + d[a] / (d[a] - d[b]) * (rest[b] - rest[a]));
+          ++cuts;
+        }
+      }
+      EXPECT_EQ(cuts, nz == 1 ? 2 : 1);
+      std::vector<SubTet> out;
+      divideTet({0, 1, 2, 3}, {kFaceExterior, kFaceExterior, kFaceExterior, kFaceExterior}, d, cut, rest, out);
+      ASSERT_EQ(out.size(), nz == 1 ? 3u : 2u);
+      double sum = 0;
+      int fractureFaces = 0, plusPieces = 0;
+      for (const SubTet& s : out) {
+        const double v = signedTetVolume(rest[s.nodes[0]], rest[s.nodes[1]], rest[s.nodes[2]], rest[s.nodes[3]]);
+        EXPECT_GT(v, 0);
+        sum += v;
+        plusPieces += s.side > 0;
+        for (int k = 0; k < 4; ++k) {
+          if (s.nodes[k] < 4) {
+            EXPECT_TRUE(sign[s.nodes[k]] == 0 || sign[s.nodes[k]] == s.side);  // corners keep their side
+          }
+        }
+        for (auto tag : s.faceTag) fractureFaces += tag == kFaceFracture;
+      }
+      EXPECT_NEAR(sum, v0, 1e-12 * v0);
+      EXPECT_EQ(fractureFaces, 2);
+      EXPECT_EQ(plusPieces, nz == 2 ? 1 : (np == 1 ? 1 : 2));
+      ++configurations;
+    }
+  }
+  EXPECT_EQ(configurations, (24 + 12) * 20);  // 1 zero: 4 × 6 patterns with both signs; 2 zeros: 6 × 2
+}
