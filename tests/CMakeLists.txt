@@ -30,6 +30,16 @@ if(TARGET cleave_bullet)
   set_tests_properties(readme_bullet_example_matches PROPERTIES LABELS plugin)
 endif()
 
+# cleave-run's trace format (demos/run/trace.cpp needs only the core): read from memory, refusals, the
+# trace fuzzer's seeds and crash files.
+add_executable(test_trace demos/test_trace.cpp ${PROJECT_SOURCE_DIR}/demos/run/trace.cpp support/test_main.cpp)
+target_link_libraries(test_trace PRIVATE cleave::core GTest::gtest)
+target_include_directories(test_trace PRIVATE ${PROJECT_SOURCE_DIR}/demos/run)
+target_compile_definitions(test_trace PRIVATE CLEAVE_TEST_DATA="${CLEAVE_TEST_DATA}"
+  CLEAVE_REGRESSION_DIR="${CMAKE_CURRENT_SOURCE_DIR}/regression")
+target_compile_options(test_trace PRIVATE ${CLEAVE_WARNINGS})
+gtest_discover_tests(test_trace DISCOVERY_TIMEOUT 60 PROPERTIES LABELS demos)
+
 add_test(NAME readme_example_matches COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_readme_example.sh)
 
 if(CLEAVE_FUZZ)

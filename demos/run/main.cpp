@@ -23,6 +23,7 @@
 #include "stats_csv.h"
 #include "surface_frame.h"
 #include "trace.h"
+#include "trace_capture.h"
 
 using namespace cleave;
 using namespace cleave::run;

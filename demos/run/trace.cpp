@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 #include <sstream>
+#include <string_view>
 
 namespace cleave::run {
 
@@ -12,43 +13,15 @@ static_assert(std::endian::native == std::endian::little, "traces are written in
 
 namespace {
 
-constexpr int kMaxHeaderLine = 4096;
-constexpr int kMaxBodies = 100000, kMaxRigids = 100000;
-constexpr int kMaxParticles = 100'000'000;
-constexpr std::int64_t kMaxRecords = 1'000'000'000;
-
-std::uint64_t fnv(std::uint64_t h, const void* data, std::size_t n) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
-  return h;
-}
-
-// Names are written on a header line: keep them to one printable word-ish line.
-std::string cleanName(const std::string& s) {
-  std::string r;
-  for (char c : s) r += (c >= 32 && c < 127) ? c : '_';
-  if (r.empty()) r = "_";
-  return r.substr(0, 200);
-}
-
-bool readLine(std::FILE* f, std::string& line) {
-  line.clear();
-  for (int c; (c = std::fgetc(f)) != EOF;) {
-    if (c == '\n') return true;
-    line += char(c);
-    if (line.size() > kMaxHeaderLine) return false;
-  }
-  return false;
-}
-
 template <class T>
-void put(std::vector<unsigned char>& out, const T& v) {
-  const auto* p = reinterpret_cast<const unsigned char*>(&v);
+void put(std::vector<std::uint8_t>& out, const T& v) {
+  const auto* p = reinterpret_cast<const std::uint8_t*>(&v);
   out.insert(out.end(), p, p + sizeof v);
 }
 
+// Callers check the record's size first: `take` never reads past it.
 template <class T>
-T take(const unsigned char*& p) {
+T take(const std::uint8_t*& p) {
   T v;
   std::memcpy(&v, p, sizeof v);
   p += sizeof v;
@@ -67,6 +40,19 @@ std::string vecText(const Vec3& v) {
   return b;
 }
 
+// A header line for messages: printable characters only, at most 60.
+std::string shown(std::string_view line) {
+  std::string r = "\"";
+  for (char c : line.substr(0, 60)) r += (c >= 32 && c < 127) ? c : '?';
+  return r + (line.size() > 60 ? "...\"" : "\"");
+}
+
+// Nothing but spaces left on a header line.
+bool atEnd(std::istringstream& in) {
+  in >> std::ws;
+  return in.eof();
+}
+
 }  // namespace
 
 std::size_t TraceHeader::recordBytes(bool full) const {
@@ -78,57 +64,17 @@ std::size_t TraceHeader::recordBytes(bool full) const {
   return n + rigids.size() * 7 * 8;
 }
 
-TraceHeader makeTraceHeader(const Scene& scene, const SceneWorld& world, int positionsEvery) {
-  TraceHeader h;
-  h.scene = cleanName(scene.name);
-  h.stepSize = world.stepSize();
-  h.frames = scene.frames;
-  h.substeps = scene.substeps;
-  h.positionsEvery = std::max(1, positionsEvery);
-  for (int b = 0; b < world.bodyCount(); ++b) h.bodies.emplace_back(world.body(b).particleCount(), cleanName(world.bodyName(b)));
-  for (int r = 0; r < world.rigidCount(); ++r) h.rigids.push_back(cleanName(world.rigidSpec(r).name));
-  return h;
+std::uint64_t TraceHeader::recordsBytes() const {
+  // records ≤ 1e9 and a record ≤ 1e5 bodies × 1.2e9 B: the total can exceed 64 bits, so count in long
+  // double and saturate (a saturated size never matches a buffer).
+  const std::int64_t n = records();
+  const std::int64_t fulls = (n - 1) / positionsEvery + 1 + ((n - 1) % positionsEvery != 0 ? 1 : 0);
+  const long double total =
+      (long double)fulls * (long double)recordBytes(true) + (long double)(n - fulls) * (long double)recordBytes(false);
+  return total >= 1.8e19L ? UINT64_MAX : std::uint64_t(total);
 }
 
-TraceState captureState(const SceneWorld& world, std::int64_t step, bool full) {
-  TraceState s;
-  s.step = step;
-  for (int b = 0; b < world.bodyCount(); ++b) {
-    const Body& body = world.body(b);
-    TraceState::BodyState bs;
-    const std::vector<int> groups = world.canonicalGroups(b);
-    bs.topology = fnv(1469598103934665603ull, groups.data(), groups.size() * sizeof(int));
-    bs.groups = groups.empty() ? 0 : *std::max_element(groups.begin(), groups.end()) + 1;
-    bs.clusters = body.clusters().count();
-    bs.centre = body.centreOfMass();
-    bs.lo = Vec3::Constant(1e300);
-    bs.hi = Vec3::Constant(-1e300);
-    for (const Vec3& x : body.positions()) {
-      bs.lo = bs.lo.cwiseMin(x);
-      bs.hi = bs.hi.cwiseMax(x);
-    }
-    if (full) {
-      bs.positions.reserve(3 * body.positions().size());
-      for (const Vec3& x : body.positions())
-        for (int k = 0; k < 3; ++k) bs.positions.push_back(float(x[k]));
-    }
-    s.bodies.push_back(std::move(bs));
-  }
-  for (int r = 0; r < world.rigidCount(); ++r) {
-    const Eigen::Isometry3d t = world.rigidTransform(r);
-    s.rigids.emplace_back(t.translation(), Quat(t.linear()).normalized());
-  }
-  return s;
-}
-
-// --- Writer ---------------------------------------------------------------------------------------
-
-Result<std::unique_ptr<TraceWriter>> TraceWriter::create(const std::string& path, const TraceHeader& h) {
-  std::unique_ptr<TraceWriter> w(new TraceWriter());
-  w->path_ = path;
-  w->header_ = h;
-  w->file_ = std::fopen(path.c_str(), "wb");
-  if (!w->file_) return Error{path + ": cannot create the trace"};
+std::string traceHeaderText(const TraceHeader& h) {
   std::ostringstream s;
   s.precision(17);
   s << "cleave-trace 1\nscene " << h.scene << "\nstep_size " << h.stepSize << "\nframes " << h.frames << " substeps "
@@ -138,17 +84,19 @@ Result<std::unique_ptr<TraceWriter>> TraceWriter::create(const std::string& path
   s << "rigids " << h.rigids.size() << '\n';
   for (const std::string& name : h.rigids) s << "rigid " << name << '\n';
   s << "end_header\n";
-  const std::string text = s.str();
-  if (std::fwrite(text.data(), 1, text.size(), w->file_) != text.size()) return Error{path + ": write failed"};
-  return w;
+  return s.str();
 }
 
-TraceWriter::~TraceWriter() {
-  if (file_) std::fclose(file_);
-}
-
-Result<bool> TraceWriter::write(const TraceState& s) {
-  std::vector<unsigned char> out;
+Result<bool> appendTraceRecord(const TraceHeader& h, const TraceState& s, std::vector<std::uint8_t>& out) {
+  const bool full = h.fullRecord(s.step);
+  if (s.bodies.size() != h.bodies.size() || s.rigids.size() != h.rigids.size())
+    return Error{"record of step " + std::to_string(s.step) + " does not fit the header (body or rigid count)"};
+  for (std::size_t b = 0; b < s.bodies.size(); ++b)
+    if (s.bodies[b].positions.size() != (full ? std::size_t(h.bodies[b].first) * 3 : 0))
+      return Error{"record of step " + std::to_string(s.step) + ": body " + std::to_string(b) + " has " +
+                   std::to_string(s.bodies[b].positions.size()) + " position values, the header's layout " +
+                   std::to_string(full ? std::size_t(h.bodies[b].first) * 3 : 0)};
+  const std::size_t start = out.size();
   put(out, s.step);
   for (const TraceState::BodyState& b : s.bodies) {
     put(out, b.topology);
@@ -162,8 +110,30 @@ Result<bool> TraceWriter::write(const TraceState& s) {
     for (int k = 0; k < 3; ++k) put(out, p[k]);
     for (double c : {q.x(), q.y(), q.z(), q.w()}) put(out, c);
   }
-  if (out.size() != header_.recordBytes(header_.fullRecord(s.step)))
-    return Error{path_ + ": internal error: record size does not match the header"};
+  if (out.size() - start != h.recordBytes(full)) return Error{"internal error: record size does not match the header"};
+  return true;
+}
+
+// --- Writer ---------------------------------------------------------------------------------------
+
+Result<std::unique_ptr<TraceWriter>> TraceWriter::create(const std::string& path, const TraceHeader& h) {
+  std::unique_ptr<TraceWriter> w(new TraceWriter());
+  w->path_ = path;
+  w->header_ = h;
+  w->file_ = std::fopen(path.c_str(), "wb");
+  if (!w->file_) return Error{path + ": cannot create the trace"};
+  const std::string text = traceHeaderText(h);
+  if (std::fwrite(text.data(), 1, text.size(), w->file_) != text.size()) return Error{path + ": write failed"};
+  return w;
+}
+
+TraceWriter::~TraceWriter() {
+  if (file_) std::fclose(file_);
+}
+
+Result<bool> TraceWriter::write(const TraceState& s) {
+  std::vector<std::uint8_t> out;
+  if (auto r = appendTraceRecord(header_, s, out); !r) return Error{path_ + ": " + r.error()};
   if (std::fwrite(out.data(), 1, out.size(), file_) != out.size()) return Error{path_ + ": write failed"};
   ++written_;
   return true;
@@ -182,107 +152,131 @@ Result<bool> TraceWriter::close() {
 // --- Reader ---------------------------------------------------------------------------------------
 
 Result<std::unique_ptr<TraceReader>> TraceReader::open(const std::string& path) {
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) return Error{path + ": cannot open the trace: " + ec.message()};
+  if (size > kMaxTraceBytes)
+    return Error{path + ": " + std::to_string(size) + " bytes: traces over 4 GiB are refused (read into memory)"};
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) return Error{path + ": cannot open the trace"};
+  std::vector<std::uint8_t> bytes(size);
+  const std::size_t got = size ? std::fread(bytes.data(), 1, bytes.size(), f) : 0;
+  const bool extra = std::fgetc(f) != EOF;
+  std::fclose(f);
+  if (got != bytes.size() || extra) return Error{path + ": the file changed while it was read"};
+  return fromBytes(std::move(bytes), path);
+}
+
+Result<std::unique_ptr<TraceReader>> TraceReader::fromBytes(std::vector<std::uint8_t> bytes, const std::string& name) {
   std::unique_ptr<TraceReader> r(new TraceReader());
-  r->path_ = path;
-  r->file_ = std::fopen(path.c_str(), "rb");
-  if (!r->file_) return Error{path + ": cannot open the trace"};
+  r->name_ = name;
+  r->bytes_ = std::move(bytes);
   TraceHeader& h = r->header_;
+  const std::string_view all(reinterpret_cast<const char*>(r->bytes_.data()), r->bytes_.size());
+  std::size_t at = 0;
   int lineNo = 0;
   std::string line;
-  auto bad = [&](const std::string& what) { return Error{path + ":" + std::to_string(lineNo) + ": " + what}; };
+  auto bad = [&](const std::string& what) { return Error{name + ":" + std::to_string(lineNo) + ": " + what}; };
+  // The next line without its newline; false at the end of the bytes or when a line is too long.
   auto next = [&]() {
     ++lineNo;
-    return readLine(r->file_, line);
+    const std::size_t end = all.find('\n', at);
+    if (end == std::string_view::npos || end - at > std::size_t(kMaxTraceHeaderLine)) return false;
+    line.assign(all.substr(at, end - at));
+    at = end + 1;
+    return true;
   };
   if (!next() || line != "cleave-trace 1") return bad("not a cleave trace (expected \"cleave-trace 1\")");
-  std::size_t bodies = 0, rigids = 0;
-  bool sawBodies = false, sawRigids = false, sawFrames = false, sawStep = false;
+  bool sawScene = false, sawBodies = false, sawRigids = false, sawFrames = false, sawStep = false, sawEvery = false,
+       sawTolerance = false;
+  auto once = [&](bool& seen) {
+    const bool first = !seen;
+    seen = true;
+    return first;
+  };
   while (true) {
     if (!next()) return bad("header ends before end_header (or a line is over 4096 bytes)");
     if (line == "end_header") break;
     std::istringstream in(line);
     std::string key;
     in >> key;
+    const std::string dup = "header line \"" + key + "\" given twice";
     if (key == "scene") {
+      if (!once(sawScene)) return bad(dup);
       std::getline(in >> std::ws, h.scene);
     } else if (key == "step_size") {
-      if (!(in >> h.stepSize) || !(h.stepSize > 0 && h.stepSize <= 1)) return bad("step_size must be in (0, 1] s");
-      sawStep = true;
+      if (!once(sawStep)) return bad(dup);
+      if (!(in >> h.stepSize) || !(h.stepSize > 0 && h.stepSize <= 1) || !atEnd(in))
+        return bad("expected \"step_size <s>\" with s in (0, 1]");
     } else if (key == "frames") {
+      if (!once(sawFrames)) return bad(dup);
       std::string sub;
       if (!(in >> h.frames >> sub >> h.substeps) || sub != "substeps" || h.frames < 1 || h.substeps < 1 ||
-          h.records() > kMaxRecords)
+          h.records() > kMaxTraceRecords || !atEnd(in))
         return bad("expected \"frames F substeps S\" with F, S >= 1 and at most 1e9 steps");
-      sawFrames = true;
     } else if (key == "positions_every") {
-      if (!(in >> h.positionsEvery) || h.positionsEvery < 1) return bad("positions_every must be >= 1");
+      if (!once(sawEvery)) return bad(dup);
+      if (!(in >> h.positionsEvery) || h.positionsEvery < 1 || !atEnd(in))
+        return bad("expected \"positions_every K\" with K >= 1");
     } else if (key == "tolerance") {
+      if (!once(sawTolerance)) return bad(dup);
       if (!(in >> h.positionTolerance >> h.rotationTolerance) || !(h.positionTolerance >= 0) ||
-          !(h.rotationTolerance >= 0))
+          !(h.rotationTolerance >= 0) || !atEnd(in))
         return bad("expected \"tolerance <m> <rad>\", both >= 0");
     } else if (key == "bodies") {
+      if (!once(sawBodies)) return bad(dup);
       long long n = -1;
-      if (!(in >> n) || n < 0 || n > kMaxBodies) return bad("bodies must be in 0..100000");
-      bodies = std::size_t(n);
-      sawBodies = true;
-      for (std::size_t b = 0; b < bodies; ++b) {
-        long long particles = -1;
-        std::string name;
-        if (!next()) return bad("header ends inside the body list");
+      if (!(in >> n) || n < 0 || n > kMaxTraceBodies || !atEnd(in)) return bad("expected \"bodies B\" with B in 0..100000");
+      // One line per body: the list grows only as lines are actually there.
+      for (long long b = 0; b < n; ++b) {
+        if (!next()) return bad("header ends inside the body list (" + std::to_string(b) + " of " + std::to_string(n) + ")");
         std::istringstream bl(line);
-        if (!(bl >> key >> particles) || key != "body" || particles < 0 || particles > kMaxParticles)
-          return bad("expected \"body <particles> <name>\" with at most 1e8 particles");
-        std::getline(bl >> std::ws, name);
-        h.bodies.emplace_back(int(particles), name);
+        long long particles = -1;
+        std::string bodyName;
+        if (!(bl >> key >> particles) || key != "body" || particles < 0 || particles > kMaxTraceParticles)
+          return bad("expected \"body <particles> <name>\" with at most 1e8 particles, got " + shown(line));
+        std::getline(bl >> std::ws, bodyName);
+        h.bodies.emplace_back(int(particles), bodyName);
       }
     } else if (key == "rigids") {
+      if (!once(sawRigids)) return bad(dup);
       long long n = -1;
-      if (!(in >> n) || n < 0 || n > kMaxRigids) return bad("rigids must be in 0..100000");
-      rigids = std::size_t(n);
-      sawRigids = true;
-      for (std::size_t k = 0; k < rigids; ++k) {
-        if (!next()) return bad("header ends inside the rigid list");
+      if (!(in >> n) || n < 0 || n > kMaxTraceRigids || !atEnd(in)) return bad("expected \"rigids R\" with R in 0..100000");
+      for (long long k = 0; k < n; ++k) {
+        if (!next()) return bad("header ends inside the rigid list (" + std::to_string(k) + " of " + std::to_string(n) + ")");
         std::istringstream rl(line);
-        std::string name;
-        if (!(rl >> key) || key != "rigid") return bad("expected \"rigid <name>\"");
-        std::getline(rl >> std::ws, name);
-        h.rigids.push_back(name);
+        std::string rigidName;
+        if (!(rl >> key) || key != "rigid") return bad("expected \"rigid <name>\", got " + shown(line));
+        std::getline(rl >> std::ws, rigidName);
+        h.rigids.push_back(rigidName);
       }
     } else {
-      return bad("unknown header line \"" + line.substr(0, 60) + "\"");
+      return bad("unknown header line " + shown(line));
     }
   }
   if (!sawBodies || !sawRigids || !sawFrames || !sawStep)
     return bad("header lacks one of step_size, frames, bodies, rigids");
   // The size the header implies, computed without overflow before any record is read.
-  const long long headerBytes = std::ftell(r->file_);
-  const std::int64_t n = h.records();
-  const std::int64_t fulls = (n - 1) / h.positionsEvery + 1 + ((n - 1) % h.positionsEvery != 0 ? 1 : 0);
-  const long double expected = (long double)headerBytes + (long double)fulls * h.recordBytes(true) +
-                               (long double)(n - fulls) * h.recordBytes(false);
-  std::error_code ec;
-  const auto size = std::filesystem::file_size(path, ec);
-  if (ec) return Error{path + ": " + ec.message()};
-  if ((long double)size != expected)
-    return Error{path + ": size " + std::to_string(size) + " bytes does not match its header (" +
-                 std::to_string((long long)expected) + " bytes expected): truncated or not written by cleave-run"};
+  r->headerBytes_ = r->offset_ = at;
+  const std::uint64_t records = h.recordsBytes();
+  const std::uint64_t have = r->bytes_.size() - at;
+  if (records != have)
+    return Error{name + ": size " + std::to_string(r->bytes_.size()) + " bytes does not match its header (" +
+                 (records == UINT64_MAX ? std::string("more than 2^64") : std::to_string(at + records)) +
+                 " bytes expected): truncated or not written by cleave-run"};
   return r;
 }
 
-TraceReader::~TraceReader() {
-  if (file_) std::fclose(file_);
-}
-
 Result<TraceState> TraceReader::next() {
-  if (next_ >= header_.records()) return Error{path_ + ": no more records"};
+  if (next_ >= header_.records()) return Error{name_ + ": no more records (the trace holds " +
+                                               std::to_string(header_.records()) + ")"};
   const bool full = header_.fullRecord(next_);
-  std::vector<unsigned char> buf(header_.recordBytes(full));
-  if (std::fread(buf.data(), 1, buf.size(), file_) != buf.size())
-    return Error{path_ + ": record " + std::to_string(next_) + " is truncated"};
-  const unsigned char* p = buf.data();
+  const std::size_t size = header_.recordBytes(full);
+  if (size > bytes_.size() - offset_) return Error{name_ + ": record " + std::to_string(next_) + " is truncated"};
+  const std::uint8_t* p = bytes_.data() + offset_;
   TraceState s;
   s.step = take<std::int64_t>(p);
-  if (s.step != next_) return Error{path_ + ": record " + std::to_string(next_) + " holds step " + std::to_string(s.step)};
+  if (s.step != next_) return Error{name_ + ": record " + std::to_string(next_) + " holds step " + std::to_string(s.step)};
   for (const auto& [particles, name] : header_.bodies) {
     TraceState::BodyState b;
     b.topology = take<std::uint64_t>(p);
@@ -292,7 +286,7 @@ Result<TraceState> TraceReader::next() {
       for (int k = 0; k < 3; ++k) (*v)[k] = take<double>(p);
     if (full) {
       b.positions.resize(std::size_t(particles) * 3);
-      std::memcpy(b.positions.data(), p, b.positions.size() * sizeof(float));
+      if (!b.positions.empty()) std::memcpy(b.positions.data(), p, b.positions.size() * sizeof(float));
       p += b.positions.size() * sizeof(float);
     }
     s.bodies.push_back(std::move(b));
@@ -304,8 +298,24 @@ Result<TraceState> TraceReader::next() {
     for (double& c : q) c = take<double>(p);
     s.rigids.emplace_back(x, Quat(q[3], q[0], q[1], q[2]));
   }
+  offset_ += size;
   ++next_;
   return s;
+}
+
+Result<Trace> parseTrace(std::span<const std::uint8_t> bytes, const std::string& name) {
+  auto r = TraceReader::fromBytes(std::vector<std::uint8_t>(bytes.begin(), bytes.end()), name);
+  if (!r) return Error{r.error()};
+  TraceReader& reader = *r.value();
+  Trace t;
+  t.header = reader.header();
+  t.states.reserve(std::size_t(t.header.records()));  // ≤ bytes / 8: the size check passed
+  for (std::int64_t k = 0; k < t.header.records(); ++k) {
+    auto s = reader.next();
+    if (!s) return Error{s.error()};
+    t.states.push_back(std::move(s).value());
+  }
+  return t;
 }
 
 // --- Comparison -----------------------------------------------------------------------------------

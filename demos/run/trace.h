@@ -24,22 +24,33 @@
 //           per rigid: float64 position[3], float64 rotation quaternion (x, y, z, w)
 //
 // Every step carries the cheap summary (centre of mass, bounds, topology, rigid poses) so the first
-// differing step is found exactly; full positions every K steps keep golden traces small. The reader
-// bounds every count before allocating and checks the file size against the header, so a truncated
-// or hostile trace gives a message, never a crash.
+// differing step is found exactly; full positions every K steps keep golden traces small.
+//
+// Reading works on bytes in memory (parseTrace, TraceReader::fromBytes; TraceReader::open reads the
+// file first). The reader bounds every count and checks the total size the header implies against the
+// bytes it has before allocating anything for a record, so a truncated or hostile trace gives a
+// message naming the trace and the line or record, never a crash (fuzzed: tests/fuzz/fuzz_trace.cpp).
+// Capturing a trace from a running world is in trace_capture.h (it needs Bullet; this file does not).
 #pragma once
 
 #include <cstdint>
 #include <cstdio>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "cleave/result.h"
-#include "scene.h"
-#include "scene_world.h"
+#include "cleave/types.h"
 
 namespace cleave::run {
+
+// Bounds the reader enforces (before allocating): a trace is read into memory whole.
+constexpr std::size_t kMaxTraceBytes = std::size_t(1) << 32;  // 4 GiB
+constexpr int kMaxTraceHeaderLine = 4096;                     // bytes, without the newline
+constexpr int kMaxTraceBodies = 100000, kMaxTraceRigids = 100000;
+constexpr int kMaxTraceParticles = 100'000'000;  // per body
+constexpr std::int64_t kMaxTraceRecords = 1'000'000'000;
 
 struct TraceHeader {
   std::string scene;
@@ -53,6 +64,8 @@ struct TraceHeader {
   std::int64_t records() const { return std::int64_t(frames) * substeps + 1; }
   bool fullRecord(std::int64_t step) const { return step % positionsEvery == 0 || step == records() - 1; }
   std::size_t recordBytes(bool full) const;
+  // Bytes of all records together (header text not included); exact, as the counts are bounded.
+  std::uint64_t recordsBytes() const;
 };
 
 // The state of one step as stored in a record.
@@ -68,8 +81,11 @@ struct TraceState {
   std::vector<std::pair<Vec3, Quat>> rigids;
 };
 
-TraceHeader makeTraceHeader(const Scene& scene, const SceneWorld& world, int positionsEvery);
-TraceState captureState(const SceneWorld& world, std::int64_t step, bool full);
+// The text header, "cleave-trace 1" through "end_header\n", as TraceWriter writes it.
+std::string traceHeaderText(const TraceHeader& header);
+// Appends the record of `state` in the layout `header` gives it; fails if the state does not fit the
+// header (body or rigid count, or a full record without 3·particles positions).
+Result<bool> appendTraceRecord(const TraceHeader& header, const TraceState& state, std::vector<std::uint8_t>& out);
 
 class TraceWriter {
  public:
@@ -89,20 +105,31 @@ class TraceWriter {
 
 class TraceReader {
  public:
-  // Reads and validates the header and the file size.
+  // Reads the file (at most kMaxTraceBytes) and then as fromBytes, with the path in the messages.
   static Result<std::unique_ptr<TraceReader>> open(const std::string& path);
-  ~TraceReader();
+  // Validates the header and that the size matches it exactly; `name` prefixes every message.
+  static Result<std::unique_ptr<TraceReader>> fromBytes(std::vector<std::uint8_t> bytes, const std::string& name);
   const TraceHeader& header() const { return header_; }
-  // The record of step `step` (records are read in order).
+  std::size_t headerBytes() const { return headerBytes_; }
+  // The record of the next step (records are read in order); fails after the last.
   Result<TraceState> next();
 
  private:
   TraceReader() = default;
-  std::string path_;
-  std::FILE* file_ = nullptr;
+  std::string name_;
+  std::vector<std::uint8_t> bytes_;
+  std::size_t headerBytes_ = 0, offset_ = 0;
   TraceHeader header_;
   std::int64_t next_ = 0;
 };
+
+// A whole trace decoded from memory: the header and every record, each checked (step numbers in
+// order, full records where the header says).
+struct Trace {
+  TraceHeader header;
+  std::vector<TraceState> states;
+};
+Result<Trace> parseTrace(std::span<const std::uint8_t> bytes, const std::string& name = "trace");
 
 // Empty when the trace can check this scene; else what differs (step size, bodies, particle counts...).
 std::string compareHeaders(const TraceHeader& trace, const TraceHeader& scene);
