@@ -112,9 +112,12 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
     }
     // §5.1: pass through the nearest existing fracture-surface vertex near the cluster centre (a node
     // on a crack face; the centroids of conforming refinement are not fracture-surface vertices).
+    // The neighbourhood is the broken cluster itself: with a fixed radius of a fraction of an edge, a
+    // large (2-ring) cluster breaking beside an unfinished crack, its centre a cluster radius away from
+    // the front, starts a parallel crack instead of extending the front, and the crack steps.
     if (surfaces && fs.snapRadius > 0) {
       const FractureGeometry& g = f.geometry;
-      double best = fs.snapRadius * edge;
+      double best = fs.snapRadius * radius;
       int bestNode = -1;
       for (int k = s.clusters.tetOffsets[b]; k < s.clusters.tetOffsets[b + 1]; ++k)
         for (int p : g.originPieces[s.clusters.tets[k]])

@@ -206,9 +206,11 @@ TEST(Fracture, CrackRoughnessOfThePaperConfigurations) {
                 "|n·y| %.2f, roughness %.3f bar radii\n",
                 name, r.step, r.groups, r.fragments, r.closed ? "all closed 2-manifold" : "NOT all 2-manifold",
                 r.crackY, r.crackTilt, r.roughness);
-  // Fewer iterations give a rougher crack (paper Fig. 7c). The paper's other trend — 2-ring flattest —
-  // does not hold here yet (see the README's limitations); it is printed, not asserted.
+  // The paper's trends: fewer iterations give a rougher crack (Fig. 7c), bigger clusters a flatter one
+  // that runs through the bar faster (Fig. 7b).
   EXPECT_GT(oneRing5.roughness, oneRing30.roughness);
+  EXPECT_LT(twoRing30.roughness, oneRing30.roughness);
+  EXPECT_LE(twoRing30.step, oneRing30.step);
   for (const PullResult* r : {&oneRing30, &twoRing30, &oneRing5}) {
     EXPECT_GE(r->groups, 2);
     EXPECT_TRUE(r->closed);  // every fragment surface closed and 2-manifold

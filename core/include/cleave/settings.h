@@ -22,7 +22,8 @@ struct FractureSettings {
   int maxSplitsPerStep = 64;      // budget: at most this many clusters (broken + propagated) split per step
   int minClusterSize = 4;         // clusters smaller than this after a split are rigid-only (no fracture test)
   double crackSmoothing = 0;      // weight of nearby fracture-surface normals in the crack normal (0 = paper)
-  double snapRadius = 0.5;        // §5 snapping: search radius for existing fracture vertices, × mean edge length
+  double snapRadius = 1.0;        // §5 snapping: search radius for existing fracture vertices, × the broken
+                                  // cluster's rest radius (1 = anywhere in the cluster; 0 = no snapping)
 };
 
 // Ductile mode (Jones et al. 2016 §5): a cluster stretched past `yield` slowly takes its current
