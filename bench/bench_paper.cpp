@@ -7,6 +7,8 @@
 //   falling sphere and bunny through the Bullet plugin (FractureBody) | btSoftBody on the bunny (T8)
 //
 // usage: cleave-bench-paper --out DIR [--steps N]   (N timed steps per run after one warm-up step)
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <functional>
 #include <memory>
@@ -125,7 +127,44 @@ double bottomSag(const Peer& peer, const TetMesh& mesh) {
   return n ? sum / n : 0;
 }
 
-PeerRun runPeer(std::unique_ptr<Peer> peer, int warmup, int steps) {
+// Motion checks: a peer row is valid only if the peer did what its scene asks (BENCHMARKS.md: a body
+// that sleeps or collapses invalidates the row), beyond PeerCheck's generic ones.
+//   sag:  the pinned dumbbell's bottom ball sags by a plausible, non-zero amount under gravity;
+//   pull: the free nodes (bar, between the held and the driven ball) move down by a fraction of the
+//         driven ball's travel strictly between 0.1 and 0.9: an elastic bar stretched between a fixed
+//         and a moving end lies in between (about half), ~0 means the pull never reached the bar,
+//         ~1 that the bar came off the held ball;
+//   drop: the body fell and rests on the ground (lowest node within 5 cm of y = 0, from above or below).
+void checkSag(PeerRun& r) {
+  r.check.motion = r.sag;
+  if (!(r.sag > 1e-5 && r.sag < 0.3)) r.check.motionProblem = fmt("bottom ball sagged %.3g m (plausible: 1e-5..0.3 m)", r.sag);
+}
+void checkPull(PeerRun& r, const Peer& peer) {
+  const TetMesh& mesh = paperDumbbell();
+  double sum = 0;
+  int n = 0;
+  for (int i = 0; i < mesh.vertexCount(); ++i)
+    if (dumbbellRole(mesh.rest[i]) == 0) {
+      sum += mesh.rest[i].y() - peer.node(i).y();
+      ++n;
+    }
+  const double fraction = n && r.sag > 0 ? sum / n / r.sag : 0;
+  r.check.motion = fraction;
+  if (!(fraction > 0.1 && fraction < 0.9))
+    r.check.motionProblem = fmt("free nodes moved %.3g of the driven ball's %.3g m (plausible: 0.1..0.9)", fraction, r.sag);
+}
+void checkDrop(PeerRun& r, const Peer& peer, const TetMesh& mesh, double height) {
+  double startLowest = 1e300, lowest = 1e300;
+  for (int i = 0; i < mesh.vertexCount(); ++i) {
+    startLowest = std::min(startLowest, mesh.rest[i].y() + height);
+    lowest = std::min(lowest, peer.node(i).y());
+  }
+  r.check.motion = lowest;
+  if (!(std::fabs(lowest) < 0.05) || !(startLowest - lowest > 0.5 * startLowest))
+    r.check.motionProblem = fmt("lowest node from %.3g m to %.3g m (must fall and rest on the ground at 0)", startLowest, lowest);
+}
+
+PeerRun runPeer(std::unique_ptr<Peer> peer, int warmup, int steps, bool pull) {
   PeerRun run;
   std::vector<double> ms;
   for (int k = 0; k < warmup + steps; ++k) {
@@ -134,7 +173,10 @@ PeerRun runPeer(std::unique_ptr<Peer> peer, int warmup, int steps) {
   }
   run.time = summarize(ms);
   run.check = peer->check();
+  run.check.expectedSteps = warmup + steps;
   run.sag = bottomSag(*peer, paperDumbbell());
+  if (pull) checkPull(run, *peer);
+  else checkSag(run);
   return run;
 }
 
@@ -220,9 +262,11 @@ int main(int argc, char** argv) {
               "fracture_vertices_ms,surface_rebuild_ms,clusters_split,particle_groups,surface_share");
   Csv peers(out + "/peers.csv",
             "Bullet peers on the same tet mesh, 60 Hz, one process; verdict: ok or why the row is invalid "
-            "(steps/substeps, NaN, sleeping, no motion, collapse); sag = bottom-ball drop (m)",
-            "peer,scene,iterations,particles,steps,substeps,median_ms,p10_ms,p90_ms,max_displacement_m,"
-            "diagonal_m,rest_diagonal_m,sag_m,verdict");
+            "(steps asked for/run/substeps, NaN, sleeping, no motion, collapse or explosion, the scene's motion check); "
+            "sag_m = bottom-ball drop (m); motion = the scene's motion measure: sag: bottom-ball drop (m, 1e-5..0.3), "
+            "pull: free nodes' drop / driven ball's drop (0.1..0.9), bunny_drop: lowest node at the end (m, |y| < 0.05)",
+            "peer,scene,iterations,particles,expected_steps,steps,substeps,median_ms,p10_ms,p90_ms,max_displacement_m,"
+            "diagonal_m,rest_diagonal_m,sag_m,motion,verdict");
   Csv targets(out + "/targets_paper.csv", "", "id,measure,value,target,met");
 
   auto sceneRow = [&](const char* scene, int rings, int iterations, int threads, const CleaveRun& r) {
@@ -238,20 +282,21 @@ int main(int argc, char** argv) {
   };
   const TetMesh& dumbbell = paperDumbbell();
   auto peerRow = [&](const char* scene, int iterations, const char* name, const PeerRun& r) {
-    peers.row(fmt("%s,%s,%d,%d,%lld,%lld,%.4f,%.4f,%.4f,%.4g,%.4g,%.4g,%.4g,%s", name, scene, iterations,
-                  dumbbell.vertexCount(), r.check.steps, r.check.substeps, r.time.median, r.time.p10, r.time.p90,
-                  r.check.maxDisplacement, r.check.diagonal, r.check.restDiagonal, r.sag, r.check.verdict().c_str()));
-    std::printf("%-16s %-9s %2d it: median %.2f ms (p10 %.2f p90 %.2f), sag %.4g m, %s\n", name, scene, iterations,
-                r.time.median, r.time.p10, r.time.p90, r.sag, r.check.verdict().c_str());
+    peers.row(fmt("%s,%s,%d,%d,%lld,%lld,%lld,%.4f,%.4f,%.4f,%.4g,%.4g,%.4g,%.4g,%.4g,%s", name, scene, iterations,
+                  dumbbell.vertexCount(), r.check.expectedSteps, r.check.steps, r.check.substeps, r.time.median,
+                  r.time.p10, r.time.p90, r.check.maxDisplacement, r.check.diagonal, r.check.restDiagonal, r.sag,
+                  r.check.motion, r.check.verdict().c_str()));
+    std::printf("%-16s %-9s %2d it: median %.2f ms (p10 %.2f p90 %.2f), sag %.4g m, motion %.4g, %s\n", name, scene,
+                iterations, r.time.median, r.time.p10, r.time.p90, r.sag, r.check.motion, r.check.verdict().c_str());
     std::fflush(stdout);
   };
 
   // Validity first: a pinned dumbbell under gravity must sag by a plausible, non-zero amount.
-  const PeerRun sagSoft = runPeer(makeSoftBodyPeer(dumbbell, dumbbellPeerSetup(30, false)), 0, 60);
+  const PeerRun sagSoft = runPeer(makeSoftBodyPeer(dumbbell, dumbbellPeerSetup(30, false)), 0, 60, false);
   peerRow("sag", 30, "btSoftBody", sagSoft);
-  const PeerRun sagFem = runPeer(makeDeformablePeer(dumbbell, dumbbellPeerSetup(30, false)), 0, 30);
+  const PeerRun sagFem = runPeer(makeDeformablePeer(dumbbell, dumbbellPeerSetup(30, false)), 0, 30, false);
   peerRow("sag", 30, "btDeformableBody", sagFem);
-  auto sagValid = [](const PeerRun& r) { return r.check.verdict() == "ok" && r.sag > 1e-5 && r.sag < 0.3; };
+  auto sagValid = [](const PeerRun& r) { return r.check.verdict() == "ok"; };
 
   // The three Table-1 configurations, each followed by its peer (back to back, same process).
   SerialTaskSystem serial;
@@ -265,7 +310,9 @@ int main(int argc, char** argv) {
     });
     peerRun.time = summarize(ms);
     peerRun.check = peer->check();
+    peerRun.check.expectedSteps = steps + 1;
     peerRun.sag = bottomSag(*peer, paperDumbbell());
+    checkPull(peerRun, *peer);
     return r;
   };
   PeerRun soft30, soft30b, soft5;
@@ -279,7 +326,7 @@ int main(int argc, char** argv) {
   sceneRow("dumbbell", 1, 5, 1, r5);
   peerRow("pull", 5, "btSoftBody", soft5);
   const int femSteps = std::max(20, steps / 4);  // ≈ 80 ms/step: fewer steps, still a median
-  const PeerRun fem = runPeer(makeDeformablePeer(dumbbell, dumbbellPeerSetup(30, true)), 3, femSteps);
+  const PeerRun fem = runPeer(makeDeformablePeer(dumbbell, dumbbellPeerSetup(30, true)), 3, femSteps, true);
   peerRow("pull", 30, "btDeformableBody", fem);
   // T5: a 2-thread and a 1-thread body interleaved step by step, so both see the same machine load.
   ThreadPoolTaskSystem pool(2);
@@ -308,10 +355,12 @@ int main(int argc, char** argv) {
   sceneRow("bunny", 2, 10, 1, bunnyRun);
   bunnySoft.time = summarize(bunnyPeerMs);
   bunnySoft.check = bunnyPeer->check();
-  peers.row(fmt("btSoftBody,bunny_drop,10,%d,%lld,%lld,%.4f,%.4f,%.4f,%.4g,%.4g,%.4g,0,%s", bunny().vertexCount(),
-                bunnySoft.check.steps, bunnySoft.check.substeps, bunnySoft.time.median, bunnySoft.time.p10,
-                bunnySoft.time.p90, bunnySoft.check.maxDisplacement, bunnySoft.check.diagonal,
-                bunnySoft.check.restDiagonal, bunnySoft.check.verdict().c_str()));
+  bunnySoft.check.expectedSteps = steps + 1;
+  checkDrop(bunnySoft, *bunnyPeer, bunny(), bunnySetup.transform.translation().y());
+  peers.row(fmt("btSoftBody,bunny_drop,10,%d,%lld,%lld,%lld,%.4f,%.4f,%.4f,%.4g,%.4g,%.4g,0,%.4g,%s", bunny().vertexCount(),
+                bunnySoft.check.expectedSteps, bunnySoft.check.steps, bunnySoft.check.substeps, bunnySoft.time.median,
+                bunnySoft.time.p10, bunnySoft.time.p90, bunnySoft.check.maxDisplacement, bunnySoft.check.diagonal,
+                bunnySoft.check.restDiagonal, bunnySoft.check.motion, bunnySoft.check.verdict().c_str()));
   std::printf("btSoftBody bunny 10 it: median %.2f ms, %s\n", bunnySoft.time.median, bunnySoft.check.verdict().c_str());
 
   // Targets. A ratio against an invalid peer row is reported but never counts as met.

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "cleave/presets.h"
 #include "harness.h"
 #include "scenes.h"
 #include "step_log.h"
@@ -158,6 +159,19 @@ struct Row {
 
 const char* rotationName(RotationMethod m) { return m == RotationMethod::Svd ? "svd" : "warm-quaternion"; }
 
+constexpr Preset kPresets[] = {Preset::Fast, Preset::Balanced, Preset::Accurate};
+const char* presetName(Preset p) { return p == Preset::Fast ? "fast" : p == Preset::Balanced ? "balanced" : "accurate"; }
+
+Config presetConfig(Preset preset) {
+  const PresetSettings p = presetSettings(preset);
+  return {p.body.iterations, p.cook.rings, kFrame, p.body.rotationMethod, 1, "preset"};
+}
+
+bool sameSettings(const Config& a, const Config& b) {
+  return a.iterations == b.iterations && a.rings == b.rings && std::fabs(a.dt - b.dt) < 1e-12 &&
+         a.rotation == b.rotation && a.threads == b.threads;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -172,6 +186,13 @@ int main(int argc, char** argv) {
     configs.push_back({it, rings, 1.0 / 240, RotationMethod::WarmQuaternion, 1, "dt"});
     configs.push_back({it, rings, kFrame, RotationMethod::Svd, 1, "rotation"});
     configs.push_back({it, rings, kFrame, RotationMethod::WarmQuaternion, 2, "threads"});
+  }
+  // The shipped presets (cleave/presets.h, meant for dt 1/60 on 1 thread) are measured even when they
+  // leave the grid, so presets.csv always reports their cost and error.
+  for (Preset preset : kPresets) {
+    const Config c = presetConfig(preset);
+    if (std::none_of(configs.begin(), configs.end(), [&](const Config& o) { return sameSettings(o, c); }))
+      configs.push_back(c);
   }
 
   SerialTaskSystem serial;
@@ -279,10 +300,30 @@ int main(int argc, char** argv) {
   }
   std::sort(front.begin(), front.end(), [](const Row* a, const Row* b) { return a->frameMs < b->frameMs; });
   Csv presets(out + "/presets.csv",
-              "presets from the Pareto front of sweep.csv (1 thread, pull separates); error = mean of sag_error and "
-              "trajectory_rms_m each divided by its largest eligible value; frame_ms on the paper dumbbell pull",
-              "preset,iterations,rings,dt,rotation,frame_ms,sag_error,trajectory_rms_m,volume_drift,momentum_drift,"
-              "fracture_time_s,roughness,combined_error");
+              "source shipped: the presets of cleave/presets.h as measured in this sweep (on_front: on the Pareto front "
+              "of this run); source front: what the Pareto rule picks from this run (1 thread, pull separates). error = "
+              "mean of sag_error and trajectory_rms_m each divided by its largest eligible value; frame_ms on the paper "
+              "dumbbell pull",
+              "preset,source,iterations,rings,dt,rotation,frame_ms,sag_error,trajectory_rms_m,volume_drift,momentum_drift,"
+              "fracture_time_s,roughness,combined_error,on_front");
+  auto presetRow = [&](const char* name, const char* source, const Row* r) {
+    const bool onFront = std::find(front.begin(), front.end(), r) != front.end();
+    presets.row(fmt("%s,%s,%d,%d,%.6f,%s,%.4f,%.4g,%.4g,%.4g,%.3g,%.4g,%.4g,%.4g,%s", name, source, r->c.iterations,
+                    r->c.rings, r->c.dt, rotationName(r->c.rotation), r->frameMs, r->sagError, r->trajectoryError,
+                    r->volumeDrift, r->momentum, r->fractureTime, r->roughness, errorOf(r), onFront ? "yes" : "no"));
+    std::printf("preset %-8s (%s): %d it, %d-ring, dt 1/%d, %s: %.2f ms/frame, sag error %.3g, trajectory %.3g m, "
+                "error %.3g%s\n",
+                name, source, r->c.iterations, r->c.rings, r->c.substepsPerFrame() * 60, rotationName(r->c.rotation),
+                r->frameMs, r->sagError, r->trajectoryError, errorOf(r), onFront ? ", on the front" : ", off the front");
+  };
+  for (Preset preset : kPresets) {
+    const Config c = presetConfig(preset);
+    for (const Row& r : rows)
+      if (sameSettings(r.c, c)) {
+        presetRow(presetName(preset), "shipped", &r);
+        break;
+      }
+  }
   Csv frontCsv(out + "/pareto_front.csv", "the non-dominated configurations of sweep.csv (cost, combined error)",
                "iterations,rings,dt,rotation,frame_ms,sag_error,trajectory_rms_m,combined_error");
   for (const Row* f : front)
@@ -309,15 +350,8 @@ int main(int argc, char** argv) {
         balanced = f;
       }
     }
-    for (const auto& [name, r] : {std::pair{"fast", fast}, std::pair{"balanced", balanced}, std::pair{"accurate", accurate}}) {
-      presets.row(fmt("%s,%d,%d,%.6f,%s,%.4f,%.4g,%.4g,%.4g,%.3g,%.4g,%.4g,%.4g", name, r->c.iterations, r->c.rings,
-                      r->c.dt, rotationName(r->c.rotation), r->frameMs, r->sagError, r->trajectoryError, r->volumeDrift,
-                      r->momentum, r->fractureTime, r->roughness, errorOf(r)));
-      std::printf("preset %-8s: %d it, %d-ring, dt 1/%d, %s: %.2f ms/frame, sag error %.3g, trajectory %.3g m, "
-                  "error %.3g\n",
-                  name, r->c.iterations, r->c.rings, r->c.substepsPerFrame() * 60, rotationName(r->c.rotation),
-                  r->frameMs, r->sagError, r->trajectoryError, errorOf(r));
-    }
+    for (const auto& [name, r] : {std::pair{"fast", fast}, std::pair{"balanced", balanced}, std::pair{"accurate", accurate}})
+      presetRow(name, "front", r);
   }
   return 0;
 }

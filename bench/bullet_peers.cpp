@@ -47,12 +47,14 @@ std::string tetgenEleText(const TetMesh& mesh) {
 
 std::string PeerCheck::verdict() const {
   if (steps == 0) return "invalid: never stepped";
+  if (expectedSteps >= 0 && steps != expectedSteps) return fmt("invalid: %lld steps, %lld asked for", steps, expectedSteps);
   if (substeps != steps) return fmt("invalid: %lld substeps for %lld steps", substeps, steps);
   if (!finite) return "invalid: non-finite positions";
   if (sleeping) return "invalid: deactivated (sleeping)";
   if (maxDisplacement < 1e-5) return "invalid: nodes did not move";
-  if (diagonal < 0.2 * restDiagonal) return fmt("invalid: collapsed (diagonal %.3g of %.3g m)", diagonal, restDiagonal);
+  if (diagonal < 0.5 * restDiagonal) return fmt("invalid: collapsed (diagonal %.3g of %.3g m)", diagonal, restDiagonal);
   if (diagonal > 20 * restDiagonal) return fmt("invalid: exploded (diagonal %.3g of %.3g m)", diagonal, restDiagonal);
+  if (!motionProblem.empty()) return "invalid: " + motionProblem;
   return "ok";
 }
 
@@ -179,6 +181,9 @@ class SoftBodyPeer final : public BulletPeerBase {
     body_->m_cfg.piterations = setup.iterations;  // = the cleave body's shape-matching iterations
     body_->m_cfg.kDF = 0.5;
     body_->m_cfg.collisions = btSoftBody::fCollision::SDF_RS;  // soft vs rigid (the ground)
+    // btSoftBody's default collision margin is 0.25 m: the bunny (0.29 m tall) then rests 0.24 m above
+    // the ground (the drop's motion check caught it). The cleave proxies' margin (coupling default).
+    body_->getCollisionShape()->setMargin(btScalar(0.01));
     world_.addSoftBody(body_);
     configureBody(setup);
   }

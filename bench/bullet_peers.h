@@ -39,6 +39,11 @@ struct PeerCheck {
   double maxDisplacement = 0;  // m, largest node displacement from the start
   double diagonal = 0;       // m, bounding-box diagonal at the end
   double restDiagonal = 0;   // m, at the start
+  // Set by the scene that ran the peer (bench_paper.cpp): the steps it asked for, and its motion check
+  // (a measure in m and, when the motion is implausible for the scene, why).
+  long long expectedSteps = -1;
+  double motion = 0;
+  std::string motionProblem;
   std::string verdict() const;  // "ok" or why the row is invalid
 };
 
