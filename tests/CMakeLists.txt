@@ -46,6 +46,7 @@ if(CLEAVE_FUZZ)
   add_subdirectory(fuzz)
 endif()
 add_subdirectory(soak)
+add_subdirectory(install)  # cmake --install + find_package(cleave) from an outside project
 
 if(TARGET cleave-run)
   add_subdirectory(regression)  # cleave-run: golden traces, scene runs and their outputs, bad scenes

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Installs a cleave build into a fresh prefix and builds and runs the outside project against it.
+#   usage: check_install.sh CMAKE BUILD_DIR OUTSIDE_SRC WORK_DIR BULLET(ON|OFF) CXX GENERATOR FLAGS SOURCE_DIR
+set -euo pipefail
+cmake=$1 build=$2 outside=$3 work=$4 bullet=$5 cxx=$6 generator=$7 flags=$8 source=$9
+rm -rf "$work"
+mkdir -p "$work"
+prefix=$work/prefix
+"$cmake" --install "$build" --prefix "$prefix" > "$work/install.log"
+config=$(find "$prefix" -name cleaveConfig.cmake)
+[ -n "$config" ] || { echo "FAIL: no cleaveConfig.cmake under $prefix"; exit 1; }
+# The installed exports must not point back into the source or build tree (they would work here and
+# nowhere else).
+if grep -rlF -e "$source/" -e "$build/" "$(dirname "$config")"; then
+  echo "FAIL: the installed package refers to the source or build tree (files above)"
+  exit 1
+fi
+"$cmake" -S "$outside" -B "$work/build" -G "$generator" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER="$cxx" \
+  -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF -DCLEAVE_OUTSIDE_BULLET="$bullet" \
+  -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="$flags"
+"$cmake" --build "$work/build"
+"$work/build/outside_core"
+[ "$bullet" = ON ] && "$work/build/outside_bullet"
+echo "install_find_package: ok"
