@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <functional>
 
 #include "body_state.h"
 #include "plasticity.h"
@@ -17,8 +18,10 @@ using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
-constexpr int kParticleGrain = 256;
-constexpr int kClusterGrain = 64;
+// Chunks small enough to balance two to four threads (~20–40 chunks on a 2.5k-particle body), large
+// enough that claiming one (an atomic increment and a call) costs < 1 % of its work.
+constexpr int kParticleGrain = 128;
+constexpr int kClusterGrain = 32;
 
 }  // namespace
 
@@ -113,14 +116,17 @@ void Body::step(double dt, TaskSystem& tasks) {
   s.stats.predictMs = msSince(t0);
 
   t0 = Clock::now();
+  // Built once per step, not per iteration (a std::function of a large closure allocates).
+  const std::function<void(int, int)> match = [&](int b, int e) {
+    matchClusters(b, e, s.clusters, s.clusterRest, s.p, settings_.rotationSource, settings_.rotationMethod,
+                  settings_.quaternionIterations, s.warmRotation, s.rotation, s.centre);
+  };
+  const std::function<void(int, int)> move = [&](int b, int e) {
+    moveTowardGoals(b, e, s.memberships, s.clusterRest, s.rotation, s.centre, settings_.stiffness, s.pinned, s.p);
+  };
   for (int it = 0; it < settings_.iterations; ++it) {
-    tasks.parallelFor(nc, kClusterGrain, [&](int b, int e) {
-      matchClusters(b, e, s.clusters, s.clusterRest, s.p, settings_.rotationSource, settings_.rotationMethod,
-                    settings_.quaternionIterations, s.warmRotation, s.rotation, s.centre);
-    });
-    tasks.parallelFor(n, kParticleGrain, [&](int b, int e) {
-      moveTowardGoals(b, e, s.memberships, s.clusterRest, s.rotation, s.centre, settings_.stiffness, s.pinned, s.p);
-    });
+    tasks.parallelFor(nc, kClusterGrain, match);
+    tasks.parallelFor(n, kParticleGrain, move);
   }
   s.stats.clustersMatched = static_cast<std::int64_t>(nc) * settings_.iterations;
 

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 
 namespace cleave {
 
@@ -63,6 +64,18 @@ namespace {
 thread_local const ThreadPoolTaskSystem* tlsActivePool = nullptr;
 }  // namespace
 
+namespace {
+
+void cpuRelax() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#elif defined(__aarch64__)
+  asm volatile("yield");
+#endif
+}
+
+}  // namespace
+
 ThreadPoolTaskSystem::ThreadPoolTaskSystem(int threads) : workerCount_(std::max(1, threads)) {
   threads_.reserve(static_cast<size_t>(workerCount_ - 1));
   for (int i = 1; i < workerCount_; ++i) threads_.emplace_back([this] { workerLoop(); });
@@ -71,7 +84,7 @@ ThreadPoolTaskSystem::ThreadPoolTaskSystem(int threads) : workerCount_(std::max(
 ThreadPoolTaskSystem::~ThreadPoolTaskSystem() {
   {
     const std::lock_guard<std::mutex> lock(mutex_);
-    stop_ = true;
+    stop_.store(true);
   }
   wake_.notify_all();
   for (std::thread& t : threads_) t.join();
@@ -80,18 +93,27 @@ ThreadPoolTaskSystem::~ThreadPoolTaskSystem() {
 void ThreadPoolTaskSystem::workerLoop() {
   tlsActivePool = this;
   unsigned long seen = 0;
-  std::unique_lock<std::mutex> lock(mutex_);
   for (;;) {
-    wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
-    if (stop_) return;
-    seen = generation_;
-    Job* job = job_;
-    if (job == nullptr) continue;  // woke after that job had already been retired
-    ++busyWorkers_;
-    lock.unlock();
-    job->run();
-    lock.lock();
-    if (--busyWorkers_ == 0) idle_.notify_all();
+    // Poll for a new job for a while, then sleep until one is published.
+    const auto spinUntil = std::chrono::steady_clock::now() + std::chrono::microseconds(kSpinMicroseconds);
+    for (int k = 0; generation_.load() == seen && !stop_.load(); ++k) {
+      cpuRelax();
+      if ((k & 255) == 255 && std::chrono::steady_clock::now() > spinUntil) {
+        std::unique_lock<std::mutex> lock(mutex_);
+        sleepers_.fetch_add(1);  // seq_cst: before re-reading generation_ (see parallelFor)
+        wake_.wait(lock, [&] { return stop_.load() || generation_.load() != seen; });
+        sleepers_.fetch_sub(1);
+        break;
+      }
+    }
+    if (stop_.load()) return;
+    seen = generation_.load();
+    // Announce before reading job_ (both seq_cst): the caller retires a job by clearing job_ and
+    // then waiting for busyWorkers_ == 0, so a worker either is counted or sees the job retired
+    // (null, or a newer job, which is just as valid to help with).
+    busyWorkers_.fetch_add(1);
+    if (Job* job = job_.load()) job->run();
+    busyWorkers_.fetch_sub(1);
   }
 }
 
@@ -110,24 +132,29 @@ void ThreadPoolTaskSystem::parallelFor(int count, int grainSize, const std::func
   job.count = count;
   job.grain = grain;
   job.chunkCount = chunkCount;
-  {
-    const std::lock_guard<std::mutex> lock(mutex_);
-    job_ = &job;
-    ++generation_;
+  job_.store(&job);
+  generation_.fetch_add(1);
+  // A worker increments sleepers_ before its last look at generation_ (all seq_cst), so either it
+  // sees the new generation or we see it sleeping; locking the mutex orders the notify after its wait.
+  if (sleepers_.load() > 0) {
+    { const std::lock_guard<std::mutex> lock(mutex_); }
+    wake_.notify_all();
   }
-  wake_.notify_all();
 
   const ThreadPoolTaskSystem* const previous = tlsActivePool;  // the caller may be another pool's worker
   tlsActivePool = this;
   job.run();
   tlsActivePool = previous;
 
-  {
-    // Retire the job: once job_ is null no worker can pick it up, and busyWorkers_ == 0 means no
-    // worker still touches it (it lives on this stack frame).
-    std::unique_lock<std::mutex> lock(mutex_);
-    idle_.wait(lock, [&] { return busyWorkers_ == 0; });
-    job_ = nullptr;
+  // Retire the job: once job_ is null no worker can pick it up, and busyWorkers_ == 0 means no
+  // worker still touches it (it lives on this stack frame). Workers finish at most one range each.
+  job_.store(nullptr);
+  for (int k = 0; busyWorkers_.load() != 0; ++k) {
+    if (k < 4096) {
+      cpuRelax();
+    } else {
+      std::this_thread::yield();  // a worker was descheduled mid-range: give it the core
+    }
   }
   if (job.error) std::rethrow_exception(job.error);
 }

@@ -8,6 +8,7 @@
 // from run to run with the same worker count.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <exception>
 #include <functional>
@@ -38,10 +39,13 @@ class SerialTaskSystem final : public TaskSystem {
 };
 
 // A fixed pool: `threads − 1` background threads plus the calling thread (threads < 1 → 1).
-// Idle workers sleep on a condition variable (no spinning). parallelFor blocks the caller, which
-// also runs ranges. A nested parallelFor from inside a body (on any of this pool's threads) runs
-// serially inline instead of deadlocking; concurrent calls from different outside threads are
-// serialised. The pool must not be destroyed while a parallelFor on it is running.
+// parallelFor blocks the caller, which also runs ranges. Low latency for the solver's many short
+// loops (tens per step): a new job is published with one atomic store; idle workers poll for it for
+// ~kSpinMicroseconds after their last job and only then sleep on a condition variable (so a
+// stepping body keeps them awake, an idle pool costs nothing); the caller waits for the last ranges
+// by polling, yielding the core if they take long. A nested parallelFor from inside a body (on any of
+// this pool's threads) runs serially inline instead of deadlocking; concurrent calls from different
+// outside threads are serialised. The pool must not be destroyed while a parallelFor on it is running.
 class ThreadPoolTaskSystem final : public TaskSystem {
  public:
   explicit ThreadPoolTaskSystem(int threads);
@@ -53,6 +57,7 @@ class ThreadPoolTaskSystem final : public TaskSystem {
   void parallelFor(int count, int grainSize, const std::function<void(int begin, int end)>& body) override;
 
   struct Job;  // one parallelFor in flight (implementation detail)
+  static constexpr int kSpinMicroseconds = 100;
 
  private:
   void workerLoop();
@@ -60,13 +65,14 @@ class ThreadPoolTaskSystem final : public TaskSystem {
   int workerCount_ = 1;
   std::vector<std::thread> threads_;
   std::mutex submitMutex_;  // one parallelFor at a time
-  std::mutex mutex_;        // guards the fields below
+  std::mutex mutex_;        // with wake_: sleeping workers
   std::condition_variable wake_;
-  std::condition_variable idle_;
-  Job* job_ = nullptr;
-  unsigned long generation_ = 0;
-  int busyWorkers_ = 0;
-  bool stop_ = false;
+  // Each on its own cache line: workers poll generation_ while the caller writes job_ and reads busy_.
+  alignas(64) std::atomic<Job*> job_{nullptr};
+  alignas(64) std::atomic<unsigned long> generation_{0};
+  alignas(64) std::atomic<int> busyWorkers_{0};  // workers between "saw a job" and "done with it"
+  alignas(64) std::atomic<int> sleepers_{0};     // workers waiting on wake_
+  std::atomic<bool> stop_{false};
 };
 
 // The process-wide serial instance (the default argument of solver entry points).
