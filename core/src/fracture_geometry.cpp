@@ -46,6 +46,20 @@ void eraseValue(std::vector<int>& v, int x) {
 }
 void insertValue(std::vector<int>& v, int x) { v.insert(std::lower_bound(v.begin(), v.end(), x), x); }
 
+// Faces sharing a node triple are paired in (piece, face) order; conforming division gives at most two.
+void pairFaces(const std::vector<std::pair<std::array<int, 3>, int>>& sorted, std::vector<std::array<int, 4>>& neighbour) {
+  for (size_t i = 0; i < sorted.size();) {
+    size_t j = i + 1;
+    while (j < sorted.size() && sorted[j].first == sorted[i].first) ++j;
+    for (size_t a = i; a < j; ++a) neighbour[sorted[a].second / 4][sorted[a].second % 4] = -1;
+    for (size_t a = i; a + 1 < j; a += 2) {
+      neighbour[sorted[a].second / 4][sorted[a].second % 4] = sorted[a + 1].second;
+      neighbour[sorted[a + 1].second / 4][sorted[a + 1].second % 4] = sorted[a].second;
+    }
+    i = j;
+  }
+}
+
 }  // namespace
 
 void FractureGeometry::initialise(const std::vector<Vec3>& rest, const std::vector<Tet>& tets,
@@ -74,6 +88,7 @@ void FractureGeometry::initialise(const std::vector<Vec3>& rest, const std::vect
     }
   }
   cutCount = 0;
+  rebuildAdjacency(static_cast<int>(tets.size()));
 }
 
 void FractureGeometry::rebuildAdjacency(int originalTetCount) {
@@ -83,6 +98,36 @@ void FractureGeometry::rebuildAdjacency(int originalTetCount) {
     for (int n : pieces[p]) nodePieces[n].push_back(p);  // ascending: p increases
     originPieces[origin[p]].push_back(p);
   }
+  std::vector<std::pair<std::array<int, 3>, int>> faces;
+  faces.reserve(pieces.size() * 4);
+  for (int p = 0; p < static_cast<int>(pieces.size()); ++p)
+    for (int f = 0; f < 4; ++f)
+      faces.push_back({sortedTriple(pieces[p][kTetFace[f][0]], pieces[p][kTetFace[f][1]], pieces[p][kTetFace[f][2]]), 4 * p + f});
+  std::sort(faces.begin(), faces.end());
+  faceNeighbour.assign(pieces.size(), {-1, -1, -1, -1});
+  pairFaces(faces, faceNeighbour);
+}
+
+void FractureGeometry::updateFaceNeighbours(const std::vector<int>& touched) {
+  faceNeighbour.resize(pieces.size(), {-1, -1, -1, -1});
+  std::vector<std::pair<std::array<int, 3>, int>> sharing;
+  std::vector<int> ab, abc;
+  for (int p : touched)
+    for (int f = 0; f < 4; ++f) {
+      const int a = pieces[p][kTetFace[f][0]], b = pieces[p][kTetFace[f][1]], c = pieces[p][kTetFace[f][2]];
+      ab.clear();
+      abc.clear();
+      std::set_intersection(nodePieces[a].begin(), nodePieces[a].end(), nodePieces[b].begin(), nodePieces[b].end(),
+                            std::back_inserter(ab));
+      std::set_intersection(ab.begin(), ab.end(), nodePieces[c].begin(), nodePieces[c].end(), std::back_inserter(abc));
+      sharing.clear();
+      const auto key = sortedTriple(a, b, c);
+      for (int q : abc)  // ascending
+        for (int g = 0; g < 4; ++g)
+          if (sortedTriple(pieces[q][kTetFace[g][0]], pieces[q][kTetFace[g][1]], pieces[q][kTetFace[g][2]]) == key)
+            sharing.push_back({key, 4 * q + g});
+      pairFaces(sharing, faceNeighbour);
+    }
 }
 
 double FractureGeometry::pieceRestVolume(int p) const {
@@ -212,6 +257,7 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
     std::sort(closure.begin(), closure.end());
   }
 
+  std::vector<int> touched;  // pieces whose faces changed: their adjacency is re-paired at the end
   auto replacePiece = [&](int p, const std::vector<SubTet>& sub, const std::vector<int>& anchors) {
     const int org = origin[p];
     for (int n : pieces[p]) eraseValue(nodePieces[n], p);
@@ -225,6 +271,7 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
         anchor.push_back(0);
       }
       pieces[id] = sub[s].nodes;
+      touched.push_back(id);
       faceTag[id] = sub[s].faceTag;
       anchor[id] = anchors[s];
       for (int n : pieces[id]) insertValue(nodePieces[n], id);
@@ -364,6 +411,7 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
     for (const SubTet& st : sub) anchors.push_back(closureAnchor(st.nodes));
     replacePiece(p, sub, anchors);
   }
+  updateFaceNeighbours(touched);
   ++cutCount;
   return static_cast<int>(queue.size());
 }
@@ -376,14 +424,13 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     int piece;
     int face;
   };
-  std::vector<FaceRec> faces;
-  faces.reserve(static_cast<size_t>(np) * 4);
+  // Face i = 4·piece + face; pairs come from the maintained adjacency (no global sort).
+  if (faceNeighbour.size() != pieces.size()) rebuildAdjacency(static_cast<int>(originPieces.size()));
+  std::vector<FaceRec> faces(static_cast<size_t>(np) * 4);
   for (int p = 0; p < np; ++p)
     for (int f = 0; f < 4; ++f)
-      faces.push_back({sortedTriple(pieces[p][kTetFace[f][0]], pieces[p][kTetFace[f][1]], pieces[p][kTetFace[f][2]]), p, f});
-  std::sort(faces.begin(), faces.end(), [](const FaceRec& a, const FaceRec& b) {
-    return a.key != b.key ? a.key < b.key : (a.piece != b.piece ? a.piece < b.piece : a.face < b.face);
-  });
+      faces[4 * static_cast<size_t>(p) + f] = {
+          sortedTriple(pieces[p][kTetFace[f][0]], pieces[p][kTetFace[f][1]], pieces[p][kTetFace[f][2]]), p, f};
 
   auto cornerOf = [&](int p, int node) {
     for (int k = 0; k < 4; ++k)
@@ -416,31 +463,27 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
       openPairs.clear();
       openApart.clear();
       single.clear();
-      for (size_t i = 0; i < faces.size();) {
-        size_t j = i + 1;
-        while (j < faces.size() && faces[j].key == faces[i].key) ++j;
-        if (j - i == 1) {
-          single.push_back(i);
-        } else {
-          // Conforming division gives at most two pieces per face; pair them in order.
-          for (size_t a = i; a + 1 < j; a += 2) {
-            const FaceRec& fa = faces[a];
-            const FaceRec& fb = faces[a + 1];
-            // A crack face opens once the particles its pieces follow share no cluster; any face opens
-            // between pieces following different particle groups, so fragments follow the groups.
-            const int aa = anchor[fa.piece], ab = anchor[fb.piece];
-            const bool crack = faceTag[fa.piece][fa.face] == kFaceFracture && faceTag[fb.piece][fb.face] == kFaceFracture;
-            const bool apart = particleGroup && (*particleGroup)[aa] != (*particleGroup)[ab];
-            const bool open = apart || (crack && !shareCluster(memberships, aa, ab));
-            (open ? openPairs : gluedPairs).emplace_back(a, a + 1);
-            if (open) openApart.push_back(apart);
-          }
-          if ((j - i) % 2) single.push_back(j - 1);
+      for (size_t a = 0; a < faces.size(); ++a) {
+        const int nb = faceNeighbour[a / 4][a % 4];
+        if (nb < 0) {
+          single.push_back(a);
+          continue;
         }
-        i = j;
+        const size_t b = static_cast<size_t>(nb);
+        if (b < a) continue;  // each pair once, from its lower face
+        const FaceRec& fa = faces[a];
+        const FaceRec& fb = faces[b];
+        // A crack face opens once the particles its pieces follow share no cluster; any face opens
+        // between pieces following different particle groups, so fragments follow the groups.
+        const int aa = anchor[fa.piece], ab = anchor[fb.piece];
+        const bool crack = faceTag[fa.piece][fa.face] == kFaceFracture && faceTag[fb.piece][fb.face] == kFaceFracture;
+        const bool apart = particleGroup && (*particleGroup)[aa] != (*particleGroup)[ab];
+        const bool open = apart || (crack && !shareCluster(memberships, aa, ab));
+        (open ? openPairs : gluedPairs).emplace_back(a, b);
+        if (open) openApart.push_back(apart);
       }
       // Within one particle group a crack opens only as a slit: a crack face that would cut pieces off
-      // from the rest of their group stays closed (Kruskal order over the sorted faces: deterministic).
+      // from the rest of their group stays closed (Kruskal order over the faces: deterministic).
       Dsu joined(static_cast<size_t>(np));
       for (const auto& [a, b] : gluedPairs) joined.unite(faces[a].piece, faces[b].piece);
       std::vector<std::pair<size_t, size_t>> stillOpen;

@@ -32,6 +32,11 @@ struct FractureGeometry {
   std::vector<int> origin;                    // original mesh tet
   std::vector<int> anchor;                    // particle the piece follows
   std::vector<std::vector<int>> originPieces; // original tet → its pieces
+  // Face adjacency: faceNeighbour[p][f] = 4·q + g when face f of piece p is face g of piece q, −1 on
+  // the boundary. Kept up to date by cutByPlane for the pieces it touches only (and their neighbours'
+  // entries), so rebuildTopology needs no global face sort; rebuildAdjacency derives it from scratch
+  // and gives the same table.
+  std::vector<std::array<int, 4>> faceNeighbour;
   int cutCount = 0;                           // planes applied
 
   // Derived by rebuildTopology().
@@ -68,10 +73,12 @@ struct FractureGeometry {
   void rebuildTopology(const ParticleMemberships& memberships, const std::vector<Vec3>& particleRest,
                        const std::vector<int>* particleGroup = nullptr);
 
-  // Rebuilds nodePieces and originPieces from pieces and origin (after a snapshot restore).
+  // Rebuilds nodePieces, originPieces and faceNeighbour from pieces and origin (after a snapshot
+  // restore; also the from-scratch reference for the incremental updates).
   void rebuildAdjacency(int originalTetCount);
 
   double pieceRestVolume(int piece) const;
+  void updateFaceNeighbours(const std::vector<int>& touched);  // re-pairs every face of these pieces
   int nodeCount() const { return static_cast<int>(nodeRest.size()); }
 };
 

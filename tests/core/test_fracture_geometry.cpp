@@ -81,6 +81,25 @@ TEST(FractureGeometry, TwoHundredRandomCracksConserveVolumeAndKeepSurfacesClosed
     }
     divided += g.cutByPlane(point, normal, seeds, all, mesh.rest, 1e-9);
     if (crack % 40 == 0) {
+      // The face adjacency kept up to date crack by crack equals one derived from scratch, and so do
+      // the surfaces built on it, bit for bit.
+      FractureGeometry scratch = g;
+      scratch.rebuildAdjacency(mesh.tetCount());
+      ASSERT_EQ(g.faceNeighbour, scratch.faceNeighbour) << "after crack " << crack;
+      ASSERT_EQ(g.nodePieces, scratch.nodePieces);
+      std::vector<int> side(mesh.vertexCount());
+      for (int i = 0; i < mesh.vertexCount(); ++i) side[i] = (mesh.rest[i] - point).dot(normal) > 0 ? 1 : 0;
+      FractureGeometry incremental = g;
+      incremental.rebuildTopology(apart, mesh.rest, &side);
+      scratch.rebuildTopology(apart, mesh.rest, &side);
+      EXPECT_EQ(incremental.surfaceTriangles, scratch.surfaceTriangles);
+      EXPECT_EQ(incremental.surfaceKind, scratch.surfaceKind);
+      EXPECT_EQ(incremental.surfaceFragment, scratch.surfaceFragment);
+      EXPECT_EQ(incremental.vertexNode, scratch.vertexNode);
+      EXPECT_EQ(incremental.vertexParent, scratch.vertexParent);
+      EXPECT_EQ(incremental.anchor, scratch.anchor);
+      for (size_t v = 0; v < incremental.vertexOffset.size(); ++v)
+        ASSERT_EQ(incremental.vertexOffset[v], scratch.vertexOffset[v]);
       g.rebuildTopology(together, mesh.rest);
       EXPECT_EQ(g.fragmentCount, 1);
       expectSound(g, mesh, volume0, "glued");
