@@ -7,6 +7,8 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
+#include "rotation_batch.h"
+
 namespace cleave {
 namespace {
 
@@ -22,7 +24,10 @@ bool allEntriesFinite(const Mat3& A) {
 // Largest |entry|; 0 for the zero matrix. Only called on finite matrices.
 double maxAbsEntry(const Mat3& A) {
   double m = 0.0;
-  for (int i = 0; i < 9; ++i) m = std::fmax(m, std::fabs(A.data()[i]));
+  for (int i = 0; i < 9; ++i) {
+    const double a = std::fabs(A.data()[i]);
+    m = a > m ? a : m;
+  }
   return m;
 }
 
@@ -51,6 +56,10 @@ bool isUsableQuaternion(const Quat& q) {
 
 Quat normalisedOrIdentity(const Quat& q) {
   if (!isUsableQuaternion(q)) return Quat::Identity();
+  const double n2 = q.squaredNorm();
+  // A warm start from the last call is unit to round-off: one Newton step for 1/√n2 (error
+  // O((n2 − 1)²)) instead of a sqrt and a division.
+  if (std::fabs(n2 - 1.0) < 1e-8) return Quat(q.coeffs() * (0.5 * (3.0 - n2)));
   return q.normalized();
 }
 
@@ -69,24 +78,128 @@ Mat3 rotationBySvd(const Mat3& A) {
   return U * V.transpose();
 }
 
-Quat rotationByWarmQuaternion(const Mat3& A, const Quat& warmStart, int iterations) {
-  Quat q = normalisedOrIdentity(warmStart);
-  if (!allEntriesFinite(A)) return q;
-  const double scale = maxAbsEntry(A);
-  if (scale == 0.0) return q;
-  const Mat3 An = normalised(A, scale);
+
+namespace {
+
+// One batch of up to kRotationBatch lanes. Lanes with active[l] = false from the start (padding, or
+// a zero or non-finite A) hold the identity matrix and keep their quaternion; their arithmetic stays
+// finite, so the batch raises no FP exception either.
+void warmQuaternionLanes(const double (&an)[9][kRotationBatch], double (&q)[4][kRotationBatch],
+                         bool (&active)[kRotationBatch], int iterations) {
+  constexpr int L = kRotationBatch;
   for (int it = 0; it < iterations; ++it) {
-    const Mat3 R = q.toRotationMatrix();
-    // Müller et al. 2016 (MIG): ω = Σ r_i × a_i / (|Σ r_i · a_i| + ε), ε = 1e-9 (relative: |A|max = 1).
-    const Vec3 torque = R.col(0).cross(An.col(0)) + R.col(1).cross(An.col(1)) + R.col(2).cross(An.col(2));
-    const double traceRA = R.col(0).dot(An.col(0)) + R.col(1).dot(An.col(1)) + R.col(2).dot(An.col(2));
-    const Vec3 omega = torque / (std::fabs(traceRA) + 1e-9);
-    const double angle = omega.norm();
-    // Converged: a step below 1e-15 rad changes nothing in double precision.
-    if (angle < 1e-15) break;
-    q = Quat(Eigen::AngleAxisd(angle, omega / angle)) * q;
-    q.normalize();  // |q| = 1 to round-off, never near zero
+    double wx[L], wy[L], wz[L], theta2[L];
+    for (int l = 0; l < L; ++l) {
+      const double w = q[0][l], x = q[1][l], y = q[2][l], z = q[3][l];
+      // R = rotation matrix of the unit quaternion (w, x, y, z).
+      const double tx = 2 * x, ty = 2 * y, tz = 2 * z;
+      const double twx = tx * w, twy = ty * w, twz = tz * w, txx = tx * x, txy = ty * x, txz = tz * x;
+      const double tyy = ty * y, tyz = tz * y, tzz = tz * z;
+      const double r00 = 1 - (tyy + tzz), r01 = txy - twz, r02 = txz + twy;
+      const double r10 = txy + twz, r11 = 1 - (txx + tzz), r12 = tyz - twx;
+      const double r20 = txz - twy, r21 = tyz + twx, r22 = 1 - (txx + tyy);
+      // Columns of A: (a[3i], a[3i+1], a[3i+2]) (column-major).
+      const double A00 = an[0][l], A10 = an[1][l], A20 = an[2][l], A01 = an[3][l], A11 = an[4][l],
+                   A21 = an[5][l], A02 = an[6][l], A12 = an[7][l], A22 = an[8][l];
+      // Müller et al. 2016 (MIG): ω = Σ r_i × a_i / (|Σ r_i · a_i| + ε), ε = 1e-9 (relative: |A|max = 1).
+      const double ox = (r10 * A20 - r20 * A10) + (r11 * A21 - r21 * A11) + (r12 * A22 - r22 * A12);
+      const double oy = (r20 * A00 - r00 * A20) + (r21 * A01 - r01 * A21) + (r22 * A02 - r02 * A22);
+      const double oz = (r00 * A10 - r10 * A00) + (r01 * A11 - r11 * A01) + (r02 * A12 - r12 * A02);
+      const double traceRA = (r00 * A00 + r10 * A10 + r20 * A20) + (r01 * A01 + r11 * A11 + r21 * A21) +
+                             (r02 * A02 + r12 * A12 + r22 * A22);
+      const double inv = 1.0 / (std::fabs(traceRA) + 1e-9);
+      wx[l] = ox * inv;
+      wy[l] = oy * inv;
+      wz[l] = oz * inv;
+      theta2[l] = wx[l] * wx[l] + wy[l] * wy[l] + wz[l] * wz[l];
+    }
+    // Converged: a step below 1e-15 rad changes nothing in double precision; the lane stops.
+    bool any = false, large = false;
+    for (int l = 0; l < L; ++l) {
+      active[l] = active[l] && !(theta2[l] < 1e-30);
+      any = any || active[l];
+      large = large || (active[l] && !(theta2[l] < 1.0 / 256.0));
+    }
+    if (!any) return;
+    // exp(ω) = (cos(θ/2), sin(θ/2)·ω/θ), θ = |ω|: cos(θ/2) and sin(θ/2)/θ from θ² by the Taylor series
+    // in h = θ/2 below θ = 1/16 (first omitted terms below 3e-18 relative, i.e. under an ulp), with no
+    // sqrt or division; libm above (rare once warm-started).
+    double c[L], s[L];
+    for (int l = 0; l < L; ++l) {
+      const double h2 = 0.25 * theta2[l];
+      constexpr double k2 = 1.0 / 2, k12 = 1.0 / 12, k30 = 1.0 / 30, k56 = 1.0 / 56;
+      constexpr double k6 = 1.0 / 6, k20 = 1.0 / 20, k42 = 1.0 / 42, k72 = 1.0 / 72;
+      c[l] = 1.0 - h2 * k2 * (1.0 - h2 * k12 * (1.0 - h2 * k30 * (1.0 - h2 * k56)));
+      s[l] = 0.5 * (1.0 - h2 * k6 * (1.0 - h2 * k20 * (1.0 - h2 * k42 * (1.0 - h2 * k72))));
+    }
+    if (large) {
+      for (int l = 0; l < L; ++l) {
+        if (!active[l] || theta2[l] < 1.0 / 256.0) continue;
+        const double theta = std::sqrt(theta2[l]);
+        c[l] = std::cos(0.5 * theta);
+        s[l] = std::sin(0.5 * theta) / theta;
+      }
+    }
+    for (int l = 0; l < L; ++l) {
+      const double w = q[0][l], x = q[1][l], y = q[2][l], z = q[3][l];
+      // q ← exp(ω)·q (Hamilton product).
+      const double ux = s[l] * wx[l], uy = s[l] * wy[l], uz = s[l] * wz[l];
+      const double rw = c[l] * w - (ux * x + uy * y + uz * z);
+      const double rx = c[l] * x + w * ux + (uy * z - uz * y);
+      const double ry = c[l] * y + w * uy + (uz * x - ux * z);
+      const double rz = c[l] * z + w * uz + (ux * y - uy * x);
+      // |exp(ω)| = |q| = 1 to round-off, so |r|² = 1 + δ with δ ~ 1e-16: one Newton step for
+      // 1/√(1 + δ), (3 − |r|²)/2, leaves |q| − 1 at O(δ²), without a sqrt or a division.
+      const double n = 0.5 * (3.0 - (rw * rw + rx * rx + ry * ry + rz * rz));
+      q[0][l] = active[l] ? rw * n : w;
+      q[1][l] = active[l] ? rx * n : x;
+      q[2][l] = active[l] ? ry * n : y;
+      q[3][l] = active[l] ? rz * n : z;
+    }
   }
+}
+
+}  // namespace
+
+void warmQuaternionRotations(int count, const Mat3* A, Quat* warm, Mat3* R, int iterations) {
+  constexpr int L = kRotationBatch;
+  for (int k0 = 0; k0 < count; k0 += L) {
+    double an[9][L], q[4][L];
+    bool active[L];
+    for (int l = 0; l < L; ++l) {
+      const int k = k0 + l;
+      Quat start = Quat::Identity();
+      Mat3 a = Mat3::Identity();
+      active[l] = false;
+      if (k < count) {
+        start = normalisedOrIdentity(warm[k]);
+        if (allEntriesFinite(A[k])) {
+          const double scale = maxAbsEntry(A[k]);
+          if (scale > 0.0) {
+            // One division instead of nine where 1/scale is finite (scale ≥ 2⁻¹⁰⁰⁰); entries then lie
+            // in [-1, 1] up to an ulp, which changes nothing (only the relative ε depends on the scale).
+            a = scale >= 0x1p-1000 ? Mat3(A[k] * (1.0 / scale)) : normalised(A[k], scale);
+            active[l] = true;
+          }
+        }
+      }
+      for (int e = 0; e < 9; ++e) an[e][l] = a.data()[e];
+      q[0][l] = start.w();
+      q[1][l] = start.x();
+      q[2][l] = start.y();
+      q[3][l] = start.z();
+    }
+    warmQuaternionLanes(an, q, active, iterations);
+    for (int l = 0; l < L && k0 + l < count; ++l) {
+      warm[k0 + l] = Quat(q[0][l], q[1][l], q[2][l], q[3][l]);
+      if (R) R[k0 + l] = warm[k0 + l].toRotationMatrix();
+    }
+  }
+}
+
+Quat rotationByWarmQuaternion(const Mat3& A, const Quat& warmStart, int iterations) {
+  Quat q = warmStart;
+  warmQuaternionRotations(1, &A, &q, nullptr, iterations);
   return q;
 }
 

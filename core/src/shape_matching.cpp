@@ -1,8 +1,10 @@
 #include "shape_matching.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "cleave/rotation.h"
+#include "rotation_batch.h"
 
 namespace cleave {
 
@@ -20,26 +22,89 @@ void predictParticles(int begin, int end, double h, const Vec3& gravity, const s
   }
 }
 
+namespace {
+
+// Centre c and A (Apq, or Apq·Aqq⁻¹) of cluster c at positions p; false for a massless cluster.
+bool clusterMatrix(int c, const Clusters& clusters, const ClusterRest& rest, const std::vector<Vec3>& p,
+                   RotationSource source, Vec3& centre, Mat3& a) {
+  const int k0 = clusters.memberOffsets[c], k1 = clusters.memberOffsets[c + 1];
+  if (!(rest.mass[c] > 0)) {
+    centre = k1 > k0 ? p[clusters.members[k0]] : Vec3::Zero();
+    return false;
+  }
+  // One pass relative to the first member's position r: with Σ w m q = 0 (q are offsets from the
+  // rest centre), Apq = Σ w m (p − c) qᵀ = Σ w m (p − r) qᵀ, and c = r + Σ w m (p − r) / Σ w m.
+  // Subtracting r keeps the sums at the cluster's size (no cancellation far from the body origin).
+  // x and y travel together as a 2-vector (one SIMD register where the target has them; per lane the
+  // same operations in the same order as scalar code, so the result does not depend on it).
+  using V2 = Eigen::Vector2d;
+  const Vec3& ref = p[clusters.members[k0]];
+  const V2 ref01 = ref.head<2>();
+  const double ref2 = ref.z();
+  V2 s01 = V2::Zero(), a0 = V2::Zero(), a1 = V2::Zero(), a2 = V2::Zero();  // a_j = (A(0, j), A(1, j))
+  double s2 = 0, b0 = 0, b1 = 0, b2 = 0;                                   // b_j = A(2, j)
+  for (int k = k0; k < k1; ++k) {
+    const Vec3& pk = p[clusters.members[k]];
+    const Vec3& q = rest.restOffset[k];
+    const double wm = rest.weightedMass[k];
+    const V2 d01 = wm * (pk.head<2>() - ref01);
+    const double d2 = wm * (pk.z() - ref2);
+    s01 += d01;
+    s2 += d2;
+    a0 += d01 * q.x();
+    a1 += d01 * q.y();
+    a2 += d01 * q.z();
+    b0 += d2 * q.x();
+    b1 += d2 * q.y();
+    b2 += d2 * q.z();
+  }
+  const double invMass = 1.0 / rest.mass[c];
+  centre = Vec3(ref.x() + s01.x() * invMass, ref.y() + s01.y() * invMass, ref2 + s2 * invMass);
+  Mat3 apq;
+  apq << a0.x(), a1.x(), a2.x(), a0.y(), a1.y(), a2.y(), b0, b1, b2;
+  a = source == RotationSource::Apq ? apq : Mat3(apq * rest.aqqInverse[c]);
+  return true;
+}
+
+}  // namespace
+
 void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRest& rest,
                    const std::vector<Vec3>& p, RotationSource source, RotationMethod method,
                    int quaternionIterations, std::vector<Quat>& warm, std::vector<Mat3>& rotation,
                    std::vector<Vec3>& centre) {
-  for (int c = begin; c < end; ++c) {
-    const int k0 = clusters.memberOffsets[c], k1 = clusters.memberOffsets[c + 1];
-    if (!(rest.mass[c] > 0)) {
-      centre[c] = k1 > k0 ? p[clusters.members[k0]] : Vec3::Zero();
-      rotation[c].setIdentity();
-      continue;
+  if (method == RotationMethod::Svd) {
+    for (int c = begin; c < end; ++c) {
+      Mat3 a;
+      if (clusterMatrix(c, clusters, rest, p, source, centre[c], a)) {
+        rotation[c] = extractRotation(a, method, warm[c], quaternionIterations);
+      } else {
+        rotation[c].setIdentity();
+      }
     }
-    Vec3 s = Vec3::Zero();
-    for (int k = k0; k < k1; ++k) s += rest.weightedMass[k] * p[clusters.members[k]];
-    const Vec3 cc = s / rest.mass[c];
-    Mat3 apq = Mat3::Zero();
-    for (int k = k0; k < k1; ++k)
-      apq.noalias() += (rest.weightedMass[k] * (p[clusters.members[k]] - cc)) * rest.restOffset[k].transpose();
-    const Mat3 a = source == RotationSource::Apq ? apq : Mat3(apq * rest.aqqInverse[c]);
-    rotation[c] = extractRotation(a, method, warm[c], quaternionIterations);
-    centre[c] = cc;
+    return;
+  }
+  // Warm quaternion: gather a block of matrices, then extract their rotations together (a batch's
+  // result per cluster equals the one-at-a-time result bit for bit, see rotation_batch.h).
+  constexpr int kBlock = 2 * kRotationBatch;
+  for (int c0 = begin; c0 < end; c0 += kBlock) {
+    Mat3 a[kBlock];
+    Quat q[kBlock];
+    int index[kBlock];
+    int n = 0;
+    for (int c = c0; c < std::min(end, c0 + kBlock); ++c) {
+      if (clusterMatrix(c, clusters, rest, p, source, centre[c], a[n])) {
+        q[n] = warm[c];
+        index[n++] = c;
+      } else {
+        rotation[c].setIdentity();
+      }
+    }
+    Mat3 r[kBlock];
+    warmQuaternionRotations(n, a, q, r, quaternionIterations);
+    for (int k = 0; k < n; ++k) {
+      warm[index[k]] = q[k];
+      rotation[index[k]] = r[k];
+    }
   }
 }
 
@@ -49,13 +114,24 @@ void moveTowardGoals(int begin, int end, const ParticleMemberships& memberships,
   for (int i = begin; i < end; ++i) {
     const int e0 = memberships.offsets[i], e1 = memberships.offsets[i + 1];
     if (pinned[i] || e1 == e0) continue;
-    Vec3 g = Vec3::Zero();
+    // Rows 0–1 of a column-major R are contiguous: x and y as a 2-vector, z alone (see clusterMatrix).
+    using V2 = Eigen::Vector2d;
+    V2 g01 = V2::Zero();
+    double g2 = 0;
     for (int e = e0; e < e1; ++e) {
       const int c = memberships.cluster[e];
-      g.noalias() += rotation[c] * rest.restOffset[memberships.membership[e]] + centre[c];
+      const Mat3& R = rotation[c];
+      const Vec3& q = rest.restOffset[memberships.membership[e]];
+      const Vec3& cc = centre[c];
+      g01 += R.col(0).head<2>() * q.x() + R.col(1).head<2>() * q.y() + R.col(2).head<2>() * q.z() + cc.head<2>();
+      g2 += R(2, 0) * q.x() + R(2, 1) * q.y() + R(2, 2) * q.z() + cc.z();
     }
-    g /= static_cast<double>(e1 - e0);
-    p[i] += stiffness * (g - p[i]);
+    const double g0 = g01.x(), g1 = g01.y();
+    const double inv = 1.0 / static_cast<double>(e1 - e0);
+    Vec3& pi = p[i];
+    pi.x() += stiffness * (g0 * inv - pi.x());
+    pi.y() += stiffness * (g1 * inv - pi.y());
+    pi.z() += stiffness * (g2 * inv - pi.z());
   }
 }
 

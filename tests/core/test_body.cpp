@@ -8,6 +8,7 @@
 #include "body_state.h"
 #include "cleave/body.h"
 #include "cleave/mesh_generators.h"
+#include "cleave/rotation.h"
 #include "shape_matching.h"
 
 using namespace cleave;
@@ -64,6 +65,80 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Combine(::testing::Values(RotationSource::Apq, RotationSource::DeformationGradient),
                        ::testing::Values(RotationMethod::Svd, RotationMethod::WarmQuaternion),
                        ::testing::Values(1, 2)));
+
+// matchClusters accumulates Apq in one pass relative to a member's position, relying on Σ w m q = 0;
+// check it against the textbook two passes (centre first, then Σ w m (p − c) qᵀ, Müller 2005 eq. 7)
+// on a sheared, rotated body far from the origin, with ductile rest offsets Fᵖ q on some clusters.
+TEST(Body, OnePassClusterMatchingEqualsTheTwoPassDefinition) {
+  auto asset = boxAsset(Vec3(2, 1, 0.5), Eigen::Vector3i(8, 4, 2), 2);
+  Body body = Body::create(asset, {}, someTransform()).value();
+  BodyState& s = body.state();
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  Mat3 shear = Mat3::Identity();
+  shear(0, 1) = 0.3;
+  shear(2, 0) = -0.2;
+  s.plastic.assign(s.clusters.count(), Mat3::Identity());
+  for (int c = 0; c < s.clusters.count(); c += 3) s.plastic[c] = Mat3::Identity() + 0.1 * Mat3::Random();
+  s.refreshClusterData(asset->mesh.rest, asset->mass);
+  const Vec3 far(1e3, -2e3, 5e2);
+  for (int i = 0; i < body.particleCount(); ++i)
+    s.p[i] = far + someTransform().linear() * shear * s.x[i] + 1e-3 * Vec3(u(rng), u(rng), u(rng));
+  matchClusters(0, s.clusters.count(), s.clusters, s.clusterRest, s.p, RotationSource::Apq, RotationMethod::Svd, 0,
+                s.warmRotation, s.rotation, s.centre);
+  const ClusterRest& r = s.clusterRest;
+  double worstCentre = 0, worstRotation = 0;
+  for (int c = 0; c < s.clusters.count(); ++c) {
+    Vec3 sum = Vec3::Zero();
+    for (int k = s.clusters.memberOffsets[c]; k < s.clusters.memberOffsets[c + 1]; ++k)
+      sum += r.weightedMass[k] * s.p[s.clusters.members[k]];
+    const Vec3 centre = sum / r.mass[c];
+    Mat3 apq = Mat3::Zero();
+    for (int k = s.clusters.memberOffsets[c]; k < s.clusters.memberOffsets[c + 1]; ++k)
+      apq += r.weightedMass[k] * (s.p[s.clusters.members[k]] - centre) * r.restOffset[k].transpose();
+    worstCentre = std::max(worstCentre, (centre - s.centre[c]).norm());
+    worstRotation = std::max(worstRotation, (rotationBySvd(apq) - s.rotation[c]).cwiseAbs().maxCoeff());
+  }
+  // Both are rounded sums at |p| ~ 2e3: the two-pass reference itself carries ~1e-13 m of rounding.
+  EXPECT_LT(worstCentre, 1e-11);
+  EXPECT_LT(worstRotation, 1e-9);
+}
+
+// The SVD stays the reference: the warm-started quaternion path must reproduce a simulation with SVD
+// rotations, to round-off when given enough iterations, and within a few per cent of the motion with the default 3 per pass.
+TEST(Body, WarmQuaternionStepsMatchTheSvdReference) {
+  auto asset = boxAsset(Vec3(2, 0.5, 0.5), Eigen::Vector3i(12, 3, 3), 1);
+  auto run = [&](RotationMethod method, int quaternionIterations) {
+    BodySettings settings;
+    settings.iterations = 10;
+    settings.rotationMethod = method;
+    settings.quaternionIterations = quaternionIterations;
+    Body body = Body::create(asset, settings, someTransform()).value();
+    for (int i = 0; i < body.particleCount(); ++i)
+      if (asset->mesh.rest[i].x() < -0.99) body.pin(i);
+    for (int k = 0; k < 60; ++k) body.step(1.0 / 60);
+    return std::vector<Vec3>(body.positions().begin(), body.positions().end());
+  };
+  const std::vector<Vec3> svd = run(RotationMethod::Svd, 3);
+  const std::vector<Vec3> exact = run(RotationMethod::WarmQuaternion, 60);
+  const std::vector<Vec3> fast = run(RotationMethod::WarmQuaternion, 3);
+  const std::vector<Vec3> start = [&] {
+    std::vector<Vec3> x;
+    for (const Vec3& r : asset->mesh.rest) x.push_back(someTransform() * r);
+    return x;
+  }();
+  double dExact = 0, dFast = 0, moved = 0;
+  for (size_t i = 0; i < svd.size(); ++i) {
+    dExact = std::max(dExact, (exact[i] - svd[i]).norm());
+    dFast = std::max(dFast, (fast[i] - svd[i]).norm());
+    moved = std::max(moved, (svd[i] - start[i]).norm());
+  }
+  std::printf("[ svd ref  ] max |x - x_svd| after 60 steps: 60 quaternion it %.2e m, 3 it %.2e m (sag %.3f m)\n",
+              dExact, dFast, moved);
+  EXPECT_GT(moved, 0.05);  // it really sagged
+  EXPECT_LT(dExact, 1e-9);
+  EXPECT_LT(dFast, 0.05 * moved);  // measured 2.6 %: the lag of 3 iterations per pass (rotation.h)
+}
 
 TEST(Body, RestStaysAtRest) {
   auto asset = boxAsset(Vec3(1, 1, 1), Eigen::Vector3i(4, 4, 4), 1);

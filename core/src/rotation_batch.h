@@ -1,0 +1,20 @@
+// Warm-started quaternion rotation extraction (Müller et al. 2016, see cleave/rotation.h) for several
+// matrices at once: the solver's hot kernel. Lanes are independent and every lane runs exactly the
+// scalar steps of rotationByWarmQuaternion (same operations, same order, no fused multiply-add), so a
+// matrix's result does not depend on which batch or lane it is computed in — batching changes speed,
+// never results (rotationByWarmQuaternion itself is a batch of one).
+#pragma once
+
+#include "cleave/types.h"
+
+namespace cleave {
+
+// Matrices per batch: four independent dependency chains, which the compiler packs into SIMD
+// registers and the CPU overlaps (measured 50 vs 102 ns per 3-iteration extraction one at a time).
+constexpr int kRotationBatch = 4;
+
+// For k in [0, count): warm[k] ← the rotation of A[k] after `iterations` steps from warm[k], and
+// R[k] its rotation matrix (R may be null). Same guarantees as rotationByWarmQuaternion.
+void warmQuaternionRotations(int count, const Mat3* A, Quat* warm, Mat3* R, int iterations);
+
+}  // namespace cleave
