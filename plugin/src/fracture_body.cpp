@@ -126,6 +126,7 @@ void FractureBody::destroyProxies() {
 
 void FractureBody::addProxiesToWorld() {
   for (Proxy& p : proxies_) {
+    if (p.outOfWorld) continue;
     world_->addRigidBody(p.body.get(), coupling_.collisionGroup, coupling_.collisionMask);
     p.body->setGravity(btVector3(0, 0, 0));
   }
@@ -332,8 +333,48 @@ void FractureBody::collectFractureEvents() {
   }
 }
 
+namespace {
+bool finiteTransform(const btTransform& t) {
+  const btMatrix3x3& r = t.getBasis();
+  const btVector3 rows[4] = {t.getOrigin(), r[0], r[1], r[2]};
+  for (const btVector3& v : rows)
+    if (!(std::isfinite(double(v.x())) && std::isfinite(double(v.y())) && std::isfinite(double(v.z())))) return false;
+  return true;
+}
+}  // namespace
+
+void FractureBody::quarantine() {
+  frozen_ = true;
+  frozeThisFrame_ = true;
+  for (Proxy& p : proxies_) {
+    btRigidBody& b = *p.body;
+    // Re-added as static: the world files static objects apart (island sleeping, static filter pairs).
+    if (world_) world_->removeRigidBody(&b);
+    b.setCollisionFlags(b.getCollisionFlags() | btCollisionObject::CF_STATIC_OBJECT);
+    b.setMassProps(0, btVector3(0, 0, 0));
+    b.updateInertiaTensor();
+    const btVector3 zero(0, 0, 0);
+    b.setLinearVelocity(zero);
+    b.setAngularVelocity(zero);
+    b.setInterpolationLinearVelocity(zero);
+    b.setInterpolationAngularVelocity(zero);
+    b.clearForces();
+    p.outOfWorld = !finiteTransform(p.writtenTransform);
+    if (!p.outOfWorld) {
+      b.setWorldTransform(p.writtenTransform);  // undoes Bullet's integration of the last substep
+      b.setInterpolationWorldTransform(p.writtenTransform);
+    }
+    p.writtenLinear = p.writtenAngular = zero;
+    if (world_ && !p.outOfWorld) world_->addRigidBody(&b, coupling_.collisionGroup, coupling_.collisionMask);
+  }
+}
+
 void FractureBody::updateAction(btCollisionWorld* /*world*/, btScalar dt) {
-  if (!world_ || !(dt > 0)) return;
+  if (!world_ || !(dt > 0) || frozen_) return;
+  if (body_.isFrozen()) {  // frozen outside a step of ours (e.g. a restored frozen state)
+    quarantine();
+    return;
+  }
   for (int g = 0; g < int(proxies_.size()); ++g) readProxy(g, dt);
   if (!refreshSleeping()) return;  // everything sleeps: no core step, particles stay pinned
 
@@ -346,6 +387,10 @@ void FractureBody::updateAction(btCollisionWorld* /*world*/, btScalar dt) {
     }
   }
   body_.step(double(dt), *tasks_);
+  if (body_.isFrozen()) {  // quarantine: the step was undone; nothing of it may reach the world
+    quarantine();
+    return;
+  }
   gravityAhead_ = body_.settings().gravity * double(dt);
 
   if (!body_.fractureEvents().empty()) collectFractureEvents();

@@ -203,14 +203,22 @@ std::string cellName(const ::testing::TestParamInfo<BulletCell>& info) { return 
 INSTANTIATE_TEST_SUITE_P(Impact, BulletExtremes, ::testing::ValuesIn(impactCells()), cellName);
 
 // Quarantine in a world: the core body's state is poisoned (an infinite force written straight into it,
-// as a bug or memory corruption would), the body freezes, and Bullet keeps stepping: the other rigid
-// bodies stay finite and keep falling, and no NaN reaches the world through the body's proxies.
+// as a bug or memory corruption would), the body freezes, and Bullet keeps stepping: the plugin raises
+// the freeze event in exactly one frame, stops stepping the body, and turns its proxies into static
+// objects with zero velocity at finite transforms; the other rigid bodies stay finite and keep falling,
+// and a ball dropped onto the frozen body lands on it and stays finite (no NaN reaches it by contact).
 TEST(BulletQuarantine, FrozenBodyLeavesTheWorldStepping) {
   TestWorld w(false, btVector3(0, -9.81f, 0));
   auto body = makeBody(boxAsset(1.0, 3), btVector3(0, 5, 0));
   body->addToWorld(w.world.get());
   btRigidBody* other = w.addBall(0.2f, 1.0f, btVector3(5, 10, 0));
-  for (int k = 0; k < 5; ++k) w.world->stepSimulation(kDt, 0);
+  for (int k = 0; k < 5; ++k) {
+    w.world->stepSimulation(kDt, 0);
+    EXPECT_FALSE(body->frozeThisFrame());
+    body->clearFractureEvents();
+  }
+  EXPECT_FALSE(body->isFrozen());
+  const int objects = w.world->getNumCollisionObjects();
 
   struct TrapsOff {  // quarantine is for hosts without traps, where NaN spreads silently
     int saved = fegetexcept();
@@ -224,18 +232,52 @@ TEST(BulletQuarantine, FrozenBodyLeavesTheWorldStepping) {
   Body& core = const_cast<Body&>(body->body());
   core.state().force[0] = Vec3(0, std::numeric_limits<double>::infinity(), 0);
   const btScalar y0 = other->getWorldTransform().getOrigin().y();
-  for (int k = 0; k < 30; ++k) w.world->stepSimulation(kDt, 0);
-
+  int eventFrames = 0, eventFrame = -1;
+  std::int64_t stepsAtFreeze = -1;
+  btRigidBody* dropped = nullptr;
+  for (int k = 0; k < 90; ++k) {
+    w.world->stepSimulation(kDt, 0);
+    if (body->frozeThisFrame()) {
+      ++eventFrames;
+      eventFrame = k;
+      stepsAtFreeze = body->body().stepCount();
+      EXPECT_TRUE(body->isFrozen());
+      btVector3 lo, hi;
+      body->aabb(lo, hi);  // a ball dropped onto the frozen body must land on its static proxy
+      dropped = w.addBall(0.1f, 5.0f, btVector3(0.1f, hi.y() + 0.5f, 0.05f));
+    }
+    body->clearFractureEvents();
+  }
+  std::printf("[quarantine] freeze event in frame %d (frames with the event: %d), core steps %lld then %lld\n",
+              eventFrame, eventFrames, (long long)stepsAtFreeze, (long long)body->body().stepCount());
+  EXPECT_EQ(eventFrame, 0) << "the poisoned state is caught by the first step after it was written";
+  EXPECT_EQ(eventFrames, 1);
+  EXPECT_TRUE(body->isFrozen());
   EXPECT_TRUE(body->body().isFrozen());
+  EXPECT_EQ(body->body().stepCount(), stepsAtFreeze) << "a frozen body is not stepped";
   ASSERT_TRUE(finiteRigid(*other));
   EXPECT_LT(other->getWorldTransform().getOrigin().y(), y0 - 0.5f) << "the world stopped stepping";
   for (const Vec3& x : body->body().positions()) EXPECT_TRUE(isFinite(x));
-  bool proxiesFinite = true;
-  for (int p = 0; p < body->proxyCount(); ++p) proxiesFinite = proxiesFinite && finiteRigid(*body->proxy(p));
-  if (!proxiesFinite && !std::getenv("CLEAVE_RUN_LIMITS"))
-    GTEST_SKIP() << "documented limit (docs/limits.md) L5: the frozen body's non-finite velocities reach its "
-                    "Bullet proxy";
-  EXPECT_TRUE(proxiesFinite);
+  for (const Vec3& v : body->body().velocities()) EXPECT_EQ(v, Vec3::Zero());
+  // The proxies: still in the world, static, at rest, finite.
+  EXPECT_EQ(w.world->getNumCollisionObjects(), objects + 1);  // + the dropped ball
+  for (int p = 0; p < body->proxyCount(); ++p) {
+    const btRigidBody& proxy = *body->proxy(p);
+    EXPECT_TRUE(finiteRigid(proxy)) << "proxy " << p;
+    EXPECT_TRUE(proxy.isStaticObject()) << "proxy " << p;
+    EXPECT_EQ(proxy.getInvMass(), 0) << "proxy " << p;
+    EXPECT_EQ(proxy.getLinearVelocity(), btVector3(0, 0, 0)) << "proxy " << p;
+    EXPECT_EQ(proxy.getAngularVelocity(), btVector3(0, 0, 0)) << "proxy " << p;
+    EXPECT_TRUE(proxy.isInWorld()) << "proxy " << p;
+  }
+  ASSERT_NE(dropped, nullptr);
+  ASSERT_TRUE(finiteRigid(*dropped));
+  btVector3 lo, hi;
+  body->aabb(lo, hi);
+  const double droppedY = double(dropped->getWorldTransform().getOrigin().y());
+  std::printf("[quarantine] ball dropped on the frozen body rests at y %.4f (body top %.4f + radius 0.1)\n", droppedY,
+              double(hi.y()));
+  EXPECT_NEAR(droppedY, double(hi.y()) + 0.1, 0.05) << "the ball did not land on the frozen body";
 }
 
 }  // namespace

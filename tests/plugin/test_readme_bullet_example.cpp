@@ -47,6 +47,8 @@ TEST(ReadmeBulletExample, RunsAsWrittenAndComesToRest) {
     for (const cleave::bullet::FractureEvent& e : body->fractureEvents())  // sound and dust
       std::printf("crack at (%.2f, %.2f, %.2f), impulse %.1f N·s\n", double(e.position.x()), double(e.position.y()),
                   double(e.position.z()), double(e.impulse));
+    if (body->frozeThisFrame())                                    // quarantine: a non-finite state was caught
+    std::printf("body frozen; its proxies are static now\n");
     body->clearFractureEvents();                                   // once per frame
   }
   const cleave::BodySurface& surface = body->body().surface();     // to draw: triangles per fragment, faces tagged

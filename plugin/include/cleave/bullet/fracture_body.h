@@ -27,6 +27,10 @@
 // velocity zero) and its proxy is no longer written; when Bullet wakes it (a contact) the fragment
 // moves again. When every fragment sleeps the core step is skipped altogether.
 //
+// Quarantine: when the core freezes the body (a non-finite or out-of-bounds state, Body::isFrozen()),
+// the plugin stops stepping and writing it, turns its proxies into static objects at their last finite
+// transforms and raises the freeze event (isFrozen(), frozeThisFrame()); the world keeps stepping.
+//
 // Proxies carry userPointer = this FractureBody and userIndex = fragment index, so contact callbacks
 // can find the body. Fragments of one body collide with each other and with everything else under the
 // settings' filter group/mask.
@@ -116,9 +120,25 @@ class FractureBody : public btActionInterface {
   const BulletCouplingSettings& couplingSettings() const { return coupling_; }
 
   // Fracture events of the substeps since the last clearFractureEvents(), in deterministic order
-  // (substep, then the core's order: most stretched first). Call clearFractureEvents() once per frame.
+  // (substep, then the core's order: most stretched first). Call clearFractureEvents() once per frame;
+  // it also resets frozeThisFrame().
   const std::vector<FractureEvent>& fractureEvents() const { return events_; }
-  void clearFractureEvents() { events_.clear(); }
+  void clearFractureEvents() {
+    events_.clear();
+    frozeThisFrame_ = false;
+  }
+
+  // --- Quarantine ----------------------------------------------------------------------------------
+  // The core body froze (Body::isFrozen(): its state turned non-finite or out of bounds, the step was
+  // undone and its velocities zeroed). From that substep on the body is neither stepped nor written,
+  // and its proxies are out of the simulation: each is a static object (mass 0, zero velocity) at its
+  // last written transform, so other bodies still collide with it and nothing non-finite reaches the
+  // world (a proxy whose transform is not finite leaves the world instead). There is no thaw: replace
+  // the body (e.g. from a saved state) if the game needs it back.
+  bool isFrozen() const { return frozen_; }
+  // The freeze event: true from the substep in which the body froze until the next clearFractureEvents(),
+  // so a game that clears its events once per frame sees it in exactly one frame.
+  bool frozeThisFrame() const { return frozeThisFrame_; }
 
  private:
   struct Proxy {
@@ -134,6 +154,7 @@ class FractureBody : public btActionInterface {
     btTransform writtenTransform;   // what was written, to tell Bullet's changes from ours
     btVector3 writtenLinear{0, 0, 0};
     btVector3 writtenAngular{0, 0, 0};
+    bool outOfWorld = false;        // quarantined with a non-finite transform: never added to a world
   };
 
   FractureBody(Body body, const BulletCouplingSettings& coupling);
@@ -149,6 +170,7 @@ class FractureBody : public btActionInterface {
   void collectFractureEvents();
 
   void releaseSleepPin(int particle);
+  void quarantine();  // the core froze: proxies become static (or leave the world), the freeze event is set
   Body body_;
   std::vector<std::uint8_t> userPinned_;  // pins set through pin(), re-applied after sleep pins
   std::vector<Vec3> userPinVelocity_;
@@ -164,6 +186,8 @@ class FractureBody : public btActionInterface {
   Vec3 gravityAhead_ = Vec3::Zero();  // m/s: g·dt of the last substep, pre-applied to written velocities
   std::int64_t rebuilds_ = 0;
   std::vector<FractureEvent> events_;
+  bool frozen_ = false;
+  bool frozeThisFrame_ = false;
 };
 
 }  // namespace cleave::bullet
