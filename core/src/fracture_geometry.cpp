@@ -518,14 +518,14 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     // An open crack face whose vertices are all still held together elsewhere would pinch the surface
     // into a non-manifold edge; such faces stay closed until their neighbourhood opens too.
     heldClosed.assign(openPairs.size(), 0);
+    // Corner slots joined through closed faces; each round only adds the faces it holds closed
+    // (vertex classes depend on the unions made, not their order).
+    Dsu slots(static_cast<size_t>(np) * 4);
+    auto glue = [&](const FaceRec& fa, const FaceRec& fb) {
+      for (int n : fa.key) slots.unite(fa.piece * 4 + cornerOf(fa.piece, n), fb.piece * 4 + cornerOf(fb.piece, n));
+    };
+    for (const auto& [a, b] : gluedPairs) glue(faces[a], faces[b]);
     for (int round = 0;; ++round) {
-      Dsu slots(static_cast<size_t>(np) * 4);
-      auto glue = [&](const FaceRec& fa, const FaceRec& fb) {
-        for (int n : fa.key) slots.unite(fa.piece * 4 + cornerOf(fa.piece, n), fb.piece * 4 + cornerOf(fb.piece, n));
-      };
-      for (const auto& [a, b] : gluedPairs) glue(faces[a], faces[b]);
-      for (size_t k = 0; k < openPairs.size(); ++k)
-        if (heldClosed[k]) glue(faces[openPairs[k].first], faces[openPairs[k].second]);
       // Surface vertices: one per class of corner slots.
       cornerVertex.assign(np, {-1, -1, -1, -1});
       vertexNode.clear();
@@ -587,8 +587,10 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
       if (!any || round > 64) break;
       bool changed = false;
       for (size_t k = 0; k < openPairs.size(); ++k)
-        if (!heldClosed[k] && !openApart[k] && (pinched[openPairs[k].first] || pinched[openPairs[k].second]))
+        if (!heldClosed[k] && !openApart[k] && (pinched[openPairs[k].first] || pinched[openPairs[k].second])) {
           heldClosed[k] = 1, changed = true;  // pieces of different groups never glue again
+          glue(faces[openPairs[k].first], faces[openPairs[k].second]);
+        }
       if (!changed) break;
     }
     if (!any || pass >= 16) break;
