@@ -254,9 +254,7 @@ int registerReplays() {
   return int(files.size());
 }
 
-const int kReplays = registerReplays();
-
-TEST(Trace, ReplaysRegistered) { EXPECT_GE(kReplays, 0); }
+[[maybe_unused]] const int kReplays = registerReplays();
 
 }  // namespace
 }  // namespace cleave::run
