@@ -24,11 +24,9 @@
 // reason; CLEAVE_RUN_LIMITS=1 runs them anyway):
 //   L1  fragments vs particle groups: a small group may own no piece, a group may have several
 //       fragments (printed as [note], not asserted; asserted: no fragment spans two groups).
-//   L2  Shatter/shatter_small_box_surfaces: with crack surfaces on, a fragment stops being closed at
-//       step 27 of shattering (the first 20 steps hold: fracture_small_box_surfaces).
-//   (L3, L4 and the core half of L5 are fixed; their Quarantine tests assert unconditionally.)
-// Figures (Release, this machine): 73 core cells + 6 quarantine tests; 78 pass, 1 cell (L2) skips;
-// about 10 s CPU.
+//   (L2, L3, L4 and the core half of L5 are fixed; their cells and Quarantine tests assert
+//   unconditionally.)
+// Figures (Release, this machine): 73 core cells + 6 quarantine tests, all pass; about 10 s CPU.
 #include <gtest/gtest.h>
 
 #include <cfenv>
@@ -479,14 +477,12 @@ std::vector<Cell> shatterCells() {
   c.name = "shatter_small_box_surfaces";
   c.mesh = MeshKind::SmallBox;
   c.settings.fracture.surfaces = true;
-  c.steps = 120;
-  c.limit = "L2: with crack surfaces on, a fragment surface stops being closed after ~27 shattering steps";
+  c.steps = 120;  // was limit L2 (a fragment surface stopped being closed at step 27); holds at cd9ee54 and later
   cells.push_back(c);
-  // The same scene for as long as it holds: crack surfaces on, 14 clusters broken, every step checked.
+  // The same scene's first 20 steps without the shatter agitation: crack surfaces on, every step checked.
   c.name = "fracture_small_box_surfaces";
   c.shatter = false;
   c.steps = 20;
-  c.limit = nullptr;
   cells.push_back(c);
   return cells;
 }
