@@ -8,12 +8,13 @@
 //
 // Memory: VmRSS from /proc/self/status every 20 steps; pass when the peak of the last quarter is within
 // 5 % of the peak of the first quarter (after a warm-up of one body lifetime).
-// Time: per quarter, mean ms per step and mean proxy count; pass when the last quarter's ms per proxy
-// is within 1.5× of the first quarter's (step time grows with proxies/fragments, nothing else).
+// Time: per quarter, mean CPU ms per step (process CPU time, so other jobs on a shared machine do not
+// count) and mean proxy count; pass when the last quarter's CPU ms per proxy is within 1.5× of the first
+// quarter's (step time grows with proxies/fragments, nothing else).
 // Usage: cleave_soak [--steps N] [--lifetime N] [--leak-check]   (defaults 20000, 2500; CTest: 2000 / 250)
 // --leak-check: under ASan, whose quarantine of freed blocks grows RSS by design, only the finiteness
 // checks apply; LeakSanitizer reports leaks at exit.
-#include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -29,6 +30,13 @@ namespace {
 
 using namespace cleave;
 using namespace cleave::bullet;
+
+// CPU time of the whole process in ms: wall time on a shared 2-core machine mostly measures the load.
+double cpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return 1e3 * double(t.tv_sec) + 1e-6 * double(t.tv_nsec);
+}
 
 long rssKiB() {
   std::ifstream in("/proc/self/status");
@@ -108,9 +116,9 @@ int main(int argc, char** argv) {
       ball->setAngularVelocity(btVector3(0, 0, 0));
       ball->activate(true);
     }
-    const auto t0 = std::chrono::steady_clock::now();
+    const double t0 = cpuMs();
     w.world->stepSimulation(dt, 0);
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const double ms = cpuMs() - t0;
     body->clearFractureEvents();
 
     bool finite = !body->body().isFrozen();
@@ -136,7 +144,7 @@ int main(int argc, char** argv) {
     }
   }
 
-  std::printf("quarter steps  peakRSS_KiB  ms/step  proxies  fragments\n");
+  std::printf("quarter steps  peakRSS_KiB  cpu_ms/step  proxies  fragments\n");
   for (size_t i = 0; i < q.size(); ++i) {
     Quarter& s = q[i];
     const double n = std::max(1, s.steps);
@@ -147,7 +155,7 @@ int main(int argc, char** argv) {
   const double rssGrowth = double(q[3].rssPeak - q[0].rssPeak) / double(q[0].rssPeak);
   const double perProxy0 = q[0].ms / std::max(1.0, q[0].proxies), perProxy3 = q[3].ms / std::max(1.0, q[3].proxies);
   const double timeRatio = perProxy3 / perProxy0;
-  std::printf("peak RSS last/first quarter %+.2f %% (bound 5 %%); ms per proxy-step last/first %.2f (bound 1.5)\n",
+  std::printf("peak RSS last/first quarter %+.2f %% (bound 5 %%); CPU ms per proxy-step last/first %.2f (bound 1.5)\n",
               100 * rssGrowth, timeRatio);
   if (leakCheck) std::printf("leak-check mode: memory and time bounds not applied\n");
   if (rssGrowth > 0.05 && !leakCheck) {
