@@ -18,6 +18,19 @@ struct BulletCouplingSettings {
   //   1-2 cm into the ground at 60 Hz (the core carries the other regions' weight after the solve).
   bool proxyPerRegion = false;
 
+  // Local impacts with one proxy per fragment (experimental, off by default): this fraction of every
+  // contact impulse Bullet's solver applied (btManifoldPoint: normal + friction impulses, at the contact
+  // point) goes to the fragment's particles within impactRadius of the point (weights falling linearly
+  // with distance), so an impact deforms, and with fracture on can break, the fragment; the rest of the
+  // velocity change stays rigid and is chosen so that the fragment's linear and angular momentum change
+  // exactly as Bullet's solver said. Measured (tests/plugin/test_bullet_coupling.cpp): at 0.5 momentum
+  // holds and kinetic energy never exceeds its initial value at mass ratios 0.1-10 and a 200 kg ball at
+  // 25 m/s breaks the ball_wall scene's wall (none at 0). Measured once by hand (not a test): at 1.0 a
+  // ratio-10 impact gains 3.75 % kinetic energy (Bullet sized the impulse for the whole fragment's mass),
+  // and the 1 m box dropped 0.3 m onto a plane dips deeper before it rests (lowest particle 3.7 cm below
+  // the plane at 0.5, 5.3 cm at 1.0, 1.7 cm at 0; at rest all on the margin), so it stays off by default.
+  double impactLocality = 0;   // 0..1 (ignored with proxyPerRegion, whose proxies are local already)
+  double impactRadius = 0.25;  // m
   double margin = 0.01;      // m: collision margin of the proxy hulls (Bullet's default 0.04 floats bodies)
   double friction = 0.5;     // dimensionless, Bullet's combined friction = product of the two bodies'
   double restitution = 0.0;  // dimensionless, Bullet's combined restitution = product of the two bodies'

@@ -164,6 +164,7 @@ class FractureBody : public btActionInterface {
   void addProxy(int group, int regionBegin, int regionEnd);
   void readProxy(int index, btScalar dt);
   void writeProxy(int index);
+  void spreadLocally(int index, const Vec3& dv, const Vec3& dw);  // impactLocality > 0
   bool refreshSleeping();  // pins/unpins fragments; false when every fragment sleeps
   void refreshGroupsAfterFracture();
   // The single place fracture events are produced: fills events_ from the core's last step.
