@@ -40,7 +40,7 @@ if(CLEAVE_BUILD_TESTS)
   add_test(NAME cleave_bullet_precision_mismatch_compile
     COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target cleave_bullet_mismatch_compile)
   set_tests_properties(cleave_bullet_precision_mismatch_compile PROPERTIES
-    PASS_REGULAR_EXPRESSION "btScalar of the Bullet headers differs" LABELS plugin)
+    PASS_REGULAR_EXPRESSION "btScalar of the Bullet headers differs" LABELS plugin RESOURCE_LOCK cleave_build_tree)
   if(CLEAVE_BULLET_OTHER_FOUND)
     add_executable(cleave_bullet_mismatch_link EXCLUDE_FROM_ALL ${CMAKE_CURRENT_SOURCE_DIR}/check/precision_link.cpp)
     target_include_directories(cleave_bullet_mismatch_link PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include ${CLEAVE_BULLET_INCLUDE_DIRS}
@@ -53,6 +53,6 @@ if(CLEAVE_BUILD_TESTS)
     add_test(NAME cleave_bullet_precision_mismatch_link
       COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target cleave_bullet_mismatch_link)
     set_tests_properties(cleave_bullet_precision_mismatch_link PROPERTIES
-      PASS_REGULAR_EXPRESSION "undefined reference to `btRigidBody::setDamping" LABELS plugin)
+      PASS_REGULAR_EXPRESSION "undefined reference to `btRigidBody::setDamping" LABELS plugin RESOURCE_LOCK cleave_build_tree)
   endif()
 endif()

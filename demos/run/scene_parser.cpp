@@ -248,11 +248,9 @@ void readBody(const Json& value, const std::string& path, const Scene& scene, Co
   b.settings = readSettings(o, scene.gravity, base.body);
   b.coupling = readCoupling(o);
   b.pins = readPins(o);
+  // Pinned bodies default to stepping beside the world (the paper's pull set-ups); "collide": true pins
+  // them through the plugin (FractureBody::pin), and they collide like any other body.
   b.collide = o.boolean("collide", b.pins.empty());
-  if (b.collide && !b.pins.empty())
-    o.errors().add(o.path("collide"),
-                   "must be false for a body with pins (the Bullet plugin's FractureBody has no pin API yet: "
-                   "pinned bodies are stepped by the runner and do not collide)");
 
   Eigen::Vector3i count = Eigen::Vector3i::Ones();
   Vec3 spacing = Vec3::Zero();

@@ -39,6 +39,24 @@ void accumulate(StepStats& into, const StepStats& s) {
   into.clustersSplit += s.clustersSplit;
 }
 
+// Pins every rest-mesh particle inside each of the body's pin boxes through `pin(i, velocity)`; returns
+// how many, or an error naming the box that holds no particle.
+template <class PinFn>
+Result<int> applyPins(const BodySpec& b, const std::vector<Vec3>& rest, PinFn pin) {
+  int pinned = 0;
+  for (std::size_t p = 0; p < b.pins.size(); ++p) {
+    int inBox = 0;
+    for (int i = 0; i < static_cast<int>(rest.size()); ++i)
+      if ((rest[i] - b.pins[p].min).minCoeff() >= 0 && (b.pins[p].max - rest[i]).minCoeff() >= 0) {
+        pin(i, b.pins[p].velocity);
+        ++inBox;
+      }
+    if (inBox == 0) return Error{b.keyPath + ".pins[" + std::to_string(p) + "]: the box holds no particle of the rest mesh"};
+    pinned += inBox;
+  }
+  return pinned;
+}
+
 }  // namespace
 
 Result<std::unique_ptr<SceneWorld>> SceneWorld::create(const Scene& scene, TaskSystem& tasks,
@@ -81,6 +99,10 @@ Result<std::unique_ptr<SceneWorld>> SceneWorld::create(const Scene& scene, TaskS
       if (!fb) return Error{b.keyPath + ": " + fb.error()};
       wb.coupled = std::move(fb).value();
       wb.coupled->setTaskSystem(tasks);
+      bullet::FractureBody& cb = *wb.coupled;
+      const auto pinned = applyPins(b, asset->mesh.rest, [&](int i, const Vec3& v) { cb.pin(i, bt(v)); });
+      if (!pinned) return Error{pinned.error()};
+      if (pinned.value() > 0) log(b.name + ": " + std::to_string(pinned.value()) + " particles pinned");
       wb.coupled->addToWorld(w->world_.get());
       // The plugin turns a proxy's velocity change into particle velocities on its next update (as for
       // any user impulse), so an initial velocity is given to the proxies.
@@ -95,21 +117,9 @@ Result<std::unique_ptr<SceneWorld>> SceneWorld::create(const Scene& scene, TaskS
       wb.free.emplace(std::move(body).value());
       Body& fb = *wb.free;
       fb.setAllVelocities(b.velocity);
-      const auto& rest = asset->mesh.rest;
-      int pinned = 0;
-      for (std::size_t p = 0; p < b.pins.size(); ++p) {
-        const Pin& pin = b.pins[p];
-        int inBox = 0;
-        for (int i = 0; i < fb.particleCount(); ++i)
-          if ((rest[i] - pin.min).minCoeff() >= 0 && (pin.max - rest[i]).minCoeff() >= 0) {
-            fb.pin(i, pin.velocity);
-            ++inBox;
-          }
-        if (inBox == 0)
-          return Error{b.keyPath + ".pins[" + std::to_string(p) + "]: the box holds no particle of the rest mesh"};
-        pinned += inBox;
-      }
-      if (pinned > 0) log(b.name + ": " + std::to_string(pinned) + " particles pinned");
+      const auto pinned = applyPins(b, asset->mesh.rest, [&](int i, const Vec3& v) { fb.pin(i, v); });
+      if (!pinned) return Error{pinned.error()};
+      if (pinned.value() > 0) log(b.name + ": " + std::to_string(pinned.value()) + " particles pinned");
     }
     w->bodies_.push_back(std::move(wb));
   }

@@ -55,6 +55,13 @@ set_tests_properties(regression_detects_changed_iterations regression_detects_ch
   regression_detects_other_scene regression_refuses_truncated_trace regression_refuses_foreign_file
   PROPERTIES LABELS regression TIMEOUT 120)
 
+# A pinned body can also collide: the pull of the 2-ring dumbbell through the plugin's pins (FractureBody::pin)
+# still pins its end and breaks it.
+add_test(NAME scene_pinned_body_collides
+  COMMAND ${CMAKE_COMMAND} -E chdir ${CMAKE_CURRENT_BINARY_DIR} sh -c
+    "'${CLEAVE_RUN}' '${CLEAVE_SCENES}/dumbbell_2ring_30it.json' --no-outputs --set bodies[0].collide=true > pinned_collide.log 2>&1 && grep -q 'particles pinned' pinned_collide.log && grep -Eq 'done: 90 frames.* [1-9][0-9]* fracture events' pinned_collide.log")
+set_tests_properties(scene_pinned_body_collides PROPERTIES LABELS demos TIMEOUT 120)
+
 # --- Every scene runs and its outputs read back ------------------------------------------------------
 find_package(TinyGLTF REQUIRED)
 find_package(PkgConfig REQUIRED)
