@@ -60,6 +60,16 @@ void pairFaces(const std::vector<std::pair<std::array<int, 3>, int>>& sorted, st
   }
 }
 
+// The pieces using all three nodes a, b, c (ascending) into `abc`; `ab` is scratch. nodePieces lists are ascending.
+void piecesSharingFace(const std::vector<std::vector<int>>& nodePieces, int a, int b, int c, std::vector<int>& ab,
+                       std::vector<int>& abc) {
+  ab.clear();
+  abc.clear();
+  std::set_intersection(nodePieces[a].begin(), nodePieces[a].end(), nodePieces[b].begin(), nodePieces[b].end(),
+                        std::back_inserter(ab));
+  std::set_intersection(ab.begin(), ab.end(), nodePieces[c].begin(), nodePieces[c].end(), std::back_inserter(abc));
+}
+
 }  // namespace
 
 void FractureGeometry::initialise(const std::vector<Vec3>& rest, const std::vector<Tet>& tets,
@@ -115,11 +125,7 @@ void FractureGeometry::updateFaceNeighbours(const std::vector<int>& touched) {
   for (int p : touched)
     for (int f = 0; f < 4; ++f) {
       const int a = pieces[p][kTetFace[f][0]], b = pieces[p][kTetFace[f][1]], c = pieces[p][kTetFace[f][2]];
-      ab.clear();
-      abc.clear();
-      std::set_intersection(nodePieces[a].begin(), nodePieces[a].end(), nodePieces[b].begin(), nodePieces[b].end(),
-                            std::back_inserter(ab));
-      std::set_intersection(ab.begin(), ab.end(), nodePieces[c].begin(), nodePieces[c].end(), std::back_inserter(abc));
+      piecesSharingFace(nodePieces, a, b, c, ab, abc);
       sharing.clear();
       const auto key = sortedTriple(a, b, c);
       for (int q : abc)  // ascending
@@ -191,11 +197,7 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
       }
       if (zeros != 3 || nodeDist(pieces[p][off]) < 0) continue;  // found once, from the + side
       const int a = pieces[p][kTetFace[off][0]], b = pieces[p][kTetFace[off][1]], c = pieces[p][kTetFace[off][2]];
-      ab.clear();
-      abc.clear();
-      std::set_intersection(nodePieces[a].begin(), nodePieces[a].end(), nodePieces[b].begin(), nodePieces[b].end(),
-                            std::back_inserter(ab));
-      std::set_intersection(ab.begin(), ab.end(), nodePieces[c].begin(), nodePieces[c].end(), std::back_inserter(abc));
+      piecesSharingFace(nodePieces, a, b, c, ab, abc);
       for (int q : abc) {
         if (q == p) continue;
         for (int k = 0; k < 4; ++k) {
