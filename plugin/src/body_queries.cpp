@@ -23,6 +23,12 @@ void FractureBody::aabb(btVector3& aabbMin, btVector3& aabbMax) const {
 }
 
 btTransform FractureBody::fragmentTransform(int fragment) const {
+  for (int i = 0; i < body_.particleCount(); ++i)
+    if (groups_[i] == fragment && particleDebris(i) >= 0) {  // debris: where its rigid body is
+      const Debris& d = debris_[particleDebris(i)];
+      const btTransform& t = d.body->getWorldTransform();
+      return btTransform(toBtBasis(toMat3(t.getBasis()) * d.bodyRotation.transpose() * d.fragmentRotation), t.getOrigin());
+    }
   const std::span<const Vec3> x = body_.positions();
   const std::span<const double> m = body_.masses();
   double mass = 0;

@@ -20,6 +20,7 @@ std::string validateCouplingSettings(const BulletCouplingSettings& s) {
     return "linearSleepingThreshold must be finite and non-negative";
   if (!finite(s.angularSleepingThreshold) || s.angularSleepingThreshold < 0)
     return "angularSleepingThreshold must be finite and non-negative";
+  if (s.debrisMaxParticles < 0) return "debrisMaxParticles must be 0 (no debris) or a positive particle count";
   return {};
 }
 

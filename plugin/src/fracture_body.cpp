@@ -32,6 +32,7 @@ FractureBody::FractureBody(Body body, const BulletCouplingSettings& coupling)
     : body_(std::move(body)), coupling_(coupling) {
   int groupCount = 0;
   groups_ = particleGroups(body_.clusters(), body_.particleCount(), &groupCount);
+  handOffDebris();  // a body whose asset has small disconnected pieces starts with them as debris
   buildProxies();
 }
 
@@ -97,9 +98,10 @@ void FractureBody::buildProxies() {
   for (int g : groups_) groupCount = std::max(groupCount, g + 1);
   regions_ = buildProxyRegions(body_.asset(), groups_, groupCount, coupling_.regionSize, coupling_.minRegionParticles);
   groupSleeping_.assign(groupCount, 0);
-  regionProxy_.assign(regions_.count(), 0);
+  regionProxy_.assign(regions_.count(), -1);
   proxies_.clear();
   for (int g = 0; g < groupCount; ++g) {
+    if (isDebrisGroup(g)) continue;  // a plain rigid body of its own (debris.cpp)
     const int r0 = regions_.groupRegionOffsets[g], r1 = regions_.groupRegionOffsets[g + 1];
     if (coupling_.proxyPerRegion) {
       for (int r = r0; r < r1; ++r) addProxy(g, r, r + 1);
@@ -138,12 +140,14 @@ void FractureBody::addToWorld(btDiscreteDynamicsWorld* world) {
   if (!world) return;
   world_ = world;
   addProxiesToWorld();
+  for (Debris& d : debris_) world_->addRigidBody(d.body.get(), coupling_.collisionGroup, coupling_.collisionMask);
   world_->addAction(this);
 }
 
 void FractureBody::removeFromWorld() {
   if (!world_) return;
   for (Proxy& p : proxies_) world_->removeRigidBody(p.body.get());
+  for (Debris& d : debris_) world_->removeRigidBody(d.body.get());
   world_->removeAction(this);
   world_ = nullptr;
 }
@@ -350,7 +354,9 @@ bool FractureBody::refreshSleeping() {
 }
 
 void FractureBody::releaseSleepPin(int i) {
-  if (i < static_cast<int>(userPinned_.size()) && userPinned_[i]) {
+  if (particleDebris(i) >= 0) {
+    body_.pin(i, Vec3::Zero());  // debris particles stay pinned: followDebris() places them
+  } else if (i < static_cast<int>(userPinned_.size()) && userPinned_[i]) {
     body_.pin(i, userPinVelocity_[i]);  // the user's pin outlives sleeping
   } else {
     body_.unpin(i);
@@ -358,7 +364,7 @@ void FractureBody::releaseSleepPin(int i) {
 }
 
 void FractureBody::pin(int particle, const btVector3& velocity) {
-  if (particle < 0 || particle >= body_.particleCount()) return;
+  if (particle < 0 || particle >= body_.particleCount() || particleDebris(particle) >= 0) return;
   const Vec3 v(double(velocity.x()), double(velocity.y()), double(velocity.z()));
   if (!isFiniteWithin(v, kMaxSpeed)) return;
   userPinned_.resize(body_.particleCount(), 0);
@@ -369,7 +375,7 @@ void FractureBody::pin(int particle, const btVector3& velocity) {
 }
 
 void FractureBody::unpin(int particle) {
-  if (particle < 0 || particle >= static_cast<int>(userPinned_.size())) return;
+  if (particle < 0 || particle >= static_cast<int>(userPinned_.size()) || particleDebris(particle) >= 0) return;
   userPinned_[particle] = 0;
   body_.unpin(particle);
 }
@@ -381,6 +387,7 @@ void FractureBody::refreshGroupsAfterFracture() {
   for (int i = 0; i < body_.particleCount(); ++i) releaseSleepPin(i);  // a break wakes every fragment
   destroyProxies();
   groups_ = std::move(groups);
+  handOffDebris();
   buildProxies();
   if (world_) addProxiesToWorld();
   ++rebuilds_;
@@ -391,8 +398,10 @@ void FractureBody::collectFractureEvents() {
   const Clusters& clusters = body_.clusters();
   for (const cleave::FractureEvent& e : body_.fractureEvents()) {
     double impulse = 0;
-    if (e.cluster >= 0 && e.cluster < clusters.count() && clusters.size(e.cluster) > 0)
-      impulse = proxyImpulse_[regionProxy_[regions_.regionOf[clusters.members[clusters.memberOffsets[e.cluster]]]]];
+    if (e.cluster >= 0 && e.cluster < clusters.count() && clusters.size(e.cluster) > 0) {
+      const int proxy = regionProxy_[regions_.regionOf[clusters.members[clusters.memberOffsets[e.cluster]]]];
+      if (proxy >= 0) impulse = proxyImpulse_[proxy];
+    }
     events_.push_back({e.cluster, toBt(e.position), toBt(e.normal), btScalar(e.stretch), btScalar(impulse),
                        e.clustersSplit});
   }
@@ -441,7 +450,12 @@ void FractureBody::updateAction(btCollisionWorld* /*world*/, btScalar dt) {
     return;
   }
   for (int g = 0; g < int(proxies_.size()); ++g) readProxy(g, dt);
-  if (!refreshSleeping()) return;  // everything sleeps: no core step, particles stay pinned
+  const bool awake = refreshSleeping();
+  const bool debrisMoving = followDebris();  // before the step, so the step's surface has them in place
+  if (!awake && !debrisMoving) {  // everything sleeps: no core step, particles stay pinned
+    setDebrisVelocities();          // sleeping debris: Bullet zeroed its velocities
+    return;
+  }
 
   if (coupling_.useWorldGravity) {
     const Vec3 g = toVec3(world_->getGravity());
@@ -457,6 +471,7 @@ void FractureBody::updateAction(btCollisionWorld* /*world*/, btScalar dt) {
     return;
   }
   gravityAhead_ = body_.settings().gravity * double(dt);
+  setDebrisVelocities();
 
   if (!body_.fractureEvents().empty()) collectFractureEvents();
   if (body_.lastStepStats().clustersSplit > 0) refreshGroupsAfterFracture();

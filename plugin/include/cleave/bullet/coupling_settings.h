@@ -52,6 +52,13 @@ struct BulletCouplingSettings {
   bool sleeping = true;                  // false: proxies use DISABLE_DEACTIVATION
   double linearSleepingThreshold = 0.05;  // m/s, region mean speed below which Bullet counts rest time
   double angularSleepingThreshold = 0.1;  // rad/s
+
+  // Debris (off by default): after each substep's fracture, every fragment (particle group) with at
+  // most this many particles, and no particle pinned through FractureBody::pin, is handed off to a plain
+  // btRigidBody (convex hull of its particles, its mass and particle inertia, its linear and angular
+  // momentum, world gravity on, the filter group/mask above) owned by the FractureBody; the core body
+  // then only carries its particles along rigidly (FractureBody::debris). 0: off; otherwise >= 1.
+  int debrisMaxParticles = 0;  // particles
 };
 
 // Empty when usable, else a message naming the bad field.

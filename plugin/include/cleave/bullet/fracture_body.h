@@ -31,6 +31,21 @@
 // the plugin stops stepping and writing it, turns its proxies into static objects at their last finite
 // transforms and raises the freeze event (isFrozen(), frozeThisFrame()); the world keeps stepping.
 //
+// Debris (BulletCouplingSettings::debrisMaxParticles > 0): after a substep's fracture (and at creation)
+// each fragment with at most that many particles and no user pin is handed off to a plain btRigidBody:
+// a btConvexHullShape of its particles in its principal frame at its centre of mass, its exact mass and
+// the principal inertia of its particles, linear velocity = the particles' mass-weighted mean and
+// ω = I⁻¹·L of the particles (so linear and angular momentum carry over up to float rounding), world
+// gravity on, the settings' friction, restitution, margin, CCD, sleeping thresholds and filter
+// group/mask. The fragment loses its proxy; its particles stay in the core body, pinned, and are placed
+// every substep (before the core step, so the surface follows) at the rigid body's transform times their
+// hand-off offsets; from the substep after the hand-off their velocities() are the rigid body's point
+// velocities (in the hand-off substep they are still the core's, which the rigid body's momentum
+// equals). So positions(), particlePosition(), aabb(), the body's surface, particleFragments() and
+// fragmentTransform() keep reporting the fragment where the rigid body is. Debris never breaks or
+// returns to the core body; it leaves the world with the FractureBody. A frozen (quarantined) body no
+// longer moves its debris particles; the debris bodies stay ordinary rigid bodies.
+//
 // Proxies carry userPointer = this FractureBody and userIndex = fragment index, so contact callbacks
 // can find the body. Fragments of one body collide with each other and with everything else under the
 // settings' filter group/mask.
@@ -94,7 +109,8 @@ class FractureBody : public btActionInterface {
   // --- Queries -------------------------------------------------------------------------------------
   const Body& body() const { return body_; }
   // Pins a particle to move at `velocity` (m/s, world frame) — a grip or a kinematic pull — while
-  // the body keeps colliding; the pin survives sleeping and fracture. Bad indices/values are ignored.
+  // the body keeps colliding; the pin survives sleeping and fracture. Bad indices/values are ignored,
+  // and so are debris particles (they follow their rigid body).
   void pin(int particle, const btVector3& velocity = btVector3(0, 0, 0));
   void unpin(int particle);
   int particleCount() const { return body_.particleCount(); }
@@ -121,12 +137,28 @@ class FractureBody : public btActionInterface {
 
   // Fracture events of the substeps since the last clearFractureEvents(), in deterministic order
   // (substep, then the core's order: most stretched first). Call clearFractureEvents() once per frame;
-  // it also resets frozeThisFrame().
+  // it also resets frozeThisFrame() and debrisEvents().
   const std::vector<FractureEvent>& fractureEvents() const { return events_; }
   void clearFractureEvents() {
     events_.clear();
+    debrisEvents_.clear();
     frozeThisFrame_ = false;
   }
+
+  // --- Debris --------------------------------------------------------------------------------------
+  // Rigid bodies the debris fragments were handed off to, in hand-off order (deterministic: substep,
+  // then fragment index). They carry userPointer = this FractureBody, userIndex = -1 (proxies have
+  // their index there) and userIndex2 = their debris index. Owned by this body, valid while it lives.
+  int debrisCount() const { return static_cast<int>(debris_.size()); }
+  const btRigidBody* debris(int index) const { return debris_[index].body.get(); }
+  btRigidBody* debris(int index) { return debris_[index].body.get(); }
+  // The debris index a particle was handed off to, or -1 while it belongs to the deformable body.
+  int particleDebris(int particle) const {
+    return particle >= 0 && particle < static_cast<int>(particleDebris_.size()) ? particleDebris_[particle] : -1;
+  }
+  // The hand-off event: debris indices handed off since the last clearFractureEvents() (in hand-off
+  // order), so a game that clears its events once per frame sees each hand-off in exactly one frame.
+  const std::vector<int>& debrisEvents() const { return debrisEvents_; }
 
   // --- Quarantine ----------------------------------------------------------------------------------
   // The core body froze (Body::isFrozen(): its state turned non-finite or out of bounds, the step was
@@ -157,7 +189,21 @@ class FractureBody : public btActionInterface {
     bool outOfWorld = false;        // quarantined with a non-finite transform: never added to a world
   };
 
+  struct Debris {
+    std::unique_ptr<btConvexHullShape> shape;
+    std::unique_ptr<btRigidBody> body;
+    std::vector<int> particles;
+    std::vector<Vec3> offsets;  // m: each particle in the rigid body's frame at the hand-off
+    Mat3 fragmentRotation = Mat3::Identity();  // fragmentTransform's rotation at the hand-off
+    Mat3 bodyRotation = Mat3::Identity();      // the rigid body's rotation at the hand-off
+  };
+
   FractureBody(Body body, const BulletCouplingSettings& coupling);
+  void handOffDebris();      // groups_ → new debris bodies (before buildProxies); added when in a world
+  void handOff(const std::vector<int>& particles);
+  bool followDebris();       // places debris particles at their bodies; true if any debris body is active
+  void setDebrisVelocities();  // after the core step: debris particles report their body's point velocities
+  bool isDebrisGroup(int group) const;
   void buildProxies();    // from groups_ (regions_, shapes, bodies, ignore pairs); not in a world
   void destroyProxies();  // leaves the world first
   void addProxiesToWorld();
@@ -187,6 +233,9 @@ class FractureBody : public btActionInterface {
   Vec3 gravityAhead_ = Vec3::Zero();  // m/s: g·dt of the last substep, pre-applied to written velocities
   std::int64_t rebuilds_ = 0;
   std::vector<FractureEvent> events_;
+  std::vector<Debris> debris_;
+  std::vector<int> particleDebris_;  // #particles: debris index or -1
+  std::vector<int> debrisEvents_;
   bool frozen_ = false;
   bool frozeThisFrame_ = false;
 };
