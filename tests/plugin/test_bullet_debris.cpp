@@ -43,6 +43,8 @@ struct DebrisRun {
   double highestHandOff = -1e300;       // m: debris centre height at its hand-off
   double highestAtEnd = -1e300;         // m: debris centre height at the end
   double fastestDebrisAtEnd = 0;        // m/s
+  int debrisOnFloor = 0;                // at the end: debris with a particle within 2 cm of the plane
+  double fastestOnFloor = 0;            // m/s, of those
   int debrisWithWorldGravity = 0;
   std::uint64_t hash = 0;
   int objectsWithBody = 0, objectsAfterRemove = 0, objectsAfterReAdd = 0, objectsAfterDelete = 0;
@@ -171,6 +173,14 @@ DebrisRun breakDumbbell(int debrisMaxParticles, bool settle = true) {
                   double(b.getLinearVelocity().length()), double(b.getAngularVelocity().length()), int(b.isActive()));
   }
   r.hash = sceneHash(*body, rigids);
+  for (int d = 0; d < body->debrisCount(); ++d) {
+    double low = 1e300;
+    for (int i = 0; i < body->particleCount(); ++i)
+      if (body->particleDebris(i) == d) low = std::min(low, body->positions()[i].y());
+    if (low > 0.02) continue;  // lies on a piece, which may still roll
+    ++r.debrisOnFloor;
+    r.fastestOnFloor = std::max(r.fastestOnFloor, double(body->debris(d)->getLinearVelocity().length()));
+  }
   for (int i = 0; i < body->particleCount(); ++i)
     if (body->particleDebris(i) >= 0) r.lowestDebrisParticleAtEnd = std::min(r.lowestDebrisParticleAtEnd, body->positions()[i].y());
 
@@ -183,14 +193,19 @@ DebrisRun breakDumbbell(int debrisMaxParticles, bool settle = true) {
   body.reset();  // deleted while in the world
   r.objectsAfterDelete = w.world->getNumCollisionObjects() - objectsWithoutBody;
 
+  if (r.debris == 0) {
+    std::printf("[debris %d] bar broke at step %d; no debris bodies, %d fragments; world objects of the body %d, after "
+                "removeFromWorld %d\n", debrisMaxParticles, r.brokeAt, r.fragments, r.objectsWithBody, r.objectsAfterRemove);
+    return r;
+  }
   std::printf("[debris %d] bar broke at step %d; %d debris bodies (%d hand-off events), %d fragments; "
               "worst relative error at hand-off: mass %.2e, linear momentum %.2e, angular momentum %.2e; "
               "total mass %.2e; follow %.2e m, fragment origin %.2e m; debris centres at hand-off up to %.3f m, "
-              "at the end up to %.3f m; lowest debris particle %.4f m, at the end %.4f m; fastest debris at 6 s %.2e m/s; "
+              "at the end up to %.3f m; lowest debris particle %.4f m, at the end %.4f m; fastest debris at 6 s %.2e m/s, %d on the floor, fastest of those %.2e m/s; "
               "world objects of the body %d, after removeFromWorld %d, re-added %d, deleted %d\n",
               debrisMaxParticles, r.brokeAt, r.debris, r.handOffs, r.fragments, r.worstMassError, r.worstMomentumError,
               r.worstAngularError, r.totalMassError, r.worstFollowError, r.worstFragmentOriginError, r.highestHandOff,
-              r.highestAtEnd, r.lowestDebrisParticle, r.lowestDebrisParticleAtEnd, r.fastestDebrisAtEnd, r.objectsWithBody, r.objectsAfterRemove,
+              r.highestAtEnd, r.lowestDebrisParticle, r.lowestDebrisParticleAtEnd, r.fastestDebrisAtEnd, r.debrisOnFloor, r.fastestOnFloor, r.objectsWithBody, r.objectsAfterRemove,
               r.objectsAfterReAdd, r.objectsAfterDelete);
   return r;
 }
@@ -211,13 +226,16 @@ TEST(Debris, ChipsBecomeRigidBodiesThatConserveMassAndMomentumAndRestOnTheFloor)
   // Falls (the chips break off at the bar, ≥ 0.2 m up) and rests on the floor or a piece, not through
   // it. Stated tolerance while landing: 2 cm below the plane (Bullet's discrete penetration at the
   // impact substep; measured 1.44 cm, float, for a 3-particle chip landing at 8.1 m/s with 240 Hz
-  // substeps). At 6 s no debris particle is below the plane by more than 1 mm and no debris body moves
-  // faster than Bullet's default linear sleeping threshold (0.05 m/s; the pieces themselves still roll).
+  // substeps). At 6 s no debris particle is below the plane by more than 1 mm, and most debris lies on
+  // the floor, none of it faster than Bullet's default linear sleeping threshold (0.05 m/s); debris
+  // lying on a piece is not asserted at rest: the pieces themselves still roll at 6 s (a 0.1 % change of
+  // one hand-off velocity moved one such chip from 0.032 to 0.082 m/s).
   EXPECT_GT(r.highestHandOff, 0.2);
   EXPECT_LT(r.highestAtEnd, r.highestHandOff - 0.05);
   EXPECT_GT(r.lowestDebrisParticle, -0.02);
   EXPECT_GT(r.lowestDebrisParticleAtEnd, -1e-3);
-  EXPECT_LT(r.fastestDebrisAtEnd, 0.05);
+  EXPECT_GE(2 * r.debrisOnFloor, r.debris);
+  EXPECT_LT(r.fastestOnFloor, 0.05);
   // Removed with the body, back with it, gone when it is deleted.
   EXPECT_GT(r.objectsWithBody, r.debris);  // proxies + debris
   EXPECT_EQ(r.objectsAfterRemove, 0);
