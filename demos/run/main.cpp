@@ -179,6 +179,7 @@ int runScene(const Options& opt) {
   if (frameOutputs) frameOutputs->write(world, 0);
   double totalMs = 0;
   int events = 0;
+  int debris = 0;
   std::int64_t step = 0;
   for (int frame = 1; frame <= scene.frames; ++frame) {
     int fragments = 0;
@@ -187,6 +188,7 @@ int runScene(const Options& opt) {
       ++step;
       totalMs += st.stepMs;
       events += st.fractureEvents;
+      debris = st.debris;
       fragments = st.fragments;
       if (stats) stats->row(step, frame, world.time(), st);
       trace(step);
@@ -199,8 +201,9 @@ int runScene(const Options& opt) {
   if (stats) must(stats->close());
   if (writer) must(writer->close());
   if (!opt.quiet) {
-    std::printf("done: %d frames, %lld steps, %.1f ms/step, %d fracture events%s%s\n", scene.frames,
-                static_cast<long long>(step), totalMs / double(step > 0 ? step : 1), events,
+    const std::string debrisNote = debris > 0 ? ", " + std::to_string(debris) + " debris bodies" : "";
+    std::printf("done: %d frames, %lld steps, %.1f ms/step, %d fracture events%s%s%s\n", scene.frames,
+                static_cast<long long>(step), totalMs / double(step > 0 ? step : 1), events, debrisNote.c_str(),
                 outputs ? (", outputs in " + dir).c_str() : "", writer ? (", trace " + opt.record).c_str() : "");
   }
   if (reader)

@@ -202,6 +202,8 @@ bullet::BulletCouplingSettings readCoupling(JsonObject& parent) {
   c.regionSize = o.number("regionSize", c.regionSize, -1, 1e4);
   c.minRegionParticles = o.integer("minRegionParticles", c.minRegionParticles, 1, 1'000'000);
   c.proxyPerRegion = o.boolean("proxyPerRegion", c.proxyPerRegion);
+  c.impactLocality = o.number("impactLocality", c.impactLocality, 0, 1);
+  c.debrisMaxParticles = o.integer("debrisMaxParticles", c.debrisMaxParticles, 0, 1'000'000);
   c.margin = o.number("margin", c.margin, 0, 1);
   c.friction = o.number("friction", c.friction, 0, 100);
   c.restitution = o.number("restitution", c.restitution, 0, 1);

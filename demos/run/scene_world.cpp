@@ -208,6 +208,7 @@ const WorldStepStats& SceneWorld::step() {
                             : (b.coupled ? b.coupled->fragmentCount() : 1);
     if (b.coupled) {
       stats_.fractureEvents += static_cast<int>(b.coupled->fractureEvents().size());
+      stats_.debris += b.coupled->debrisCount();
       b.coupled->clearFractureEvents();
     } else {
       stats_.fractureEvents += static_cast<int>(body.fractureEvents().size());

@@ -28,6 +28,7 @@ struct WorldStepStats {
   int clusters = 0;
   int fragments = 0;     // surface fragments of all bodies (particle groups for bodies without surfaces)
   int fractureEvents = 0;
+  int debris = 0;        // fragments handed off to plain Bullet rigid bodies so far (coupling.debrisMaxParticles)
 };
 
 class SceneWorld {

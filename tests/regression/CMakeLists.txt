@@ -62,6 +62,16 @@ add_test(NAME scene_pinned_body_collides
     "'${CLEAVE_RUN}' '${CLEAVE_SCENES}/dumbbell_2ring_30it.json' --no-outputs --set bodies[0].collide=true > pinned_collide.log 2>&1 && grep -q 'particles pinned' pinned_collide.log && grep -Eq 'done: 90 frames.* [1-9][0-9]* fracture events' pinned_collide.log")
 set_tests_properties(scene_pinned_body_collides PROPERTIES LABELS demos TIMEOUT 120)
 
+# Debris from a scene: the ball smashes the wall and the small fragments become plain Bullet rigid bodies
+# ("coupling": {"debrisMaxParticles": N}); without the key no fragment is handed off.
+add_test(NAME scene_debris_handoff
+  COMMAND ${CMAKE_COMMAND} -E chdir ${CMAKE_CURRENT_BINARY_DIR} sh -c
+    "'${CLEAVE_RUN}' '${CLEAVE_SCENES}/ball_wall.json' --no-outputs --set bodies[0].coupling.debrisMaxParticles=40 > debris.log 2>&1 && grep -Eq 'done: 90 frames.* [1-9][0-9]* debris bodies' debris.log")
+add_test(NAME scene_no_debris_by_default
+  COMMAND ${CMAKE_COMMAND} -E chdir ${CMAKE_CURRENT_BINARY_DIR} sh -c
+    "'${CLEAVE_RUN}' '${CLEAVE_SCENES}/ball_wall.json' --no-outputs --frames 30 > no_debris.log 2>&1 && grep -q 'done: 30 frames' no_debris.log && ! grep -q 'debris' no_debris.log")
+set_tests_properties(scene_debris_handoff scene_no_debris_by_default PROPERTIES LABELS demos TIMEOUT 180)
+
 # --- Every scene runs and its outputs read back ------------------------------------------------------
 find_package(TinyGLTF REQUIRED)
 find_package(PkgConfig REQUIRED)
