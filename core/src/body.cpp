@@ -155,7 +155,7 @@ void Body::step(double dt, TaskSystem& tasks) {
 
   s.fracture.events.clear();
   if (settings_.fracture.enabled) {
-    detectAndSplit(s, *asset_, settings_);
+    detectAndSplit(s, *asset_, settings_, tasks);
     if (settings_.fracture.surfaces) {
       const auto t1 = Clock::now();
       updateSurface(s, *asset_);

@@ -7,7 +7,9 @@
 
 #include "body_state.h"
 #include "cleave/rotation.h"
+#include "rotation_batch.h"
 #include "shape_matching.h"
+#include "uncut_surface.h"
 
 namespace cleave {
 
@@ -21,6 +23,9 @@ double meanEdgeLength(const TetMesh& m) {
   for (const Edge& e : m.edges) s += (m.rest[e[0]] - m.rest[e[1]]).norm();
   return m.edges.empty() ? 1.0 : s / static_cast<double>(m.edges.size());
 }
+
+// Clusters per detection range: an F, a bound and (rarely) an SVD each, ~0.1–1 µs.
+constexpr int kDetectionGrain = 64;
 
 struct Candidate {
   double stretch;
@@ -37,7 +42,7 @@ struct SplitPlan {
 
 void ensureGeometry(BodyState& s, const BodyAsset& asset) {
   FractureState& f = s.fracture;
-  if (f.geometryReady) return;
+  if (f.geometryReady && !f.geometry.pieces.empty()) return;
   if (f.geometry.pieces.empty()) f.geometry.initialise(asset.mesh.rest, asset.mesh.tets, asset.mesh.boundaryFaces);
   const std::vector<int> groups = particleGroups(s.clusters, static_cast<int>(s.x.size()));
   f.geometry.rebuildTopology(s.memberships, asset.mesh.rest, &groups);
@@ -45,7 +50,7 @@ void ensureGeometry(BodyState& s, const BodyAsset& asset) {
   f.surfaceStep = -1;
 }
 
-void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& settings) {
+void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& settings, TaskSystem& tasks) {
   const FractureSettings& fs = settings.fracture;
   FractureState& f = s.fracture;
   f.events.clear();
@@ -54,22 +59,58 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
 
   // Detection: principal stretch of F = Apq·Aqq⁻¹ of every cluster at the end-of-step positions.
   auto t0 = Clock::now();
+  f.probes.resize(nc);
+  // σ₁² = λmax(FᵀF) ≤ max row sum of |FᵀF| (Gershgorin circle theorem): clusters whose bound stays
+  // below (1 + toughness)² by a margin far above the rounding of the bound and of the SVD (~1e-14
+  // relative) cannot have σ₁ − 1 ≥ toughness, so they skip the SVD with the decision unchanged.
+  const double below = (1 + fs.toughness) * (1 + fs.toughness) * (1 - 1e-9);
+  tasks.parallelFor(nc, kDetectionGrain, [&](int begin, int end) {
+    constexpr int kBlock = 16;  // SVDs are batched to hold the FP environment once per block
+    for (int c0 = begin; c0 < end; c0 += kBlock) {
+      Mat3 F[kBlock];
+      int which[kBlock];
+      int m = 0;
+      for (int c = c0; c < std::min(end, c0 + kBlock); ++c) {
+        StretchProbe& pr = f.probes[c];
+        pr.tested = pr.candidate = 0;
+        const int k0 = s.clusters.memberOffsets[c], k1 = s.clusters.memberOffsets[c + 1];
+        if (k1 - k0 < fs.minClusterSize || !(s.clusterRest.mass[c] > 0)) continue;
+        // A cluster holding a pinned particle is gripped: its stretch is imposed, so it does not break.
+        bool gripped = false;
+        for (int k = k0; k < k1 && !gripped; ++k) gripped = s.pinned[s.clusters.members[k]] != 0;
+        if (gripped) continue;
+        pr.tested = 1;
+        const Mat3 fc = clusterDeformation(s.clusters, s.clusterRest, s.x, c);
+        const Mat3 ftf = fc.transpose() * fc;
+        if (ftf.cwiseAbs().rowwise().sum().maxCoeff() < below) {
+          if (f.cooling[c]) f.cooling[c] = 0;  // σ₁ − 1 < toughness
+          continue;
+        }
+        F[m] = fc;
+        which[m++] = c;
+      }
+      StretchInfo info[kBlock];
+      principalStretches(m, F, info);
+      for (int j = 0; j < m; ++j) {
+        const int c = which[j];
+        StretchProbe& pr = f.probes[c];
+        const double stretch = info[j].singularValues[0] - 1;
+        if (f.cooling[c]) {
+          if (stretch < fs.toughness) f.cooling[c] = 0;
+          continue;
+        }
+        if (stretch > fs.toughness) {
+          pr.candidate = 1;
+          pr.stretch = stretch;
+          pr.info = info[j];
+        }
+      }
+    }
+  });
   std::vector<Candidate> candidates;
   for (int c = 0; c < nc; ++c) {
-    const int k0 = s.clusters.memberOffsets[c], k1 = s.clusters.memberOffsets[c + 1];
-    if (k1 - k0 < fs.minClusterSize || !(s.clusterRest.mass[c] > 0)) continue;
-    // A cluster holding a pinned particle is gripped: its stretch is imposed, so it does not break.
-    bool gripped = false;
-    for (int k = k0; k < k1 && !gripped; ++k) gripped = s.pinned[s.clusters.members[k]] != 0;
-    if (gripped) continue;
-    ++s.stats.clustersTested;
-    const StretchInfo info = principalStretch(clusterDeformation(s.clusters, s.clusterRest, s.x, c));
-    const double stretch = info.singularValues[0] - 1;
-    if (f.cooling[c]) {
-      if (stretch < fs.toughness) f.cooling[c] = 0;
-      continue;
-    }
-    if (stretch > fs.toughness) candidates.push_back({stretch, c, info});
+    s.stats.clustersTested += f.probes[c].tested;
+    if (f.probes[c].candidate) candidates.push_back({f.probes[c].stretch, c, f.probes[c].info});
   }
   std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
     return a.stretch != b.stretch ? a.stretch > b.stretch : a.cluster < b.cluster;
@@ -276,8 +317,22 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   }
 }
 
-void updateSurface(BodyState& s, const BodyAsset& asset) {
+void ensureSurfaceTopology(BodyState& s, const BodyAsset& asset) {
+  FractureState& f = s.fracture;
+  if (f.geometryReady) return;
+  // No cluster has split yet (every split records its crack): the surface is the mesh's own, and the
+  // piece geometry waits for the first crack (ensureGeometry in detectAndSplit).
+  if (f.geometry.pieces.empty() && f.cracks.empty()) {
+    buildUncutSurface(asset.mesh, f.geometry);
+    f.geometryReady = true;
+    f.surfaceStep = -1;
+    return;
+  }
   ensureGeometry(s, asset);
+}
+
+void updateSurface(BodyState& s, const BodyAsset& asset) {
+  ensureSurfaceTopology(s, asset);
   FractureState& f = s.fracture;
   const FractureGeometry& g = f.geometry;
   BodySurface& out = f.surface;

@@ -6,7 +6,9 @@
 
 #include "cleave/body_asset.h"
 #include "cleave/fracture.h"
+#include "cleave/rotation.h"
 #include "cleave/settings.h"
+#include "cleave/tasks.h"
 #include "fracture_geometry.h"
 
 namespace cleave {
@@ -19,22 +21,38 @@ struct CrackPlane {
   double radius;  // rest radius of the broken cluster (m)
 };
 
+// Fracture detection's result for one cluster (scratch of detectAndSplit, reused from step to step).
+struct StretchProbe {
+  StretchInfo info;          // principal stretch of F (set for candidates)
+  double stretch = 0;        // σ₁ − 1 (set for candidates)
+  std::uint8_t candidate = 0;  // tested, not cooling, σ₁ − 1 > toughness
+  std::uint8_t tested = 0;     // big enough, massive, not gripped
+};
+
 struct FractureState {
   std::vector<std::uint8_t> cooling;  // #C: split recently; may not split again until σ₁ − 1 < toughness
   std::vector<FractureEvent> events;  // of the last step
   std::vector<CrackPlane> cracks;     // every crack so far (for normal smoothing)
-  bool geometryReady = false;         // geometry initialised and topology current
+  bool geometryReady = false;         // surface fields current (pieces built too, unless none cut yet)
   FractureGeometry geometry;
   BodySurface surface;                // cached; positions valid for surfaceStep
   std::int64_t surfaceStep = -1;
+  std::vector<StretchProbe> probes;   // #C, detection scratch
 };
 
 // Tests every cluster, splits the most stretched one (and all past the deformation limit) with the
 // clusters overlapping it, and divides the pieces they own. Updates the state's clusters.
-void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& settings);
+// Detection runs on `tasks` (clusters are independent; the candidates are then ordered serially, so
+// the result does not depend on the thread count); splitting is serial.
+void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
+                    TaskSystem& tasks = serialTaskSystem());
 
-// Makes sure the geometry exists and its topology matches the clusters.
+// Makes sure the piece geometry exists and its topology matches the clusters.
 void ensureGeometry(BodyState& s, const BodyAsset& asset);
+
+// Makes sure the surface fields of the geometry match the clusters; before the first split they come
+// from the mesh (buildUncutSurface) and the pieces stay unbuilt.
+void ensureSurfaceTopology(BodyState& s, const BodyAsset& asset);
 
 // Recomputes surface positions and normals from the particles (eq. 2: x_parent + R̄ u⁰, R̄ the
 // re-orthonormalised mean rotation of the parent's clusters).

@@ -214,12 +214,15 @@ Mat3 extractRotation(const Mat3& A, RotationMethod method, Quat& warmStart, int 
   return warmStart.toRotationMatrix();
 }
 
-StretchInfo principalStretch(const Mat3& F) {
+namespace {
+
+// principalStretch without the FP-environment hold (the callers hold it, once per matrix or per batch).
+StretchInfo stretchHeld(const Mat3& F) {
   StretchInfo info{Vec3::Zero(), Vec3::UnitX(), Vec3::UnitX()};
   if (!allEntriesFinite(F)) return info;
   const double scale = maxAbsEntry(F);
   if (scale == 0.0) return info;
-  const Eigen::JacobiSVD<Mat3> svd = quietSvd(normalised(F, scale));
+  const Eigen::JacobiSVD<Mat3> svd(normalised(F, scale), Eigen::ComputeFullU | Eigen::ComputeFullV);
   info.singularValues = svd.singularValues() * scale;
   Vec3 u = svd.matrixU().col(0);
   Vec3 v = svd.matrixV().col(0);
@@ -233,6 +236,22 @@ StretchInfo principalStretch(const Mat3& F) {
   info.worldDirection = u;
   info.restDirection = v;
   return info;
+}
+
+}  // namespace
+
+StretchInfo principalStretch(const Mat3& F) {
+  StretchInfo info;
+  principalStretches(1, &F, &info);
+  return info;
+}
+
+void principalStretches(int count, const Mat3* F, StretchInfo* out) {
+  // Held as in quietSvd (see there), once for the whole batch.
+  std::fenv_t env;
+  feholdexcept(&env);
+  for (int k = 0; k < count; ++k) out[k] = stretchHeld(F[k]);
+  std::fesetenv(&env);
 }
 
 Mat3 pseudoInverseSymmetric(const Mat3& S, double relativeThreshold) {

@@ -5,6 +5,7 @@
 // never results (rotationByWarmQuaternion itself is a batch of one).
 #pragma once
 
+#include "cleave/rotation.h"
 #include "cleave/types.h"
 
 namespace cleave {
@@ -16,5 +17,10 @@ constexpr int kRotationBatch = 4;
 // For k in [0, count): warm[k] ← the rotation of A[k] after `iterations` steps from warm[k], and
 // R[k] its rotation matrix (R may be null). Same guarantees as rotationByWarmQuaternion.
 void warmQuaternionRotations(int count, const Mat3* A, Quat* warm, Mat3* R, int iterations);
+
+// For k in [0, count): out[k] = principalStretch(F[k]), bit for bit, with the FP environment held once
+// for the batch rather than once per matrix (feholdexcept + fesetenv cost about a quarter of a 3×3
+// SVD; fracture detection runs one per cluster per step).
+void principalStretches(int count, const Mat3* F, StretchInfo* out);
 
 }  // namespace cleave

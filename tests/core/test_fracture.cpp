@@ -10,6 +10,7 @@
 #include "body_state.h"
 #include "cleave/body.h"
 #include "cleave/mesh_generators.h"
+#include "cleave/tasks.h"
 #include "fracture_step.h"
 
 using namespace cleave;
@@ -118,7 +119,7 @@ struct PullResult {
 
 // The paper's Fig. 7 set-up: the dumbbell held at its top, its lower end pulled down at 0.5 m/s,
 // with crack surfaces on. Runs until the particles separate, plus a few steps.
-PullResult pullDumbbell(int rings, int iterations) {
+PullResult pullDumbbell(int rings, int iterations, TaskSystem& tasks = serialTaskSystem()) {
   const TetMesh mesh = makePaperDumbbell().value();
   auto asset = cookBody(mesh, CookSettings{.density = 1000, .rings = rings}).value();
   BodySettings settings;
@@ -135,11 +136,11 @@ PullResult pullDumbbell(int rings, int iterations) {
   }
   PullResult r;
   for (int k = 0; k < 120 && r.groups < 2; ++k) {
-    body.step(1.0 / 60);
+    body.step(1.0 / 60, tasks);
     body.particleGroupIds(&r.groups);
     r.step = k;
   }
-  for (int k = 0; k < 5; ++k) body.step(1.0 / 60);
+  for (int k = 0; k < 5; ++k) body.step(1.0 / 60, tasks);
   body.particleGroupIds(&r.groups);
   const BodySurface& surface = body.surface();
   const FractureGeometry& g = body.state().fracture.geometry;
@@ -194,6 +195,19 @@ TEST(Fracture, PulledDumbbellBreaksInTwoInItsBarWithClosedSurfacesRepeatably) {
   EXPECT_GT(a.crackY, -shape.barLength / 2 - 0.03);  // in the bar, one cell of slack at its ends
   EXPECT_LT(a.crackY, shape.barLength / 2 + 0.03);
   EXPECT_GT(a.crackTilt, 0.9);  // across the pull direction
+}
+
+// Shape matching and fracture detection run on the task system; the split, its crack and the state
+// after it must not depend on how many threads ran them.
+TEST(Fracture, PulledDumbbellIsBitIdenticalOnOneTwoAndFourThreads) {
+  const PullResult serial = pullDumbbell(1, 30);
+  ASSERT_EQ(serial.groups, 2);
+  for (int threads : {1, 2, 4}) {
+    ThreadPoolTaskSystem pool(threads);
+    const PullResult r = pullDumbbell(1, 30, pool);
+    EXPECT_EQ(r.step, serial.step) << threads << " threads";
+    EXPECT_EQ(r.hash, serial.hash) << threads << " threads";
+  }
 }
 
 TEST(Fracture, CrackRoughnessOfThePaperConfigurations) {
