@@ -5,40 +5,15 @@
 #include <numeric>
 
 #include "cleave/tet_mesh.h"
+#include "fracture_topology_util.h"
 
 namespace cleave {
 
 namespace {
 
-std::array<int, 3> sortedTriple(int a, int b, int c) {
-  std::array<int, 3> k{a, b, c};
-  std::sort(k.begin(), k.end());
-  return k;
-}
-
-struct Dsu {
-  std::vector<int> parent;
-  explicit Dsu(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  int find(int i) {
-    while (parent[i] != i) i = parent[i] = parent[parent[i]];
-    return i;
-  }
-  void unite(int a, int b) {
-    a = find(a), b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-};
-
-bool shareCluster(const ParticleMemberships& m, int a, int b) {
-  if (a == b) return true;
-  auto i = m.cluster.begin() + m.offsets[a], ie = m.cluster.begin() + m.offsets[a + 1];
-  auto j = m.cluster.begin() + m.offsets[b], je = m.cluster.begin() + m.offsets[b + 1];
-  while (i != ie && j != je) {  // both lists ascend
-    if (*i == *j) return true;
-    if (*i < *j) ++i; else ++j;
-  }
-  return false;
-}
+using fracture_detail::Dsu;
+using fracture_detail::shareCluster;
+using fracture_detail::sortedTriple;
 
 void eraseValue(std::vector<int>& v, int x) {
   auto it = std::lower_bound(v.begin(), v.end(), x);
@@ -453,8 +428,9 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     return Tri{cornerVertex[f.piece][kTetFace[f.face][0]], cornerVertex[f.piece][kTetFace[f.face][1]],
                cornerVertex[f.piece][kTetFace[f.face][2]]};
   };
-  std::vector<std::uint8_t> pinched, heldClosed;
-  std::vector<size_t> emitted;
+  std::vector<std::uint8_t> pinched, heldClosed, emittedFlag, edgeShared;
+  std::vector<int> candidatePair;  // per face: its open pair, −1 unmatched, −2 not a surface candidate
+  long pinchedCount = 0;
   bool any = false;
   for (int pass = 0;; ++pass) {
     // Classify face pairs; then re-anchor groups of pieces that openings would leave without any
@@ -521,80 +497,162 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     // into a non-manifold edge; such faces stay closed until their neighbourhood opens too.
     heldClosed.assign(openPairs.size(), 0);
     // Corner slots joined through closed faces; each round only adds the faces it holds closed
-    // (vertex classes depend on the unions made, not their order).
+    // (vertex classes depend on the unions made, not their order). A surface vertex is a class of
+    // slots, named here by its DSU root; vertex ids are numbered once, after the rounds.
     Dsu slots(static_cast<size_t>(np) * 4);
     auto glue = [&](const FaceRec& fa, const FaceRec& fb) {
       for (int n : fa.key) slots.unite(fa.piece * 4 + cornerOf(fa.piece, n), fb.piece * 4 + cornerOf(fb.piece, n));
     };
     for (const auto& [a, b] : gluedPairs) glue(faces[a], faces[b]);
-    for (int round = 0;; ++round) {
-      // Surface vertices: one per class of corner slots.
-      cornerVertex.assign(np, {-1, -1, -1, -1});
-      vertexNode.clear();
-      vertexParent.clear();
-      vertexOffset.clear();
-      std::vector<int> rootVertex(static_cast<size_t>(np) * 4, -1);
-      std::vector<double> parentDist;
-      for (int p = 0; p < np; ++p)
-        for (int k = 0; k < 4; ++k) {
-          const int r = slots.find(p * 4 + k);
-          if (rootVertex[r] < 0) {
-            rootVertex[r] = static_cast<int>(vertexNode.size());
-            vertexNode.push_back(pieces[p][k]);
-            vertexParent.push_back(-1);
-            parentDist.push_back(std::numeric_limits<double>::infinity());
-          }
-          const int v = rootVertex[r];
-          cornerVertex[p][k] = v;
-          const int node = pieces[p][k];
-          if (node < particleCount) {
-            vertexParent[v] = node;
-            parentDist[v] = 0;
-          } else {
-            const double dd = (particleRest[anchor[p]] - nodeRest[node]).squaredNorm();
-            if (dd < parentDist[v] || (dd == parentDist[v] && anchor[p] < vertexParent[v])) {
-              parentDist[v] = dd;
-              vertexParent[v] = anchor[p];
-            }
-          }
-        }
-      vertexOffset.resize(vertexNode.size());
-      for (size_t v = 0; v < vertexNode.size(); ++v)
-        vertexOffset[v] = nodeRest[vertexNode[v]] - particleRest[vertexParent[v]];
-
-      // Surface faces: unmatched faces, and both sides of each open crack face pair.
-      emitted = single;
-      for (size_t k = 0; k < openPairs.size(); ++k) {
-        if (heldClosed[k]) continue;
-        Tri ta = faceVerts(faces[openPairs[k].first]), tb = faceVerts(faces[openPairs[k].second]);
+    // Surface-face candidates: unmatched faces (always emitted) and both faces of each open pair.
+    candidatePair.assign(faces.size(), -2);
+    for (size_t i : single) candidatePair[i] = -1;
+    for (size_t k = 0; k < openPairs.size(); ++k)
+      candidatePair[openPairs[k].first] = candidatePair[openPairs[k].second] = static_cast<int>(k);
+    auto slotOf = [](const FaceRec& f, int j) { return f.piece * 4 + kTetFace[f.face][j]; };
+    auto rootVerts = [&](size_t i) {
+      const FaceRec& f = faces[i];
+      return Tri{slots.find(slotOf(f, 0)), slots.find(slotOf(f, 1)), slots.find(slotOf(f, 2))};
+    };
+    // Both faces of an open pair are emitted unless held closed or every vertex is still shared (the
+    // two faces coincide and cancel).
+    auto evaluatePair = [&](size_t k) {
+      std::uint8_t on = 0;
+      if (!heldClosed[k]) {
+        Tri ta = rootVerts(openPairs[k].first), tb = rootVerts(openPairs[k].second);
         std::sort(ta.begin(), ta.end());
         std::sort(tb.begin(), tb.end());
-        if (ta == tb) continue;  // every vertex still shared: the two faces coincide and cancel
-        emitted.push_back(openPairs[k].first);
-        emitted.push_back(openPairs[k].second);
+        on = ta != tb;
       }
-      std::vector<std::pair<std::pair<int, int>, size_t>> directed;
-      for (size_t i : emitted) {
-        const Tri t = faceVerts(faces[i]);
-        for (int k = 0; k < 3; ++k) directed.push_back({{t[k], t[(k + 1) % 3]}, i});
-      }
-      std::sort(directed.begin(), directed.end());
-      pinched.assign(faces.size(), 0);
-      any = false;
-      for (size_t i = 1; i < directed.size(); ++i)
-        if (directed[i].first == directed[i - 1].first) {
-          pinched[directed[i].second] = pinched[directed[i - 1].second] = 1;
-          any = true;
+      emittedFlag[openPairs[k].first] = emittedFlag[openPairs[k].second] = on;
+    };
+    // A face is pinched when one of its directed edges (in surface vertices) is also an edge of another
+    // emitted face: edgeShared[3i + k] for edge k of face i, pinched[i] their union.
+    auto setPinched = [&](size_t i) {
+      const std::uint8_t v = emittedFlag[i] && (edgeShared[3 * i] | edgeShared[3 * i + 1] | edgeShared[3 * i + 2]);
+      pinchedCount += static_cast<long>(v) - static_cast<long>(pinched[i]);
+      pinched[i] = v;
+    };
+    std::vector<std::pair<std::pair<int, int>, size_t>> directed;
+    std::vector<int> touchedNodes, edgePieces;
+    std::vector<size_t> touchedFaces, newlyHeld;
+    std::vector<std::pair<int, int>> touchedEdges;
+    for (int round = 0;; ++round) {
+      if (round == 0) {
+        emittedFlag.assign(faces.size(), 0);
+        for (size_t i : single) emittedFlag[i] = 1;
+        for (size_t k = 0; k < openPairs.size(); ++k) evaluatePair(k);
+        directed.clear();
+        for (size_t i = 0; i < faces.size(); ++i)
+          if (emittedFlag[i]) {
+            const Tri t = rootVerts(i);
+            for (int k = 0; k < 3; ++k) directed.push_back({{t[k], t[(k + 1) % 3]}, 3 * i + k});
+          }
+        std::sort(directed.begin(), directed.end());
+        edgeShared.assign(faces.size() * 3, 0);
+        for (size_t i = 1; i < directed.size(); ++i)
+          if (directed[i].first == directed[i - 1].first) edgeShared[directed[i].second] = edgeShared[directed[i - 1].second] = 1;
+        pinched.assign(faces.size(), 0);
+        pinchedCount = 0;
+        for (size_t i = 0; i < faces.size(); ++i) setPinched(i);
+      } else {
+        // Only slots at the nodes of the faces just held closed changed class: re-evaluate the candidate
+        // faces at those nodes and every surface edge of theirs.
+        touchedNodes.clear();
+        for (size_t k : newlyHeld) touchedNodes.insert(touchedNodes.end(), faces[openPairs[k].first].key.begin(), faces[openPairs[k].first].key.end());
+        std::sort(touchedNodes.begin(), touchedNodes.end());
+        touchedNodes.erase(std::unique(touchedNodes.begin(), touchedNodes.end()), touchedNodes.end());
+        touchedFaces.clear();
+        for (int n : touchedNodes)
+          for (int q : nodePieces[n])
+            for (int g = 0; g < 4; ++g)  // face g of q holds n unless n is its opposite corner
+              if (pieces[q][g] != n && candidatePair[4 * static_cast<size_t>(q) + g] != -2) touchedFaces.push_back(4 * static_cast<size_t>(q) + g);
+        std::sort(touchedFaces.begin(), touchedFaces.end());
+        touchedFaces.erase(std::unique(touchedFaces.begin(), touchedFaces.end()), touchedFaces.end());
+        touchedEdges.clear();
+        for (size_t i : touchedFaces) {
+          if (candidatePair[i] >= 0) evaluatePair(static_cast<size_t>(candidatePair[i]));
+          const FaceRec& f = faces[i];
+          for (int k = 0; k < 3; ++k) {
+            const int u = pieces[f.piece][kTetFace[f.face][k]], w = pieces[f.piece][kTetFace[f.face][(k + 1) % 3]];
+            touchedEdges.emplace_back(std::min(u, w), std::max(u, w));
+          }
         }
+        std::sort(touchedEdges.begin(), touchedEdges.end());
+        touchedEdges.erase(std::unique(touchedEdges.begin(), touchedEdges.end()), touchedEdges.end());
+        for (const auto& [u, w] : touchedEdges) {
+          edgePieces.clear();
+          std::set_intersection(nodePieces[u].begin(), nodePieces[u].end(), nodePieces[w].begin(), nodePieces[w].end(),
+                                std::back_inserter(edgePieces));
+          directed.clear();
+          for (int q : edgePieces)
+            for (int g = 0; g < 4; ++g) {
+              if (pieces[q][g] == u || pieces[q][g] == w) continue;  // face g holds both ends
+              const size_t i = 4 * static_cast<size_t>(q) + g;
+              if (candidatePair[i] == -2) continue;
+              int k = 0;  // the face's edge (u, w) in its own corner order
+              while (true) {
+                const int x = pieces[q][kTetFace[g][k]], y = pieces[q][kTetFace[g][(k + 1) % 3]];
+                if ((x == u && y == w) || (x == w && y == u)) break;
+                ++k;
+              }
+              edgeShared[3 * i + k] = 0;
+              if (emittedFlag[i])
+                directed.push_back({{slots.find(q * 4 + kTetFace[g][k]), slots.find(q * 4 + kTetFace[g][(k + 1) % 3])}, 3 * i + k});
+            }
+          std::sort(directed.begin(), directed.end());
+          for (size_t j = 1; j < directed.size(); ++j)
+            if (directed[j].first == directed[j - 1].first) edgeShared[directed[j].second] = edgeShared[directed[j - 1].second] = 1;
+          for (int q : edgePieces)
+            for (int g = 0; g < 4; ++g)
+              if (pieces[q][g] != u && pieces[q][g] != w) setPinched(4 * static_cast<size_t>(q) + g);
+        }
+        for (size_t i : touchedFaces) setPinched(i);
+      }
+      any = pinchedCount > 0;
       if (!any || round > 64) break;
-      bool changed = false;
+      newlyHeld.clear();
       for (size_t k = 0; k < openPairs.size(); ++k)
         if (!heldClosed[k] && !openApart[k] && (pinched[openPairs[k].first] || pinched[openPairs[k].second])) {
-          heldClosed[k] = 1, changed = true;  // pieces of different groups never glue again
-          glue(faces[openPairs[k].first], faces[openPairs[k].second]);
+          heldClosed[k] = 1;  // pieces of different groups never glue again
+          newlyHeld.push_back(k);
         }
-      if (!changed) break;
+      for (size_t k : newlyHeld) glue(faces[openPairs[k].first], faces[openPairs[k].second]);
+      if (newlyHeld.empty()) break;
     }
+    // Surface vertices: one per class of corner slots, numbered by their first slot.
+    cornerVertex.assign(np, {-1, -1, -1, -1});
+    vertexNode.clear();
+    vertexParent.clear();
+    vertexOffset.clear();
+    std::vector<int> rootVertex(static_cast<size_t>(np) * 4, -1);
+    std::vector<double> parentDist;
+    for (int p = 0; p < np; ++p)
+      for (int k = 0; k < 4; ++k) {
+        const int r = slots.find(p * 4 + k);
+        if (rootVertex[r] < 0) {
+          rootVertex[r] = static_cast<int>(vertexNode.size());
+          vertexNode.push_back(pieces[p][k]);
+          vertexParent.push_back(-1);
+          parentDist.push_back(std::numeric_limits<double>::infinity());
+        }
+        const int v = rootVertex[r];
+        cornerVertex[p][k] = v;
+        const int node = pieces[p][k];
+        if (node < particleCount) {
+          vertexParent[v] = node;
+          parentDist[v] = 0;
+        } else {
+          const double dd = (particleRest[anchor[p]] - nodeRest[node]).squaredNorm();
+          if (dd < parentDist[v] || (dd == parentDist[v] && anchor[p] < vertexParent[v])) {
+            parentDist[v] = dd;
+            vertexParent[v] = anchor[p];
+          }
+        }
+      }
+    vertexOffset.resize(vertexNode.size());
+    for (size_t v = 0; v < vertexNode.size(); ++v)
+      vertexOffset[v] = nodeRest[vertexNode[v]] - particleRest[vertexParent[v]];
     if (!any || pass >= 16) break;
     std::vector<int> adopt(np, -1);
     bool moved = false;
@@ -631,10 +689,8 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   surfaceTriangles.clear();
   surfaceKind.clear();
   surfaceFragment.clear();
-  std::sort(emitted.begin(), emitted.end(), [&](size_t a, size_t b) {
-    return faces[a].piece != faces[b].piece ? faces[a].piece < faces[b].piece : faces[a].face < faces[b].face;
-  });
-  for (size_t i : emitted) {
+  for (size_t i = 0; i < faces.size(); ++i) {  // in (piece, face) order
+    if (!emittedFlag[i]) continue;
     const FaceRec& f = faces[i];
     surfaceTriangles.push_back(faceVerts(f));
     // Faces exposed by separation (crack faces, or inner faces a crack opened) are fracture faces.

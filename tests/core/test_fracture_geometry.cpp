@@ -89,17 +89,31 @@ TEST(FractureGeometry, TwoHundredRandomCracksConserveVolumeAndKeepSurfacesClosed
       ASSERT_EQ(g.nodePieces, scratch.nodePieces);
       std::vector<int> side(mesh.vertexCount());
       for (int i = 0; i < mesh.vertexCount(); ++i) side[i] = (mesh.rest[i] - point).dot(normal) > 0 ? 1 : 0;
-      FractureGeometry incremental = g;
-      incremental.rebuildTopology(apart, mesh.rest, &side);
-      scratch.rebuildTopology(apart, mesh.rest, &side);
-      EXPECT_EQ(incremental.surfaceTriangles, scratch.surfaceTriangles);
-      EXPECT_EQ(incremental.surfaceKind, scratch.surfaceKind);
-      EXPECT_EQ(incremental.surfaceFragment, scratch.surfaceFragment);
-      EXPECT_EQ(incremental.vertexNode, scratch.vertexNode);
-      EXPECT_EQ(incremental.vertexParent, scratch.vertexParent);
-      EXPECT_EQ(incremental.anchor, scratch.anchor);
-      for (size_t v = 0; v < incremental.vertexOffset.size(); ++v)
-        ASSERT_EQ(incremental.vertexOffset[v], scratch.vertexOffset[v]);
+      // rebuildTopology (pinch rounds re-derived only around the faces each round holds closed) gives
+      // what the reference (every round re-derived over the whole body) gives, for fragments following
+      // particle groups, for every crack face open and for every crack face shared.
+      struct Case {
+        const ParticleMemberships* m;
+        const std::vector<int>* groups;
+      };
+      for (const Case& c : {Case{&apart, &side}, Case{&apart, nullptr}, Case{&together, &side}}) {
+        FractureGeometry incremental = g;
+        FractureGeometry reference = scratch;
+        incremental.rebuildTopology(*c.m, mesh.rest, c.groups);
+        reference.rebuildTopologyFromScratch(*c.m, mesh.rest, c.groups);
+        EXPECT_EQ(incremental.surfaceTriangles, reference.surfaceTriangles) << "after crack " << crack;
+        EXPECT_EQ(incremental.surfaceKind, reference.surfaceKind);
+        EXPECT_EQ(incremental.surfaceFragment, reference.surfaceFragment);
+        EXPECT_EQ(incremental.pieceFragment, reference.pieceFragment);
+        EXPECT_EQ(incremental.fragmentCount, reference.fragmentCount);
+        EXPECT_EQ(incremental.cornerVertex, reference.cornerVertex);
+        EXPECT_EQ(incremental.vertexNode, reference.vertexNode);
+        EXPECT_EQ(incremental.vertexParent, reference.vertexParent);
+        EXPECT_EQ(incremental.anchor, reference.anchor);
+        ASSERT_EQ(incremental.vertexOffset.size(), reference.vertexOffset.size());
+        for (size_t v = 0; v < incremental.vertexOffset.size(); ++v)
+          ASSERT_EQ(incremental.vertexOffset[v], reference.vertexOffset[v]);
+      }
       g.rebuildTopology(together, mesh.rest);
       EXPECT_EQ(g.fragmentCount, 1);
       expectSound(g, mesh, volume0, "glued");
