@@ -81,82 +81,108 @@ Mat3 rotationBySvd(const Mat3& A) {
 
 namespace {
 
+// Two lanes in one SSE2 register (GCC/Clang vector extension): element-wise IEEE operations, so each
+// lane computes exactly what the scalar expression computes; comparisons give all-ones/zero masks.
+using V2 = double __attribute__((vector_size(16)));
+using M2 = long long __attribute__((vector_size(16)));
+constexpr int kHalves = kRotationBatch / 2;
+static_assert(kRotationBatch % 2 == 0, "lanes are processed two per register");
+
+inline V2 pick(M2 mask, V2 a, V2 b) { return (V2)(((M2)a & mask) | ((M2)b & ~mask)); }  // mask ? a : b
+inline V2 absolute(V2 x) { return (V2)((M2)x & M2{0x7fffffffffffffffLL, 0x7fffffffffffffffLL}); }
+inline bool anyLane(M2 m) { return (m[0] | m[1]) != 0; }
+
 // One batch of up to kRotationBatch lanes. Lanes with active[l] = false from the start (padding, or
 // a zero or non-finite A) hold the identity matrix and keep their quaternion; their arithmetic stays
 // finite, so the batch raises no FP exception either.
-void warmQuaternionLanes(const double (&an)[9][kRotationBatch], double (&q)[4][kRotationBatch],
-                         bool (&active)[kRotationBatch], int iterations) {
-  constexpr int L = kRotationBatch;
+void warmQuaternionLanes(const double (&an)[9][kRotationBatch], double (&qs)[4][kRotationBatch],
+                         bool (&activeLane)[kRotationBatch], int iterations) {
+  constexpr int H = kHalves;
+  V2 a[9][H], q[4][H];
+  M2 active[H];
+  for (int h = 0; h < H; ++h) {
+    for (int e = 0; e < 9; ++e) a[e][h] = V2{an[e][2 * h], an[e][2 * h + 1]};
+    for (int e = 0; e < 4; ++e) q[e][h] = V2{qs[e][2 * h], qs[e][2 * h + 1]};
+    active[h] = M2{activeLane[2 * h] ? -1LL : 0LL, activeLane[2 * h + 1] ? -1LL : 0LL};
+  }
   for (int it = 0; it < iterations; ++it) {
-    double wx[L], wy[L], wz[L], theta2[L];
-    for (int l = 0; l < L; ++l) {
-      const double w = q[0][l], x = q[1][l], y = q[2][l], z = q[3][l];
+    V2 wx[H], wy[H], wz[H], theta2[H];
+    for (int h = 0; h < H; ++h) {
+      const V2 w = q[0][h], x = q[1][h], y = q[2][h], z = q[3][h];
       // R = rotation matrix of the unit quaternion (w, x, y, z).
-      const double tx = 2 * x, ty = 2 * y, tz = 2 * z;
-      const double twx = tx * w, twy = ty * w, twz = tz * w, txx = tx * x, txy = ty * x, txz = tz * x;
-      const double tyy = ty * y, tyz = tz * y, tzz = tz * z;
-      const double r00 = 1 - (tyy + tzz), r01 = txy - twz, r02 = txz + twy;
-      const double r10 = txy + twz, r11 = 1 - (txx + tzz), r12 = tyz - twx;
-      const double r20 = txz - twy, r21 = tyz + twx, r22 = 1 - (txx + tyy);
+      const V2 tx = 2 * x, ty = 2 * y, tz = 2 * z;
+      const V2 twx = tx * w, twy = ty * w, twz = tz * w, txx = tx * x, txy = ty * x, txz = tz * x;
+      const V2 tyy = ty * y, tyz = tz * y, tzz = tz * z;
+      const V2 r00 = 1 - (tyy + tzz), r01 = txy - twz, r02 = txz + twy;
+      const V2 r10 = txy + twz, r11 = 1 - (txx + tzz), r12 = tyz - twx;
+      const V2 r20 = txz - twy, r21 = tyz + twx, r22 = 1 - (txx + tyy);
       // Columns of A: (a[3i], a[3i+1], a[3i+2]) (column-major).
-      const double A00 = an[0][l], A10 = an[1][l], A20 = an[2][l], A01 = an[3][l], A11 = an[4][l],
-                   A21 = an[5][l], A02 = an[6][l], A12 = an[7][l], A22 = an[8][l];
+      const V2 A00 = a[0][h], A10 = a[1][h], A20 = a[2][h], A01 = a[3][h], A11 = a[4][h], A21 = a[5][h],
+               A02 = a[6][h], A12 = a[7][h], A22 = a[8][h];
       // Müller et al. 2016 (MIG): ω = Σ r_i × a_i / (|Σ r_i · a_i| + ε), ε = 1e-9 (relative: |A|max = 1).
-      const double ox = (r10 * A20 - r20 * A10) + (r11 * A21 - r21 * A11) + (r12 * A22 - r22 * A12);
-      const double oy = (r20 * A00 - r00 * A20) + (r21 * A01 - r01 * A21) + (r22 * A02 - r02 * A22);
-      const double oz = (r00 * A10 - r10 * A00) + (r01 * A11 - r11 * A01) + (r02 * A12 - r12 * A02);
-      const double traceRA = (r00 * A00 + r10 * A10 + r20 * A20) + (r01 * A01 + r11 * A11 + r21 * A21) +
-                             (r02 * A02 + r12 * A12 + r22 * A22);
-      const double inv = 1.0 / (std::fabs(traceRA) + 1e-9);
-      wx[l] = ox * inv;
-      wy[l] = oy * inv;
-      wz[l] = oz * inv;
-      theta2[l] = wx[l] * wx[l] + wy[l] * wy[l] + wz[l] * wz[l];
+      const V2 ox = (r10 * A20 - r20 * A10) + (r11 * A21 - r21 * A11) + (r12 * A22 - r22 * A12);
+      const V2 oy = (r20 * A00 - r00 * A20) + (r21 * A01 - r01 * A21) + (r22 * A02 - r02 * A22);
+      const V2 oz = (r00 * A10 - r10 * A00) + (r01 * A11 - r11 * A01) + (r02 * A12 - r12 * A02);
+      const V2 traceRA = (r00 * A00 + r10 * A10 + r20 * A20) + (r01 * A01 + r11 * A11 + r21 * A21) +
+                         (r02 * A02 + r12 * A12 + r22 * A22);
+      const V2 inv = 1.0 / (absolute(traceRA) + 1e-9);
+      wx[h] = ox * inv;
+      wy[h] = oy * inv;
+      wz[h] = oz * inv;
+      theta2[h] = wx[h] * wx[h] + wy[h] * wy[h] + wz[h] * wz[h];
     }
     // Converged: a step below 1e-15 rad changes nothing in double precision; the lane stops.
     bool any = false, large = false;
-    for (int l = 0; l < L; ++l) {
-      active[l] = active[l] && !(theta2[l] < 1e-30);
-      any = any || active[l];
-      large = large || (active[l] && !(theta2[l] < 1.0 / 256.0));
+    M2 big[H];
+    for (int h = 0; h < H; ++h) {
+      active[h] = active[h] & ~(M2)(theta2[h] < 1e-30);
+      big[h] = active[h] & ~(M2)(theta2[h] < 1.0 / 256.0);
+      any = any || anyLane(active[h]);
+      large = large || anyLane(big[h]);
     }
-    if (!any) return;
+    if (!any) break;
     // exp(ω) = (cos(θ/2), sin(θ/2)·ω/θ), θ = |ω|: cos(θ/2) and sin(θ/2)/θ from θ² by the Taylor series
     // in h = θ/2 below θ = 1/16 (first omitted terms below 3e-18 relative, i.e. under an ulp), with no
     // sqrt or division; libm above (rare once warm-started).
-    double c[L], s[L];
-    for (int l = 0; l < L; ++l) {
-      const double h2 = 0.25 * theta2[l];
+    V2 c[H], s[H];
+    for (int h = 0; h < H; ++h) {
+      const V2 h2 = 0.25 * theta2[h];
       constexpr double k2 = 1.0 / 2, k12 = 1.0 / 12, k30 = 1.0 / 30, k56 = 1.0 / 56;
       constexpr double k6 = 1.0 / 6, k20 = 1.0 / 20, k42 = 1.0 / 42, k72 = 1.0 / 72;
-      c[l] = 1.0 - h2 * k2 * (1.0 - h2 * k12 * (1.0 - h2 * k30 * (1.0 - h2 * k56)));
-      s[l] = 0.5 * (1.0 - h2 * k6 * (1.0 - h2 * k20 * (1.0 - h2 * k42 * (1.0 - h2 * k72))));
+      c[h] = 1.0 - h2 * k2 * (1.0 - h2 * k12 * (1.0 - h2 * k30 * (1.0 - h2 * k56)));
+      s[h] = 0.5 * (1.0 - h2 * k6 * (1.0 - h2 * k20 * (1.0 - h2 * k42 * (1.0 - h2 * k72))));
     }
     if (large) {
-      for (int l = 0; l < L; ++l) {
-        if (!active[l] || theta2[l] < 1.0 / 256.0) continue;
-        const double theta = std::sqrt(theta2[l]);
-        c[l] = std::cos(0.5 * theta);
-        s[l] = std::sin(0.5 * theta) / theta;
-      }
+      for (int h = 0; h < H; ++h)
+        for (int l = 0; l < 2; ++l) {
+          if (!big[h][l]) continue;
+          const double theta = std::sqrt(theta2[h][l]);
+          c[h][l] = std::cos(0.5 * theta);
+          s[h][l] = std::sin(0.5 * theta) / theta;
+        }
     }
-    for (int l = 0; l < L; ++l) {
-      const double w = q[0][l], x = q[1][l], y = q[2][l], z = q[3][l];
+    for (int h = 0; h < H; ++h) {
+      const V2 w = q[0][h], x = q[1][h], y = q[2][h], z = q[3][h];
       // q ← exp(ω)·q (Hamilton product).
-      const double ux = s[l] * wx[l], uy = s[l] * wy[l], uz = s[l] * wz[l];
-      const double rw = c[l] * w - (ux * x + uy * y + uz * z);
-      const double rx = c[l] * x + w * ux + (uy * z - uz * y);
-      const double ry = c[l] * y + w * uy + (uz * x - ux * z);
-      const double rz = c[l] * z + w * uz + (ux * y - uy * x);
+      const V2 ux = s[h] * wx[h], uy = s[h] * wy[h], uz = s[h] * wz[h];
+      const V2 rw = c[h] * w - (ux * x + uy * y + uz * z);
+      const V2 rx = c[h] * x + w * ux + (uy * z - uz * y);
+      const V2 ry = c[h] * y + w * uy + (uz * x - ux * z);
+      const V2 rz = c[h] * z + w * uz + (ux * y - uy * x);
       // |exp(ω)| = |q| = 1 to round-off, so |r|² = 1 + δ with δ ~ 1e-16: one Newton step for
       // 1/√(1 + δ), (3 − |r|²)/2, leaves |q| − 1 at O(δ²), without a sqrt or a division.
-      const double n = 0.5 * (3.0 - (rw * rw + rx * rx + ry * ry + rz * rz));
-      q[0][l] = active[l] ? rw * n : w;
-      q[1][l] = active[l] ? rx * n : x;
-      q[2][l] = active[l] ? ry * n : y;
-      q[3][l] = active[l] ? rz * n : z;
+      const V2 n = 0.5 * (3.0 - (rw * rw + rx * rx + ry * ry + rz * rz));
+      q[0][h] = pick(active[h], rw * n, w);
+      q[1][h] = pick(active[h], rx * n, x);
+      q[2][h] = pick(active[h], ry * n, y);
+      q[3][h] = pick(active[h], rz * n, z);
     }
   }
+  for (int h = 0; h < H; ++h)
+    for (int e = 0; e < 4; ++e) {
+      qs[e][2 * h] = q[e][h][0];
+      qs[e][2 * h + 1] = q[e][h][1];
+    }
 }
 
 }  // namespace

@@ -108,7 +108,13 @@ void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRe
   }
 }
 
-void moveTowardGoals(int begin, int end, const ParticleMemberships& memberships, const ClusterRest& rest,
+void gatherGoalOffsets(int begin, int end, const ParticleMemberships& memberships, const ClusterRest& rest,
+                       std::vector<Vec3>& offset) {
+  for (int e = memberships.offsets[begin]; e < memberships.offsets[end]; ++e)
+    offset[e] = rest.restOffset[memberships.membership[e]];
+}
+
+void moveTowardGoals(int begin, int end, const ParticleMemberships& memberships, const std::vector<Vec3>& offset,
                      const std::vector<Mat3>& rotation, const std::vector<Vec3>& centre, double stiffness,
                      const std::vector<std::uint8_t>& pinned, std::vector<Vec3>& p) {
   for (int i = begin; i < end; ++i) {
@@ -121,7 +127,7 @@ void moveTowardGoals(int begin, int end, const ParticleMemberships& memberships,
     for (int e = e0; e < e1; ++e) {
       const int c = memberships.cluster[e];
       const Mat3& R = rotation[c];
-      const Vec3& q = rest.restOffset[memberships.membership[e]];
+      const Vec3& q = offset[e];
       const Vec3& cc = centre[c];
       g01 += R.col(0).head<2>() * q.x() + R.col(1).head<2>() * q.y() + R.col(2).head<2>() * q.z() + cc.head<2>();
       g2 += R(2, 0) * q.x() + R(2, 1) * q.y() + R(2, 2) * q.z() + cc.z();

@@ -23,9 +23,15 @@ void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRe
                    int quaternionIterations, std::vector<Quat>& warm, std::vector<Mat3>& rotation,
                    std::vector<Vec3>& centre);
 
-// Per particle: ḡ = mean over its clusters of R_c q + c_c; p += α(ḡ − p). Gathers in ascending cluster
-// order, so the result does not depend on how the range is split between threads.
-void moveTowardGoals(int begin, int end, const ParticleMemberships& memberships, const ClusterRest& rest,
+// The rest offsets in particle order: offset[e] = rest.restOffset[memberships.membership[e]] for the
+// entries e of particles [begin, end).
+void gatherGoalOffsets(int begin, int end, const ParticleMemberships& memberships, const ClusterRest& rest,
+                       std::vector<Vec3>& offset);
+
+// Per particle: ḡ = mean over its clusters of R_c q + c_c; p += α(ḡ − p), q = offset[e] from
+// gatherGoalOffsets. Gathers in ascending cluster order, so the result does not depend on how the
+// range is split between threads.
+void moveTowardGoals(int begin, int end, const ParticleMemberships& memberships, const std::vector<Vec3>& offset,
                      const std::vector<Mat3>& rotation, const std::vector<Vec3>& centre, double stiffness,
                      const std::vector<std::uint8_t>& pinned, std::vector<Vec3>& p);
 

@@ -51,7 +51,9 @@ TEST_P(RigidRecovery, GoalEqualsPositionForARigidlyMovedBody) {
   matchClusters(0, s.clusters.count(), s.clusters, s.clusterRest, s.p, source, method, 300, s.warmRotation,
                 s.rotation, s.centre);
   std::vector<Vec3> p = s.p;
-  moveTowardGoals(0, body.particleCount(), s.memberships, s.clusterRest, s.rotation, s.centre, 1.0, s.pinned, p);
+  std::vector<Vec3> offset(s.memberships.membership.size());
+  gatherGoalOffsets(0, body.particleCount(), s.memberships, s.clusterRest, offset);
+  moveTowardGoals(0, body.particleCount(), s.memberships, offset, s.rotation, s.centre, 1.0, s.pinned, p);
   double worst = 0, scale = 0;
   for (int i = 0; i < body.particleCount(); ++i) {
     worst = std::max(worst, (p[i] - s.x[i]).norm());
