@@ -81,6 +81,15 @@ Clusters buildClusters(const TetMesh& mesh, int rings) {
       if (first < nc) owned[first].push_back(t);
     }
   }
+  // Exact sizes: the asset keeps these for its lifetime (grown by insertion, members would hold up to
+  // twice their size).
+  c.members.shrink_to_fit();
+  c.memberOffsets.shrink_to_fit();
+  c.seeds.shrink_to_fit();
+  size_t ownedTotal = 0;
+  for (const auto& o : owned) ownedTotal += o.size();
+  c.tets.reserve(ownedTotal);
+  c.tetOffsets.reserve(nc + 1);
   c.tetOffsets.push_back(0);
   for (int cl = 0; cl < nc; ++cl) {
     c.tets.insert(c.tets.end(), owned[cl].begin(), owned[cl].end());
