@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "harness.h"
@@ -35,7 +36,9 @@ int child(int particles, int steps) {
   // (2·cells × cells × cells cubes: (2c+1)(c+1)² ≈ N particles for c = cbrt(N/2))
   if (!mesh) return 1;
   const double t0 = nowMs();
-  auto asset = cookBody(*mesh, CookSettings{.density = 1000, .rings = 2}).value();
+  // The mesh moves into the asset (cookBody takes it by value): a copy kept here would count the
+  // mesh twice, and the measure is one body's mesh + asset + body + surface + scratch.
+  auto asset = cookBody(std::move(*mesh), CookSettings{.density = 1000, .rings = 2}).value();
   const double cookMs = nowMs() - t0;
   BodySettings s;
   s.iterations = 10;
