@@ -31,28 +31,33 @@ TaskSystem& serialTaskSystem() {
 
 struct ThreadPoolTaskSystem::Job {
   const std::function<void(int, int)>* body = nullptr;
+  Segment* segments = nullptr;
+  int segmentCount = 0;
   int count = 0;
   int grain = 1;
-  int chunkCount = 0;
-  std::atomic<int> nextChunk{0};
   std::atomic<bool> failed{false};
   std::mutex errorMutex;
   std::exception_ptr error;
 
-  // Claims chunks until none are left (or one has thrown). Called by the caller and workers.
-  void run() {
-    for (;;) {
-      if (failed.load(std::memory_order_relaxed)) return;
-      const int c = nextChunk.fetch_add(1, std::memory_order_relaxed);
-      if (c >= chunkCount) return;
-      const long begin = static_cast<long>(c) * grain;
-      const long end = std::min<long>(begin + grain, count);
-      try {
-        (*body)(static_cast<int>(begin), static_cast<int>(end));
-      } catch (...) {
-        const std::lock_guard<std::mutex> lock(errorMutex);
-        if (!error) error = std::current_exception();
-        failed.store(true, std::memory_order_relaxed);
+  // Claims chunks, own segment first, then the others' in turn, until none are left (or one has
+  // thrown). Called by the caller (self 0) and the workers (self 1..).
+  void run(int self) {
+    for (int k = 0; k < segmentCount; ++k) {
+      Segment& seg = segments[(self + k) % segmentCount];
+      for (;;) {
+        if (failed.load(std::memory_order_relaxed)) return;
+        if (seg.next.load(std::memory_order_relaxed) >= seg.end) break;  // spare the RMW on a drained segment
+        const int c = seg.next.fetch_add(1, std::memory_order_relaxed);
+        if (c >= seg.end) break;
+        const long begin = static_cast<long>(c) * grain;
+        const long end = std::min<long>(begin + grain, count);
+        try {
+          (*body)(static_cast<int>(begin), static_cast<int>(end));
+        } catch (...) {
+          const std::lock_guard<std::mutex> lock(errorMutex);
+          if (!error) error = std::current_exception();
+          failed.store(true, std::memory_order_relaxed);
+        }
       }
     }
   }
@@ -76,9 +81,10 @@ void cpuRelax() {
 
 }  // namespace
 
-ThreadPoolTaskSystem::ThreadPoolTaskSystem(int threads) : workerCount_(std::max(1, threads)) {
+ThreadPoolTaskSystem::ThreadPoolTaskSystem(int threads)
+    : workerCount_(std::max(1, threads)), segments_(static_cast<size_t>(workerCount_)) {
   threads_.reserve(static_cast<size_t>(workerCount_ - 1));
-  for (int i = 1; i < workerCount_; ++i) threads_.emplace_back([this] { workerLoop(); });
+  for (int i = 1; i < workerCount_; ++i) threads_.emplace_back([this, i] { workerLoop(i); });
 }
 
 ThreadPoolTaskSystem::~ThreadPoolTaskSystem() {
@@ -90,7 +96,7 @@ ThreadPoolTaskSystem::~ThreadPoolTaskSystem() {
   for (std::thread& t : threads_) t.join();
 }
 
-void ThreadPoolTaskSystem::workerLoop() {
+void ThreadPoolTaskSystem::workerLoop(int self) {
   tlsActivePool = this;
   unsigned long seen = 0;
   for (;;) {
@@ -112,7 +118,7 @@ void ThreadPoolTaskSystem::workerLoop() {
     // then waiting for busyWorkers_ == 0, so a worker either is counted or sees the job retired
     // (null, or a newer job, which is just as valid to help with).
     busyWorkers_.fetch_add(1);
-    if (Job* job = job_.load()) job->run();
+    if (Job* job = job_.load()) job->run(self);
     busyWorkers_.fetch_sub(1);
   }
 }
@@ -127,12 +133,20 @@ void ThreadPoolTaskSystem::parallelFor(int count, int grainSize, const std::func
   }
 
   const std::lock_guard<std::mutex> submit(submitMutex_);
+  // Segment w: chunks [w·C/W, (w+1)·C/W), a pure function of (count, grain, workers). No worker
+  // touches segments_ now: the previous job was retired with busyWorkers_ == 0.
+  const int segmentCount = std::min(workerCount_, chunkCount);
+  for (int w = 0; w < segmentCount; ++w) {
+    segments_[w].next.store(static_cast<int>(static_cast<long>(chunkCount) * w / segmentCount), std::memory_order_relaxed);
+    segments_[w].end = static_cast<int>(static_cast<long>(chunkCount) * (w + 1) / segmentCount);
+  }
   Job job;
   job.body = &body;
+  job.segments = segments_.data();
+  job.segmentCount = segmentCount;
   job.count = count;
   job.grain = grain;
-  job.chunkCount = chunkCount;
-  job_.store(&job);
+  job_.store(&job);  // seq_cst: publishes the segments with the job
   generation_.fetch_add(1);
   // A worker increments sleepers_ before its last look at generation_ (all seq_cst), so either it
   // sees the new generation or we see it sleeping; locking the mutex orders the notify after its wait.
@@ -143,7 +157,7 @@ void ThreadPoolTaskSystem::parallelFor(int count, int grainSize, const std::func
 
   const ThreadPoolTaskSystem* const previous = tlsActivePool;  // the caller may be another pool's worker
   tlsActivePool = this;
-  job.run();
+  job.run(0);
   tlsActivePool = previous;
 
   // Retire the job: once job_ is null no worker can pick it up, and busyWorkers_ == 0 means no

@@ -39,7 +39,10 @@ class SerialTaskSystem final : public TaskSystem {
 };
 
 // A fixed pool: `threads − 1` background threads plus the calling thread (threads < 1 → 1).
-// parallelFor blocks the caller, which also runs ranges. Low latency for the solver's many short
+// parallelFor blocks the caller, which also runs ranges. Chunks are split into one contiguous segment
+// per thread (the caller first); each thread claims from its own segment first and then helps with
+// the others', so under even load a thread gets the same ranges from call to call (its caches keep
+// its part of the body) and under uneven load the fast ones take over. Low latency for the solver's many short
 // loops (tens per step): a new job is published with one atomic store; idle workers poll for it for
 // ~kSpinMicroseconds after their last job and only then sleep on a condition variable (so a
 // stepping body keeps them awake, an idle pool costs nothing); the caller waits for the last ranges
@@ -57,13 +60,18 @@ class ThreadPoolTaskSystem final : public TaskSystem {
   void parallelFor(int count, int grainSize, const std::function<void(int begin, int end)>& body) override;
 
   struct Job;  // one parallelFor in flight (implementation detail)
+  struct alignas(64) Segment {  // one thread's share of a job's chunks, on its own cache line
+    std::atomic<int> next{0};
+    int end = 0;
+  };
   static constexpr int kSpinMicroseconds = 100;
 
  private:
-  void workerLoop();
+  void workerLoop(int self);
 
   int workerCount_ = 1;
   std::vector<std::thread> threads_;
+  std::vector<Segment> segments_;  // #threads; set up by parallelFor before it publishes a job
   std::mutex submitMutex_;  // one parallelFor at a time
   std::mutex mutex_;        // with wake_: sleeping workers
   std::condition_variable wake_;
