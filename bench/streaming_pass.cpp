@@ -27,6 +27,8 @@ StreamingPassData prepareStreamingPass(const Clusters& clusters, std::span<const
     for (int k = clusters.memberOffsets[c]; k < clusters.memberOffsets[c + 1]; ++k)
       d.restOffsets[k] = rest[clusters.members[k]] - centre;
   }
+  d.offsetByParticle.resize(n);
+  for (size_t e = 0; e < n; ++e) d.offsetByParticle[e] = d.restOffsets[d.byParticle.membership[e]];
   return d;
 }
 
@@ -53,7 +55,7 @@ double streamingPass(const Clusters& clusters, StreamingPassData& d) {
     Vec3 g = Vec3::Zero();
     for (int e = e0; e < e1; ++e) {
       const int c = m.cluster[e];
-      g.noalias() += d.apq[c] * d.restOffsets[m.membership[e]] + d.centre[c];
+      g.noalias() += d.apq[c] * d.offsetByParticle[e] + d.centre[c];
     }
     g /= static_cast<double>(e1 - e0);
     d.positions[i] += 1e-12 * (g - d.positions[i]);

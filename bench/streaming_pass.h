@@ -17,6 +17,7 @@ struct StreamingPassData {
   std::vector<double> weightedMass;  // per membership: w·m
   std::vector<double> clusterMass;   // per cluster: Σ w·m
   ParticleMemberships byParticle;    // particle → memberships, for the goal accumulation
+  std::vector<Vec3> offsetByParticle;  // restOffsets in byParticle order (as the solver's goal pass reads them)
   std::vector<Mat3> apq;             // per cluster: output of pass 1
   std::vector<Vec3> centre;          // per cluster: output of pass 1
   std::vector<Vec3> positions;       // per particle: in/out (a copy of the body's)
