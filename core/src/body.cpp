@@ -27,9 +27,9 @@ constexpr int kClusterGrain = 32;
 
 void BodyState::refreshClusterData(const std::vector<Vec3>& rest, const std::vector<double>& mass) {
   const int n = static_cast<int>(x.size());
-  memberships = transposeMemberships(clusters, n);
-  clusterRest = computeClusterRest(clusters, rest, mass, plastic.empty() ? nullptr : &plastic);
-  const int nc = clusters.count();
+  memberships = transposeMemberships(*clusters, n);
+  clusterRest = computeClusterRest(*clusters, rest, mass, plastic.empty() ? nullptr : &plastic);
+  const int nc = clusters->count();
   warmRotation.resize(nc, Quat::Identity());
   rotation.resize(nc, Mat3::Identity());
   centre.resize(nc, Vec3::Zero());
@@ -69,11 +69,11 @@ Result<Body> Body::create(std::shared_ptr<const BodyAsset> asset, const BodySett
   s.force.assign(n, Vec3::Zero());
   s.pinned.assign(n, 0);
   s.pinVelocity.assign(n, Vec3::Zero());
-  s.clusters = body.asset_->clusters;
+  s.clusters = std::shared_ptr<const Clusters>(body.asset_, &body.asset_->clusters);  // shared until a split
   s.refreshClusterData(mesh.rest, body.asset_->mass);
-  s.fracture.cooling.assign(s.clusters.count(), 0);
+  s.fracture.cooling.assign(s.clusters->count(), 0);
   const Quat q0(r);
-  for (int c = 0; c < s.clusters.count(); ++c) {
+  for (int c = 0; c < s.clusters->count(); ++c) {
     s.warmRotation[c] = q0;
     s.rotation[c] = r;
     s.centre[c] = transform * s.clusterRest.centre[c];
@@ -93,7 +93,7 @@ void Body::step(double dt, TaskSystem& tasks) {
   // dt outside [kMinTimeStep, kMaxTimeStep] is ignored: a subnormal dt would overflow (p − x)/dt.
   if (s.frozen || !(std::isfinite(dt) && dt >= kMinTimeStep && dt <= kMaxTimeStep)) return;
   const int n = particleCount();
-  const int nc = s.clusters.count();
+  const int nc = s.clusters->count();
   const auto& mass = asset_->mass;
   // Quarantine, before any arithmetic: state beyond the bounds (only reachable by writing the state
   // directly, e.g. memory corruption) freezes the body at rest instead of overflowing the step.
@@ -120,7 +120,7 @@ void Body::step(double dt, TaskSystem& tasks) {
   tasks.parallelFor(n, kParticleGrain, [&](int b, int e) { gatherGoalOffsets(b, e, s.memberships, s.clusterRest, s.goalOffset); });
   // Built once per step, not per iteration (a std::function of a large closure allocates).
   const std::function<void(int, int)> match = [&](int b, int e) {
-    matchClusters(b, e, s.clusters, s.clusterRest, s.p, settings_.rotationSource, settings_.rotationMethod,
+    matchClusters(b, e, *s.clusters, s.clusterRest, s.p, settings_.rotationSource, settings_.rotationMethod,
                   settings_.quaternionIterations, s.warmRotation, s.rotation, s.centre);
   };
   const std::function<void(int, int)> move = [&](int b, int e) {
@@ -187,7 +187,7 @@ const BodySurface& Body::surface() const {
 int Body::fragmentCount() const { return surface().fragmentCount; }
 
 std::vector<int> Body::particleGroupIds(int* groupCount) const {
-  return particleGroups(state_->clusters, particleCount(), groupCount);
+  return particleGroups(*state_->clusters, particleCount(), groupCount);
 }
 
 int Body::particleCount() const { return static_cast<int>(state_->x.size()); }
@@ -221,7 +221,7 @@ void Body::unpin(int i) {
 }
 bool Body::isPinned(int i) const { return i >= 0 && i < particleCount() && state_->pinned[i]; }
 
-const Clusters& Body::clusters() const { return state_->clusters; }
+const Clusters& Body::clusters() const { return *state_->clusters; }
 std::span<const Mat3> Body::clusterRotations() const { return state_->rotation; }
 std::span<const Vec3> Body::clusterCentres() const { return state_->centre; }
 

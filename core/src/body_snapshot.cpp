@@ -40,12 +40,12 @@ std::vector<std::uint8_t> Body::saveState() const {
   w.putArray(s.force);
   w.putArray(s.pinned);
   w.putArray(s.pinVelocity);
-  w.putArray(s.clusters.memberOffsets);
-  w.putArray(s.clusters.members);
-  w.putArray(s.clusters.weights);
-  w.putArray(s.clusters.seeds);
-  w.putArray(s.clusters.tetOffsets);
-  w.putArray(s.clusters.tets);
+  w.putArray(s.clusters->memberOffsets);
+  w.putArray(s.clusters->members);
+  w.putArray(s.clusters->weights);
+  w.putArray(s.clusters->seeds);
+  w.putArray(s.clusters->tetOffsets);
+  w.putArray(s.clusters->tets);
   w.putArray(s.warmRotation);
   w.putArray(s.rotation);
   w.putArray(s.centre);
@@ -80,18 +80,19 @@ Result<bool> Body::restoreState(std::span<const std::uint8_t> bytes) {
   if (fingerprint != assetFingerprint(*asset_)) return fail("snapshot was saved from a different asset");
   const std::uint64_t n = asset_->mesh.rest.size();
   BodyState t;
+  Clusters tc;
   r.getArray(t.x, "positions", n);
   r.getArray(t.v, "velocities", n);
   r.getArray(t.force, "forces", n);
   r.getArray(t.pinned, "pins", n);
   r.getArray(t.pinVelocity, "pin velocities", n);
-  r.getArray(t.clusters.memberOffsets, "cluster offsets");
-  r.getArray(t.clusters.members, "cluster members");
-  r.getArray(t.clusters.weights, "cluster weights", t.clusters.members.size());
-  const std::uint64_t nc = t.clusters.memberOffsets.empty() ? 0 : t.clusters.memberOffsets.size() - 1;
-  r.getArray(t.clusters.seeds, "cluster seeds", nc);
-  r.getArray(t.clusters.tetOffsets, "cluster tet offsets", nc + 1);
-  r.getArray(t.clusters.tets, "cluster tets");
+  r.getArray(tc.memberOffsets, "cluster offsets");
+  r.getArray(tc.members, "cluster members");
+  r.getArray(tc.weights, "cluster weights", tc.members.size());
+  const std::uint64_t nc = tc.memberOffsets.empty() ? 0 : tc.memberOffsets.size() - 1;
+  r.getArray(tc.seeds, "cluster seeds", nc);
+  r.getArray(tc.tetOffsets, "cluster tet offsets", nc + 1);
+  r.getArray(tc.tets, "cluster tets");
   r.getArray(t.warmRotation, "cluster warm rotations", nc);
   r.getArray(t.rotation, "cluster rotations", nc);
   r.getArray(t.centre, "cluster centres", nc);
@@ -118,11 +119,11 @@ Result<bool> Body::restoreState(std::span<const std::uint8_t> bytes) {
     if (!finiteBits(e) || !(e >= 0 && e <= 1e6)) return fail("plastic strains are corrupt");
   if (!r.atEnd()) return fail("trailing bytes after the snapshot");
   const int nv = static_cast<int>(n);
-  if (!monotoneOffsets(t.clusters.memberOffsets, t.clusters.members.size()) ||
-      !indicesBelow(t.clusters.members, nv))
+  if (!monotoneOffsets(tc.memberOffsets, tc.members.size()) ||
+      !indicesBelow(tc.members, nv))
     return fail("cluster membership is corrupt");
-  if (!monotoneOffsets(t.clusters.tetOffsets, t.clusters.tets.size()) ||
-      !indicesBelow(t.clusters.tets, asset_->mesh.tetCount()))
+  if (!monotoneOffsets(tc.tetOffsets, tc.tets.size()) ||
+      !indicesBelow(tc.tets, asset_->mesh.tetCount()))
     return fail("cluster tet map is corrupt");
   // Finite and within physical bounds, so a corrupted snapshot cannot overflow the next step.
   auto bounded = [](const auto& a, double limit) {
@@ -134,7 +135,7 @@ Result<bool> Body::restoreState(std::span<const std::uint8_t> bytes) {
   if (!std::all_of(t.warmRotation.begin(), t.warmRotation.end(),
                    [](const Quat& q) { return isFiniteWithin(q.coeffs(), 1.0 + 1e-6) && std::abs(q.squaredNorm() - 1) < 1e-6; }))
     return fail("cluster warm rotations are not unit quaternions");
-  if (!std::all_of(t.clusters.weights.begin(), t.clusters.weights.end(),
+  if (!std::all_of(tc.weights.begin(), tc.weights.end(),
                    [](double w) { return finiteBits(w) && w > 0 && w <= 1; }))
     return fail("cluster weights are corrupt");
   for (const CrackPlane& cp : f.cracks)
@@ -157,6 +158,7 @@ Result<bool> Body::restoreState(std::span<const std::uint8_t> bytes) {
   } else if (!g.nodeRest.empty()) {
     return fail("fracture nodes without pieces");
   }
+  t.clusters = std::make_shared<const Clusters>(std::move(tc));
   t.frozen = frozen != 0;
   t.p = t.x;
   std::vector<Quat> warm = t.warmRotation;
@@ -174,8 +176,8 @@ std::uint64_t Body::stateHash() const {
   const BodyState& s = *state_;
   std::uint64_t h = fnv1aArray(s.x, 1469598103934665603ull);
   h = fnv1aArray(s.v, h);
-  h = fnv1aArray(s.clusters.memberOffsets, h);
-  h = fnv1aArray(s.clusters.members, h);
+  h = fnv1aArray(s.clusters->memberOffsets, h);
+  h = fnv1aArray(s.clusters->members, h);
   h = fnv1aArray(s.fracture.geometry.pieces, h);
   return h;
 }

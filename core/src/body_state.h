@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "cleave/body.h"
@@ -20,8 +21,9 @@ struct BodyState {
   std::vector<std::uint8_t> pinned;
   std::vector<Vec3> pinVelocity;  // m/s
 
-  // Clusters as they are now (a copy of the asset's until fracture changes them).
-  Clusters clusters;
+  // Clusters as they are now: the asset's own table (shared, through the aliasing constructor) until
+  // the first split replaces it with the body's; never modified in place, so copies of a body share it.
+  std::shared_ptr<const Clusters> clusters;
   ParticleMemberships memberships;
   ClusterRest clusterRest;
   std::vector<Quat> warmRotation;  // #C last rotation, warm start of the quaternion method

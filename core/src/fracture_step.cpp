@@ -44,7 +44,7 @@ void ensureGeometry(BodyState& s, const BodyAsset& asset) {
   FractureState& f = s.fracture;
   if (f.geometryReady && !f.geometry.pieces.empty()) return;
   if (f.geometry.pieces.empty()) f.geometry.initialise(asset.mesh.rest, asset.mesh.tets, asset.mesh.boundaryFaces);
-  const std::vector<int> groups = particleGroups(s.clusters, static_cast<int>(s.x.size()));
+  const std::vector<int> groups = particleGroups(*s.clusters, static_cast<int>(s.x.size()));
   f.geometry.rebuildTopology(s.memberships, asset.mesh.rest, &groups);
   f.geometryReady = true;
   f.surfaceStep = -1;
@@ -54,7 +54,7 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   const FractureSettings& fs = settings.fracture;
   FractureState& f = s.fracture;
   f.events.clear();
-  const int nc = s.clusters.count();
+  const int nc = s.clusters->count();
   f.cooling.resize(nc, 0);
 
   // Detection: principal stretch of F = Apq·Aqq⁻¹ of every cluster at the end-of-step positions.
@@ -73,14 +73,14 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
       for (int c = c0; c < std::min(end, c0 + kBlock); ++c) {
         StretchProbe& pr = f.probes[c];
         pr.tested = pr.candidate = 0;
-        const int k0 = s.clusters.memberOffsets[c], k1 = s.clusters.memberOffsets[c + 1];
+        const int k0 = s.clusters->memberOffsets[c], k1 = s.clusters->memberOffsets[c + 1];
         if (k1 - k0 < fs.minClusterSize || !(s.clusterRest.mass[c] > 0)) continue;
         // A cluster holding a pinned particle is gripped: its stretch is imposed, so it does not break.
         bool gripped = false;
-        for (int k = k0; k < k1 && !gripped; ++k) gripped = s.pinned[s.clusters.members[k]] != 0;
+        for (int k = k0; k < k1 && !gripped; ++k) gripped = s.pinned[s.clusters->members[k]] != 0;
         if (gripped) continue;
         pr.tested = 1;
-        const Mat3 fc = clusterDeformation(s.clusters, s.clusterRest, s.x, c);
+        const Mat3 fc = clusterDeformation(*s.clusters, s.clusterRest, s.x, c);
         const Mat3 ftf = fc.transpose() * fc;
         if (ftf.cwiseAbs().rowwise().sum().maxCoeff() < below) {
           if (f.cooling[c]) f.cooling[c] = 0;  // σ₁ − 1 < toughness
@@ -139,7 +139,7 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
     Vec3 n = (s.rotation[b].transpose() * worldNormal).normalized();  // V⁰ = R⁻¹ u₁ (paper §2.3)
     Vec3 o = s.clusterRest.centre[b];
     double radius = 0;
-    for (int k = s.clusters.memberOffsets[b]; k < s.clusters.memberOffsets[b + 1]; ++k)
+    for (int k = s.clusters->memberOffsets[b]; k < s.clusters->memberOffsets[b + 1]; ++k)
       radius = std::max(radius, s.clusterRest.restOffset[k].norm());
     // §6: blend with the normals of nearby cracks (weight 0 = the paper).
     if (fs.crackSmoothing > 0) {
@@ -160,8 +160,8 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
       const FractureGeometry& g = f.geometry;
       double best = fs.snapRadius * radius;
       int bestNode = -1;
-      for (int k = s.clusters.tetOffsets[b]; k < s.clusters.tetOffsets[b + 1]; ++k)
-        for (int p : g.originPieces[s.clusters.tets[k]])
+      for (int k = s.clusters->tetOffsets[b]; k < s.clusters->tetOffsets[b + 1]; ++k)
+        for (int p : g.originPieces[s.clusters->tets[k]])
           for (int face = 0; face < 4; ++face) {
             if (g.faceTag[p][face] != kFaceFracture) continue;
             for (int c : kTetFace[face]) {
@@ -177,8 +177,8 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
     }
     // The broken cluster and its overlapping clusters, each split only if both sides keep members.
     std::vector<int> affected;
-    for (int k = s.clusters.memberOffsets[b]; k < s.clusters.memberOffsets[b + 1]; ++k) {
-      const int i = s.clusters.members[k];
+    for (int k = s.clusters->memberOffsets[b]; k < s.clusters->memberOffsets[b + 1]; ++k) {
+      const int i = s.clusters->members[k];
       for (int e = s.memberships.offsets[i]; e < s.memberships.offsets[i + 1]; ++e) affected.push_back(s.memberships.cluster[e]);
     }
     std::sort(affected.begin(), affected.end());
@@ -188,8 +188,8 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
     for (int c : affected) {
       if (planOf[c] >= 0 || budget <= 0) continue;
       bool pos = false, neg = false;
-      for (int k = s.clusters.memberOffsets[c]; k < s.clusters.memberOffsets[c + 1]; ++k)
-        ((rest[s.clusters.members[k]] - o).dot(n) > -snapEpsilon ? pos : neg) = true;
+      for (int k = s.clusters->memberOffsets[c]; k < s.clusters->memberOffsets[c + 1]; ++k)
+        ((rest[s.clusters->members[k]] - o).dot(n) > -snapEpsilon ? pos : neg) = true;
       if (pos && neg) {
         planOf[c] = plan;
         split.push_back(c);
@@ -228,18 +228,18 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   int stampId = 0;
   auto pushCluster = [&](int from, const std::vector<int>& memberIdx, bool child) {
     for (int k : memberIdx) {
-      next.members.push_back(s.clusters.members[k]);
-      next.weights.push_back(s.clusters.weights[k]);
-      stamp[s.clusters.members[k]] = stampId;
+      next.members.push_back(s.clusters->members[k]);
+      next.weights.push_back(s.clusters->weights[k]);
+      stamp[s.clusters->members[k]] = stampId;
     }
     next.memberOffsets.push_back(static_cast<int>(next.members.size()));
-    for (int k = s.clusters.tetOffsets[from]; k < s.clusters.tetOffsets[from + 1]; ++k) {
-      const Tet& t = asset.mesh.tets[s.clusters.tets[k]];
+    for (int k = s.clusters->tetOffsets[from]; k < s.clusters->tetOffsets[from + 1]; ++k) {
+      const Tet& t = asset.mesh.tets[s.clusters->tets[k]];
       if (!child || stamp[t[0]] == stampId || stamp[t[1]] == stampId || stamp[t[2]] == stampId || stamp[t[3]] == stampId)
-        next.tets.push_back(s.clusters.tets[k]);
+        next.tets.push_back(s.clusters->tets[k]);
     }
     next.tetOffsets.push_back(static_cast<int>(next.tets.size()));
-    next.seeds.push_back(child ? -1 : s.clusters.seeds[from]);
+    next.seeds.push_back(child ? -1 : s.clusters->seeds[from]);
     nextCooling.push_back(child ? 1 : f.cooling[from]);
     nextWarm.push_back(s.warmRotation[from]);
     nextRot.push_back(s.rotation[from]);
@@ -253,7 +253,7 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   std::vector<int> idx, plus, minus;
   for (int c = 0; c < nc; ++c) {
     idx.clear();
-    for (int k = s.clusters.memberOffsets[c]; k < s.clusters.memberOffsets[c + 1]; ++k) idx.push_back(k);
+    for (int k = s.clusters->memberOffsets[c]; k < s.clusters->memberOffsets[c + 1]; ++k) idx.push_back(k);
     if (planOf[c] < 0) {
       pushCluster(c, idx, false);
       continue;
@@ -261,7 +261,7 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
     const SplitPlan& pl = plans[planOf[c]];
     plus.clear();
     minus.clear();
-    for (int k : idx) ((rest[s.clusters.members[k]] - pl.point).dot(pl.normal) > -snapEpsilon ? plus : minus).push_back(k);
+    for (int k : idx) ((rest[s.clusters->members[k]] - pl.point).dot(pl.normal) > -snapEpsilon ? plus : minus).push_back(k);
     pushCluster(c, plus, true);
     pushCluster(c, minus, true);
   }
@@ -274,15 +274,15 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
       std::vector<int> seedTets, sideParticles;
       // Every tet touching a member of a split cluster, so the patch spans the whole split region.
       for (int c : planClusters[pi]) {
-        seedTets.insert(seedTets.end(), s.clusters.tets.begin() + s.clusters.tetOffsets[c],
-                        s.clusters.tets.begin() + s.clusters.tetOffsets[c + 1]);
-        for (int k = s.clusters.memberOffsets[c]; k < s.clusters.memberOffsets[c + 1]; ++k) {
-          const int i = s.clusters.members[k];
+        seedTets.insert(seedTets.end(), s.clusters->tets.begin() + s.clusters->tetOffsets[c],
+                        s.clusters->tets.begin() + s.clusters->tetOffsets[c + 1]);
+        for (int k = s.clusters->memberOffsets[c]; k < s.clusters->memberOffsets[c + 1]; ++k) {
+          const int i = s.clusters->members[k];
           seedTets.insert(seedTets.end(), asset.mesh.vertexTets.begin() + asset.mesh.vertexTetOffsets[i],
                           asset.mesh.vertexTets.begin() + asset.mesh.vertexTetOffsets[i + 1]);
         }
-        sideParticles.insert(sideParticles.end(), s.clusters.members.begin() + s.clusters.memberOffsets[c],
-                             s.clusters.members.begin() + s.clusters.memberOffsets[c + 1]);
+        sideParticles.insert(sideParticles.end(), s.clusters->members.begin() + s.clusters->memberOffsets[c],
+                             s.clusters->members.begin() + s.clusters->memberOffsets[c + 1]);
       }
       std::sort(seedTets.begin(), seedTets.end());
       seedTets.erase(std::unique(seedTets.begin(), seedTets.end()), seedTets.end());
@@ -293,7 +293,7 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
     }
   }
 
-  s.clusters = std::move(next);
+  s.clusters = std::make_shared<const Clusters>(std::move(next));  // the asset's table stays as it was
   if (ductile) {
     s.plastic = std::move(nextPlastic);
     s.plasticStrain = std::move(nextPlasticStrain);
@@ -307,7 +307,7 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
 
   if (surfaces) {
     t0 = Clock::now();
-    const std::vector<int> groups = particleGroups(s.clusters, static_cast<int>(s.x.size()));
+    const std::vector<int> groups = particleGroups(*s.clusters, static_cast<int>(s.x.size()));
     f.geometry.rebuildTopology(s.memberships, rest, &groups);
     f.geometryReady = true;
     f.surfaceStep = -1;

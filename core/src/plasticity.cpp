@@ -10,7 +10,7 @@
 namespace cleave {
 
 void applyPlasticity(BodyState& s, const std::vector<Vec3>& rest, const PlasticitySettings& settings, double dt) {
-  const int nc = s.clusters.count();
+  const int nc = s.clusters->count();
   if (static_cast<int>(s.plastic.size()) != nc) {
     s.plastic.resize(nc, Mat3::Identity());
     s.plasticStrain.resize(nc, 0.0);
@@ -18,10 +18,10 @@ void applyPlasticity(BodyState& s, const std::vector<Vec3>& rest, const Plastici
   const double rate = std::min(1.0, settings.flowRate * dt);
   if (!(rate > 0)) return;
   for (int c = 0; c < nc; ++c) {
-    const int k0 = s.clusters.memberOffsets[c], k1 = s.clusters.memberOffsets[c + 1];
+    const int k0 = s.clusters->memberOffsets[c], k1 = s.clusters->memberOffsets[c + 1];
     if (k1 - k0 < 4 || !(s.clusterRest.mass[c] > 0)) continue;
     // Rest-space stretch directions: the eigenvectors of FᵀF (right singular vectors).
-    const Mat3 f = clusterDeformation(s.clusters, s.clusterRest, s.x, c);
+    const Mat3 f = clusterDeformation(*s.clusters, s.clusterRest, s.x, c);
     const Eigen::SelfAdjointEigenSolver<Mat3> eig(f.transpose() * f);
     Vec3 sigma;
     for (int i = 0; i < 3; ++i) sigma[i] = std::sqrt(std::max(eig.eigenvalues()[i], 0.0));
@@ -40,7 +40,7 @@ void applyPlasticity(BodyState& s, const std::vector<Vec3>& rest, const Plastici
     if ((next - Mat3::Identity()).norm() > settings.maxStrain) continue;
     s.plastic[c] = next;
     s.plasticStrain[c] += phi * strain;
-    applyPlasticRestShape(s.clusters, rest, c, next, s.clusterRest);
+    applyPlasticRestShape(*s.clusters, rest, c, next, s.clusterRest);
   }
 }
 

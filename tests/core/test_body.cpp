@@ -48,7 +48,7 @@ TEST_P(RigidRecovery, GoalEqualsPositionForARigidlyMovedBody) {
   s.p = s.x;
   for (auto& q : s.warmRotation) q = Quat::Identity();  // the quaternion path must find R from scratch
   // From identity the quaternion iteration converges linearly (rate set by the cluster's anisotropy).
-  matchClusters(0, s.clusters.count(), s.clusters, s.clusterRest, s.p, source, method, 300, s.warmRotation,
+  matchClusters(0, s.clusters->count(), *s.clusters, s.clusterRest, s.p, source, method, 300, s.warmRotation,
                 s.rotation, s.centre);
   std::vector<Vec3> p = s.p;
   std::vector<Vec3> offset(s.memberships.membership.size());
@@ -80,24 +80,24 @@ TEST(Body, OnePassClusterMatchingEqualsTheTwoPassDefinition) {
   Mat3 shear = Mat3::Identity();
   shear(0, 1) = 0.3;
   shear(2, 0) = -0.2;
-  s.plastic.assign(s.clusters.count(), Mat3::Identity());
-  for (int c = 0; c < s.clusters.count(); c += 3) s.plastic[c] = Mat3::Identity() + 0.1 * Mat3::Random();
+  s.plastic.assign(s.clusters->count(), Mat3::Identity());
+  for (int c = 0; c < s.clusters->count(); c += 3) s.plastic[c] = Mat3::Identity() + 0.1 * Mat3::Random();
   s.refreshClusterData(asset->mesh.rest, asset->mass);
   const Vec3 far(1e3, -2e3, 5e2);
   for (int i = 0; i < body.particleCount(); ++i)
     s.p[i] = far + someTransform().linear() * shear * s.x[i] + 1e-3 * Vec3(u(rng), u(rng), u(rng));
-  matchClusters(0, s.clusters.count(), s.clusters, s.clusterRest, s.p, RotationSource::Apq, RotationMethod::Svd, 0,
+  matchClusters(0, s.clusters->count(), *s.clusters, s.clusterRest, s.p, RotationSource::Apq, RotationMethod::Svd, 0,
                 s.warmRotation, s.rotation, s.centre);
   const ClusterRest& r = s.clusterRest;
   double worstCentre = 0, worstRotation = 0;
-  for (int c = 0; c < s.clusters.count(); ++c) {
+  for (int c = 0; c < s.clusters->count(); ++c) {
     Vec3 sum = Vec3::Zero();
-    for (int k = s.clusters.memberOffsets[c]; k < s.clusters.memberOffsets[c + 1]; ++k)
-      sum += r.weightedMass[k] * s.p[s.clusters.members[k]];
+    for (int k = s.clusters->memberOffsets[c]; k < s.clusters->memberOffsets[c + 1]; ++k)
+      sum += r.weightedMass[k] * s.p[s.clusters->members[k]];
     const Vec3 centre = sum / r.mass[c];
     Mat3 apq = Mat3::Zero();
-    for (int k = s.clusters.memberOffsets[c]; k < s.clusters.memberOffsets[c + 1]; ++k)
-      apq += r.weightedMass[k] * (s.p[s.clusters.members[k]] - centre) * r.restOffset[k].transpose();
+    for (int k = s.clusters->memberOffsets[c]; k < s.clusters->memberOffsets[c + 1]; ++k)
+      apq += r.weightedMass[k] * (s.p[s.clusters->members[k]] - centre) * r.restOffset[k].transpose();
     worstCentre = std::max(worstCentre, (centre - s.centre[c]).norm());
     worstRotation = std::max(worstRotation, (rotationBySvd(apq) - s.rotation[c]).cwiseAbs().maxCoeff());
   }

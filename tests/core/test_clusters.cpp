@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <set>
 
+#include "cleave/body.h"
 #include "cleave/body_asset.h"
 #include "cleave/clusters.h"
 #include "cleave/mesh_generators.h"
@@ -139,4 +140,38 @@ TEST(Clusters, ParticleGroupsAreConnectedComponentsOfSharedClusters) {
   g = particleGroups(two, 5, &groups);
   EXPECT_EQ(groups, 3);
   EXPECT_EQ(g, (std::vector<int>{0, 0, 1, 1, 2}));
+}
+
+// A body reads its asset's cluster table until its first split (no per-body copy); the split gives the
+// body its own table and leaves the asset's, and every other body's, as it was.
+TEST(Clusters, ABodySharesItsAssetsTableUntilItsFirstSplit) {
+  auto asset = cookBody(makeBox(Vec3(2, 1, 1), Eigen::Vector3i(8, 4, 4)).value(), CookSettings{.rings = 1}).value();
+  const Clusters before = asset->clusters;
+  BodySettings settings;
+  settings.fracture.enabled = true;
+  settings.fracture.toughness = 0.05;
+  settings.fracture.deformationLimit = 0.2;
+  settings.gravity.setZero();
+  Body pulled = Body::create(asset, settings).value();
+  Body still = Body::create(asset, settings).value();
+  for (int i = 0; i < pulled.particleCount(); ++i)
+    if (asset->mesh.rest[i].x() > 0.99) pulled.pin(i, Vec3(1, 0, 0));
+    else if (asset->mesh.rest[i].x() < -0.99) pulled.pin(i, Vec3(-1, 0, 0));
+  EXPECT_EQ(&pulled.clusters(), &asset->clusters);
+  int step = 0;
+  for (; step < 60 && pulled.lastStepStats().clustersSplit == 0; ++step) {
+    EXPECT_EQ(&pulled.clusters(), &asset->clusters) << "step " << step;
+    pulled.step(1.0 / 60);
+    still.step(1.0 / 60);
+  }
+  ASSERT_GT(pulled.lastStepStats().clustersSplit, 0);
+  EXPECT_NE(&pulled.clusters(), &asset->clusters);
+  EXPECT_GT(pulled.clusters().count(), before.count());
+  EXPECT_EQ(&still.clusters(), &asset->clusters);
+  EXPECT_EQ(asset->clusters.members, before.members);
+  EXPECT_EQ(asset->clusters.memberOffsets, before.memberOffsets);
+  EXPECT_EQ(asset->clusters.weights, before.weights);
+  EXPECT_EQ(asset->clusters.tets, before.tets);
+  const Body copy = pulled;  // copies share the (immutable) table too
+  EXPECT_EQ(&copy.clusters(), &pulled.clusters());
 }
