@@ -77,6 +77,7 @@ void FractureGeometry::initialise(const std::vector<Vec3>& rest, const std::vect
 }
 
 void FractureGeometry::rebuildAdjacency(int originalTetCount) {
+  topologyCache = TopologyCache{};
   nodePieces.assign(nodeRest.size(), {});
   originPieces.assign(originalTetCount, {});
   for (int p = 0; p < static_cast<int>(pieces.size()); ++p) {
@@ -237,6 +238,7 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
   std::vector<int> touched;  // pieces whose faces changed: their adjacency is re-paired at the end
   auto replacePiece = [&](int p, const std::vector<SubTet>& sub, const std::vector<int>& anchors) {
     const int org = origin[p];
+    topologyCache.changedNodes.insert(topologyCache.changedNodes.end(), pieces[p].begin(), pieces[p].end());
     for (int n : pieces[p]) eraseValue(nodePieces[n], p);
     eraseValue(originPieces[org], p);
     for (size_t s = 0; s < sub.size(); ++s) {
@@ -249,6 +251,8 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
       }
       pieces[id] = sub[s].nodes;
       touched.push_back(id);
+      topologyCache.changedPieces.push_back(id);
+      topologyCache.changedNodes.insert(topologyCache.changedNodes.end(), pieces[id].begin(), pieces[id].end());
       faceTag[id] = sub[s].faceTag;
       anchor[id] = anchors[s];
       for (int n : pieces[id]) insertValue(nodePieces[n], id);
@@ -403,11 +407,24 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   };
   // Face i = 4·piece + face; pairs come from the maintained adjacency (no global sort).
   if (faceNeighbour.size() != pieces.size()) rebuildAdjacency(static_cast<int>(originPieces.size()));
+  TopologyCache& cache = topologyCache;
+  // Pieces are only ever divided in place or appended (cutByPlane), and every piece so changed is listed.
+  bool warm = cache.valid && cache.faceKey.size() <= static_cast<size_t>(np) * 4;
+  auto keyOf = [&](int p, int f) {
+    return sortedTriple(pieces[p][kTetFace[f][0]], pieces[p][kTetFace[f][1]], pieces[p][kTetFace[f][2]]);
+  };
+  if (warm) {
+    cache.faceKey.resize(static_cast<size_t>(np) * 4);
+    for (int p : cache.changedPieces)
+      for (int f = 0; f < 4; ++f) cache.faceKey[4 * static_cast<size_t>(p) + f] = keyOf(p, f);
+  } else {
+    cache.faceKey.resize(static_cast<size_t>(np) * 4);
+    for (int p = 0; p < np; ++p)
+      for (int f = 0; f < 4; ++f) cache.faceKey[4 * static_cast<size_t>(p) + f] = keyOf(p, f);
+  }
   std::vector<FaceRec> faces(static_cast<size_t>(np) * 4);
   for (int p = 0; p < np; ++p)
-    for (int f = 0; f < 4; ++f)
-      faces[4 * static_cast<size_t>(p) + f] = {
-          sortedTriple(pieces[p][kTetFace[f][0]], pieces[p][kTetFace[f][1]], pieces[p][kTetFace[f][2]]), p, f};
+    for (int f = 0; f < 4; ++f) faces[4 * static_cast<size_t>(p) + f] = {cache.faceKey[4 * static_cast<size_t>(p) + f], p, f};
 
   auto cornerOf = [&](int p, int node) {
     for (int k = 0; k < 4; ++k)
@@ -503,7 +520,53 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     auto glue = [&](const FaceRec& fa, const FaceRec& fb) {
       for (int n : fa.key) slots.unite(fa.piece * 4 + cornerOf(fa.piece, n), fb.piece * 4 + cornerOf(fb.piece, n));
     };
-    for (const auto& [a, b] : gluedPairs) glue(faces[a], faces[b]);
+    // Faces closed by the classification; nodes where that changed since the cached state.
+    std::vector<std::uint8_t> closed(faces.size(), 0);
+    for (const auto& [a, b] : gluedPairs) closed[a] = closed[b] = 1;
+    std::vector<int> changedNodes;
+    if (warm) {
+      changedNodes.swap(cache.changedNodes);
+      cache.closed.resize(faces.size(), 0);
+      for (size_t i = 0; i < faces.size(); ++i)
+        if (closed[i] != cache.closed[i]) changedNodes.insert(changedNodes.end(), faces[i].key.begin(), faces[i].key.end());
+      std::sort(changedNodes.begin(), changedNodes.end());
+      changedNodes.erase(std::unique(changedNodes.begin(), changedNodes.end()), changedNodes.end());
+      // A slot's class holds the slots of the same node joined through closed faces around that node:
+      // re-derived at the changed nodes only, each class named by its lowest slot.
+      cache.slotClass.resize(faces.size(), 0);
+      std::vector<int> local, localParent;
+      for (int n : changedNodes) {
+        const std::vector<int>& around = nodePieces[n];  // ascending, so their slots ascend too
+        localParent.resize(around.size());
+        std::iota(localParent.begin(), localParent.end(), 0);
+        auto findLocal = [&](int i) {
+          while (localParent[i] != i) i = localParent[i] = localParent[localParent[i]];
+          return i;
+        };
+        for (size_t j = 0; j < around.size(); ++j) {
+          const int q = around[j];
+          for (int g = 0; g < 4; ++g) {
+            if (pieces[q][g] == n || !closed[4 * static_cast<size_t>(q) + g]) continue;
+            const int q2 = faceNeighbour[q][g] / 4;
+            const int j2 = static_cast<int>(std::lower_bound(around.begin(), around.end(), q2) - around.begin());
+            const int ra = findLocal(static_cast<int>(j)), rb = findLocal(j2);
+            if (ra != rb) localParent[std::max(ra, rb)] = std::min(ra, rb);
+          }
+        }
+        for (size_t j = 0; j < around.size(); ++j) {
+          const int r = findLocal(static_cast<int>(j));
+          cache.slotClass[around[j] * 4 + cornerOf(around[j], n)] = around[r] * 4 + cornerOf(around[r], n);
+        }
+      }
+      slots.parent = cache.slotClass;
+    } else {
+      for (const auto& [a, b] : gluedPairs) glue(faces[a], faces[b]);
+      cache.slotClass.resize(faces.size());
+      for (size_t i = 0; i < faces.size(); ++i) cache.slotClass[i] = slots.find(static_cast<int>(i));  // the lowest slot
+    }
+    cache.closed = closed;
+    cache.changedPieces.clear();
+    cache.changedNodes.clear();
     // Surface-face candidates: unmatched faces (always emitted) and both faces of each open pair.
     candidatePair.assign(faces.size(), -2);
     for (size_t i : single) candidatePair[i] = -1;
@@ -537,77 +600,100 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     std::vector<int> touchedNodes, edgePieces;
     std::vector<size_t> touchedFaces, newlyHeld;
     std::vector<std::pair<int, int>> touchedEdges;
-    for (int round = 0;; ++round) {
-      if (round == 0) {
-        emittedFlag.assign(faces.size(), 0);
-        for (size_t i : single) emittedFlag[i] = 1;
-        for (size_t k = 0; k < openPairs.size(); ++k) evaluatePair(k);
+    // Re-derives the surface faces and surface edges at these nodes (ascending, distinct) after their
+    // slots changed class: every face holding one of them, and every surface edge of those faces.
+    auto updateAround = [&](const std::vector<int>& nodes) {
+      touchedFaces.clear();
+      for (int n : nodes)
+        for (int q : nodePieces[n])
+          for (int g = 0; g < 4; ++g)  // face g of q holds n unless n is its opposite corner
+            if (pieces[q][g] != n) touchedFaces.push_back(4 * static_cast<size_t>(q) + g);
+      std::sort(touchedFaces.begin(), touchedFaces.end());
+      touchedFaces.erase(std::unique(touchedFaces.begin(), touchedFaces.end()), touchedFaces.end());
+      touchedEdges.clear();
+      for (size_t i : touchedFaces) {
+        if (candidatePair[i] >= 0) evaluatePair(static_cast<size_t>(candidatePair[i]));
+        else emittedFlag[i] = candidatePair[i] == -1;
+        const FaceRec& f = faces[i];
+        for (int k = 0; k < 3; ++k) {
+          const int u = pieces[f.piece][kTetFace[f.face][k]], w = pieces[f.piece][kTetFace[f.face][(k + 1) % 3]];
+          touchedEdges.emplace_back(std::min(u, w), std::max(u, w));
+        }
+      }
+      std::sort(touchedEdges.begin(), touchedEdges.end());
+      touchedEdges.erase(std::unique(touchedEdges.begin(), touchedEdges.end()), touchedEdges.end());
+      for (const auto& [u, w] : touchedEdges) {
+        // The pieces holding both ends: those around the end with fewer pieces that hold the other.
+        const bool uFewer = nodePieces[u].size() <= nodePieces[w].size();
+        const int other = uFewer ? w : u;
+        edgePieces.clear();
+        for (int q : nodePieces[uFewer ? u : w])
+          if (pieces[q][0] == other || pieces[q][1] == other || pieces[q][2] == other || pieces[q][3] == other)
+            edgePieces.push_back(q);
         directed.clear();
-        for (size_t i = 0; i < faces.size(); ++i)
-          if (emittedFlag[i]) {
-            const Tri t = rootVerts(i);
-            for (int k = 0; k < 3; ++k) directed.push_back({{t[k], t[(k + 1) % 3]}, 3 * i + k});
+        for (int q : edgePieces)
+          for (int g = 0; g < 4; ++g) {
+            if (pieces[q][g] == u || pieces[q][g] == w) continue;  // face g holds both ends
+            const size_t i = 4 * static_cast<size_t>(q) + g;
+            int k = 0;  // the face's edge (u, w) in its own corner order
+            while (true) {
+              const int x = pieces[q][kTetFace[g][k]], y = pieces[q][kTetFace[g][(k + 1) % 3]];
+              if ((x == u && y == w) || (x == w && y == u)) break;
+              ++k;
+            }
+            edgeShared[3 * i + k] = 0;
+            if (emittedFlag[i])
+              directed.push_back({{slots.find(q * 4 + kTetFace[g][k]), slots.find(q * 4 + kTetFace[g][(k + 1) % 3])}, 3 * i + k});
           }
         std::sort(directed.begin(), directed.end());
-        edgeShared.assign(faces.size() * 3, 0);
-        for (size_t i = 1; i < directed.size(); ++i)
-          if (directed[i].first == directed[i - 1].first) edgeShared[directed[i].second] = edgeShared[directed[i - 1].second] = 1;
+        for (size_t j = 1; j < directed.size(); ++j)
+          if (directed[j].first == directed[j - 1].first) edgeShared[directed[j].second] = edgeShared[directed[j - 1].second] = 1;
+        for (int q : edgePieces)
+          for (int g = 0; g < 4; ++g)
+            if (pieces[q][g] != u && pieces[q][g] != w) setPinched(4 * static_cast<size_t>(q) + g);
+      }
+      for (size_t i : touchedFaces) setPinched(i);
+    };
+    for (int round = 0;; ++round) {
+      if (round == 0) {
+        if (warm) {
+          // The cached state before the rounds, re-derived where the classes or the faces changed.
+          emittedFlag.swap(cache.emitted);
+          edgeShared.swap(cache.edgeShared);
+          emittedFlag.resize(faces.size(), 0);
+          edgeShared.resize(faces.size() * 3, 0);
+          pinched.assign(faces.size(), 0);  // setPinched below needs it consistent; recounted after
+          pinchedCount = 0;
+          updateAround(changedNodes);
+        } else {
+          emittedFlag.assign(faces.size(), 0);
+          for (size_t i : single) emittedFlag[i] = 1;
+          for (size_t k = 0; k < openPairs.size(); ++k) evaluatePair(k);
+          directed.clear();
+          for (size_t i = 0; i < faces.size(); ++i)
+            if (emittedFlag[i]) {
+              const Tri t = rootVerts(i);
+              for (int k = 0; k < 3; ++k) directed.push_back({{t[k], t[(k + 1) % 3]}, 3 * i + k});
+            }
+          std::sort(directed.begin(), directed.end());
+          edgeShared.assign(faces.size() * 3, 0);
+          for (size_t i = 1; i < directed.size(); ++i)
+            if (directed[i].first == directed[i - 1].first) edgeShared[directed[i].second] = edgeShared[directed[i - 1].second] = 1;
+        }
+        cache.emitted = emittedFlag;
+        cache.edgeShared = edgeShared;
+        cache.valid = true;
+        warm = true;  // a later pass starts from this state
         pinched.assign(faces.size(), 0);
         pinchedCount = 0;
         for (size_t i = 0; i < faces.size(); ++i) setPinched(i);
       } else {
-        // Only slots at the nodes of the faces just held closed changed class: re-evaluate the candidate
-        // faces at those nodes and every surface edge of theirs.
+        // Only slots at the nodes of the faces just held closed changed class.
         touchedNodes.clear();
         for (size_t k : newlyHeld) touchedNodes.insert(touchedNodes.end(), faces[openPairs[k].first].key.begin(), faces[openPairs[k].first].key.end());
         std::sort(touchedNodes.begin(), touchedNodes.end());
         touchedNodes.erase(std::unique(touchedNodes.begin(), touchedNodes.end()), touchedNodes.end());
-        touchedFaces.clear();
-        for (int n : touchedNodes)
-          for (int q : nodePieces[n])
-            for (int g = 0; g < 4; ++g)  // face g of q holds n unless n is its opposite corner
-              if (pieces[q][g] != n && candidatePair[4 * static_cast<size_t>(q) + g] != -2) touchedFaces.push_back(4 * static_cast<size_t>(q) + g);
-        std::sort(touchedFaces.begin(), touchedFaces.end());
-        touchedFaces.erase(std::unique(touchedFaces.begin(), touchedFaces.end()), touchedFaces.end());
-        touchedEdges.clear();
-        for (size_t i : touchedFaces) {
-          if (candidatePair[i] >= 0) evaluatePair(static_cast<size_t>(candidatePair[i]));
-          const FaceRec& f = faces[i];
-          for (int k = 0; k < 3; ++k) {
-            const int u = pieces[f.piece][kTetFace[f.face][k]], w = pieces[f.piece][kTetFace[f.face][(k + 1) % 3]];
-            touchedEdges.emplace_back(std::min(u, w), std::max(u, w));
-          }
-        }
-        std::sort(touchedEdges.begin(), touchedEdges.end());
-        touchedEdges.erase(std::unique(touchedEdges.begin(), touchedEdges.end()), touchedEdges.end());
-        for (const auto& [u, w] : touchedEdges) {
-          edgePieces.clear();
-          std::set_intersection(nodePieces[u].begin(), nodePieces[u].end(), nodePieces[w].begin(), nodePieces[w].end(),
-                                std::back_inserter(edgePieces));
-          directed.clear();
-          for (int q : edgePieces)
-            for (int g = 0; g < 4; ++g) {
-              if (pieces[q][g] == u || pieces[q][g] == w) continue;  // face g holds both ends
-              const size_t i = 4 * static_cast<size_t>(q) + g;
-              if (candidatePair[i] == -2) continue;
-              int k = 0;  // the face's edge (u, w) in its own corner order
-              while (true) {
-                const int x = pieces[q][kTetFace[g][k]], y = pieces[q][kTetFace[g][(k + 1) % 3]];
-                if ((x == u && y == w) || (x == w && y == u)) break;
-                ++k;
-              }
-              edgeShared[3 * i + k] = 0;
-              if (emittedFlag[i])
-                directed.push_back({{slots.find(q * 4 + kTetFace[g][k]), slots.find(q * 4 + kTetFace[g][(k + 1) % 3])}, 3 * i + k});
-            }
-          std::sort(directed.begin(), directed.end());
-          for (size_t j = 1; j < directed.size(); ++j)
-            if (directed[j].first == directed[j - 1].first) edgeShared[directed[j].second] = edgeShared[directed[j - 1].second] = 1;
-          for (int q : edgePieces)
-            for (int g = 0; g < 4; ++g)
-              if (pieces[q][g] != u && pieces[q][g] != w) setPinched(4 * static_cast<size_t>(q) + g);
-        }
-        for (size_t i : touchedFaces) setPinched(i);
+        updateAround(touchedNodes);
       }
       any = pinchedCount > 0;
       if (!any || round > 64) break;

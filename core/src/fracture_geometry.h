@@ -39,6 +39,21 @@ struct FractureGeometry {
   std::vector<std::array<int, 4>> faceNeighbour;
   int cutCount = 0;                           // planes applied
 
+  // What rebuildTopology keeps between calls so that the next call re-derives the faces' keys, the
+  // surface vertices and the surface faces only around what changed (before the pinch rounds: the
+  // rounds start from the same state each call). cutByPlane records the pieces and nodes it changes;
+  // faces whose closed/open state changed are found by comparison. Not valid = derive everything.
+  struct TopologyCache {
+    bool valid = false;
+    std::vector<std::array<int, 3>> faceKey;  // sorted node triple of face 4·piece + face
+    std::vector<std::uint8_t> closed;         // face closed by its classification
+    std::vector<int> slotClass;               // corner slot 4·piece + corner → lowest slot joined to it
+    std::vector<std::uint8_t> emitted;        // face on the surface
+    std::vector<std::uint8_t> edgeShared;     // 3·face + edge: directed edge also on another surface face
+    std::vector<int> changedPieces, changedNodes;  // by cutByPlane since the last call
+  };
+  TopologyCache topologyCache;
+
   // Derived by rebuildTopology().
   std::vector<std::array<int, 4>> cornerVertex;  // surface vertex of each piece corner
   std::vector<int> vertexNode;                // surface vertex → node
@@ -66,7 +81,9 @@ struct FractureGeometry {
                  const std::vector<int>& sideParticles, const std::vector<Vec3>& particleRest,
                  double snapDistance, double reuseDistance = 0);
 
-  // Recomputes open faces, surface vertices, fragments and surface triangles. `memberships` gives
+  // Recomputes open faces, surface vertices, fragments and surface triangles (classification and
+  // fragments over every piece; surface vertices and faces re-derived only around pieces, nodes and
+  // faces changed since the last call, see TopologyCache). `memberships` gives
   // each particle's clusters (a crack face opens when its two anchors share none); with
   // `particleGroup` (group id per particle, see particleGroups) every face between pieces anchored in
   // different groups opens too, so the surface's fragments are the groups that move apart.

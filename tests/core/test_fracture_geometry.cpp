@@ -80,6 +80,29 @@ TEST(FractureGeometry, TwoHundredRandomCracksConserveVolumeAndKeepSurfacesClosed
       if ((c - point).norm() < 0.12) seeds.push_back(t);
     }
     divided += g.cutByPlane(point, normal, seeds, all, mesh.rest, 1e-9);
+    // Surfaces after every fourth crack, as in fracture steps: the cached state is re-derived only
+    // around the pieces these cracks divided and the faces whose classification changed, and equals
+    // the reference.
+    if (crack % 4 == 0) {
+      std::vector<int> byPlane(mesh.vertexCount());
+      for (int i = 0; i < mesh.vertexCount(); ++i) byPlane[i] = (mesh.rest[i] - point).dot(normal) > 0 ? 1 : 0;
+      const ParticleMemberships& stepMemberships = crack % 12 == 0 ? together : apart;
+      const std::vector<int>* stepGroups = crack % 8 == 0 ? &byPlane : nullptr;
+      FractureGeometry reference;
+      if (crack % 20 == 0) {
+        reference = g;
+        reference.rebuildTopologyFromScratch(stepMemberships, mesh.rest, stepGroups);
+      }
+      g.rebuildTopology(stepMemberships, mesh.rest, stepGroups);
+      if (crack % 20 == 0) {
+        ASSERT_EQ(g.surfaceTriangles, reference.surfaceTriangles) << "after crack " << crack;
+        ASSERT_EQ(g.surfaceFragment, reference.surfaceFragment) << "after crack " << crack;
+        ASSERT_EQ(g.pieceFragment, reference.pieceFragment) << "after crack " << crack;
+        ASSERT_EQ(g.cornerVertex, reference.cornerVertex) << "after crack " << crack;
+        ASSERT_EQ(g.vertexParent, reference.vertexParent) << "after crack " << crack;
+        ASSERT_EQ(g.anchor, reference.anchor) << "after crack " << crack;
+      }
+    }
     if (crack % 40 == 0) {
       // The face adjacency kept up to date crack by crack equals one derived from scratch, and so do
       // the surfaces built on it, bit for bit.
@@ -89,9 +112,10 @@ TEST(FractureGeometry, TwoHundredRandomCracksConserveVolumeAndKeepSurfacesClosed
       ASSERT_EQ(g.nodePieces, scratch.nodePieces);
       std::vector<int> side(mesh.vertexCount());
       for (int i = 0; i < mesh.vertexCount(); ++i) side[i] = (mesh.rest[i] - point).dot(normal) > 0 ? 1 : 0;
-      // rebuildTopology (pinch rounds re-derived only around the faces each round holds closed) gives
-      // what the reference (every round re-derived over the whole body) gives, for fragments following
-      // particle groups, for every crack face open and for every crack face shared.
+      // rebuildTopology (cached state and pinch rounds re-derived only around what changed) gives what
+      // the reference (everything re-derived over the whole body) gives, from the cached state of the
+      // last crack and from none (adjacency rebuilt), for fragments following particle groups, for
+      // every crack face open and for every crack face shared.
       struct Case {
         const ParticleMemberships* m;
         const std::vector<int>* groups;
@@ -101,6 +125,11 @@ TEST(FractureGeometry, TwoHundredRandomCracksConserveVolumeAndKeepSurfacesClosed
         FractureGeometry reference = scratch;
         incremental.rebuildTopology(*c.m, mesh.rest, c.groups);
         reference.rebuildTopologyFromScratch(*c.m, mesh.rest, c.groups);
+        FractureGeometry cold = scratch;  // no cached state
+        cold.rebuildTopology(*c.m, mesh.rest, c.groups);
+        EXPECT_EQ(cold.surfaceTriangles, reference.surfaceTriangles) << "after crack " << crack;
+        EXPECT_EQ(cold.cornerVertex, reference.cornerVertex);
+        EXPECT_EQ(cold.pieceFragment, reference.pieceFragment);
         EXPECT_EQ(incremental.surfaceTriangles, reference.surfaceTriangles) << "after crack " << crack;
         EXPECT_EQ(incremental.surfaceKind, reference.surfaceKind);
         EXPECT_EQ(incremental.surfaceFragment, reference.surfaceFragment);
