@@ -1,6 +1,7 @@
 #include "cleave/tet_mesh.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <sstream>
@@ -26,16 +27,6 @@ double longestEdge(const Vec3* p) {
   for (int i = 0; i < 4; ++i)
     for (int j = i + 1; j < 4; ++j) l = std::max(l, (p[i] - p[j]).norm());
   return l;
-}
-
-// CSR from (key, value) pairs already sorted by key then value.
-void buildCsr(int keyCount, const std::vector<std::pair<int, int>>& pairs, std::vector<int>& offsets,
-              std::vector<int>& values) {
-  offsets.assign(keyCount + 1, 0);
-  for (const auto& kv : pairs) ++offsets[kv.first + 1];
-  for (int k = 0; k < keyCount; ++k) offsets[k + 1] += offsets[k];
-  values.resize(pairs.size());
-  for (size_t i = 0; i < pairs.size(); ++i) values[i] = pairs[i].second;
 }
 
 }  // namespace
@@ -120,53 +111,76 @@ Result<TetMesh> buildTetMesh(std::vector<Vec3> vertices, std::vector<Tet> tets, 
   mesh.tets = std::move(tets);
   const int n = mesh.vertexCount();
 
-  // Edges and adjacency.
-  std::vector<std::pair<int, int>> dirEdges;
-  dirEdges.reserve(mesh.tets.size() * 12);
+  // Adjacency without sorting per-tet records (at 100k particles those transients, 12 directed edges
+  // and 4 faces per tet, were the process's peak): everything is derived from the tets around each vertex.
+  // Tets around each vertex, ascending: a counting sort over the tets in index order.
+  mesh.vertexTetOffsets.assign(n + 1, 0);
   for (const Tet& tet : mesh.tets)
-    for (int i = 0; i < 4; ++i)
-      for (int j = 0; j < 4; ++j)
-        if (i != j) dirEdges.emplace_back(tet[i], tet[j]);
-  std::sort(dirEdges.begin(), dirEdges.end());
-  dirEdges.erase(std::unique(dirEdges.begin(), dirEdges.end()), dirEdges.end());
-  buildCsr(n, dirEdges, mesh.neighborOffsets, mesh.neighbors);
-  for (const auto& e : dirEdges)
-    if (e.first < e.second) mesh.edges.push_back({e.first, e.second});
+    for (int v : tet) ++mesh.vertexTetOffsets[v + 1];
+  for (int v = 0; v < n; ++v) mesh.vertexTetOffsets[v + 1] += mesh.vertexTetOffsets[v];
+  mesh.vertexTets.resize(mesh.tets.size() * 4);
+  {
+    std::vector<int> cursor(mesh.vertexTetOffsets.begin(), mesh.vertexTetOffsets.end() - 1);
+    for (int t = 0; t < mesh.tetCount(); ++t)
+      for (int v : mesh.tets[t]) mesh.vertexTets[cursor[v]++] = t;
+  }
+  // Neighbours of v: the other corners of its tets, ascending, once each; edges (v, w > v) in that order
+  // are the edges sorted lexicographically.
+  mesh.neighborOffsets.assign(n + 1, 0);
+  {
+    std::vector<int> around;
+    for (int v = 0; v < n; ++v) {
+      around.clear();
+      for (int e = mesh.vertexTetOffsets[v]; e < mesh.vertexTetOffsets[v + 1]; ++e)
+        for (int w : mesh.tets[mesh.vertexTets[e]])
+          if (w != v) around.push_back(w);
+      std::sort(around.begin(), around.end());
+      around.erase(std::unique(around.begin(), around.end()), around.end());
+      mesh.neighbors.insert(mesh.neighbors.end(), around.begin(), around.end());
+      mesh.neighborOffsets[v + 1] = static_cast<int>(mesh.neighbors.size());
+    }
+  }
+  mesh.neighbors.shrink_to_fit();
+  mesh.edges.reserve(mesh.neighbors.size() / 2);
+  for (int v = 0; v < n; ++v)
+    for (int e = mesh.neighborOffsets[v]; e < mesh.neighborOffsets[v + 1]; ++e)
+      if (mesh.neighbors[e] > v) mesh.edges.push_back({v, mesh.neighbors[e]});
 
-  std::vector<std::pair<int, int>> vt;
-  vt.reserve(mesh.tets.size() * 4);
-  for (int t = 0; t < mesh.tetCount(); ++t)
-    for (int v : mesh.tets[t]) vt.emplace_back(v, t);
-  std::sort(vt.begin(), vt.end());
-  buildCsr(n, vt, mesh.vertexTetOffsets, mesh.vertexTets);
-
-  // Boundary faces: faces of positively oriented tet (a,b,c,d) with outward normals.
-  struct FaceRec {
-    std::array<int, 3> key;
-    Tri tri;
-  };
-  std::vector<FaceRec> faces;
-  faces.reserve(mesh.tets.size() * 4);
+  // Boundary faces: faces of positively oriented tet (a,b,c,d) with outward normals that no other tet
+  // has. The tets holding a face are those around all three of its corners.
+  std::array<int, 3> badKey{};
+  int badCount = 0;  // a face held by more than two tets: the lowest one by sorted corners is reported
   for (const Tet& t : mesh.tets) {
     const Tri f[4] = {{t[1], t[2], t[3]}, {t[0], t[3], t[2]}, {t[0], t[1], t[3]}, {t[0], t[2], t[1]}};
     for (const Tri& tri : f) {
-      std::array<int, 3> key = tri;
-      std::sort(key.begin(), key.end());
-      faces.push_back({key, tri});
+      const int a = tri[0], b = tri[1], c = tri[2];
+      auto i = mesh.vertexTets.begin() + mesh.vertexTetOffsets[a], ie = mesh.vertexTets.begin() + mesh.vertexTetOffsets[a + 1];
+      auto j = mesh.vertexTets.begin() + mesh.vertexTetOffsets[b], je = mesh.vertexTets.begin() + mesh.vertexTetOffsets[b + 1];
+      int holders = 0;
+      while (i != ie && j != je) {  // both ascend
+        if (*i < *j) {
+          ++i;
+        } else if (*j < *i) {
+          ++j;
+        } else {
+          const Tet& u = mesh.tets[*i];
+          holders += u[0] == c || u[1] == c || u[2] == c || u[3] == c;
+          ++i, ++j;
+        }
+      }
+      if (holders == 1) mesh.boundaryFaces.push_back(tri);
+      if (holders > 2) {
+        std::array<int, 3> key = tri;
+        std::sort(key.begin(), key.end());
+        if (badCount == 0 || key < badKey) badKey = key, badCount = holders;
+      }
     }
   }
-  std::sort(faces.begin(), faces.end(), [](const FaceRec& a, const FaceRec& b) { return a.key < b.key; });
-  for (size_t i = 0; i < faces.size();) {
-    size_t j = i;
-    while (j < faces.size() && faces[j].key == faces[i].key) ++j;
-    if (j - i == 1) mesh.boundaryFaces.push_back(faces[i].tri);
-    if (j - i > 2) {
-      std::ostringstream s;
-      s << "face (" << faces[i].key[0] << ", " << faces[i].key[1] << ", " << faces[i].key[2] << ") is shared by "
-        << (j - i) << " tets (overlapping or duplicated tets)";
-      return fail(source, s.str());
-    }
-    i = j;
+  if (badCount > 0) {
+    std::ostringstream s;
+    s << "face (" << badKey[0] << ", " << badKey[1] << ", " << badKey[2] << ") is shared by " << badCount
+      << " tets (overlapping or duplicated tets)";
+    return fail(source, s.str());
   }
   std::sort(mesh.boundaryFaces.begin(), mesh.boundaryFaces.end());
   if (report) *report = rep;
