@@ -186,6 +186,11 @@ const BodySurface& Body::surface() const {
 
 int Body::fragmentCount() const { return surface().fragmentCount; }
 
+void Body::prepareFracture() {
+  if (!settings_.fracture.enabled || !settings_.fracture.surfaces || isFrozen()) return;
+  ensureGeometry(*state_, *asset_);
+}
+
 std::vector<int> Body::particleGroupIds(int* groupCount) const {
   return particleGroups(*state_->clusters, particleCount(), groupCount);
 }

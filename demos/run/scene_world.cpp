@@ -99,6 +99,7 @@ Result<std::unique_ptr<SceneWorld>> SceneWorld::create(const Scene& scene, TaskS
       if (!fb) return Error{b.keyPath + ": " + fb.error()};
       wb.coupled = std::move(fb).value();
       wb.coupled->setTaskSystem(tasks);
+      wb.coupled->prepareFracture();  // at load, so the first crack's step does not build the pieces
       bullet::FractureBody& cb = *wb.coupled;
       const auto pinned = applyPins(b, asset->mesh.rest, [&](int i, const Vec3& v) { cb.pin(i, bt(v)); });
       if (!pinned) return Error{pinned.error()};
@@ -116,6 +117,7 @@ Result<std::unique_ptr<SceneWorld>> SceneWorld::create(const Scene& scene, TaskS
       if (!body) return Error{b.keyPath + ": " + body.error()};
       wb.free.emplace(std::move(body).value());
       Body& fb = *wb.free;
+      fb.prepareFracture();
       fb.setAllVelocities(b.velocity);
       const auto pinned = applyPins(b, asset->mesh.rest, [&](int i, const Vec3& v) { fb.pin(i, v); });
       if (!pinned) return Error{pinned.error()};

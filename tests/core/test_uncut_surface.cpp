@@ -89,7 +89,7 @@ TEST(UncutSurface, PieceGeometryWaitsForTheFirstCrackAndChangesNothing) {
     if (asset->mesh.rest[i].x() > 0.99) lazy.pin(i, Vec3(1, 0, 0));
     else if (asset->mesh.rest[i].x() < -0.99) lazy.pin(i, Vec3(-1, 0, 0));
   Body eager = lazy;
-  ensureGeometry(eager.state(), *asset);  // the piece geometry from the start, as before
+  eager.prepareFracture();  // the piece geometry from the start, as before the lazy build
   ASSERT_FALSE(eager.state().fracture.geometry.pieces.empty());
   bool cracked = false;
   for (int k = 0; k < 60; ++k) {
@@ -115,4 +115,27 @@ TEST(UncutSurface, PieceGeometryWaitsForTheFirstCrackAndChangesNothing) {
   EXPECT_TRUE(cracked);
   EXPECT_GT(lazy.surface().fragmentCount, 1);
   EXPECT_EQ(lazy.state().fracture.geometry.pieces, eager.state().fracture.geometry.pieces);
+}
+
+// prepareFracture builds nothing when there is nothing to crack: fracture off, or fracture surfaces off.
+TEST(UncutSurface, PrepareFractureBuildsOnlyWhenSurfacesCanCrack) {
+  auto asset = cookBody(makeBox(Vec3(1, 1, 1), Eigen::Vector3i(3, 3, 3)).value(), CookSettings{.rings = 1}).value();
+  BodySettings off;
+  Body a = Body::create(asset, off).value();
+  a.prepareFracture();
+  EXPECT_TRUE(a.state().fracture.geometry.pieces.empty());
+  BodySettings noSurfaces;
+  noSurfaces.fracture.enabled = true;
+  noSurfaces.fracture.surfaces = false;
+  Body b = Body::create(asset, noSurfaces).value();
+  b.prepareFracture();
+  EXPECT_TRUE(b.state().fracture.geometry.pieces.empty());
+  BodySettings on;
+  on.fracture.enabled = true;
+  Body c = Body::create(asset, on).value();
+  c.prepareFracture();
+  EXPECT_EQ(static_cast<int>(c.state().fracture.geometry.pieces.size()), asset->mesh.tetCount());
+  const std::uint64_t hash = c.stateHash();
+  c.prepareFracture();  // already built: unchanged
+  EXPECT_EQ(c.stateHash(), hash);
 }

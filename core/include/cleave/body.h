@@ -96,6 +96,11 @@ class Body {
   int fragmentCount() const;
   // Groups of particles still joined by clusters (the pieces that move as one).
   std::vector<int> particleGroupIds(int* groupCount = nullptr) const;
+  // The tet pieces a crack divides are built at the first crack (a body that never breaks does not
+  // hold them: about 1.9 KB per particle). That step then pays for the build (measured: ~40 ms on the
+  // 2,489-particle dumbbell); call this at load time to pay it now instead. Results are bit-identical
+  // either way. Does nothing when fracture or fracture surfaces are off, or when already built.
+  void prepareFracture();
 
   // True after a non-finite or out-of-bounds state was caught (the step that produced it is undone,
   // velocities and forces are zeroed); the body no longer moves.

@@ -105,6 +105,8 @@ class FractureBody : public btActionInterface {
 
   // The core solver's task system for this body's steps (default: serial). Must outlive the body.
   void setTaskSystem(TaskSystem& tasks) { tasks_ = &tasks; }
+  // Builds now what the first crack would otherwise build in its step (Body::prepareFracture).
+  void prepareFracture() { body_.prepareFracture(); }
 
   // --- Queries -------------------------------------------------------------------------------------
   const Body& body() const { return body_; }
