@@ -4,10 +4,13 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdint>
 #include <numeric>
+#include <utility>
 #include <vector>
 
 #include "cleave/clusters.h"
+#include "fracture_geometry.h"
 
 namespace cleave::fracture_detail {
 
@@ -40,5 +43,43 @@ inline bool shareCluster(const ParticleMemberships& m, int a, int b) {
   }
   return false;
 }
+
+// One face of one piece: its sorted node triple, the piece and the face (opposite corner) index.
+struct FaceRec {
+  std::array<int, 3> key;
+  int piece;
+  int face;
+};
+
+// Faces as index pairs into the FaceRec array (lower index first), in ascending order of that index.
+struct FacePairs {
+  std::vector<std::pair<size_t, size_t>> glued;  // closed faces (pieces stay joined across them)
+  std::vector<std::pair<size_t, size_t>> open;   // crack faces that open, and faces between groups
+  std::vector<std::uint8_t> openApart;           // per open pair: 1 if it lies between particle groups
+  std::vector<size_t> single;                    // faces without a neighbour (the body's boundary)
+};
+
+// Classifies every face pair, then re-anchors groups of pieces that the openings would leave without
+// any particle corner (slivers between cracks) to the neighbour across their first open face, and
+// classifies again (at most 8 rounds; each only merges such orphans). Within one particle group a crack
+// opens only as a slit (Kruskal order over the faces, deterministic). Updates `anchor` in place.
+void classifyFacePairs(const std::vector<FaceRec>& faces, const std::vector<std::array<int, 4>>& faceNeighbour,
+                       const std::vector<std::array<std::uint8_t, 4>>& faceTag, const ParticleMemberships& memberships,
+                       const std::vector<int>* particleGroup, const std::vector<std::uint8_t>& hasParticle,
+                       std::vector<int>& anchor, FacePairs& pairs);
+
+// Surface vertices of `g`: one per class of corner slots (slot 4·piece + corner), numbered by their first
+// slot; each follows its particle corner, else the nearest anchor of its pieces (ties: lower particle).
+void numberSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Vec3>& particleRest);
+
+// Where a face between two particle groups pinches the surface, the particle-free piece on it (of two, the
+// higher-numbered) takes the anchor across the face. Returns whether any piece moved.
+bool adoptPinchedParticleFreePieces(const std::vector<FaceRec>& faces, const FacePairs& pairs,
+                                    const std::vector<std::uint8_t>& pinched, const std::vector<std::uint8_t>& hasParticle,
+                                    std::vector<int>& anchor);
+
+// g.pieceFragment / g.fragmentCount: pieces joined by closed or held-closed faces, numbered by lowest piece.
+void labelFragments(FractureGeometry& g, const std::vector<FaceRec>& faces, const FacePairs& pairs,
+                    const std::vector<std::uint8_t>& heldClosed);
 
 }  // namespace cleave::fracture_detail

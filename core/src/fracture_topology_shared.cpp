@@ -1,0 +1,151 @@
+// The parts of the fracture topology pass that rebuildTopology and its from-scratch reference share:
+// face-pair classification (ALGORITHM.md §4–5: a crack face opens when its pieces' anchors share no
+// cluster), surface-vertex numbering, orphan adoption and fragment labels. They differ only in how they
+// re-derive surface vertices, faces and edges in the pinch rounds, which is what the tests compare.
+#include <limits>
+
+#include "fracture_topology_util.h"
+
+namespace cleave::fracture_detail {
+
+void classifyFacePairs(const std::vector<FaceRec>& faces, const std::vector<std::array<int, 4>>& faceNeighbour,
+                       const std::vector<std::array<std::uint8_t, 4>>& faceTag, const ParticleMemberships& memberships,
+                       const std::vector<int>* particleGroup, const std::vector<std::uint8_t>& hasParticle,
+                       std::vector<int>& anchor, FacePairs& pairs) {
+  const int np = static_cast<int>(anchor.size());
+  for (int round = 0; round < 8; ++round) {
+    pairs.glued.clear();
+    pairs.open.clear();
+    pairs.openApart.clear();
+    pairs.single.clear();
+    for (size_t a = 0; a < faces.size(); ++a) {
+      const int nb = faceNeighbour[a / 4][a % 4];
+      if (nb < 0) {
+        pairs.single.push_back(a);
+        continue;
+      }
+      const size_t b = static_cast<size_t>(nb);
+      if (b < a) continue;  // each pair once, from its lower face
+      const FaceRec& fa = faces[a];
+      const FaceRec& fb = faces[b];
+      // A crack face opens once the particles its pieces follow share no cluster; any face opens
+      // between pieces following different particle groups, so fragments follow the groups.
+      const int aa = anchor[fa.piece], ab = anchor[fb.piece];
+      const bool crack = faceTag[fa.piece][fa.face] == kFaceFracture && faceTag[fb.piece][fb.face] == kFaceFracture;
+      const bool apart = particleGroup && (*particleGroup)[aa] != (*particleGroup)[ab];
+      const bool open = apart || (crack && !shareCluster(memberships, aa, ab));
+      (open ? pairs.open : pairs.glued).emplace_back(a, b);
+      if (open) pairs.openApart.push_back(apart);
+    }
+    // Within one particle group a crack opens only as a slit: a crack face that would cut pieces off
+    // from the rest of their group stays closed (Kruskal order over the faces: deterministic).
+    Dsu joined(static_cast<size_t>(np));
+    for (const auto& [a, b] : pairs.glued) joined.unite(faces[a].piece, faces[b].piece);
+    std::vector<std::pair<size_t, size_t>> stillOpen;
+    std::vector<std::uint8_t> stillApart;
+    for (size_t k = 0; k < pairs.open.size(); ++k) {
+      const int pa = faces[pairs.open[k].first].piece, pb = faces[pairs.open[k].second].piece;
+      if (!pairs.openApart[k] && joined.find(pa) != joined.find(pb)) {
+        joined.unite(pa, pb);
+        pairs.glued.push_back(pairs.open[k]);
+      } else {
+        stillOpen.push_back(pairs.open[k]);
+        stillApart.push_back(pairs.openApart[k]);
+      }
+    }
+    pairs.open.swap(stillOpen);
+    pairs.openApart.swap(stillApart);
+    std::vector<std::uint8_t> rootHasParticle(np, 0);
+    for (int p = 0; p < np; ++p) rootHasParticle[joined.find(p)] |= hasParticle[p];
+    std::vector<int> adopt(np, -1);  // orphan root → anchor to take
+    bool orphans = false;
+    for (const auto& [a, b] : pairs.open) {
+      const int pa = faces[a].piece, pb = faces[b].piece;
+      const int ra = joined.find(pa), rb = joined.find(pb);
+      if (!rootHasParticle[ra] && rootHasParticle[rb] && adopt[ra] < 0) adopt[ra] = anchor[pb], orphans = true;
+      if (!rootHasParticle[rb] && rootHasParticle[ra] && adopt[rb] < 0) adopt[rb] = anchor[pa], orphans = true;
+    }
+    if (!orphans) break;
+    for (int p = 0; p < np; ++p)
+      if (const int r = joined.find(p); adopt[r] >= 0) anchor[p] = adopt[r];
+  }
+}
+
+void numberSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Vec3>& particleRest) {
+  const int np = static_cast<int>(g.pieces.size());
+  g.cornerVertex.assign(np, {-1, -1, -1, -1});
+  g.vertexNode.clear();
+  g.vertexParent.clear();
+  g.vertexOffset.clear();
+  std::vector<int> rootVertex(static_cast<size_t>(np) * 4, -1);
+  std::vector<double> parentDist;
+  for (int p = 0; p < np; ++p)
+    for (int k = 0; k < 4; ++k) {
+      const int r = slots.find(p * 4 + k);
+      if (rootVertex[r] < 0) {
+        rootVertex[r] = static_cast<int>(g.vertexNode.size());
+        g.vertexNode.push_back(g.pieces[p][k]);
+        g.vertexParent.push_back(-1);
+        parentDist.push_back(std::numeric_limits<double>::infinity());
+      }
+      const int v = rootVertex[r];
+      g.cornerVertex[p][k] = v;
+      const int node = g.pieces[p][k];
+      if (node < g.particleCount) {
+        g.vertexParent[v] = node;
+        parentDist[v] = 0;
+      } else {
+        const double dd = (particleRest[g.anchor[p]] - g.nodeRest[node]).squaredNorm();
+        if (dd < parentDist[v] || (dd == parentDist[v] && g.anchor[p] < g.vertexParent[v])) {
+          parentDist[v] = dd;
+          g.vertexParent[v] = g.anchor[p];
+        }
+      }
+    }
+  g.vertexOffset.resize(g.vertexNode.size());
+  for (size_t v = 0; v < g.vertexNode.size(); ++v)
+    g.vertexOffset[v] = g.nodeRest[g.vertexNode[v]] - particleRest[g.vertexParent[v]];
+}
+
+bool adoptPinchedParticleFreePieces(const std::vector<FaceRec>& faces, const FacePairs& pairs,
+                                    const std::vector<std::uint8_t>& pinched, const std::vector<std::uint8_t>& hasParticle,
+                                    std::vector<int>& anchor) {
+  const int np = static_cast<int>(anchor.size());
+  std::vector<int> adopt(np, -1);
+  bool moved = false;
+  for (size_t k = 0; k < pairs.open.size(); ++k) {
+    if (!pairs.openApart[k] || !(pinched[pairs.open[k].first] || pinched[pairs.open[k].second])) continue;
+    const int pa = faces[pairs.open[k].first].piece, pb = faces[pairs.open[k].second].piece;
+    // The particle-free piece moves; of two particle-free pieces, the higher-numbered one.
+    int from = -1, to = -1;
+    if (!hasParticle[pa] && (hasParticle[pb] || pa > pb)) from = pa, to = pb;
+    else if (!hasParticle[pb]) from = pb, to = pa;
+    if (from < 0 || adopt[from] >= 0) continue;
+    adopt[from] = anchor[to];
+    moved = true;
+  }
+  for (int p = 0; p < np; ++p)
+    if (adopt[p] >= 0) anchor[p] = adopt[p];
+  return moved;
+}
+
+void labelFragments(FractureGeometry& g, const std::vector<FaceRec>& faces, const FacePairs& pairs,
+                    const std::vector<std::uint8_t>& heldClosed) {
+  const int np = static_cast<int>(g.pieces.size());
+  Dsu frag(static_cast<size_t>(np));
+  for (const auto& [a, b] : pairs.glued) frag.unite(faces[a].piece, faces[b].piece);
+  for (size_t k = 0; k < pairs.open.size(); ++k)
+    if (heldClosed[k]) frag.unite(faces[pairs.open[k].first].piece, faces[pairs.open[k].second].piece);
+
+  // Fragments numbered by lowest piece.
+  g.pieceFragment.assign(np, -1);
+  std::vector<int> rootFragment(np, -1);
+  g.fragmentCount = 0;
+  for (int p = 0; p < np; ++p) {
+    const int r = frag.find(p);
+    if (rootFragment[r] < 0) rootFragment[r] = g.fragmentCount++;
+    g.pieceFragment[p] = rootFragment[r];
+  }
+}
+
+}  // namespace cleave::fracture_detail
