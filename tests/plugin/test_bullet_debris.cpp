@@ -20,6 +20,7 @@
 #include <gtest/gtest.h>
 
 #include "plugin_test_world.h"
+#include "pulled_dumbbell.h"
 
 namespace cleave::bullet::test {
 namespace {
@@ -65,28 +66,10 @@ double totalMassError(const FractureBody& body) {
 DebrisRun breakDumbbell(int debrisMaxParticles, bool settle = true) {
   DebrisRun r;
   TestWorld w;
-  w.addRigid(w.own(std::make_unique<btStaticPlaneShape>(btVector3(0, 1, 0), 0)), 0, btVector3(0, 0, 0));
-  const DumbbellShape shape{.ballRadius = 0.1, .barRadius = 0.05, .barLength = 0.2};
-  auto asset = cookBody(makeDumbbell(shape, 0.03).value(), CookSettings{.density = 1000, .rings = 2}).value();
-  BodySettings settings;
-  settings.iterations = 10;
-  settings.rotationMethod = RotationMethod::WarmQuaternion;
-  settings.fracture.enabled = true;
-  settings.fracture.toughness = 0.2;
-  settings.fracture.deformationLimit = 0.6;
-  BulletCouplingSettings coupling;
-  coupling.regionSize = 0.1;
-  coupling.rollingFriction = 0.05;
-  coupling.debrisMaxParticles = debrisMaxParticles;
-  const double half = shape.barLength / 2 + 2 * shape.ballRadius;
-  auto body = makeBody(asset, btVector3(0, btScalar(half + coupling.margin), 0), settings, coupling);
-  body->addToWorld(w.world.get());
+  PulledDumbbell scene(0.03);
+  scene.coupling.debrisMaxParticles = debrisMaxParticles;
+  auto body = scene.addTo(w);
   const int objectsWithoutBody = 1;
-  const auto& rest = asset->mesh.rest;
-  for (int i = 0; i < body->particleCount(); ++i) {
-    if (rest[i].y() < -(half - 0.07)) body->pin(i);
-    if (rest[i].y() > half - 0.07) body->pin(i, btVector3(0, 0.5f, 0));
-  }
   const std::span<const double> m = body->body().masses();
   std::vector<Vec3> offset(body->particleCount(), Vec3::Zero());  // debris particle in its body's frame at hand-off
 

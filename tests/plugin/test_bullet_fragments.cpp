@@ -18,6 +18,7 @@
 
 #include "../../core/src/body_state.h"  // surface vertex → particle (FractureGeometry::vertexParent)
 #include "plugin_test_world.h"
+#include "pulled_dumbbell.h"
 
 namespace cleave::bullet::test {
 namespace {
@@ -130,30 +131,13 @@ std::vector<int> fragmentSizes(const FractureBody& body) {
 // through each other (and still land on the static floor) — the control showing the measure can fail.
 Settled settleBrokenDumbbell(bool fragmentsCollide) {
   TestWorld w;
-  w.addRigid(w.own(std::make_unique<btStaticPlaneShape>(btVector3(0, 1, 0), 0)), 0, btVector3(0, 0, 0));
-  const DumbbellShape shape{.ballRadius = 0.1, .barRadius = 0.05, .barLength = 0.2};
-  auto asset = cookBody(makeDumbbell(shape, kSpacing).value(), CookSettings{.density = 1000, .rings = 2}).value();
-  BodySettings settings;
-  settings.iterations = 10;
-  settings.rotationMethod = RotationMethod::WarmQuaternion;
-  settings.fracture.enabled = true;
-  settings.fracture.toughness = 0.2;
-  settings.fracture.deformationLimit = 0.6;
-  BulletCouplingSettings coupling;
-  coupling.regionSize = 0.1;
-  coupling.rollingFriction = 0.05;  // the pieces are balls with a stub: without it they roll on and on
+  PulledDumbbell scene(kSpacing);
   if (!fragmentsCollide) {
-    coupling.collisionGroup = 4;  // a group of its own; the floor (static, group 2) still collides with it
-    coupling.collisionMask = btBroadphaseProxy::StaticFilter;
+    scene.coupling.collisionGroup = 4;  // a group of its own; the floor (static, group 2) still collides with it
+    scene.coupling.collisionMask = btBroadphaseProxy::StaticFilter;
   }
-  const double half = shape.barLength / 2 + 2 * shape.ballRadius;  // the dumbbell's half height
-  auto body = makeBody(asset, btVector3(0, btScalar(half + coupling.margin), 0), settings, coupling);
-  body->addToWorld(w.world.get());
-  const auto& rest = asset->mesh.rest;
-  for (int i = 0; i < body->particleCount(); ++i) {
-    if (rest[i].y() < -(half - 0.07)) body->pin(i);                      // lower ball held
-    if (rest[i].y() > half - 0.07) body->pin(i, btVector3(0, 0.5f, 0));  // upper ball pulled up
-  }
+  const BulletCouplingSettings& coupling = scene.coupling;
+  auto body = scene.addTo(w);
 
   Settled r;
   r.margin = coupling.margin;
