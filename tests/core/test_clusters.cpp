@@ -8,6 +8,7 @@
 #include "cleave/body_asset.h"
 #include "cleave/clusters.h"
 #include "cleave/mesh_generators.h"
+#include "pulled_bar.h"
 
 using namespace cleave;
 
@@ -145,18 +146,12 @@ TEST(Clusters, ParticleGroupsAreConnectedComponentsOfSharedClusters) {
 // A body reads its asset's cluster table until its first split (no per-body copy); the split gives the
 // body its own table and leaves the asset's, and every other body's, as it was.
 TEST(Clusters, ABodySharesItsAssetsTableUntilItsFirstSplit) {
-  auto asset = cookBody(makeBox(Vec3(2, 1, 1), Eigen::Vector3i(8, 4, 4)).value(), CookSettings{.rings = 1}).value();
+  auto asset = test::pulledBarAsset();
   const Clusters before = asset->clusters;
-  BodySettings settings;
-  settings.fracture.enabled = true;
-  settings.fracture.toughness = 0.05;
-  settings.fracture.deformationLimit = 0.2;
-  settings.gravity.setZero();
+  const BodySettings settings = test::pulledBarSettings();
   Body pulled = Body::create(asset, settings).value();
   Body still = Body::create(asset, settings).value();
-  for (int i = 0; i < pulled.particleCount(); ++i)
-    if (asset->mesh.rest[i].x() > 0.99) pulled.pin(i, Vec3(1, 0, 0));
-    else if (asset->mesh.rest[i].x() < -0.99) pulled.pin(i, Vec3(-1, 0, 0));
+  test::pullBarEnds(pulled, *asset);
   EXPECT_EQ(&pulled.clusters(), &asset->clusters);
   int step = 0;
   for (; step < 60 && pulled.lastStepStats().clustersSplit == 0; ++step) {

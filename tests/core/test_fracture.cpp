@@ -8,6 +8,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "body_state.h"
+#include "pulled_bar.h"
 #include "cleave/body.h"
 #include "cleave/mesh_generators.h"
 #include "cleave/tasks.h"
@@ -68,16 +69,10 @@ TEST(Fracture, SwitchedOffItDoesNoWorkAtAll) {
 }
 
 TEST(Fracture, SplittingKeepsMassExactAndEveryParticleClustered) {
-  auto asset = cookBody(makeBox(Vec3(2, 1, 1), Eigen::Vector3i(8, 4, 4)).value(), CookSettings{.rings = 1}).value();
-  BodySettings settings;
-  settings.fracture.enabled = true;
-  settings.fracture.toughness = 0.05;
-  settings.fracture.deformationLimit = 0.2;
-  settings.gravity.setZero();
+  auto asset = test::pulledBarAsset();
+  const BodySettings settings = test::pulledBarSettings();
   Body body = Body::create(asset, settings).value();
-  for (int i = 0; i < body.particleCount(); ++i)
-    if (asset->mesh.rest[i].x() > 0.99) body.pin(i, Vec3(1, 0, 0));
-    else if (asset->mesh.rest[i].x() < -0.99) body.pin(i, Vec3(-1, 0, 0));
+  test::pullBarEnds(body, *asset);
   int splits = 0;
   for (int k = 0; k < 60; ++k) {
     body.step(1.0 / 60);

@@ -8,6 +8,7 @@
 #include <cstring>
 
 #include "body_state.h"
+#include "pulled_bar.h"
 #include "cleave/body.h"
 #include "cleave/clusters.h"
 #include "cleave/mesh_generators.h"
@@ -78,16 +79,10 @@ TEST(UncutSurface, MatchesThePieceGeometryOnSeveralComponentsAndNonManifoldJoint
 }
 
 TEST(UncutSurface, PieceGeometryWaitsForTheFirstCrackAndChangesNothing) {
-  auto asset = cookBody(makeBox(Vec3(2, 1, 1), Eigen::Vector3i(8, 4, 4)).value(), CookSettings{.rings = 1}).value();
-  BodySettings settings;
-  settings.fracture.enabled = true;
-  settings.fracture.toughness = 0.05;
-  settings.fracture.deformationLimit = 0.2;
-  settings.gravity.setZero();
+  auto asset = test::pulledBarAsset();
+  const BodySettings settings = test::pulledBarSettings();
   Body lazy = Body::create(asset, settings).value();
-  for (int i = 0; i < lazy.particleCount(); ++i)
-    if (asset->mesh.rest[i].x() > 0.99) lazy.pin(i, Vec3(1, 0, 0));
-    else if (asset->mesh.rest[i].x() < -0.99) lazy.pin(i, Vec3(-1, 0, 0));
+  test::pullBarEnds(lazy, *asset);
   Body eager = lazy;
   eager.prepareFracture();  // the piece geometry from the start, as before the lazy build
   ASSERT_FALSE(eager.state().fracture.geometry.pieces.empty());
