@@ -120,14 +120,35 @@ bool readElements22(TextScanner& s, GmshMesh& mesh) {
   return expectToken(s, "$EndElements");
 }
 
+// A version 4.1 section's header: "numEntityBlocks numItems minTag maxTag"; `item` is "node" or "element",
+// tokensPerItem the fewest tokens each item takes in the file (bounds the count by what is left to read).
+bool readBlockSectionHeader41(TextScanner& s, const std::string& item, long long tokensPerItem, long long& blocks,
+                              long long& count) {
+  long long minTag = 0;
+  long long maxTag = 0;
+  return s.readCount(blocks, 4, item + " block count") && s.readCount(count, tokensPerItem, item + " count") &&
+         s.readInt(minTag, "minimum " + item + " tag") && s.readInt(maxTag, "maximum " + item + " tag");
+}
+
+// Adds a block of inBlock items to the seen ones, refusing more than the header declared.
+bool claimBlock41(TextScanner& s, const std::string& item, long long inBlock, long long count, long long& seen) {
+  if (inBlock > count - seen)
+    return s.fail(item + " blocks hold more than the declared " + std::to_string(count) + " " + item + "s");
+  seen += inBlock;
+  return true;
+}
+
+bool expectSectionEnd41(TextScanner& s, const std::string& item, long long seen, long long count, std::string_view end) {
+  if (seen != count)
+    return s.fail(item + " blocks hold " + std::to_string(seen) + " " + item + "s, the header declares " +
+                  std::to_string(count));
+  return expectToken(s, end);
+}
+
 bool readNodes41(TextScanner& s, GmshMesh& mesh) {
   long long blocks = 0;
   long long count = 0;
-  long long minTag = 0;
-  long long maxTag = 0;
-  if (!s.readCount(blocks, 4, "node block count") || !s.readCount(count, 4, "node count") ||
-      !s.readInt(minTag, "minimum node tag") || !s.readInt(maxTag, "maximum node tag"))
-    return false;
+  if (!readBlockSectionHeader41(s, "node", 4, blocks, count)) return false;
   mesh.positions.reserve(static_cast<std::size_t>(count));
   long long seen = 0;
   std::vector<long long> tags;
@@ -140,10 +161,8 @@ bool readNodes41(TextScanner& s, GmshMesh& mesh) {
         !s.readIntInRange(parametric, 0, 1, "parametric flag"))
       return false;
     const int parameters = parametric ? entityDim : 0;
-    if (!s.readCount(inBlock, 4 + parameters, "nodes in block")) return false;
-    if (inBlock > count - seen)
-      return s.fail("node blocks hold more than the declared " + std::to_string(count) + " nodes");
-    seen += inBlock;
+    if (!s.readCount(inBlock, 4 + parameters, "nodes in block") || !claimBlock41(s, "node", inBlock, count, seen))
+      return false;
     tags.resize(static_cast<std::size_t>(inBlock));
     for (long long& tag : tags)
       if (!s.readInt(tag, "node tag") || !s.expectEndOfLine("a node tag")) return false;
@@ -156,19 +175,13 @@ bool readNodes41(TextScanner& s, GmshMesh& mesh) {
       if (!addNode(s, mesh, tag, p) || !s.expectEndOfLine("node", tag)) return false;
     }
   }
-  if (seen != count)
-    return s.fail("node blocks hold " + std::to_string(seen) + " nodes, the header declares " + std::to_string(count));
-  return expectToken(s, "$EndNodes");
+  return expectSectionEnd41(s, "node", seen, count, "$EndNodes");
 }
 
 bool readElements41(TextScanner& s, GmshMesh& mesh) {
   long long blocks = 0;
   long long count = 0;
-  long long minTag = 0;
-  long long maxTag = 0;
-  if (!s.readCount(blocks, 4, "element block count") || !s.readCount(count, 2, "element count") ||
-      !s.readInt(minTag, "minimum element tag") || !s.readInt(maxTag, "maximum element tag"))
-    return false;
+  if (!readBlockSectionHeader41(s, "element", 2, blocks, count)) return false;
   long long seen = 0;
   for (long long b = 0; b < blocks; ++b) {
     int entityDim = 0;
@@ -176,11 +189,9 @@ bool readElements41(TextScanner& s, GmshMesh& mesh) {
     long long type = 0;
     long long inBlock = 0;
     if (!s.readIntInRange(entityDim, 0, 3, "entity dimension") || !s.readInt(entityTag, "entity tag") ||
-        !s.readInt(type, "element type") || !s.readCount(inBlock, 2, "elements in block"))
+        !s.readInt(type, "element type") || !s.readCount(inBlock, 2, "elements in block") ||
+        !claimBlock41(s, "element", inBlock, count, seen))
       return false;
-    if (inBlock > count - seen)
-      return s.fail("element blocks hold more than the declared " + std::to_string(count) + " elements");
-    seen += inBlock;
     if (isHigherOrderTet(type)) return s.fail("second-order tets are not supported (element type " + std::to_string(type) + ")");
     if (type == kTetra4) {
       if (!s.checkCount(inBlock, 5, "elements in block")) return false;
@@ -198,10 +209,7 @@ bool readElements41(TextScanner& s, GmshMesh& mesh) {
       mesh.tets.push_back(tet);
     }
   }
-  if (seen != count)
-    return s.fail("element blocks hold " + std::to_string(seen) + " elements, the header declares " +
-                  std::to_string(count));
-  return expectToken(s, "$EndElements");
+  return expectSectionEnd41(s, "element", seen, count, "$EndElements");
 }
 
 bool skipSection(TextScanner& s, std::string_view section) {

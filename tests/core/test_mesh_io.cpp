@@ -329,6 +329,36 @@ $EndElements
   EXPECT_EQ(mesh->vertexCount(), 5);
 }
 
+// A 4.1 section whose blocks hold more or fewer items than its header declares is refused by name.
+TEST(MeshIo, Gmsh41BlockCountsMustMatchTheHeader) {
+  const std::string nodes = "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Nodes\n1 COUNT 1 4\n3 1 0 4\n1\n2\n3\n4\n"
+                            "0 0 0\n1 0 0\n0 1 0\n0 0 1\n$EndNodes\n";
+  auto withCount = [&](const std::string& text, const std::string& count) {
+    std::string t = text;
+    t.replace(t.find("COUNT"), 5, count);
+    return t;
+  };
+  Result<TetMesh> more = parseGmsh(withCount(nodes, "3"), "more.msh");
+  ASSERT_FALSE(more.ok());
+  EXPECT_NE(more.error().find("node blocks hold more than the declared 3 nodes"), std::string::npos) << more.error();
+  Result<TetMesh> fewer = parseGmsh(withCount(nodes, "5"), "fewer.msh");
+  ASSERT_FALSE(fewer.ok());
+  EXPECT_NE(fewer.error().find("node blocks hold 4 nodes, the header declares 5"), std::string::npos) << fewer.error();
+  const std::string elements =
+      withCount(nodes, "4") + "$Elements\n1 COUNT 1 1\n3 1 4 1\n1 1 2 3 4\n$EndElements\n";
+  Result<TetMesh> moreTets = parseGmsh(withCount(elements, "0"), "more_tets.msh");
+  ASSERT_FALSE(moreTets.ok());
+  EXPECT_NE(moreTets.error().find("element blocks hold more than the declared 0 elements"), std::string::npos)
+      << moreTets.error();
+  Result<TetMesh> fewerTets = parseGmsh(withCount(elements, "2"), "fewer_tets.msh");
+  ASSERT_FALSE(fewerTets.ok());
+  EXPECT_NE(fewerTets.error().find("element blocks hold 1 elements, the header declares 2"), std::string::npos)
+      << fewerTets.error();
+  Result<TetMesh> fine = parseGmsh(withCount(elements, "1"), "fine.msh");
+  ASSERT_TRUE(fine.ok()) << fine.error();
+  EXPECT_EQ(fine->tetCount(), 1);
+}
+
 TEST(MeshIo, MeditKeywordsAreCaseInsensitiveAndOtherSectionsSkipped) {
   const char* text = R"(# hand written
 meshversionformatted 1
