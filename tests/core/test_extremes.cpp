@@ -29,6 +29,8 @@
 // Figures (Release, this machine): 73 core cells + 6 quarantine tests, all pass; about 10 s CPU.
 #include <gtest/gtest.h>
 
+#include "param_name.h"
+
 #include <cfenv>
 #include <cmath>
 #include <limits>
@@ -372,27 +374,18 @@ Cell fractureCell(Cell c, bool surfaces = false) {
   return c;
 }
 
-std::string label(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  std::string s = buf;
-  for (char& c : s)
-    if (c == '.' || c == '-' || c == '+') c = c == '.' ? 'p' : (c == '-' ? 'm' : 'P');
-  return s;
-}
-
 std::vector<Cell> timeStepCells() {
   std::vector<Cell> cells;
   for (double dt : {1e-5, 1e-4, 1e-3, 1.0 / 60, 1.0 / 15}) {
     // About 0.2 s of simulated time, at most 2,000 steps (the 1e-5 cell covers 0.02 s; it must also
     // run under ASan in CI time).
     const int steps = std::max(20, std::min(2000, static_cast<int>(std::lround(0.2 / dt))));
-    Cell c{.name = "dt_" + label(dt) + "_cantilever", .dt = dt, .steps = steps};
+    Cell c{.name = "dt_" + test::paramLabel(dt) + "_cantilever", .dt = dt, .steps = steps};
     cells.push_back(c);
-    c.name = "dt_" + label(dt) + "_free";
+    c.name = "dt_" + test::paramLabel(dt) + "_free";
     c.setup = Setup::Free;
     cells.push_back(c);
-    c.name = "dt_" + label(dt) + "_fracture";
+    c.name = "dt_" + test::paramLabel(dt) + "_fracture";
     c.steps = std::min(steps, 400);
     cells.push_back(fractureCell(c));
   }
@@ -407,7 +400,7 @@ std::vector<Cell> solverCells() {
     cells.push_back(c);
   }
   for (double a : {0.0, 1e-3, 0.5, 1.0}) {
-    Cell c{.name = "stiffness_" + label(a)};
+    Cell c{.name = "stiffness_" + test::paramLabel(a)};
     c.settings.stiffness = a;
     cells.push_back(c);
   }
@@ -419,10 +412,10 @@ std::vector<Cell> solverCells() {
     cells.push_back(fractureCell(c));
   }
   for (double g : {0.0, 1.0, 9.81, 100.0}) {
-    Cell c{.name = "gravity_" + label(g)};
+    Cell c{.name = "gravity_" + test::paramLabel(g)};
     c.settings.gravity = Vec3(0, -g, 0);
     cells.push_back(c);
-    c.name = "gravity_" + label(g) + "_free";
+    c.name = "gravity_" + test::paramLabel(g) + "_free";
     c.setup = Setup::Free;
     cells.push_back(c);
   }
@@ -432,12 +425,12 @@ std::vector<Cell> solverCells() {
 std::vector<Cell> scaleCells() {
   std::vector<Cell> cells;
   for (double L : {1e-3, 1e-2, 1.0, 1e2, 1e3}) {
-    Cell c{.name = "scale_" + label(L) + "_cantilever", .scale = L};
+    Cell c{.name = "scale_" + test::paramLabel(L) + "_cantilever", .scale = L};
     cells.push_back(c);
-    c.name = "scale_" + label(L) + "_free";
+    c.name = "scale_" + test::paramLabel(L) + "_free";
     c.setup = Setup::Free;
     cells.push_back(c);
-    c.name = "scale_" + label(L) + "_fracture";
+    c.name = "scale_" + test::paramLabel(L) + "_fracture";
     c.steps = 60;
     cells.push_back(fractureCell(c));
   }

@@ -21,6 +21,8 @@
 //     in space and on the ground) hold.
 #include <gtest/gtest.h>
 
+#include "param_name.h"
+
 #include <cfenv>
 #include <cmath>
 #include <limits>
@@ -166,21 +168,12 @@ TEST_P(BulletExtremes, Holds) {
   runBulletCell(cell);
 }
 
-std::string label(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  std::string s = buf;
-  for (char& c : s)
-    if (c == '.' || c == '-' || c == '+') c = c == '.' ? 'p' : (c == '-' ? 'm' : 'P');
-  return s;
-}
-
 std::vector<BulletCell> impactCells() {
   std::vector<BulletCell> cells;
   for (bool ground : {false, true})
     for (double ratio : {1e-3, 1e-2, 1e-1, 1.0, 1e1, 1e2, 1e3})
       for (double speed : {0.0, 1.0, 10.0, 100.0}) {
-        BulletCell c{.name = std::string(ground ? "ground" : "space") + "_ratio_" + label(ratio) + "_speed_" + label(speed),
+        BulletCell c{.name = std::string(ground ? "ground" : "space") + "_ratio_" + cleave::test::paramLabel(ratio) + "_speed_" + cleave::test::paramLabel(speed),
                      .ground = ground, .massRatio = ratio, .speed = speed};
         if (ground && ratio == 1e3 && speed == 10.0)
           c.limit = "L6: penetration recovery adds 2.5 % energy at mass ratio 1e3 on the ground";
@@ -190,8 +183,8 @@ std::vector<BulletCell> impactCells() {
   for (bool perRegion : {false, true})
     for (double ratio : {1e-1, 1.0, 1e2})
       for (double speed : {10.0, 100.0}) {
-        BulletCell c{.name = std::string("fracture_") + (perRegion ? "region_" : "fragment_") + "ratio_" + label(ratio) +
-                             "_speed_" + label(speed),
+        BulletCell c{.name = std::string("fracture_") + (perRegion ? "region_" : "fragment_") + "ratio_" + cleave::test::paramLabel(ratio) +
+                             "_speed_" + cleave::test::paramLabel(speed),
                      .massRatio = ratio, .speed = speed, .fracture = true, .perRegion = perRegion};
         cells.push_back(c);
       }
