@@ -2,7 +2,10 @@
 #include "cleave/rotation.h"
 
 #include <cfenv>
+#include <bit>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
@@ -45,24 +48,6 @@ Eigen::JacobiSVD<Mat3> quietSvd(const Mat3& A) {
   return svd;
 }
 
-bool isUsableQuaternion(const Quat& q) {
-  const Eigen::Vector4d& c = q.coeffs();
-  for (int i = 0; i < 4; ++i) {
-    if (!std::isfinite(c[i])) return false;
-  }
-  // Below this the squared norm underflows and normalising would divide by zero.
-  return c.cwiseAbs().maxCoeff() > 1e-150;
-}
-
-Quat normalisedOrIdentity(const Quat& q) {
-  if (!isUsableQuaternion(q)) return Quat::Identity();
-  const double n2 = q.squaredNorm();
-  // A warm start from the last call is unit to round-off: one Newton step for 1/√n2 (error
-  // O((n2 − 1)²)) instead of a sqrt and a division.
-  if (std::fabs(n2 - 1.0) < 1e-8) return Quat(q.coeffs() * (0.5 * (3.0 - n2)));
-  return q.normalized();
-}
-
 }  // namespace
 
 Mat3 rotationBySvd(const Mat3& A) {
@@ -92,19 +77,11 @@ inline V2 pick(M2 mask, V2 a, V2 b) { return (V2)(((M2)a & mask) | ((M2)b & ~mas
 inline V2 absolute(V2 x) { return (V2)((M2)x & M2{0x7fffffffffffffffLL, 0x7fffffffffffffffLL}); }
 inline bool anyLane(M2 m) { return (m[0] | m[1]) != 0; }
 
-// One batch of up to kRotationBatch lanes. Lanes with active[l] = false from the start (padding, or
-// a zero or non-finite A) hold the identity matrix and keep their quaternion; their arithmetic stays
-// finite, so the batch raises no FP exception either.
-void warmQuaternionLanes(const double (&an)[9][kRotationBatch], double (&qs)[4][kRotationBatch],
-                         bool (&activeLane)[kRotationBatch], int iterations) {
+// One batch of kRotationBatch lanes, two per register. Lanes with active = 0 from the start (padding,
+// or a zero or non-finite A) hold the identity matrix and keep their quaternion; their arithmetic
+// stays finite, so the batch raises no FP exception either.
+void warmQuaternionLanes(const V2 (&a)[9][kHalves], V2 (&q)[4][kHalves], M2 (&active)[kHalves], int iterations) {
   constexpr int H = kHalves;
-  V2 a[9][H], q[4][H];
-  M2 active[H];
-  for (int h = 0; h < H; ++h) {
-    for (int e = 0; e < 9; ++e) a[e][h] = V2{an[e][2 * h], an[e][2 * h + 1]};
-    for (int e = 0; e < 4; ++e) q[e][h] = V2{qs[e][2 * h], qs[e][2 * h + 1]};
-    active[h] = M2{activeLane[2 * h] ? -1LL : 0LL, activeLane[2 * h + 1] ? -1LL : 0LL};
-  }
   for (int it = 0; it < iterations; ++it) {
     V2 wx[H], wy[H], wz[H], theta2[H];
     for (int h = 0; h < H; ++h) {
@@ -178,48 +155,121 @@ void warmQuaternionLanes(const double (&an)[9][kRotationBatch], double (&qs)[4][
       q[3][h] = pick(active[h], rz * n, z);
     }
   }
-  for (int h = 0; h < H; ++h)
-    for (int e = 0; e < 4; ++e) {
-      qs[e][2 * h] = q[e][h][0];
-      qs[e][2 * h + 1] = q[e][h][1];
-    }
 }
 
 }  // namespace
 
+namespace {
+
+// |x| as its bit pattern: for non-negative doubles the integer order is the numeric order, and ±∞ and
+// NaN have the patterns from kInfBits up, so an integer max over entries is max|a_ij| and tells at
+// once whether all entries are finite — without a floating-point comparison (which would raise
+// FE_INVALID on a NaN) and without a branch per entry.
+constexpr std::uint64_t kInfBits = 0x7ff0000000000000ULL;
+inline std::uint64_t absBits(double x) { return std::bit_cast<std::uint64_t>(x) & 0x7fffffffffffffffULL; }
+inline std::uint64_t maxAbsBits(const double* v, int n) {
+  std::uint64_t m = 0;
+  for (int i = 0; i < n; ++i) {
+    const std::uint64_t b = absBits(v[i]);
+    m = b > m ? b : m;
+  }
+  return m;
+}
+
+// The start of an extraction: q normalised, or the identity where q is unusable (not finite, or
+// max|c| ≤ 1e-150, below which the squared norm underflows and normalising would divide by zero).
+Quat startQuaternion(const Quat& q) {
+  const std::uint64_t m = maxAbsBits(q.coeffs().data(), 4);
+  if (!(m < kInfBits && std::bit_cast<double>(m) > 1e-150)) return Quat::Identity();
+  const double n2 = q.squaredNorm();
+  // A warm start from the last call is unit to round-off: one Newton step for 1/√n2 (error
+  // O((n2 − 1)²)) instead of a sqrt and a division.
+  if (std::fabs(n2 - 1.0) < 1e-8) return Quat(q.coeffs() * (0.5 * (3.0 - n2)));
+  return q.normalized();
+}
+
+// Two lanes' column-major 3×3 matrices from the lane registers r[0..8] (lane 0 and lane 1 of each).
+inline void storeLanes(const V2 (&r)[9], double* out0, double* out1) {
+  for (int e = 0; e < 8; e += 2) {
+    const V2 lo = __builtin_shuffle(r[e], r[e + 1], M2{0, 2});  // (r[e][0], r[e+1][0])
+    const V2 hi = __builtin_shuffle(r[e], r[e + 1], M2{1, 3});
+    if (out0) std::memcpy(out0 + e, &lo, sizeof lo);
+    if (out1) std::memcpy(out1 + e, &hi, sizeof hi);
+  }
+  if (out0) out0[8] = r[8][0];
+  if (out1) out1[8] = r[8][1];
+}
+
+}  // namespace
+
+void warmQuaternionLaneBatch(const Mat3* const (&A)[kRotationBatch], Quat* const (&warm)[kRotationBatch],
+                             Mat3* const (&R)[kRotationBatch], int iterations) {
+  constexpr int L = kRotationBatch, H = kHalves;
+  double an[9][L], qs[4][L], inv[L], scale[L];
+  bool active[L], anyTiny = false;
+  for (int l = 0; l < L; ++l) {
+    const Quat start = A[l] ? startQuaternion(*warm[l]) : Quat::Identity();
+    qs[0][l] = start.w();
+    qs[1][l] = start.x();
+    qs[2][l] = start.y();
+    qs[3][l] = start.z();
+    // scale = max|a_ij| (maxAbsEntry); active where A is finite and non-zero. Inactive lanes hold the
+    // identity (scaled by 1).
+    const std::uint64_t m = A[l] ? maxAbsBits(A[l]->data(), 9) : 0;
+    active[l] = A[l] && m < kInfBits && m != 0;
+    scale[l] = std::bit_cast<double>(m);
+    for (int e = 0; e < 9; ++e) an[e][l] = active[l] ? A[l]->data()[e] : (e % 4 == 0 ? 1.0 : 0.0);
+    // One division instead of nine where 1/scale is finite (scale ≥ 2⁻¹⁰⁰⁰); entries then lie in
+    // [-1, 1] up to an ulp, which changes nothing (only the relative ε depends on the scale).
+    const bool tiny = active[l] && scale[l] < 0x1p-1000;
+    inv[l] = active[l] && !tiny ? 1.0 / scale[l] : 1.0;
+    anyTiny = anyTiny || tiny;
+  }
+  V2 a[9][H], q[4][H];
+  M2 act[H];
+  for (int h = 0; h < H; ++h) {
+    const V2 s = V2{inv[2 * h], inv[2 * h + 1]};
+    for (int e = 0; e < 9; ++e) a[e][h] = V2{an[e][2 * h], an[e][2 * h + 1]} * s;
+    for (int e = 0; e < 4; ++e) q[e][h] = V2{qs[e][2 * h], qs[e][2 * h + 1]};
+    act[h] = M2{active[2 * h] ? -1LL : 0LL, active[2 * h + 1] ? -1LL : 0LL};
+  }
+  if (anyTiny)  // subnormal scale: 1/scale overflows, divide instead (A / scale, as normalised)
+    for (int l = 0; l < L; ++l)
+      if (active[l] && scale[l] < 0x1p-1000)
+        for (int e = 0; e < 9; ++e) a[e][l / 2][l % 2] = an[e][l] / scale[l];
+  warmQuaternionLanes(a, q, act, iterations);
+  for (int h = 0; h < H; ++h) {
+    for (int k = 0; k < 2; ++k) {
+      const int l = 2 * h + k;
+      if (A[l]) *warm[l] = Quat(q[0][h][k], q[1][h][k], q[2][h][k], q[3][h][k]);
+    }
+    if (!R[2 * h] && !R[2 * h + 1]) continue;
+    // R = the rotation matrix of q, with Eigen's Quaternion::toRotationMatrix formula (same operations
+    // in the same order), column-major entries.
+    const V2 w = q[0][h], x = q[1][h], y = q[2][h], z = q[3][h];
+    const V2 tx = 2 * x, ty = 2 * y, tz = 2 * z;
+    const V2 twx = tx * w, twy = ty * w, twz = tz * w, txx = tx * x, txy = ty * x, txz = tz * x;
+    const V2 tyy = ty * y, tyz = tz * y, tzz = tz * z;
+    const V2 r[9] = {1 - (tyy + tzz), txy + twz, txz - twy,   // column 0
+                     txy - twz, 1 - (txx + tzz), tyz + twx,   // column 1
+                     txz + twy, tyz - twx, 1 - (txx + tyy)};  // column 2
+    storeLanes(r, R[2 * h] ? R[2 * h]->data() : nullptr, R[2 * h + 1] ? R[2 * h + 1]->data() : nullptr);
+  }
+}
+
 void warmQuaternionRotations(int count, const Mat3* A, Quat* warm, Mat3* R, int iterations) {
   constexpr int L = kRotationBatch;
   for (int k0 = 0; k0 < count; k0 += L) {
-    double an[9][L], q[4][L];
-    bool active[L];
+    const Mat3* a[L];
+    Quat* w[L];
+    Mat3* r[L];
     for (int l = 0; l < L; ++l) {
-      const int k = k0 + l;
-      Quat start = Quat::Identity();
-      Mat3 a = Mat3::Identity();
-      active[l] = false;
-      if (k < count) {
-        start = normalisedOrIdentity(warm[k]);
-        if (allEntriesFinite(A[k])) {
-          const double scale = maxAbsEntry(A[k]);
-          if (scale > 0.0) {
-            // One division instead of nine where 1/scale is finite (scale ≥ 2⁻¹⁰⁰⁰); entries then lie
-            // in [-1, 1] up to an ulp, which changes nothing (only the relative ε depends on the scale).
-            a = scale >= 0x1p-1000 ? Mat3(A[k] * (1.0 / scale)) : normalised(A[k], scale);
-            active[l] = true;
-          }
-        }
-      }
-      for (int e = 0; e < 9; ++e) an[e][l] = a.data()[e];
-      q[0][l] = start.w();
-      q[1][l] = start.x();
-      q[2][l] = start.y();
-      q[3][l] = start.z();
+      const bool used = k0 + l < count;
+      a[l] = used ? A + k0 + l : nullptr;
+      w[l] = used ? warm + k0 + l : nullptr;
+      r[l] = used && R ? R + k0 + l : nullptr;
     }
-    warmQuaternionLanes(an, q, active, iterations);
-    for (int l = 0; l < L && k0 + l < count; ++l) {
-      warm[k0 + l] = Quat(q[0][l], q[1][l], q[2][l], q[3][l]);
-      if (R) R[k0 + l] = warm[k0 + l].toRotationMatrix();
-    }
+    warmQuaternionLaneBatch(a, w, r, iterations);
   }
 }
 

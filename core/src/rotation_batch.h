@@ -14,6 +14,12 @@ namespace cleave {
 // registers and the CPU overlaps (measured 50 vs 102 ns per 3-iteration extraction one at a time).
 constexpr int kRotationBatch = 4;
 
+// One batch: for each lane l with A[l] non-null, *warm[l] ← the rotation of *A[l] after `iterations`
+// steps from *warm[l], and *R[l] (if non-null) its rotation matrix (Eigen's toRotationMatrix
+// formula, same operations). A null A[l] is a padding lane (warm[l] and R[l] are not touched).
+void warmQuaternionLaneBatch(const Mat3* const (&A)[kRotationBatch], Quat* const (&warm)[kRotationBatch],
+                             Mat3* const (&R)[kRotationBatch], int iterations);
+
 // For k in [0, count): warm[k] ← the rotation of A[k] after `iterations` steps from warm[k], and
 // R[k] its rotation matrix (R may be null). Same guarantees as rotationByWarmQuaternion.
 void warmQuaternionRotations(int count, const Mat3* A, Quat* warm, Mat3* R, int iterations);

@@ -83,28 +83,24 @@ void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRe
     }
     return;
   }
-  // Warm quaternion: gather a block of matrices, then extract their rotations together (a batch's
-  // result per cluster equals the one-at-a-time result bit for bit, see rotation_batch.h).
-  constexpr int kBlock = 2 * kRotationBatch;
-  for (int c0 = begin; c0 < end; c0 += kBlock) {
-    Mat3 a[kBlock];
-    Quat q[kBlock];
-    int index[kBlock];
-    int n = 0;
-    for (int c = c0; c < std::min(end, c0 + kBlock); ++c) {
-      if (clusterMatrix(c, clusters, rest, p, source, centre[c], a[n])) {
-        q[n] = warm[c];
-        index[n++] = c;
-      } else {
-        rotation[c].setIdentity();
-      }
+  // Warm quaternion: the matrices of kRotationBatch clusters go straight into the lanes of one batch
+  // and the results straight back to the clusters (a lane's result equals the one-at-a-time result bit
+  // for bit, see rotation_batch.h; a massless cluster is a padding lane).
+  constexpr int L = kRotationBatch;
+  for (int c0 = begin; c0 < end; c0 += L) {
+    Mat3 a[L];
+    const Mat3* in[L];
+    Quat* w[L];
+    Mat3* r[L];
+    for (int l = 0; l < L; ++l) {
+      const int c = c0 + l;
+      const bool used = c < end && clusterMatrix(c, clusters, rest, p, source, centre[c], a[l]);
+      if (c < end && !used) rotation[c].setIdentity();
+      in[l] = used ? &a[l] : nullptr;
+      w[l] = used ? &warm[c] : nullptr;
+      r[l] = used ? &rotation[c] : nullptr;
     }
-    Mat3 r[kBlock];
-    warmQuaternionRotations(n, a, q, r, quaternionIterations);
-    for (int k = 0; k < n; ++k) {
-      warm[index[k]] = q[k];
-      rotation[index[k]] = r[k];
-    }
+    warmQuaternionLaneBatch(in, w, r, quaternionIterations);
   }
 }
 

@@ -1,12 +1,15 @@
 // Rotation extraction (SVD reference and warm quaternion), principal stretch, pseudo-inverse.
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "cleave/rotation.h"
+#include "rotation_batch.h"
 
 namespace cleave {
 namespace {
@@ -372,6 +375,58 @@ TEST(RotationByWarmQuaternion, RandomMatricesNeverNaN) {
     if (::testing::Test::HasFailure()) {
       ADD_FAILURE() << "input " << k << ":\n" << A;
       return;
+    }
+  }
+}
+
+bool sameBits(const double* a, const double* b, int n) { return std::memcmp(a, b, sizeof(double) * n) == 0; }
+
+// The solver extracts kRotationBatch rotations at a time: a matrix's result (quaternion and matrix)
+// must not depend on its lane or its neighbours, including degenerate neighbours (zero, NaN, ∞,
+// subnormal scale, unusable warm starts), and the matrix must be exactly Eigen's toRotationMatrix of
+// the quaternion.
+TEST(RotationByWarmQuaternion, BatchLanesAreIndependentBitForBit) {
+  constexpr double kNan = std::numeric_limits<double>::quiet_NaN(), kInf = std::numeric_limits<double>::infinity();
+  std::vector<Mat3> inputs;
+  std::vector<Quat> starts;
+  for (int k = 0; k < 40; ++k) {
+    inputs.push_back(fuzzMatrix(k));
+    starts.push_back(Quat(randomRotation()));
+  }
+  Mat3 nanA = randomRotation(), infA = randomRotation();
+  nanA(1, 2) = kNan;
+  infA(2, 0) = -kInf;
+  for (const Mat3& a : {Mat3(Mat3::Zero()), nanA, infA, Mat3(randomRotation() * 1e-310), Mat3(randomRotation() * 1e300)}) {
+    inputs.push_back(a);
+    starts.push_back(Quat(randomRotation()));
+  }
+  for (const Quat& q : {Quat(0, 0, 0, 0), Quat(kNan, 0, 0, 0), Quat(1e-200, 0, 0, 0), Quat(3.0, 0, 0, 4.0)}) {
+    inputs.push_back(randomSpd(0.5, 2.0) * randomRotation());
+    starts.push_back(q);
+  }
+  const int n = static_cast<int>(inputs.size());
+  std::vector<Quat> alone(starts);
+  std::vector<Mat3> aloneR(n);
+  for (int i = 0; i < n; ++i) warmQuaternionRotations(1, &inputs[i], &alone[i], &aloneR[i], 3);
+  for (int i = 0; i < n; ++i) {
+    const Mat3 fromQ = alone[i].toRotationMatrix();
+    ASSERT_TRUE(sameBits(aloneR[i].data(), fromQ.data(), 9)) << "input " << i;
+  }
+  // Every input in every lane position, between different neighbours each time.
+  for (int shift = 0; shift < kRotationBatch + 1; ++shift) {
+    std::vector<Mat3> a(n);
+    std::vector<Quat> q(n);
+    std::vector<int> from(n);
+    for (int j = 0; j < n; ++j) {
+      from[j] = (j * 7 + shift) % n;
+      a[j] = inputs[from[j]];
+      q[j] = starts[from[j]];
+    }
+    std::vector<Mat3> r(n);
+    warmQuaternionRotations(n, a.data(), q.data(), r.data(), 3);
+    for (int j = 0; j < n; ++j) {
+      ASSERT_TRUE(sameBits(q[j].coeffs().data(), alone[from[j]].coeffs().data(), 4)) << "input " << from[j] << " shift " << shift;
+      ASSERT_TRUE(sameBits(r[j].data(), aloneR[from[j]].data(), 9)) << "input " << from[j] << " shift " << shift;
     }
   }
 }
