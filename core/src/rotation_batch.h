@@ -10,14 +10,23 @@
 
 namespace cleave {
 
-// Matrices per batch: four independent dependency chains, which the compiler packs into SIMD
-// registers and the CPU overlaps (measured 50 vs 102 ns per 3-iteration extraction one at a time).
-constexpr int kRotationBatch = 4;
+// Matrices per batch: independent dependency chains, packed into SIMD registers (two or four lanes
+// each, see rotationLaneWidth) that the CPU overlaps.
+constexpr int kRotationBatch = 8;
 
 // One batch: for each lane l with A[l] non-null, *warm[l] ← the rotation of *A[l] after `iterations`
 // steps from *warm[l], and *R[l] (if non-null) its rotation matrix (Eigen's toRotationMatrix
 // formula, same operations). A null A[l] is a padding lane (warm[l] and R[l] are not touched).
 void warmQuaternionLaneBatch(const Mat3* const (&A)[kRotationBatch], Quat* const (&warm)[kRotationBatch],
+                             Mat3* const (&R)[kRotationBatch], int iterations);
+
+// Lanes per register the solver uses on this CPU: 4 (AVX, where the CPU has it and the build is GCC on
+// x86-64) or 2 (SSE2). Both give the same bits; the width only changes speed.
+int rotationLaneWidth();
+
+// warmQuaternionLaneBatch with the register width chosen by the caller (2, or 4 where
+// rotationLaneWidth() is 4): for tests comparing the widths.
+void warmQuaternionLaneBatch(int width, const Mat3* const (&A)[kRotationBatch], Quat* const (&warm)[kRotationBatch],
                              Mat3* const (&R)[kRotationBatch], int iterations);
 
 // For k in [0, count): warm[k] ← the rotation of A[k] after `iterations` steps from warm[k], and

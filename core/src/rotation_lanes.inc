@@ -1,0 +1,167 @@
+// Warm-started quaternion lanes (see rotation_batch.h) for one register width: included by
+// rotation.cpp once per width, inside a namespace, with CLEAVE_LANE_WIDTH = doubles per register.
+// Not a header: no include guard, meant to be compiled more than once (with different targets).
+
+// W lanes in one register (GCC/Clang vector extension): element-wise IEEE operations, so each lane
+// computes exactly what the scalar expression computes; comparisons give all-ones/zero masks.
+constexpr int W = CLEAVE_LANE_WIDTH;
+constexpr int H = kRotationBatch / W;  // registers per batch: independent chains the CPU overlaps
+static_assert(kRotationBatch % W == 0, "a batch is a whole number of registers");
+using V = double __attribute__((vector_size(8 * W)));
+using M = long long __attribute__((vector_size(8 * W)));
+
+inline V pick(M mask, V a, V b) { return (V)(((M)a & mask) | ((M)b & ~mask)); }  // mask ? a : b
+inline V absolute(V x) { return (V)((M)x & 0x7fffffffffffffffLL); }
+inline bool anyLane(M m) {
+  long long any = 0;
+  for (int l = 0; l < W; ++l) any |= m[l];
+  return any != 0;
+}
+inline V load(const double* p) {
+  V v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+// One batch of kRotationBatch lanes, W per register. Lanes with active = 0 from the start (padding,
+// or a zero or non-finite A) hold the identity matrix and keep their quaternion; their arithmetic
+// stays finite, so the batch raises no FP exception either.
+void warmQuaternionLanes(const V (&a)[9][H], V (&q)[4][H], M (&active)[H], int iterations) {
+  for (int it = 0; it < iterations; ++it) {
+    V wx[H], wy[H], wz[H], theta2[H];
+    for (int h = 0; h < H; ++h) {
+      const V w = q[0][h], x = q[1][h], y = q[2][h], z = q[3][h];
+      // R = rotation matrix of the unit quaternion (w, x, y, z).
+      const V tx = 2 * x, ty = 2 * y, tz = 2 * z;
+      const V twx = tx * w, twy = ty * w, twz = tz * w, txx = tx * x, txy = ty * x, txz = tz * x;
+      const V tyy = ty * y, tyz = tz * y, tzz = tz * z;
+      const V r00 = 1 - (tyy + tzz), r01 = txy - twz, r02 = txz + twy;
+      const V r10 = txy + twz, r11 = 1 - (txx + tzz), r12 = tyz - twx;
+      const V r20 = txz - twy, r21 = tyz + twx, r22 = 1 - (txx + tyy);
+      // Columns of A: (a[3i], a[3i+1], a[3i+2]) (column-major).
+      const V A00 = a[0][h], A10 = a[1][h], A20 = a[2][h], A01 = a[3][h], A11 = a[4][h], A21 = a[5][h],
+               A02 = a[6][h], A12 = a[7][h], A22 = a[8][h];
+      // Müller et al. 2016 (MIG): ω = Σ r_i × a_i / (|Σ r_i · a_i| + ε), ε = 1e-9 (relative: |A|max = 1).
+      const V ox = (r10 * A20 - r20 * A10) + (r11 * A21 - r21 * A11) + (r12 * A22 - r22 * A12);
+      const V oy = (r20 * A00 - r00 * A20) + (r21 * A01 - r01 * A21) + (r22 * A02 - r02 * A22);
+      const V oz = (r00 * A10 - r10 * A00) + (r01 * A11 - r11 * A01) + (r02 * A12 - r12 * A02);
+      const V traceRA = (r00 * A00 + r10 * A10 + r20 * A20) + (r01 * A01 + r11 * A11 + r21 * A21) +
+                         (r02 * A02 + r12 * A12 + r22 * A22);
+      const V inv = 1.0 / (absolute(traceRA) + 1e-9);
+      wx[h] = ox * inv;
+      wy[h] = oy * inv;
+      wz[h] = oz * inv;
+      theta2[h] = wx[h] * wx[h] + wy[h] * wy[h] + wz[h] * wz[h];
+    }
+    // Converged: a step below 1e-15 rad changes nothing in double precision; the lane stops.
+    bool any = false, large = false;
+    M big[H];
+    for (int h = 0; h < H; ++h) {
+      active[h] = active[h] & ~(M)(theta2[h] < 1e-30);
+      big[h] = active[h] & ~(M)(theta2[h] < 1.0 / 256.0);
+      any = any || anyLane(active[h]);
+      large = large || anyLane(big[h]);
+    }
+    if (!any) break;
+    // exp(ω) = (cos(θ/2), sin(θ/2)·ω/θ), θ = |ω|: cos(θ/2) and sin(θ/2)/θ from θ² by the Taylor series
+    // in h = θ/2 below θ = 1/16 (first omitted terms below 3e-18 relative, i.e. under an ulp), with no
+    // sqrt or division; libm above (rare once warm-started).
+    V c[H], s[H];
+    for (int h = 0; h < H; ++h) {
+      const V h2 = 0.25 * theta2[h];
+      constexpr double k2 = 1.0 / 2, k12 = 1.0 / 12, k30 = 1.0 / 30, k56 = 1.0 / 56;
+      constexpr double k6 = 1.0 / 6, k20 = 1.0 / 20, k42 = 1.0 / 42, k72 = 1.0 / 72;
+      c[h] = 1.0 - h2 * k2 * (1.0 - h2 * k12 * (1.0 - h2 * k30 * (1.0 - h2 * k56)));
+      s[h] = 0.5 * (1.0 - h2 * k6 * (1.0 - h2 * k20 * (1.0 - h2 * k42 * (1.0 - h2 * k72))));
+    }
+    if (large) {
+      for (int h = 0; h < H; ++h)
+        for (int l = 0; l < W; ++l) {
+          if (!big[h][l]) continue;
+          const double theta = std::sqrt(theta2[h][l]);
+          c[h][l] = std::cos(0.5 * theta);
+          s[h][l] = std::sin(0.5 * theta) / theta;
+        }
+    }
+    for (int h = 0; h < H; ++h) {
+      const V w = q[0][h], x = q[1][h], y = q[2][h], z = q[3][h];
+      // q ← exp(ω)·q (Hamilton product).
+      const V ux = s[h] * wx[h], uy = s[h] * wy[h], uz = s[h] * wz[h];
+      const V rw = c[h] * w - (ux * x + uy * y + uz * z);
+      const V rx = c[h] * x + w * ux + (uy * z - uz * y);
+      const V ry = c[h] * y + w * uy + (uz * x - ux * z);
+      const V rz = c[h] * z + w * uz + (ux * y - uy * x);
+      // |exp(ω)| = |q| = 1 to round-off, so |r|² = 1 + δ with δ ~ 1e-16: one Newton step for
+      // 1/√(1 + δ), (3 − |r|²)/2, leaves |q| − 1 at O(δ²), without a sqrt or a division.
+      const V n = 0.5 * (3.0 - (rw * rw + rx * rx + ry * ry + rz * rz));
+      q[0][h] = pick(active[h], rw * n, w);
+      q[1][h] = pick(active[h], rx * n, x);
+      q[2][h] = pick(active[h], ry * n, y);
+      q[3][h] = pick(active[h], rz * n, z);
+    }
+  }
+}
+
+// The batch: starts and scaled matrices into the lanes, the kernel, then each lane's quaternion and
+// rotation matrix straight back to its cluster (contract: warmQuaternionLaneBatch in rotation_batch.h).
+void laneBatch(const Mat3* const (&A)[kRotationBatch], Quat* const (&warm)[kRotationBatch],
+               Mat3* const (&R)[kRotationBatch], int iterations) {
+  constexpr int L = kRotationBatch;
+  double an[9][L], qs[4][L], inv[L], scale[L];
+  long long activeBits[L];
+  bool anyTiny = false;
+  for (int l = 0; l < L; ++l) {
+    const Quat start = A[l] ? startQuaternion(*warm[l]) : Quat::Identity();
+    qs[0][l] = start.w();
+    qs[1][l] = start.x();
+    qs[2][l] = start.y();
+    qs[3][l] = start.z();
+    // scale = max|a_ij| (maxAbsEntry); active where A is finite and non-zero. Inactive lanes hold the
+    // identity (scaled by 1).
+    const std::uint64_t m = A[l] ? maxAbsBits(A[l]->data(), 9) : 0;
+    const bool active = A[l] && m < kInfBits && m != 0;
+    activeBits[l] = active ? -1LL : 0LL;
+    scale[l] = std::bit_cast<double>(m);
+    for (int e = 0; e < 9; ++e) an[e][l] = active ? A[l]->data()[e] : (e % 4 == 0 ? 1.0 : 0.0);
+    // One division instead of nine where 1/scale is finite (scale ≥ 2⁻¹⁰⁰⁰); entries then lie in
+    // [-1, 1] up to an ulp, which changes nothing (only the relative ε depends on the scale).
+    const bool tiny = active && scale[l] < 0x1p-1000;
+    inv[l] = active && !tiny ? 1.0 / scale[l] : 1.0;
+    anyTiny = anyTiny || tiny;
+  }
+  if (anyTiny)  // subnormal scale: 1/scale overflows, divide instead (A / scale, as normalised)
+    for (int l = 0; l < L; ++l)
+      if (activeBits[l] && scale[l] < 0x1p-1000)
+        for (int e = 0; e < 9; ++e) an[e][l] = an[e][l] / scale[l];
+  V a[9][H], q[4][H];
+  M act[H];
+  for (int h = 0; h < H; ++h) {
+    const V s = load(inv + h * W);
+    for (int e = 0; e < 9; ++e) a[e][h] = load(an[e] + h * W) * s;
+    for (int e = 0; e < 4; ++e) q[e][h] = load(qs[e] + h * W);
+    std::memcpy(&act[h], activeBits + h * W, sizeof act[h]);
+  }
+  warmQuaternionLanes(a, q, act, iterations);
+  double rs[9][L];
+  for (int h = 0; h < H; ++h) {
+    // R = the rotation matrix of q, with Eigen's Quaternion::toRotationMatrix formula (same operations
+    // in the same order), column-major entries.
+    const V w = q[0][h], x = q[1][h], y = q[2][h], z = q[3][h];
+    const V tx = 2 * x, ty = 2 * y, tz = 2 * z;
+    const V twx = tx * w, twy = ty * w, twz = tz * w, txx = tx * x, txy = ty * x, txz = tz * x;
+    const V tyy = ty * y, tyz = tz * y, tzz = tz * z;
+    const V r[9] = {1 - (tyy + tzz), txy + twz, txz - twy,   // column 0
+                    txy - twz, 1 - (txx + tzz), tyz + twx,   // column 1
+                    txz + twy, tyz - twx, 1 - (txx + tyy)};  // column 2
+    for (int e = 0; e < 9; ++e) std::memcpy(rs[e] + h * W, &r[e], sizeof r[e]);
+    for (int e = 0; e < 4; ++e) std::memcpy(qs[e] + h * W, &q[e][h], sizeof q[e][h]);
+  }
+  for (int l = 0; l < L; ++l) {
+    if (!A[l]) continue;
+    *warm[l] = Quat(qs[0][l], qs[1][l], qs[2][l], qs[3][l]);
+    if (R[l]) {
+      double* out = R[l]->data();
+      for (int e = 0; e < 9; ++e) out[e] = rs[e][l];
+    }
+  }
+}
