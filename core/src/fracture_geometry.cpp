@@ -408,6 +408,8 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   const int np = static_cast<int>(pieces.size());
   // Face i = 4·piece + face; pairs come from the maintained adjacency (no global sort).
   if (faceNeighbour.size() != pieces.size()) rebuildAdjacency(static_cast<int>(originPieces.size()));
+  // Every particle group follows some pieces before the faces between groups are classified (L1).
+  if (particleGroup) fracture_detail::anchorPiecesInEveryGroup(pieces, particleCount, *particleGroup, anchor);
   TopologyCache& cache = topologyCache;
   // Pieces are only ever divided in place or appended (cutByPlane), and every piece so changed is listed.
   bool warm = cache.valid && cache.faceKey.size() <= static_cast<size_t>(np) * 4;

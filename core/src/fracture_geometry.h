@@ -86,7 +86,9 @@ struct FractureGeometry {
   // faces changed since the last call, see TopologyCache). `memberships` gives
   // each particle's clusters (a crack face opens when its two anchors share none); with
   // `particleGroup` (group id per particle, see particleGroups) every face between pieces anchored in
-  // different groups opens too, so the surface's fragments are the groups that move apart.
+  // different groups opens too, so the surface's fragments are the groups that move apart; pieces
+  // holding particles of several groups are first re-anchored so that every group owns pieces
+  // (fracture_detail::anchorPiecesInEveryGroup).
   void rebuildTopology(const ParticleMemberships& memberships, const std::vector<Vec3>& particleRest,
                        const std::vector<int>* particleGroup = nullptr);
   // The same result, bit for bit, by re-deriving every surface vertex, surface face and surface edge

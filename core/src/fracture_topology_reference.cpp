@@ -24,6 +24,8 @@ void FractureGeometry::rebuildTopologyFromScratch(const ParticleMemberships& mem
   const int np = static_cast<int>(pieces.size());
   // Face i = 4·piece + face; pairs come from the maintained adjacency (no global sort).
   if (faceNeighbour.size() != pieces.size()) rebuildAdjacency(static_cast<int>(originPieces.size()));
+  // Every particle group follows some pieces before the faces between groups are classified (L1).
+  if (particleGroup) fracture_detail::anchorPiecesInEveryGroup(pieces, particleCount, *particleGroup, anchor);
   std::vector<FaceRec> faces(static_cast<size_t>(np) * 4);
   for (int p = 0; p < np; ++p)
     for (int f = 0; f < 4; ++f)

@@ -2,6 +2,7 @@
 // face-pair classification (ALGORITHM.md §4–5: a crack face opens when its pieces' anchors share no
 // cluster), surface-vertex numbering, orphan adoption and fragment labels. They differ only in how they
 // re-derive surface vertices, faces and edges in the pinch rounds, which is what the tests compare.
+#include <algorithm>
 #include <limits>
 
 #include "fracture_topology_util.h"
@@ -68,6 +69,64 @@ void classifyFacePairs(const std::vector<FaceRec>& faces, const std::vector<std:
     if (!orphans) break;
     for (int p = 0; p < np; ++p)
       if (const int r = joined.find(p); adopt[r] >= 0) anchor[p] = adopt[r];
+  }
+}
+
+void anchorPiecesInEveryGroup(const std::vector<Tet>& pieces, int particleCount, const std::vector<int>& particleGroup,
+                              std::vector<int>& anchor) {
+  int groups = 0;
+  for (int i = 0; i < particleCount; ++i) groups = std::max(groups, particleGroup[i] + 1);
+  std::vector<int> size(groups, 0), owned(groups, 0);
+  for (int i = 0; i < particleCount; ++i) ++size[particleGroup[i]];
+  std::vector<std::vector<int>> mixedAround(groups);  // group → mixed pieces holding one of its particles
+  auto cornersIn = [&](const Tet& t, int group) {
+    int c = 0;
+    for (int n : t) c += n < particleCount && particleGroup[n] == group;
+    return c;
+  };
+  auto firstCornerIn = [&](const Tet& t, int group) {
+    for (int n : t)
+      if (n < particleCount && particleGroup[n] == group) return n;
+    return -1;
+  };
+  const int np = static_cast<int>(pieces.size());
+  for (int p = 0; p < np; ++p) {
+    const Tet& t = pieces[p];
+    int best = -1, bestCount = 0, first = -1;
+    bool mixed = false;
+    for (int k = 0; k < 4; ++k) {
+      if (t[k] >= particleCount) continue;
+      const int g = particleGroup[t[k]];
+      if (first < 0) first = g;
+      mixed |= g != first;
+      bool seen = false;  // each group once, at its first corner
+      for (int j = 0; j < k; ++j) seen |= t[j] < particleCount && particleGroup[t[j]] == g;
+      if (seen) continue;
+      const int count = cornersIn(t, g);
+      if (count > bestCount || (count == bestCount && (size[g] < size[best] || (size[g] == size[best] && g < best))))
+        best = g, bestCount = count;
+    }
+    if (best >= 0 && particleGroup[anchor[p]] != best) anchor[p] = firstCornerIn(t, best);
+    ++owned[particleGroup[anchor[p]]];
+    if (!mixed) continue;
+    for (int k = 0; k < 4; ++k) {
+      if (t[k] >= particleCount) continue;
+      const int g = particleGroup[t[k]];
+      if (mixedAround[g].empty() || mixedAround[g].back() != p) mixedAround[g].push_back(p);
+    }
+  }
+  for (int g = 0; g < groups; ++g) {
+    if (owned[g] > 0 || size[g] == 0) continue;
+    int take = -1, takeCount = 0;
+    for (int p : mixedAround[g]) {  // ascending
+      if (owned[particleGroup[anchor[p]]] < 2) continue;
+      const int count = cornersIn(pieces[p], g);
+      if (count > takeCount) take = p, takeCount = count;
+    }
+    if (take < 0) continue;
+    --owned[particleGroup[anchor[take]]];
+    anchor[take] = firstCornerIn(pieces[take], g);
+    ++owned[g];
   }
 }
 

@@ -68,6 +68,18 @@ void classifyFacePairs(const std::vector<FaceRec>& faces, const std::vector<std:
                        const std::vector<int>* particleGroup, const std::vector<std::uint8_t>& hasParticle,
                        std::vector<int>& anchor, FacePairs& pairs);
 
+// Gives every particle group pieces (docs/limits.md L1). A piece whose particle corners lie in several
+// groups (an uncut tet when surfaces are off; a piece no crack divided between two particles that never
+// shared a cluster) follows the group holding most of its corners (ties: the group of fewer particles,
+// then the lower id), keeping its anchor if that is in the group, else its first corner there. Then each
+// group still owning no piece (ascending id) takes, of the pieces holding its particles whose group owns
+// another piece, the one with most of its corners (ties: lowest piece), anchored to its first corner in
+// the group. A piece with particle corners of one group follows one of them. Particle-free pieces keep
+// their anchors. A group stays without a piece only if every piece holding one of its particles is the
+// only piece of another group. Updates `anchor` in place.
+void anchorPiecesInEveryGroup(const std::vector<Tet>& pieces, int particleCount, const std::vector<int>& particleGroup,
+                              std::vector<int>& anchor);
+
 // Surface vertices of `g`: one per class of corner slots (slot 4·piece + corner), numbered by their first
 // slot; each follows its particle corner, else the nearest anchor of its pieces (ties: lower particle).
 void numberSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Vec3>& particleRest);

@@ -11,7 +11,8 @@
 //  - accounting: every particle in at least one cluster with weights summing to 1, group ids dense,
 //    pieces' rest volumes summing to the mesh volume (1e-10), piece origins/anchors in range;
 //  - surfaces: every fragment of Body::surface() a closed 2-manifold (cleave::isClosedManifold on its
-//    own triangles), triangle/vertex fragment ids consistent, one fragment per particle group.
+//    own triangles), triangle/vertex fragment ids consistent, no fragment spanning two particle groups,
+//    every particle group owning at least one fragment (a group with several is printed as [note]).
 //
 // Cells (the names are the test names; figures measured in Release on the 2-core CI machine):
 //   TimeStep/{1e-5, 1e-4, 1e-3, 1/60, 1/15 s} × {cantilever, free spin, fracturing}
@@ -22,9 +23,7 @@
 //
 // Documented limits (docs/limits.md; only what is listed here is skipped, with GTEST_SKIP and the
 // reason; CLEAVE_RUN_LIMITS=1 runs them anyway):
-//   L1  fragments vs particle groups: a small group may own no piece, a group may have several
-//       fragments (printed as [note], not asserted; asserted: no fragment spans two groups).
-//   (L2, L3, L4 and the core half of L5 are fixed; their cells and Quarantine tests assert
+//   (L1, L2, L3, L4 and the core half of L5 are fixed; their cells and Quarantine tests assert
 //   unconditionally.)
 // Figures (Release, this machine): 73 core cells + 6 quarantine tests, all pass; about 10 s CPU.
 #include <gtest/gtest.h>
@@ -216,14 +215,31 @@ void checkSurface(const Body& b) {
     }
     EXPECT_EQ(fragmentGroup[f], g) << "fragment " << f << " spans particle groups " << fragmentGroup[f] << " and " << g;
   }
-  int orphanGroups = 0, splitGroups = 0;
+  // Every particle group owns pieces, so has a surface (was limit L1: a group holding no tet's first
+  // corner owned none). A group may show several fragments: shells of its pieces that touch only along
+  // edges or at nodes, or only through other groups' pieces.
+  if (geo.pieces.empty()) {  // unbroken: the mesh's own surface (buildUncutSurface), one group
+    EXPECT_EQ(groups, 1);
+    return;
+  }
+  // Two pieces of one group sharing a face are in one fragment: a group's fragments meet only at nodes
+  // or edges, where one surface would not be a 2-manifold.
+  for (size_t p = 0; p < geo.pieces.size(); ++p)
+    for (int f = 0; f < 4; ++f) {
+      const int q = geo.faceNeighbour[p][f] / 4;
+      if (geo.faceNeighbour[p][f] >= 0 && groupOf[geo.anchor[p]] == groupOf[geo.anchor[q]]) {
+        EXPECT_EQ(geo.pieceFragment[p], geo.pieceFragment[q]) << "pieces " << p << " and " << q << " of group "
+                                                              << groupOf[geo.anchor[p]] << " share a face";
+      }
+    }
+  int splitGroups = 0;
   for (int g = 0; g < groups; ++g) {
-    orphanGroups += groupFragments[g] == 0;
+    EXPECT_GT(groupFragments[g], 0) << "particle group " << g << " owns no piece (no surface)";
     splitGroups += groupFragments[g] > 1;
   }
   if (s.fragmentCount != groups)
-    std::printf("[note] %d fragments, %d particle groups: %d groups own no piece, %d groups have several fragments\n",
-                s.fragmentCount, groups, orphanGroups, splitGroups);
+    std::printf("[note] %d fragments, %d particle groups: %d groups have several fragments\n", s.fragmentCount, groups,
+                splitGroups);
 }
 
 Vec3 kickVelocity(const Vec3& r, const Cell& cell) {

@@ -238,3 +238,50 @@ TEST(FractureGeometry, CracksSnappedThroughFractureVerticesReuseThem) {
   EXPECT_GT(g.fragmentCount, 12);
   expectSound(g, mesh, volume0, "snapped cracks, grouped by side");
 }
+
+// docs/limits.md L1 (fixed): an uncut tet follows one particle, its first corner at initialise, so a
+// particle group holding no first corner owned no piece and had no surface (10 groups, 5 fragments
+// after 25 breaks at dt = 1e-5 with surfaces off). Here every particle that is no tet's first corner
+// is a group of its own: each must own pieces, every piece follows one of its own particle corners,
+// a piece holding corners of several groups follows the group with most of them unless it is the
+// only piece its group owns, and the incremental pass equals the reference bit for bit.
+TEST(FractureGeometry, EveryParticleGroupOwnsPieces) {
+  const TetMesh mesh = makeBox(Vec3(1, 0.5, 0.5), Eigen::Vector3i(4, 2, 2)).value();
+  const int n = mesh.vertexCount();
+  std::vector<std::uint8_t> first(n, 0);
+  for (const Tet& t : mesh.tets) first[t[0]] = 1;
+  std::vector<int> group(n, 0);
+  int groups = 1;
+  for (int i = 0; i < n; ++i)
+    if (!first[i]) group[i] = groups++;
+  ASSERT_GT(groups, 2) << "the box must have particles that are no tet's first corner";
+  FractureGeometry g;
+  g.initialise(mesh.rest, mesh.tets, mesh.boundaryFaces);
+  FractureGeometry reference = g;
+  const ParticleMemberships m = memberships(n, false);
+  g.rebuildTopology(m, mesh.rest, &group);
+  reference.rebuildTopologyFromScratch(m, mesh.rest, &group);
+  EXPECT_EQ(g.anchor, reference.anchor);
+  EXPECT_EQ(g.surfaceTriangles, reference.surfaceTriangles);
+  EXPECT_EQ(g.pieceFragment, reference.pieceFragment);
+  EXPECT_EQ(g.vertexParent, reference.vertexParent);
+  expectSound(g, mesh, totalRestVolume(mesh), "groups without first corners");
+  std::vector<int> owned(groups, 0), fragmentGroup(g.fragmentCount, -1);
+  for (int p = 0; p < static_cast<int>(g.pieces.size()); ++p) {
+    const int a = group[g.anchor[p]];
+    ++owned[a];
+    if (fragmentGroup[g.pieceFragment[p]] < 0) fragmentGroup[g.pieceFragment[p]] = a;
+    EXPECT_EQ(fragmentGroup[g.pieceFragment[p]], a) << "fragment " << g.pieceFragment[p] << " spans two groups";
+  }
+  for (int k = 0; k < groups; ++k) EXPECT_GT(owned[k], 0) << "particle group " << k << " owns no piece";
+  for (int p = 0; p < static_cast<int>(g.pieces.size()); ++p) {
+    const int a = group[g.anchor[p]];
+    if (owned[a] < 2) continue;  // a group's only piece may be one it holds fewer corners of
+    auto corners = [&](int k) { return static_cast<int>(std::count_if(g.pieces[p].begin(), g.pieces[p].end(), [&](int c) { return group[c] == k; })); };
+    for (int c : g.pieces[p]) EXPECT_GE(corners(a), corners(group[c])) << "piece " << p;
+  }
+  // Each group's surface is its pieces' faces toward other groups: every group has surface triangles.
+  std::vector<int> trianglesOf(groups, 0);
+  for (size_t t = 0; t < g.surfaceTriangles.size(); ++t) ++trianglesOf[fragmentGroup[g.surfaceFragment[t]]];
+  for (int k = 0; k < groups; ++k) EXPECT_GT(trianglesOf[k], 0) << "particle group " << k << " has no surface";
+}
