@@ -10,7 +10,7 @@ namespace cleave {
 namespace {
 
 constexpr char kMagic[8] = {'C', 'L', 'E', 'A', 'V', 'E', 'S', 'N'};
-constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kVersion = 2;  // 2: fragment ids of the pieces (1 is still read)
 
 std::uint64_t assetFingerprint(const BodyAsset& a) {
   std::uint64_t h = fnv1aArray(a.mesh.rest, 1469598103934665603ull);
@@ -60,6 +60,8 @@ std::vector<std::uint8_t> Body::saveState() const {
   w.putArray(f.geometry.origin);
   w.putArray(f.geometry.anchor);
   w.put(f.geometry.cutCount);
+  w.putArray(f.geometry.pieceFragment);
+  w.put(f.geometry.pieces.empty() ? 0 : f.geometry.fragmentCount);  // without pieces: the uncut surface's, derived
   w.putArray(s.plastic);
   w.putArray(s.plasticStrain);
   return std::move(w.bytes);
@@ -76,7 +78,7 @@ Result<bool> Body::restoreState(std::span<const std::uint8_t> bytes) {
   r.get(version, "version");
   r.get(fingerprint, "asset fingerprint");
   if (!r.error.empty()) return fail(r.error);
-  if (version != kVersion) return fail("unsupported snapshot version " + std::to_string(version));
+  if (version != kVersion && version != 1) return fail("unsupported snapshot version " + std::to_string(version));
   if (fingerprint != assetFingerprint(*asset_)) return fail("snapshot was saved from a different asset");
   const std::uint64_t n = asset_->mesh.rest.size();
   BodyState t;
@@ -109,6 +111,10 @@ Result<bool> Body::restoreState(std::span<const std::uint8_t> bytes) {
   r.getArray(g.origin, "piece origins", g.pieces.size());
   r.getArray(g.anchor, "piece anchors", g.pieces.size());
   r.get(g.cutCount, "cut count");
+  if (version >= 2) {  // version 1 has none: the restored body numbers its fragments afresh
+    r.getArray(g.pieceFragment, "piece fragment ids");
+    r.get(g.fragmentCount, "fragment count");
+  }
   r.getArray(t.plastic, "plastic deformations");
   r.getArray(t.plasticStrain, "plastic strains", t.plastic.size());
   if (!r.error.empty()) return fail(r.error);
@@ -142,6 +148,12 @@ Result<bool> Body::restoreState(std::span<const std::uint8_t> bytes) {
     if (!isFiniteWithin(cp.restPoint, kMaxCoordinate) || !isFiniteWithin(cp.restNormal, 1.0 + 1e-6) ||
         !finiteBits(cp.radius) || !(cp.radius >= 0 && cp.radius <= kMaxCoordinate))
       return fail("crack planes are corrupt");
+  // Fragment ids only seed the next numbering (any values in range give valid ids).
+  if (!g.pieceFragment.empty() && g.pieceFragment.size() != g.pieces.size())
+    return fail("piece fragment ids have the wrong length");
+  if (g.fragmentCount < 0 || static_cast<size_t>(g.fragmentCount) > g.pieces.size() ||
+      !std::all_of(g.pieceFragment.begin(), g.pieceFragment.end(), [&](int k) { return k >= -1 && k < g.fragmentCount; }))
+    return fail("piece fragment ids are corrupt");
   if (!g.pieces.empty()) {
     if (g.nodeRest.size() < n || !bounded(g.nodeRest, kMaxCoordinate)) return fail("fracture nodes are corrupt");
     const int nn = static_cast<int>(g.nodeRest.size());

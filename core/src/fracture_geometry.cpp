@@ -63,6 +63,7 @@ void FractureGeometry::initialise(const std::vector<Vec3>& rest, const std::vect
   faceTag.resize(tets.size());
   originPieces.assign(tets.size(), {});
   nodePieces.assign(rest.size(), {});
+  pieceFragment.clear();  // numbered afresh by rebuildTopology
   std::vector<std::array<int, 3>> bkeys;
   bkeys.reserve(boundary.size());
   for (const Tri& f : boundary) bkeys.push_back(sortedTriple(f[0], f[1], f[2]));
@@ -254,6 +255,8 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
         faceTag.emplace_back();
         origin.push_back(org);
         anchor.push_back(0);
+        // Its fragment id until the next rebuildTopology: the piece it was cut from (stable ids).
+        if (pieceFragment.size() == static_cast<size_t>(id)) pieceFragment.push_back(pieceFragment[p]);
       }
       pieces[id] = sub[s].nodes;
       touched.push_back(id);

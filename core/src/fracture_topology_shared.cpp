@@ -196,15 +196,55 @@ void labelFragments(FractureGeometry& g, const std::vector<FaceRec>& faces, cons
   for (size_t k = 0; k < pairs.open.size(); ++k)
     if (heldClosed[k]) frag.unite(faces[pairs.open[k].first].piece, faces[pairs.open[k].second].piece);
 
-  // Fragments numbered by lowest piece.
-  g.pieceFragment.assign(np, -1);
+  // Stable ids. g.pieceFragment holds each piece's id from the last call (cutByPlane gives a new piece
+  // the id of the piece it was cut from; -1: none). Each component is visited at its lowest piece, its
+  // DSU root. It keeps that piece's previous id unless a lower component took it (a fragment that split
+  // keeps its id on the part holding its lowest piece). The others take, in order of their lowest
+  // piece, the ids left vacant, then new ones. If fewer fragments remain than before (fragments that
+  // merged), the highest ids move into the vacancies so that ids stay 0 .. count − 1.
+  std::vector<int> previous = std::move(g.pieceFragment);
+  previous.resize(np, -1);
+  const int previousCount = g.fragmentCount;
   std::vector<int> rootFragment(np, -1);
-  g.fragmentCount = 0;
+  std::vector<std::uint8_t> idTaken(previousCount, 0);
+  std::vector<int> fresh;  // roots without an id, ascending
+  int count = 0;
   for (int p = 0; p < np; ++p) {
-    const int r = frag.find(p);
-    if (rootFragment[r] < 0) rootFragment[r] = g.fragmentCount++;
-    g.pieceFragment[p] = rootFragment[r];
+    if (frag.find(p) != p) continue;  // the DSU root is the component's lowest piece
+    ++count;
+    const int k = previous[p];
+    if (k >= 0 && k < previousCount && !idTaken[k]) {
+      idTaken[k] = 1;
+      rootFragment[p] = k;
+    } else {
+      fresh.push_back(p);
+    }
   }
+  int next = 0;  // lowest id not yet looked at for a vacancy
+  int appended = previousCount;
+  for (int r : fresh) {
+    while (next < previousCount && idTaken[next]) ++next;
+    if (next < previousCount) {
+      idTaken[next] = 1;
+      rootFragment[r] = next;
+    } else {
+      rootFragment[r] = appended++;
+    }
+  }
+  if (count < previousCount) {
+    // Vacancies below count, filled from the ids in use at count or above (both ascending).
+    std::vector<int> vacant, moved(previousCount, -1);
+    for (int k = 0; k < count; ++k)
+      if (!idTaken[k]) vacant.push_back(k);
+    size_t v = 0;
+    for (int k = count; k < previousCount; ++k)
+      if (idTaken[k]) moved[k] = vacant[v++];
+    for (int p = 0; p < np; ++p)
+      if (rootFragment[p] >= count) rootFragment[p] = moved[rootFragment[p]];
+  }
+  g.fragmentCount = count;
+  g.pieceFragment.resize(np);
+  for (int p = 0; p < np; ++p) g.pieceFragment[p] = rootFragment[frag.find(p)];
 }
 
 }  // namespace cleave::fracture_detail

@@ -90,7 +90,10 @@ bool adoptPinchedParticleFreePieces(const std::vector<FaceRec>& faces, const Fac
                                     const std::vector<std::uint8_t>& pinched, const std::vector<std::uint8_t>& hasParticle,
                                     std::vector<int>& anchor);
 
-// g.pieceFragment / g.fragmentCount: pieces joined by closed or held-closed faces, numbered by lowest piece.
+// g.pieceFragment / g.fragmentCount: pieces joined by closed or held-closed faces. Ids are stable: a
+// fragment keeps the id its pieces had (g.pieceFragment on entry; a split fragment keeps it on the part
+// holding its lowest piece); new fragments take vacant ids, then new ones; the first call numbers by
+// lowest piece. Ids are 0 .. fragmentCount − 1 (after a merge the highest ids fill the vacancies).
 void labelFragments(FractureGeometry& g, const std::vector<FaceRec>& faces, const FacePairs& pairs,
                     const std::vector<std::uint8_t>& heldClosed);
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include <Eigen/Eigenvalues>
 
@@ -66,6 +67,64 @@ TEST(Fracture, SwitchedOffItDoesNoWorkAtAll) {
   EXPECT_GT(on.lastStepStats().clustersTested, 0);
   EXPECT_TRUE(off.state().fracture.geometry.pieces.empty());  // no fracture geometry was ever built
   for (int i = 0; i < off.particleCount(); ++i) ASSERT_EQ(off.positions()[i], on.positions()[i]);  // moves identically
+}
+
+// A snapshot carries the surface fragments' ids: a body restored mid-fracture goes on with the same
+// surfaces and the same fragment ids as the body it was saved from.
+TEST(Fracture, SnapshotRestoreKeepsSurfacesAndFragmentIds) {
+  auto asset = test::pulledBarAsset();
+  Body body = Body::create(asset, test::pulledBarSettings()).value();
+  // The middle held, the ends pulled out at different speeds: one side breaks before the other.
+  for (int i = 0; i < body.particleCount(); ++i) {
+    const double x = asset->mesh.rest[i].x();
+    if (std::abs(x) < 0.01) body.pin(i);
+    if (x > 0.99) body.pin(i, Vec3(0.5, 0, 0));
+    if (x < -0.99) body.pin(i, Vec3(-1.5, 0, 0));
+  }
+  // Saved once the ids differ from a numbering by lowest piece (what a restore without them would give).
+  auto numberedByLowestPiece = [&] {
+    const std::vector<int>& ids = body.state().fracture.geometry.pieceFragment;
+    int next = 0;
+    std::vector<int> seen(body.fragmentCount(), 0);
+    for (int f : ids)
+      if (!seen[f]) {
+        if (f != next++) return false;
+        seen[f] = 1;
+      }
+    return true;
+  };
+  int k = 0;
+  for (; k < 200 && (body.fragmentCount() < 3 || numberedByLowestPiece()); ++k) body.step(1.0 / 60);
+  ASSERT_GE(body.fragmentCount(), 3) << "the bar did not break into three fragments in " << k << " steps";
+  ASSERT_FALSE(numberedByLowestPiece()) << "the fragment ids are those a numbering by lowest piece gives";
+  const std::vector<std::uint8_t> snap = body.saveState();
+  Body restored = Body::create(asset, test::pulledBarSettings()).value();
+  ASSERT_TRUE(restored.restoreState(snap).ok());
+  // A version-1 snapshot (without fragment ids: the same bytes less the ids array and count, which come
+  // just before the two empty plasticity arrays) still restores; its fragments are numbered afresh.
+  std::vector<std::uint8_t> v1 = snap;
+  const size_t idsBytes = 8 + 4 * body.state().fracture.geometry.pieceFragment.size() + 4, tail = 8 + 8;
+  v1.erase(v1.end() - static_cast<std::ptrdiff_t>(tail + idsBytes), v1.end() - static_cast<std::ptrdiff_t>(tail));
+  const std::uint32_t one = 1;
+  std::memcpy(v1.data() + 8, &one, sizeof one);
+  Body old = Body::create(asset, test::pulledBarSettings()).value();
+  const Result<bool> oldRestored = old.restoreState(v1);
+  ASSERT_TRUE(oldRestored.ok()) << oldRestored.error();
+  EXPECT_EQ(old.stateHash(), restored.stateHash());
+  EXPECT_EQ(old.surface().fragmentCount, body.fragmentCount());
+  int maxFragments = 0;
+  for (int j = 0; j < 30; ++j) {
+    body.step(1.0 / 60);
+    restored.step(1.0 / 60);
+    const BodySurface& a = body.surface();
+    const BodySurface& b = restored.surface();
+    ASSERT_EQ(a.fragmentCount, b.fragmentCount) << "step " << j;
+    ASSERT_EQ(a.triangles, b.triangles) << "step " << j;
+    ASSERT_EQ(a.triangleFragment, b.triangleFragment) << "step " << j;
+    maxFragments = std::max(maxFragments, a.fragmentCount);
+  }
+  std::printf("[ snapshot ] saved at step %d with %d fragments; %d fragments within 30 more steps\n", k,
+              body.fragmentCount(), maxFragments);
 }
 
 TEST(Fracture, SplittingKeepsMassExactAndEveryParticleClustered) {

@@ -54,6 +54,41 @@ void expectSound(const FractureGeometry& g, const TetMesh& mesh, double volume0,
   }
 }
 
+// Rebuilds g's topology and checks the fragment-id law against the ids the pieces had before (cutByPlane
+// gives a new piece its parent's id): ids are 0 .. count − 1, each used; unless two earlier fragments
+// merged, each earlier fragment's id stays on the fragment holding its lowest piece (so a fragment a
+// crack did not touch keeps its id). Returns whether the second part applied (no merge).
+bool rebuildKeepingFragmentIds(FractureGeometry& g, const ParticleMemberships& m, const std::vector<Vec3>& rest,
+                               const std::vector<int>* groups, int crack) {
+  std::vector<int> before = g.pieceFragment;
+  const int beforeCount = g.fragmentCount;
+  g.rebuildTopology(m, rest, groups);
+  const int np = static_cast<int>(g.pieces.size());
+  before.resize(np, -1);
+  std::vector<int> used(g.fragmentCount, 0);
+  for (int f : g.pieceFragment) {
+    EXPECT_TRUE(f >= 0 && f < g.fragmentCount) << "after crack " << crack;
+    if (f >= 0 && f < g.fragmentCount) used[f] = 1;
+  }
+  EXPECT_EQ(std::count(used.begin(), used.end(), 1), g.fragmentCount) << "unused fragment ids after crack " << crack;
+  std::vector<int> earlierOf(g.fragmentCount, -1);  // the earlier id of each fragment's pieces, −2 if mixed
+  for (int p = 0; p < np; ++p) {
+    if (before[p] < 0 || before[p] >= beforeCount) continue;
+    int& e = earlierOf[g.pieceFragment[p]];
+    if (e == -1) e = before[p];
+    else if (e != before[p]) e = -2;
+  }
+  if (std::count(earlierOf.begin(), earlierOf.end(), -2) > 0) return false;
+  std::vector<int> lowest(beforeCount, -1);
+  for (int p = np - 1; p >= 0; --p)
+    if (before[p] >= 0 && before[p] < beforeCount) lowest[before[p]] = p;
+  for (int k = 0; k < beforeCount; ++k)
+    if (lowest[k] >= 0) {
+      EXPECT_EQ(g.pieceFragment[lowest[k]], k) << "fragment " << k << " renumbered after crack " << crack;
+    }
+  return true;
+}
+
 }  // namespace
 
 TEST(FractureGeometry, TwoHundredRandomCracksConserveVolumeAndKeepSurfacesClosed) {
@@ -68,6 +103,7 @@ TEST(FractureGeometry, TwoHundredRandomCracksConserveVolumeAndKeepSurfacesClosed
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(-0.45, 0.45), n(-1, 1);
   int divided = 0;
+  int idChecks = 0;  // rebuilds without merges, where earlier fragments must keep their ids
   for (int crack = 1; crack <= 200; ++crack) {
     const Vec3 point(u(rng), u(rng), u(rng));
     Vec3 normal(n(rng), n(rng), n(rng));
@@ -93,7 +129,7 @@ TEST(FractureGeometry, TwoHundredRandomCracksConserveVolumeAndKeepSurfacesClosed
         reference = g;
         reference.rebuildTopologyFromScratch(stepMemberships, mesh.rest, stepGroups);
       }
-      g.rebuildTopology(stepMemberships, mesh.rest, stepGroups);
+      idChecks += rebuildKeepingFragmentIds(g, stepMemberships, mesh.rest, stepGroups, crack);
       if (crack % 20 == 0) {
         ASSERT_EQ(g.surfaceTriangles, reference.surfaceTriangles) << "after crack " << crack;
         ASSERT_EQ(g.surfaceFragment, reference.surfaceFragment) << "after crack " << crack;
@@ -143,17 +179,18 @@ TEST(FractureGeometry, TwoHundredRandomCracksConserveVolumeAndKeepSurfacesClosed
         for (size_t v = 0; v < incremental.vertexOffset.size(); ++v)
           ASSERT_EQ(incremental.vertexOffset[v], reference.vertexOffset[v]);
       }
-      g.rebuildTopology(together, mesh.rest);
+      idChecks += rebuildKeepingFragmentIds(g, together, mesh.rest, nullptr, crack);
       EXPECT_EQ(g.fragmentCount, 1);
       expectSound(g, mesh, volume0, "glued");
-      g.rebuildTopology(apart, mesh.rest);
+      idChecks += rebuildKeepingFragmentIds(g, apart, mesh.rest, nullptr, crack);
       expectSound(g, mesh, volume0, "open");
       EXPECT_TRUE(std::count(g.surfaceKind.begin(), g.surfaceKind.end(), SurfaceFaceKind::Fracture) > 0);
     }
   }
   EXPECT_GT(divided, 200);  // later cracks re-cut pieces of earlier ones
-  std::printf("[ pieces   ] %zu pieces, %d nodes, %d fragments after 200 cracks (%d divisions)\n", g.pieces.size(),
-              g.nodeCount(), g.fragmentCount, divided);
+  EXPECT_GT(idChecks, 25);  // 35 of the 150 rebuilds (the others merge fragments)
+  std::printf("[ pieces   ] %zu pieces, %d nodes, %d fragments after 200 cracks (%d divisions); fragment ids kept in %d "
+              "rebuilds without merges\n", g.pieces.size(), g.nodeCount(), g.fragmentCount, divided, idChecks);
 }
 
 TEST(FractureGeometry, UncutBodySurfaceIsTheMeshBoundary) {
@@ -165,6 +202,50 @@ TEST(FractureGeometry, UncutBodySurfaceIsTheMeshBoundary) {
   EXPECT_EQ(g.surfaceTriangles.size(), mesh.boundaryFaces.size());
   EXPECT_EQ(g.vertexNode.size(), static_cast<size_t>(mesh.vertexCount()));
   for (auto k : g.surfaceKind) EXPECT_EQ(k, SurfaceFaceKind::Exterior);
+}
+
+// Fragment ids are stable: when a crack splits one fragment, the others keep their ids and the new part
+// takes the next id — even where numbering by lowest piece would give the new part a lower id than an
+// untouched fragment (checked below, so the test can tell the two rules apart).
+TEST(FractureGeometry, FragmentIdsStayWithTheFragmentsACrackDoesNotTouch) {
+  const TetMesh mesh = makeBox(Vec3(1, 1, 1), Eigen::Vector3i(4, 4, 4)).value();
+  const int n = mesh.vertexCount();
+  FractureGeometry g;
+  g.initialise(mesh.rest, mesh.tets, mesh.boundaryFaces);
+  const ParticleMemberships apart = memberships(n, false);
+  g.rebuildTopology(apart, mesh.rest);
+  ASSERT_EQ(g.fragmentCount, 1);
+  // Two particle groups, above and below z = 0: two fragments.
+  std::vector<int> groups(n);
+  for (int i = 0; i < n; ++i) groups[i] = mesh.rest[i].z() > 0.01 ? 1 : 0;
+  g.rebuildTopology(apart, mesh.rest, &groups);
+  ASSERT_EQ(g.fragmentCount, 2);
+  const std::vector<int> before = g.pieceFragment;
+  const int split = before[0];  // the fragment holding piece 0 splits next, the other is left alone
+  const int untouched = 1 - split;
+  // Its particles with x > 0 become a third group.
+  for (int i = 0; i < n; ++i)
+    if (groups[i] == groups[g.anchor[0]] && mesh.rest[i].x() > 0.01) groups[i] = 2;
+  g.rebuildTopology(apart, mesh.rest, &groups);
+  ASSERT_EQ(g.fragmentCount, 3);
+  int lowestUntouched = -1, lowestNewPart = -1;
+  for (int p = 0; p < static_cast<int>(g.pieces.size()); ++p) {
+    if (before[p] == untouched) {
+      EXPECT_EQ(g.pieceFragment[p], untouched) << "piece " << p << " of the untouched fragment was renumbered";
+      if (lowestUntouched < 0) lowestUntouched = p;
+    } else if (g.pieceFragment[p] != split) {
+      EXPECT_EQ(g.pieceFragment[p], 2) << "piece " << p;
+      if (lowestNewPart < 0) lowestNewPart = p;
+    }
+  }
+  EXPECT_EQ(g.pieceFragment[0], split);
+  // The case that tells stable ids from numbering by lowest piece.
+  EXPECT_LT(lowestNewPart, lowestUntouched);
+  expectSound(g, mesh, 1.0, "three groups");
+  // Merging the groups again gives one fragment, id 0; splitting again numbers afresh from there.
+  g.rebuildTopology(apart, mesh.rest);
+  EXPECT_EQ(g.fragmentCount, 1);
+  for (int f : g.pieceFragment) ASSERT_EQ(f, 0);
 }
 
 TEST(FractureGeometry, AThroughCutMakesTwoFragmentsWithFractureFaces) {

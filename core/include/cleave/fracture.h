@@ -20,8 +20,12 @@ struct FractureEvent {
 
 enum class SurfaceFaceKind : std::uint8_t { Exterior = 1, Fracture = 2 };
 
-// The body's closed boundary surface, one connected fragment after another. Vertices of a crack are
-// duplicated per side, so each fragment's triangles form a closed surface of their own.
+// The body's closed boundary surface. Vertices of a crack are duplicated per side, so each fragment's
+// triangles form a closed surface of their own. Fragment ids are 0 .. fragmentCount − 1 and stable: a
+// crack that splits a fragment leaves every other fragment its id; the part of the split fragment
+// holding its lowest-numbered tet piece keeps the id, the other parts take the next ids. (If fragments
+// ever merge, the merged one keeps the id of its lowest-numbered piece and the highest ids move into
+// the vacated ones.) Snapshots keep the ids.
 struct BodySurface {
   std::vector<Vec3> positions;               // #S vertex positions (m), world space
   std::vector<Vec3> normals;                 // #S unit vertex normals (area-weighted)
