@@ -212,20 +212,29 @@ TEST(FractureGeometry, FragmentIdsStayWithTheFragmentsACrackDoesNotTouch) {
   const int n = mesh.vertexCount();
   FractureGeometry g;
   g.initialise(mesh.rest, mesh.tets, mesh.boundaryFaces);
+  std::vector<int> all(n), tets(mesh.tetCount());
+  for (int i = 0; i < n; ++i) all[i] = i;
+  for (int t = 0; t < mesh.tetCount(); ++t) tets[t] = t;
   const ParticleMemberships apart = memberships(n, false);
   g.rebuildTopology(apart, mesh.rest);
   ASSERT_EQ(g.fragmentCount, 1);
-  // Two particle groups, above and below z = 0: two fragments.
+  // A crack through the box at z = 0.1, the two sides in two particle groups (planes off the lattice
+  // nodes, so every piece's particle corners lie on one side): two fragments.
+  g.cutByPlane(Vec3(0, 0, 0.1), Vec3(0, 0, 1), tets, all, mesh.rest, 1e-9);
   std::vector<int> groups(n);
-  for (int i = 0; i < n; ++i) groups[i] = mesh.rest[i].z() > 0.01 ? 1 : 0;
+  for (int i = 0; i < n; ++i) groups[i] = mesh.rest[i].z() > 0.1 ? 1 : 0;
   g.rebuildTopology(apart, mesh.rest, &groups);
   ASSERT_EQ(g.fragmentCount, 2);
-  const std::vector<int> before = g.pieceFragment;
-  const int split = before[0];  // the fragment holding piece 0 splits next, the other is left alone
+  // A second crack, at x = 0.1, through the side holding piece 0 only: its particles with x > 0.1
+  // become a third group.
+  const int splitGroup = groups[g.anchor[0]];
+  const int split = g.pieceFragment[0];
   const int untouched = 1 - split;
-  // Its particles with x > 0 become a third group.
+  g.cutByPlane(Vec3(0.1, 0, 0), Vec3(1, 0, 0), tets, all, mesh.rest, 1e-9);
+  const std::vector<int> before = g.pieceFragment;  // new pieces carry their parent's id
+  ASSERT_EQ(before.size(), g.pieces.size());
   for (int i = 0; i < n; ++i)
-    if (groups[i] == groups[g.anchor[0]] && mesh.rest[i].x() > 0.01) groups[i] = 2;
+    if (groups[i] == splitGroup && mesh.rest[i].x() > 0.1) groups[i] = 2;
   g.rebuildTopology(apart, mesh.rest, &groups);
   ASSERT_EQ(g.fragmentCount, 3);
   int lowestUntouched = -1, lowestNewPart = -1;
@@ -242,7 +251,7 @@ TEST(FractureGeometry, FragmentIdsStayWithTheFragmentsACrackDoesNotTouch) {
   // The case that tells stable ids from numbering by lowest piece.
   EXPECT_LT(lowestNewPart, lowestUntouched);
   expectSound(g, mesh, 1.0, "three groups");
-  // Merging the groups again gives one fragment, id 0; splitting again numbers afresh from there.
+  // One group again (the cracks stay slits): one fragment, id 0.
   g.rebuildTopology(apart, mesh.rest);
   EXPECT_EQ(g.fragmentCount, 1);
   for (int f : g.pieceFragment) ASSERT_EQ(f, 0);
