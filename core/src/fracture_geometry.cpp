@@ -15,6 +15,10 @@ using fracture_detail::classifyFacePairs;
 using fracture_detail::Dsu;
 using fracture_detail::FacePairs;
 using fracture_detail::FaceRec;
+using fracture_detail::cornerOf;
+using fracture_detail::emitSurfaceFaces;
+using fracture_detail::faceVertices;
+using fracture_detail::piecesHoldingParticles;
 using fracture_detail::labelFragments;
 using fracture_detail::adoptPinchedParticleFreePieces;
 using fracture_detail::numberSurfaceVertices;
@@ -432,27 +436,16 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   for (int p = 0; p < np; ++p)
     for (int f = 0; f < 4; ++f) faces[4 * static_cast<size_t>(p) + f] = {cache.faceKey[4 * static_cast<size_t>(p) + f], p, f};
 
-  auto cornerOf = [&](int p, int node) {
-    for (int k = 0; k < 4; ++k)
-      if (pieces[p][k] == node) return k;
-    return 0;
-  };
   FacePairs pairs;
   std::vector<std::pair<size_t, size_t>>& gluedPairs = pairs.glued;
   std::vector<std::pair<size_t, size_t>>& openPairs = pairs.open;
   std::vector<std::uint8_t>& openApart = pairs.openApart;
   std::vector<size_t>& single = pairs.single;
-  std::vector<std::uint8_t> hasParticle(np, 0);
-  for (int p = 0; p < np; ++p)
-    for (int n : pieces[p]) hasParticle[p] |= n < particleCount;
+  const std::vector<std::uint8_t> hasParticle = piecesHoldingParticles(*this);
   // Passes: classify and emit; where a face between two particle groups still pinches the surface
   // (a piece of one group wedged between pieces of another around an edge), a particle-free piece
   // there joins the group across that face, and the pass repeats. Pieces with particle corners
   // never change group.
-  auto faceVerts = [&](const FaceRec& f) {
-    return Tri{cornerVertex[f.piece][kTetFace[f.face][0]], cornerVertex[f.piece][kTetFace[f.face][1]],
-               cornerVertex[f.piece][kTetFace[f.face][2]]};
-  };
   std::vector<std::uint8_t> pinched, heldClosed, emittedFlag, edgeShared;
   std::vector<int> candidatePair;  // per face: its open pair, −1 unmatched, −2 not a surface candidate
   long pinchedCount = 0;
@@ -469,7 +462,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     // slots, named here by its DSU root; vertex ids are numbered once, after the rounds.
     Dsu slots(static_cast<size_t>(np) * 4);
     auto glue = [&](const FaceRec& fa, const FaceRec& fb) {
-      for (int n : fa.key) slots.unite(fa.piece * 4 + cornerOf(fa.piece, n), fb.piece * 4 + cornerOf(fb.piece, n));
+      for (int n : fa.key) slots.unite(fa.piece * 4 + cornerOf(pieces[fa.piece], n), fb.piece * 4 + cornerOf(pieces[fb.piece], n));
     };
     // Faces closed by the classification; nodes where that changed since the cached state.
     std::vector<std::uint8_t> closed(faces.size(), 0);
@@ -506,7 +499,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
         }
         for (size_t j = 0; j < around.size(); ++j) {
           const int r = findLocal(static_cast<int>(j));
-          cache.slotClass[around[j] * 4 + cornerOf(around[j], n)] = around[r] * 4 + cornerOf(around[r], n);
+          cache.slotClass[around[j] * 4 + cornerOf(pieces[around[j]], n)] = around[r] * 4 + cornerOf(pieces[around[r]], n);
         }
       }
       slots.parent = cache.slotClass;
@@ -664,17 +657,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   }
   labelFragments(*this, faces, pairs, heldClosed);
 
-  surfaceTriangles.clear();
-  surfaceKind.clear();
-  surfaceFragment.clear();
-  for (size_t i = 0; i < faces.size(); ++i) {  // in (piece, face) order
-    if (!emittedFlag[i]) continue;
-    const FaceRec& f = faces[i];
-    surfaceTriangles.push_back(faceVerts(f));
-    // Faces exposed by separation (crack faces, or inner faces a crack opened) are fracture faces.
-    surfaceKind.push_back(faceTag[f.piece][f.face] == kFaceExterior ? SurfaceFaceKind::Exterior : SurfaceFaceKind::Fracture);
-    surfaceFragment.push_back(pieceFragment[f.piece]);
-  }
+  emitSurfaceFaces(*this, faces, emittedFlag);
 }
 
 }  // namespace cleave

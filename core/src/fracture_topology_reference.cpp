@@ -13,6 +13,10 @@ using fracture_detail::classifyFacePairs;
 using fracture_detail::Dsu;
 using fracture_detail::FacePairs;
 using fracture_detail::FaceRec;
+using fracture_detail::cornerOf;
+using fracture_detail::emitSurfaceFaces;
+using fracture_detail::faceVertices;
+using fracture_detail::piecesHoldingParticles;
 using fracture_detail::labelFragments;
 using fracture_detail::adoptPinchedParticleFreePieces;
 using fracture_detail::numberSurfaceVertices;
@@ -32,27 +36,16 @@ void FractureGeometry::rebuildTopologyFromScratch(const ParticleMemberships& mem
       faces[4 * static_cast<size_t>(p) + f] = {
           sortedTriple(pieces[p][kTetFace[f][0]], pieces[p][kTetFace[f][1]], pieces[p][kTetFace[f][2]]), p, f};
 
-  auto cornerOf = [&](int p, int node) {
-    for (int k = 0; k < 4; ++k)
-      if (pieces[p][k] == node) return k;
-    return 0;
-  };
   FacePairs pairs;
   std::vector<std::pair<size_t, size_t>>& gluedPairs = pairs.glued;
   std::vector<std::pair<size_t, size_t>>& openPairs = pairs.open;
   std::vector<std::uint8_t>& openApart = pairs.openApart;
   std::vector<size_t>& single = pairs.single;
-  std::vector<std::uint8_t> hasParticle(np, 0);
-  for (int p = 0; p < np; ++p)
-    for (int n : pieces[p]) hasParticle[p] |= n < particleCount;
+  const std::vector<std::uint8_t> hasParticle = piecesHoldingParticles(*this);
   // Passes: classify and emit; where a face between two particle groups still pinches the surface
   // (a piece of one group wedged between pieces of another around an edge), a particle-free piece
   // there joins the group across that face, and the pass repeats. Pieces with particle corners
   // never change group.
-  auto faceVerts = [&](const FaceRec& f) {
-    return Tri{cornerVertex[f.piece][kTetFace[f.face][0]], cornerVertex[f.piece][kTetFace[f.face][1]],
-               cornerVertex[f.piece][kTetFace[f.face][2]]};
-  };
   std::vector<std::uint8_t> pinched, heldClosed;
   std::vector<size_t> emitted;
   bool any = false;
@@ -67,18 +60,18 @@ void FractureGeometry::rebuildTopologyFromScratch(const ParticleMemberships& mem
     // (vertex classes depend on the unions made, not their order).
     Dsu slots(static_cast<size_t>(np) * 4);
     auto glue = [&](const FaceRec& fa, const FaceRec& fb) {
-      for (int n : fa.key) slots.unite(fa.piece * 4 + cornerOf(fa.piece, n), fb.piece * 4 + cornerOf(fb.piece, n));
+      for (int n : fa.key) slots.unite(fa.piece * 4 + cornerOf(pieces[fa.piece], n), fb.piece * 4 + cornerOf(pieces[fb.piece], n));
     };
     for (const auto& [a, b] : gluedPairs) glue(faces[a], faces[b]);
     for (int round = 0;; ++round) {
       // Surface vertices: one per class of corner slots.
-numberSurfaceVertices(*this, slots, particleRest);
+      numberSurfaceVertices(*this, slots, particleRest);
 
       // Surface faces: unmatched faces, and both sides of each open crack face pair.
       emitted = single;
       for (size_t k = 0; k < openPairs.size(); ++k) {
         if (heldClosed[k]) continue;
-        Tri ta = faceVerts(faces[openPairs[k].first]), tb = faceVerts(faces[openPairs[k].second]);
+        Tri ta = faceVertices(*this, faces[openPairs[k].first]), tb = faceVertices(*this, faces[openPairs[k].second]);
         std::sort(ta.begin(), ta.end());
         std::sort(tb.begin(), tb.end());
         if (ta == tb) continue;  // every vertex still shared: the two faces coincide and cancel
@@ -87,7 +80,7 @@ numberSurfaceVertices(*this, slots, particleRest);
       }
       std::vector<std::pair<std::pair<int, int>, size_t>> directed;
       for (size_t i : emitted) {
-        const Tri t = faceVerts(faces[i]);
+        const Tri t = faceVertices(*this, faces[i]);
         for (int k = 0; k < 3; ++k) directed.push_back({{t[k], t[(k + 1) % 3]}, i});
       }
       std::sort(directed.begin(), directed.end());
@@ -112,19 +105,9 @@ numberSurfaceVertices(*this, slots, particleRest);
   }
   labelFragments(*this, faces, pairs, heldClosed);
 
-  surfaceTriangles.clear();
-  surfaceKind.clear();
-  surfaceFragment.clear();
-  std::sort(emitted.begin(), emitted.end(), [&](size_t a, size_t b) {
-    return faces[a].piece != faces[b].piece ? faces[a].piece < faces[b].piece : faces[a].face < faces[b].face;
-  });
-  for (size_t i : emitted) {
-    const FaceRec& f = faces[i];
-    surfaceTriangles.push_back(faceVerts(f));
-    // Faces exposed by separation (crack faces, or inner faces a crack opened) are fracture faces.
-    surfaceKind.push_back(faceTag[f.piece][f.face] == kFaceExterior ? SurfaceFaceKind::Exterior : SurfaceFaceKind::Fracture);
-    surfaceFragment.push_back(pieceFragment[f.piece]);
-  }
+  std::vector<std::uint8_t> emittedFlag(faces.size(), 0);
+  for (size_t i : emitted) emittedFlag[i] = 1;
+  emitSurfaceFaces(*this, faces, emittedFlag);
 }
 
 }  // namespace cleave

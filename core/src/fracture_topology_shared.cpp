@@ -247,4 +247,17 @@ void labelFragments(FractureGeometry& g, const std::vector<FaceRec>& faces, cons
   for (int p = 0; p < np; ++p) g.pieceFragment[p] = rootFragment[frag.find(p)];
 }
 
+void emitSurfaceFaces(FractureGeometry& g, const std::vector<FaceRec>& faces, const std::vector<std::uint8_t>& emitted) {
+  g.surfaceTriangles.clear();
+  g.surfaceKind.clear();
+  g.surfaceFragment.clear();
+  for (size_t i = 0; i < faces.size(); ++i) {  // faces are in (piece, face) order
+    if (!emitted[i]) continue;
+    const FaceRec& f = faces[i];
+    g.surfaceTriangles.push_back(faceVertices(g, f));
+    g.surfaceKind.push_back(g.faceTag[f.piece][f.face] == kFaceExterior ? SurfaceFaceKind::Exterior : SurfaceFaceKind::Fracture);
+    g.surfaceFragment.push_back(g.pieceFragment[f.piece]);
+  }
+}
+
 }  // namespace cleave::fracture_detail

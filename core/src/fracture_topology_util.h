@@ -51,6 +51,27 @@ struct FaceRec {
   int face;
 };
 
+// Index (0..3) of `node` among the corners of `piece` (0 if absent).
+inline int cornerOf(const Tet& piece, int node) {
+  for (int k = 0; k < 4; ++k)
+    if (piece[k] == node) return k;
+  return 0;
+}
+
+// Per piece: 1 if any of its corners is a particle.
+inline std::vector<std::uint8_t> piecesHoldingParticles(const FractureGeometry& g) {
+  std::vector<std::uint8_t> has(g.pieces.size(), 0);
+  for (size_t p = 0; p < g.pieces.size(); ++p)
+    for (int n : g.pieces[p]) has[p] |= n < g.particleCount;
+  return has;
+}
+
+// The surface vertices of one face (g.cornerVertex of its three corners).
+inline Tri faceVertices(const FractureGeometry& g, const FaceRec& f) {
+  const std::array<int, 4>& c = g.cornerVertex[f.piece];
+  return Tri{c[kTetFace[f.face][0]], c[kTetFace[f.face][1]], c[kTetFace[f.face][2]]};
+}
+
 // Faces as index pairs into the FaceRec array (lower index first), in ascending order of that index.
 struct FacePairs {
   std::vector<std::pair<size_t, size_t>> glued;  // closed faces (pieces stay joined across them)
@@ -89,6 +110,10 @@ void numberSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Ve
 bool adoptPinchedParticleFreePieces(const std::vector<FaceRec>& faces, const FacePairs& pairs,
                                     const std::vector<std::uint8_t>& pinched, const std::vector<std::uint8_t>& hasParticle,
                                     std::vector<int>& anchor);
+
+// g.surfaceTriangles, surfaceKind, surfaceFragment from the faces flagged in `emitted`, in (piece, face)
+// order; faces exposed by separation (crack faces, or inner faces a crack opened) are fracture faces.
+void emitSurfaceFaces(FractureGeometry& g, const std::vector<FaceRec>& faces, const std::vector<std::uint8_t>& emitted);
 
 // g.pieceFragment / g.fragmentCount: pieces joined by closed or held-closed faces. Ids are stable: a
 // fragment keeps the id its pieces had (g.pieceFragment on entry; a split fragment keeps it on the part
