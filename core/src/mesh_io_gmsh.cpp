@@ -95,6 +95,18 @@ bool readNodes22(TextScanner& s, GmshMesh& mesh) {
   return expectToken(s, "$EndNodes");
 }
 
+// The rest of an element's line after its tag: a linear tet's corners, anything else skipped.
+bool readOrSkipElement(TextScanner& s, GmshMesh& mesh, long long tag, long long type) {
+  if (type != kTetra4) {
+    s.skipRestOfLine();
+    return true;
+  }
+  Tet tet;
+  if (!readTetCorners(s, mesh, tag, tet)) return false;
+  mesh.tets.push_back(tet);
+  return true;
+}
+
 bool readElements22(TextScanner& s, GmshMesh& mesh) {
   long long count = 0;
   if (!s.readCount(count, 3, "element count")) return false;
@@ -109,13 +121,7 @@ bool readElements22(TextScanner& s, GmshMesh& mesh) {
     for (int k = 0; k < tagCount; ++k)
       if (!s.readInt(ignored, "element tag")) return false;
     if (isHigherOrderTet(type)) return s.fail("second-order tets are not supported (element type " + std::to_string(type) + ")");
-    if (type != kTetra4) {
-      s.skipRestOfLine();
-      continue;
-    }
-    Tet tet;
-    if (!readTetCorners(s, mesh, tag, tet)) return false;
-    mesh.tets.push_back(tet);
+    if (!readOrSkipElement(s, mesh, tag, type)) return false;
   }
   return expectToken(s, "$EndElements");
 }
@@ -199,14 +205,7 @@ bool readElements41(TextScanner& s, GmshMesh& mesh) {
     }
     for (long long e = 0; e < inBlock; ++e) {
       long long tag = 0;
-      if (!s.readInt(tag, "element tag")) return false;
-      if (type != kTetra4) {
-        s.skipRestOfLine();
-        continue;
-      }
-      Tet tet;
-      if (!readTetCorners(s, mesh, tag, tet)) return false;
-      mesh.tets.push_back(tet);
+      if (!s.readInt(tag, "element tag") || !readOrSkipElement(s, mesh, tag, type)) return false;
     }
   }
   return expectSectionEnd41(s, "element", seen, count, "$EndElements");
