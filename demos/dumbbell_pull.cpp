@@ -2,7 +2,7 @@
 // end until it breaks — run headless. Writes the surface as OBJ (fracture faces in their own group)
 // every few frames, the rest mesh as VTU, and per-step stats as CSV.
 //
-// usage: cleave-dumbbell [--out DIR] [--rings N] [--iterations N] [--frames N] [--every N]
+// usage: cleave-dumbbell [--out DIR] [--rings N] [--iterations N] [--frames N] [--every N] (--help)
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -10,6 +10,8 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+
+#include <unistd.h>
 
 #include "cleave/body.h"
 #include "cleave/mesh_generators.h"
@@ -38,30 +40,62 @@ bool writeSurfaceObj(const BodySurface& s, const std::string& path) {
   return static_cast<bool>(out);
 }
 
-int argInt(int argc, char** argv, const char* name, int fallback) {
-  for (int i = 1; i + 1 < argc; ++i)
-    if (std::strcmp(argv[i], name) == 0) {
-      char* end = nullptr;
-      const long v = std::strtol(argv[i + 1], &end, 10);
-      if (*end != '\0' || v < 1 || v > 1000000) {
-        std::fprintf(stderr, "cleave-dumbbell: %s needs a positive integer, got '%s'\n", name, argv[i + 1]);
-        std::exit(2);
-      }
-      return static_cast<int>(v);
+constexpr const char* kUsage =
+    "usage: cleave-dumbbell [--out DIR] [--rings N] [--iterations N] [--frames N] [--every N]\n"
+    "  --out DIR        output directory (default out/dumbbell)\n"
+    "  --rings N        cluster size in edge hops, 1-16 (default 2)\n"
+    "  --iterations N   shape-matching iterations per step, 1-1000 (default 30)\n"
+    "  --frames N       steps of 1/60 s (default 90)\n"
+    "  --every N        write the surface every N frames (default 10)\n";
+
+struct Options {
+  std::string outDir = "out/dumbbell";
+  int rings = 2;
+  int iterations = 30;
+  int frames = 90;
+  int every = 10;
+};
+
+[[noreturn]] void usageError(const std::string& problem) {
+  std::fprintf(stderr, "cleave-dumbbell: %s\n%s", problem.c_str(), kUsage);
+  std::exit(2);
+}
+
+int positiveInt(const char* name, const char* text, long max) {
+  char* end = nullptr;
+  const long v = std::strtol(text, &end, 10);
+  if (end == text || *end != '\0' || v < 1 || v > max)
+    usageError(std::string(name) + " needs an integer from 1 to " + std::to_string(max) + ", got '" + text + "'");
+  return static_cast<int>(v);
+}
+
+Options parseOptions(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      std::printf("%s", kUsage);
+      std::exit(0);
     }
-  return fallback;
+    const bool known = a == "--out" || a == "--rings" || a == "--iterations" || a == "--frames" || a == "--every";
+    if (!known) usageError("unknown argument '" + a + "'");
+    if (i + 1 >= argc) usageError(a + " needs a value");
+    const char* v = argv[++i];
+    if (a == "--out") o.outDir = v;
+    else if (a == "--rings") o.rings = positiveInt("--rings", v, 16);
+    else if (a == "--iterations") o.iterations = positiveInt("--iterations", v, 1000);
+    else if (a == "--frames") o.frames = positiveInt("--frames", v, 1000000);
+    else o.every = positiveInt("--every", v, 1000000);
+  }
+  return o;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string outDir = "out/dumbbell";
-  for (int i = 1; i + 1 < argc; ++i)
-    if (std::strcmp(argv[i], "--out") == 0) outDir = argv[i + 1];
-  const int rings = argInt(argc, argv, "--rings", 2);
-  const int iterations = argInt(argc, argv, "--iterations", 30);
-  const int frames = argInt(argc, argv, "--frames", 90);
-  const int every = argInt(argc, argv, "--every", 10);
+  const Options options = parseOptions(argc, argv);
+  const std::string& outDir = options.outDir;
+  const int rings = options.rings, iterations = options.iterations, frames = options.frames, every = options.every;
   std::error_code ec;
   std::filesystem::create_directories(outDir, ec);
   if (ec) {
@@ -97,6 +131,7 @@ int main(int argc, char** argv) {
   std::ofstream csv(outDir + "/stats.csv");
   csv << "step,predict_ms,shape_matching_ms,fracture_detection_ms,splitting_ms,fracture_vertices_ms,surface_rebuild_ms,"
          "clusters,clusters_split,particle_groups,fracture_events\n";
+  const bool terminal = isatty(fileno(stdout)) != 0;
   const auto start = std::chrono::steady_clock::now();
   for (int frame = 0; frame < frames; ++frame) {
     body.step(1.0 / 60);
@@ -115,11 +150,15 @@ int main(int argc, char** argv) {
       }
     }
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::printf("\rframe %d/%d  %.1f ms/step  clusters %d  pieces moving apart: %d  ETA %.0f s   ", frame + 1, frames,
-                1000 * elapsed / (frame + 1), body.clusters().count(), groups,
-                elapsed / (frame + 1) * (frames - frame - 1));
-    std::fflush(stdout);
+    // On a terminal one line rewritten in place; in a log one line every 10 frames and at the end.
+    if (terminal || (frame + 1) % 10 == 0 || frame == frames - 1) {
+      std::printf("%sframe %d/%d  %.1f ms/step  clusters %d  pieces moving apart: %d  ETA %.0f s%s", terminal ? "\r" : "",
+                  frame + 1, frames, 1000 * elapsed / (frame + 1), body.clusters().count(), groups,
+                  elapsed / (frame + 1) * (frames - frame - 1), terminal ? "   " : "\n");
+      std::fflush(stdout);
+    }
   }
-  std::printf("\ndone: %s/stats.csv, %s/surface_*.obj, %s/rest.vtu\n", outDir.c_str(), outDir.c_str(), outDir.c_str());
+  std::printf("%sdone: %s/stats.csv, %s/surface_*.obj, %s/rest.vtu\n", terminal ? "\n" : "", outDir.c_str(), outDir.c_str(),
+              outDir.c_str());
   return 0;
 }

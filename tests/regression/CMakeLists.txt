@@ -111,3 +111,21 @@ foreach(line ${CLEAVE_BAD_LINES})
     ${PROJECT_SOURCE_DIR}/tests/scenes_bad/${file} "${expected}" ${CMAKE_CURRENT_BINARY_DIR}/bad/${name})
   set_tests_properties(bad_scene_${name} PROPERTIES LABELS scenes_bad TIMEOUT 60)
 endforeach()
+
+# cleave-dumbbell (the core-only example): refuses what it does not know by name, prints its usage, and a
+# short pull writes its outputs.
+if(TARGET cleave-dumbbell)
+  set(CLEAVE_DUMBBELL $<TARGET_FILE:cleave-dumbbell>)
+  add_test(NAME dumbbell_demo_refuses_unknown_argument
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_fails.sh 2 "unknown argument '--bogus'" ${CLEAVE_DUMBBELL} --bogus)
+  add_test(NAME dumbbell_demo_refuses_bad_value
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_fails.sh 2 "--rings needs an integer from 1 to 16, got 'x'"
+      ${CLEAVE_DUMBBELL} --rings x)
+  add_test(NAME dumbbell_demo_help COMMAND ${CLEAVE_DUMBBELL} --help)
+  set_tests_properties(dumbbell_demo_help PROPERTIES PASS_REGULAR_EXPRESSION "usage: cleave-dumbbell")
+  add_test(NAME dumbbell_demo_writes_outputs
+    COMMAND ${CMAKE_COMMAND} -E chdir ${CMAKE_CURRENT_BINARY_DIR} sh -c
+      "rm -rf dumbbell_demo && '${CLEAVE_DUMBBELL}' --frames 12 --every 5 --out dumbbell_demo > dumbbell_demo.log 2>&1 && grep -q 'done: dumbbell_demo/stats.csv' dumbbell_demo.log && test -s dumbbell_demo/rest.vtu && test -s dumbbell_demo/surface_0011.obj && test $(wc -l < dumbbell_demo/stats.csv) -eq 13")
+  set_tests_properties(dumbbell_demo_refuses_unknown_argument dumbbell_demo_refuses_bad_value dumbbell_demo_help
+    dumbbell_demo_writes_outputs PROPERTIES LABELS demos TIMEOUT 120)
+endif()
