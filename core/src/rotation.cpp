@@ -105,8 +105,7 @@ namespace lanes2 {
 #undef CLEAVE_LANE_WIDTH
 }  // namespace lanes2
 
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
-#define CLEAVE_HAVE_AVX_LANES 1
+#ifdef CLEAVE_AVX_KERNELS
 #pragma GCC push_options
 #pragma GCC target("avx")
 namespace lanes4 {
@@ -118,7 +117,7 @@ namespace lanes4 {
 #endif
 
 int rotationLaneWidth() {
-#ifdef CLEAVE_HAVE_AVX_LANES
+#ifdef CLEAVE_AVX_KERNELS
   static const bool avx = __builtin_cpu_supports("avx");
   return avx ? 4 : 2;
 #else
@@ -128,7 +127,7 @@ int rotationLaneWidth() {
 
 void warmQuaternionLaneBatch(int width, const Mat3* const (&A)[kRotationBatch], Quat* const (&warm)[kRotationBatch],
                              Mat3* const (&R)[kRotationBatch], int iterations) {
-#ifdef CLEAVE_HAVE_AVX_LANES
+#ifdef CLEAVE_AVX_KERNELS
   if (width == 4) {
     lanes4::laneBatch(A, warm, R, iterations);
     return;

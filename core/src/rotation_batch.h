@@ -8,6 +8,13 @@
 #include "cleave/rotation.h"
 #include "cleave/types.h"
 
+// GCC on x86-64 builds AVX variants of the solver's hot loops next to the SSE2 ones, picked at run
+// time where the CPU has AVX (rotationLaneWidth() == 4). AVX only, no FMA: the same IEEE operations
+// in the same order, so both give the same bits.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define CLEAVE_AVX_KERNELS 1
+#endif
+
 namespace cleave {
 
 // Matrices per batch: independent dependency chains, packed into SIMD registers (two or four lanes

@@ -6,6 +6,10 @@
 #include "cleave/rotation.h"
 #include "rotation_batch.h"
 
+#ifdef CLEAVE_AVX_KERNELS
+#include <immintrin.h>
+#endif
+
 namespace cleave {
 
 void predictParticles(int begin, int end, double h, const Vec3& gravity, const std::vector<double>& mass,
@@ -24,9 +28,56 @@ void predictParticles(int begin, int end, double h, const Vec3& gravity, const s
 
 namespace {
 
+#ifdef CLEAVE_AVX_KERNELS
+#pragma GCC push_options
+#pragma GCC target("avx")
+// x, y, z of a 3-vector in one AVX register, lane 3 zero (a masked load: nothing read past z).
+inline __m256d load3(const double* v) { return _mm256_maskload_pd(v, _mm256_set_epi64x(0, -1, -1, -1)); }
+
+// clusterMatrix's sums with x, y and z in one register: per lane the operations of the two-vector and
+// scalar code below, in the same order. s = Σ w m (p − r); a[j] = Σ w m (p − r) q_j (column j of Apq).
+void clusterSumsAvx(int k0, int k1, const Clusters& clusters, const ClusterRest& rest, const std::vector<Vec3>& p,
+                    const Vec3& ref, double (&s)[4], double (&a)[3][4]) {
+  const __m256d r = load3(ref.data());
+  __m256d S = _mm256_setzero_pd(), A0 = S, A1 = S, A2 = S;
+  for (int k = k0; k < k1; ++k) {
+    const __m256d pk = load3(p[clusters.members[k]].data());
+    const double* q = rest.restOffset[k].data();
+    const __m256d d = _mm256_mul_pd(_mm256_broadcast_sd(&rest.weightedMass[k]), _mm256_sub_pd(pk, r));
+    S = _mm256_add_pd(S, d);
+    A0 = _mm256_add_pd(A0, _mm256_mul_pd(d, _mm256_broadcast_sd(q)));
+    A1 = _mm256_add_pd(A1, _mm256_mul_pd(d, _mm256_broadcast_sd(q + 1)));
+    A2 = _mm256_add_pd(A2, _mm256_mul_pd(d, _mm256_broadcast_sd(q + 2)));
+  }
+  _mm256_storeu_pd(s, S);
+  _mm256_storeu_pd(a[0], A0);
+  _mm256_storeu_pd(a[1], A1);
+  _mm256_storeu_pd(a[2], A2);
+}
+
+// moveTowardGoals' goal sum with x, y and z in one register (same operations, same order per lane).
+void goalSumAvx(int e0, int e1, const ParticleMemberships& memberships, const std::vector<Vec3>& offset,
+                const std::vector<Mat3>& rotation, const std::vector<Vec3>& centre, double (&g)[4]) {
+  __m256d G = _mm256_setzero_pd();
+  for (int e = e0; e < e1; ++e) {
+    const int c = memberships.cluster[e];
+    const double* R = rotation[c].data();  // column-major: columns at 0, 3, 6
+    const double* q = offset[e].data();
+    // Lane 3 of the first two columns holds the next column's first entry (|r| ≤ 1): finite, discarded.
+    __m256d t = _mm256_add_pd(_mm256_mul_pd(_mm256_loadu_pd(R), _mm256_broadcast_sd(q)),
+                              _mm256_mul_pd(_mm256_loadu_pd(R + 3), _mm256_broadcast_sd(q + 1)));
+    t = _mm256_add_pd(t, _mm256_mul_pd(load3(R + 6), _mm256_broadcast_sd(q + 2)));
+    t = _mm256_add_pd(t, load3(centre[c].data()));
+    G = _mm256_add_pd(G, t);
+  }
+  _mm256_storeu_pd(g, G);
+}
+#pragma GCC pop_options
+#endif
+
 // Centre c and A (Apq, or Apq·Aqq⁻¹) of cluster c at positions p; false for a massless cluster.
 bool clusterMatrix(int c, const Clusters& clusters, const ClusterRest& rest, const std::vector<Vec3>& p,
-                   RotationSource source, Vec3& centre, Mat3& a) {
+                   RotationSource source, bool avx, Vec3& centre, Mat3& a) {
   const int k0 = clusters.memberOffsets[c], k1 = clusters.memberOffsets[c + 1];
   if (!(rest.mass[c] > 0)) {
     centre = k1 > k0 ? p[clusters.members[k0]] : Vec3::Zero();
@@ -37,8 +88,21 @@ bool clusterMatrix(int c, const Clusters& clusters, const ClusterRest& rest, con
   // Subtracting r keeps the sums at the cluster's size (no cancellation far from the body origin).
   // x and y travel together as a 2-vector (one SIMD register where the target has them; per lane the
   // same operations in the same order as scalar code, so the result does not depend on it).
-  using V2 = Eigen::Vector2d;
   const Vec3& ref = p[clusters.members[k0]];
+  const double invMass = 1.0 / rest.mass[c];
+#ifdef CLEAVE_AVX_KERNELS
+  if (avx) {
+    double s[4], col[3][4];
+    clusterSumsAvx(k0, k1, clusters, rest, p, ref, s, col);
+    centre = Vec3(ref.x() + s[0] * invMass, ref.y() + s[1] * invMass, ref.z() + s[2] * invMass);
+    Mat3 apq;
+    apq << col[0][0], col[1][0], col[2][0], col[0][1], col[1][1], col[2][1], col[0][2], col[1][2], col[2][2];
+    a = source == RotationSource::Apq ? apq : Mat3(apq * rest.aqqInverse[c]);
+    return true;
+  }
+#endif
+  (void)avx;
+  using V2 = Eigen::Vector2d;
   const V2 ref01 = ref.head<2>();
   const double ref2 = ref.z();
   V2 s01 = V2::Zero(), a0 = V2::Zero(), a1 = V2::Zero(), a2 = V2::Zero();  // a_j = (A(0, j), A(1, j))
@@ -58,7 +122,6 @@ bool clusterMatrix(int c, const Clusters& clusters, const ClusterRest& rest, con
     b1 += d2 * q.y();
     b2 += d2 * q.z();
   }
-  const double invMass = 1.0 / rest.mass[c];
   centre = Vec3(ref.x() + s01.x() * invMass, ref.y() + s01.y() * invMass, ref2 + s2 * invMass);
   Mat3 apq;
   apq << a0.x(), a1.x(), a2.x(), a0.y(), a1.y(), a2.y(), b0, b1, b2;
@@ -71,11 +134,13 @@ bool clusterMatrix(int c, const Clusters& clusters, const ClusterRest& rest, con
 void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRest& rest,
                    const std::vector<Vec3>& p, RotationSource source, RotationMethod method,
                    int quaternionIterations, std::vector<Quat>& warm, std::vector<Mat3>& rotation,
-                   std::vector<Vec3>& centre) {
+                   std::vector<Vec3>& centre, bool allowAvx) {
+  static const bool hasAvx = rotationLaneWidth() == 4;
+  const bool avx = allowAvx && hasAvx;
   if (method == RotationMethod::Svd) {
     for (int c = begin; c < end; ++c) {
       Mat3 a;
-      if (clusterMatrix(c, clusters, rest, p, source, centre[c], a)) {
+      if (clusterMatrix(c, clusters, rest, p, source, avx, centre[c], a)) {
         rotation[c] = extractRotation(a, method, warm[c], quaternionIterations);
       } else {
         rotation[c].setIdentity();
@@ -94,7 +159,7 @@ void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRe
     Mat3* r[L];
     for (int l = 0; l < L; ++l) {
       const int c = c0 + l;
-      const bool used = c < end && clusterMatrix(c, clusters, rest, p, source, centre[c], a[l]);
+      const bool used = c < end && clusterMatrix(c, clusters, rest, p, source, avx, centre[c], a[l]);
       if (c < end && !used) rotation[c].setIdentity();
       in[l] = used ? &a[l] : nullptr;
       w[l] = used ? &warm[c] : nullptr;
@@ -112,10 +177,25 @@ void gatherGoalOffsets(int begin, int end, const ParticleMemberships& membership
 
 void moveTowardGoals(int begin, int end, const ParticleMemberships& memberships, const std::vector<Vec3>& offset,
                      const std::vector<Mat3>& rotation, const std::vector<Vec3>& centre, double stiffness,
-                     const std::vector<std::uint8_t>& pinned, std::vector<Vec3>& p) {
+                     const std::vector<std::uint8_t>& pinned, std::vector<Vec3>& p, bool allowAvx) {
+  static const bool hasAvx = rotationLaneWidth() == 4;
+  const bool avx = allowAvx && hasAvx;
   for (int i = begin; i < end; ++i) {
     const int e0 = memberships.offsets[i], e1 = memberships.offsets[i + 1];
     if (pinned[i] || e1 == e0) continue;
+#ifdef CLEAVE_AVX_KERNELS
+    if (avx) {
+      double g[4];
+      goalSumAvx(e0, e1, memberships, offset, rotation, centre, g);
+      const double inv = 1.0 / static_cast<double>(e1 - e0);
+      Vec3& pi = p[i];
+      pi.x() += stiffness * (g[0] * inv - pi.x());
+      pi.y() += stiffness * (g[1] * inv - pi.y());
+      pi.z() += stiffness * (g[2] * inv - pi.z());
+      continue;
+    }
+#endif
+    (void)avx;
     // Rows 0–1 of a column-major R are contiguous: x and y as a 2-vector, z alone (see clusterMatrix).
     using V2 = Eigen::Vector2d;
     V2 g01 = V2::Zero();

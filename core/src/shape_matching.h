@@ -21,7 +21,7 @@ void predictParticles(int begin, int end, double h, const Vec3& gravity, const s
 void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRest& rest,
                    const std::vector<Vec3>& p, RotationSource source, RotationMethod method,
                    int quaternionIterations, std::vector<Quat>& warm, std::vector<Mat3>& rotation,
-                   std::vector<Vec3>& centre);
+                   std::vector<Vec3>& centre, bool allowAvx = true);
 
 // The rest offsets in particle order: offset[e] = rest.restOffset[memberships.membership[e]] for the
 // entries e of particles [begin, end).
@@ -33,7 +33,10 @@ void gatherGoalOffsets(int begin, int end, const ParticleMemberships& membership
 // range is split between threads.
 void moveTowardGoals(int begin, int end, const ParticleMemberships& memberships, const std::vector<Vec3>& offset,
                      const std::vector<Mat3>& rotation, const std::vector<Vec3>& centre, double stiffness,
-                     const std::vector<std::uint8_t>& pinned, std::vector<Vec3>& p);
+                     const std::vector<std::uint8_t>& pinned, std::vector<Vec3>& p, bool allowAvx = true);
+
+// allowAvx = false: the SSE2 loops even where the CPU has AVX (the AVX loops, used where it has, give
+// the same bits; for the test that checks it).
 
 // Deformation of cluster c at positions x: F = Apq·Aqq⁻¹ (Jones et al. 2016 §4), with the
 // cluster's current rest offsets (plastic ones in ductile mode).

@@ -3,12 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <random>
 
 #include "body_state.h"
 #include "cleave/body.h"
 #include "cleave/mesh_generators.h"
 #include "cleave/rotation.h"
+#include "rotation_batch.h"
 #include "shape_matching.h"
 
 using namespace cleave;
@@ -104,6 +106,43 @@ TEST(Body, OnePassClusterMatchingEqualsTheTwoPassDefinition) {
   // Both are rounded sums at |p| ~ 2e3: the two-pass reference itself carries ~1e-13 m of rounding.
   EXPECT_LT(worstCentre, 1e-11);
   EXPECT_LT(worstRotation, 1e-9);
+}
+
+// Where the CPU has AVX the solver's loops run x, y and z in one register; the SSE2 loops (used
+// elsewhere) must give the same bits: centres, rotations, warm starts and moved positions, for both
+// rotation sources and methods, on a sheared, rotated, noisy body far from the origin.
+TEST(Body, AvxAndSse2ShapeMatchingGiveTheSameBits) {
+  if (rotationLaneWidth() != 4) GTEST_SKIP() << "this CPU or build has only the SSE2 loops";
+  auto asset = boxAsset(Vec3(2, 1, 0.5), Eigen::Vector3i(8, 4, 2), 2);
+  Body body = Body::create(asset, {}, someTransform()).value();
+  BodyState& s = body.state();
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const Vec3 far(1e3, -2e3, 5e2);
+  for (int i = 0; i < body.particleCount(); ++i)
+    s.p[i] = far + someTransform().linear() * (s.x[i] + 0.05 * Vec3(u(rng), u(rng), u(rng)));
+  s.pinned[3] = 1;
+  std::vector<Vec3> offset(s.memberships.membership.size());
+  gatherGoalOffsets(0, body.particleCount(), s.memberships, s.clusterRest, offset);
+  const int nc = s.clusters->count();
+  for (RotationSource source : {RotationSource::Apq, RotationSource::DeformationGradient})
+    for (RotationMethod method : {RotationMethod::Svd, RotationMethod::WarmQuaternion}) {
+      std::vector<Quat> warmA = s.warmRotation, warmB = s.warmRotation;
+      std::vector<Mat3> rotA(nc), rotB(nc);
+      std::vector<Vec3> centreA(nc), centreB(nc);
+      matchClusters(0, nc, *s.clusters, s.clusterRest, s.p, source, method, 3, warmA, rotA, centreA, false);
+      matchClusters(0, nc, *s.clusters, s.clusterRest, s.p, source, method, 3, warmB, rotB, centreB, true);
+      std::vector<Vec3> pA = s.p, pB = s.p;
+      moveTowardGoals(0, body.particleCount(), s.memberships, offset, rotA, centreA, 0.7, s.pinned, pA, false);
+      moveTowardGoals(0, body.particleCount(), s.memberships, offset, rotA, centreA, 0.7, s.pinned, pB, true);
+      for (int c = 0; c < nc; ++c) {
+        ASSERT_EQ(std::memcmp(centreA[c].data(), centreB[c].data(), sizeof(Vec3)), 0) << "centre " << c;
+        ASSERT_EQ(std::memcmp(rotA[c].data(), rotB[c].data(), sizeof(Mat3)), 0) << "rotation " << c;
+        ASSERT_EQ(std::memcmp(warmA[c].coeffs().data(), warmB[c].coeffs().data(), 4 * sizeof(double)), 0) << c;
+      }
+      for (int i = 0; i < body.particleCount(); ++i)
+        ASSERT_EQ(std::memcmp(pA[i].data(), pB[i].data(), sizeof(Vec3)), 0) << "particle " << i;
+    }
 }
 
 // The SVD stays the reference: the warm-started quaternion path must reproduce a simulation with SVD
