@@ -123,11 +123,15 @@ void laneBatch(const Mat3* const (&A)[kRotationBatch], Quat* const (&warm)[kRota
     activeBits[l] = active ? -1LL : 0LL;
     scale[l] = std::bit_cast<double>(m);
     for (int e = 0; e < 9; ++e) an[e][l] = active ? A[l]->data()[e] : (e % 4 == 0 ? 1.0 : 0.0);
-    // One division instead of nine where 1/scale is finite (scale ≥ 2⁻¹⁰⁰⁰); entries then lie in
-    // [-1, 1] up to an ulp, which changes nothing (only the relative ε depends on the scale).
     const bool tiny = active && scale[l] < 0x1p-1000;
-    inv[l] = active && !tiny ? 1.0 / scale[l] : 1.0;
+    inv[l] = active && !tiny ? scale[l] : 1.0;  // the divisor; inverted below, a register at a time
     anyTiny = anyTiny || tiny;
+  }
+  // One division instead of nine where 1/scale is finite (scale ≥ 2⁻¹⁰⁰⁰); entries then lie in
+  // [-1, 1] up to an ulp, which changes nothing (only the relative ε depends on the scale).
+  for (int h = 0; h < H; ++h) {
+    const V r = 1.0 / load(inv + h * W);
+    std::memcpy(inv + h * W, &r, sizeof r);
   }
   if (anyTiny)  // subnormal scale: 1/scale overflows, divide instead (A / scale, as normalised)
     for (int l = 0; l < L; ++l)
