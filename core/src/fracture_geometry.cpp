@@ -11,19 +11,7 @@ namespace cleave {
 
 namespace {
 
-using fracture_detail::classifyFacePairs;
-using fracture_detail::Dsu;
-using fracture_detail::FacePairs;
-using fracture_detail::FaceRec;
-using fracture_detail::cornerOf;
-using fracture_detail::emitSurfaceFaces;
-using fracture_detail::faceVertices;
-using fracture_detail::piecesHoldingParticles;
-using fracture_detail::labelFragments;
-using fracture_detail::adoptPinchedParticleFreePieces;
-using fracture_detail::numberSurfaceVertices;
-using fracture_detail::shareCluster;
-using fracture_detail::sortedTriple;
+using namespace fracture_detail;  // the topology steps shared with the from-scratch reference
 
 void eraseValue(std::vector<int>& v, int x) {
   auto it = std::lower_bound(v.begin(), v.end(), x);

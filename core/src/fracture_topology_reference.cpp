@@ -9,19 +9,7 @@
 
 namespace cleave {
 
-using fracture_detail::classifyFacePairs;
-using fracture_detail::Dsu;
-using fracture_detail::FacePairs;
-using fracture_detail::FaceRec;
-using fracture_detail::cornerOf;
-using fracture_detail::emitSurfaceFaces;
-using fracture_detail::faceVertices;
-using fracture_detail::piecesHoldingParticles;
-using fracture_detail::labelFragments;
-using fracture_detail::adoptPinchedParticleFreePieces;
-using fracture_detail::numberSurfaceVertices;
-using fracture_detail::shareCluster;
-using fracture_detail::sortedTriple;
+using namespace fracture_detail;  // the topology steps shared with the from-scratch reference
 
 void FractureGeometry::rebuildTopologyFromScratch(const ParticleMemberships& memberships, const std::vector<Vec3>& particleRest,
                                        const std::vector<int>* particleGroup) {
