@@ -160,6 +160,12 @@ Result<bool> Body::restoreState(std::span<const std::uint8_t> bytes) {
     for (const Tet& tet : g.pieces)
       for (int v : tet)
         if (v < 0 || v >= nn) return fail("a piece references a missing node");
+    for (int p = 0; p < static_cast<int>(g.pieces.size()); ++p) {
+      const Tet& c = g.pieces[p];
+      if (c[0] == c[1] || c[0] == c[2] || c[0] == c[3] || c[1] == c[2] || c[1] == c[3] || c[2] == c[3])
+        return fail("piece " + std::to_string(p) + " repeats a node");
+      if (!(g.pieceRestVolume(p) > 0)) return fail("piece " + std::to_string(p) + " is degenerate or inverted");
+    }
     if (!indicesBelow(g.origin, asset_->mesh.tetCount()) || !indicesBelow(g.anchor, nv))
       return fail("piece origins or anchors are corrupt");
     for (const auto& tags : g.faceTag)
