@@ -116,15 +116,17 @@ void Body::step(double dt, TaskSystem& tasks) {
   s.stats.predictMs = msSince(t0);
 
   t0 = Clock::now();
-  s.goalOffset.resize(s.memberships.membership.size());
-  tasks.parallelFor(n, kParticleGrain, [&](int b, int e) { gatherGoalOffsets(b, e, s.memberships, s.clusterRest, s.goalOffset); });
+  s.goalFrame.resize(nc);
+  const auto& rest = asset_->mesh.rest;
+  const Vec3 restRef = n > 0 ? rest[0] : Vec3::Zero();
   // Built once per step, not per iteration (a std::function of a large closure allocates).
   const std::function<void(int, int)> match = [&](int b, int e) {
     matchClusters(b, e, *s.clusters, s.clusterRest, s.p, settings_.rotationSource, settings_.rotationMethod,
                   settings_.quaternionIterations, s.warmRotation, s.rotation, s.centre);
+    makeGoalFrames(b, e, s.clusterRest, restRef, s.rotation, s.centre, s.goalFrame);
   };
   const std::function<void(int, int)> move = [&](int b, int e) {
-    moveTowardGoals(b, e, s.memberships, s.goalOffset, s.rotation, s.centre, settings_.stiffness, s.pinned, s.p);
+    moveTowardGoals(b, e, s.memberships, s.goalFrame, rest, restRef, settings_.stiffness, s.pinned, s.p);
   };
   for (int it = 0; it < settings_.iterations; ++it) {
     tasks.parallelFor(nc, kClusterGrain, match);

@@ -9,6 +9,7 @@
 #include "cleave/clusters.h"
 #include "cluster_rest.h"
 #include "fracture_step.h"
+#include "shape_matching.h"
 
 namespace cleave {
 
@@ -29,9 +30,8 @@ struct BodyState {
   std::vector<Quat> warmRotation;  // #C last rotation, warm start of the quaternion method
   std::vector<Mat3> rotation;      // #C
   std::vector<Vec3> centre;        // #C current centre (m)
-  // Scratch of Body::step: the rest offsets in particle order (entry e = memberships.membership[e]),
-  // gathered once per step so that every iteration's goal accumulation streams them.
-  std::vector<Vec3> goalOffset;
+  // Scratch of Body::step: each cluster's goal map as of the last cluster pass (see GoalFrame).
+  std::vector<GoalFrame> goalFrame;  // #C
   // Ductile mode (empty until plasticity first runs): plastic deformation Fᵖ of each cluster's rest
   // shape and its accumulated plastic strain.
   std::vector<Mat3> plastic;

@@ -44,6 +44,8 @@ void applyPlasticRestShape(const Clusters& clusters, const std::vector<Vec3>& re
     aqq += out.weightedMass[k] * out.restOffset[k] * out.restOffset[k].transpose();
   }
   out.aqqInverse[c] = pseudoInverseSymmetric(aqq, 1e-10);
+  if (out.shape.empty()) out.shape.assign(out.mass.size(), Mat3::Identity());
+  out.shape[c] = fp;
 }
 
 }  // namespace cleave

@@ -12,7 +12,8 @@ struct ClusterRest {
   std::vector<Vec3> centre;        // #C  rest centre c⁰ = Σ w m x⁰ / Σ w m
   std::vector<Mat3> aqqInverse;    // #C  pseudo-inverse of Aqq = Σ w m q qᵀ
   std::vector<double> weightedMass;  // per membership: w·m (kg)
-  std::vector<Vec3> restOffset;      // per membership: q = x⁰ − c⁰ (m)
+  std::vector<Vec3> restOffset;      // per membership: q = P·(x⁰ − c⁰) (m)
+  std::vector<Mat3> shape;           // #C  P (Fᵖ in ductile mode); empty while every P is the identity
 };
 
 // Aqq⁻¹ uses a pseudo-inverse relative to the cluster's own size (eigenvalues below

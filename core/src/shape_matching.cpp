@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "cleave/rotation.h"
 #include "rotation_batch.h"
@@ -27,6 +28,72 @@ void predictParticles(int begin, int end, double h, const Vec3& gravity, const s
 }
 
 namespace {
+
+// Four doubles, element-wise IEEE operations (GCC/Clang vector extension): one AVX register where the
+// function is compiled for AVX, two SSE2 registers otherwise; the same bits either way.
+// (Internal and always inlined: the psABI note about passing such vectors without AVX does not apply.)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+using V4 = double __attribute__((vector_size(32)));
+
+[[gnu::always_inline]] inline V4 loadV4(const double* v) {
+  V4 r;
+  std::memcpy(&r, v, sizeof r);
+  return r;
+}
+
+// moveTowardGoals' loop (see shape_matching.h): per particle, the frames of its clusters summed with
+// alternate entries into two partial sums (two independent chains of adds) and then their sum, and the
+// goal from the sum. Compiled twice (AVX and SSE2) with the same operations.
+[[gnu::always_inline]] inline void moveParticles(int begin, int end, const ParticleMemberships& memberships,
+                                                 const GoalFrame* frame, const Vec3* rest, const Vec3& restRef,
+                                                 double stiffness, const std::uint8_t* pinned, Vec3* p) {
+  const int* cluster = memberships.cluster.data();
+  const int* offsets = memberships.offsets.data();
+  for (int i = begin; i < end; ++i) {
+    const int e0 = offsets[i], e1 = offsets[i + 1];
+    if (pinned[i] || e1 == e0) continue;
+    V4 a0 = {0, 0, 0, 0}, a1 = a0, a2 = a0, b0 = a0, b1 = a0, b2 = a0;
+    int e = e0;
+    for (; e + 1 < e1; e += 2) {
+      const double* fa = frame[cluster[e]].v;
+      const double* fb = frame[cluster[e + 1]].v;
+      a0 += loadV4(fa);
+      a1 += loadV4(fa + 4);
+      a2 += loadV4(fa + 8);
+      b0 += loadV4(fb);
+      b1 += loadV4(fb + 4);
+      b2 += loadV4(fb + 8);
+    }
+    if (e < e1) {
+      const double* fa = frame[cluster[e]].v;
+      a0 += loadV4(fa);
+      a1 += loadV4(fa + 4);
+      a2 += loadV4(fa + 8);
+    }
+    a0 += b0;
+    a1 += b1;
+    a2 += b2;
+    // ḡ = (ΣM·(x⁰ − r⁰) + Σt) / n; the sums' entries: M column-major in a0, a1, a2[0], then t.
+    const double rx = rest[i].x() - restRef.x(), ry = rest[i].y() - restRef.y(), rz = rest[i].z() - restRef.z();
+    const double inv = 1.0 / static_cast<double>(e1 - e0);
+    const double gx = (a0[0] * rx + a0[3] * ry + a1[2] * rz + a2[1]) * inv;
+    const double gy = (a0[1] * rx + a1[0] * ry + a1[3] * rz + a2[2]) * inv;
+    const double gz = (a0[2] * rx + a1[1] * ry + a2[0] * rz + a2[3]) * inv;
+    Vec3& pi = p[i];
+    pi.x() += stiffness * (gx - pi.x());
+    pi.y() += stiffness * (gy - pi.y());
+    pi.z() += stiffness * (gz - pi.z());
+  }
+}
+
+void moveParticlesSse2(int begin, int end, const ParticleMemberships& memberships, const GoalFrame* frame,
+                       const Vec3* rest, const Vec3& restRef, double stiffness, const std::uint8_t* pinned, Vec3* p) {
+  moveParticles(begin, end, memberships, frame, rest, restRef, stiffness, pinned, p);
+}
+
+#pragma GCC diagnostic pop
+
 
 #ifdef CLEAVE_AVX_KERNELS
 #pragma GCC push_options
@@ -55,22 +122,29 @@ void clusterSumsAvx(int k0, int k1, const Clusters& clusters, const ClusterRest&
   _mm256_storeu_pd(a[2], A2);
 }
 
-// moveTowardGoals' goal sum with x, y and z in one register (same operations, same order per lane).
-void goalSumAvx(int e0, int e1, const ParticleMemberships& memberships, const std::vector<Vec3>& offset,
-                const std::vector<Mat3>& rotation, const std::vector<Vec3>& centre, double (&g)[4]) {
-  __m256d G = _mm256_setzero_pd();
-  for (int e = e0; e < e1; ++e) {
-    const int c = memberships.cluster[e];
-    const double* R = rotation[c].data();  // column-major: columns at 0, 3, 6
-    const double* q = offset[e].data();
-    // Lane 3 of the first two columns holds the next column's first entry (|r| ≤ 1): finite, discarded.
-    __m256d t = _mm256_add_pd(_mm256_mul_pd(_mm256_loadu_pd(R), _mm256_broadcast_sd(q)),
-                              _mm256_mul_pd(_mm256_loadu_pd(R + 3), _mm256_broadcast_sd(q + 1)));
-    t = _mm256_add_pd(t, _mm256_mul_pd(load3(R + 6), _mm256_broadcast_sd(q + 2)));
-    t = _mm256_add_pd(t, load3(centre[c].data()));
-    G = _mm256_add_pd(G, t);
-  }
-  _mm256_storeu_pd(g, G);
+// makeGoalFrames' frame of one cluster, M = R (no plastic shape): t = c − R d, d = c⁰ − r⁰, with the
+// columns of R in registers (lane 3 of the first two holds the next column's first entry, |r| ≤ 1:
+// finite, discarded).
+void rigidFrameAvx(const Mat3& rotation, const Vec3& centre, const Vec3& d, GoalFrame& frame) {
+  const double* R = rotation.data();
+  const __m256d r0 = _mm256_loadu_pd(R), r1 = _mm256_loadu_pd(R + 3), r2 = load3(R + 6);
+  __m256d rd = _mm256_add_pd(_mm256_mul_pd(r0, _mm256_broadcast_sd(&d.x())), _mm256_mul_pd(r1, _mm256_broadcast_sd(&d.y())));
+  rd = _mm256_add_pd(rd, _mm256_mul_pd(r2, _mm256_broadcast_sd(&d.z())));
+  double t[4];
+  _mm256_storeu_pd(t, _mm256_sub_pd(load3(centre.data()), rd));
+  double* f = frame.v;
+  _mm256_store_pd(f, r0);
+  _mm256_store_pd(f + 4, _mm256_loadu_pd(R + 4));
+  f[8] = R[8];
+  f[9] = t[0];
+  f[10] = t[1];
+  f[11] = t[2];
+}
+
+// moveParticles compiled for AVX (the same operations, one register per four doubles).
+void moveParticlesAvx(int begin, int end, const ParticleMemberships& memberships, const GoalFrame* frame,
+                      const Vec3* rest, const Vec3& restRef, double stiffness, const std::uint8_t* pinned, Vec3* p) {
+  moveParticles(begin, end, memberships, frame, rest, restRef, stiffness, pinned, p);
 }
 #pragma GCC pop_options
 #endif
@@ -169,52 +243,40 @@ void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRe
   }
 }
 
-void gatherGoalOffsets(int begin, int end, const ParticleMemberships& memberships, const ClusterRest& rest,
-                       std::vector<Vec3>& offset) {
-  for (int e = memberships.offsets[begin]; e < memberships.offsets[end]; ++e)
-    offset[e] = rest.restOffset[memberships.membership[e]];
-}
-
-void moveTowardGoals(int begin, int end, const ParticleMemberships& memberships, const std::vector<Vec3>& offset,
-                     const std::vector<Mat3>& rotation, const std::vector<Vec3>& centre, double stiffness,
-                     const std::vector<std::uint8_t>& pinned, std::vector<Vec3>& p, bool allowAvx) {
+void makeGoalFrames(int begin, int end, const ClusterRest& rest, const Vec3& restRef,
+                    const std::vector<Mat3>& rotation, const std::vector<Vec3>& centre, std::vector<GoalFrame>& frame,
+                    bool allowAvx) {
   static const bool hasAvx = rotationLaneWidth() == 4;
   const bool avx = allowAvx && hasAvx;
-  for (int i = begin; i < end; ++i) {
-    const int e0 = memberships.offsets[i], e1 = memberships.offsets[i + 1];
-    if (pinned[i] || e1 == e0) continue;
+  (void)avx;
+  for (int c = begin; c < end; ++c) {
+    const Vec3 d = rest.centre[c] - restRef;
 #ifdef CLEAVE_AVX_KERNELS
-    if (avx) {
-      double g[4];
-      goalSumAvx(e0, e1, memberships, offset, rotation, centre, g);
-      const double inv = 1.0 / static_cast<double>(e1 - e0);
-      Vec3& pi = p[i];
-      pi.x() += stiffness * (g[0] * inv - pi.x());
-      pi.y() += stiffness * (g[1] * inv - pi.y());
-      pi.z() += stiffness * (g[2] * inv - pi.z());
+    if (avx && rest.shape.empty()) {
+      rigidFrameAvx(rotation[c], centre[c], d, frame[c]);
       continue;
     }
 #endif
-    (void)avx;
-    // Rows 0–1 of a column-major R are contiguous: x and y as a 2-vector, z alone (see clusterMatrix).
-    using V2 = Eigen::Vector2d;
-    V2 g01 = V2::Zero();
-    double g2 = 0;
-    for (int e = e0; e < e1; ++e) {
-      const int c = memberships.cluster[e];
-      const Mat3& R = rotation[c];
-      const Vec3& q = offset[e];
-      const Vec3& cc = centre[c];
-      g01 += R.col(0).head<2>() * q.x() + R.col(1).head<2>() * q.y() + R.col(2).head<2>() * q.z() + cc.head<2>();
-      g2 += R(2, 0) * q.x() + R(2, 1) * q.y() + R(2, 2) * q.z() + cc.z();
-    }
-    const double g0 = g01.x(), g1 = g01.y();
-    const double inv = 1.0 / static_cast<double>(e1 - e0);
-    Vec3& pi = p[i];
-    pi.x() += stiffness * (g0 * inv - pi.x());
-    pi.y() += stiffness * (g1 * inv - pi.y());
-    pi.z() += stiffness * (g2 * inv - pi.z());
+    const Mat3 m = rest.shape.empty() ? rotation[c] : Mat3(rotation[c] * rest.shape[c]);
+    double* f = frame[c].v;
+    std::memcpy(f, m.data(), 9 * sizeof(double));
+    for (int j = 0; j < 3; ++j) f[9 + j] = centre[c][j] - ((m(j, 0) * d.x() + m(j, 1) * d.y()) + m(j, 2) * d.z());
   }
+}
+
+void moveTowardGoals(int begin, int end, const ParticleMemberships& memberships, const std::vector<GoalFrame>& frame,
+                     const std::vector<Vec3>& rest, const Vec3& restRef, double stiffness,
+                     const std::vector<std::uint8_t>& pinned, std::vector<Vec3>& p, bool allowAvx) {
+  static const bool hasAvx = rotationLaneWidth() == 4;
+#ifdef CLEAVE_AVX_KERNELS
+  if (allowAvx && hasAvx) {
+    moveParticlesAvx(begin, end, memberships, frame.data(), rest.data(), restRef, stiffness, pinned.data(), p.data());
+    return;
+  }
+#endif
+  (void)allowAvx;
+  (void)hasAvx;
+  moveParticlesSse2(begin, end, memberships, frame.data(), rest.data(), restRef, stiffness, pinned.data(), p.data());
 }
 
 Mat3 clusterDeformation(const Clusters& clusters, const ClusterRest& rest, const std::vector<Vec3>& x, int c) {

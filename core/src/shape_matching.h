@@ -23,16 +23,24 @@ void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRe
                    int quaternionIterations, std::vector<Quat>& warm, std::vector<Mat3>& rotation,
                    std::vector<Vec3>& centre, bool allowAvx = true);
 
-// The rest offsets in particle order: offset[e] = rest.restOffset[memberships.membership[e]] for the
-// entries e of particles [begin, end).
-void gatherGoalOffsets(int begin, int end, const ParticleMemberships& memberships, const ClusterRest& rest,
-                       std::vector<Vec3>& offset);
+// Cluster c's goal map x⁰ ↦ R_c q + c_c as an affine map of the rest position: with q = P (x⁰ − c⁰),
+// R q + c = M (x⁰ − r⁰) + t, M = R·P, t = c − M (c⁰ − r⁰), for a fixed rest point r⁰ of the body.
+// Stored as 12 doubles (M column-major, then t): three AVX registers, no spare lane. Averaging the
+// maps of a particle's clusters then costs adds only (Müller 2005 eq. 9's mean of the goals, regrouped).
+struct alignas(32) GoalFrame {
+  double v[12];
+};
 
-// Per particle: ḡ = mean over its clusters of R_c q + c_c; p += α(ḡ − p), q = offset[e] from
-// gatherGoalOffsets. Gathers in ascending cluster order, so the result does not depend on how the
-// range is split between threads.
-void moveTowardGoals(int begin, int end, const ParticleMemberships& memberships, const std::vector<Vec3>& offset,
-                     const std::vector<Mat3>& rotation, const std::vector<Vec3>& centre, double stiffness,
+// frame[c] for clusters [begin, end) from rotation and centre (matchClusters' output).
+void makeGoalFrames(int begin, int end, const ClusterRest& rest, const Vec3& restRef,
+                    const std::vector<Mat3>& rotation, const std::vector<Vec3>& centre, std::vector<GoalFrame>& frame,
+                    bool allowAvx = true);
+
+// Per particle: ḡ = (Σ_c M_c (x⁰ − r⁰) + t_c) / #clusters over its clusters (the mean of R_c q + c_c);
+// p += α(ḡ − p). The frames are summed in a fixed order (alternate memberships into two partial sums,
+// then their sum), so the result does not depend on how the range is split between threads.
+void moveTowardGoals(int begin, int end, const ParticleMemberships& memberships, const std::vector<GoalFrame>& frame,
+                     const std::vector<Vec3>& rest, const Vec3& restRef, double stiffness,
                      const std::vector<std::uint8_t>& pinned, std::vector<Vec3>& p, bool allowAvx = true);
 
 // allowAvx = false: the SSE2 loops even where the CPU has AVX (the AVX loops, used where it has, give

@@ -28,6 +28,16 @@ Eigen::Isometry3d someTransform() {
   return t;
 }
 
+// One goal pass as Body::step runs it: the clusters' goal frames from `rotation` and `centre`, then
+// every particle moved toward the mean of its clusters' goals.
+void moveByFrames(const Body& body, const BodyState& s, const std::vector<Mat3>& rotation,
+                  const std::vector<Vec3>& centre, double stiffness, std::vector<Vec3>& p, bool allowAvx = true) {
+  const auto& rest = body.asset().mesh.rest;
+  std::vector<GoalFrame> frame(s.clusters->count());
+  makeGoalFrames(0, s.clusters->count(), s.clusterRest, rest[0], rotation, centre, frame, allowAvx);
+  moveTowardGoals(0, body.particleCount(), s.memberships, frame, rest, rest[0], stiffness, s.pinned, p, allowAvx);
+}
+
 double maxSpeed(const Body& b) {
   double m = 0;
   for (const Vec3& v : b.velocities()) m = std::max(m, v.norm());
@@ -53,9 +63,7 @@ TEST_P(RigidRecovery, GoalEqualsPositionForARigidlyMovedBody) {
   matchClusters(0, s.clusters->count(), *s.clusters, s.clusterRest, s.p, source, method, 300, s.warmRotation,
                 s.rotation, s.centre);
   std::vector<Vec3> p = s.p;
-  std::vector<Vec3> offset(s.memberships.membership.size());
-  gatherGoalOffsets(0, body.particleCount(), s.memberships, s.clusterRest, offset);
-  moveTowardGoals(0, body.particleCount(), s.memberships, offset, s.rotation, s.centre, 1.0, s.pinned, p);
+  moveByFrames(body, s, s.rotation, s.centre, 1.0, p);
   double worst = 0, scale = 0;
   for (int i = 0; i < body.particleCount(); ++i) {
     worst = std::max(worst, (p[i] - s.x[i]).norm());
@@ -108,6 +116,48 @@ TEST(Body, OnePassClusterMatchingEqualsTheTwoPassDefinition) {
   EXPECT_LT(worstRotation, 1e-9);
 }
 
+// The goal pass averages each cluster's goal map as an affine map of the rest position (GoalFrame);
+// check it against the textbook mean over the particle's clusters of R_c q + c_c (Müller 2005 eq. 9
+// with α = 1), with ductile rest offsets Fᵖ q on some clusters, random rotations, and the body far
+// from the origin. A frame that dropped Fᵖ, the centre or a cluster would be off by ~0.1 m.
+TEST(Body, GoalFramesGiveTheMeanOfTheClusterGoals) {
+  auto asset = boxAsset(Vec3(2, 1, 0.5), Eigen::Vector3i(8, 4, 2), 1);
+  Body body = Body::create(asset, {}, someTransform()).value();
+  BodyState& s = body.state();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const int nc = s.clusters->count();
+  s.plastic.assign(nc, Mat3::Identity());
+  for (int c = 0; c < nc; c += 2) s.plastic[c] = Mat3::Identity() + 0.2 * Mat3::Random();
+  s.refreshClusterData(asset->mesh.rest, asset->mass);
+  std::vector<Mat3> rotation(nc);
+  std::vector<Vec3> centre(nc);
+  const Vec3 far(1e3, -2e3, 5e2);
+  for (int c = 0; c < nc; ++c) {
+    rotation[c] = Eigen::AngleAxisd(3 * u(rng), Vec3(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix();
+    centre[c] = far + Vec3(u(rng), u(rng), u(rng));
+  }
+  s.pinned[5] = 1;
+  std::vector<Vec3> p = s.p;
+  moveByFrames(body, s, rotation, centre, 1.0, p);
+  double worst = 0;
+  for (int i = 0; i < body.particleCount(); ++i) {
+    if (s.pinned[i]) {
+      EXPECT_EQ(p[i], s.p[i]) << "a pinned particle moved";
+      continue;
+    }
+    Vec3 sum = Vec3::Zero();
+    const int e0 = s.memberships.offsets[i], e1 = s.memberships.offsets[i + 1];
+    for (int e = e0; e < e1; ++e) {
+      const int c = s.memberships.cluster[e];
+      sum += rotation[c] * s.clusterRest.restOffset[s.memberships.membership[e]] + centre[c];
+    }
+    worst = std::max(worst, (p[i] - sum / (e1 - e0)).norm());
+  }
+  // Both sides are rounded at |ḡ| ~ 2e3 m (an ulp is 2e-13 m).
+  EXPECT_LT(worst, 1e-11);
+}
+
 // Where the CPU has AVX the solver's loops run x, y and z in one register; the SSE2 loops (used
 // elsewhere) must give the same bits: centres, rotations, warm starts and moved positions, for both
 // rotation sources and methods, on a sheared, rotated, noisy body far from the origin.
@@ -122,8 +172,6 @@ TEST(Body, AvxAndSse2ShapeMatchingGiveTheSameBits) {
   for (int i = 0; i < body.particleCount(); ++i)
     s.p[i] = far + someTransform().linear() * (s.x[i] + 0.05 * Vec3(u(rng), u(rng), u(rng)));
   s.pinned[3] = 1;
-  std::vector<Vec3> offset(s.memberships.membership.size());
-  gatherGoalOffsets(0, body.particleCount(), s.memberships, s.clusterRest, offset);
   const int nc = s.clusters->count();
   for (RotationSource source : {RotationSource::Apq, RotationSource::DeformationGradient})
     for (RotationMethod method : {RotationMethod::Svd, RotationMethod::WarmQuaternion}) {
@@ -133,8 +181,8 @@ TEST(Body, AvxAndSse2ShapeMatchingGiveTheSameBits) {
       matchClusters(0, nc, *s.clusters, s.clusterRest, s.p, source, method, 3, warmA, rotA, centreA, false);
       matchClusters(0, nc, *s.clusters, s.clusterRest, s.p, source, method, 3, warmB, rotB, centreB, true);
       std::vector<Vec3> pA = s.p, pB = s.p;
-      moveTowardGoals(0, body.particleCount(), s.memberships, offset, rotA, centreA, 0.7, s.pinned, pA, false);
-      moveTowardGoals(0, body.particleCount(), s.memberships, offset, rotA, centreA, 0.7, s.pinned, pB, true);
+      moveByFrames(body, s, rotA, centreA, 0.7, pA, false);
+      moveByFrames(body, s, rotA, centreA, 0.7, pB, true);
       for (int c = 0; c < nc; ++c) {
         ASSERT_EQ(std::memcmp(centreA[c].data(), centreB[c].data(), sizeof(Vec3)), 0) << "centre " << c;
         ASSERT_EQ(std::memcmp(rotA[c].data(), rotB[c].data(), sizeof(Mat3)), 0) << "rotation " << c;
