@@ -101,25 +101,31 @@ void moveParticlesSse2(int begin, int end, const ParticleMemberships& membership
 // x, y, z of a 3-vector in one AVX register, lane 3 zero (a masked load: nothing read past z).
 inline __m256d load3(const double* v) { return _mm256_maskload_pd(v, _mm256_set_epi64x(0, -1, -1, -1)); }
 
-// clusterMatrix's sums with x, y and z in one register: per lane the operations of the two-vector and
-// scalar code below, in the same order. s = Σ w m (p − r); a[j] = Σ w m (p − r) q_j (column j of Apq).
-void clusterSumsAvx(int k0, int k1, const Clusters& clusters, const ClusterRest& rest, const std::vector<Vec3>& p,
-                    const Vec3& ref, double (&s)[4], double (&a)[3][4]) {
+// clusterMatrix's sums and results with x, y and z in one register: per lane the operations of the
+// two-vector and scalar code below, in the same order. S = Σ w m (p − r), A_j = Σ w m (p − r) q_j
+// (column j of Apq); centre = r + S·(1/Σ w m), and the columns stored straight into apq.
+void clusterApqAvx(int k0, int k1, const Clusters& clusters, const ClusterRest& rest, const Vec3* p, const Vec3& ref,
+                   double invMass, Vec3& centre, Mat3& apq) {
+  const __m256i xyz = _mm256_set_epi64x(0, -1, -1, -1);
   const __m256d r = load3(ref.data());
   __m256d S = _mm256_setzero_pd(), A0 = S, A1 = S, A2 = S;
+  const int* members = clusters.members.data();
+  const double* wm = rest.weightedMass.data();
+  const Vec3* offset = rest.restOffset.data();
   for (int k = k0; k < k1; ++k) {
-    const __m256d pk = load3(p[clusters.members[k]].data());
-    const double* q = rest.restOffset[k].data();
-    const __m256d d = _mm256_mul_pd(_mm256_broadcast_sd(&rest.weightedMass[k]), _mm256_sub_pd(pk, r));
+    const __m256d pk = _mm256_maskload_pd(p[members[k]].data(), xyz);
+    const double* q = offset[k].data();
+    const __m256d d = _mm256_mul_pd(_mm256_broadcast_sd(wm + k), _mm256_sub_pd(pk, r));
     S = _mm256_add_pd(S, d);
     A0 = _mm256_add_pd(A0, _mm256_mul_pd(d, _mm256_broadcast_sd(q)));
     A1 = _mm256_add_pd(A1, _mm256_mul_pd(d, _mm256_broadcast_sd(q + 1)));
     A2 = _mm256_add_pd(A2, _mm256_mul_pd(d, _mm256_broadcast_sd(q + 2)));
   }
-  _mm256_storeu_pd(s, S);
-  _mm256_storeu_pd(a[0], A0);
-  _mm256_storeu_pd(a[1], A1);
-  _mm256_storeu_pd(a[2], A2);
+  _mm256_maskstore_pd(centre.data(), xyz, _mm256_add_pd(r, _mm256_mul_pd(S, _mm256_set1_pd(invMass))));
+  double* a = apq.data();  // column-major: column j at 3j; each store's lane 3 is overwritten by the next
+  _mm256_storeu_pd(a, A0);
+  _mm256_storeu_pd(a + 3, A1);
+  _mm256_maskstore_pd(a + 6, xyz, A2);
 }
 
 // makeGoalFrames' frame of one cluster, M = R (no plastic shape): t = c − R d, d = c⁰ − r⁰, with the
@@ -166,12 +172,8 @@ bool clusterMatrix(int c, const Clusters& clusters, const ClusterRest& rest, con
   const double invMass = 1.0 / rest.mass[c];
 #ifdef CLEAVE_AVX_KERNELS
   if (avx) {
-    double s[4], col[3][4];
-    clusterSumsAvx(k0, k1, clusters, rest, p, ref, s, col);
-    centre = Vec3(ref.x() + s[0] * invMass, ref.y() + s[1] * invMass, ref.z() + s[2] * invMass);
-    Mat3 apq;
-    apq << col[0][0], col[1][0], col[2][0], col[0][1], col[1][1], col[2][1], col[0][2], col[1][2], col[2][2];
-    a = source == RotationSource::Apq ? apq : Mat3(apq * rest.aqqInverse[c]);
+    clusterApqAvx(k0, k1, clusters, rest, p.data(), ref, invMass, centre, a);
+    if (source != RotationSource::Apq) a = Mat3(a * rest.aqqInverse[c]);
     return true;
   }
 #endif
