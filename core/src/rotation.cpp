@@ -71,6 +71,12 @@ namespace {
 // once whether all entries are finite — without a floating-point comparison (which would raise
 // FE_INVALID on a NaN) and without a branch per entry.
 constexpr std::uint64_t kInfBits = 0x7ff0000000000000ULL;
+// Thresholds compared as bit patterns too (for non-negative doubles the order of the patterns is the
+// order of the values): a floating-point compare that a compiler evaluates for every lane at once
+// (AVX-512 masks make that easy) would raise FE_INVALID on the NaN lanes the scalar code skips.
+constexpr std::uint64_t kStartFloorBits = std::bit_cast<std::uint64_t>(1e-150);
+constexpr std::uint64_t kTinyScaleBits = std::bit_cast<std::uint64_t>(0x1p-1000);
+constexpr std::uint64_t kUnitNormSlackBits = std::bit_cast<std::uint64_t>(1e-8);
 inline std::uint64_t absBits(double x) { return std::bit_cast<std::uint64_t>(x) & 0x7fffffffffffffffULL; }
 inline std::uint64_t maxAbsBits(const double* v, int n) {
   std::uint64_t m = 0;
@@ -85,11 +91,11 @@ inline std::uint64_t maxAbsBits(const double* v, int n) {
 // max|c| ≤ 1e-150, below which the squared norm underflows and normalising would divide by zero).
 [[gnu::always_inline]] inline Quat startQuaternion(const Quat& q) {
   const std::uint64_t m = maxAbsBits(q.coeffs().data(), 4);
-  if (!(m < kInfBits && std::bit_cast<double>(m) > 1e-150)) return Quat::Identity();
+  if (!(m < kInfBits && m > kStartFloorBits)) return Quat::Identity();
   const double n2 = q.squaredNorm();
   // A warm start from the last call is unit to round-off: one Newton step for 1/√n2 (error
   // O((n2 − 1)²)) instead of a sqrt and a division.
-  if (std::fabs(n2 - 1.0) < 1e-8) return Quat(q.coeffs() * (0.5 * (3.0 - n2)));
+  if (absBits(n2 - 1.0) < kUnitNormSlackBits) return Quat(q.coeffs() * (0.5 * (3.0 - n2)));  // |n2 − 1| < 1e-8
   return q.normalized();
 }
 
@@ -114,12 +120,25 @@ namespace lanes4 {
 #undef CLEAVE_LANE_WIDTH
 }  // namespace lanes4
 #pragma GCC pop_options
+
+// AVX-512 (eight lanes per register), where the CPU has it. AVX-512F has fused multiply-add, so
+// contraction is switched off here: each lane keeps the separate IEEE multiply and add of the other
+// widths (objdump of this object shows no vfmadd).
+#pragma GCC push_options
+#pragma GCC target("avx512f")
+#pragma GCC optimize("fp-contract=off")
+namespace lanes8 {
+#define CLEAVE_LANE_WIDTH 8
+#include "rotation_lanes.inc"
+#undef CLEAVE_LANE_WIDTH
+}  // namespace lanes8
+#pragma GCC pop_options
 #endif
 
 int rotationLaneWidth() {
 #ifdef CLEAVE_AVX_KERNELS
-  static const bool avx = __builtin_cpu_supports("avx");
-  return avx ? 4 : 2;
+  static const int width = __builtin_cpu_supports("avx512f") ? 8 : __builtin_cpu_supports("avx") ? 4 : 2;
+  return width;
 #else
   return 2;
 #endif
@@ -128,6 +147,10 @@ int rotationLaneWidth() {
 void warmQuaternionLaneBatch(int width, const Mat3* const (&A)[kRotationBatch], Quat* const (&warm)[kRotationBatch],
                              Mat3* const (&R)[kRotationBatch], int iterations) {
 #ifdef CLEAVE_AVX_KERNELS
+  if (width == 8) {
+    lanes8::laneBatch(A, warm, R, iterations);
+    return;
+  }
   if (width == 4) {
     lanes4::laneBatch(A, warm, R, iterations);
     return;

@@ -9,17 +9,19 @@
 #include "cleave/types.h"
 
 // GCC on x86-64 builds AVX variants of the solver's hot loops next to the SSE2 ones, picked at run
-// time where the CPU has AVX (rotationLaneWidth() == 4). AVX only, no FMA: the same IEEE operations
-// in the same order, so both give the same bits.
+// time where the CPU has AVX (rotationLaneWidth() ≥ 4), and an AVX-512 variant of the rotation lanes
+// (rotationLaneWidth() == 8). No FMA anywhere: the same IEEE operations in the same order, so every
+// width gives the same bits.
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
 #define CLEAVE_AVX_KERNELS 1
 #endif
 
 namespace cleave {
 
-// Matrices per batch: independent dependency chains, packed into SIMD registers (two or four lanes
-// each, see rotationLaneWidth) that the CPU overlaps.
-constexpr int kRotationBatch = 8;
+// Matrices per batch: independent dependency chains, packed into SIMD registers (two, four or eight
+// lanes each, see rotationLaneWidth) that the CPU overlaps (16: two AVX-512 registers; with one, the
+// kernel waits on its own division and square-root latencies).
+constexpr int kRotationBatch = 16;
 
 // One batch: for each lane l with A[l] non-null, *warm[l] ← the rotation of *A[l] after `iterations`
 // steps from *warm[l], and *R[l] (if non-null) its rotation matrix (Eigen's toRotationMatrix
@@ -27,12 +29,13 @@ constexpr int kRotationBatch = 8;
 void warmQuaternionLaneBatch(const Mat3* const (&A)[kRotationBatch], Quat* const (&warm)[kRotationBatch],
                              Mat3* const (&R)[kRotationBatch], int iterations);
 
-// Lanes per register the solver uses on this CPU: 4 (AVX, where the CPU has it and the build is GCC on
-// x86-64) or 2 (SSE2). Both give the same bits; the width only changes speed.
+// Lanes per register the rotation kernel uses on this CPU: 8 (AVX-512F), 4 (AVX; both where the CPU
+// has it and the build is GCC on x86-64) or 2 (SSE2). All give the same bits; the width only changes
+// speed. The other AVX loops of the solver run where this is at least 4.
 int rotationLaneWidth();
 
-// warmQuaternionLaneBatch with the register width chosen by the caller (2, or 4 where
-// rotationLaneWidth() is 4): for tests comparing the widths.
+// warmQuaternionLaneBatch with the register width chosen by the caller (2, or 4 or 8 up to
+// rotationLaneWidth()): for tests comparing the widths.
 void warmQuaternionLaneBatch(int width, const Mat3* const (&A)[kRotationBatch], Quat* const (&warm)[kRotationBatch],
                              Mat3* const (&R)[kRotationBatch], int iterations);
 

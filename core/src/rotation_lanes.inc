@@ -109,6 +109,7 @@ void laneBatch(const Mat3* const (&A)[kRotationBatch], Quat* const (&warm)[kRota
   constexpr int L = kRotationBatch;
   double an[9][L], qs[4][L], inv[L], scale[L];
   long long activeBits[L];
+  bool tinyLane[L];
   bool anyTiny = false;
   for (int l = 0; l < L; ++l) {
     const Quat start = A[l] ? startQuaternion(*warm[l]) : Quat::Identity();
@@ -123,7 +124,8 @@ void laneBatch(const Mat3* const (&A)[kRotationBatch], Quat* const (&warm)[kRota
     activeBits[l] = active ? -1LL : 0LL;
     scale[l] = std::bit_cast<double>(m);
     for (int e = 0; e < 9; ++e) an[e][l] = active ? A[l]->data()[e] : (e % 4 == 0 ? 1.0 : 0.0);
-    const bool tiny = active && scale[l] < 0x1p-1000;
+    const bool tiny = active && m < kTinyScaleBits;  // scale < 2⁻¹⁰⁰⁰, on the bits (see kTinyScaleBits)
+    tinyLane[l] = tiny;
     inv[l] = active && !tiny ? scale[l] : 1.0;  // the divisor; inverted below, a register at a time
     anyTiny = anyTiny || tiny;
   }
@@ -135,7 +137,7 @@ void laneBatch(const Mat3* const (&A)[kRotationBatch], Quat* const (&warm)[kRota
   }
   if (anyTiny)  // subnormal scale: 1/scale overflows, divide instead (A / scale, as normalised)
     for (int l = 0; l < L; ++l)
-      if (activeBits[l] && scale[l] < 0x1p-1000)
+      if (tinyLane[l])
         for (int e = 0; e < 9; ++e) an[e][l] = an[e][l] / scale[l];
   V a[9][H], q[4][H];
   M act[H];

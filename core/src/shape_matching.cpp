@@ -211,7 +211,7 @@ void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRe
                    const std::vector<Vec3>& p, RotationSource source, RotationMethod method,
                    int quaternionIterations, std::vector<Quat>& warm, std::vector<Mat3>& rotation,
                    std::vector<Vec3>& centre, bool allowAvx) {
-  static const bool hasAvx = rotationLaneWidth() == 4;
+  static const bool hasAvx = rotationLaneWidth() >= 4;
   const bool avx = allowAvx && hasAvx;
   if (method == RotationMethod::Svd) {
     for (int c = begin; c < end; ++c) {
@@ -248,7 +248,7 @@ void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRe
 void makeGoalFrames(int begin, int end, const ClusterRest& rest, const Vec3& restRef,
                     const std::vector<Mat3>& rotation, const std::vector<Vec3>& centre, std::vector<GoalFrame>& frame,
                     bool allowAvx) {
-  static const bool hasAvx = rotationLaneWidth() == 4;
+  static const bool hasAvx = rotationLaneWidth() >= 4;
   const bool avx = allowAvx && hasAvx;
   (void)avx;
   for (int c = begin; c < end; ++c) {
@@ -269,7 +269,7 @@ void makeGoalFrames(int begin, int end, const ClusterRest& rest, const Vec3& res
 void moveTowardGoals(int begin, int end, const ParticleMemberships& memberships, const std::vector<GoalFrame>& frame,
                      const std::vector<Vec3>& rest, const Vec3& restRef, double stiffness,
                      const std::vector<std::uint8_t>& pinned, std::vector<Vec3>& p, bool allowAvx) {
-  static const bool hasAvx = rotationLaneWidth() == 4;
+  static const bool hasAvx = rotationLaneWidth() >= 4;
 #ifdef CLEAVE_AVX_KERNELS
   if (allowAvx && hasAvx) {
     moveParticlesAvx(begin, end, memberships, frame.data(), rest.data(), restRef, stiffness, pinned.data(), p.data());

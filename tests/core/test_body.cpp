@@ -162,7 +162,7 @@ TEST(Body, GoalFramesGiveTheMeanOfTheClusterGoals) {
 // elsewhere) must give the same bits: centres, rotations, warm starts and moved positions, for both
 // rotation sources and methods, on a sheared, rotated, noisy body far from the origin.
 TEST(Body, AvxAndSse2ShapeMatchingGiveTheSameBits) {
-  if (rotationLaneWidth() != 4) GTEST_SKIP() << "this CPU or build has only the SSE2 loops";
+  if (rotationLaneWidth() < 4) GTEST_SKIP() << "this CPU or build has only the SSE2 loops";
   auto asset = boxAsset(Vec3(2, 1, 0.5), Eigen::Vector3i(8, 4, 2), 2);
   Body body = Body::create(asset, {}, someTransform()).value();
   BodyState& s = body.state();

@@ -431,36 +431,39 @@ TEST(RotationByWarmQuaternion, BatchLanesAreIndependentBitForBit) {
   }
 }
 
-// The AVX lanes (four per register, used where the CPU has AVX) and the SSE2 lanes (two per register)
-// run the same IEEE operations per lane: the same bits for every input, degenerate ones included.
-TEST(RotationByWarmQuaternion, BothRegisterWidthsGiveTheSameBits) {
-  if (rotationLaneWidth() != 4) GTEST_SKIP() << "this CPU or build has only the two-lane (SSE2) kernel";
+// The AVX-512 lanes (eight per register), the AVX lanes (four) and the SSE2 lanes (two) run the same
+// IEEE operations per lane: the same bits for every input, degenerate ones included (each width the
+// CPU has against SSE2).
+TEST(RotationByWarmQuaternion, AllRegisterWidthsGiveTheSameBits) {
+  if (rotationLaneWidth() < 4) GTEST_SKIP() << "this CPU or build has only the two-lane (SSE2) kernel";
   constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
-  for (int k = 0; k < 4000; k += kRotationBatch) {
-    Mat3 a[kRotationBatch];
-    Quat q2[kRotationBatch], q4[kRotationBatch];
-    Mat3 r2[kRotationBatch], r4[kRotationBatch];
-    const Mat3* in[kRotationBatch];
-    Quat *w2[kRotationBatch], *w4[kRotationBatch];
-    Mat3 *o2[kRotationBatch], *o4[kRotationBatch];
-    for (int l = 0; l < kRotationBatch; ++l) {
-      a[l] = fuzzMatrix(k + l);
-      if ((k + l) % 97 == 0) a[l](2, 1) = kNan;
-      if ((k + l) % 89 == 0) a[l] *= 1e-310;
-      q2[l] = q4[l] = (k + l) % 83 == 0 ? Quat(0, 0, 0, 0) : Quat(randomRotation());
-      in[l] = (k + l) % 13 == 5 ? nullptr : &a[l];  // padding lanes too
-      w2[l] = &q2[l];
-      w4[l] = &q4[l];
-      o2[l] = &r2[l];
-      o4[l] = &r4[l];
-      r2[l] = r4[l] = Mat3::Zero();
-    }
-    const int iterations = 1 + k % 5;
-    warmQuaternionLaneBatch(2, in, w2, o2, iterations);
-    warmQuaternionLaneBatch(4, in, w4, o4, iterations);
-    for (int l = 0; l < kRotationBatch; ++l) {
-      ASSERT_TRUE(sameBits(q2[l].coeffs().data(), q4[l].coeffs().data(), 4)) << "input " << k + l;
-      ASSERT_TRUE(sameBits(r2[l].data(), r4[l].data(), 9)) << "input " << k + l;
+  for (int width = 4; width <= rotationLaneWidth(); width *= 2) {
+    for (int k = 0; k < 4000; k += kRotationBatch) {
+      Mat3 a[kRotationBatch];
+      Quat q2[kRotationBatch], qw[kRotationBatch];
+      Mat3 r2[kRotationBatch], rw[kRotationBatch];
+      const Mat3* in[kRotationBatch];
+      Quat *w2[kRotationBatch], *ww[kRotationBatch];
+      Mat3 *o2[kRotationBatch], *ow[kRotationBatch];
+      for (int l = 0; l < kRotationBatch; ++l) {
+        a[l] = fuzzMatrix(k + l);
+        if ((k + l) % 97 == 0) a[l](2, 1) = kNan;
+        if ((k + l) % 89 == 0) a[l] *= 1e-310;
+        q2[l] = qw[l] = (k + l) % 83 == 0 ? Quat(0, 0, 0, 0) : Quat(randomRotation());
+        in[l] = (k + l) % 13 == 5 ? nullptr : &a[l];  // padding lanes too
+        w2[l] = &q2[l];
+        ww[l] = &qw[l];
+        o2[l] = &r2[l];
+        ow[l] = &rw[l];
+        r2[l] = rw[l] = Mat3::Zero();
+      }
+      const int iterations = 1 + k % 5;
+      warmQuaternionLaneBatch(2, in, w2, o2, iterations);
+      warmQuaternionLaneBatch(width, in, ww, ow, iterations);
+      for (int l = 0; l < kRotationBatch; ++l) {
+        ASSERT_TRUE(sameBits(q2[l].coeffs().data(), qw[l].coeffs().data(), 4)) << "width " << width << " input " << k + l;
+        ASSERT_TRUE(sameBits(r2[l].data(), rw[l].data(), 9)) << "width " << width << " input " << k + l;
+      }
     }
   }
 }
