@@ -6,13 +6,17 @@ StreamingPassData prepareStreamingPass(const Clusters& clusters, std::span<const
                                        std::span<const double> mass, std::span<const Vec3> positions) {
   StreamingPassData d;
   const size_t n = clusters.members.size();
+  const size_t nc = static_cast<size_t>(clusters.count());
   d.restOffsets.resize(n);
   d.weightedMass.resize(n);
-  d.clusterMass.assign(static_cast<size_t>(clusters.count()), 0);
-  d.apq.resize(static_cast<size_t>(clusters.count()));
-  d.centre.resize(static_cast<size_t>(clusters.count()));
+  d.clusterMass.assign(nc, 0);
+  d.restCentre.resize(nc);
+  d.frame.resize(nc);
   d.byParticle = transposeMemberships(clusters, static_cast<int>(rest.size()));
   d.positions.assign(positions.begin(), positions.end());
+  const Vec3 ref = rest.empty() ? Vec3::Zero() : rest[0];
+  d.restRelative.resize(rest.size());
+  for (size_t i = 0; i < rest.size(); ++i) d.restRelative[i] = rest[i] - ref;
   for (int c = 0; c < clusters.count(); ++c) {
     Vec3 centre = Vec3::Zero();
     double m = 0;
@@ -24,11 +28,10 @@ StreamingPassData prepareStreamingPass(const Clusters& clusters, std::span<const
     }
     centre /= m;
     d.clusterMass[c] = m;
+    d.restCentre[c] = centre - ref;
     for (int k = clusters.memberOffsets[c]; k < clusters.memberOffsets[c + 1]; ++k)
       d.restOffsets[k] = rest[clusters.members[k]] - centre;
   }
-  d.offsetByParticle.resize(n);
-  for (size_t e = 0; e < n; ++e) d.offsetByParticle[e] = d.restOffsets[d.byParticle.membership[e]];
   return d;
 }
 
@@ -37,14 +40,20 @@ double streamingPass(const Clusters& clusters, StreamingPassData& d) {
   double checksum = 0;
   for (int c = 0; c < clusters.count(); ++c) {
     const int begin = clusters.memberOffsets[c], end = clusters.memberOffsets[c + 1];
+    if (begin == end) continue;
+    const Vec3 r = x[clusters.members[begin]];
     Vec3 s = Vec3::Zero();
-    for (int k = begin; k < end; ++k) s += d.weightedMass[k] * x[clusters.members[k]];
-    const Vec3 centre = s / d.clusterMass[c];
     Mat3 apq = Mat3::Zero();
-    for (int k = begin; k < end; ++k)
-      apq.noalias() += (d.weightedMass[k] * (x[clusters.members[k]] - centre)) * d.restOffsets[k].transpose();
-    d.apq[c] = apq;
-    d.centre[c] = centre;
+    for (int k = begin; k < end; ++k) {
+      const Vec3 dk = d.weightedMass[k] * (x[clusters.members[k]] - r);
+      s += dk;
+      apq.noalias() += dk * d.restOffsets[k].transpose();
+    }
+    const Vec3 centre = r + s / d.clusterMass[c];
+    const Vec3 t = centre - apq * d.restCentre[c];
+    std::array<double, 12>& f = d.frame[static_cast<size_t>(c)];
+    for (int e = 0; e < 9; ++e) f[static_cast<size_t>(e)] = apq.data()[e];
+    for (int e = 0; e < 3; ++e) f[static_cast<size_t>(9 + e)] = t[e];
   }
   // Goal accumulation per particle; the tiny step toward the goal keeps positions (nearly) unchanged
   // from pass to pass, so every repetition streams the same data.
@@ -52,11 +61,15 @@ double streamingPass(const Clusters& clusters, StreamingPassData& d) {
   for (size_t i = 0; i + 1 < m.offsets.size(); ++i) {
     const int e0 = m.offsets[i], e1 = m.offsets[i + 1];
     if (e1 == e0) continue;
-    Vec3 g = Vec3::Zero();
+    std::array<double, 12> sum{};
     for (int e = e0; e < e1; ++e) {
-      const int c = m.cluster[e];
-      g.noalias() += d.apq[c] * d.offsetByParticle[e] + d.centre[c];
+      const std::array<double, 12>& f = d.frame[static_cast<size_t>(m.cluster[e])];
+      for (size_t j = 0; j < 12; ++j) sum[j] += f[j];
     }
+    const Vec3& q = d.restRelative[i];
+    Vec3 g;
+    for (int j = 0; j < 3; ++j) g[j] = sum[static_cast<size_t>(j)] * q.x() + sum[static_cast<size_t>(3 + j)] * q.y() +
+                                       sum[static_cast<size_t>(6 + j)] * q.z() + sum[static_cast<size_t>(9 + j)];
     g /= static_cast<double>(e1 - e0);
     d.positions[i] += 1e-12 * (g - d.positions[i]);
     checksum += g.x();

@@ -1,9 +1,12 @@
 // The bare streaming pass of T7: the memory traffic of one shape-matching iteration without the rotation
-// extraction. Pass 1 walks each cluster's membership rows and gathers its centre of mass and Apq; pass 2
-// walks each particle's memberships and accumulates its goal A·q + c (Apq standing in for the rotation)
-// and moves the particle toward the mean goal. T7 divides a real iteration by this pass.
+// extraction, over the arrays the solver's iteration reads and writes. Pass 1 walks each cluster's
+// membership rows once and gathers its centre of mass and Apq (relative to the first member, as the
+// solver does), and writes the cluster's goal frame with Apq standing in for the rotation; pass 2 walks
+// each particle's memberships, sums the frames of its clusters and moves the particle toward the mean
+// goal. T7 divides a real iteration by this pass.
 #pragma once
 
+#include <array>
 #include <span>
 #include <vector>
 
@@ -16,10 +19,10 @@ struct StreamingPassData {
   std::vector<Vec3> restOffsets;     // per membership: rest position − the cluster's rest centre
   std::vector<double> weightedMass;  // per membership: w·m
   std::vector<double> clusterMass;   // per cluster: Σ w·m
+  std::vector<Vec3> restCentre;      // per cluster: rest centre − the first particle's rest position
   ParticleMemberships byParticle;    // particle → memberships, for the goal accumulation
-  std::vector<Vec3> offsetByParticle;  // restOffsets in byParticle order (as the solver's goal pass reads them)
-  std::vector<Mat3> apq;             // per cluster: output of pass 1
-  std::vector<Vec3> centre;          // per cluster: output of pass 1
+  std::vector<Vec3> restRelative;    // per particle: rest position − the first particle's
+  std::vector<std::array<double, 12>> frame;  // per cluster: output of pass 1 (Apq column-major, then t)
   std::vector<Vec3> positions;       // per particle: in/out (a copy of the body's)
 };
 
