@@ -425,10 +425,6 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     for (int f = 0; f < 4; ++f) faces[4 * static_cast<size_t>(p) + f] = {cache.faceKey[4 * static_cast<size_t>(p) + f], p, f};
 
   FacePairs pairs;
-  std::vector<std::pair<size_t, size_t>>& gluedPairs = pairs.glued;
-  std::vector<std::pair<size_t, size_t>>& openPairs = pairs.open;
-  std::vector<std::uint8_t>& openApart = pairs.openApart;
-  std::vector<size_t>& single = pairs.single;
   const std::vector<std::uint8_t> hasParticle = piecesHoldingParticles(*this);
   // Passes: classify and emit; where a face between two particle groups still pinches the surface
   // (a piece of one group wedged between pieces of another around an edge), a particle-free piece
@@ -444,7 +440,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
 
     // An open crack face whose vertices are all still held together elsewhere would pinch the surface
     // into a non-manifold edge; such faces stay closed until their neighbourhood opens too.
-    heldClosed.assign(openPairs.size(), 0);
+    heldClosed.assign(pairs.open.size(), 0);
     // Corner slots joined through closed faces; each round only adds the faces it holds closed
     // (vertex classes depend on the unions made, not their order). A surface vertex is a class of
     // slots, named here by its DSU root; vertex ids are numbered once, after the rounds.
@@ -454,7 +450,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     };
     // Faces closed by the classification; nodes where that changed since the cached state.
     std::vector<std::uint8_t> closed(faces.size(), 0);
-    for (const auto& [a, b] : gluedPairs) closed[a] = closed[b] = 1;
+    for (const auto& [a, b] : pairs.glued) closed[a] = closed[b] = 1;
     std::vector<int> changedNodes;
     if (warm) {
       changedNodes.swap(cache.changedNodes);
@@ -492,7 +488,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
       }
       slots.parent = cache.slotClass;
     } else {
-      for (const auto& [a, b] : gluedPairs) glue(faces[a], faces[b]);
+      for (const auto& [a, b] : pairs.glued) glue(faces[a], faces[b]);
       cache.slotClass.resize(faces.size());
       for (size_t i = 0; i < faces.size(); ++i) cache.slotClass[i] = slots.find(static_cast<int>(i));  // the lowest slot
     }
@@ -501,9 +497,9 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     cache.changedNodes.clear();
     // Surface-face candidates: unmatched faces (always emitted) and both faces of each open pair.
     candidatePair.assign(faces.size(), -2);
-    for (size_t i : single) candidatePair[i] = -1;
-    for (size_t k = 0; k < openPairs.size(); ++k)
-      candidatePair[openPairs[k].first] = candidatePair[openPairs[k].second] = static_cast<int>(k);
+    for (size_t i : pairs.single) candidatePair[i] = -1;
+    for (size_t k = 0; k < pairs.open.size(); ++k)
+      candidatePair[pairs.open[k].first] = candidatePair[pairs.open[k].second] = static_cast<int>(k);
     auto slotOf = [](const FaceRec& f, int j) { return f.piece * 4 + kTetFace[f.face][j]; };
     auto rootVerts = [&](size_t i) {
       const FaceRec& f = faces[i];
@@ -514,12 +510,12 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     auto evaluatePair = [&](size_t k) {
       std::uint8_t on = 0;
       if (!heldClosed[k]) {
-        Tri ta = rootVerts(openPairs[k].first), tb = rootVerts(openPairs[k].second);
+        Tri ta = rootVerts(pairs.open[k].first), tb = rootVerts(pairs.open[k].second);
         std::sort(ta.begin(), ta.end());
         std::sort(tb.begin(), tb.end());
         on = ta != tb;
       }
-      emittedFlag[openPairs[k].first] = emittedFlag[openPairs[k].second] = on;
+      emittedFlag[pairs.open[k].first] = emittedFlag[pairs.open[k].second] = on;
     };
     // A face is pinched when one of its directed edges (in surface vertices) is also an edge of another
     // emitted face: edgeShared[3i + k] for edge k of face i, pinched[i] their union.
@@ -599,8 +595,8 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
           updateAround(changedNodes);
         } else {
           emittedFlag.assign(faces.size(), 0);
-          for (size_t i : single) emittedFlag[i] = 1;
-          for (size_t k = 0; k < openPairs.size(); ++k) evaluatePair(k);
+          for (size_t i : pairs.single) emittedFlag[i] = 1;
+          for (size_t k = 0; k < pairs.open.size(); ++k) evaluatePair(k);
           directed.clear();
           for (size_t i = 0; i < faces.size(); ++i)
             if (emittedFlag[i]) {
@@ -622,7 +618,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
       } else {
         // Only slots at the nodes of the faces just held closed changed class.
         touchedNodes.clear();
-        for (size_t k : newlyHeld) touchedNodes.insert(touchedNodes.end(), faces[openPairs[k].first].key.begin(), faces[openPairs[k].first].key.end());
+        for (size_t k : newlyHeld) touchedNodes.insert(touchedNodes.end(), faces[pairs.open[k].first].key.begin(), faces[pairs.open[k].first].key.end());
         std::sort(touchedNodes.begin(), touchedNodes.end());
         touchedNodes.erase(std::unique(touchedNodes.begin(), touchedNodes.end()), touchedNodes.end());
         updateAround(touchedNodes);
@@ -630,12 +626,12 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
       any = pinchedCount > 0;
       if (!any || round > 64) break;
       newlyHeld.clear();
-      for (size_t k = 0; k < openPairs.size(); ++k)
-        if (!heldClosed[k] && !openApart[k] && (pinched[openPairs[k].first] || pinched[openPairs[k].second])) {
+      for (size_t k = 0; k < pairs.open.size(); ++k)
+        if (!heldClosed[k] && !pairs.openApart[k] && (pinched[pairs.open[k].first] || pinched[pairs.open[k].second])) {
           heldClosed[k] = 1;  // pieces of different groups never glue again
           newlyHeld.push_back(k);
         }
-      for (size_t k : newlyHeld) glue(faces[openPairs[k].first], faces[openPairs[k].second]);
+      for (size_t k : newlyHeld) glue(faces[pairs.open[k].first], faces[pairs.open[k].second]);
       if (newlyHeld.empty()) break;
     }
     // Surface vertices: one per class of corner slots, numbered by their first slot.

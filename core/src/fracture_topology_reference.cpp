@@ -25,10 +25,6 @@ void FractureGeometry::rebuildTopologyFromScratch(const ParticleMemberships& mem
           sortedTriple(pieces[p][kTetFace[f][0]], pieces[p][kTetFace[f][1]], pieces[p][kTetFace[f][2]]), p, f};
 
   FacePairs pairs;
-  std::vector<std::pair<size_t, size_t>>& gluedPairs = pairs.glued;
-  std::vector<std::pair<size_t, size_t>>& openPairs = pairs.open;
-  std::vector<std::uint8_t>& openApart = pairs.openApart;
-  std::vector<size_t>& single = pairs.single;
   const std::vector<std::uint8_t> hasParticle = piecesHoldingParticles(*this);
   // Passes: classify and emit; where a face between two particle groups still pinches the surface
   // (a piece of one group wedged between pieces of another around an edge), a particle-free piece
@@ -43,28 +39,28 @@ void FractureGeometry::rebuildTopologyFromScratch(const ParticleMemberships& mem
 
     // An open crack face whose vertices are all still held together elsewhere would pinch the surface
     // into a non-manifold edge; such faces stay closed until their neighbourhood opens too.
-    heldClosed.assign(openPairs.size(), 0);
+    heldClosed.assign(pairs.open.size(), 0);
     // Corner slots joined through closed faces; each round only adds the faces it holds closed
     // (vertex classes depend on the unions made, not their order).
     Dsu slots(static_cast<size_t>(np) * 4);
     auto glue = [&](const FaceRec& fa, const FaceRec& fb) {
       for (int n : fa.key) slots.unite(fa.piece * 4 + cornerOf(pieces[fa.piece], n), fb.piece * 4 + cornerOf(pieces[fb.piece], n));
     };
-    for (const auto& [a, b] : gluedPairs) glue(faces[a], faces[b]);
+    for (const auto& [a, b] : pairs.glued) glue(faces[a], faces[b]);
     for (int round = 0;; ++round) {
       // Surface vertices: one per class of corner slots.
       numberSurfaceVertices(*this, slots, particleRest);
 
       // Surface faces: unmatched faces, and both sides of each open crack face pair.
-      emitted = single;
-      for (size_t k = 0; k < openPairs.size(); ++k) {
+      emitted = pairs.single;
+      for (size_t k = 0; k < pairs.open.size(); ++k) {
         if (heldClosed[k]) continue;
-        Tri ta = faceVertices(*this, faces[openPairs[k].first]), tb = faceVertices(*this, faces[openPairs[k].second]);
+        Tri ta = faceVertices(*this, faces[pairs.open[k].first]), tb = faceVertices(*this, faces[pairs.open[k].second]);
         std::sort(ta.begin(), ta.end());
         std::sort(tb.begin(), tb.end());
         if (ta == tb) continue;  // every vertex still shared: the two faces coincide and cancel
-        emitted.push_back(openPairs[k].first);
-        emitted.push_back(openPairs[k].second);
+        emitted.push_back(pairs.open[k].first);
+        emitted.push_back(pairs.open[k].second);
       }
       std::vector<std::pair<std::pair<int, int>, size_t>> directed;
       for (size_t i : emitted) {
@@ -81,10 +77,10 @@ void FractureGeometry::rebuildTopologyFromScratch(const ParticleMemberships& mem
         }
       if (!any || round > 64) break;
       bool changed = false;
-      for (size_t k = 0; k < openPairs.size(); ++k)
-        if (!heldClosed[k] && !openApart[k] && (pinched[openPairs[k].first] || pinched[openPairs[k].second])) {
+      for (size_t k = 0; k < pairs.open.size(); ++k)
+        if (!heldClosed[k] && !pairs.openApart[k] && (pinched[pairs.open[k].first] || pinched[pairs.open[k].second])) {
           heldClosed[k] = 1, changed = true;  // pieces of different groups never glue again
-          glue(faces[openPairs[k].first], faces[openPairs[k].second]);
+          glue(faces[pairs.open[k].first], faces[pairs.open[k].second]);
         }
       if (!changed) break;
     }
