@@ -250,6 +250,8 @@ std::string targetRow(const char* id, const char* measure, double value, const c
 int main(int argc, char** argv) {
   const std::string out = argString(argc, argv, "--out", "bench/results/local");
   const int steps = argInt(argc, argv, "--steps", 120);
+  ThreadPoolTaskSystem pool(2);  // before pinning: its worker keeps the whole CPU mask (see pinCallingThread)
+  std::printf("main thread pinned to CPU %d\n", pinCallingThread());
 
   Csv scenes(out + "/paper_scenes.csv",
              "cleave paper scenes: step time (ms) median/p10/p90/max over the timed steps and median per phase; "
@@ -329,7 +331,6 @@ int main(int argc, char** argv) {
   const PeerRun fem = runPeer(makeDeformablePeer(dumbbell, dumbbellPeerSetup(30, true)), 3, femSteps, true);
   peerRow("pull", 30, "btDeformableBody", fem);
   // T5: a 2-thread and a 1-thread body interleaved step by step, so both see the same machine load.
-  ThreadPoolTaskSystem pool(2);
   DumbbellStepper single(1, 30, serial, nullptr, "1ring_30it_1thread");
   const CleaveRun r1t2 = runDumbbell(1, 30, steps, pool, nullptr, "1ring_30it_2threads", [&](int k) { single.step(k); });
   const CleaveRun& r1again = single.run;

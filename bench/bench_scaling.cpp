@@ -29,6 +29,7 @@ using namespace cleave::bench;
 namespace {
 
 int child(int particles, int steps) {
+  pinCallingThread();
   const long baseline = peakRssKiB();
   const int cells = std::max(1, static_cast<int>(std::lround(std::cbrt(particles / 2.0))) - 1);
   const double h = 0.02;  // m per cell
@@ -121,6 +122,7 @@ KernelResult kernels(RotationMethod rotation, int steps) {
 int main(int argc, char** argv) {
   const int steps = argInt(argc, argv, "--steps", 100);
   if (argFlag(argc, argv, "--child")) return child(argInt(argc, argv, "--child", 1000), steps);
+  std::printf("main thread pinned to CPU %d\n", pinCallingThread());
   const std::string out = argString(argc, argv, "--out", "bench/results/local");
 
   Csv csv(out + "/scaling.csv",

@@ -196,7 +196,8 @@ int main(int argc, char** argv) {
   }
 
   SerialTaskSystem serial;
-  ThreadPoolTaskSystem pool(2);
+  ThreadPoolTaskSystem pool(2);  // before pinning: its worker keeps the whole CPU mask (see pinCallingThread)
+  std::printf("main thread pinned to CPU %d\n", pinCallingThread());
 
   // References per ring size.
   struct Reference {

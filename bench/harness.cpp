@@ -7,6 +7,8 @@
 #include <ctime>
 #include <fstream>
 #include <numeric>
+#include <pthread.h>
+#include <sched.h>
 #include <thread>
 
 #include <LinearMath/btScalar.h>
@@ -105,6 +107,19 @@ bool argFlag(int argc, char** argv, const char* name) {
   for (int i = 1; i < argc; ++i)
     if (std::strcmp(argv[i], name) == 0) return true;
   return false;
+}
+
+int pinCallingThread() {
+  cpu_set_t allowed;
+  if (sched_getaffinity(0, sizeof allowed, &allowed) != 0) return -1;
+  for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu) {
+    if (!CPU_ISSET(cpu, &allowed)) continue;
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    CPU_SET(cpu, &one);
+    return pthread_setaffinity_np(pthread_self(), sizeof one, &one) == 0 ? cpu : -1;
+  }
+  return -1;
 }
 
 long peakRssKiB() {

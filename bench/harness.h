@@ -47,6 +47,13 @@ std::string argString(int argc, char** argv, const char* name, const std::string
 int argInt(int argc, char** argv, const char* name, int fallback);
 bool argFlag(int argc, char** argv, const char* name);
 
+// Pins the calling thread to the first CPU it may run on and returns that CPU (-1 where it cannot).
+// On this shared 2-vCPU VM an unpinned single-threaded run migrates between the CPUs and pays for the
+// cold caches at random (1-ring 30 it shape matching: 4.3 ms pinned, 6.0 ms in unpinned runs); the
+// bench programs pin their main thread after starting their thread pool (whose worker keeps the
+// whole mask and runs on the other CPU), so the peers and cleave see the same conditions.
+int pinCallingThread();
+
 // Peak resident set of this process so far (KiB), from /proc/self/status VmHWM (0 when unknown).
 long peakRssKiB();
 
