@@ -38,6 +38,18 @@ void moveByFrames(const Body& body, const BodyState& s, const std::vector<Mat3>&
   moveTowardGoals(0, body.particleCount(), s.memberships, frame, rest, rest[0], stiffness, s.pinned, p, allowAvx);
 }
 
+// The 2 × 1 × 0.5 m box (8 × 4 × 2 cells), rotated and moved by someTransform, with every `every`-th
+// cluster given the ductile rest shape Fᵖ = I + amount·(random matrix) (rest offsets Fᵖ q), as
+// plasticity would.
+Body ductileBox(int rings, int every, double amount) {
+  Body body = Body::create(boxAsset(Vec3(2, 1, 0.5), Eigen::Vector3i(8, 4, 2), rings), {}, someTransform()).value();
+  BodyState& s = body.state();
+  s.plastic.assign(s.clusters->count(), Mat3::Identity());
+  for (int c = 0; c < s.clusters->count(); c += every) s.plastic[c] = Mat3::Identity() + amount * Mat3::Random();
+  s.refreshClusterData(body.asset().mesh.rest, body.asset().mass);
+  return body;
+}
+
 double maxSpeed(const Body& b) {
   double m = 0;
   for (const Vec3& v : b.velocities()) m = std::max(m, v.norm());
@@ -82,17 +94,13 @@ INSTANTIATE_TEST_SUITE_P(
 // check it against the textbook two passes (centre first, then Σ w m (p − c) qᵀ, Müller 2005 eq. 7)
 // on a sheared, rotated body far from the origin, with ductile rest offsets Fᵖ q on some clusters.
 TEST(Body, OnePassClusterMatchingEqualsTheTwoPassDefinition) {
-  auto asset = boxAsset(Vec3(2, 1, 0.5), Eigen::Vector3i(8, 4, 2), 2);
-  Body body = Body::create(asset, {}, someTransform()).value();
+  Body body = ductileBox(2, 3, 0.1);
   BodyState& s = body.state();
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-1, 1);
   Mat3 shear = Mat3::Identity();
   shear(0, 1) = 0.3;
   shear(2, 0) = -0.2;
-  s.plastic.assign(s.clusters->count(), Mat3::Identity());
-  for (int c = 0; c < s.clusters->count(); c += 3) s.plastic[c] = Mat3::Identity() + 0.1 * Mat3::Random();
-  s.refreshClusterData(asset->mesh.rest, asset->mass);
   const Vec3 far(1e3, -2e3, 5e2);
   for (int i = 0; i < body.particleCount(); ++i)
     s.p[i] = far + someTransform().linear() * shear * s.x[i] + 1e-3 * Vec3(u(rng), u(rng), u(rng));
@@ -121,15 +129,11 @@ TEST(Body, OnePassClusterMatchingEqualsTheTwoPassDefinition) {
 // with α = 1), with ductile rest offsets Fᵖ q on some clusters, random rotations, and the body far
 // from the origin. A frame that dropped Fᵖ, the centre or a cluster would be off by ~0.1 m.
 TEST(Body, GoalFramesGiveTheMeanOfTheClusterGoals) {
-  auto asset = boxAsset(Vec3(2, 1, 0.5), Eigen::Vector3i(8, 4, 2), 1);
-  Body body = Body::create(asset, {}, someTransform()).value();
+  Body body = ductileBox(1, 2, 0.2);
   BodyState& s = body.state();
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(-1, 1);
   const int nc = s.clusters->count();
-  s.plastic.assign(nc, Mat3::Identity());
-  for (int c = 0; c < nc; c += 2) s.plastic[c] = Mat3::Identity() + 0.2 * Mat3::Random();
-  s.refreshClusterData(asset->mesh.rest, asset->mass);
   std::vector<Mat3> rotation(nc);
   std::vector<Vec3> centre(nc);
   const Vec3 far(1e3, -2e3, 5e2);
