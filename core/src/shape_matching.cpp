@@ -94,7 +94,6 @@ void moveParticlesSse2(int begin, int end, const ParticleMemberships& membership
 
 #pragma GCC diagnostic pop
 
-
 #ifdef CLEAVE_AVX_KERNELS
 #pragma GCC push_options
 #pragma GCC target("avx")
