@@ -154,6 +154,13 @@ void moveParticlesAvx(int begin, int end, const ParticleMemberships& memberships
 #pragma GCC pop_options
 #endif
 
+// Whether a kernel takes its AVX loops: where the caller allows them and the CPU has AVX (the AVX
+// loops give the same bits as the SSE2 ones; allowAvx = false is for the test that checks it).
+bool useAvx(bool allowAvx) {
+  static const bool hasAvx = rotationLaneWidth() >= 4;
+  return allowAvx && hasAvx;
+}
+
 // Centre c and A (Apq, or Apq·Aqq⁻¹) of cluster c at positions p; false for a massless cluster.
 bool clusterMatrix(int c, const Clusters& clusters, const ClusterRest& rest, const std::vector<Vec3>& p,
                    RotationSource source, bool avx, Vec3& centre, Mat3& a) {
@@ -210,8 +217,7 @@ void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRe
                    const std::vector<Vec3>& p, RotationSource source, RotationMethod method,
                    int quaternionIterations, std::vector<Quat>& warm, std::vector<Mat3>& rotation,
                    std::vector<Vec3>& centre, bool allowAvx) {
-  static const bool hasAvx = rotationLaneWidth() >= 4;
-  const bool avx = allowAvx && hasAvx;
+  const bool avx = useAvx(allowAvx);
   if (method == RotationMethod::Svd) {
     for (int c = begin; c < end; ++c) {
       Mat3 a;
@@ -247,8 +253,7 @@ void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRe
 void makeGoalFrames(int begin, int end, const ClusterRest& rest, const Vec3& restRef,
                     const std::vector<Mat3>& rotation, const std::vector<Vec3>& centre, std::vector<GoalFrame>& frame,
                     bool allowAvx) {
-  static const bool hasAvx = rotationLaneWidth() >= 4;
-  const bool avx = allowAvx && hasAvx;
+  const bool avx = useAvx(allowAvx);
   (void)avx;
   for (int c = begin; c < end; ++c) {
     const Vec3 d = rest.centre[c] - restRef;
@@ -268,15 +273,13 @@ void makeGoalFrames(int begin, int end, const ClusterRest& rest, const Vec3& res
 void moveTowardGoals(int begin, int end, const ParticleMemberships& memberships, const std::vector<GoalFrame>& frame,
                      const std::vector<Vec3>& rest, const Vec3& restRef, double stiffness,
                      const std::vector<std::uint8_t>& pinned, std::vector<Vec3>& p, bool allowAvx) {
-  static const bool hasAvx = rotationLaneWidth() >= 4;
 #ifdef CLEAVE_AVX_KERNELS
-  if (allowAvx && hasAvx) {
+  if (useAvx(allowAvx)) {
     moveParticlesAvx(begin, end, memberships, frame.data(), rest.data(), restRef, stiffness, pinned.data(), p.data());
     return;
   }
 #endif
   (void)allowAvx;
-  (void)hasAvx;
   moveParticlesSse2(begin, end, memberships, frame.data(), rest.data(), restRef, stiffness, pinned.data(), p.data());
 }
 
