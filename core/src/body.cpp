@@ -120,15 +120,16 @@ void Body::step(double dt, TaskSystem& tasks) {
   const auto& rest = asset_->mesh.rest;
   const Vec3 restRef = n > 0 ? rest[0] : Vec3::Zero();
   // Built once per step, not per iteration (a std::function of a large closure allocates).
+  int it = 0;
   const std::function<void(int, int)> match = [&](int b, int e) {
-    matchClusters(b, e, *s.clusters, s.clusterRest, s.p, settings_.rotationSource, settings_.rotationMethod,
-                  settings_.quaternionIterations, s.warmRotation, s.rotation, s.centre);
-    makeGoalFrames(b, e, s.clusterRest, restRef, s.rotation, s.centre, s.goalFrame);
+    std::vector<Mat3>* rotation = it + 1 == settings_.iterations ? &s.rotation : nullptr;
+    matchClusters(b, e, *s.clusters, s.clusterRest, restRef, s.p, settings_.rotationSource, settings_.rotationMethod,
+                  settings_.quaternionIterations, s.warmRotation, rotation, s.centre, s.goalFrame);
   };
   const std::function<void(int, int)> move = [&](int b, int e) {
     moveTowardGoals(b, e, s.memberships, s.goalFrame, rest, restRef, settings_.stiffness, s.pinned, s.p);
   };
-  for (int it = 0; it < settings_.iterations; ++it) {
+  for (; it < settings_.iterations; ++it) {
     tasks.parallelFor(nc, kClusterGrain, match);
     tasks.parallelFor(n, kParticleGrain, move);
   }

@@ -1,8 +1,9 @@
 // Rotation extraction, principal stretch and thresholded pseudo-inverse (see rotation.h).
 #include "cleave/rotation.h"
 
-#include <cfenv>
+#include <algorithm>
 #include <bit>
+#include <cfenv>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -72,8 +73,8 @@ namespace {
 // FE_INVALID on a NaN) and without a branch per entry.
 constexpr std::uint64_t kInfBits = 0x7ff0000000000000ULL;
 // Thresholds compared as bit patterns too (for non-negative doubles the order of the patterns is the
-// order of the values): a floating-point compare that a compiler evaluates for every lane at once
-// (AVX-512 masks make that easy) would raise FE_INVALID on the NaN lanes the scalar code skips.
+// order of the values): the lanes compare every lane at once, and a floating-point compare would
+// raise FE_INVALID on a NaN lane.
 constexpr std::uint64_t kStartFloorBits = std::bit_cast<std::uint64_t>(1e-150);
 constexpr std::uint64_t kTinyScaleBits = std::bit_cast<std::uint64_t>(0x1p-1000);
 constexpr std::uint64_t kUnitNormSlackBits = std::bit_cast<std::uint64_t>(1e-8);
@@ -85,18 +86,6 @@ inline std::uint64_t maxAbsBits(const double* v, int n) {
     m = b > m ? b : m;
   }
   return m;
-}
-
-// The start of an extraction: q normalised, or the identity where q is unusable (not finite, or
-// max|c| ≤ 1e-150, below which the squared norm underflows and normalising would divide by zero).
-[[gnu::always_inline]] inline Quat startQuaternion(const Quat& q) {
-  const std::uint64_t m = maxAbsBits(q.coeffs().data(), 4);
-  if (!(m < kInfBits && m > kStartFloorBits)) return Quat::Identity();
-  const double n2 = q.squaredNorm();
-  // A warm start from the last call is unit to round-off: one Newton step for 1/√n2 (error
-  // O((n2 − 1)²)) instead of a sqrt and a division.
-  if (absBits(n2 - 1.0) < kUnitNormSlackBits) return Quat(q.coeffs() * (0.5 * (3.0 - n2)));  // |n2 − 1| < 1e-8
-  return q.normalized();
 }
 
 }  // namespace
@@ -144,41 +133,46 @@ int rotationLaneWidth() {
 #endif
 }
 
-void warmQuaternionLaneBatch(int width, const Mat3* const (&A)[kRotationBatch], Quat* const (&warm)[kRotationBatch],
-                             Mat3* const (&R)[kRotationBatch], int iterations) {
+void solveRotationLanes(int width, RotationLanes& lanes, int iterations) {
 #ifdef CLEAVE_AVX_KERNELS
   if (width == 8) {
-    lanes8::laneBatch(A, warm, R, iterations);
+    lanes8::solve(lanes, iterations);
     return;
   }
   if (width == 4) {
-    lanes4::laneBatch(A, warm, R, iterations);
+    lanes4::solve(lanes, iterations);
     return;
   }
 #endif
   (void)width;
-  lanes2::laneBatch(A, warm, R, iterations);
+  lanes2::solve(lanes, iterations);
 }
 
-void warmQuaternionLaneBatch(const Mat3* const (&A)[kRotationBatch], Quat* const (&warm)[kRotationBatch],
-                             Mat3* const (&R)[kRotationBatch], int iterations) {
+void solveRotationLanes(RotationLanes& lanes, int iterations) {
   static const int width = rotationLaneWidth();
-  warmQuaternionLaneBatch(width, A, warm, R, iterations);
+  solveRotationLanes(width, lanes, iterations);
 }
 
 void warmQuaternionRotations(int count, const Mat3* A, Quat* warm, Mat3* R, int iterations) {
   constexpr int L = kRotationBatch;
+  RotationLanes lanes;
   for (int k0 = 0; k0 < count; k0 += L) {
-    const Mat3* a[L];
-    Quat* w[L];
-    Mat3* r[L];
+    const int n = std::min(L, count - k0);
     for (int l = 0; l < L; ++l) {
-      const bool used = k0 + l < count;
-      a[l] = used ? A + k0 + l : nullptr;
-      w[l] = used ? warm + k0 + l : nullptr;
-      r[l] = used && R ? R + k0 + l : nullptr;
+      const bool used = l < n;
+      for (int e = 0; e < 9; ++e) lanes.a[e][l] = used ? A[k0 + l].data()[e] : 0.0;
+      const Quat q = used ? warm[k0 + l] : Quat::Identity();
+      lanes.q[0][l] = q.w();
+      lanes.q[1][l] = q.x();
+      lanes.q[2][l] = q.y();
+      lanes.q[3][l] = q.z();
     }
-    warmQuaternionLaneBatch(a, w, r, iterations);
+    solveRotationLanes(lanes, iterations);
+    for (int l = 0; l < n; ++l) {
+      warm[k0 + l] = Quat(lanes.q[0][l], lanes.q[1][l], lanes.q[2][l], lanes.q[3][l]);
+      if (R)
+        for (int e = 0; e < 9; ++e) R[k0 + l].data()[e] = lanes.r[e][l];
+    }
   }
 }
 

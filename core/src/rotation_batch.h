@@ -23,21 +23,27 @@ namespace cleave {
 // kernel waits on its own division and square-root latencies).
 constexpr int kRotationBatch = 16;
 
-// One batch: for each lane l with A[l] non-null, *warm[l] ← the rotation of *A[l] after `iterations`
-// steps from *warm[l], and *R[l] (if non-null) its rotation matrix (Eigen's toRotationMatrix
-// formula, same operations). A null A[l] is a padding lane (warm[l] and R[l] are not touched).
-void warmQuaternionLaneBatch(const Mat3* const (&A)[kRotationBatch], Quat* const (&warm)[kRotationBatch],
-                             Mat3* const (&R)[kRotationBatch], int iterations);
+// One batch in structure-of-arrays form, as the kernel reads it: row e holds entry e of the
+// kRotationBatch matrices (or quaternions), one per lane.
+struct RotationLanes {
+  alignas(64) double a[9][kRotationBatch];  // in: A, column-major entries; all zero in an unused lane
+  alignas(64) double q[4][kRotationBatch];  // in: warm starts (w, x, y, z); out: the results
+  alignas(64) double r[9][kRotationBatch];  // out: the rotation matrices of q, column-major entries
+};
+
+// For each lane: q ← the rotation of A after `iterations` steps from the warm start q, and r its
+// rotation matrix (Eigen's toRotationMatrix formula, same operations). A zero or non-finite A keeps
+// the (normalised) start. Every lane is computed for every batch; callers ignore the unused ones.
+void solveRotationLanes(RotationLanes& lanes, int iterations);
 
 // Lanes per register the rotation kernel uses on this CPU: 8 (AVX-512F), 4 (AVX; both where the CPU
 // has it and the build is GCC on x86-64) or 2 (SSE2). All give the same bits; the width only changes
 // speed. The other AVX loops of the solver run where this is at least 4.
 int rotationLaneWidth();
 
-// warmQuaternionLaneBatch with the register width chosen by the caller (2, or 4 or 8 up to
+// solveRotationLanes with the register width chosen by the caller (2, or 4 or 8 up to
 // rotationLaneWidth()): for tests comparing the widths.
-void warmQuaternionLaneBatch(int width, const Mat3* const (&A)[kRotationBatch], Quat* const (&warm)[kRotationBatch],
-                             Mat3* const (&R)[kRotationBatch], int iterations);
+void solveRotationLanes(int width, RotationLanes& lanes, int iterations);
 
 // For k in [0, count): warm[k] ← the rotation of A[k] after `iterations` steps from warm[k], and
 // R[k] its rotation matrix (R may be null). Same guarantees as rotationByWarmQuaternion.

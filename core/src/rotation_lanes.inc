@@ -12,6 +12,10 @@ using M = long long __attribute__((vector_size(8 * W)));
 
 inline V pick(M mask, V a, V b) { return (V)(((M)a & mask) | ((M)b & ~mask)); }  // mask ? a : b
 inline V absolute(V x) { return (V)((M)x & 0x7fffffffffffffffLL); }
+inline M maxBits(M m, M b) {  // lane-wise max of non-negative 64-bit integers
+  const M greater = b > m;
+  return (b & greater) | (m & ~greater);
+}
 inline bool anyLane(M m) {
   long long any = 0;
   for (int l = 0; l < W; ++l) any |= m[l];
@@ -26,7 +30,7 @@ inline V load(const double* p) {
 // One batch of kRotationBatch lanes, W per register. Lanes with active = 0 from the start (padding,
 // or a zero or non-finite A) hold the identity matrix and keep their quaternion; their arithmetic
 // stays finite, so the batch raises no FP exception either.
-void warmQuaternionLanes(const V (&a)[9][H], V (&q)[4][H], M (&active)[H], int iterations) {
+void iterate(const V (&a)[9][H], V (&q)[4][H], M (&active)[H], int iterations) {
   for (int it = 0; it < iterations; ++it) {
     V wx[H], wy[H], wz[H], theta2[H];
     for (int h = 0; h < H; ++h) {
@@ -102,53 +106,71 @@ void warmQuaternionLanes(const V (&a)[9][H], V (&q)[4][H], M (&active)[H], int i
   }
 }
 
-// The batch: starts and scaled matrices into the lanes, the kernel, then each lane's quaternion and
-// rotation matrix straight back to its cluster (contract: warmQuaternionLaneBatch in rotation_batch.h).
-void laneBatch(const Mat3* const (&A)[kRotationBatch], Quat* const (&warm)[kRotationBatch],
-               Mat3* const (&R)[kRotationBatch], int iterations) {
-  constexpr int L = kRotationBatch;
-  double an[9][L], qs[4][L], inv[L], scale[L];
-  long long activeBits[L];
-  bool tinyLane[L];
-  bool anyTiny = false;
-  for (int l = 0; l < L; ++l) {
-    const Quat start = A[l] ? startQuaternion(*warm[l]) : Quat::Identity();
-    qs[0][l] = start.w();
-    qs[1][l] = start.x();
-    qs[2][l] = start.y();
-    qs[3][l] = start.z();
-    // scale = max|a_ij| (maxAbsEntry); active where A is finite and non-zero. Inactive lanes hold the
-    // identity (scaled by 1).
-    const std::uint64_t m = A[l] ? maxAbsBits(A[l]->data(), 9) : 0;
-    const bool active = A[l] && m < kInfBits && m != 0;
-    activeBits[l] = active ? -1LL : 0LL;
-    scale[l] = std::bit_cast<double>(m);
-    for (int e = 0; e < 9; ++e) an[e][l] = active ? A[l]->data()[e] : (e % 4 == 0 ? 1.0 : 0.0);
-    const bool tiny = active && m < kTinyScaleBits;  // scale < 2⁻¹⁰⁰⁰, on the bits (see kTinyScaleBits)
-    tinyLane[l] = tiny;
-    inv[l] = active && !tiny ? scale[l] : 1.0;  // the divisor; inverted below, a register at a time
-    anyTiny = anyTiny || tiny;
-  }
-  // One division instead of nine where 1/scale is finite (scale ≥ 2⁻¹⁰⁰⁰); entries then lie in
-  // [-1, 1] up to an ulp, which changes nothing (only the relative ε depends on the scale).
-  for (int h = 0; h < H; ++h) {
-    const V r = 1.0 / load(inv + h * W);
-    std::memcpy(inv + h * W, &r, sizeof r);
-  }
-  if (anyTiny)  // subnormal scale: 1/scale overflows, divide instead (A / scale, as normalised)
-    for (int l = 0; l < L; ++l)
-      if (tinyLane[l])
-        for (int e = 0; e < 9; ++e) an[e][l] = an[e][l] / scale[l];
+// The batch (contract: solveRotationLanes in rotation_batch.h), a register of W lanes at a time:
+// startQuaternion and the scaling by max|a_ij| lane-wise on the bit patterns (no floating-point
+// compare, so NaN lanes raise nothing), the iterations, then the quaternions and their rotation
+// matrices back into the rows. The rare lanes (a start that is not unit to 1e-8, a subnormal scale)
+// take the scalar code afterwards.
+void solve(RotationLanes& lanes, int iterations) {
+  constexpr long long kAbs = 0x7fffffffffffffffLL;
   V a[9][H], q[4][H];
-  M act[H];
+  M act[H], tiny[H], oddStart[H];
+  bool anyTiny = false, anyOddStart = false;
   for (int h = 0; h < H; ++h) {
-    const V s = load(inv + h * W);
-    for (int e = 0; e < 9; ++e) a[e][h] = load(an[e] + h * W) * s;
-    for (int e = 0; e < 4; ++e) q[e][h] = load(qs[e] + h * W);
-    std::memcpy(&act[h], activeBits + h * W, sizeof act[h]);
+    // startQuaternion: identity where the start is not finite or max|c| ≤ 1e-150; one Newton step
+    // for 1/√|q|² where |q|² is within 1e-8 of 1; q.normalized() (below) otherwise.
+    V s[4];
+    M sBits{};
+    for (int e = 0; e < 4; ++e) {
+      s[e] = load(lanes.q[e] + h * W);
+      sBits = maxBits(sBits, (M)s[e] & kAbs);
+    }
+    const M usable = (sBits < (long long)kInfBits) & (sBits > (long long)kStartFloorBits);
+    for (int e = 0; e < 4; ++e) s[e] = pick(usable, s[e], V{} + (e == 0 ? 1.0 : 0.0));
+    // |q|² in Eigen's squaredNorm order for the coefficients (x, y, z, w): (x² + z²) + (y² + w²).
+    const V n2 = (s[1] * s[1] + s[3] * s[3]) + (s[2] * s[2] + s[0] * s[0]);
+    const M nearUnit = ((M)(n2 - 1.0) & kAbs) < (long long)kUnitNormSlackBits;
+    oddStart[h] = usable & ~nearUnit;
+    anyOddStart = anyOddStart || anyLane(oddStart[h]);
+    const V newton = pick(nearUnit, 0.5 * (3.0 - n2), V{} + 1.0);
+    for (int e = 0; e < 4; ++e) q[e][h] = s[e] * newton;
+    // scale = max|a_ij|; active where A is finite and non-zero (inactive lanes hold the identity).
+    // One division instead of nine where 1/scale is finite (scale ≥ 2⁻¹⁰⁰⁰); entries then lie in
+    // [-1, 1] up to an ulp, which changes nothing (only the relative ε depends on the scale).
+    V m[9];
+    M aBits{};
+    for (int e = 0; e < 9; ++e) {
+      m[e] = load(lanes.a[e] + h * W);
+      aBits = maxBits(aBits, (M)m[e] & kAbs);
+    }
+    act[h] = (aBits < (long long)kInfBits) & (aBits != 0);
+    tiny[h] = act[h] & (aBits < (long long)kTinyScaleBits);
+    anyTiny = anyTiny || anyLane(tiny[h]);
+    const V inv = 1.0 / pick(act[h] & ~tiny[h], (V)aBits, V{} + 1.0);
+    for (int e = 0; e < 9; ++e) a[e][h] = pick(act[h], m[e], V{} + (e % 4 == 0 ? 1.0 : 0.0)) * inv;
   }
-  warmQuaternionLanes(a, q, act, iterations);
-  double rs[9][L];
+  if (anyOddStart)
+    for (int h = 0; h < H; ++h)
+      for (int l = 0; l < W; ++l) {
+        if (!oddStart[h][l]) continue;
+        const int k = h * W + l;
+        const Quat n = Quat(lanes.q[0][k], lanes.q[1][k], lanes.q[2][k], lanes.q[3][k]).normalized();
+        q[0][h][l] = n.w();
+        q[1][h][l] = n.x();
+        q[2][h][l] = n.y();
+        q[3][h][l] = n.z();
+      }
+  if (anyTiny)  // subnormal scale: 1/scale overflows, divide instead (A / scale, as normalised)
+    for (int h = 0; h < H; ++h)
+      for (int l = 0; l < W; ++l) {
+        if (!tiny[h][l]) continue;
+        const int k = h * W + l;
+        double entries[9];
+        for (int e = 0; e < 9; ++e) entries[e] = lanes.a[e][k];
+        const double scale = std::bit_cast<double>(maxAbsBits(entries, 9));
+        for (int e = 0; e < 9; ++e) a[e][h][l] = entries[e] / scale;
+      }
+  iterate(a, q, act, iterations);
   for (int h = 0; h < H; ++h) {
     // R = the rotation matrix of q, with Eigen's Quaternion::toRotationMatrix formula (same operations
     // in the same order), column-major entries.
@@ -159,15 +181,7 @@ void laneBatch(const Mat3* const (&A)[kRotationBatch], Quat* const (&warm)[kRota
     const V r[9] = {1 - (tyy + tzz), txy + twz, txz - twy,   // column 0
                     txy - twz, 1 - (txx + tzz), tyz + twx,   // column 1
                     txz + twy, tyz - twx, 1 - (txx + tyy)};  // column 2
-    for (int e = 0; e < 9; ++e) std::memcpy(rs[e] + h * W, &r[e], sizeof r[e]);
-    for (int e = 0; e < 4; ++e) std::memcpy(qs[e] + h * W, &q[e][h], sizeof q[e][h]);
-  }
-  for (int l = 0; l < L; ++l) {
-    if (!A[l]) continue;
-    *warm[l] = Quat(qs[0][l], qs[1][l], qs[2][l], qs[3][l]);
-    if (R[l]) {
-      double* out = R[l]->data();
-      for (int e = 0; e < 9; ++e) out[e] = rs[e][l];
-    }
+    for (int e = 0; e < 9; ++e) std::memcpy(lanes.r[e] + h * W, &r[e], sizeof r[e]);
+    for (int e = 0; e < 4; ++e) std::memcpy(lanes.q[e] + h * W, &q[e][h], sizeof q[e][h]);
   }
 }

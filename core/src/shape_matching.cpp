@@ -102,9 +102,11 @@ inline __m256d load3(const double* v) { return _mm256_maskload_pd(v, _mm256_set_
 
 // clusterMatrix's sums and results with x, y and z in one register: per lane the operations of the
 // two-vector and scalar code below, in the same order. S = Σ w m (p − r), A_j = Σ w m (p − r) q_j
-// (column j of Apq); centre = r + S·(1/Σ w m), and the columns stored straight into apq.
+// (column j of Apq); centre = r + S·(1/Σ w m), and entry e of Apq (column-major) to a[e·stride],
+// taken straight from the registers (a masked store read back at once would stall: AMD CPUs do not
+// forward masked stores to loads).
 void clusterApqAvx(int k0, int k1, const Clusters& clusters, const ClusterRest& rest, const Vec3* p, const Vec3& ref,
-                   double invMass, Vec3& centre, Mat3& apq) {
+                   double invMass, Vec3& centre, double* a, int stride) {
   const __m256i xyz = _mm256_set_epi64x(0, -1, -1, -1);
   const __m256d r = load3(ref.data());
   __m256d S = _mm256_setzero_pd(), A0 = S, A1 = S, A2 = S;
@@ -121,29 +123,13 @@ void clusterApqAvx(int k0, int k1, const Clusters& clusters, const ClusterRest& 
     A2 = _mm256_add_pd(A2, _mm256_mul_pd(d, _mm256_broadcast_sd(q + 2)));
   }
   _mm256_maskstore_pd(centre.data(), xyz, _mm256_add_pd(r, _mm256_mul_pd(S, _mm256_set1_pd(invMass))));
-  double* a = apq.data();  // column-major: column j at 3j; each store's lane 3 is overwritten by the next
-  _mm256_storeu_pd(a, A0);
-  _mm256_storeu_pd(a + 3, A1);
-  _mm256_maskstore_pd(a + 6, xyz, A2);
-}
-
-// makeGoalFrames' frame of one cluster, M = R (no plastic shape): t = c − R d, d = c⁰ − r⁰, with the
-// columns of R in registers (lane 3 of the first two holds the next column's first entry, |r| ≤ 1:
-// finite, discarded).
-void rigidFrameAvx(const Mat3& rotation, const Vec3& centre, const Vec3& d, GoalFrame& frame) {
-  const double* R = rotation.data();
-  const __m256d r0 = _mm256_loadu_pd(R), r1 = _mm256_loadu_pd(R + 3), r2 = load3(R + 6);
-  __m256d rd = _mm256_add_pd(_mm256_mul_pd(r0, _mm256_broadcast_sd(&d.x())), _mm256_mul_pd(r1, _mm256_broadcast_sd(&d.y())));
-  rd = _mm256_add_pd(rd, _mm256_mul_pd(r2, _mm256_broadcast_sd(&d.z())));
-  double t[4];
-  _mm256_storeu_pd(t, _mm256_sub_pd(load3(centre.data()), rd));
-  double* f = frame.v;
-  _mm256_store_pd(f, r0);
-  _mm256_store_pd(f + 4, _mm256_loadu_pd(R + 4));
-  f[8] = R[8];
-  f[9] = t[0];
-  f[10] = t[1];
-  f[11] = t[2];
+  const __m256d column[3] = {A0, A1, A2};
+  for (int j = 0; j < 3; ++j) {
+    const __m128d xy = _mm256_castpd256_pd128(column[j]);
+    _mm_storel_pd(a + (3 * j) * stride, xy);
+    _mm_storeh_pd(a + (3 * j + 1) * stride, xy);
+    _mm_storel_pd(a + (3 * j + 2) * stride, _mm256_extractf128_pd(column[j], 1));
+  }
 }
 
 // moveParticles compiled for AVX (the same operations, one register per four doubles).
@@ -161,9 +147,11 @@ bool useAvx(bool allowAvx) {
   return allowAvx && hasAvx;
 }
 
-// Centre c and A (Apq, or Apq·Aqq⁻¹) of cluster c at positions p; false for a massless cluster.
+// Centre c and A (Apq, or Apq·Aqq⁻¹) of cluster c at positions p, entry e of A (column-major) to
+// a[e·stride] (stride 1: a Mat3; kRotationBatch: a lane of RotationLanes::a); false for a massless
+// cluster (a not written).
 bool clusterMatrix(int c, const Clusters& clusters, const ClusterRest& rest, const std::vector<Vec3>& p,
-                   RotationSource source, bool avx, Vec3& centre, Mat3& a) {
+                   RotationSource source, bool avx, Vec3& centre, double* a, int stride) {
   const int k0 = clusters.memberOffsets[c], k1 = clusters.memberOffsets[c + 1];
   if (!(rest.mass[c] > 0)) {
     centre = k1 > k0 ? p[clusters.members[k0]] : Vec3::Zero();
@@ -177,9 +165,15 @@ bool clusterMatrix(int c, const Clusters& clusters, const ClusterRest& rest, con
   const Vec3& ref = p[clusters.members[k0]];
   const double invMass = 1.0 / rest.mass[c];
 #ifdef CLEAVE_AVX_KERNELS
+  if (avx && source == RotationSource::Apq) {
+    clusterApqAvx(k0, k1, clusters, rest, p.data(), ref, invMass, centre, a, stride);
+    return true;
+  }
   if (avx) {
-    clusterApqAvx(k0, k1, clusters, rest, p.data(), ref, invMass, centre, a);
-    if (source != RotationSource::Apq) a = Mat3(a * rest.aqqInverse[c]);
+    Mat3 apq;
+    clusterApqAvx(k0, k1, clusters, rest, p.data(), ref, invMass, centre, apq.data(), 1);
+    const Mat3 m = apq * rest.aqqInverse[c];
+    for (int e = 0; e < 9; ++e) a[e * stride] = m.data()[e];
     return true;
   }
 #endif
@@ -207,67 +201,98 @@ bool clusterMatrix(int c, const Clusters& clusters, const ClusterRest& rest, con
   centre = Vec3(ref.x() + s01.x() * invMass, ref.y() + s01.y() * invMass, ref2 + s2 * invMass);
   Mat3 apq;
   apq << a0.x(), a1.x(), a2.x(), a0.y(), a1.y(), a2.y(), b0, b1, b2;
-  a = source == RotationSource::Apq ? apq : Mat3(apq * rest.aqqInverse[c]);
+  const Mat3 m = source == RotationSource::Apq ? apq : Mat3(apq * rest.aqqInverse[c]);
+  for (int e = 0; e < 9; ++e) a[e * stride] = m.data()[e];
   return true;
+}
+
+// Cluster c's goal frame from its rotation R and centre (see GoalFrame): M = R, or R·Fᵖ where the
+// cluster has a plastic rest shape, and t_j = c_j − ((M_j0 d_x + M_j1 d_y) + M_j2 d_z), d = c⁰ − r⁰.
+void goalFrame(int c, const ClusterRest& rest, const Vec3& restRef, const Mat3& rotation, const Vec3& centre,
+               GoalFrame& frame) {
+  const Vec3 d = rest.centre[c] - restRef;
+  const Mat3 m = rest.shape.empty() ? rotation : Mat3(rotation * rest.shape[c]);
+  std::memcpy(frame.v, m.data(), 9 * sizeof(double));
+  for (int j = 0; j < 3; ++j) frame.v[9 + j] = centre[j] - ((m(j, 0) * d.x() + m(j, 1) * d.y()) + m(j, 2) * d.z());
 }
 
 }  // namespace
 
-void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRest& rest,
+void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRest& rest, const Vec3& restRef,
                    const std::vector<Vec3>& p, RotationSource source, RotationMethod method,
-                   int quaternionIterations, std::vector<Quat>& warm, std::vector<Mat3>& rotation,
-                   std::vector<Vec3>& centre, bool allowAvx) {
+                   int quaternionIterations, std::vector<Quat>& warm, std::vector<Mat3>* rotation,
+                   std::vector<Vec3>& centre, std::vector<GoalFrame>& frame, bool allowAvx) {
   const bool avx = useAvx(allowAvx);
   if (method == RotationMethod::Svd) {
     for (int c = begin; c < end; ++c) {
       Mat3 a;
-      if (clusterMatrix(c, clusters, rest, p, source, avx, centre[c], a)) {
-        rotation[c] = extractRotation(a, method, warm[c], quaternionIterations);
-      } else {
-        rotation[c].setIdentity();
-      }
+      const bool used = clusterMatrix(c, clusters, rest, p, source, avx, centre[c], a.data(), 1);
+      const Mat3 r = used ? extractRotation(a, method, warm[c], quaternionIterations) : Mat3::Identity();
+      if (rotation) (*rotation)[c] = r;
+      goalFrame(c, rest, restRef, r, centre[c], frame[c]);
     }
     return;
   }
   // Warm quaternion: the matrices of kRotationBatch clusters go straight into the lanes of one batch
-  // and the results straight back to the clusters (a lane's result equals the one-at-a-time result bit
-  // for bit, see rotation_batch.h; a massless cluster is a padding lane).
+  // and the results straight back to the clusters (a lane's result does not depend on its batch or
+  // lane, see rotation_batch.h; a massless cluster is an unused lane, a zero matrix, and gets the
+  // identity).
   constexpr int L = kRotationBatch;
+  RotationLanes lanes;
   for (int c0 = begin; c0 < end; c0 += L) {
-    Mat3 a[L];
-    const Mat3* in[L];
-    Quat* w[L];
-    Mat3* r[L];
+    const int n = std::min(L, end - c0);
+    bool used[L];
     for (int l = 0; l < L; ++l) {
       const int c = c0 + l;
-      const bool used = c < end && clusterMatrix(c, clusters, rest, p, source, avx, centre[c], a[l]);
-      if (c < end && !used) rotation[c].setIdentity();
-      in[l] = used ? &a[l] : nullptr;
-      w[l] = used ? &warm[c] : nullptr;
-      r[l] = used ? &rotation[c] : nullptr;
+      used[l] = l < n && clusterMatrix(c, clusters, rest, p, source, avx, centre[c], &lanes.a[0][l], L);
+      if (!used[l])
+        for (int e = 0; e < 9; ++e) lanes.a[e][l] = 0.0;
+      const Quat q = used[l] ? warm[c] : Quat::Identity();
+      lanes.q[0][l] = q.w();
+      lanes.q[1][l] = q.x();
+      lanes.q[2][l] = q.y();
+      lanes.q[3][l] = q.z();
     }
-    warmQuaternionLaneBatch(in, w, r, quaternionIterations);
+    solveRotationLanes(lanes, quaternionIterations);
+    for (int l = 0; l < n; ++l) {
+      if (used[l]) {
+        warm[c0 + l] = Quat(lanes.q[0][l], lanes.q[1][l], lanes.q[2][l], lanes.q[3][l]);
+      } else {
+        for (int e = 0; e < 9; ++e) lanes.r[e][l] = e % 4 == 0 ? 1.0 : 0.0;
+      }
+    }
+    if (rotation)
+      for (int l = 0; l < n; ++l)
+        for (int e = 0; e < 9; ++e) (*rotation)[c0 + l].data()[e] = lanes.r[e][l];
+    if (!rest.shape.empty()) {
+      for (int l = 0; l < n; ++l) {
+        Mat3 r;
+        for (int e = 0; e < 9; ++e) r.data()[e] = lanes.r[e][l];
+        goalFrame(c0 + l, rest, restRef, r, centre[c0 + l], frame[c0 + l]);
+      }
+      continue;
+    }
+    // Rigid clusters' frames lane-wise: M = R and goalFrame's t, same operations in the same order.
+    double d[3][L], t[3][L];
+    for (int l = 0; l < L; ++l)
+      for (int j = 0; j < 3; ++j) {
+        d[j][l] = l < n ? rest.centre[c0 + l][j] - restRef[j] : 0.0;
+        t[j][l] = l < n ? centre[c0 + l][j] : 0.0;
+      }
+    for (int j = 0; j < 3; ++j)
+      for (int l = 0; l < L; ++l)
+        t[j][l] = t[j][l] - ((lanes.r[j][l] * d[0][l] + lanes.r[3 + j][l] * d[1][l]) + lanes.r[6 + j][l] * d[2][l]);
+    for (int l = 0; l < n; ++l) {
+      double* f = frame[c0 + l].v;
+      for (int e = 0; e < 9; ++e) f[e] = lanes.r[e][l];
+      for (int j = 0; j < 3; ++j) f[9 + j] = t[j][l];
+    }
   }
 }
 
 void makeGoalFrames(int begin, int end, const ClusterRest& rest, const Vec3& restRef,
-                    const std::vector<Mat3>& rotation, const std::vector<Vec3>& centre, std::vector<GoalFrame>& frame,
-                    bool allowAvx) {
-  const bool avx = useAvx(allowAvx);
-  (void)avx;
-  for (int c = begin; c < end; ++c) {
-    const Vec3 d = rest.centre[c] - restRef;
-#ifdef CLEAVE_AVX_KERNELS
-    if (avx && rest.shape.empty()) {
-      rigidFrameAvx(rotation[c], centre[c], d, frame[c]);
-      continue;
-    }
-#endif
-    const Mat3 m = rest.shape.empty() ? rotation[c] : Mat3(rotation[c] * rest.shape[c]);
-    double* f = frame[c].v;
-    std::memcpy(f, m.data(), 9 * sizeof(double));
-    for (int j = 0; j < 3; ++j) f[9 + j] = centre[c][j] - ((m(j, 0) * d.x() + m(j, 1) * d.y()) + m(j, 2) * d.z());
-  }
+                    const std::vector<Mat3>& rotation, const std::vector<Vec3>& centre, std::vector<GoalFrame>& frame) {
+  for (int c = begin; c < end; ++c) goalFrame(c, rest, restRef, rotation[c], centre[c], frame[c]);
 }
 
 void moveTowardGoals(int begin, int end, const ParticleMemberships& memberships, const std::vector<GoalFrame>& frame,

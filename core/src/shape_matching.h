@@ -16,13 +16,6 @@ void predictParticles(int begin, int end, double h, const Vec3& gravity, const s
                       const std::vector<std::uint8_t>& pinned, const std::vector<Vec3>& pinVelocity,
                       std::vector<Vec3>& v, std::vector<Vec3>& p);
 
-// Per cluster: centre c = Σ w m p / Σ w m, Apq = Σ w m (p − c) qᵀ, R = rot(Apq) or rot(Apq·Aqq⁻¹).
-// Müller 2005 eq. 7–8; F = Apq·Aqq⁻¹ as Jones et al. 2016. Writes rotation, centre, warm start of c.
-void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRest& rest,
-                   const std::vector<Vec3>& p, RotationSource source, RotationMethod method,
-                   int quaternionIterations, std::vector<Quat>& warm, std::vector<Mat3>& rotation,
-                   std::vector<Vec3>& centre, bool allowAvx = true);
-
 // Cluster c's goal map x⁰ ↦ R_c q + c_c as an affine map of the rest position: with q = P (x⁰ − c⁰),
 // R q + c = M (x⁰ − r⁰) + t, M = R·P, t = c − M (c⁰ − r⁰), for a fixed rest point r⁰ of the body.
 // Stored as 12 doubles (M column-major, then t): three AVX registers, no spare lane. Averaging the
@@ -31,10 +24,19 @@ struct alignas(32) GoalFrame {
   double v[12];
 };
 
-// frame[c] for clusters [begin, end) from rotation and centre (matchClusters' output).
+// Per cluster: centre c = Σ w m p / Σ w m, Apq = Σ w m (p − c) qᵀ, R = rot(Apq) or rot(Apq·Aqq⁻¹).
+// Müller 2005 eq. 7–8; F = Apq·Aqq⁻¹ as Jones et al. 2016. Writes centre, warm start and goal frame
+// of c (the frame exactly as makeGoalFrames makes it from the rotation and centre, with r⁰ =
+// restRef) and, if rotation is not null, its rotation (Body::step asks for it in the last iteration
+// only: the frames carry what the goal pass needs).
+void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRest& rest, const Vec3& restRef,
+                   const std::vector<Vec3>& p, RotationSource source, RotationMethod method,
+                   int quaternionIterations, std::vector<Quat>& warm, std::vector<Mat3>* rotation,
+                   std::vector<Vec3>& centre, std::vector<GoalFrame>& frame, bool allowAvx = true);
+
+// frame[c] for clusters [begin, end) from rotation and centre.
 void makeGoalFrames(int begin, int end, const ClusterRest& rest, const Vec3& restRef,
-                    const std::vector<Mat3>& rotation, const std::vector<Vec3>& centre, std::vector<GoalFrame>& frame,
-                    bool allowAvx = true);
+                    const std::vector<Mat3>& rotation, const std::vector<Vec3>& centre, std::vector<GoalFrame>& frame);
 
 // Per particle: ḡ = (Σ_c M_c (x⁰ − r⁰) + t_c) / #clusters over its clusters (the mean of R_c q + c_c);
 // p += α(ḡ − p). The frames are summed in a fixed order (alternate memberships into two partial sums,

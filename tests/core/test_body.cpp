@@ -34,7 +34,7 @@ void moveByFrames(const Body& body, const BodyState& s, const std::vector<Mat3>&
                   const std::vector<Vec3>& centre, double stiffness, std::vector<Vec3>& p, bool allowAvx = true) {
   const auto& rest = body.asset().mesh.rest;
   std::vector<GoalFrame> frame(s.clusters->count());
-  makeGoalFrames(0, s.clusters->count(), s.clusterRest, rest[0], rotation, centre, frame, allowAvx);
+  makeGoalFrames(0, s.clusters->count(), s.clusterRest, rest[0], rotation, centre, frame);
   moveTowardGoals(0, body.particleCount(), s.memberships, frame, rest, rest[0], stiffness, s.pinned, p, allowAvx);
 }
 
@@ -72,10 +72,12 @@ TEST_P(RigidRecovery, GoalEqualsPositionForARigidlyMovedBody) {
   s.p = s.x;
   for (auto& q : s.warmRotation) q = Quat::Identity();  // the quaternion path must find R from scratch
   // From identity the quaternion iteration converges linearly (rate set by the cluster's anisotropy).
-  matchClusters(0, s.clusters->count(), *s.clusters, s.clusterRest, s.p, source, method, 300, s.warmRotation,
-                s.rotation, s.centre);
-  std::vector<Vec3> p = s.p;
-  moveByFrames(body, s, s.rotation, s.centre, 1.0, p);
+  std::vector<GoalFrame> frame(s.clusters->count());
+  matchClusters(0, s.clusters->count(), *s.clusters, s.clusterRest, body.asset().mesh.rest[0], s.p, source, method, 300,
+                s.warmRotation, &s.rotation, s.centre, frame);
+  std::vector<Vec3> p = s.p;  // moved as Body::step moves it, with matchClusters' own frames
+  moveTowardGoals(0, body.particleCount(), s.memberships, frame, body.asset().mesh.rest, body.asset().mesh.rest[0], 1.0,
+                  s.pinned, p);
   double worst = 0, scale = 0;
   for (int i = 0; i < body.particleCount(); ++i) {
     worst = std::max(worst, (p[i] - s.x[i]).norm());
@@ -104,8 +106,9 @@ TEST(Body, OnePassClusterMatchingEqualsTheTwoPassDefinition) {
   const Vec3 far(1e3, -2e3, 5e2);
   for (int i = 0; i < body.particleCount(); ++i)
     s.p[i] = far + someTransform().linear() * shear * s.x[i] + 1e-3 * Vec3(u(rng), u(rng), u(rng));
-  matchClusters(0, s.clusters->count(), *s.clusters, s.clusterRest, s.p, RotationSource::Apq, RotationMethod::Svd, 0,
-                s.warmRotation, s.rotation, s.centre);
+  std::vector<GoalFrame> frame(s.clusters->count());
+  matchClusters(0, s.clusters->count(), *s.clusters, s.clusterRest, body.asset().mesh.rest[0], s.p, RotationSource::Apq,
+                RotationMethod::Svd, 0, s.warmRotation, &s.rotation, s.centre, frame);
   const ClusterRest& r = s.clusterRest;
   double worstCentre = 0, worstRotation = 0;
   for (int c = 0; c < s.clusters->count(); ++c) {
@@ -163,7 +166,7 @@ TEST(Body, GoalFramesGiveTheMeanOfTheClusterGoals) {
 }
 
 // Where the CPU has AVX the solver's loops run x, y and z in one register; the SSE2 loops (used
-// elsewhere) must give the same bits: centres, rotations, warm starts and moved positions, for both
+// elsewhere) must give the same bits: centres, rotations, warm starts, goal frames and moved positions, for both
 // rotation sources and methods, on a sheared, rotated, noisy body far from the origin.
 TEST(Body, AvxAndSse2ShapeMatchingGiveTheSameBits) {
   if (rotationLaneWidth() < 4) GTEST_SKIP() << "this CPU or build has only the SSE2 loops";
@@ -182,8 +185,12 @@ TEST(Body, AvxAndSse2ShapeMatchingGiveTheSameBits) {
       std::vector<Quat> warmA = s.warmRotation, warmB = s.warmRotation;
       std::vector<Mat3> rotA(nc), rotB(nc);
       std::vector<Vec3> centreA(nc), centreB(nc);
-      matchClusters(0, nc, *s.clusters, s.clusterRest, s.p, source, method, 3, warmA, rotA, centreA, false);
-      matchClusters(0, nc, *s.clusters, s.clusterRest, s.p, source, method, 3, warmB, rotB, centreB, true);
+      std::vector<GoalFrame> frameA(nc), frameB(nc), frameRef(nc);
+      const Vec3& restRef = body.asset().mesh.rest[0];
+      const Clusters& cl = *s.clusters;
+      matchClusters(0, nc, cl, s.clusterRest, restRef, s.p, source, method, 3, warmA, &rotA, centreA, frameA, false);
+      matchClusters(0, nc, cl, s.clusterRest, restRef, s.p, source, method, 3, warmB, &rotB, centreB, frameB, true);
+      makeGoalFrames(0, nc, s.clusterRest, restRef, rotA, centreA, frameRef);
       std::vector<Vec3> pA = s.p, pB = s.p;
       moveByFrames(body, s, rotA, centreA, 0.7, pA, false);
       moveByFrames(body, s, rotA, centreA, 0.7, pB, true);
@@ -191,6 +198,9 @@ TEST(Body, AvxAndSse2ShapeMatchingGiveTheSameBits) {
         ASSERT_EQ(std::memcmp(centreA[c].data(), centreB[c].data(), sizeof(Vec3)), 0) << "centre " << c;
         ASSERT_EQ(std::memcmp(rotA[c].data(), rotB[c].data(), sizeof(Mat3)), 0) << "rotation " << c;
         ASSERT_EQ(std::memcmp(warmA[c].coeffs().data(), warmB[c].coeffs().data(), 4 * sizeof(double)), 0) << c;
+        // The solver's frames (lane-wise for rigid clusters) are makeGoalFrames' of its outputs.
+        ASSERT_EQ(std::memcmp(frameA[c].v, frameRef[c].v, sizeof(GoalFrame)), 0) << "frame " << c;
+        ASSERT_EQ(std::memcmp(frameB[c].v, frameRef[c].v, sizeof(GoalFrame)), 0) << "frame " << c;
       }
       for (int i = 0; i < body.particleCount(); ++i)
         ASSERT_EQ(std::memcmp(pA[i].data(), pB[i].data(), sizeof(Vec3)), 0) << "particle " << i;

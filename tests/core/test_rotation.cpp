@@ -439,31 +439,32 @@ TEST(RotationByWarmQuaternion, AllRegisterWidthsGiveTheSameBits) {
   constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
   for (int width = 4; width <= rotationLaneWidth(); width *= 2) {
     for (int k = 0; k < 4000; k += kRotationBatch) {
-      Mat3 a[kRotationBatch];
-      Quat q2[kRotationBatch], qw[kRotationBatch];
-      Mat3 r2[kRotationBatch], rw[kRotationBatch];
-      const Mat3* in[kRotationBatch];
-      Quat *w2[kRotationBatch], *ww[kRotationBatch];
-      Mat3 *o2[kRotationBatch], *ow[kRotationBatch];
+      RotationLanes sse2;
       for (int l = 0; l < kRotationBatch; ++l) {
-        a[l] = fuzzMatrix(k + l);
-        if ((k + l) % 97 == 0) a[l](2, 1) = kNan;
-        if ((k + l) % 89 == 0) a[l] *= 1e-310;
-        q2[l] = qw[l] = (k + l) % 83 == 0 ? Quat(0, 0, 0, 0) : Quat(randomRotation());
-        in[l] = (k + l) % 13 == 5 ? nullptr : &a[l];  // padding lanes too
-        w2[l] = &q2[l];
-        ww[l] = &qw[l];
-        o2[l] = &r2[l];
-        ow[l] = &rw[l];
-        r2[l] = rw[l] = Mat3::Zero();
+        Mat3 a = fuzzMatrix(k + l);
+        if ((k + l) % 97 == 0) a(2, 1) = kNan;
+        if ((k + l) % 89 == 0) a *= 1e-310;
+        if ((k + l) % 13 == 5) a.setZero();  // unused lanes too
+        // Unusable and non-unit warm starts too.
+        const Quat q = (k + l) % 83 == 0   ? Quat(0, 0, 0, 0)
+                       : (k + l) % 79 == 0 ? Quat(3, 0, 0, 4)
+                                           : Quat(randomRotation());
+        for (int e = 0; e < 9; ++e) sse2.a[e][l] = a.data()[e];
+        const double c[4] = {q.w(), q.x(), q.y(), q.z()};
+        for (int e = 0; e < 4; ++e) sse2.q[e][l] = c[e];
+        for (int e = 0; e < 9; ++e) sse2.r[e][l] = 0.0;
       }
+      RotationLanes wide = sse2;
       const int iterations = 1 + k % 5;
-      warmQuaternionLaneBatch(2, in, w2, o2, iterations);
-      warmQuaternionLaneBatch(width, in, ww, ow, iterations);
-      for (int l = 0; l < kRotationBatch; ++l) {
-        ASSERT_TRUE(sameBits(q2[l].coeffs().data(), qw[l].coeffs().data(), 4)) << "width " << width << " input " << k + l;
-        ASSERT_TRUE(sameBits(r2[l].data(), rw[l].data(), 9)) << "width " << width << " input " << k + l;
-      }
+      solveRotationLanes(2, sse2, iterations);
+      solveRotationLanes(width, wide, iterations);
+      for (int l = 0; l < kRotationBatch; ++l)
+        for (int e = 0; e < 9; ++e) {
+          ASSERT_TRUE(sameBits(&sse2.r[e][l], &wide.r[e][l], 1)) << "width " << width << " input " << k + l;
+          if (e < 4) {
+            ASSERT_TRUE(sameBits(&sse2.q[e][l], &wide.q[e][l], 1)) << "width " << width << " input " << k + l;
+          }
+        }
     }
   }
 }
