@@ -7,8 +7,7 @@ StreamingPassData prepareStreamingPass(const Clusters& clusters, std::span<const
   StreamingPassData d;
   const size_t n = clusters.members.size();
   const size_t nc = static_cast<size_t>(clusters.count());
-  d.restOffsets.resize(n);
-  d.weightedMass.resize(n);
+  d.weightedOffset.resize(n);
   d.clusterMass.assign(nc, 0);
   d.restCentre.resize(nc);
   d.frame.resize(nc);
@@ -22,15 +21,17 @@ StreamingPassData prepareStreamingPass(const Clusters& clusters, std::span<const
     double m = 0;
     for (int k = clusters.memberOffsets[c]; k < clusters.memberOffsets[c + 1]; ++k) {
       const double wm = clusters.weights[k] * mass[clusters.members[k]];
-      d.weightedMass[k] = wm;
+      d.weightedOffset[k][3] = wm;
       centre += wm * rest[clusters.members[k]];
       m += wm;
     }
     centre /= m;
     d.clusterMass[c] = m;
     d.restCentre[c] = centre - ref;
-    for (int k = clusters.memberOffsets[c]; k < clusters.memberOffsets[c + 1]; ++k)
-      d.restOffsets[k] = rest[clusters.members[k]] - centre;
+    for (int k = clusters.memberOffsets[c]; k < clusters.memberOffsets[c + 1]; ++k) {
+      const Vec3 q = rest[clusters.members[k]] - centre;
+      for (int j = 0; j < 3; ++j) d.weightedOffset[k][static_cast<size_t>(j)] = d.weightedOffset[k][3] * q[j];
+    }
   }
   return d;
 }
@@ -41,15 +42,17 @@ double streamingPass(const Clusters& clusters, StreamingPassData& d) {
   for (int c = 0; c < clusters.count(); ++c) {
     const int begin = clusters.memberOffsets[c], end = clusters.memberOffsets[c + 1];
     if (begin == end) continue;
-    const Vec3 r = x[clusters.members[begin]];
-    Vec3 s = Vec3::Zero();
-    Mat3 apq = Mat3::Zero();
+    std::array<double, 4> rows[3] = {};  // row i: Σ p_i (w m q, w m)
     for (int k = begin; k < end; ++k) {
-      const Vec3 dk = d.weightedMass[k] * (x[clusters.members[k]] - r);
-      s += dk;
-      apq.noalias() += dk * d.restOffsets[k].transpose();
+      const Vec3& pk = x[clusters.members[k]];
+      const std::array<double, 4>& u = d.weightedOffset[k];
+      for (int i = 0; i < 3; ++i)
+        for (size_t j = 0; j < 4; ++j) rows[i][j] += pk[i] * u[j];
     }
-    const Vec3 centre = r + s / d.clusterMass[c];
+    Mat3 apq;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) apq(i, j) = rows[i][static_cast<size_t>(j)];
+    const Vec3 centre = Vec3(rows[0][3], rows[1][3], rows[2][3]) / d.clusterMass[c];
     const Vec3 t = centre - apq * d.restCentre[c];
     std::array<double, 12>& f = d.frame[static_cast<size_t>(c)];
     for (int e = 0; e < 9; ++e) f[static_cast<size_t>(e)] = apq.data()[e];

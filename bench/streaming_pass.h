@@ -1,7 +1,8 @@
 // The bare streaming pass of T7: the memory traffic of one shape-matching iteration without the rotation
 // extraction, over the arrays the solver's iteration reads and writes. Pass 1 walks each cluster's
-// membership rows once and gathers its centre of mass and Apq (relative to the first member, as the
-// solver does), and writes the cluster's goal frame with Apq standing in for the rotation; pass 2 walks
+// membership rows once and gathers its centre of mass and Apq from the positions and the weighted rest
+// offsets (w m q, w m), as the solver does, and writes the cluster's goal frame with Apq standing in
+// for the rotation; pass 2 walks
 // each particle's memberships, sums the frames of its clusters and moves the particle toward the mean
 // goal. T7 divides a real iteration by this pass.
 #pragma once
@@ -16,8 +17,7 @@
 namespace cleave::bench {
 
 struct StreamingPassData {
-  std::vector<Vec3> restOffsets;     // per membership: rest position − the cluster's rest centre
-  std::vector<double> weightedMass;  // per membership: w·m
+  std::vector<std::array<double, 4>> weightedOffset;  // per membership: (w m q, w m), q = x⁰ − c⁰
   std::vector<double> clusterMass;   // per cluster: Σ w·m
   std::vector<Vec3> restCentre;      // per cluster: rest centre − the first particle's rest position
   ParticleMemberships byParticle;    // particle → memberships, for the goal accumulation

@@ -3,6 +3,23 @@
 #include "cleave/rotation.h"
 
 namespace cleave {
+namespace {
+
+// Cluster c's weighted rest offsets (w m q, w m) with q = x⁰ − c⁰, or P·(x⁰ − c⁰) for a plastic
+// rest shape P, and Aqq⁻¹ from them; w m is read from (and kept in) the offsets' last entry.
+void setRestShape(const Clusters& clusters, const std::vector<Vec3>& rest, int c, const Mat3* shape, ClusterRest& r) {
+  Mat3 aqq = Mat3::Zero();
+  for (int k = clusters.memberOffsets[c]; k < clusters.memberOffsets[c + 1]; ++k) {
+    const Vec3 x = rest[clusters.members[k]] - r.centre[c];
+    const Vec3 q = shape ? Vec3(*shape * x) : x;
+    const double wm = r.weightedOffset[k].weightedMass();
+    r.weightedOffset[k] = {{wm * q.x(), wm * q.y(), wm * q.z(), wm}};
+    aqq += wm * q * q.transpose();  // Müller 2005 eq. 7
+  }
+  r.aqqInverse[c] = pseudoInverseSymmetric(aqq, 1e-10);
+}
+
+}  // namespace
 
 ClusterRest computeClusterRest(const Clusters& clusters, const std::vector<Vec3>& rest,
                                const std::vector<double>& mass, const std::vector<Mat3>* plastic) {
@@ -11,39 +28,32 @@ ClusterRest computeClusterRest(const Clusters& clusters, const std::vector<Vec3>
   r.mass.assign(nc, 0.0);
   r.centre.assign(nc, Vec3::Zero());
   r.aqqInverse.assign(nc, Mat3::Zero());
-  r.weightedMass.resize(clusters.members.size());
-  r.restOffset.resize(clusters.members.size());
+  r.weightedOffset.resize(clusters.members.size());
   for (int c = 0; c < nc; ++c) {
     double m = 0;
     Vec3 s = Vec3::Zero();
     for (int k = clusters.memberOffsets[c]; k < clusters.memberOffsets[c + 1]; ++k) {
       const int i = clusters.members[k];
-      r.weightedMass[k] = clusters.weights[k] * mass[i];
-      m += r.weightedMass[k];
-      s += r.weightedMass[k] * rest[i];
+      const double wm = clusters.weights[k] * mass[i];
+      r.weightedOffset[k] = {{0, 0, 0, wm}};
+      m += wm;
+      s += wm * rest[i];
     }
     r.mass[c] = m;
     r.centre[c] = m > 0 ? Vec3(s / m) : Vec3::Zero();
-    Mat3 aqq = Mat3::Zero();
-    for (int k = clusters.memberOffsets[c]; k < clusters.memberOffsets[c + 1]; ++k) {
-      r.restOffset[k] = rest[clusters.members[k]] - r.centre[c];
-      aqq += r.weightedMass[k] * r.restOffset[k] * r.restOffset[k].transpose();  // Müller 2005 eq. 7
+    const bool ductile = plastic && static_cast<int>(plastic->size()) == nc && !(*plastic)[c].isIdentity(0);
+    setRestShape(clusters, rest, c, ductile ? &(*plastic)[c] : nullptr, r);
+    if (ductile) {
+      if (r.shape.empty()) r.shape.assign(nc, Mat3::Identity());
+      r.shape[c] = (*plastic)[c];
     }
-    r.aqqInverse[c] = pseudoInverseSymmetric(aqq, 1e-10);
-    if (plastic && static_cast<int>(plastic->size()) == nc && !(*plastic)[c].isIdentity(0))
-      applyPlasticRestShape(clusters, rest, c, (*plastic)[c], r);
   }
   return r;
 }
 
 void applyPlasticRestShape(const Clusters& clusters, const std::vector<Vec3>& rest, int c, const Mat3& fp,
                            ClusterRest& out) {
-  Mat3 aqq = Mat3::Zero();
-  for (int k = clusters.memberOffsets[c]; k < clusters.memberOffsets[c + 1]; ++k) {
-    out.restOffset[k] = fp * (rest[clusters.members[k]] - out.centre[c]);
-    aqq += out.weightedMass[k] * out.restOffset[k] * out.restOffset[k].transpose();
-  }
-  out.aqqInverse[c] = pseudoInverseSymmetric(aqq, 1e-10);
+  setRestShape(clusters, rest, c, &fp, out);
   if (out.shape.empty()) out.shape.assign(out.mass.size(), Mat3::Identity());
   out.shape[c] = fp;
 }

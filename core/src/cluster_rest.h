@@ -7,13 +7,21 @@
 
 namespace cleave {
 
+// One membership's rest data, weighted: (w m q, w m), 32 bytes, one AVX register. The solver's sums
+// Σ w m p qᵀ and Σ w m p then take one product per member and entry (Müller 2005 eq. 7).
+struct alignas(32) WeightedOffset {
+  double v[4];  // w m q_x, w m q_y, w m q_z (kg·m), w m (kg)
+  double weightedMass() const { return v[3]; }
+  Vec3 weightedQ() const { return Vec3(v[0], v[1], v[2]); }
+  Vec3 offset() const { return v[3] > 0 ? Vec3(weightedQ() / v[3]) : Vec3::Zero(); }  // q (0 where w m = 0)
+};
+
 struct ClusterRest {
-  std::vector<double> mass;        // #C  Σ w·m (kg)
-  std::vector<Vec3> centre;        // #C  rest centre c⁰ = Σ w m x⁰ / Σ w m
-  std::vector<Mat3> aqqInverse;    // #C  pseudo-inverse of Aqq = Σ w m q qᵀ
-  std::vector<double> weightedMass;  // per membership: w·m (kg)
-  std::vector<Vec3> restOffset;      // per membership: q = P·(x⁰ − c⁰) (m)
-  std::vector<Mat3> shape;           // #C  P (Fᵖ in ductile mode); empty while every P is the identity
+  std::vector<double> mass;                      // #C  Σ w·m (kg)
+  std::vector<Vec3> centre;                      // #C  rest centre c⁰ = Σ w m x⁰ / Σ w m
+  std::vector<Mat3> aqqInverse;                  // #C  pseudo-inverse of Aqq = Σ w m q qᵀ
+  std::vector<WeightedOffset> weightedOffset;    // per membership: q = P·(x⁰ − c⁰) (m), weighted
+  std::vector<Mat3> shape;                       // #C  P (Fᵖ in ductile mode); empty while every P is the identity
 };
 
 // Aqq⁻¹ uses a pseudo-inverse relative to the cluster's own size (eigenvalues below

@@ -140,7 +140,7 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
     Vec3 o = s.clusterRest.centre[b];
     double radius = 0;
     for (int k = s.clusters->memberOffsets[b]; k < s.clusters->memberOffsets[b + 1]; ++k)
-      radius = std::max(radius, s.clusterRest.restOffset[k].norm());
+      radius = std::max(radius, s.clusterRest.weightedOffset[k].offset().norm());
     // §6: blend with the normals of nearby cracks (weight 0 = the paper).
     if (fs.crackSmoothing > 0) {
       Vec3 acc = Vec3::Zero();

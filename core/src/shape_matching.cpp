@@ -7,10 +7,6 @@
 #include "cleave/rotation.h"
 #include "rotation_batch.h"
 
-#ifdef CLEAVE_AVX_KERNELS
-#include <immintrin.h>
-#endif
-
 namespace cleave {
 
 void predictParticles(int begin, int end, double h, const Vec3& gravity, const std::vector<double>& mass,
@@ -40,6 +36,45 @@ using V4 = double __attribute__((vector_size(32)));
   V4 r;
   std::memcpy(&r, v, sizeof r);
   return r;
+}
+
+// clusterMatrix's sums (Müller 2005 eq. 7 in one pass): row i = Σ p_i (w m q, w m) over the members
+// k0..k1 of a cluster, i = x, y, z; that is row i of Apq = Σ w m p qᵀ followed by S_i = Σ w m p_i.
+// With Σ w m q = 0 (q are offsets from the rest centre) Σ w m p qᵀ = Σ w m (p − c) qᵀ. Alternate
+// members go into two partial sums (two chains of adds), then their sum. Writes centre = S·invMass
+// and entry e of Apq (column-major) to apq[e·stride]. Compiled twice (AVX and SSE2) with the same
+// operations, so both give the same bits; inlined into each, so the rows never go through memory.
+[[gnu::always_inline]] inline void clusterSums(int k0, int k1, const int* members, const WeightedOffset* offset,
+                                               const Vec3* p, double invMass, Vec3& centre, double* apq, int stride) {
+  V4 x0 = {0, 0, 0, 0}, y0 = x0, z0 = x0, x1 = x0, y1 = x0, z1 = x0;
+  int k = k0;
+  for (; k + 1 < k1; k += 2) {
+    const double* pa = p[members[k]].data();
+    const double* pb = p[members[k + 1]].data();
+    const V4 ua = loadV4(offset[k].v), ub = loadV4(offset[k + 1].v);
+    x0 += pa[0] * ua;
+    y0 += pa[1] * ua;
+    z0 += pa[2] * ua;
+    x1 += pb[0] * ub;
+    y1 += pb[1] * ub;
+    z1 += pb[2] * ub;
+  }
+  if (k < k1) {
+    const double* pa = p[members[k]].data();
+    const V4 ua = loadV4(offset[k].v);
+    x0 += pa[0] * ua;
+    y0 += pa[1] * ua;
+    z0 += pa[2] * ua;
+  }
+  const V4 row[3] = {x0 + x1, y0 + y1, z0 + z1};
+  centre = Vec3(row[0][3] * invMass, row[1][3] * invMass, row[2][3] * invMass);
+  for (int j = 0; j < 3; ++j)
+    for (int i = 0; i < 3; ++i) apq[(3 * j + i) * stride] = row[i][j];
+}
+
+void clusterSumsSse2(int k0, int k1, const int* members, const WeightedOffset* offset, const Vec3* p, double invMass,
+                     Vec3& centre, double* apq, int stride) {
+  clusterSums(k0, k1, members, offset, p, invMass, centre, apq, stride);
 }
 
 // moveTowardGoals' loop (see shape_matching.h): per particle, the frames of its clusters summed with
@@ -97,39 +132,10 @@ void moveParticlesSse2(int begin, int end, const ParticleMemberships& membership
 #ifdef CLEAVE_AVX_KERNELS
 #pragma GCC push_options
 #pragma GCC target("avx")
-// x, y, z of a 3-vector in one AVX register, lane 3 zero (a masked load: nothing read past z).
-inline __m256d load3(const double* v) { return _mm256_maskload_pd(v, _mm256_set_epi64x(0, -1, -1, -1)); }
-
-// clusterMatrix's sums and results with x, y and z in one register: per lane the operations of the
-// two-vector and scalar code below, in the same order. S = Σ w m (p − r), A_j = Σ w m (p − r) q_j
-// (column j of Apq); centre = r + S·(1/Σ w m), and entry e of Apq (column-major) to a[e·stride],
-// taken straight from the registers (a masked store read back at once would stall: AMD CPUs do not
-// forward masked stores to loads).
-void clusterApqAvx(int k0, int k1, const Clusters& clusters, const ClusterRest& rest, const Vec3* p, const Vec3& ref,
-                   double invMass, Vec3& centre, double* a, int stride) {
-  const __m256i xyz = _mm256_set_epi64x(0, -1, -1, -1);
-  const __m256d r = load3(ref.data());
-  __m256d S = _mm256_setzero_pd(), A0 = S, A1 = S, A2 = S;
-  const int* members = clusters.members.data();
-  const double* wm = rest.weightedMass.data();
-  const Vec3* offset = rest.restOffset.data();
-  for (int k = k0; k < k1; ++k) {
-    const __m256d pk = _mm256_maskload_pd(p[members[k]].data(), xyz);
-    const double* q = offset[k].data();
-    const __m256d d = _mm256_mul_pd(_mm256_broadcast_sd(wm + k), _mm256_sub_pd(pk, r));
-    S = _mm256_add_pd(S, d);
-    A0 = _mm256_add_pd(A0, _mm256_mul_pd(d, _mm256_broadcast_sd(q)));
-    A1 = _mm256_add_pd(A1, _mm256_mul_pd(d, _mm256_broadcast_sd(q + 1)));
-    A2 = _mm256_add_pd(A2, _mm256_mul_pd(d, _mm256_broadcast_sd(q + 2)));
-  }
-  _mm256_maskstore_pd(centre.data(), xyz, _mm256_add_pd(r, _mm256_mul_pd(S, _mm256_set1_pd(invMass))));
-  const __m256d column[3] = {A0, A1, A2};
-  for (int j = 0; j < 3; ++j) {
-    const __m128d xy = _mm256_castpd256_pd128(column[j]);
-    _mm_storel_pd(a + (3 * j) * stride, xy);
-    _mm_storeh_pd(a + (3 * j + 1) * stride, xy);
-    _mm_storel_pd(a + (3 * j + 2) * stride, _mm256_extractf128_pd(column[j], 1));
-  }
+// clusterSums compiled for AVX (the same operations, one register per four doubles).
+void clusterSumsAvx(int k0, int k1, const int* members, const WeightedOffset* offset, const Vec3* p, double invMass,
+                    Vec3& centre, double* apq, int stride) {
+  clusterSums(k0, k1, members, offset, p, invMass, centre, apq, stride);
 }
 
 // moveParticles compiled for AVX (the same operations, one register per four doubles).
@@ -149,7 +155,9 @@ bool useAvx(bool allowAvx) {
 
 // Centre c and A (Apq, or Apq·Aqq⁻¹) of cluster c at positions p, entry e of A (column-major) to
 // a[e·stride] (stride 1: a Mat3; kRotationBatch: a lane of RotationLanes::a); false for a massless
-// cluster (a not written).
+// cluster (a not written). The sums are taken at positions relative to the body (Body::step works
+// relative to a particle of the body), so they stay at the body's size however far it is from the
+// world origin.
 bool clusterMatrix(int c, const Clusters& clusters, const ClusterRest& rest, const std::vector<Vec3>& p,
                    RotationSource source, bool avx, Vec3& centre, double* a, int stride) {
   const int k0 = clusters.memberOffsets[c], k1 = clusters.memberOffsets[c + 1];
@@ -157,52 +165,27 @@ bool clusterMatrix(int c, const Clusters& clusters, const ClusterRest& rest, con
     centre = k1 > k0 ? p[clusters.members[k0]] : Vec3::Zero();
     return false;
   }
-  // One pass relative to the first member's position r: with Σ w m q = 0 (q are offsets from the
-  // rest centre), Apq = Σ w m (p − c) qᵀ = Σ w m (p − r) qᵀ, and c = r + Σ w m (p − r) / Σ w m.
-  // Subtracting r keeps the sums at the cluster's size (no cancellation far from the body origin).
-  // x and y travel together as a 2-vector (one SIMD register where the target has them; per lane the
-  // same operations in the same order as scalar code, so the result does not depend on it).
-  const Vec3& ref = p[clusters.members[k0]];
+  // A straight into a (RotationSource::Apq), or Apq into a Mat3 first.
+  Mat3 apq;
+  const bool direct = source == RotationSource::Apq;
+  double* out = direct ? a : apq.data();
+  const int outStride = direct ? stride : 1;
   const double invMass = 1.0 / rest.mass[c];
+  const int* members = clusters.members.data();
+  const WeightedOffset* offset = rest.weightedOffset.data();
 #ifdef CLEAVE_AVX_KERNELS
-  if (avx && source == RotationSource::Apq) {
-    clusterApqAvx(k0, k1, clusters, rest, p.data(), ref, invMass, centre, a, stride);
-    return true;
-  }
   if (avx) {
-    Mat3 apq;
-    clusterApqAvx(k0, k1, clusters, rest, p.data(), ref, invMass, centre, apq.data(), 1);
+    clusterSumsAvx(k0, k1, members, offset, p.data(), invMass, centre, out, outStride);
+  } else
+#endif
+  {
+    clusterSumsSse2(k0, k1, members, offset, p.data(), invMass, centre, out, outStride);
+  }
+  (void)avx;
+  if (!direct) {
     const Mat3 m = apq * rest.aqqInverse[c];
     for (int e = 0; e < 9; ++e) a[e * stride] = m.data()[e];
-    return true;
   }
-#endif
-  (void)avx;
-  using V2 = Eigen::Vector2d;
-  const V2 ref01 = ref.head<2>();
-  const double ref2 = ref.z();
-  V2 s01 = V2::Zero(), a0 = V2::Zero(), a1 = V2::Zero(), a2 = V2::Zero();  // a_j = (A(0, j), A(1, j))
-  double s2 = 0, b0 = 0, b1 = 0, b2 = 0;                                   // b_j = A(2, j)
-  for (int k = k0; k < k1; ++k) {
-    const Vec3& pk = p[clusters.members[k]];
-    const Vec3& q = rest.restOffset[k];
-    const double wm = rest.weightedMass[k];
-    const V2 d01 = wm * (pk.head<2>() - ref01);
-    const double d2 = wm * (pk.z() - ref2);
-    s01 += d01;
-    s2 += d2;
-    a0 += d01 * q.x();
-    a1 += d01 * q.y();
-    a2 += d01 * q.z();
-    b0 += d2 * q.x();
-    b1 += d2 * q.y();
-    b2 += d2 * q.z();
-  }
-  centre = Vec3(ref.x() + s01.x() * invMass, ref.y() + s01.y() * invMass, ref2 + s2 * invMass);
-  Mat3 apq;
-  apq << a0.x(), a1.x(), a2.x(), a0.y(), a1.y(), a2.y(), b0, b1, b2;
-  const Mat3 m = source == RotationSource::Apq ? apq : Mat3(apq * rest.aqqInverse[c]);
-  for (int e = 0; e < 9; ++e) a[e * stride] = m.data()[e];
   return true;
 }
 
@@ -311,11 +294,11 @@ void moveTowardGoals(int begin, int end, const ParticleMemberships& memberships,
 Mat3 clusterDeformation(const Clusters& clusters, const ClusterRest& rest, const std::vector<Vec3>& x, int c) {
   const int k0 = clusters.memberOffsets[c], k1 = clusters.memberOffsets[c + 1];
   Vec3 sum = Vec3::Zero();
-  for (int k = k0; k < k1; ++k) sum += rest.weightedMass[k] * x[clusters.members[k]];
+  for (int k = k0; k < k1; ++k) sum += rest.weightedOffset[k].weightedMass() * x[clusters.members[k]];
   const Vec3 cc = sum / rest.mass[c];
   Mat3 apq = Mat3::Zero();
   for (int k = k0; k < k1; ++k)
-    apq.noalias() += (rest.weightedMass[k] * (x[clusters.members[k]] - cc)) * rest.restOffset[k].transpose();
+    apq.noalias() += (x[clusters.members[k]] - cc) * rest.weightedOffset[k].weightedQ().transpose();
   return apq * rest.aqqInverse[c];
 }
 

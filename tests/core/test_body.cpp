@@ -92,9 +92,10 @@ INSTANTIATE_TEST_SUITE_P(
                        ::testing::Values(RotationMethod::Svd, RotationMethod::WarmQuaternion),
                        ::testing::Values(1, 2)));
 
-// matchClusters accumulates Apq in one pass relative to a member's position, relying on Σ w m q = 0;
-// check it against the textbook two passes (centre first, then Σ w m (p − c) qᵀ, Müller 2005 eq. 7)
-// on a sheared, rotated body far from the origin, with ductile rest offsets Fᵖ q on some clusters.
+// matchClusters accumulates Apq in one pass, Σ w m p qᵀ, relying on Σ w m q = 0; check it against
+// the textbook two passes (centre first, then Σ w m (p − c) qᵀ, Müller 2005 eq. 7) on a sheared,
+// rotated body far from the origin (harsher than Body::step, which works relative to the body), with
+// ductile rest offsets Fᵖ q on some clusters.
 TEST(Body, OnePassClusterMatchingEqualsTheTwoPassDefinition) {
   Body body = ductileBox(2, 3, 0.1);
   BodyState& s = body.state();
@@ -114,11 +115,11 @@ TEST(Body, OnePassClusterMatchingEqualsTheTwoPassDefinition) {
   for (int c = 0; c < s.clusters->count(); ++c) {
     Vec3 sum = Vec3::Zero();
     for (int k = s.clusters->memberOffsets[c]; k < s.clusters->memberOffsets[c + 1]; ++k)
-      sum += r.weightedMass[k] * s.p[s.clusters->members[k]];
+      sum += r.weightedOffset[k].weightedMass() * s.p[s.clusters->members[k]];
     const Vec3 centre = sum / r.mass[c];
     Mat3 apq = Mat3::Zero();
     for (int k = s.clusters->memberOffsets[c]; k < s.clusters->memberOffsets[c + 1]; ++k)
-      apq += r.weightedMass[k] * (s.p[s.clusters->members[k]] - centre) * r.restOffset[k].transpose();
+      apq += r.weightedOffset[k].weightedMass() * (s.p[s.clusters->members[k]] - centre) * r.weightedOffset[k].offset().transpose();
     worstCentre = std::max(worstCentre, (centre - s.centre[c]).norm());
     worstRotation = std::max(worstRotation, (rotationBySvd(apq) - s.rotation[c]).cwiseAbs().maxCoeff());
   }
@@ -157,7 +158,7 @@ TEST(Body, GoalFramesGiveTheMeanOfTheClusterGoals) {
     const int e0 = s.memberships.offsets[i], e1 = s.memberships.offsets[i + 1];
     for (int e = e0; e < e1; ++e) {
       const int c = s.memberships.cluster[e];
-      sum += rotation[c] * s.clusterRest.restOffset[s.memberships.membership[e]] + centre[c];
+      sum += rotation[c] * s.clusterRest.weightedOffset[s.memberships.membership[e]].offset() + centre[c];
     }
     worst = std::max(worst, (p[i] - sum / (e1 - e0)).norm());
   }
