@@ -58,15 +58,15 @@ void iterate(const V (&a)[9][H], V (&q)[4][H], M (&active)[H], int iterations) {
       theta2[h] = wx[h] * wx[h] + wy[h] * wy[h] + wz[h] * wz[h];
     }
     // Converged: a step below 1e-15 rad changes nothing in double precision; the lane stops.
-    bool any = false, large = false;
-    M big[H];
+    M big[H], anyActive{}, anyBig{};
     for (int h = 0; h < H; ++h) {
       active[h] = active[h] & ~(M)(theta2[h] < 1e-30);
       big[h] = active[h] & ~(M)(theta2[h] < 1.0 / 256.0);
-      any = any || anyLane(active[h]);
-      large = large || anyLane(big[h]);
+      anyActive |= active[h];
+      anyBig |= big[h];
     }
-    if (!any) break;
+    if (!anyLane(anyActive)) break;
+    const bool large = anyLane(anyBig);
     // exp(ω) = (cos(θ/2), sin(θ/2)·ω/θ), θ = |ω|: cos(θ/2) and sin(θ/2)/θ from θ² by the Taylor series
     // in h = θ/2 below θ = 1/16 (first omitted terms below 3e-18 relative, i.e. under an ulp), with no
     // sqrt or division; libm above (rare once warm-started).
@@ -114,8 +114,7 @@ void iterate(const V (&a)[9][H], V (&q)[4][H], M (&active)[H], int iterations) {
 void solve(RotationLanes& lanes, int iterations) {
   constexpr long long kAbs = 0x7fffffffffffffffLL;
   V a[9][H], q[4][H];
-  M act[H], tiny[H], oddStart[H];
-  bool anyTiny = false, anyOddStart = false;
+  M act[H], tiny[H], oddStart[H], anyTiny{}, anyOddStart{};
   for (int h = 0; h < H; ++h) {
     // startQuaternion: identity where the start is not finite or max|c| ≤ 1e-150; one Newton step
     // for 1/√|q|² where |q|² is within 1e-8 of 1; q.normalized() (below) otherwise.
@@ -131,7 +130,7 @@ void solve(RotationLanes& lanes, int iterations) {
     const V n2 = (s[1] * s[1] + s[3] * s[3]) + (s[2] * s[2] + s[0] * s[0]);
     const M nearUnit = ((M)(n2 - 1.0) & kAbs) < (long long)kUnitNormSlackBits;
     oddStart[h] = usable & ~nearUnit;
-    anyOddStart = anyOddStart || anyLane(oddStart[h]);
+    anyOddStart |= oddStart[h];
     const V newton = pick(nearUnit, 0.5 * (3.0 - n2), V{} + 1.0);
     for (int e = 0; e < 4; ++e) q[e][h] = s[e] * newton;
     // scale = max|a_ij|; active where A is finite and non-zero (inactive lanes hold the identity).
@@ -145,11 +144,11 @@ void solve(RotationLanes& lanes, int iterations) {
     }
     act[h] = (aBits < (long long)kInfBits) & (aBits != 0);
     tiny[h] = act[h] & (aBits < (long long)kTinyScaleBits);
-    anyTiny = anyTiny || anyLane(tiny[h]);
+    anyTiny |= tiny[h];
     const V inv = 1.0 / pick(act[h] & ~tiny[h], (V)aBits, V{} + 1.0);
     for (int e = 0; e < 9; ++e) a[e][h] = pick(act[h], m[e], V{} + (e % 4 == 0 ? 1.0 : 0.0)) * inv;
   }
-  if (anyOddStart)
+  if (anyLane(anyOddStart))
     for (int h = 0; h < H; ++h)
       for (int l = 0; l < W; ++l) {
         if (!oddStart[h][l]) continue;
@@ -160,7 +159,7 @@ void solve(RotationLanes& lanes, int iterations) {
         q[2][h][l] = n.y();
         q[3][h][l] = n.z();
       }
-  if (anyTiny)  // subnormal scale: 1/scale overflows, divide instead (A / scale, as normalised)
+  if (anyLane(anyTiny))  // subnormal scale: 1/scale overflows, divide instead (A / scale, as normalised)
     for (int h = 0; h < H; ++h)
       for (int l = 0; l < W; ++l) {
         if (!tiny[h][l]) continue;
