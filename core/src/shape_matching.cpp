@@ -77,6 +77,32 @@ void clusterSumsSse2(int k0, int k1, const int* members, const WeightedOffset* o
   clusterSums(k0, k1, members, offset, p, invMass, centre, apq, stride);
 }
 
+// matchClusters' goal frames of rigid clusters, lane-wise (goalFrame's operations in its order): for
+// l < n, frame[l] = (R_l, t_l), t_j = c_j − ((R_j0 d_x + R_j1 d_y) + R_j2 d_z), from the rows of R
+// (column-major entries), the centres c and d = c⁰ − r⁰. Compiled twice (AVX and SSE2).
+[[gnu::always_inline]] inline void rigidFrames(int n, const double (&r)[9][kRotationBatch],
+                                               const double (&c)[3][kRotationBatch],
+                                               const double (&d)[3][kRotationBatch], GoalFrame* frame) {
+  double t[3][kRotationBatch];
+  for (int l = 0; l < kRotationBatch; l += 4) {
+    const V4 dx = loadV4(&d[0][l]), dy = loadV4(&d[1][l]), dz = loadV4(&d[2][l]);
+    for (int j = 0; j < 3; ++j) {
+      const V4 tj = loadV4(&c[j][l]) - ((loadV4(&r[j][l]) * dx + loadV4(&r[3 + j][l]) * dy) + loadV4(&r[6 + j][l]) * dz);
+      std::memcpy(&t[j][l], &tj, sizeof tj);
+    }
+  }
+  for (int l = 0; l < n; ++l) {
+    double* f = frame[l].v;
+    for (int e = 0; e < 9; ++e) f[e] = r[e][l];
+    for (int j = 0; j < 3; ++j) f[9 + j] = t[j][l];
+  }
+}
+
+void rigidFramesSse2(int n, const double (&r)[9][kRotationBatch], const double (&c)[3][kRotationBatch],
+                     const double (&d)[3][kRotationBatch], GoalFrame* frame) {
+  rigidFrames(n, r, c, d, frame);
+}
+
 // moveTowardGoals' loop (see shape_matching.h): per particle, the frames of its clusters summed with
 // alternate entries into two partial sums (two independent chains of adds) and then their sum, and the
 // goal from the sum. Compiled twice (AVX and SSE2) with the same operations.
@@ -136,6 +162,12 @@ void moveParticlesSse2(int begin, int end, const ParticleMemberships& membership
 void clusterSumsAvx(int k0, int k1, const int* members, const WeightedOffset* offset, const Vec3* p, double invMass,
                     Vec3& centre, double* apq, int stride) {
   clusterSums(k0, k1, members, offset, p, invMass, centre, apq, stride);
+}
+
+// rigidFrames compiled for AVX.
+void rigidFramesAvx(int n, const double (&r)[9][kRotationBatch], const double (&c)[3][kRotationBatch],
+                    const double (&d)[3][kRotationBatch], GoalFrame* frame) {
+  rigidFrames(n, r, c, d, frame);
 }
 
 // moveParticles compiled for AVX (the same operations, one register per four doubles).
@@ -255,21 +287,20 @@ void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRe
       }
       continue;
     }
-    // Rigid clusters' frames lane-wise: M = R and goalFrame's t, same operations in the same order.
-    double d[3][L], t[3][L];
+    // Rigid clusters' frames lane-wise (rigidFrames: goalFrame's operations in the same order).
+    double d[3][L], cl[3][L];
     for (int l = 0; l < L; ++l)
       for (int j = 0; j < 3; ++j) {
         d[j][l] = l < n ? rest.centre[c0 + l][j] - restRef[j] : 0.0;
-        t[j][l] = l < n ? centre[c0 + l][j] : 0.0;
+        cl[j][l] = l < n ? centre[c0 + l][j] : 0.0;
       }
-    for (int j = 0; j < 3; ++j)
-      for (int l = 0; l < L; ++l)
-        t[j][l] = t[j][l] - ((lanes.r[j][l] * d[0][l] + lanes.r[3 + j][l] * d[1][l]) + lanes.r[6 + j][l] * d[2][l]);
-    for (int l = 0; l < n; ++l) {
-      double* f = frame[c0 + l].v;
-      for (int e = 0; e < 9; ++e) f[e] = lanes.r[e][l];
-      for (int j = 0; j < 3; ++j) f[9 + j] = t[j][l];
+#ifdef CLEAVE_AVX_KERNELS
+    if (avx) {
+      rigidFramesAvx(n, lanes.r, cl, d, frame.data() + c0);
+      continue;
     }
+#endif
+    rigidFramesSse2(n, lanes.r, cl, d, frame.data() + c0);
   }
 }
 
