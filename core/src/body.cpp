@@ -27,6 +27,12 @@ constexpr int kClusterGrain = 32;
 
 void BodyState::refreshClusterData(const std::vector<Vec3>& rest, const std::vector<double>& mass) {
   const int n = static_cast<int>(x.size());
+  Vec3 mean = Vec3::Zero();
+  for (const Vec3& r : rest) mean += r;
+  if (!rest.empty()) mean /= static_cast<double>(rest.size());
+  referenceParticle = 0;
+  for (int i = 1; i < static_cast<int>(rest.size()); ++i)
+    if ((rest[i] - mean).squaredNorm() < (rest[referenceParticle] - mean).squaredNorm()) referenceParticle = i;
   memberships = transposeMemberships(*clusters, n);
   clusterRest = computeClusterRest(*clusters, rest, mass, plastic.empty() ? nullptr : &plastic);
   const int nc = clusters->count();
@@ -106,7 +112,7 @@ void Body::step(double dt, TaskSystem& tasks) {
 
   // Work relative to a point on the body: rounding then scales with the body's size, not with its
   // distance from the world origin (keeps momentum conserved to ~1e-12 far from the origin).
-  const Vec3 origin = s.x[0];
+  const Vec3 origin = s.x[s.referenceParticle];
   for (Vec3& xi : s.x) xi -= origin;
 
   auto t0 = Clock::now();
@@ -118,7 +124,7 @@ void Body::step(double dt, TaskSystem& tasks) {
   t0 = Clock::now();
   s.goalFrame.resize(nc);
   const auto& rest = asset_->mesh.rest;
-  const Vec3 restRef = n > 0 ? rest[0] : Vec3::Zero();
+  const Vec3 restRef = n > 0 ? rest[s.referenceParticle] : Vec3::Zero();
   // Built once per step, not per iteration (a std::function of a large closure allocates).
   int it = 0;
   const std::function<void(int, int)> match = [&](int b, int e) {

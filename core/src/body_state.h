@@ -32,6 +32,9 @@ struct BodyState {
   std::vector<Vec3> centre;        // #C current centre (m)
   // Scratch of Body::step: each cluster's goal map as of the last cluster pass (see GoalFrame).
   std::vector<GoalFrame> goalFrame;  // #C
+  // The particle nearest the body's rest centroid: Body::step works relative to its position (and
+  // the goal frames to its rest position), so the solver's sums stay at the body's half-size.
+  int referenceParticle = 0;
   // Ductile mode (empty until plasticity first runs): plastic deformation Fᵖ of each cluster's rest
   // shape and its accumulated plastic strain.
   std::vector<Mat3> plastic;
