@@ -161,17 +161,12 @@ void warmQuaternionRotations(int count, const Mat3* A, Quat* warm, Mat3* R, int 
     for (int l = 0; l < L; ++l) {
       const bool used = l < n;
       for (int e = 0; e < 9; ++e) lanes.a[e][l] = used ? A[k0 + l].data()[e] : 0.0;
-      const Quat q = used ? warm[k0 + l] : Quat::Identity();
-      lanes.q[0][l] = q.w();
-      lanes.q[1][l] = q.x();
-      lanes.q[2][l] = q.y();
-      lanes.q[3][l] = q.z();
+      lanes.setStart(l, used ? warm[k0 + l] : Quat::Identity());
     }
     solveRotationLanes(lanes, iterations);
     for (int l = 0; l < n; ++l) {
-      warm[k0 + l] = Quat(lanes.q[0][l], lanes.q[1][l], lanes.q[2][l], lanes.q[3][l]);
-      if (R)
-        for (int e = 0; e < 9; ++e) R[k0 + l].data()[e] = lanes.r[e][l];
+      warm[k0 + l] = lanes.result(l);
+      if (R) R[k0 + l] = lanes.rotation(l);
     }
   }
 }

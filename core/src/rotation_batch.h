@@ -29,6 +29,19 @@ struct RotationLanes {
   alignas(64) double a[9][kRotationBatch];  // in: A, column-major entries; all zero in an unused lane
   alignas(64) double q[4][kRotationBatch];  // in: warm starts (w, x, y, z); out: the results
   alignas(64) double r[9][kRotationBatch];  // out: the rotation matrices of q, column-major entries
+
+  void setStart(int l, const Quat& s) {
+    q[0][l] = s.w();
+    q[1][l] = s.x();
+    q[2][l] = s.y();
+    q[3][l] = s.z();
+  }
+  Quat result(int l) const { return Quat(q[0][l], q[1][l], q[2][l], q[3][l]); }
+  Mat3 rotation(int l) const {
+    Mat3 m;
+    for (int e = 0; e < 9; ++e) m.data()[e] = r[e][l];
+    return m;
+  }
 };
 
 // For each lane: q ← the rotation of A after `iterations` steps from the warm start q, and r its

@@ -262,29 +262,20 @@ void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRe
       used[l] = l < n && clusterMatrix(c, clusters, rest, p, source, avx, centre[c], &lanes.a[0][l], L);
       if (!used[l])
         for (int e = 0; e < 9; ++e) lanes.a[e][l] = 0.0;
-      const Quat q = used[l] ? warm[c] : Quat::Identity();
-      lanes.q[0][l] = q.w();
-      lanes.q[1][l] = q.x();
-      lanes.q[2][l] = q.y();
-      lanes.q[3][l] = q.z();
+      lanes.setStart(l, used[l] ? warm[c] : Quat::Identity());
     }
     solveRotationLanes(lanes, quaternionIterations);
     for (int l = 0; l < n; ++l) {
       if (used[l]) {
-        warm[c0 + l] = Quat(lanes.q[0][l], lanes.q[1][l], lanes.q[2][l], lanes.q[3][l]);
+        warm[c0 + l] = lanes.result(l);
       } else {
         for (int e = 0; e < 9; ++e) lanes.r[e][l] = e % 4 == 0 ? 1.0 : 0.0;
       }
     }
     if (rotation)
-      for (int l = 0; l < n; ++l)
-        for (int e = 0; e < 9; ++e) (*rotation)[c0 + l].data()[e] = lanes.r[e][l];
+      for (int l = 0; l < n; ++l) (*rotation)[c0 + l] = lanes.rotation(l);
     if (!rest.shape.empty()) {
-      for (int l = 0; l < n; ++l) {
-        Mat3 r;
-        for (int e = 0; e < 9; ++e) r.data()[e] = lanes.r[e][l];
-        goalFrame(c0 + l, rest, restRef, r, centre[c0 + l], frame[c0 + l]);
-      }
+      for (int l = 0; l < n; ++l) goalFrame(c0 + l, rest, restRef, lanes.rotation(l), centre[c0 + l], frame[c0 + l]);
       continue;
     }
     // Rigid clusters' frames lane-wise (rigidFrames: goalFrame's operations in the same order).
