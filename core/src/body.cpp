@@ -110,8 +110,9 @@ void Body::step(double dt, TaskSystem& tasks) {
       return;
     }
 
-  // Work relative to a point on the body: rounding then scales with the body's size, not with its
-  // distance from the world origin (keeps momentum conserved to ~1e-12 far from the origin).
+  // Work relative to the particle nearest the rest centroid: rounding then scales with the body's
+  // size, not with its distance from the world origin (keeps momentum conserved to ~1e-12 far from the
+  // origin); the solver's sums are taken at these positions.
   const Vec3 origin = s.x[s.referenceParticle];
   for (Vec3& xi : s.x) xi -= origin;
 

@@ -107,7 +107,7 @@ void iterate(const V (&a)[9][H], V (&q)[4][H], M (&active)[H], int iterations) {
 }
 
 // The batch (contract: solveRotationLanes in rotation_batch.h), a register of W lanes at a time:
-// startQuaternion and the scaling by max|a_ij| lane-wise on the bit patterns (no floating-point
+// the start quaternion and the scaling by max|a_ij| lane-wise on the bit patterns (no floating-point
 // compare, so NaN lanes raise nothing), the iterations, then the quaternions and their rotation
 // matrices back into the rows. The rare lanes (a start that is not unit to 1e-8, a subnormal scale)
 // take the scalar code afterwards.
@@ -116,8 +116,9 @@ void solve(RotationLanes& lanes, int iterations) {
   V a[9][H], q[4][H];
   M act[H], tiny[H], oddStart[H], anyTiny{}, anyOddStart{};
   for (int h = 0; h < H; ++h) {
-    // startQuaternion: identity where the start is not finite or max|c| ≤ 1e-150; one Newton step
-    // for 1/√|q|² where |q|² is within 1e-8 of 1; q.normalized() (below) otherwise.
+    // The start: the identity where the warm start is not finite or max|c| ≤ 1e-150 (below that |q|²
+    // underflows and normalising would divide by zero); one Newton step for 1/√|q|² where |q|² is
+    // within 1e-8 of 1; q.normalized() (below) otherwise.
     V s[4];
     M sBits{};
     for (int e = 0; e < 4; ++e) {

@@ -187,9 +187,9 @@ bool useAvx(bool allowAvx) {
 
 // Centre c and A (Apq, or Apq·Aqq⁻¹) of cluster c at positions p, entry e of A (column-major) to
 // a[e·stride] (stride 1: a Mat3; kRotationBatch: a lane of RotationLanes::a); false for a massless
-// cluster (a not written). The sums are taken at positions relative to the body (Body::step works
-// relative to a particle of the body), so they stay at the body's size however far it is from the
-// world origin.
+// cluster (a not written). Body::step passes positions relative to the body's particle nearest its
+// rest centroid: the sums' rounding then scales with the distance from that particle over the cluster's
+// size, however far the body is from the world origin.
 bool clusterMatrix(int c, const Clusters& clusters, const ClusterRest& rest, const std::vector<Vec3>& p,
                    RotationSource source, bool avx, Vec3& centre, double* a, int stride) {
   const int k0 = clusters.memberOffsets[c], k1 = clusters.memberOffsets[c + 1];
