@@ -25,7 +25,8 @@ constexpr int kClusterGrain = 32;
 
 }  // namespace
 
-void BodyState::refreshClusterData(const std::vector<Vec3>& rest, const std::vector<double>& mass) {
+void BodyState::refreshClusterData(const std::vector<Vec3>& rest, const std::vector<double>& mass,
+                                   const std::vector<int>* carriedFrom, const Clusters* previous) {
   const int n = static_cast<int>(x.size());
   Vec3 mean = Vec3::Zero();
   for (const Vec3& r : rest) mean += r;
@@ -33,8 +34,9 @@ void BodyState::refreshClusterData(const std::vector<Vec3>& rest, const std::vec
   referenceParticle = 0;
   for (int i = 1; i < static_cast<int>(rest.size()); ++i)
     if ((rest[i] - mean).squaredNorm() < (rest[referenceParticle] - mean).squaredNorm()) referenceParticle = i;
-  memberships = transposeMemberships(*clusters, n);
-  clusterRest = computeClusterRest(*clusters, rest, mass, plastic.empty() ? nullptr : &plastic);
+  transposeMemberships(*clusters, n, memberships);
+  if (!(carriedFrom && previous && plastic.empty() && carryClusterRest(*clusters, *carriedFrom, *previous, rest, mass, clusterRest)))
+    clusterRest = computeClusterRest(*clusters, rest, mass, plastic.empty() ? nullptr : &plastic);
   const int nc = clusters->count();
   warmRotation.resize(nc, Quat::Identity());
   rotation.resize(nc, Mat3::Identity());

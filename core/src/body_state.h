@@ -46,8 +46,11 @@ struct BodyState {
   bool frozen = false;
   StepStats stats;
 
-  // Rebuilds the derived cluster arrays after `clusters` changed.
-  void refreshClusterData(const std::vector<Vec3>& rest, const std::vector<double>& mass);
+  // Rebuilds the derived cluster arrays after `clusters` changed. With `carriedFrom` (cluster splitting
+  // without plastic shapes: cluster c was cluster carriedFrom[c] of `previous`, or is new where −1) the
+  // rest data of the carried clusters are copied from clusterRest instead of recomputed (same values).
+  void refreshClusterData(const std::vector<Vec3>& rest, const std::vector<double>& mass,
+                          const std::vector<int>* carriedFrom = nullptr, const Clusters* previous = nullptr);
 };
 
 }  // namespace cleave

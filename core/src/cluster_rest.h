@@ -31,6 +31,15 @@ struct ClusterRest {
 ClusterRest computeClusterRest(const Clusters& clusters, const std::vector<Vec3>& rest,
                                const std::vector<double>& mass, const std::vector<Mat3>* plastic = nullptr);
 
+// Updates `r`, the rest data of previousClusters, in place to the same values computeClusterRest(clusters,
+// rest, mass) gives without plastic shapes, computing only the clusters that are new. Cluster c is
+// cluster from[c] of previousClusters, with the same member range (cluster splitting: children replace
+// their parent's range in place), or new where from[c] < 0. Returns false, leaving `r` as it was, when
+// the tables do not fit that pattern or `r` has plastic shapes. (Splitting replaces a few clusters and
+// keeps the rest: an Aqq⁻¹ each, ~1 µs, and no new 32 bytes per membership.)
+bool carryClusterRest(const Clusters& clusters, const std::vector<int>& from, const Clusters& previousClusters,
+                      const std::vector<Vec3>& rest, const std::vector<double>& mass, ClusterRest& r);
+
 // Recomputes the rest offsets and Aqq⁻¹ of cluster c for plastic deformation fp.
 void applyPlasticRestShape(const Clusters& clusters, const std::vector<Vec3>& rest, int c, const Mat3& fp,
                            ClusterRest& out);

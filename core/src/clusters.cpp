@@ -107,6 +107,11 @@ void assignPartitionOfUnityWeights(Clusters& clusters, int particleCount) {
 
 ParticleMemberships transposeMemberships(const Clusters& clusters, int particleCount) {
   ParticleMemberships pm;
+  transposeMemberships(clusters, particleCount, pm);
+  return pm;
+}
+
+void transposeMemberships(const Clusters& clusters, int particleCount, ParticleMemberships& pm) {
   pm.offsets.assign(particleCount + 1, 0);
   for (int p : clusters.members) ++pm.offsets[p + 1];
   for (int i = 0; i < particleCount; ++i) pm.offsets[i + 1] += pm.offsets[i];
@@ -119,7 +124,6 @@ ParticleMemberships transposeMemberships(const Clusters& clusters, int particleC
       pm.membership[slot] = k;
       pm.cluster[slot] = cl;
     }
-  return pm;
 }
 
 std::vector<int> particleGroups(const Clusters& clusters, int particleCount, int* groupCount) {

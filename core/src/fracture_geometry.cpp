@@ -407,22 +407,19 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   if (particleGroup) fracture_detail::anchorPiecesInEveryGroup(pieces, particleCount, *particleGroup, anchor);
   TopologyCache& cache = topologyCache;
   // Pieces are only ever divided in place or appended (cutByPlane), and every piece so changed is listed.
-  bool warm = cache.valid && cache.faceKey.size() <= static_cast<size_t>(np) * 4;
+  bool warm = cache.valid && cache.faces.size() <= static_cast<size_t>(np) * 4;
   auto keyOf = [&](int p, int f) {
     return sortedTriple(pieces[p][kTetFace[f][0]], pieces[p][kTetFace[f][1]], pieces[p][kTetFace[f][2]]);
   };
+  cache.faces.resize(static_cast<size_t>(np) * 4);
   if (warm) {
-    cache.faceKey.resize(static_cast<size_t>(np) * 4);
     for (int p : cache.changedPieces)
-      for (int f = 0; f < 4; ++f) cache.faceKey[4 * static_cast<size_t>(p) + f] = keyOf(p, f);
+      for (int f = 0; f < 4; ++f) cache.faces[4 * static_cast<size_t>(p) + f] = {keyOf(p, f), p, f};
   } else {
-    cache.faceKey.resize(static_cast<size_t>(np) * 4);
     for (int p = 0; p < np; ++p)
-      for (int f = 0; f < 4; ++f) cache.faceKey[4 * static_cast<size_t>(p) + f] = keyOf(p, f);
+      for (int f = 0; f < 4; ++f) cache.faces[4 * static_cast<size_t>(p) + f] = {keyOf(p, f), p, f};
   }
-  std::vector<FaceRec> faces(static_cast<size_t>(np) * 4);
-  for (int p = 0; p < np; ++p)
-    for (int f = 0; f < 4; ++f) faces[4 * static_cast<size_t>(p) + f] = {cache.faceKey[4 * static_cast<size_t>(p) + f], p, f};
+  const std::vector<FaceRec>& faces = cache.faces;
 
   FacePairs pairs;
   const std::vector<std::uint8_t> hasParticle = piecesHoldingParticles(*this);
@@ -527,6 +524,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     std::vector<std::pair<std::pair<int, int>, size_t>> directed;
     std::vector<int> touchedNodes, edgePieces;
     std::vector<size_t> touchedFaces, newlyHeld;
+    std::vector<std::uint8_t> wasEmitted;
     std::vector<std::pair<int, int>> touchedEdges;
     // Re-derives the surface faces and surface edges at these nodes (ascending, distinct) after their
     // slots changed class: every face holding one of them, and every surface edge of those faces.
@@ -539,9 +537,18 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
       std::sort(touchedFaces.begin(), touchedFaces.end());
       touchedFaces.erase(std::unique(touchedFaces.begin(), touchedFaces.end()), touchedFaces.end());
       touchedEdges.clear();
+      // Only the edges of faces emitted before or after matter: a directed edge is shared only between
+      // emitted faces, and edgeShared is set only on emitted faces (so a face emitted neither before nor
+      // after holds no set entry and makes none elsewhere).
+      wasEmitted.resize(touchedFaces.size());
+      for (size_t j = 0; j < touchedFaces.size(); ++j) wasEmitted[j] = emittedFlag[touchedFaces[j]];
       for (size_t i : touchedFaces) {
         if (candidatePair[i] >= 0) evaluatePair(static_cast<size_t>(candidatePair[i]));
         else emittedFlag[i] = candidatePair[i] == -1;
+      }
+      for (size_t j = 0; j < touchedFaces.size(); ++j) {
+        const size_t i = touchedFaces[j];
+        if (!wasEmitted[j] && !emittedFlag[i]) continue;
         const FaceRec& f = faces[i];
         for (int k = 0; k < 3; ++k) {
           const int u = pieces[f.piece][kTetFace[f.face][k]], w = pieces[f.piece][kTetFace[f.face][(k + 1) % 3]];
@@ -640,7 +647,6 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     if (!adoptPinchedParticleFreePieces(faces, pairs, pinched, hasParticle, anchor)) break;
   }
   labelFragments(*this, faces, pairs, heldClosed);
-
   emitSurfaceFaces(*this, faces, emittedFlag);
 }
 

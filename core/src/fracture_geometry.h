@@ -21,6 +21,13 @@ namespace cleave {
 // (§5.2) rather than cut around.
 constexpr double kFractureNodeReuse = 0.1;
 
+// One face of one piece: its sorted node triple, the piece and the face (opposite corner) index.
+struct FaceRecord {
+  std::array<int, 3> key;
+  int piece;
+  int face;
+};
+
 struct FractureGeometry {
   int particleCount = 0;
   // Nodes.
@@ -45,7 +52,7 @@ struct FractureGeometry {
   // faces whose closed/open state changed are found by comparison. Not valid = derive everything.
   struct TopologyCache {
     bool valid = false;
-    std::vector<std::array<int, 3>> faceKey;  // sorted node triple of face 4·piece + face
+    std::vector<FaceRecord> faces;            // face 4·piece + face: its sorted node triple, piece, face
     std::vector<std::uint8_t> closed;         // face closed by its classification
     std::vector<int> slotClass;               // corner slot 4·piece + corner → lowest slot joined to it
     std::vector<std::uint8_t> emitted;        // face on the surface

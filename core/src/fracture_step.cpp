@@ -223,6 +223,7 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   std::vector<Vec3> nextCentre;
   std::vector<Mat3> nextPlastic;
   std::vector<double> nextPlasticStrain;
+  std::vector<int> carriedFrom;  // new cluster → the cluster it copies, −1 for a child
   const bool ductile = static_cast<int>(s.plastic.size()) == nc;
   std::vector<int> stamp(rest.size(), -1);
   int stampId = 0;
@@ -240,6 +241,7 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
     }
     next.tetOffsets.push_back(static_cast<int>(next.tets.size()));
     next.seeds.push_back(child ? -1 : s.clusters->seeds[from]);
+    carriedFrom.push_back(child ? -1 : from);
     nextCooling.push_back(child ? 1 : f.cooling[from]);
     nextWarm.push_back(s.warmRotation[from]);
     nextRot.push_back(s.rotation[from]);
@@ -293,12 +295,13 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
     }
   }
 
+  const std::shared_ptr<const Clusters> previous = std::move(s.clusters);
   s.clusters = std::make_shared<const Clusters>(std::move(next));  // the asset's table stays as it was
   if (ductile) {
     s.plastic = std::move(nextPlastic);
     s.plasticStrain = std::move(nextPlasticStrain);
   }
-  s.refreshClusterData(rest, asset.mass);
+  s.refreshClusterData(rest, asset.mass, &carriedFrom, previous.get());
   f.cooling = std::move(nextCooling);
   s.warmRotation = std::move(nextWarm);
   s.rotation = std::move(nextRot);

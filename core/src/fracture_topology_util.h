@@ -44,12 +44,7 @@ inline bool shareCluster(const ParticleMemberships& m, int a, int b) {
   return false;
 }
 
-// One face of one piece: its sorted node triple, the piece and the face (opposite corner) index.
-struct FaceRec {
-  std::array<int, 3> key;
-  int piece;
-  int face;
-};
+using FaceRec = FaceRecord;
 
 // Index (0..3) of `node` among the corners of `piece` (0 if absent).
 inline int cornerOf(const Tet& piece, int node) {

@@ -127,6 +127,35 @@ TEST(Fracture, SnapshotRestoreKeepsSurfacesAndFragmentIds) {
               body.fragmentCount(), maxFragments);
 }
 
+// Splitting carries the rest data of the clusters it keeps and computes only the children's; the
+// result must be the from-scratch computation's, bit for bit, after every splitting step.
+TEST(Fracture, CarriedClusterRestDataEqualTheFromScratchComputationBitForBit) {
+  auto asset = test::pulledBarAsset();
+  Body body = Body::create(asset, test::pulledBarSettings()).value();
+  test::pullBarEnds(body, *asset);
+  int splitSteps = 0;
+  for (int k = 0; k < 60; ++k) {
+    body.step(1.0 / 60);
+    if (body.lastStepStats().clustersSplit == 0) continue;
+    ++splitSteps;
+    const BodyState& s = body.state();
+    const ClusterRest ref = computeClusterRest(*s.clusters, asset->mesh.rest, asset->mass);
+    ASSERT_EQ(s.clusterRest.mass.size(), ref.mass.size());
+    ASSERT_EQ(s.clusterRest.weightedOffset.size(), ref.weightedOffset.size());
+    EXPECT_EQ(std::memcmp(s.clusterRest.mass.data(), ref.mass.data(), ref.mass.size() * sizeof(double)), 0);
+    EXPECT_EQ(std::memcmp(s.clusterRest.centre.data(), ref.centre.data(), ref.centre.size() * sizeof(Vec3)), 0);
+    EXPECT_EQ(std::memcmp(s.clusterRest.aqqInverse.data(), ref.aqqInverse.data(), ref.aqqInverse.size() * sizeof(Mat3)), 0);
+    EXPECT_EQ(std::memcmp(s.clusterRest.weightedOffset.data(), ref.weightedOffset.data(),
+                          ref.weightedOffset.size() * sizeof(WeightedOffset)),
+              0);
+    const ParticleMemberships pm = transposeMemberships(*s.clusters, body.particleCount());
+    EXPECT_EQ(s.memberships.offsets, pm.offsets);
+    EXPECT_EQ(s.memberships.membership, pm.membership);
+    EXPECT_EQ(s.memberships.cluster, pm.cluster);
+  }
+  EXPECT_GE(splitSteps, 2);  // the carry ran on tables it had itself carried before
+}
+
 TEST(Fracture, SplittingKeepsMassExactAndEveryParticleClustered) {
   auto asset = test::pulledBarAsset();
   const BodySettings settings = test::pulledBarSettings();

@@ -43,6 +43,8 @@ Clusters buildClusters(const TetMesh& mesh, int rings);
 void assignPartitionOfUnityWeights(Clusters& clusters, int particleCount);
 
 ParticleMemberships transposeMemberships(const Clusters& clusters, int particleCount);
+// The same into `out`, reusing its storage.
+void transposeMemberships(const Clusters& clusters, int particleCount, ParticleMemberships& out);
 
 // Groups of particles that move together: connected components of "shares a cluster". Returns a
 // group id per particle, numbered 0.. in order of each group's lowest particle index.
