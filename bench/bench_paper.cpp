@@ -35,6 +35,7 @@ struct CleaveRun {
   StepLog log;
   int particles = 0, clusters = 0, fractureStep = -1, fragments = 0, groups = 0;
   double initialSurfaceMs = 0;  // the warm-up step: the first step also builds the surface
+  double prepareMs = 0;         // Body::prepareFracture at load (the dumbbell pulls; 0 where not called)
 };
 
 // The dumbbell pull on the core alone, one step at a time so that two runs can be interleaved step by
@@ -49,6 +50,11 @@ class DumbbellStepper {
                   .value()),
         tasks_(tasks), perStep_(perStep), label_(std::move(label)) {
     pinDumbbellPull(body_);
+    // At load, as the API asks of a frame-budgeted host: the crack geometry is built here, not in the
+    // first fracture step (its cost is reported as prepare_ms).
+    const double t0 = nowMs();
+    body_.prepareFracture();
+    run.prepareMs = nowMs() - t0;
     run.particles = body_.particleCount();
     run.clusters = body_.clusters().count();
   }
@@ -256,9 +262,9 @@ int main(int argc, char** argv) {
   Csv scenes(out + "/paper_scenes.csv",
              "cleave paper scenes: step time (ms) median/p10/p90/max over the timed steps and median per phase; "
              "surface share = (splitting + fracture vertices + surface rebuild) / step; fracture_step = first step "
-             "with two particle groups (-1: none)",
+             "with two particle groups (-1: none); prepare_ms = Body::prepareFracture at load (dumbbell pulls)",
              "scene,rings,iterations,rotation,threads,particles,clusters,steps," + StepLog::header() +
-                 ",first_step_ms,fracture_step,particle_groups,surface_fragments");
+                 ",first_step_ms,fracture_step,particle_groups,surface_fragments,prepare_ms");
   Csv perStep(out + "/dumbbell_steps.csv", "every timed step of the dumbbell pulls (ms)",
               "config,step,total_ms,predict_ms,shape_matching_ms,fracture_detection_ms,splitting_ms,"
               "fracture_vertices_ms,surface_rebuild_ms,clusters_split,particle_groups,surface_share");
@@ -274,7 +280,8 @@ int main(int argc, char** argv) {
   auto sceneRow = [&](const char* scene, int rings, int iterations, int threads, const CleaveRun& r) {
     scenes.row(fmt("%s,%d,%d,warm-quaternion,%d,%d,%d,%d,", scene, rings, iterations, threads, r.particles, r.clusters,
                    static_cast<int>(r.log.steps().size())) +
-               r.log.fields() + fmt(",%.3f,%d,%d,%d", r.initialSurfaceMs, r.fractureStep, r.groups, r.fragments));
+               r.log.fields() + fmt(",%.3f,%d,%d,%d,%.3f", r.initialSurfaceMs, r.fractureStep, r.groups, r.fragments,
+                                       r.prepareMs));
     std::printf("%-10s %d-ring %2d it %d thr: median %.2f ms (p10 %.2f p90 %.2f max %.2f), shape matching %.2f, "
                 "worst surface share %.1f %%, fracture at step %d\n",
                 scene, rings, iterations, threads, r.log.total().median, r.log.total().p10, r.log.total().p90,
