@@ -130,8 +130,10 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
     const double d = (x - point).dot(normal);
     return d > -snapDistance && d < snapDistance ? std::max(d, snapDistance) : d;
   };
-  std::vector<double> d(nodeRest.size(), std::numeric_limits<double>::quiet_NaN());
-  std::vector<std::uint8_t> known(nodeRest.size(), 0);
+  std::vector<double>& d = scratch.nodeDistance;
+  std::vector<std::uint8_t>& known = scratch.nodeKnown;
+  d.assign(nodeRest.size(), std::numeric_limits<double>::quiet_NaN());
+  known.assign(nodeRest.size(), 0);
   auto nodeDist = [&](int n) {
     if (!known[n]) {
       if (n < particleCount) {
@@ -219,7 +221,8 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
   // Closure pieces: outside the divided set but holding a cut edge.
   std::vector<int> closure, shared;
   {
-    std::vector<std::uint8_t> mark(pieces.size(), 0);
+    std::vector<std::uint8_t>& mark = scratch.pieceMark;
+    mark.assign(pieces.size(), 0);
     for (int p : queue) mark[p] = 1;
     for (const auto& [a, b] : cutEdges) {
       shared.clear();
@@ -421,18 +424,20 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   }
   const std::vector<FaceRec>& faces = cache.faces;
 
-  FacePairs pairs;
-  const std::vector<std::uint8_t> hasParticle = piecesHoldingParticles(*this);
+  FacePairs& pairs = scratch.pairs;
+  std::vector<std::uint8_t>& hasParticle = scratch.hasParticle;
+  piecesHoldingParticles(*this, hasParticle);
   // Passes: classify and emit; where a face between two particle groups still pinches the surface
   // (a piece of one group wedged between pieces of another around an edge), a particle-free piece
   // there joins the group across that face, and the pass repeats. Pieces with particle corners
   // never change group.
-  std::vector<std::uint8_t> pinched, heldClosed, emittedFlag, edgeShared;
-  std::vector<int> candidatePair;  // per face: its open pair, −1 unmatched, −2 not a surface candidate
+  std::vector<std::uint8_t>&pinched = scratch.pinched, &heldClosed = scratch.heldClosed;
+  std::vector<std::uint8_t>&emittedFlag = scratch.emitted, &edgeShared = scratch.edgeShared;  // swapped with the cache's
+  std::vector<int>& candidatePair = scratch.candidatePair;  // per face: its open pair, −1 unmatched, −2 not a candidate
   long pinchedCount = 0;
   bool any = false;
   for (int pass = 0;; ++pass) {
-    classifyFacePairs(faces, faceNeighbour, faceTag, memberships, particleGroup, hasParticle, anchor, pairs);
+    classifyFacePairs(faces, faceNeighbour, faceTag, memberships, particleGroup, hasParticle, anchor, pairs, scratch);
 
 
     // An open crack face whose vertices are all still held together elsewhere would pinch the surface
@@ -441,12 +446,13 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     // Corner slots joined through closed faces; each round only adds the faces it holds closed
     // (vertex classes depend on the unions made, not their order). A surface vertex is a class of
     // slots, named here by its DSU root; vertex ids are numbered once, after the rounds.
-    Dsu slots(static_cast<size_t>(np) * 4);
+    Dsu slots(scratch.slots, static_cast<size_t>(np) * 4);
     auto glue = [&](const FaceRec& fa, const FaceRec& fb) {
       for (int n : fa.key) slots.unite(fa.piece * 4 + cornerOf(pieces[fa.piece], n), fb.piece * 4 + cornerOf(pieces[fb.piece], n));
     };
     // Faces closed by the classification; nodes where that changed since the cached state.
-    std::vector<std::uint8_t> closed(faces.size(), 0);
+    std::vector<std::uint8_t>& closed = scratch.closed;
+    closed.assign(faces.size(), 0);
     for (const auto& [a, b] : pairs.glued) closed[a] = closed[b] = 1;
     std::vector<int> changedNodes;
     if (warm) {
@@ -524,7 +530,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     std::vector<std::pair<std::pair<int, int>, size_t>> directed;
     std::vector<int> touchedNodes, edgePieces;
     std::vector<size_t> touchedFaces, newlyHeld;
-    std::vector<std::uint8_t> wasEmitted;
+    std::vector<std::uint8_t>& wasEmitted = scratch.wasEmitted;
     std::vector<std::pair<int, int>> touchedEdges;
     // Re-derives the surface faces and surface edges at these nodes (ascending, distinct) after their
     // slots changed class: every face holding one of them, and every surface edge of those faces.

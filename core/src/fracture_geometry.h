@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "cleave/clusters.h"
@@ -26,6 +27,27 @@ struct FaceRecord {
   std::array<int, 3> key;
   int piece;
   int face;
+};
+
+// Faces as index pairs into the face records (lower index first), in ascending order of that index.
+struct FacePairs {
+  std::vector<std::pair<size_t, size_t>> glued;  // closed faces (pieces stay joined across them)
+  std::vector<std::pair<size_t, size_t>> open;   // crack faces that open, and faces between groups
+  std::vector<std::uint8_t> openApart;           // per open pair: 1 if it lies between particle groups
+  std::vector<size_t> single;                    // faces without a neighbour (the body's boundary)
+};
+
+// Working storage of cutByPlane and the topology pass, kept between calls so that a fracture step does not allocate
+// (and first-touch) its per-face and per-piece arrays afresh: a new 4 KB page cost ~10 µs on the VM
+// measured (docs/limits.md). Holds no state: every array is overwritten before it is read.
+struct TopologyScratch {
+  FacePairs pairs, stillOpen;
+  std::vector<std::uint8_t> closed, heldClosed, pinched, emitted, edgeShared, hasParticle, rootHasParticle, wasEmitted;
+  std::vector<int> candidatePair, slots, joined, adopt, rootVertex, fragments, rootFragment, previousFragment;
+  std::vector<double> parentDistance;
+  // cutByPlane's
+  std::vector<double> nodeDistance;
+  std::vector<std::uint8_t> nodeKnown, pieceMark;
 };
 
 struct FractureGeometry {
@@ -60,6 +82,7 @@ struct FractureGeometry {
     std::vector<int> changedPieces, changedNodes;  // by cutByPlane since the last call
   };
   TopologyCache topologyCache;
+  TopologyScratch scratch;
 
   // Derived by rebuildTopology().
   std::vector<std::array<int, 4>> cornerVertex;  // surface vertex of each piece corner

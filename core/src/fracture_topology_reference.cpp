@@ -25,7 +25,9 @@ void FractureGeometry::rebuildTopologyFromScratch(const ParticleMemberships& mem
           sortedTriple(pieces[p][kTetFace[f][0]], pieces[p][kTetFace[f][1]], pieces[p][kTetFace[f][2]]), p, f};
 
   FacePairs pairs;
-  const std::vector<std::uint8_t> hasParticle = piecesHoldingParticles(*this);
+  TopologyScratch own;  // the reference keeps nothing between calls
+  std::vector<std::uint8_t> hasParticle;
+  piecesHoldingParticles(*this, hasParticle);
   // Passes: classify and emit; where a face between two particle groups still pinches the surface
   // (a piece of one group wedged between pieces of another around an edge), a particle-free piece
   // there joins the group across that face, and the pass repeats. Pieces with particle corners
@@ -34,7 +36,7 @@ void FractureGeometry::rebuildTopologyFromScratch(const ParticleMemberships& mem
   std::vector<size_t> emitted;
   bool any = false;
   for (int pass = 0;; ++pass) {
-    classifyFacePairs(faces, faceNeighbour, faceTag, memberships, particleGroup, hasParticle, anchor, pairs);
+    classifyFacePairs(faces, faceNeighbour, faceTag, memberships, particleGroup, hasParticle, anchor, pairs, own);
 
 
     // An open crack face whose vertices are all still held together elsewhere would pinch the surface

@@ -12,7 +12,7 @@ namespace cleave::fracture_detail {
 void classifyFacePairs(const std::vector<FaceRec>& faces, const std::vector<std::array<int, 4>>& faceNeighbour,
                        const std::vector<std::array<std::uint8_t, 4>>& faceTag, const ParticleMemberships& memberships,
                        const std::vector<int>* particleGroup, const std::vector<std::uint8_t>& hasParticle,
-                       std::vector<int>& anchor, FacePairs& pairs) {
+                       std::vector<int>& anchor, FacePairs& pairs, TopologyScratch& scratch) {
   const int np = static_cast<int>(anchor.size());
   for (int round = 0; round < 8; ++round) {
     pairs.glued.clear();
@@ -40,10 +40,12 @@ void classifyFacePairs(const std::vector<FaceRec>& faces, const std::vector<std:
     }
     // Within one particle group a crack opens only as a slit: a crack face that would cut pieces off
     // from the rest of their group stays closed (Kruskal order over the faces: deterministic).
-    Dsu joined(static_cast<size_t>(np));
+    Dsu joined(scratch.joined, static_cast<size_t>(np));
     for (const auto& [a, b] : pairs.glued) joined.unite(faces[a].piece, faces[b].piece);
-    std::vector<std::pair<size_t, size_t>> stillOpen;
-    std::vector<std::uint8_t> stillApart;
+    std::vector<std::pair<size_t, size_t>>& stillOpen = scratch.stillOpen.open;
+    std::vector<std::uint8_t>& stillApart = scratch.stillOpen.openApart;
+    stillOpen.clear();
+    stillApart.clear();
     for (size_t k = 0; k < pairs.open.size(); ++k) {
       const int pa = faces[pairs.open[k].first].piece, pb = faces[pairs.open[k].second].piece;
       if (!pairs.openApart[k] && joined.find(pa) != joined.find(pb)) {
@@ -56,9 +58,11 @@ void classifyFacePairs(const std::vector<FaceRec>& faces, const std::vector<std:
     }
     pairs.open.swap(stillOpen);
     pairs.openApart.swap(stillApart);
-    std::vector<std::uint8_t> rootHasParticle(np, 0);
+    std::vector<std::uint8_t>& rootHasParticle = scratch.rootHasParticle;
+    rootHasParticle.assign(np, 0);
     for (int p = 0; p < np; ++p) rootHasParticle[joined.find(p)] |= hasParticle[p];
-    std::vector<int> adopt(np, -1);  // orphan root → anchor to take
+    std::vector<int>& adopt = scratch.adopt;  // orphan root → anchor to take
+    adopt.assign(np, -1);
     bool orphans = false;
     for (const auto& [a, b] : pairs.open) {
       const int pa = faces[a].piece, pb = faces[b].piece;
@@ -136,8 +140,10 @@ void numberSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Ve
   g.vertexNode.clear();
   g.vertexParent.clear();
   g.vertexOffset.clear();
-  std::vector<int> rootVertex(static_cast<size_t>(np) * 4, -1);
-  std::vector<double> parentDist;
+  std::vector<int>& rootVertex = g.scratch.rootVertex;
+  rootVertex.assign(static_cast<size_t>(np) * 4, -1);
+  std::vector<double>& parentDist = g.scratch.parentDistance;
+  parentDist.clear();
   for (int p = 0; p < np; ++p)
     for (int k = 0; k < 4; ++k) {
       const int r = slots.find(p * 4 + k);
@@ -191,7 +197,7 @@ bool adoptPinchedParticleFreePieces(const std::vector<FaceRec>& faces, const Fac
 void labelFragments(FractureGeometry& g, const std::vector<FaceRec>& faces, const FacePairs& pairs,
                     const std::vector<std::uint8_t>& heldClosed) {
   const int np = static_cast<int>(g.pieces.size());
-  Dsu frag(static_cast<size_t>(np));
+  Dsu frag(g.scratch.fragments, static_cast<size_t>(np));
   for (const auto& [a, b] : pairs.glued) frag.unite(faces[a].piece, faces[b].piece);
   for (size_t k = 0; k < pairs.open.size(); ++k)
     if (heldClosed[k]) frag.unite(faces[pairs.open[k].first].piece, faces[pairs.open[k].second].piece);
@@ -202,10 +208,12 @@ void labelFragments(FractureGeometry& g, const std::vector<FaceRec>& faces, cons
   // keeps its id on the part holding its lowest piece). The others take, in order of their lowest
   // piece, the ids left vacant, then new ones. If fewer fragments remain than before (fragments that
   // merged), the highest ids move into the vacancies so that ids stay 0 .. count − 1.
-  std::vector<int> previous = std::move(g.pieceFragment);
+  std::vector<int>& previous = g.scratch.previousFragment;  // swapped: pieceFragment reuses the old buffer
+  previous.swap(g.pieceFragment);
   previous.resize(np, -1);
   const int previousCount = g.fragmentCount;
-  std::vector<int> rootFragment(np, -1);
+  std::vector<int>& rootFragment = g.scratch.rootFragment;
+  rootFragment.assign(np, -1);
   std::vector<std::uint8_t> idTaken(previousCount, 0);
   std::vector<int> fresh;  // roots without an id, ascending
   int count = 0;

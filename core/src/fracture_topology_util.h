@@ -20,9 +20,19 @@ inline std::array<int, 3> sortedTriple(int a, int b, int c) {
   return k;
 }
 
+// Union-find over 0 .. n−1 (the lower root wins), on its own storage or on a caller's (kept between
+// calls so that it is not allocated afresh).
 struct Dsu {
-  std::vector<int> parent;
-  explicit Dsu(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
+  std::vector<int> own;
+  std::vector<int>& parent;
+  explicit Dsu(size_t n) : parent(own) { reset(n); }
+  Dsu(std::vector<int>& storage, size_t n) : parent(storage) { reset(n); }
+  Dsu(const Dsu&) = delete;
+  Dsu& operator=(const Dsu&) = delete;
+  void reset(size_t n) {
+    parent.resize(n);
+    std::iota(parent.begin(), parent.end(), 0);
+  }
   int find(int i) {
     while (parent[i] != i) i = parent[i] = parent[parent[i]];
     return i;
@@ -53,12 +63,11 @@ inline int cornerOf(const Tet& piece, int node) {
   return 0;
 }
 
-// Per piece: 1 if any of its corners is a particle.
-inline std::vector<std::uint8_t> piecesHoldingParticles(const FractureGeometry& g) {
-  std::vector<std::uint8_t> has(g.pieces.size(), 0);
+// Per piece: 1 if any of its corners is a particle (into `has`, reusing its storage).
+inline void piecesHoldingParticles(const FractureGeometry& g, std::vector<std::uint8_t>& has) {
+  has.assign(g.pieces.size(), 0);
   for (size_t p = 0; p < g.pieces.size(); ++p)
     for (int n : g.pieces[p]) has[p] |= n < g.particleCount;
-  return has;
 }
 
 // The surface vertices of one face (g.cornerVertex of its three corners).
@@ -67,14 +76,6 @@ inline Tri faceVertices(const FractureGeometry& g, const FaceRec& f) {
   return Tri{c[kTetFace[f.face][0]], c[kTetFace[f.face][1]], c[kTetFace[f.face][2]]};
 }
 
-// Faces as index pairs into the FaceRec array (lower index first), in ascending order of that index.
-struct FacePairs {
-  std::vector<std::pair<size_t, size_t>> glued;  // closed faces (pieces stay joined across them)
-  std::vector<std::pair<size_t, size_t>> open;   // crack faces that open, and faces between groups
-  std::vector<std::uint8_t> openApart;           // per open pair: 1 if it lies between particle groups
-  std::vector<size_t> single;                    // faces without a neighbour (the body's boundary)
-};
-
 // Classifies every face pair, then re-anchors groups of pieces that the openings would leave without
 // any particle corner (slivers between cracks) to the neighbour across their first open face, and
 // classifies again (at most 8 rounds; each only merges such orphans). Within one particle group a crack
@@ -82,7 +83,7 @@ struct FacePairs {
 void classifyFacePairs(const std::vector<FaceRec>& faces, const std::vector<std::array<int, 4>>& faceNeighbour,
                        const std::vector<std::array<std::uint8_t, 4>>& faceTag, const ParticleMemberships& memberships,
                        const std::vector<int>* particleGroup, const std::vector<std::uint8_t>& hasParticle,
-                       std::vector<int>& anchor, FacePairs& pairs);
+                       std::vector<int>& anchor, FacePairs& pairs, TopologyScratch& scratch);
 
 // Gives every particle group pieces (docs/limits.md L1). A piece whose particle corners lie in several
 // groups (an uncut tet when surfaces are off; a piece no crack divided between two particles that never
