@@ -198,9 +198,15 @@ const BodySurface& Body::surface() const {
 
 int Body::fragmentCount() const { return surface().fragmentCount; }
 
+// Room prepareFracture leaves for growth (× today's counts): the 1-ring 30-iteration dumbbell pull ends
+// with 1.04× its clusters and 1.25× its pieces.
+constexpr double kPrepareHeadroom = 1.25;
+
 void Body::prepareFracture() {
   if (!settings_.fracture.enabled || !settings_.fracture.surfaces || isFrozen()) return;
   ensureGeometry(*state_, *asset_);
+  prepareSplitBuffers(*state_, kPrepareHeadroom);
+  state_->fracture.geometry.reserveGrowth(kPrepareHeadroom);
 }
 
 std::vector<int> Body::particleGroupIds(int* groupCount) const {

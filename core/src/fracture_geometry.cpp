@@ -1,6 +1,7 @@
 #include "fracture_geometry.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <numeric>
 
@@ -109,6 +110,50 @@ void FractureGeometry::updateFaceNeighbours(const std::vector<int>& touched) {
             sharing.push_back({key, 4 * q + g});
       pairFaces(sharing, faceNeighbour);
     }
+}
+
+void FractureGeometry::reserveGrowth(double headroom) {
+  const auto room = [headroom](size_t n) { return static_cast<size_t>(std::ceil(headroom * static_cast<double>(n))); };
+  // resize writes every new element (its pages are touched); the resize back keeps contents and capacity.
+  const auto grow = [](auto& v, size_t n) {
+    const size_t keep = v.size();
+    if (n <= keep) return;
+    v.resize(n);
+    v.resize(keep);
+  };
+  const size_t np = room(pieces.size()), nf = 4 * np, nn = room(nodeRest.size());
+  grow(pieces, np);
+  grow(faceTag, np);
+  grow(origin, np);
+  grow(anchor, np);
+  grow(faceNeighbour, np);
+  grow(pieceFragment, np);
+  grow(cornerVertex, np);
+  grow(nodeRest, nn);
+  grow(nodePieces, nn);
+  grow(vertexNode, room(vertexNode.size()));
+  grow(vertexParent, room(vertexParent.size()));
+  grow(vertexOffset, room(vertexOffset.size()));
+  grow(surfaceTriangles, room(surfaceTriangles.size()));
+  grow(surfaceKind, room(surfaceKind.size()));
+  grow(surfaceFragment, room(surfaceFragment.size()));
+  TopologyCache& c = topologyCache;
+  grow(c.faces, nf);
+  grow(c.closed, nf);
+  grow(c.slotClass, nf);
+  grow(c.emitted, nf);
+  grow(c.edgeShared, 3 * nf);
+  TopologyScratch& t = scratch;
+  for (auto* v : {&t.closed, &t.pinched, &t.emitted}) grow(*v, nf);
+  grow(t.edgeShared, 3 * nf);
+  for (auto* v : {&t.hasParticle, &t.rootHasParticle, &t.pieceMark}) grow(*v, np);
+  for (auto* v : {&t.candidatePair, &t.slots, &t.rootVertex}) grow(*v, nf);
+  for (auto* v : {&t.joined, &t.adopt, &t.fragments, &t.rootFragment, &t.previousFragment}) grow(*v, np);
+  grow(t.parentDistance, room(vertexNode.size()));
+  grow(t.nodeDistance, nn);
+  grow(t.nodeKnown, nn);
+  grow(t.pairs.glued, 2 * np);  // about two closed pairs per piece
+  grow(t.pairs.single, room(surfaceTriangles.size()));
 }
 
 double FractureGeometry::pieceRestVolume(int p) const {

@@ -39,7 +39,7 @@ struct FacePairs {
 
 // Working storage of cutByPlane and the topology pass, kept between calls so that a fracture step does not allocate
 // (and first-touch) its per-face and per-piece arrays afresh: a new 4 KB page cost ~10 µs on the VM
-// measured (docs/limits.md). Holds no state: every array is overwritten before it is read.
+// measured (8 MB: 20 ms fresh, 0.15 ms reused). Holds no state: every array is overwritten before it is read.
 struct TopologyScratch {
   FacePairs pairs, stillOpen;
   std::vector<std::uint8_t> closed, heldClosed, pinched, emitted, edgeShared, hasParticle, rootHasParticle, wasEmitted;
@@ -130,6 +130,12 @@ struct FractureGeometry {
   // Rebuilds nodePieces, originPieces and faceNeighbour from pieces and origin (after a snapshot
   // restore; also the from-scratch reference for the incremental updates).
   void rebuildAdjacency(int originalTetCount);
+
+  // Grows the capacity of the per-piece, per-face, per-node and surface arrays (and their working
+  // storage) to `headroom` × their current sizes and touches it, so that the cracks that add up to that
+  // many pieces do not pay for allocation and first-touch page faults (~10 µs per 4 KB page on the VM
+  // measured). For load time (Body::prepareFracture); contents are unchanged.
+  void reserveGrowth(double headroom);
 
   double pieceRestVolume(int piece) const;
   void updateFaceNeighbours(const std::vector<int>& touched);  // re-pairs every face of these pieces

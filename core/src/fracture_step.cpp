@@ -50,6 +50,40 @@ void ensureGeometry(BodyState& s, const BodyAsset& asset) {
   f.surfaceStep = -1;
 }
 
+void prepareSplitBuffers(BodyState& s, double headroom) {
+  SplitBuffers& buf = s.fracture.split;
+  if (!(buf.owned && s.clusters.get() == buf.owned.get())) {
+    buf.owned = std::make_shared<Clusters>(*s.clusters);
+    s.clusters = buf.owned;
+  }
+  const Clusters& c = *s.clusters;
+  const auto room = [headroom](size_t n) { return static_cast<size_t>(std::ceil(headroom * static_cast<double>(n))) + 1; };
+  // resize writes every element (the pages are touched), clear keeps the capacity.
+  auto touch = [](auto& v, size_t n) {
+    v.resize(n);
+    v.clear();
+  };
+  const size_t nc = room(static_cast<size_t>(c.count()));
+  touch(buf.spare.memberOffsets, nc + 1);
+  touch(buf.spare.members, c.members.size());  // a split keeps the membership count
+  touch(buf.spare.weights, c.members.size());
+  touch(buf.spare.seeds, nc);
+  touch(buf.spare.tetOffsets, nc + 1);
+  touch(buf.spare.tets, room(c.tets.size()));
+  touch(buf.cooling, nc);
+  touch(buf.warm, nc);
+  touch(buf.rotation, nc);
+  touch(buf.centre, nc);
+  touch(buf.carriedFrom, nc);
+  touch(buf.planOf, nc);
+  touch(buf.stamp, s.x.size());
+  for (auto* v : {&buf.owned->memberOffsets, &buf.owned->seeds, &buf.owned->tetOffsets, &buf.owned->tets}) v->reserve(v->size() > 0 ? room(v->size()) : 0);
+  s.fracture.cooling.reserve(nc);
+  s.warmRotation.reserve(nc);
+  s.rotation.reserve(nc);
+  s.centre.reserve(nc);
+}
+
 void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& settings, TaskSystem& tasks) {
   const FractureSettings& fs = settings.fracture;
   FractureState& f = s.fracture;
@@ -126,7 +160,8 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   const double edge = meanEdgeLength(asset.mesh);
   const double snapEpsilon = 1e-7 * edge;
   const auto& rest = asset.mesh.rest;
-  std::vector<int> planOf(nc, -1);
+  std::vector<int>& planOf = f.split.planOf;
+  planOf.assign(nc, -1);
   std::vector<SplitPlan> plans;
   std::vector<std::vector<int>> planClusters;
   int budget = fs.maxSplitsPerStep;
@@ -214,18 +249,27 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   }
 
   // New cluster list: unsplit clusters copied, split ones replaced by their + and − children in place.
-  Clusters next;
+  SplitBuffers& buf = f.split;
+  Clusters& next = buf.spare;
+  for (std::vector<int>* v : {&next.memberOffsets, &next.members, &next.seeds, &next.tetOffsets, &next.tets}) v->clear();
+  next.weights.clear();
   next.memberOffsets.push_back(0);
   next.tetOffsets.push_back(0);
-  std::vector<std::uint8_t> nextCooling;
-  std::vector<Quat> nextWarm;
-  std::vector<Mat3> nextRot;
-  std::vector<Vec3> nextCentre;
+  std::vector<std::uint8_t>& nextCooling = buf.cooling;
+  std::vector<Quat>& nextWarm = buf.warm;
+  std::vector<Mat3>& nextRot = buf.rotation;
+  std::vector<Vec3>& nextCentre = buf.centre;
+  std::vector<int>& carriedFrom = buf.carriedFrom;  // new cluster → the cluster it copies, −1 for a child
+  nextCooling.clear();
+  nextWarm.clear();
+  nextRot.clear();
+  nextCentre.clear();
+  carriedFrom.clear();
   std::vector<Mat3> nextPlastic;
   std::vector<double> nextPlasticStrain;
-  std::vector<int> carriedFrom;  // new cluster → the cluster it copies, −1 for a child
   const bool ductile = static_cast<int>(s.plastic.size()) == nc;
-  std::vector<int> stamp(rest.size(), -1);
+  std::vector<int>& stamp = buf.stamp;
+  stamp.assign(rest.size(), -1);
   int stampId = 0;
   auto pushCluster = [&](int from, const std::vector<int>& memberIdx, bool child) {
     for (int k : memberIdx) {
@@ -295,17 +339,28 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
     }
   }
 
-  const std::shared_ptr<const Clusters> previous = std::move(s.clusters);
-  s.clusters = std::make_shared<const Clusters>(std::move(next));  // the asset's table stays as it was
+  // The new table goes into the body's own one in place when nothing else shares it (`next` then holds
+  // the previous table, for the carry below); else into a new one (the asset's table stays as it was).
+  std::shared_ptr<const Clusters> previousOwner;
+  const Clusters* previous = nullptr;
+  if (buf.owned && s.clusters.get() == buf.owned.get() && buf.owned.use_count() == 2) {
+    std::swap(*buf.owned, next);
+    previous = &next;
+  } else {
+    previousOwner = std::move(s.clusters);
+    previous = previousOwner.get();
+    buf.owned = std::make_shared<Clusters>(std::move(next));
+    s.clusters = buf.owned;
+  }
   if (ductile) {
     s.plastic = std::move(nextPlastic);
     s.plasticStrain = std::move(nextPlasticStrain);
   }
-  s.refreshClusterData(rest, asset.mass, &carriedFrom, previous.get());
-  f.cooling = std::move(nextCooling);
-  s.warmRotation = std::move(nextWarm);
-  s.rotation = std::move(nextRot);
-  s.centre = std::move(nextCentre);
+  f.cooling.swap(nextCooling);
+  s.warmRotation.swap(nextWarm);
+  s.rotation.swap(nextRot);
+  s.centre.swap(nextCentre);
+  s.refreshClusterData(rest, asset.mass, &carriedFrom, previous);
   s.stats.splittingMs = msSince(t0);
 
   if (surfaces) {

@@ -2,6 +2,7 @@
 // and the surface of the pieces (positions of fracture-surface vertices, eq. 2).
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include "cleave/body_asset.h"
@@ -29,6 +30,23 @@ struct StretchProbe {
   std::uint8_t tested = 0;     // big enough, massive, not gripped
 };
 
+// What a split writes its new cluster table and per-cluster arrays into: swapped with the arrays they
+// replace, so a split step reuses the last split's storage instead of allocating and first-touching it
+// afresh (a new 4 KB page cost ~10 µs on the VM measured; a table is ~1 MB on the paper dumbbell).
+// Holds no state: everything is overwritten before it is read. prepareFracture touches it at load.
+struct SplitBuffers {
+  // The body's own cluster table when s.clusters points at it. A split overwrites it in place (after
+  // swapping the new table in from `spare`) only while nothing else shares it (a copied body, a snapshot
+  // restore or the asset's table get a new one instead).
+  std::shared_ptr<Clusters> owned;
+  Clusters spare;
+  std::vector<std::uint8_t> cooling;
+  std::vector<Quat> warm;
+  std::vector<Mat3> rotation;
+  std::vector<Vec3> centre;
+  std::vector<int> stamp, planOf, carriedFrom;
+};
+
 struct FractureState {
   std::vector<std::uint8_t> cooling;  // #C: split recently; may not split again until σ₁ − 1 < toughness
   std::vector<FractureEvent> events;  // of the last step
@@ -38,6 +56,7 @@ struct FractureState {
   BodySurface surface;                // cached; positions valid for surfaceStep
   std::int64_t surfaceStep = -1;
   std::vector<StretchProbe> probes;   // #C, detection scratch
+  SplitBuffers split;
 };
 
 // Tests every cluster, splits the most stretched one (and all past the deformation limit) with the
@@ -49,6 +68,11 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
 
 // Makes sure the piece geometry exists and its topology matches the clusters.
 void ensureGeometry(BodyState& s, const BodyAsset& asset);
+
+// At load (Body::prepareFracture): the body takes its own copy of the cluster table and the split
+// buffers are sized and touched, with `headroom` × the current cluster and cluster-tet counts, so the
+// first splits do not pay for first-touch page faults. Results are unchanged.
+void prepareSplitBuffers(BodyState& s, double headroom);
 
 // Makes sure the surface fields of the geometry match the clusters; before the first split they come
 // from the mesh (buildUncutSurface) and the pieces stay unbuilt.

@@ -156,6 +156,43 @@ TEST(Fracture, CarriedClusterRestDataEqualTheFromScratchComputationBitForBit) {
   EXPECT_GE(splitSteps, 2);  // the carry ran on tables it had itself carried before
 }
 
+// A split overwrites the body's own cluster table in place (the split buffers) only while nothing else
+// shares it: a copy made between splits keeps its table through the original's later splits, and both
+// go on exactly as a body copied before anything split.
+TEST(Fracture, ACopyKeepsItsClusterTableThroughTheOriginalsSplits) {
+  auto asset = test::pulledBarAsset();
+  Body a = Body::create(asset, test::pulledBarSettings()).value();
+  test::pullBarEnds(a, *asset);
+  a.prepareFracture();
+  Body reference = a;
+  int splitSteps = 0;
+  for (int k = 0; k < 60 && splitSteps < 2; ++k) {
+    a.step(1.0 / 60);
+    reference.step(1.0 / 60);
+    splitSteps += a.lastStepStats().clustersSplit > 0;
+  }
+  ASSERT_EQ(splitSteps, 2);
+  Body b = a;  // shares a's table
+  const Clusters before = b.clusters();
+  int laterSplits = 0;
+  for (int k = 0; k < 30; ++k) {
+    a.step(1.0 / 60);
+    laterSplits += a.lastStepStats().clustersSplit;
+  }
+  ASSERT_GT(laterSplits, 0);
+  EXPECT_EQ(b.clusters().members, before.members);
+  EXPECT_EQ(b.clusters().memberOffsets, before.memberOffsets);
+  EXPECT_EQ(b.clusters().tets, before.tets);
+  EXPECT_EQ(b.clusters().seeds, before.seeds);
+  for (int k = 0; k < 30; ++k) {
+    b.step(1.0 / 60);
+    reference.step(1.0 / 60);
+  }
+  EXPECT_EQ(b.stateHash(), reference.stateHash());
+  EXPECT_EQ(a.stateHash(), reference.stateHash());
+  EXPECT_EQ(a.surface().triangles, reference.surface().triangles);
+}
+
 TEST(Fracture, SplittingKeepsMassExactAndEveryParticleClustered) {
   auto asset = test::pulledBarAsset();
   const BodySettings settings = test::pulledBarSettings();
