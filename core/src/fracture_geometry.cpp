@@ -34,14 +34,19 @@ void pairFaces(const std::vector<std::pair<std::array<int, 3>, int>>& sorted, st
   }
 }
 
-// The pieces using all three nodes a, b, c (ascending) into `abc`; `ab` is scratch. nodePieces lists are ascending.
-void piecesSharingFace(const std::vector<std::vector<int>>& nodePieces, int a, int b, int c, std::vector<int>& ab,
-                       std::vector<int>& abc) {
-  ab.clear();
+// The pieces using all three nodes a, b, c (ascending) into `abc`: those around the node with the
+// fewest pieces that hold the other two (nodePieces lists are ascending).
+void piecesSharingFace(const std::vector<std::vector<int>>& nodePieces, const std::vector<Tet>& pieces, int a, int b,
+                       int c, std::vector<int>& abc) {
   abc.clear();
-  std::set_intersection(nodePieces[a].begin(), nodePieces[a].end(), nodePieces[b].begin(), nodePieces[b].end(),
-                        std::back_inserter(ab));
-  std::set_intersection(ab.begin(), ab.end(), nodePieces[c].begin(), nodePieces[c].end(), std::back_inserter(abc));
+  if (nodePieces[b].size() < nodePieces[a].size()) std::swap(a, b);
+  if (nodePieces[c].size() < nodePieces[a].size()) std::swap(a, c);
+  for (int q : nodePieces[a]) {
+    const Tet& t = pieces[q];
+    const bool hasB = t[0] == b || t[1] == b || t[2] == b || t[3] == b;
+    const bool hasC = t[0] == c || t[1] == c || t[2] == c || t[3] == c;
+    if (hasB && hasC) abc.push_back(q);
+  }
 }
 
 }  // namespace
@@ -97,11 +102,11 @@ void FractureGeometry::rebuildAdjacency(int originalTetCount) {
 void FractureGeometry::updateFaceNeighbours(const std::vector<int>& touched) {
   faceNeighbour.resize(pieces.size(), {-1, -1, -1, -1});
   std::vector<std::pair<std::array<int, 3>, int>> sharing;
-  std::vector<int> ab, abc;
+  std::vector<int> abc;
   for (int p : touched)
     for (int f = 0; f < 4; ++f) {
       const int a = pieces[p][kTetFace[f][0]], b = pieces[p][kTetFace[f][1]], c = pieces[p][kTetFace[f][2]];
-      piecesSharingFace(nodePieces, a, b, c, ab, abc);
+      piecesSharingFace(nodePieces, pieces, a, b, c, abc);
       sharing.clear();
       const auto key = sortedTriple(a, b, c);
       for (int q : abc)  // ascending
@@ -148,7 +153,7 @@ void FractureGeometry::reserveGrowth(double headroom) {
   grow(t.edgeShared, 3 * nf);
   for (auto* v : {&t.hasParticle, &t.rootHasParticle, &t.pieceMark}) grow(*v, np);
   for (auto* v : {&t.candidatePair, &t.slots, &t.rootVertex}) grow(*v, nf);
-  for (auto* v : {&t.joined, &t.adopt, &t.fragments, &t.rootFragment, &t.previousFragment}) grow(*v, np);
+  for (auto* v : {&t.joined, &t.adopt, &t.fragments, &t.rootFragment, &t.previousFragment, &t.piecePosition}) grow(*v, np);
   grow(t.parentDistance, room(vertexNode.size()));
   grow(t.nodeDistance, nn);
   grow(t.nodeKnown, nn);
@@ -210,7 +215,7 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
   // A face of three reused nodes lies on the plane: between pieces on its two sides it is a crack face.
   int retagged = 0;
   {
-    std::vector<int> ab, abc;
+    std::vector<int> abc;
     for (int p : whole) {
       int off = -1, zeros = 0;
       for (int k = 0; k < 4; ++k) {
@@ -219,7 +224,7 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
       }
       if (zeros != 3 || nodeDist(pieces[p][off]) < 0) continue;  // found once, from the + side
       const int a = pieces[p][kTetFace[off][0]], b = pieces[p][kTetFace[off][1]], c = pieces[p][kTetFace[off][2]];
-      piecesSharingFace(nodePieces, a, b, c, ab, abc);
+      piecesSharingFace(nodePieces, pieces, a, b, c, abc);
       for (int q : abc) {
         if (q == p) continue;
         for (int k = 0; k < 4; ++k) {
@@ -510,9 +515,12 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
       // A slot's class holds the slots of the same node joined through closed faces around that node:
       // re-derived at the changed nodes only, each class named by its lowest slot.
       cache.slotClass.resize(faces.size(), 0);
-      std::vector<int> local, localParent;
+      std::vector<int> localParent;
+      std::vector<int>& piecePosition = scratch.piecePosition;  // piece → its index around the node at hand
+      piecePosition.resize(static_cast<size_t>(np));
       for (int n : changedNodes) {
         const std::vector<int>& around = nodePieces[n];  // ascending, so their slots ascend too
+        for (size_t j = 0; j < around.size(); ++j) piecePosition[around[j]] = static_cast<int>(j);
         localParent.resize(around.size());
         std::iota(localParent.begin(), localParent.end(), 0);
         auto findLocal = [&](int i) {
@@ -524,7 +532,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
           for (int g = 0; g < 4; ++g) {
             if (pieces[q][g] == n || !closed[4 * static_cast<size_t>(q) + g]) continue;
             const int q2 = faceNeighbour[q][g] / 4;
-            const int j2 = static_cast<int>(std::lower_bound(around.begin(), around.end(), q2) - around.begin());
+            const int j2 = piecePosition[q2];  // q2 holds n too (the face does): it is around n
             const int ra = findLocal(static_cast<int>(j)), rb = findLocal(j2);
             if (ra != rb) localParent[std::max(ra, rb)] = std::min(ra, rb);
           }

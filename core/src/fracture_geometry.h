@@ -43,7 +43,7 @@ struct FacePairs {
 struct TopologyScratch {
   FacePairs pairs, stillOpen;
   std::vector<std::uint8_t> closed, heldClosed, pinched, emitted, edgeShared, hasParticle, rootHasParticle, wasEmitted;
-  std::vector<int> candidatePair, slots, joined, adopt, rootVertex, fragments, rootFragment, previousFragment;
+  std::vector<int> candidatePair, slots, joined, adopt, rootVertex, fragments, rootFragment, previousFragment, piecePosition;
   std::vector<double> parentDistance;
   // cutByPlane's
   std::vector<double> nodeDistance;

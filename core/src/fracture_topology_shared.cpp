@@ -27,12 +27,12 @@ void classifyFacePairs(const std::vector<FaceRec>& faces, const std::vector<std:
       }
       const size_t b = static_cast<size_t>(nb);
       if (b < a) continue;  // each pair once, from its lower face
-      const FaceRec& fa = faces[a];
-      const FaceRec& fb = faces[b];
+      // Face i is face i % 4 of piece i / 4 (faces[i] says the same; not read, to spare a random load).
+      const size_t pa = a / 4, pb = b / 4;
       // A crack face opens once the particles its pieces follow share no cluster; any face opens
       // between pieces following different particle groups, so fragments follow the groups.
-      const int aa = anchor[fa.piece], ab = anchor[fb.piece];
-      const bool crack = faceTag[fa.piece][fa.face] == kFaceFracture && faceTag[fb.piece][fb.face] == kFaceFracture;
+      const int aa = anchor[pa], ab = anchor[pb];
+      const bool crack = faceTag[pa][a % 4] == kFaceFracture && faceTag[pb][b % 4] == kFaceFracture;
       const bool apart = particleGroup && (*particleGroup)[aa] != (*particleGroup)[ab];
       const bool open = apart || (crack && !shareCluster(memberships, aa, ab));
       (open ? pairs.open : pairs.glued).emplace_back(a, b);
@@ -41,7 +41,7 @@ void classifyFacePairs(const std::vector<FaceRec>& faces, const std::vector<std:
     // Within one particle group a crack opens only as a slit: a crack face that would cut pieces off
     // from the rest of their group stays closed (Kruskal order over the faces: deterministic).
     Dsu joined(scratch.joined, static_cast<size_t>(np));
-    for (const auto& [a, b] : pairs.glued) joined.unite(faces[a].piece, faces[b].piece);
+    for (const auto& [a, b] : pairs.glued) joined.unite(static_cast<int>(a / 4), static_cast<int>(b / 4));
     std::vector<std::pair<size_t, size_t>>& stillOpen = scratch.stillOpen.open;
     std::vector<std::uint8_t>& stillApart = scratch.stillOpen.openApart;
     stillOpen.clear();
@@ -65,7 +65,7 @@ void classifyFacePairs(const std::vector<FaceRec>& faces, const std::vector<std:
     adopt.assign(np, -1);
     bool orphans = false;
     for (const auto& [a, b] : pairs.open) {
-      const int pa = faces[a].piece, pb = faces[b].piece;
+      const int pa = static_cast<int>(a / 4), pb = static_cast<int>(b / 4);
       const int ra = joined.find(pa), rb = joined.find(pb);
       if (!rootHasParticle[ra] && rootHasParticle[rb] && adopt[ra] < 0) adopt[ra] = anchor[pb], orphans = true;
       if (!rootHasParticle[rb] && rootHasParticle[ra] && adopt[rb] < 0) adopt[rb] = anchor[pa], orphans = true;
@@ -198,7 +198,7 @@ void labelFragments(FractureGeometry& g, const std::vector<FaceRec>& faces, cons
                     const std::vector<std::uint8_t>& heldClosed) {
   const int np = static_cast<int>(g.pieces.size());
   Dsu frag(g.scratch.fragments, static_cast<size_t>(np));
-  for (const auto& [a, b] : pairs.glued) frag.unite(faces[a].piece, faces[b].piece);
+  for (const auto& [a, b] : pairs.glued) frag.unite(static_cast<int>(a / 4), static_cast<int>(b / 4));
   for (size_t k = 0; k < pairs.open.size(); ++k)
     if (heldClosed[k]) frag.unite(faces[pairs.open[k].first].piece, faces[pairs.open[k].second].piece);
 
