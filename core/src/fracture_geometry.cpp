@@ -153,6 +153,7 @@ void FractureGeometry::reserveGrowth(double headroom) {
   grow(t.edgeShared, 3 * nf);
   for (auto* v : {&t.hasParticle, &t.rootHasParticle, &t.pieceMark}) grow(*v, np);
   for (auto* v : {&t.candidatePair, &t.slots, &t.rootVertex}) grow(*v, nf);
+  grow(t.faceMark, nf);
   for (auto* v : {&t.joined, &t.adopt, &t.fragments, &t.rootFragment, &t.previousFragment, &t.piecePosition}) grow(*v, np);
   grow(t.parentDistance, room(vertexNode.size()));
   grow(t.nodeDistance, nn);
@@ -588,13 +589,24 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     // Re-derives the surface faces and surface edges at these nodes (ascending, distinct) after their
     // slots changed class: every face holding one of them, and every surface edge of those faces.
     auto updateAround = [&](const std::vector<int>& nodes) {
+      // Each face once (a mark per face instead of a sort: what follows does not depend on the order).
       touchedFaces.clear();
+      std::vector<std::uint32_t>& mark = scratch.faceMark;
+      mark.resize(faces.size(), 0);
+      if (++scratch.faceMarkStamp == 0) {  // wrapped: start the marks afresh
+        std::fill(mark.begin(), mark.end(), 0);
+        scratch.faceMarkStamp = 1;
+      }
+      const std::uint32_t stamp = scratch.faceMarkStamp;
       for (int n : nodes)
         for (int q : nodePieces[n])
-          for (int g = 0; g < 4; ++g)  // face g of q holds n unless n is its opposite corner
-            if (pieces[q][g] != n) touchedFaces.push_back(4 * static_cast<size_t>(q) + g);
-      std::sort(touchedFaces.begin(), touchedFaces.end());
-      touchedFaces.erase(std::unique(touchedFaces.begin(), touchedFaces.end()), touchedFaces.end());
+          for (int g = 0; g < 4; ++g) {  // face g of q holds n unless n is its opposite corner
+            const size_t i = 4 * static_cast<size_t>(q) + g;
+            if (pieces[q][g] != n && mark[i] != stamp) {
+              mark[i] = stamp;
+              touchedFaces.push_back(i);
+            }
+          }
       touchedEdges.clear();
       // Only the edges of faces emitted before or after matter: a directed edge is shared only between
       // emitted faces, and edgeShared is set only on emitted faces (so a face emitted neither before nor

@@ -45,6 +45,8 @@ struct TopologyScratch {
   std::vector<std::uint8_t> closed, heldClosed, pinched, emitted, edgeShared, hasParticle, rootHasParticle, wasEmitted;
   std::vector<int> candidatePair, slots, joined, adopt, rootVertex, fragments, rootFragment, previousFragment, piecePosition;
   std::vector<double> parentDistance;
+  std::vector<std::uint32_t> faceMark;  // faceMark[i] == faceMarkStamp: face i already listed
+  std::uint32_t faceMarkStamp = 0;
   // cutByPlane's
   std::vector<double> nodeDistance;
   std::vector<std::uint8_t> nodeKnown, pieceMark;
