@@ -97,9 +97,13 @@ class Body {
   // Groups of particles still joined by clusters (the pieces that move as one).
   std::vector<int> particleGroupIds(int* groupCount = nullptr) const;
   // The tet pieces a crack divides are built at the first crack (a body that never breaks does not
-  // hold them: about 1.9 KB per particle). That step then pays for the build (measured: ~40 ms on the
-  // 2,489-particle dumbbell); call this at load time to pay it now instead. Results are bit-identical
-  // either way. Does nothing when fracture or fracture surfaces are off, or when already built.
+  // hold them). That step then pays for the build, and the first splits for the memory they grow into
+  // (measured on the 2,489-particle dumbbell, 1 ring: 10-30 ms for the build, and 400-700 first-touch
+  // page faults of ~10 µs each on the VM measured). Call this at load time to pay it now instead: it
+  // builds the pieces, gives the body its own copy of the cluster table, and touches 1.25× room in the
+  // piece, face, surface and split arrays (measured: +3.4 KB resident per particle; once that pull has
+  // broken, 3.9 KB per particle more than before it, against 4.1 KB without this call). Results are
+  // bit-identical either way. Does nothing when fracture or fracture surfaces are off, or when done.
   void prepareFracture();
 
   // True after a non-finite or out-of-bounds state was caught (the step that produced it is undone,
