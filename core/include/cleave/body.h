@@ -77,7 +77,8 @@ class Body {
   void unpin(int particle);
   bool isPinned(int particle) const;
 
-  // Current clusters (changes when fracture splits them) and their latest rotation and centre.
+  // Current clusters (changes when fracture splits them) and their latest rotation and centre. The
+  // references and spans are valid until the next step (a split may rewrite the table in place).
   const Clusters& clusters() const;
   std::span<const Mat3> clusterRotations() const;
   std::span<const Vec3> clusterCentres() const;
