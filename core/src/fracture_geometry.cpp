@@ -482,8 +482,10 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   // (a piece of one group wedged between pieces of another around an edge), a particle-free piece
   // there joins the group across that face, and the pass repeats. Pieces with particle corners
   // never change group.
-  std::vector<std::uint8_t>&pinched = scratch.pinched, &heldClosed = scratch.heldClosed;
-  std::vector<std::uint8_t>&emittedFlag = scratch.emitted, &edgeShared = scratch.edgeShared;  // swapped with the cache's
+  std::vector<std::uint8_t>& pinched = scratch.pinched;
+  std::vector<std::uint8_t>& heldClosed = scratch.heldClosed;
+  std::vector<std::uint8_t>& emittedFlag = scratch.emitted;  // swapped with the cache's
+  std::vector<std::uint8_t>& edgeShared = scratch.edgeShared;  // swapped with the cache's
   std::vector<int>& candidatePair = scratch.candidatePair;  // per face: its open pair, −1 unmatched, −2 not a candidate
   long pinchedCount = 0;
   bool any = false;

@@ -77,7 +77,7 @@ void prepareSplitBuffers(BodyState& s, double headroom) {
   touch(buf.carriedFrom, nc);
   touch(buf.planOf, nc);
   touch(buf.stamp, s.x.size());
-  for (auto* v : {&buf.owned->memberOffsets, &buf.owned->seeds, &buf.owned->tetOffsets, &buf.owned->tets}) v->reserve(v->size() > 0 ? room(v->size()) : 0);
+  for (auto* v : {&buf.owned->memberOffsets, &buf.owned->seeds, &buf.owned->tetOffsets, &buf.owned->tets}) v->reserve(room(v->size()));
   s.fracture.cooling.reserve(nc);
   s.warmRotation.reserve(nc);
   s.rotation.reserve(nc);
