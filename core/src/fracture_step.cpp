@@ -91,13 +91,26 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   const int nc = s.clusters->count();
   f.cooling.resize(nc, 0);
 
-  // Detection: principal stretch of F = Apq·Aqq⁻¹ of every cluster at the end-of-step positions.
+  // Detection: principal stretch of F = Apq·Aqq⁻¹ of every cluster at the end-of-step positions, taken
+  // relative to the body's reference particle (as Body::step takes its sums).
   auto t0 = Clock::now();
+  const int particles = static_cast<int>(s.x.size());
+  f.relative.resize(particles);
+  if (particles > 0) {
+    const Vec3 origin = s.x[s.referenceParticle];
+    for (int i = 0; i < particles; ++i) f.relative[i] = s.x[i] - origin;
+  }
   f.probes.resize(nc);
   // σ₁² = λmax(FᵀF) ≤ max row sum of |FᵀF| (Gershgorin circle theorem): clusters whose bound stays
   // below (1 + toughness)² by a margin far above the rounding of the bound and of the SVD (~1e-14
   // relative) cannot have σ₁ − 1 ≥ toughness, so they skip the SVD with the decision unchanged.
   const double below = (1 + fs.toughness) * (1 + fs.toughness) * (1 - 1e-9);
+  // A cluster holding a pinned particle is gripped: its stretch is imposed, so it does not break.
+  // Marked from the pinned particles' memberships (a pass over the particles, not over every member).
+  f.gripped.assign(nc, 0);
+  for (int i = 0; i < particles; ++i)
+    if (s.pinned[i])
+      for (int e = s.memberships.offsets[i]; e < s.memberships.offsets[i + 1]; ++e) f.gripped[s.memberships.cluster[e]] = 1;
   tasks.parallelFor(nc, kDetectionGrain, [&](int begin, int end) {
     constexpr int kBlock = 16;  // SVDs are batched to hold the FP environment once per block
     for (int c0 = begin; c0 < end; c0 += kBlock) {
@@ -109,12 +122,10 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
         pr.tested = pr.candidate = 0;
         const int k0 = s.clusters->memberOffsets[c], k1 = s.clusters->memberOffsets[c + 1];
         if (k1 - k0 < fs.minClusterSize || !(s.clusterRest.mass[c] > 0)) continue;
-        // A cluster holding a pinned particle is gripped: its stretch is imposed, so it does not break.
-        bool gripped = false;
-        for (int k = k0; k < k1 && !gripped; ++k) gripped = s.pinned[s.clusters->members[k]] != 0;
-        if (gripped) continue;
+        if (f.gripped[c]) continue;
         pr.tested = 1;
-        const Mat3 fc = clusterDeformation(*s.clusters, s.clusterRest, s.x, c);
+        Mat3 fc;
+        clusterDeformationBySums(c, *s.clusters, s.clusterRest, f.relative, fc);
         const Mat3 ftf = fc.transpose() * fc;
         if (ftf.cwiseAbs().rowwise().sum().maxCoeff() < below) {
           if (f.cooling[c]) f.cooling[c] = 0;  // σ₁ − 1 < toughness
@@ -394,38 +405,50 @@ void updateSurface(BodyState& s, const BodyAsset& asset) {
   FractureState& f = s.fracture;
   const FractureGeometry& g = f.geometry;
   BodySurface& out = f.surface;
+  SurfaceScratch& sc = f.surfaceScratch;
   const size_t nv = g.vertexNode.size();
-  // Mean rotation of each parent particle's clusters, re-orthonormalised (paper eq. 2 averaged).
-  std::vector<int> rotationOf(s.x.size(), -1);
-  std::vector<Mat3> meanRotation;
+  if (f.surfaceStep < 0) {
+    // The topology changed (or the surface was never filled): the fields that follow from it alone.
+    // A vertex off its parent particle (a crack vertex) moves with its parent's mean rotation; each
+    // such parent gets one rotation slot.
+    sc.slotOfParticle.assign(s.x.size(), -1);
+    sc.rotationSlot.assign(nv, -1);
+    sc.slotParticle.clear();
+    for (size_t v = 0; v < nv; ++v) {
+      if (g.vertexOffset[v].squaredNorm() == 0) continue;
+      int& slot = sc.slotOfParticle[g.vertexParent[v]];
+      if (slot < 0) {
+        slot = static_cast<int>(sc.slotParticle.size());
+        sc.slotParticle.push_back(g.vertexParent[v]);
+      }
+      sc.rotationSlot[v] = slot;
+    }
+    out.triangles = g.surfaceTriangles;
+    out.faceKind = g.surfaceKind;
+    out.triangleFragment = g.surfaceFragment;
+    out.fragmentCount = g.fragmentCount;
+    out.vertexFragment.assign(nv, -1);
+    for (size_t t = 0; t < out.triangles.size(); ++t)
+      for (int k : out.triangles[t]) out.vertexFragment[k] = out.triangleFragment[t];
+  }
+  // Mean rotation of each slot's particle's clusters, re-orthonormalised (paper eq. 2 averaged).
+  sc.meanRotation.resize(sc.slotParticle.size());
+  for (size_t j = 0; j < sc.slotParticle.size(); ++j) {
+    const int p = sc.slotParticle[j];
+    Mat3 sum = Mat3::Zero();
+    for (int e = s.memberships.offsets[p]; e < s.memberships.offsets[p + 1]; ++e) sum += s.rotation[s.memberships.cluster[e]];
+    sc.meanRotation[j] = rotationBySvd(sum);
+  }
   out.positions.resize(nv);
   for (size_t v = 0; v < nv; ++v) {
-    const int p = g.vertexParent[v];
-    if (g.vertexOffset[v].squaredNorm() == 0) {
-      out.positions[v] = s.x[p];
-      continue;
-    }
-    if (rotationOf[p] < 0) {
-      Mat3 sum = Mat3::Zero();
-      for (int e = s.memberships.offsets[p]; e < s.memberships.offsets[p + 1]; ++e) sum += s.rotation[s.memberships.cluster[e]];
-      rotationOf[p] = static_cast<int>(meanRotation.size());
-      meanRotation.push_back(rotationBySvd(sum));
-    }
-    out.positions[v] = s.x[p] + meanRotation[rotationOf[p]] * g.vertexOffset[v];
+    const int slot = sc.rotationSlot[v];
+    const Vec3& xp = s.x[g.vertexParent[v]];
+    out.positions[v] = slot < 0 ? xp : Vec3(xp + sc.meanRotation[slot] * g.vertexOffset[v]);
   }
-  out.triangles = g.surfaceTriangles;
-  out.faceKind = g.surfaceKind;
-  out.triangleFragment = g.surfaceFragment;
-  out.fragmentCount = g.fragmentCount;
-  out.vertexFragment.assign(nv, -1);
   out.normals.assign(nv, Vec3::Zero());
-  for (size_t t = 0; t < out.triangles.size(); ++t) {
-    const Tri& tr = out.triangles[t];
+  for (const Tri& tr : out.triangles) {
     const Vec3 nrm = (out.positions[tr[1]] - out.positions[tr[0]]).cross(out.positions[tr[2]] - out.positions[tr[0]]);
-    for (int k : tr) {
-      out.normals[k] += nrm;  // area-weighted
-      out.vertexFragment[k] = out.triangleFragment[t];
-    }
+    for (int k : tr) out.normals[k] += nrm;  // area-weighted
   }
   for (Vec3& n : out.normals) {
     const double len = n.norm();

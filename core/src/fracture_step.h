@@ -47,6 +47,15 @@ struct SplitBuffers {
   std::vector<int> stamp, planOf, carriedFrom;
 };
 
+// updateSurface's lists that follow from the topology alone (rebuilt when it changes) and its per-step
+// rotations. Holds no state of the body: derived from the geometry and overwritten before it is read.
+struct SurfaceScratch {
+  std::vector<int> rotationSlot;    // #S: the slot of the vertex's parent's mean rotation, -1 on its parent
+  std::vector<int> slotParticle;    // per slot: the parent particle
+  std::vector<int> slotOfParticle;  // #P: the particle's slot, or -1
+  std::vector<Mat3> meanRotation;   // per slot, this step
+};
+
 struct FractureState {
   std::vector<std::uint8_t> cooling;  // #C: split recently; may not split again until σ₁ − 1 < toughness
   std::vector<FractureEvent> events;  // of the last step
@@ -54,8 +63,11 @@ struct FractureState {
   bool geometryReady = false;         // surface fields current (pieces built too, unless none cut yet)
   FractureGeometry geometry;
   BodySurface surface;                // cached; positions valid for surfaceStep
-  std::int64_t surfaceStep = -1;
+  std::int64_t surfaceStep = -1;      // -1: the topology changed since `surface` was last filled
+  SurfaceScratch surfaceScratch;
   std::vector<StretchProbe> probes;   // #C, detection scratch
+  std::vector<std::uint8_t> gripped;  // #C, detection scratch: holds a pinned particle
+  std::vector<Vec3> relative;         // #P, detection scratch: positions relative to the reference particle
   SplitBuffers split;
 };
 

@@ -77,6 +77,35 @@ void clusterSumsSse2(int k0, int k1, const int* members, const WeightedOffset* o
   clusterSums(k0, k1, members, offset, p, invMass, centre, apq, stride);
 }
 
+// matchClusters' batch fill: for lane l < n, cluster c0 + l's centre and Apq (clusterSums) straight into
+// lane l of a (entry e in a[e][l]), used[l] = true; a zero matrix in the other lanes and for massless
+// clusters (their centre as clusterMatrix gives it). clusterSums inlined for all the lanes, compiled
+// twice (AVX and SSE2) with the same operations.
+[[gnu::always_inline]] inline void fillLanes(int c0, int n, const int* memberOffsets, const int* members,
+                                             const WeightedOffset* offset, const double* mass, const Vec3* p,
+                                             Vec3* centre, double (&a)[9][kRotationBatch], bool (&used)[kRotationBatch]) {
+  for (int l = 0; l < kRotationBatch; ++l) {
+    const int c = c0 + l;
+    used[l] = false;
+    if (l < n) {
+      const int k0 = memberOffsets[c], k1 = memberOffsets[c + 1];
+      if (mass[c] > 0) {
+        clusterSums(k0, k1, members, offset, p, 1.0 / mass[c], centre[c], &a[0][l], kRotationBatch);
+        used[l] = true;
+        continue;
+      }
+      centre[c] = k1 > k0 ? p[members[k0]] : Vec3::Zero();
+    }
+    for (int e = 0; e < 9; ++e) a[e][l] = 0.0;
+  }
+}
+
+void fillLanesSse2(int c0, int n, const int* memberOffsets, const int* members, const WeightedOffset* offset,
+                   const double* mass, const Vec3* p, Vec3* centre, double (&a)[9][kRotationBatch],
+                   bool (&used)[kRotationBatch]) {
+  fillLanes(c0, n, memberOffsets, members, offset, mass, p, centre, a, used);
+}
+
 // matchClusters' goal frames of rigid clusters, lane-wise (goalFrame's operations in its order): for
 // l < n, frame[l] = (R_l, t_l), t_j = c_j − ((R_j0 d_x + R_j1 d_y) + R_j2 d_z), from the rows of R
 // (column-major entries), the centres c and d = c⁰ − r⁰. Compiled twice (AVX and SSE2).
@@ -162,6 +191,13 @@ void moveParticlesSse2(int begin, int end, const ParticleMemberships& membership
 void clusterSumsAvx(int k0, int k1, const int* members, const WeightedOffset* offset, const Vec3* p, double invMass,
                     Vec3& centre, double* apq, int stride) {
   clusterSums(k0, k1, members, offset, p, invMass, centre, apq, stride);
+}
+
+// fillLanes compiled for AVX.
+void fillLanesAvx(int c0, int n, const int* memberOffsets, const int* members, const WeightedOffset* offset,
+                  const double* mass, const Vec3* p, Vec3* centre, double (&a)[9][kRotationBatch],
+                  bool (&used)[kRotationBatch]) {
+  fillLanes(c0, n, memberOffsets, members, offset, mass, p, centre, a, used);
 }
 
 // rigidFrames compiled for AVX.
@@ -254,16 +290,31 @@ void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRe
   // identity).
   constexpr int L = kRotationBatch;
   RotationLanes lanes;
+  const int* memberOffsets = clusters.memberOffsets.data();
+  const int* members = clusters.members.data();
+  const WeightedOffset* offset = rest.weightedOffset.data();
+  const double* mass = rest.mass.data();
   for (int c0 = begin; c0 < end; c0 += L) {
     const int n = std::min(L, end - c0);
     bool used[L];
-    for (int l = 0; l < L; ++l) {
-      const int c = c0 + l;
-      used[l] = l < n && clusterMatrix(c, clusters, rest, p, source, avx, centre[c], &lanes.a[0][l], L);
-      if (!used[l])
-        for (int e = 0; e < 9; ++e) lanes.a[e][l] = 0.0;
-      lanes.setStart(l, used[l] ? warm[c] : Quat::Identity());
+    // Apq of each lane (clusterMatrix's sums; F = Apq·Aqq⁻¹ from them as clusterMatrix does).
+#ifdef CLEAVE_AVX_KERNELS
+    if (avx) {
+      fillLanesAvx(c0, n, memberOffsets, members, offset, mass, p.data(), centre.data(), lanes.a, used);
+    } else
+#endif
+    {
+      fillLanesSse2(c0, n, memberOffsets, members, offset, mass, p.data(), centre.data(), lanes.a, used);
     }
+    if (source != RotationSource::Apq)
+      for (int l = 0; l < n; ++l) {
+        if (!used[l]) continue;
+        Mat3 apq;
+        for (int e = 0; e < 9; ++e) apq.data()[e] = lanes.a[e][l];
+        const Mat3 m = apq * rest.aqqInverse[c0 + l];
+        for (int e = 0; e < 9; ++e) lanes.a[e][l] = m.data()[e];
+      }
+    for (int l = 0; l < L; ++l) lanes.setStart(l, used[l] ? warm[c0 + l] : Quat::Identity());
     solveRotationLanes(lanes, quaternionIterations);
     for (int l = 0; l < n; ++l) {
       if (used[l]) {
@@ -322,6 +373,12 @@ Mat3 clusterDeformation(const Clusters& clusters, const ClusterRest& rest, const
   for (int k = k0; k < k1; ++k)
     apq.noalias() += (x[clusters.members[k]] - cc) * rest.weightedOffset[k].weightedQ().transpose();
   return apq * rest.aqqInverse[c];
+}
+
+bool clusterDeformationBySums(int c, const Clusters& clusters, const ClusterRest& rest, const std::vector<Vec3>& p,
+                              Mat3& f, bool allowAvx) {
+  Vec3 centre;
+  return clusterMatrix(c, clusters, rest, p, RotationSource::DeformationGradient, useAvx(allowAvx), centre, f.data(), 1);
 }
 
 void updateVelocities(int begin, int end, double h, double damping, double maxSpeed, std::vector<Vec3>& x,

@@ -52,6 +52,13 @@ void moveTowardGoals(int begin, int end, const ParticleMemberships& memberships,
 // cluster's current rest offsets (plastic ones in ductile mode).
 Mat3 clusterDeformation(const Clusters& clusters, const ClusterRest& rest, const std::vector<Vec3>& x, int c);
 
+// The same F by matchClusters' one-pass sums (Σ w m p qᵀ, which equals Σ w m (p − c) qᵀ as Σ w m q = 0),
+// vectorised like them: p relative to a point near the body (Body::step's reference particle), so the
+// rounding of Σ w m q ≈ 0 scales with the body's size, not its distance from the origin. False (f not
+// written) for a massless cluster.
+bool clusterDeformationBySums(int c, const Clusters& clusters, const ClusterRest& rest, const std::vector<Vec3>& p,
+                              Mat3& f, bool allowAvx = true);
+
 // v = (p − x)/h · exp(−d·h), clamped to maxSpeed; x = p.
 void updateVelocities(int begin, int end, double h, double damping, double maxSpeed, std::vector<Vec3>& x,
                       const std::vector<Vec3>& p, std::vector<Vec3>& v);

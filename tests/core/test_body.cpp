@@ -208,6 +208,38 @@ TEST(Body, AvxAndSse2ShapeMatchingGiveTheSameBits) {
     }
 }
 
+// Fracture detection's F by the solver's one-pass sums, at positions relative to a particle of the body,
+// equals the two-pass F (Σ w m (x − c) qᵀ at world positions) to round-off, on a sheared, rotated, noisy
+// body far from the origin; AVX and SSE2 loops give the same bits.
+TEST(Body, DeformationBySumsMatchesTheTwoPassDeformation) {
+  auto asset = boxAsset(Vec3(2, 1, 0.5), Eigen::Vector3i(8, 4, 2), 2);
+  Body body = Body::create(asset, {}).value();
+  const BodyState& s = body.state();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const Vec3 far(1e3, -2e3, 5e2);
+  Mat3 shear = Mat3::Identity();
+  shear(0, 1) = 0.3;
+  shear(2, 0) = -0.2;
+  std::vector<Vec3> x(body.particleCount()), relative(x.size());
+  for (size_t i = 0; i < x.size(); ++i)
+    x[i] = far + someTransform().linear() * (shear * s.x[i] + 0.03 * Vec3(u(rng), u(rng), u(rng)));
+  for (size_t i = 0; i < x.size(); ++i) relative[i] = x[i] - x[0];
+  double worst = 0;
+  for (int c = 0; c < s.clusters->count(); ++c) {
+    const Mat3 reference = clusterDeformation(*s.clusters, s.clusterRest, x, c);
+    Mat3 avx, sse2;
+    ASSERT_TRUE(clusterDeformationBySums(c, *s.clusters, s.clusterRest, relative, avx, true));
+    ASSERT_TRUE(clusterDeformationBySums(c, *s.clusters, s.clusterRest, relative, sse2, false));
+    ASSERT_EQ(std::memcmp(avx.data(), sse2.data(), sizeof(Mat3)), 0) << "cluster " << c;
+    worst = std::max(worst, (avx - reference).cwiseAbs().maxCoeff());
+    ASSERT_GT(reference.cwiseAbs().maxCoeff(), 0.5);
+  }
+  // Positions ~2e3 m carry an ulp of 2e-13 m over clusters ~0.5 m wide: F to ~1e-12.
+  EXPECT_LT(worst, 1e-10);
+  EXPECT_GT(worst, 0);  // the two forms round differently: the comparison is not of one computation with itself
+}
+
 // The SVD stays the reference: the warm-started quaternion path must reproduce a simulation with SVD
 // rotations, to round-off when given enough iterations, and within a few per cent of the motion with the default 3 per pass.
 TEST(Body, WarmQuaternionStepsMatchTheSvdReference) {

@@ -45,6 +45,41 @@ TEST(Fracture, ToughnessJustBelowTheStretchBreaksJustAboveDoesNot) {
   EXPECT_EQ(splitsUnderUniformDeformation(Vec3(1.3, 1, 1), 0.301), 0);
 }
 
+// A cluster holding a pinned particle is gripped: not tested, so it never breaks; every other cluster
+// is tested as before. Under a uniform 30 % stretch (every cluster past the toughness) with one corner
+// pinned, exactly the clusters without that corner are tested, and with every particle pinned none is
+// and nothing splits. The body is moved far from the origin: detection is translation invariant.
+TEST(Fracture, AClusterHoldingAPinnedParticleIsGrippedAndNotTested) {
+  auto asset = boxAsset(1);
+  BodySettings settings;
+  settings.fracture.enabled = true;
+  settings.fracture.toughness = 0.299;
+  settings.fracture.deformationLimit = 10;
+  const Vec3 far(1e4, -2e4, 3e4);
+  auto detect = [&](const std::vector<int>& pins) {
+    Body body = Body::create(asset, settings).value();
+    for (int i : pins) body.pin(i);
+    BodyState& s = body.state();
+    for (int i = 0; i < body.particleCount(); ++i) s.x[i] = far + asset->mesh.rest[i].cwiseProduct(Vec3(1.3, 1, 1));
+    detectAndSplit(s, *asset, settings);
+    return s.stats;
+  };
+  const StepStats free = detect({});
+  const int nc = asset->clusters.count();
+  ASSERT_EQ(free.clustersTested, nc);
+  EXPECT_GT(free.clustersSplit, 0);
+  int holding = 0;
+  for (int c = 0; c < nc; ++c)
+    for (int k = asset->clusters.memberOffsets[c]; k < asset->clusters.memberOffsets[c + 1]; ++k) holding += asset->clusters.members[k] == 0;
+  ASSERT_GT(holding, 0);
+  EXPECT_EQ(detect({0}).clustersTested, nc - holding);
+  std::vector<int> all(static_cast<size_t>(asset->mesh.rest.size()));
+  for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+  const StepStats gripped = detect(all);
+  EXPECT_EQ(gripped.clustersTested, 0);
+  EXPECT_EQ(gripped.clustersSplit, 0);
+}
+
 TEST(Fracture, ACompressedClusterNeverBreaks) {
   EXPECT_EQ(splitsUnderUniformDeformation(Vec3(0.5, 0.6, 0.7), 1e-3), 0);
   EXPECT_EQ(splitsUnderUniformDeformation(Vec3(0.9, 0.9, 0.9), 1e-6), 0);
