@@ -19,6 +19,8 @@ using namespace cleave;
 
 namespace {
 
+bool sameBits(const Vec3& a, const Vec3& b) { return std::memcmp(a.data(), b.data(), sizeof(double) * 3) == 0; }
+
 std::shared_ptr<const BodyAsset> boxAsset(int rings) {
   return cookBody(makeBox(Vec3(1, 1, 1), Eigen::Vector3i(4, 4, 4)).value(), CookSettings{.rings = rings}).value();
 }
@@ -189,6 +191,44 @@ TEST(Fracture, CarriedClusterRestDataEqualTheFromScratchComputationBitForBit) {
     EXPECT_EQ(s.memberships.cluster, pm.cluster);
   }
   EXPECT_GE(splitSteps, 2);  // the carry ran on tables it had itself carried before
+}
+
+// A crack vertex moves with its parent particle and the mean rotation of the parent's clusters (the
+// sum of their rotations re-orthonormalised by SVD, paper eq. 2 averaged); every other surface vertex
+// sits on its parent. updateSurface keeps the per-vertex parents' rotation slots from one topology
+// change to the next: at every step of a pull that cracks, each vertex must be where the formula puts
+// it from this step's state, bit for bit.
+TEST(Fracture, CrackVerticesMoveWithTheMeanRotationOfTheirParentsClusters) {
+  auto asset = test::pulledBarAsset();
+  for (RotationMethod method : {RotationMethod::WarmQuaternion, RotationMethod::Svd}) {
+    BodySettings settings = test::pulledBarSettings();
+    settings.rotationMethod = method;
+    Body body = Body::create(asset, settings).value();
+    test::pullBarEnds(body, *asset);
+    int checked = 0, topologyChanges = 0;
+    for (int k = 0; k < 60; ++k) {
+      body.step(1.0 / 60);
+      topologyChanges += body.lastStepStats().clustersSplit > 0;
+      const BodySurface& surface = body.surface();
+      const BodyState& s = body.state();
+      const FractureGeometry& g = s.fracture.geometry;
+      ASSERT_EQ(surface.positions.size(), g.vertexParent.size());
+      for (size_t v = 0; v < g.vertexParent.size(); ++v) {
+        const int p = g.vertexParent[v];
+        if (g.vertexOffset[v].squaredNorm() == 0) {
+          ASSERT_TRUE(sameBits(surface.positions[v], s.x[p])) << "step " << k << " vertex " << v;
+          continue;
+        }
+        Mat3 sum = Mat3::Zero();
+        for (int e = s.memberships.offsets[p]; e < s.memberships.offsets[p + 1]; ++e) sum += s.rotation[s.memberships.cluster[e]];
+        const Vec3 expected = s.x[p] + rotationBySvd(sum) * g.vertexOffset[v];
+        ASSERT_TRUE(sameBits(surface.positions[v], expected)) << "step " << k << " vertex " << v;
+        ++checked;
+      }
+    }
+    EXPECT_GT(checked, 100);
+    EXPECT_GE(topologyChanges, 2);  // the slots were rebuilt after a crack and used across steps after it
+  }
 }
 
 // A split overwrites the body's own cluster table in place (the split buffers) only while nothing else
