@@ -616,8 +616,14 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
       wasEmitted.resize(touchedFaces.size());
       for (size_t j = 0; j < touchedFaces.size(); ++j) wasEmitted[j] = emittedFlag[touchedFaces[j]];
       for (size_t i : touchedFaces) {
-        if (candidatePair[i] >= 0) evaluatePair(static_cast<size_t>(candidatePair[i]));
-        else emittedFlag[i] = candidatePair[i] == -1;
+        const int k = candidatePair[i];
+        if (k < 0) {
+          emittedFlag[i] = k == -1;
+          continue;
+        }
+        // A pair sets both its faces: evaluated once, at its first face or, if that is not touched, here.
+        const size_t first = pairs.open[static_cast<size_t>(k)].first;
+        if (i == first || mark[first] != stamp) evaluatePair(static_cast<size_t>(k));
       }
       for (size_t j = 0; j < touchedFaces.size(); ++j) {
         const size_t i = touchedFaces[j];
