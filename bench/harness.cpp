@@ -1,10 +1,12 @@
 #include "harness.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdarg>
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
+#include <filesystem>
 #include <fstream>
 #include <numeric>
 #include <pthread.h>
@@ -59,10 +61,15 @@ std::string machineLine() {
 }
 
 Csv::Csv(const std::string& path, const std::string& description, const std::string& header) {
+  // The output folder (--out) is created if missing; a CSV that cannot be written stops the program
+  // before it runs for minutes and writes nothing.
+  std::error_code ec;
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  if (!parent.empty()) std::filesystem::create_directories(parent, ec);
   file_ = std::fopen(path.c_str(), "w");
   if (!file_) {
-    std::fprintf(stderr, "bench: cannot write %s\n", path.c_str());
-    return;
+    std::fprintf(stderr, "bench: cannot write %s: %s\n", path.c_str(), std::strerror(errno));
+    std::exit(2);
   }
   std::fprintf(file_, "%s\n", machineLine().c_str());
   if (!description.empty()) std::fprintf(file_, "# %s\n", description.c_str());
