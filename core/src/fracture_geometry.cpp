@@ -473,7 +473,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     for (int p = 0; p < np; ++p)
       for (int f = 0; f < 4; ++f) cache.faces[4 * static_cast<size_t>(p) + f] = {keyOf(p, f), p, f};
   }
-  const std::vector<FaceRec>& faces = cache.faces;
+  const std::vector<FaceRecord>& faces = cache.faces;
 
   FacePairs& pairs = scratch.pairs;
   std::vector<std::uint8_t>& hasParticle = scratch.hasParticle;
@@ -499,8 +499,9 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     // Corner slots joined through closed faces; each round only adds the faces it holds closed
     // (vertex classes depend on the unions made, not their order). A surface vertex is a class of
     // slots, named here by its DSU root; vertex ids are numbered once, after the rounds.
-    Dsu slots(scratch.slots, static_cast<size_t>(np) * 4);
-    auto glue = [&](const FaceRec& fa, const FaceRec& fb) {
+    // Sized below: the warm path takes the cached classes, the cold one starts from singletons.
+    Dsu slots(scratch.slots, 0);
+    auto glue = [&](const FaceRecord& fa, const FaceRecord& fb) {
       for (int n : fa.key) slots.unite(fa.piece * 4 + cornerOf(pieces[fa.piece], n), fb.piece * 4 + cornerOf(pieces[fb.piece], n));
     };
     // Faces closed by the classification; nodes where that changed since the cached state.
@@ -547,11 +548,12 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
       }
       slots.parent = cache.slotClass;
     } else {
+      slots.reset(faces.size());
       for (const auto& [a, b] : pairs.glued) glue(faces[a], faces[b]);
       cache.slotClass.resize(faces.size());
       for (size_t i = 0; i < faces.size(); ++i) cache.slotClass[i] = slots.find(static_cast<int>(i));  // the lowest slot
     }
-    cache.closed = closed;
+    cache.closed.swap(closed);  // closed is not read again this pass (scratch: assigned before use)
     cache.changedPieces.clear();
     cache.changedNodes.clear();
     // Surface-face candidates: unmatched faces (always emitted) and both faces of each open pair.
@@ -559,9 +561,9 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     for (size_t i : pairs.single) candidatePair[i] = -1;
     for (size_t k = 0; k < pairs.open.size(); ++k)
       candidatePair[pairs.open[k].first] = candidatePair[pairs.open[k].second] = static_cast<int>(k);
-    auto slotOf = [](const FaceRec& f, int j) { return f.piece * 4 + kTetFace[f.face][j]; };
+    auto slotOf = [](const FaceRecord& f, int j) { return f.piece * 4 + kTetFace[f.face][j]; };
     auto rootVerts = [&](size_t i) {
-      const FaceRec& f = faces[i];
+      const FaceRecord& f = faces[i];
       return Tri{slots.find(slotOf(f, 0)), slots.find(slotOf(f, 1)), slots.find(slotOf(f, 2))};
     };
     // Both faces of an open pair are emitted unless held closed or every vertex is still shared (the
@@ -628,7 +630,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
       for (size_t j = 0; j < touchedFaces.size(); ++j) {
         const size_t i = touchedFaces[j];
         if (!wasEmitted[j] && !emittedFlag[i]) continue;
-        const FaceRec& f = faces[i];
+        const FaceRecord& f = faces[i];
         for (int k = 0; k < 3; ++k) {
           const int u = pieces[f.piece][kTetFace[f.face][k]], w = pieces[f.piece][kTetFace[f.face][(k + 1) % 3]];
           touchedEdges.emplace_back(std::min(u, w), std::max(u, w));

@@ -41,7 +41,9 @@ struct FacePairs {
 // (and first-touch) its per-face and per-piece arrays afresh: a new 4 KB page cost ~10 µs on the VM
 // measured (8 MB: 20 ms fresh, 0.15 ms reused). Holds no state: every array is overwritten before it is read.
 struct TopologyScratch {
-  FacePairs pairs, stillOpen;
+  FacePairs pairs;
+  std::vector<std::pair<size_t, size_t>> stillOpen;  // the slit rule's open pairs that stay open
+  std::vector<std::uint8_t> stillApart;              // and their openApart flags
   std::vector<std::uint8_t> closed, heldClosed, pinched, emitted, edgeShared, hasParticle, rootHasParticle, wasEmitted;
   std::vector<int> candidatePair, slots, joined, adopt, rootVertex, fragments, rootFragment, previousFragment, piecePosition;
   std::vector<double> parentDistance;

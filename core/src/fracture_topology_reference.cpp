@@ -18,7 +18,7 @@ void FractureGeometry::rebuildTopologyFromScratch(const ParticleMemberships& mem
   if (faceNeighbour.size() != pieces.size()) rebuildAdjacency(static_cast<int>(originPieces.size()));
   // Every particle group follows some pieces before the faces between groups are classified (L1).
   if (particleGroup) fracture_detail::anchorPiecesInEveryGroup(pieces, particleCount, *particleGroup, anchor);
-  std::vector<FaceRec> faces(static_cast<size_t>(np) * 4);
+  std::vector<FaceRecord> faces(static_cast<size_t>(np) * 4);
   for (int p = 0; p < np; ++p)
     for (int f = 0; f < 4; ++f)
       faces[4 * static_cast<size_t>(p) + f] = {
@@ -45,7 +45,7 @@ void FractureGeometry::rebuildTopologyFromScratch(const ParticleMemberships& mem
     // Corner slots joined through closed faces; each round only adds the faces it holds closed
     // (vertex classes depend on the unions made, not their order).
     Dsu slots(static_cast<size_t>(np) * 4);
-    auto glue = [&](const FaceRec& fa, const FaceRec& fb) {
+    auto glue = [&](const FaceRecord& fa, const FaceRecord& fb) {
       for (int n : fa.key) slots.unite(fa.piece * 4 + cornerOf(pieces[fa.piece], n), fb.piece * 4 + cornerOf(pieces[fb.piece], n));
     };
     for (const auto& [a, b] : pairs.glued) glue(faces[a], faces[b]);

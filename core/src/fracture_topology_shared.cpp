@@ -9,7 +9,7 @@
 
 namespace cleave::fracture_detail {
 
-void classifyFacePairs(const std::vector<FaceRec>& faces, const std::vector<std::array<int, 4>>& faceNeighbour,
+void classifyFacePairs(const std::vector<FaceRecord>& faces, const std::vector<std::array<int, 4>>& faceNeighbour,
                        const std::vector<std::array<std::uint8_t, 4>>& faceTag, const ParticleMemberships& memberships,
                        const std::vector<int>* particleGroup, const std::vector<std::uint8_t>& hasParticle,
                        std::vector<int>& anchor, FacePairs& pairs, TopologyScratch& scratch) {
@@ -42,8 +42,8 @@ void classifyFacePairs(const std::vector<FaceRec>& faces, const std::vector<std:
     // from the rest of their group stays closed (Kruskal order over the faces: deterministic).
     Dsu joined(scratch.joined, static_cast<size_t>(np));
     for (const auto& [a, b] : pairs.glued) joined.unite(static_cast<int>(a / 4), static_cast<int>(b / 4));
-    std::vector<std::pair<size_t, size_t>>& stillOpen = scratch.stillOpen.open;
-    std::vector<std::uint8_t>& stillApart = scratch.stillOpen.openApart;
+    std::vector<std::pair<size_t, size_t>>& stillOpen = scratch.stillOpen;
+    std::vector<std::uint8_t>& stillApart = scratch.stillApart;
     stillOpen.clear();
     stillApart.clear();
     for (size_t k = 0; k < pairs.open.size(); ++k) {
@@ -172,7 +172,7 @@ void numberSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Ve
     g.vertexOffset[v] = g.nodeRest[g.vertexNode[v]] - particleRest[g.vertexParent[v]];
 }
 
-bool adoptPinchedParticleFreePieces(const std::vector<FaceRec>& faces, const FacePairs& pairs,
+bool adoptPinchedParticleFreePieces(const std::vector<FaceRecord>& faces, const FacePairs& pairs,
                                     const std::vector<std::uint8_t>& pinched, const std::vector<std::uint8_t>& hasParticle,
                                     std::vector<int>& anchor) {
   const int np = static_cast<int>(anchor.size());
@@ -194,7 +194,7 @@ bool adoptPinchedParticleFreePieces(const std::vector<FaceRec>& faces, const Fac
   return moved;
 }
 
-void labelFragments(FractureGeometry& g, const std::vector<FaceRec>& faces, const FacePairs& pairs,
+void labelFragments(FractureGeometry& g, const std::vector<FaceRecord>& faces, const FacePairs& pairs,
                     const std::vector<std::uint8_t>& heldClosed) {
   const int np = static_cast<int>(g.pieces.size());
   Dsu frag(g.scratch.fragments, static_cast<size_t>(np));
@@ -255,13 +255,13 @@ void labelFragments(FractureGeometry& g, const std::vector<FaceRec>& faces, cons
   for (int p = 0; p < np; ++p) g.pieceFragment[p] = rootFragment[frag.find(p)];
 }
 
-void emitSurfaceFaces(FractureGeometry& g, const std::vector<FaceRec>& faces, const std::vector<std::uint8_t>& emitted) {
+void emitSurfaceFaces(FractureGeometry& g, const std::vector<FaceRecord>& faces, const std::vector<std::uint8_t>& emitted) {
   g.surfaceTriangles.clear();
   g.surfaceKind.clear();
   g.surfaceFragment.clear();
   for (size_t i = 0; i < faces.size(); ++i) {  // faces are in (piece, face) order
     if (!emitted[i]) continue;
-    const FaceRec& f = faces[i];
+    const FaceRecord& f = faces[i];
     g.surfaceTriangles.push_back(faceVertices(g, f));
     g.surfaceKind.push_back(g.faceTag[f.piece][f.face] == kFaceExterior ? SurfaceFaceKind::Exterior : SurfaceFaceKind::Fracture);
     g.surfaceFragment.push_back(g.pieceFragment[f.piece]);

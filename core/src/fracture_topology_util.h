@@ -54,7 +54,6 @@ inline bool shareCluster(const ParticleMemberships& m, int a, int b) {
   return false;
 }
 
-using FaceRec = FaceRecord;
 
 // Index (0..3) of `node` among the corners of `piece` (0 if absent).
 inline int cornerOf(const Tet& piece, int node) {
@@ -71,7 +70,7 @@ inline void piecesHoldingParticles(const FractureGeometry& g, std::vector<std::u
 }
 
 // The surface vertices of one face (g.cornerVertex of its three corners).
-inline Tri faceVertices(const FractureGeometry& g, const FaceRec& f) {
+inline Tri faceVertices(const FractureGeometry& g, const FaceRecord& f) {
   const std::array<int, 4>& c = g.cornerVertex[f.piece];
   return Tri{c[kTetFace[f.face][0]], c[kTetFace[f.face][1]], c[kTetFace[f.face][2]]};
 }
@@ -80,7 +79,7 @@ inline Tri faceVertices(const FractureGeometry& g, const FaceRec& f) {
 // any particle corner (slivers between cracks) to the neighbour across their first open face, and
 // classifies again (at most 8 rounds; each only merges such orphans). Within one particle group a crack
 // opens only as a slit (Kruskal order over the faces, deterministic). Updates `anchor` in place.
-void classifyFacePairs(const std::vector<FaceRec>& faces, const std::vector<std::array<int, 4>>& faceNeighbour,
+void classifyFacePairs(const std::vector<FaceRecord>& faces, const std::vector<std::array<int, 4>>& faceNeighbour,
                        const std::vector<std::array<std::uint8_t, 4>>& faceTag, const ParticleMemberships& memberships,
                        const std::vector<int>* particleGroup, const std::vector<std::uint8_t>& hasParticle,
                        std::vector<int>& anchor, FacePairs& pairs, TopologyScratch& scratch);
@@ -103,19 +102,19 @@ void numberSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Ve
 
 // Where a face between two particle groups pinches the surface, the particle-free piece on it (of two, the
 // higher-numbered) takes the anchor across the face. Returns whether any piece moved.
-bool adoptPinchedParticleFreePieces(const std::vector<FaceRec>& faces, const FacePairs& pairs,
+bool adoptPinchedParticleFreePieces(const std::vector<FaceRecord>& faces, const FacePairs& pairs,
                                     const std::vector<std::uint8_t>& pinched, const std::vector<std::uint8_t>& hasParticle,
                                     std::vector<int>& anchor);
 
 // g.surfaceTriangles, surfaceKind, surfaceFragment from the faces flagged in `emitted`, in (piece, face)
 // order; faces exposed by separation (crack faces, or inner faces a crack opened) are fracture faces.
-void emitSurfaceFaces(FractureGeometry& g, const std::vector<FaceRec>& faces, const std::vector<std::uint8_t>& emitted);
+void emitSurfaceFaces(FractureGeometry& g, const std::vector<FaceRecord>& faces, const std::vector<std::uint8_t>& emitted);
 
 // g.pieceFragment / g.fragmentCount: pieces joined by closed or held-closed faces. Ids are stable: a
 // fragment keeps the id its pieces had (g.pieceFragment on entry; a split fragment keeps it on the part
 // holding its lowest piece); new fragments take vacant ids, then new ones; the first call numbers by
 // lowest piece. Ids are 0 .. fragmentCount − 1 (after a merge the highest ids fill the vacancies).
-void labelFragments(FractureGeometry& g, const std::vector<FaceRec>& faces, const FacePairs& pairs,
+void labelFragments(FractureGeometry& g, const std::vector<FaceRecord>& faces, const FacePairs& pairs,
                     const std::vector<std::uint8_t>& heldClosed);
 
 }  // namespace cleave::fracture_detail
