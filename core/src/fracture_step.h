@@ -47,8 +47,9 @@ struct SplitBuffers {
   std::vector<int> stamp, planOf, carriedFrom;
 };
 
-// updateSurface's lists that follow from the topology alone (rebuilt when it changes) and its per-step
-// rotations. Holds no state of the body: derived from the geometry and overwritten before it is read.
+// updateSurface's lists that follow from the topology alone and its per-step rotations: a cache of the
+// geometry, rebuilt whenever the topology changes (surfaceStep = -1, as after a split, a first build or a
+// snapshot restore), so it holds nothing a snapshot must carry.
 struct SurfaceScratch {
   std::vector<int> rotationSlot;    // #S: the slot of the vertex's parent's mean rotation, -1 on its parent
   std::vector<int> slotParticle;    // per slot: the parent particle
