@@ -41,12 +41,8 @@ void piecesSharingFace(const std::vector<std::vector<int>>& nodePieces, const st
   abc.clear();
   if (nodePieces[b].size() < nodePieces[a].size()) std::swap(a, b);
   if (nodePieces[c].size() < nodePieces[a].size()) std::swap(a, c);
-  for (int q : nodePieces[a]) {
-    const Tet& t = pieces[q];
-    const bool hasB = t[0] == b || t[1] == b || t[2] == b || t[3] == b;
-    const bool hasC = t[0] == c || t[1] == c || t[2] == c || t[3] == c;
-    if (hasB && hasC) abc.push_back(q);
-  }
+  for (int q : nodePieces[a])
+    if (holdsNode(pieces[q], b) && holdsNode(pieces[q], c)) abc.push_back(q);
 }
 
 }  // namespace
@@ -644,8 +640,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
         const int other = uFewer ? w : u;
         edgePieces.clear();
         for (int q : nodePieces[uFewer ? u : w])
-          if (pieces[q][0] == other || pieces[q][1] == other || pieces[q][2] == other || pieces[q][3] == other)
-            edgePieces.push_back(q);
+          if (holdsNode(pieces[q], other)) edgePieces.push_back(q);
         directed.clear();
         for (int q : edgePieces)
           for (int g = 0; g < 4; ++g) {
@@ -725,9 +720,9 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     // Surface vertices: one per class of corner slots, numbered by their first slot.
     numberSurfaceVertices(*this, slots, particleRest);
     if (!any || pass >= 16) break;
-    if (!adoptPinchedParticleFreePieces(faces, pairs, pinched, hasParticle, anchor)) break;
+    if (!adoptPinchedParticleFreePieces(pairs, pinched, hasParticle, anchor)) break;
   }
-  labelFragments(*this, faces, pairs, heldClosed);
+  labelFragments(*this, pairs, heldClosed);
   emitSurfaceFaces(*this, faces, emittedFlag);
 }
 

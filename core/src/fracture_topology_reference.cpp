@@ -87,9 +87,9 @@ void FractureGeometry::rebuildTopologyFromScratch(const ParticleMemberships& mem
       if (!changed) break;
     }
     if (!any || pass >= 16) break;
-    if (!adoptPinchedParticleFreePieces(faces, pairs, pinched, hasParticle, anchor)) break;
+    if (!adoptPinchedParticleFreePieces(pairs, pinched, hasParticle, anchor)) break;
   }
-  labelFragments(*this, faces, pairs, heldClosed);
+  labelFragments(*this, pairs, heldClosed);
 
   std::vector<std::uint8_t> emittedFlag(faces.size(), 0);
   for (size_t i : emitted) emittedFlag[i] = 1;

@@ -47,7 +47,7 @@ void classifyFacePairs(const std::vector<FaceRecord>& faces, const std::vector<s
     stillOpen.clear();
     stillApart.clear();
     for (size_t k = 0; k < pairs.open.size(); ++k) {
-      const int pa = faces[pairs.open[k].first].piece, pb = faces[pairs.open[k].second].piece;
+      const int pa = static_cast<int>(pairs.open[k].first / 4), pb = static_cast<int>(pairs.open[k].second / 4);
       if (!pairs.openApart[k] && joined.find(pa) != joined.find(pb)) {
         joined.unite(pa, pb);
         pairs.glued.push_back(pairs.open[k]);
@@ -172,7 +172,7 @@ void numberSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Ve
     g.vertexOffset[v] = g.nodeRest[g.vertexNode[v]] - particleRest[g.vertexParent[v]];
 }
 
-bool adoptPinchedParticleFreePieces(const std::vector<FaceRecord>& faces, const FacePairs& pairs,
+bool adoptPinchedParticleFreePieces(const FacePairs& pairs,
                                     const std::vector<std::uint8_t>& pinched, const std::vector<std::uint8_t>& hasParticle,
                                     std::vector<int>& anchor) {
   const int np = static_cast<int>(anchor.size());
@@ -180,7 +180,7 @@ bool adoptPinchedParticleFreePieces(const std::vector<FaceRecord>& faces, const 
   bool moved = false;
   for (size_t k = 0; k < pairs.open.size(); ++k) {
     if (!pairs.openApart[k] || !(pinched[pairs.open[k].first] || pinched[pairs.open[k].second])) continue;
-    const int pa = faces[pairs.open[k].first].piece, pb = faces[pairs.open[k].second].piece;
+    const int pa = static_cast<int>(pairs.open[k].first / 4), pb = static_cast<int>(pairs.open[k].second / 4);
     // The particle-free piece moves; of two particle-free pieces, the higher-numbered one.
     int from = -1, to = -1;
     if (!hasParticle[pa] && (hasParticle[pb] || pa > pb)) from = pa, to = pb;
@@ -194,13 +194,13 @@ bool adoptPinchedParticleFreePieces(const std::vector<FaceRecord>& faces, const 
   return moved;
 }
 
-void labelFragments(FractureGeometry& g, const std::vector<FaceRecord>& faces, const FacePairs& pairs,
+void labelFragments(FractureGeometry& g, const FacePairs& pairs,
                     const std::vector<std::uint8_t>& heldClosed) {
   const int np = static_cast<int>(g.pieces.size());
   Dsu frag(g.scratch.fragments, static_cast<size_t>(np));
   for (const auto& [a, b] : pairs.glued) frag.unite(static_cast<int>(a / 4), static_cast<int>(b / 4));
   for (size_t k = 0; k < pairs.open.size(); ++k)
-    if (heldClosed[k]) frag.unite(faces[pairs.open[k].first].piece, faces[pairs.open[k].second].piece);
+    if (heldClosed[k]) frag.unite(static_cast<int>(pairs.open[k].first / 4), static_cast<int>(pairs.open[k].second / 4));
 
   // Stable ids. g.pieceFragment holds each piece's id from the last call (cutByPlane gives a new piece
   // the id of the piece it was cut from; -1: none). Each component is visited at its lowest piece, its

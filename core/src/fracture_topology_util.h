@@ -43,6 +43,9 @@ struct Dsu {
   }
 };
 
+// Whether tet t has node n as a corner.
+inline bool holdsNode(const Tet& t, int n) { return t[0] == n || t[1] == n || t[2] == n || t[3] == n; }
+
 inline bool shareCluster(const ParticleMemberships& m, int a, int b) {
   if (a == b) return true;
   auto i = m.cluster.begin() + m.offsets[a], ie = m.cluster.begin() + m.offsets[a + 1];
@@ -102,7 +105,7 @@ void numberSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Ve
 
 // Where a face between two particle groups pinches the surface, the particle-free piece on it (of two, the
 // higher-numbered) takes the anchor across the face. Returns whether any piece moved.
-bool adoptPinchedParticleFreePieces(const std::vector<FaceRecord>& faces, const FacePairs& pairs,
+bool adoptPinchedParticleFreePieces(const FacePairs& pairs,
                                     const std::vector<std::uint8_t>& pinched, const std::vector<std::uint8_t>& hasParticle,
                                     std::vector<int>& anchor);
 
@@ -114,7 +117,7 @@ void emitSurfaceFaces(FractureGeometry& g, const std::vector<FaceRecord>& faces,
 // fragment keeps the id its pieces had (g.pieceFragment on entry; a split fragment keeps it on the part
 // holding its lowest piece); new fragments take vacant ids, then new ones; the first call numbers by
 // lowest piece. Ids are 0 .. fragmentCount − 1 (after a merge the highest ids fill the vacancies).
-void labelFragments(FractureGeometry& g, const std::vector<FaceRecord>& faces, const FacePairs& pairs,
+void labelFragments(FractureGeometry& g, const FacePairs& pairs,
                     const std::vector<std::uint8_t>& heldClosed);
 
 }  // namespace cleave::fracture_detail
