@@ -44,11 +44,19 @@ using V4 = double __attribute__((vector_size(32)));
 // members go into two partial sums (two chains of adds), then their sum. Writes centre = S·invMass
 // and entry e of Apq (column-major) to apq[e·stride]. Compiled twice (AVX and SSE2) with the same
 // operations, so both give the same bits; inlined into each, so the rows never go through memory.
+//
+// With Prefetch (the table has prefetchEnd memberships) the loop also asks for the offset
+// kPrefetchAhead memberships on. See prefetchEndFor.
+constexpr int kPrefetchAhead = 256;  // memberships (8 KB)
+
+template <bool Prefetch>
 [[gnu::always_inline]] inline void clusterSums(int k0, int k1, const int* members, const WeightedOffset* offset,
-                                               const Vec3* p, double invMass, Vec3& centre, double* apq, int stride) {
+                                               const Vec3* p, double invMass, Vec3& centre, double* apq, int stride,
+                                               int prefetchEnd) {
   V4 x0 = {0, 0, 0, 0}, y0 = x0, z0 = x0, x1 = x0, y1 = x0, z1 = x0;
   int k = k0;
   for (; k + 1 < k1; k += 2) {
+    if constexpr (Prefetch) __builtin_prefetch(offset + std::min(k + kPrefetchAhead, prefetchEnd - 1), 0, 0);
     const double* pa = p[members[k]].data();
     const double* pb = p[members[k + 1]].data();
     const V4 ua = loadV4(offset[k].v), ub = loadV4(offset[k + 1].v);
@@ -73,15 +81,19 @@ using V4 = double __attribute__((vector_size(32)));
 }
 
 void clusterSumsSse2(int k0, int k1, const int* members, const WeightedOffset* offset, const Vec3* p, double invMass,
-                     Vec3& centre, double* apq, int stride) {
-  clusterSums(k0, k1, members, offset, p, invMass, centre, apq, stride);
+                     Vec3& centre, double* apq, int stride, int prefetchEnd) {
+  if (prefetchEnd > 0) {
+    clusterSums<true>(k0, k1, members, offset, p, invMass, centre, apq, stride, prefetchEnd);
+  } else {
+    clusterSums<false>(k0, k1, members, offset, p, invMass, centre, apq, stride, 0);
+  }
 }
 
-// matchClusters' batch fill: for lane l < n, cluster c0 + l's centre and Apq (clusterSums) straight into
-// lane l of a (entry e in a[e][l]), used[l] = true; a zero matrix in the other lanes and for massless
-// clusters (their centre as clusterMatrix gives it). clusterSums inlined for all the lanes, compiled
+// matchClusters' batch fill: for lane l < n, cluster c0 + l's centre and Apq (clusterSums, with its
+// prefetchEnd) straight into lane l of a (entry e in a[e][l]), used[l] = true; a zero matrix in the
+// other lanes and for massless clusters (their centre as clusterMatrix gives it). clusterSums inlined for all the lanes, compiled
 // twice (AVX and SSE2) with the same operations.
-[[gnu::always_inline]] inline void fillLanes(int c0, int n, const int* memberOffsets, const int* members,
+[[gnu::always_inline]] inline void fillLanes(int c0, int n, int prefetchEnd, const int* memberOffsets, const int* members,
                                              const WeightedOffset* offset, const double* mass, const Vec3* p,
                                              Vec3* centre, double (&a)[9][kRotationBatch], bool (&used)[kRotationBatch]) {
   for (int l = 0; l < kRotationBatch; ++l) {
@@ -90,7 +102,11 @@ void clusterSumsSse2(int k0, int k1, const int* members, const WeightedOffset* o
     if (l < n) {
       const int k0 = memberOffsets[c], k1 = memberOffsets[c + 1];
       if (mass[c] > 0) {
-        clusterSums(k0, k1, members, offset, p, 1.0 / mass[c], centre[c], &a[0][l], kRotationBatch);
+        if (prefetchEnd > 0) {
+          clusterSums<true>(k0, k1, members, offset, p, 1.0 / mass[c], centre[c], &a[0][l], kRotationBatch, prefetchEnd);
+        } else {
+          clusterSums<false>(k0, k1, members, offset, p, 1.0 / mass[c], centre[c], &a[0][l], kRotationBatch, 0);
+        }
         used[l] = true;
         continue;
       }
@@ -100,10 +116,10 @@ void clusterSumsSse2(int k0, int k1, const int* members, const WeightedOffset* o
   }
 }
 
-void fillLanesSse2(int c0, int n, const int* memberOffsets, const int* members, const WeightedOffset* offset,
+void fillLanesSse2(int c0, int n, int prefetchEnd, const int* memberOffsets, const int* members, const WeightedOffset* offset,
                    const double* mass, const Vec3* p, Vec3* centre, double (&a)[9][kRotationBatch],
                    bool (&used)[kRotationBatch]) {
-  fillLanes(c0, n, memberOffsets, members, offset, mass, p, centre, a, used);
+  fillLanes(c0, n, prefetchEnd, memberOffsets, members, offset, mass, p, centre, a, used);
 }
 
 // matchClusters' goal frames of rigid clusters, lane-wise (goalFrame's operations in its order): for
@@ -189,15 +205,19 @@ void moveParticlesSse2(int begin, int end, const ParticleMemberships& membership
 #pragma GCC target("avx")
 // clusterSums compiled for AVX (the same operations, one register per four doubles).
 void clusterSumsAvx(int k0, int k1, const int* members, const WeightedOffset* offset, const Vec3* p, double invMass,
-                    Vec3& centre, double* apq, int stride) {
-  clusterSums(k0, k1, members, offset, p, invMass, centre, apq, stride);
+                    Vec3& centre, double* apq, int stride, int prefetchEnd) {
+  if (prefetchEnd > 0) {
+    clusterSums<true>(k0, k1, members, offset, p, invMass, centre, apq, stride, prefetchEnd);
+  } else {
+    clusterSums<false>(k0, k1, members, offset, p, invMass, centre, apq, stride, 0);
+  }
 }
 
 // fillLanes compiled for AVX.
-void fillLanesAvx(int c0, int n, const int* memberOffsets, const int* members, const WeightedOffset* offset,
+void fillLanesAvx(int c0, int n, int prefetchEnd, const int* memberOffsets, const int* members, const WeightedOffset* offset,
                   const double* mass, const Vec3* p, Vec3* centre, double (&a)[9][kRotationBatch],
                   bool (&used)[kRotationBatch]) {
-  fillLanes(c0, n, memberOffsets, members, offset, mass, p, centre, a, used);
+  fillLanes(c0, n, prefetchEnd, memberOffsets, members, offset, mass, p, centre, a, used);
 }
 
 // rigidFrames compiled for AVX.
@@ -219,6 +239,19 @@ void moveParticlesAvx(int begin, int end, const ParticleMemberships& memberships
 bool useAvx(bool allowAvx) {
   static const bool hasAvx = rotationLaneWidth() >= 4;
   return allowAvx && hasAvx;
+}
+
+// clusterSums' prefetchEnd for a table: its membership count where its offsets take at least
+// kPrefetchFromBytes, else 0 (no prefetch). A pass over such a table streams the offsets from memory,
+// and the hardware's own prefetch ran too short a distance ahead of it. Box, 2 rings, 10 iterations,
+// one thread, always prefetching 8 KB ahead against never, alternating runs (ms a step):
+//   offsets  2.3 MB (10k particles)   1.84 -> 1.91    17.8 MB (71k)   17.6 -> 15.8
+//            7.6 MB (31k)             5.98 -> 6.14    25.3 MB (100k)  26.7 -> 23.0
+//           12.0 MB (48k)             9.92 -> 9.96
+// (below the threshold the prefetches cost more than they save: the table stays in the caches).
+constexpr std::size_t kPrefetchFromBytes = std::size_t{16} << 20;
+int prefetchEndFor(const Clusters& clusters) {
+  return prefetchesOffsets(clusters) ? static_cast<int>(clusters.members.size()) : 0;
 }
 
 // Centre c and A (Apq, or Apq·Aqq⁻¹) of cluster c at positions p, entry e of A (column-major) to
@@ -243,11 +276,11 @@ bool clusterMatrix(int c, const Clusters& clusters, const ClusterRest& rest, con
   const WeightedOffset* offset = rest.weightedOffset.data();
 #ifdef CLEAVE_AVX_KERNELS
   if (avx) {
-    clusterSumsAvx(k0, k1, members, offset, p.data(), invMass, centre, out, outStride);
+    clusterSumsAvx(k0, k1, members, offset, p.data(), invMass, centre, out, outStride, prefetchEndFor(clusters));
   } else
 #endif
   {
-    clusterSumsSse2(k0, k1, members, offset, p.data(), invMass, centre, out, outStride);
+    clusterSumsSse2(k0, k1, members, offset, p.data(), invMass, centre, out, outStride, prefetchEndFor(clusters));
   }
   (void)avx;
   if (!direct) {
@@ -268,6 +301,10 @@ void goalFrame(int c, const ClusterRest& rest, const Vec3& restRef, const Mat3& 
 }
 
 }  // namespace
+
+bool prefetchesOffsets(const Clusters& clusters) {
+  return clusters.members.size() * sizeof(WeightedOffset) >= kPrefetchFromBytes;
+}
 
 void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRest& rest, const Vec3& restRef,
                    const std::vector<Vec3>& p, RotationSource source, RotationMethod method,
@@ -294,17 +331,18 @@ void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRe
   const int* members = clusters.members.data();
   const WeightedOffset* offset = rest.weightedOffset.data();
   const double* mass = rest.mass.data();
+  const int prefetchEnd = prefetchEndFor(clusters);
   for (int c0 = begin; c0 < end; c0 += L) {
     const int n = std::min(L, end - c0);
     bool used[L];
     // Apq of each lane (clusterMatrix's sums; F = Apq·Aqq⁻¹ from them as clusterMatrix does).
 #ifdef CLEAVE_AVX_KERNELS
     if (avx) {
-      fillLanesAvx(c0, n, memberOffsets, members, offset, mass, p.data(), centre.data(), lanes.a, used);
+      fillLanesAvx(c0, n, prefetchEnd, memberOffsets, members, offset, mass, p.data(), centre.data(), lanes.a, used);
     } else
 #endif
     {
-      fillLanesSse2(c0, n, memberOffsets, members, offset, mass, p.data(), centre.data(), lanes.a, used);
+      fillLanesSse2(c0, n, prefetchEnd, memberOffsets, members, offset, mass, p.data(), centre.data(), lanes.a, used);
     }
     if (source != RotationSource::Apq)
       for (int l = 0; l < n; ++l) {

@@ -34,6 +34,11 @@ void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRe
                    int quaternionIterations, std::vector<Quat>& warm, std::vector<Mat3>* rotation,
                    std::vector<Vec3>& centre, std::vector<GoalFrame>& frame, bool allowAvx = true);
 
+// Whether the cluster sums (matchClusters, clusterDeformationBySums) prefetch this table's rest offsets
+// ahead of the loop: where the offsets take at least 16 MB (measured in shape_matching.cpp). Changes
+// no result; for the test that checks it.
+bool prefetchesOffsets(const Clusters& clusters);
+
 // frame[c] for clusters [begin, end) from rotation and centre.
 void makeGoalFrames(int begin, int end, const ClusterRest& rest, const Vec3& restRef,
                     const std::vector<Mat3>& rotation, const std::vector<Vec3>& centre, std::vector<GoalFrame>& frame);

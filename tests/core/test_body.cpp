@@ -208,6 +208,56 @@ TEST(Body, AvxAndSse2ShapeMatchingGiveTheSameBits) {
     }
 }
 
+// A table whose rest offsets take 16 MB or more is summed with the offsets prefetched ahead of the loop;
+// the first clusters of such a table, taken as a table of their own (too small to prefetch), must give
+// the same bits: centres, rotations, warm starts, goal frames and fracture detection's F.
+TEST(Body, PrefetchingTheOffsetsOfALargeTableChangesNoBits) {
+  auto asset = boxAsset(Vec3(1.32, 0.66, 0.66), Eigen::Vector3i(66, 33, 33), 2);  // 76k particles
+  Body body = Body::create(asset, {}, someTransform()).value();
+  BodyState& s = body.state();
+  const Clusters& full = *s.clusters;
+  ASSERT_TRUE(prefetchesOffsets(full)) << full.members.size() << " memberships";
+  // The first m clusters (their own member range) as a table of their own.
+  const int m = 300, k1 = full.memberOffsets[m];
+  Clusters part;
+  part.memberOffsets.assign(full.memberOffsets.begin(), full.memberOffsets.begin() + m + 1);
+  part.members.assign(full.members.begin(), full.members.begin() + k1);
+  part.weights.assign(full.weights.begin(), full.weights.begin() + k1);
+  part.seeds.assign(full.seeds.begin(), full.seeds.begin() + m);
+  ClusterRest partRest;
+  partRest.mass.assign(s.clusterRest.mass.begin(), s.clusterRest.mass.begin() + m);
+  partRest.centre.assign(s.clusterRest.centre.begin(), s.clusterRest.centre.begin() + m);
+  partRest.aqqInverse.assign(s.clusterRest.aqqInverse.begin(), s.clusterRest.aqqInverse.begin() + m);
+  partRest.weightedOffset.assign(s.clusterRest.weightedOffset.begin(), s.clusterRest.weightedOffset.begin() + k1);
+  ASSERT_FALSE(prefetchesOffsets(part));
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int i = 0; i < body.particleCount(); ++i) s.p[i] = s.x[i] + 0.002 * Vec3(u(rng), u(rng), u(rng));
+  const int nc = full.count();
+  const Vec3& restRef = body.asset().mesh.rest[0];
+  for (RotationSource source : {RotationSource::Apq, RotationSource::DeformationGradient})
+    for (RotationMethod method : {RotationMethod::Svd, RotationMethod::WarmQuaternion}) {
+      std::vector<Quat> warmA = s.warmRotation, warmB(s.warmRotation.begin(), s.warmRotation.begin() + m);
+      std::vector<Mat3> rotA(nc), rotB(m);
+      std::vector<Vec3> centreA(nc), centreB(m);
+      std::vector<GoalFrame> frameA(nc), frameB(m);
+      matchClusters(0, nc, full, s.clusterRest, restRef, s.p, source, method, 3, warmA, &rotA, centreA, frameA);
+      matchClusters(0, m, part, partRest, restRef, s.p, source, method, 3, warmB, &rotB, centreB, frameB);
+      for (int c = 0; c < m; ++c) {
+        ASSERT_EQ(std::memcmp(centreA[c].data(), centreB[c].data(), sizeof(Vec3)), 0) << "centre " << c;
+        ASSERT_EQ(std::memcmp(rotA[c].data(), rotB[c].data(), sizeof(Mat3)), 0) << "rotation " << c;
+        ASSERT_EQ(std::memcmp(warmA[c].coeffs().data(), warmB[c].coeffs().data(), 4 * sizeof(double)), 0) << c;
+        ASSERT_EQ(std::memcmp(frameA[c].v, frameB[c].v, sizeof(GoalFrame)), 0) << "frame " << c;
+      }
+    }
+  for (int c = 0; c < m; ++c) {
+    Mat3 fa, fb;
+    ASSERT_TRUE(clusterDeformationBySums(c, full, s.clusterRest, s.p, fa));
+    ASSERT_TRUE(clusterDeformationBySums(c, part, partRest, s.p, fb));
+    ASSERT_EQ(std::memcmp(fa.data(), fb.data(), sizeof(Mat3)), 0) << "F of cluster " << c;
+  }
+}
+
 // Fracture detection's F by the solver's one-pass sums, at positions relative to a particle of the body,
 // equals the two-pass F (Σ w m (x − c) qᵀ at world positions) to round-off, on a sheared, rotated, noisy
 // body far from the origin; AVX and SSE2 loops give the same bits.
