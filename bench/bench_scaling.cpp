@@ -5,6 +5,7 @@
 // Each size runs in its own child process (this program with --child N), so the peak resident set
 // (VmHWM) of one size is not inflated by another; the memory per particle is (peak − the child's
 // VmHWM before building anything) / particles, i.e. mesh + asset + body + surface + solver scratch.
+// The three sizes run three times over (rounds); T6 is the median of the rounds' ratios.
 //
 // Scene: a box of about N particles clamped at one end, sagging under gravity (it deforms, so shape
 // matching and fracture detection do real work), 2 rings, 10 iterations, warm-started quaternion,
@@ -125,27 +126,47 @@ int main(int argc, char** argv) {
   std::printf("main thread pinned to CPU %d\n", pinCallingThread());
   const std::string out = argString(argc, argv, "--out", "bench/results/local");
 
+  // Three rounds of the three sizes, each in its own child: the VM drifts between fast and slow spells
+  // over minutes, so T6 is the median of the rounds' own 100k / 10k ratios (the sizes of a round run
+  // back to back), and T9 the largest of the rounds' 100k memory figures.
+  constexpr int kRounds = 3;
   Csv csv(out + "/scaling.csv",
           "box clamped at one end under gravity, 2 rings, 10 it, warm quaternion, fracture detection + surfaces on (toughness 10: no breaking), 1 thread; "
-          "one child process per size; bytes_per_particle = (VmHWM after the run - VmHWM at child start) / particles",
-          "particles,clusters,timed_steps,median_ms,p10_ms,p90_ms,us_per_particle,cook_ms,peak_kib,baseline_kib,"
+          "one child process per size, three rounds of the sizes; bytes_per_particle = (VmHWM after the run - VmHWM at child start) / particles",
+          "round,particles,clusters,timed_steps,median_ms,p10_ms,p90_ms,us_per_particle,cook_ms,peak_kib,baseline_kib,"
           "bytes_per_particle");
-  std::vector<SizeResult> results;
-  for (int n : {1000, 10000, 100000}) {
-    SizeResult r;
-    const int s = n >= 100000 ? std::max(10, steps / 5) : steps;  // the 100k box: capped to keep the suite short
-    if (!runChild(argv[0], n, s, r)) {
-      std::fprintf(stderr, "scaling: the %d-particle child failed\n", n);
+  std::vector<double> ratios;
+  double t9 = -1;
+  bool have = true;
+  for (int round = 1; round <= kRounds; ++round) {
+    std::vector<SizeResult> results;
+    for (int n : {1000, 10000, 100000}) {
+      SizeResult r;
+      const int s = n >= 100000 ? std::max(10, steps / 5) : steps;  // the 100k box: capped to keep the suite short
+      if (!runChild(argv[0], n, s, r)) {
+        std::fprintf(stderr, "scaling: the %d-particle child failed\n", n);
+        results.push_back(r);
+        continue;
+      }
+      csv.row(fmt("%d,%d,%d,%d,%.4f,%.4f,%.4f,%.4f,%.1f,%ld,%ld,%.0f", round, r.particles, r.clusters, r.steps, r.median,
+                  r.p10, r.p90, r.usPerParticle(), r.cookMs, r.peak, r.baseline, r.bytesPerParticle()));
+      std::printf("round %d: %6d particles: %.2f ms/step (%.3f us/particle), %.0f B/particle\n", round, r.particles,
+                  r.median, r.usPerParticle(), r.bytesPerParticle());
+      std::fflush(stdout);
       results.push_back(r);
-      continue;
     }
-    csv.row(fmt("%d,%d,%d,%.4f,%.4f,%.4f,%.4f,%.1f,%ld,%ld,%.0f", r.particles, r.clusters, r.steps, r.median, r.p10,
-                r.p90, r.usPerParticle(), r.cookMs, r.peak, r.baseline, r.bytesPerParticle()));
-    std::printf("%6d particles: %.2f ms/step (%.3f us/particle), %.0f B/particle\n", r.particles, r.median,
-                r.usPerParticle(), r.bytesPerParticle());
-    std::fflush(stdout);
-    results.push_back(r);
+    if (results[1].particles > 0 && results[2].particles > 0) {
+      ratios.push_back(results[2].usPerParticle() / results[1].usPerParticle());
+      t9 = std::max(t9, results[2].bytesPerParticle());
+    } else {
+      have = false;
+    }
   }
+  std::sort(ratios.begin(), ratios.end());
+  const double t6 = have ? ratios[ratios.size() / 2] : -1;
+  std::printf("T6 per round:");
+  for (double r : ratios) std::printf(" %.3f", r);
+  std::printf(" (ascending; T6 is the median)\n");
 
   Csv kcsv(out + "/kernels.csv",
            "paper dumbbell 1 ring 10 it pinned under gravity: shape-matching time per iteration (median over steps) "
@@ -159,15 +180,12 @@ int main(int argc, char** argv) {
               kq.passMs);
 
   Csv targets(out + "/targets_scaling.csv", "", "id,measure,value,target,met");
-  const bool have = results.size() == 3 && results[1].particles > 0 && results[2].particles > 0;
-  const double t6 = have ? results[2].usPerParticle() / results[1].usPerParticle() : -1;
-  const double t9 = have ? results[2].bytesPerParticle() : -1;
   const double t7 = kq.iterationMs / kq.passMs;
-  targets.row(fmt("T6,per-particle step time 100k / 10k particles (box 2-ring 10 it),%.4g,<= 1.2,%s", t6,
+  targets.row(fmt("T6,per-particle step time 100k / 10k particles (box 2-ring 10 it; median of 3 rounds),%.4g,<= 1.2,%s", t6,
                   have && t6 <= 1.2 ? "yes" : "no"));
   targets.row(fmt("T7,one shape-matching iteration (warm quaternion) / bare streaming pass (dumbbell 1-ring),%.4g,<= 1.5,%s",
                   t7, t7 <= 1.5 ? "yes" : "no"));
-  targets.row(fmt("T9,peak memory per particle at 100k particles (bytes),%.0f,<= 2048,%s", t9,
+  targets.row(fmt("T9,peak memory per particle at 100k particles (bytes; largest of 3 rounds),%.0f,<= 2048,%s", t9,
                   have && t9 <= 2048 ? "yes" : "no"));
   std::printf("T6 %.3g  T7 %.3g  T9 %.0f B\n", t6, t7, t9);
   return 0;
