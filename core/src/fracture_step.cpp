@@ -432,13 +432,17 @@ void updateSurface(BodyState& s, const BodyAsset& asset) {
       for (int k : out.triangles[t]) out.vertexFragment[k] = out.triangleFragment[t];
   }
   // Mean rotation of each slot's particle's clusters, re-orthonormalised (paper eq. 2 averaged).
-  sc.meanRotation.resize(sc.slotParticle.size());
-  for (size_t j = 0; j < sc.slotParticle.size(); ++j) {
+  // (The SVDs as one batch: the FP environment held once, not once per slot.)
+  const size_t slots = sc.slotParticle.size();
+  sc.rotationSum.resize(slots);
+  sc.meanRotation.resize(slots);
+  for (size_t j = 0; j < slots; ++j) {
     const int p = sc.slotParticle[j];
     Mat3 sum = Mat3::Zero();
     for (int e = s.memberships.offsets[p]; e < s.memberships.offsets[p + 1]; ++e) sum += s.rotation[s.memberships.cluster[e]];
-    sc.meanRotation[j] = rotationBySvd(sum);
+    sc.rotationSum[j] = sum;
   }
+  rotationsBySvd(static_cast<int>(slots), sc.rotationSum.data(), sc.meanRotation.data());
   out.positions.resize(nv);
   for (size_t v = 0; v < nv; ++v) {
     const int slot = sc.rotationSlot[v];

@@ -40,28 +40,36 @@ double maxAbsEntry(const Mat3& A) {
 Mat3 normalised(const Mat3& A, double scale) { return A / scale; }
 
 // Eigen's 2×2 Jacobi step can overflow internally on tiny off-diagonal remainders (harmlessly: the
-// result is still right), which would trip a host's or the tests' FP traps; hold them for the SVD.
-Eigen::JacobiSVD<Mat3> quietSvd(const Mat3& A) {
-  std::fenv_t env;
-  feholdexcept(&env);
-  Eigen::JacobiSVD<Mat3> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  std::fesetenv(&env);
-  return svd;
-}
+// result is still right), which would trip a host's or the tests' FP traps; callers hold them for the
+// SVD (feholdexcept … fesetenv), once per batch where they have several.
 
-}  // namespace
-
-Mat3 rotationBySvd(const Mat3& A) {
+// rotationBySvd with the FP environment held by the caller.
+Mat3 rotationBySvdHeld(const Mat3& A) {
   if (!allEntriesFinite(A)) return Mat3::Identity();
   const double scale = maxAbsEntry(A);
   if (scale == 0.0) return Mat3::Identity();
-  const Eigen::JacobiSVD<Mat3> svd = quietSvd(normalised(A, scale));
+  const Eigen::JacobiSVD<Mat3> svd(normalised(A, scale), Eigen::ComputeFullU | Eigen::ComputeFullV);
   Mat3 U = svd.matrixU();
   const Mat3& V = svd.matrixV();
   // Reflection fix: the closest proper rotation flips the direction of least stretch (Eigen sorts
   // singular values decreasingly, so that is column 2).
   if ((U * V.transpose()).determinant() < 0.0) U.col(2) = -U.col(2);
   return U * V.transpose();
+}
+
+}  // namespace
+
+Mat3 rotationBySvd(const Mat3& A) {
+  Mat3 r;
+  rotationsBySvd(1, &A, &r);
+  return r;
+}
+
+void rotationsBySvd(int count, const Mat3* A, Mat3* R) {
+  std::fenv_t env;
+  feholdexcept(&env);
+  for (int k = 0; k < count; ++k) R[k] = rotationBySvdHeld(A[k]);
+  std::fesetenv(&env);
 }
 
 
@@ -221,7 +229,7 @@ StretchInfo principalStretch(const Mat3& F) {
 }
 
 void principalStretches(int count, const Mat3* F, StretchInfo* out) {
-  // Held as in quietSvd (see there), once for the whole batch.
+  // Held as for rotationsBySvd (see rotationBySvdHeld), once for the whole batch.
   std::fenv_t env;
   feholdexcept(&env);
   for (int k = 0; k < count; ++k) out[k] = stretchHeld(F[k]);
