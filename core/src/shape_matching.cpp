@@ -91,11 +91,12 @@ void clusterSumsSse2(int k0, int k1, const int* members, const WeightedOffset* o
 
 // matchClusters' batch fill: for lane l < n, cluster c0 + l's centre and Apq (clusterSums, with its
 // prefetchEnd) straight into lane l of a (entry e in a[e][l]), used[l] = true; a zero matrix in the
-// other lanes and for massless clusters (their centre as clusterMatrix gives it). clusterSums inlined for all the lanes, compiled
-// twice (AVX and SSE2) with the same operations.
-[[gnu::always_inline]] inline void fillLanes(int c0, int n, int prefetchEnd, const int* memberOffsets, const int* members,
-                                             const WeightedOffset* offset, const double* mass, const Vec3* p,
-                                             Vec3* centre, double (&a)[9][kRotationBatch], bool (&used)[kRotationBatch]) {
+// other lanes and for massless clusters (their centre as clusterMatrix gives it). clusterSums inlined
+// for all the lanes, compiled twice (AVX and SSE2) with the same operations.
+[[gnu::always_inline]] inline void fillLanes(int c0, int n, int prefetchEnd, const int* memberOffsets,
+                                             const int* members, const WeightedOffset* offset, const double* mass,
+                                             const Vec3* p, Vec3* centre, double (&a)[9][kRotationBatch],
+                                             bool (&used)[kRotationBatch]) {
   for (int l = 0; l < kRotationBatch; ++l) {
     const int c = c0 + l;
     used[l] = false;
@@ -103,7 +104,8 @@ void clusterSumsSse2(int k0, int k1, const int* members, const WeightedOffset* o
       const int k0 = memberOffsets[c], k1 = memberOffsets[c + 1];
       if (mass[c] > 0) {
         if (prefetchEnd > 0) {
-          clusterSums<true>(k0, k1, members, offset, p, 1.0 / mass[c], centre[c], &a[0][l], kRotationBatch, prefetchEnd);
+          clusterSums<true>(k0, k1, members, offset, p, 1.0 / mass[c], centre[c], &a[0][l], kRotationBatch,
+                            prefetchEnd);
         } else {
           clusterSums<false>(k0, k1, members, offset, p, 1.0 / mass[c], centre[c], &a[0][l], kRotationBatch, 0);
         }
@@ -116,9 +118,9 @@ void clusterSumsSse2(int k0, int k1, const int* members, const WeightedOffset* o
   }
 }
 
-void fillLanesSse2(int c0, int n, int prefetchEnd, const int* memberOffsets, const int* members, const WeightedOffset* offset,
-                   const double* mass, const Vec3* p, Vec3* centre, double (&a)[9][kRotationBatch],
-                   bool (&used)[kRotationBatch]) {
+void fillLanesSse2(int c0, int n, int prefetchEnd, const int* memberOffsets, const int* members,
+                   const WeightedOffset* offset, const double* mass, const Vec3* p, Vec3* centre,
+                   double (&a)[9][kRotationBatch], bool (&used)[kRotationBatch]) {
   fillLanes(c0, n, prefetchEnd, memberOffsets, members, offset, mass, p, centre, a, used);
 }
 
@@ -214,9 +216,9 @@ void clusterSumsAvx(int k0, int k1, const int* members, const WeightedOffset* of
 }
 
 // fillLanes compiled for AVX.
-void fillLanesAvx(int c0, int n, int prefetchEnd, const int* memberOffsets, const int* members, const WeightedOffset* offset,
-                  const double* mass, const Vec3* p, Vec3* centre, double (&a)[9][kRotationBatch],
-                  bool (&used)[kRotationBatch]) {
+void fillLanesAvx(int c0, int n, int prefetchEnd, const int* memberOffsets, const int* members,
+                  const WeightedOffset* offset, const double* mass, const Vec3* p, Vec3* centre,
+                  double (&a)[9][kRotationBatch], bool (&used)[kRotationBatch]) {
   fillLanes(c0, n, prefetchEnd, memberOffsets, members, offset, mass, p, centre, a, used);
 }
 
