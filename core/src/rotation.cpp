@@ -43,6 +43,15 @@ Mat3 normalised(const Mat3& A, double scale) { return A / scale; }
 // result is still right), which would trip a host's or the tests' FP traps; callers hold them for the
 // SVD (feholdexcept … fesetenv), once per batch where they have several.
 
+// out[k] = f(in[k]) for k in [0, count) with the FP environment held once around the whole batch.
+template <class In, class Out, class F>
+void forEachHeld(int count, const In* in, Out* out, F f) {
+  std::fenv_t env;
+  feholdexcept(&env);
+  for (int k = 0; k < count; ++k) out[k] = f(in[k]);
+  std::fesetenv(&env);
+}
+
 // rotationBySvd with the FP environment held by the caller.
 Mat3 rotationBySvdHeld(const Mat3& A) {
   if (!allEntriesFinite(A)) return Mat3::Identity();
@@ -65,12 +74,7 @@ Mat3 rotationBySvd(const Mat3& A) {
   return r;
 }
 
-void rotationsBySvd(int count, const Mat3* A, Mat3* R) {
-  std::fenv_t env;
-  feholdexcept(&env);
-  for (int k = 0; k < count; ++k) R[k] = rotationBySvdHeld(A[k]);
-  std::fesetenv(&env);
-}
+void rotationsBySvd(int count, const Mat3* A, Mat3* R) { forEachHeld(count, A, R, rotationBySvdHeld); }
 
 
 namespace {
@@ -229,11 +233,7 @@ StretchInfo principalStretch(const Mat3& F) {
 }
 
 void principalStretches(int count, const Mat3* F, StretchInfo* out) {
-  // Held as for rotationsBySvd (see rotationBySvdHeld), once for the whole batch.
-  std::fenv_t env;
-  feholdexcept(&env);
-  for (int k = 0; k < count; ++k) out[k] = stretchHeld(F[k]);
-  std::fesetenv(&env);
+  forEachHeld(count, F, out, stretchHeld);  // held as for rotationsBySvd (see rotationBySvdHeld)
 }
 
 Mat3 pseudoInverseSymmetric(const Mat3& S, double relativeThreshold) {
