@@ -39,11 +39,9 @@ double maxAbsEntry(const Mat3& A) {
 // 1/max overflows for subnormal max. Precondition: finite A with scale > 0.
 Mat3 normalised(const Mat3& A, double scale) { return A / scale; }
 
-// Eigen's 2×2 Jacobi step can overflow internally on tiny off-diagonal remainders (harmlessly: the
-// result is still right), which would trip a host's or the tests' FP traps; callers hold them for the
-// SVD (feholdexcept … fesetenv), once per batch where they have several.
-
 // out[k] = f(in[k]) for k in [0, count) with the FP environment held once around the whole batch.
+// Eigen's 2×2 Jacobi step can overflow internally on tiny off-diagonal remainders (harmlessly: the
+// result is still right), which would trip a host's or the tests' FP traps; the SVDs run held.
 template <class In, class Out, class F>
 void forEachHeld(int count, const In* in, Out* out, F f) {
   std::fenv_t env;
@@ -75,7 +73,6 @@ Mat3 rotationBySvd(const Mat3& A) {
 }
 
 void rotationsBySvd(int count, const Mat3* A, Mat3* R) { forEachHeld(count, A, R, rotationBySvdHeld); }
-
 
 namespace {
 
