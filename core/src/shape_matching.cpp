@@ -80,13 +80,21 @@ template <bool Prefetch>
     for (int i = 0; i < 3; ++i) apq[(3 * j + i) * stride] = row[i][j];
 }
 
-void clusterSumsSse2(int k0, int k1, const int* members, const WeightedOffset* offset, const Vec3* p, double invMass,
-                     Vec3& centre, double* apq, int stride, int prefetchEnd) {
+// clusterSums with the prefetch where prefetchEnd > 0, without it otherwise (two loops, so the loop
+// for small tables carries no prefetch test).
+[[gnu::always_inline]] inline void clusterSumsFor(int k0, int k1, const int* members, const WeightedOffset* offset,
+                                                  const Vec3* p, double invMass, Vec3& centre, double* apq,
+                                                  int stride, int prefetchEnd) {
   if (prefetchEnd > 0) {
     clusterSums<true>(k0, k1, members, offset, p, invMass, centre, apq, stride, prefetchEnd);
   } else {
     clusterSums<false>(k0, k1, members, offset, p, invMass, centre, apq, stride, 0);
   }
+}
+
+void clusterSumsSse2(int k0, int k1, const int* members, const WeightedOffset* offset, const Vec3* p, double invMass,
+                     Vec3& centre, double* apq, int stride, int prefetchEnd) {
+  clusterSumsFor(k0, k1, members, offset, p, invMass, centre, apq, stride, prefetchEnd);
 }
 
 // matchClusters' batch fill: for lane l < n, cluster c0 + l's centre and Apq (clusterSums, with its
@@ -103,12 +111,7 @@ void clusterSumsSse2(int k0, int k1, const int* members, const WeightedOffset* o
     if (l < n) {
       const int k0 = memberOffsets[c], k1 = memberOffsets[c + 1];
       if (mass[c] > 0) {
-        if (prefetchEnd > 0) {
-          clusterSums<true>(k0, k1, members, offset, p, 1.0 / mass[c], centre[c], &a[0][l], kRotationBatch,
-                            prefetchEnd);
-        } else {
-          clusterSums<false>(k0, k1, members, offset, p, 1.0 / mass[c], centre[c], &a[0][l], kRotationBatch, 0);
-        }
+        clusterSumsFor(k0, k1, members, offset, p, 1.0 / mass[c], centre[c], &a[0][l], kRotationBatch, prefetchEnd);
         used[l] = true;
         continue;
       }
@@ -208,11 +211,7 @@ void moveParticlesSse2(int begin, int end, const ParticleMemberships& membership
 // clusterSums compiled for AVX (the same operations, one register per four doubles).
 void clusterSumsAvx(int k0, int k1, const int* members, const WeightedOffset* offset, const Vec3* p, double invMass,
                     Vec3& centre, double* apq, int stride, int prefetchEnd) {
-  if (prefetchEnd > 0) {
-    clusterSums<true>(k0, k1, members, offset, p, invMass, centre, apq, stride, prefetchEnd);
-  } else {
-    clusterSums<false>(k0, k1, members, offset, p, invMass, centre, apq, stride, 0);
-  }
+  clusterSumsFor(k0, k1, members, offset, p, invMass, centre, apq, stride, prefetchEnd);
 }
 
 // fillLanes compiled for AVX.
@@ -276,13 +275,14 @@ bool clusterMatrix(int c, const Clusters& clusters, const ClusterRest& rest, con
   const double invMass = 1.0 / rest.mass[c];
   const int* members = clusters.members.data();
   const WeightedOffset* offset = rest.weightedOffset.data();
+  const int prefetchEnd = prefetchEndFor(clusters);
 #ifdef CLEAVE_AVX_KERNELS
   if (avx) {
-    clusterSumsAvx(k0, k1, members, offset, p.data(), invMass, centre, out, outStride, prefetchEndFor(clusters));
+    clusterSumsAvx(k0, k1, members, offset, p.data(), invMass, centre, out, outStride, prefetchEnd);
   } else
 #endif
   {
-    clusterSumsSse2(k0, k1, members, offset, p.data(), invMass, centre, out, outStride, prefetchEndFor(clusters));
+    clusterSumsSse2(k0, k1, members, offset, p.data(), invMass, centre, out, outStride, prefetchEnd);
   }
   (void)avx;
   if (!direct) {
