@@ -337,9 +337,14 @@ int main(int argc, char** argv) {
   const int femSteps = std::max(20, steps / 4);  // ≈ 80 ms/step: fewer steps, still a median
   const PeerRun fem = runPeer(makeDeformablePeer(dumbbell, dumbbellPeerSetup(30, true)), 3, femSteps, true);
   peerRow("pull", 30, "btDeformableBody", fem);
-  // T5: a 2-thread and a 1-thread body interleaved step by step, so both see the same machine load.
+  // T5: a 2-thread and a 1-thread body interleaved step by step, so both see the same machine load;
+  // the cache-line round trip between the CPUs before and after, as T5 moves with it on this VM.
+  const double roundTripBefore = crossCpuRoundTripNs();
   DumbbellStepper single(1, 30, serial, nullptr, "1ring_30it_1thread");
   const CleaveRun r1t2 = runDumbbell(1, 30, steps, pool, nullptr, "1ring_30it_2threads", [&](int k) { single.step(k); });
+  const double roundTripAfter = crossCpuRoundTripNs();
+  std::printf("cache-line round trip between the CPUs: %.0f ns before the T5 runs, %.0f ns after\n", roundTripBefore,
+              roundTripAfter);
   const CleaveRun& r1again = single.run;
   sceneRow("dumbbell", 1, 30, 2, r1t2);
   sceneRow("dumbbell", 1, 30, 1, r1again);
@@ -392,7 +397,11 @@ int main(int argc, char** argv) {
                         t3, "<= 0.05", femOk && t3 <= 0.05));
   targets.row(targetRow("T4", "surface-generation share of the step (worst step of the three dumbbell runs)", t4,
                         "<= 0.10", t4 <= 0.10));
-  targets.row(targetRow("T5", "dumbbell 1-ring 30 it speed-up 2 threads / 1 thread", t5, ">= 1.7", t5 >= 1.7));
+  targets.row(targetRow("T5",
+                        fmt("dumbbell 1-ring 30 it speed-up 2 threads / 1 thread (cache-line round trip between the "
+                            "CPUs: %.0f ns before and %.0f ns after)",
+                            roundTripBefore, roundTripAfter).c_str(),
+                        t5, ">= 1.7", t5 >= 1.7));
   targets.row(targetRow("T8", fmt("bunny 2-ring 10 it plugin world step / btSoftBody world step%s",
                                   peerNote(bunnyOk)).c_str(),
                         t8, "<= 1.0", bunnyOk && t8 <= 1.0));

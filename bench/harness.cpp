@@ -1,6 +1,7 @@
 #include "harness.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <cstdarg>
 #include <cstdlib>
@@ -8,6 +9,7 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <numeric>
 #include <pthread.h>
 #include <sched.h>
@@ -127,6 +129,50 @@ int pinCallingThread() {
     return pthread_setaffinity_np(pthread_self(), sizeof one, &one) == 0 ? cpu : -1;
   }
   return -1;
+}
+
+double crossCpuRoundTripNs(int roundTrips) {
+  constexpr int kRepeats = 5;
+  struct alignas(64) Line {
+    std::atomic<long> value{0};
+  };
+  const auto line = std::make_unique<Line>();
+  std::atomic<int> partnerCpu{-2};  // -2: not yet pinned, -1: no other CPU
+  const int self = sched_getcpu();
+  const long total = static_cast<long>(roundTrips) * kRepeats;
+  std::thread partner([&] {
+    int pinned = -1;
+    for (int cpu = 0; cpu < CPU_SETSIZE && pinned < 0; ++cpu) {
+      if (cpu == self) continue;
+      cpu_set_t one;
+      CPU_ZERO(&one);
+      CPU_SET(cpu, &one);
+      if (pthread_setaffinity_np(pthread_self(), sizeof one, &one) == 0) pinned = cpu;
+    }
+    partnerCpu.store(pinned);
+    if (pinned < 0) return;
+    for (long i = 0; i < total; ++i) {  // answers each odd value with the next even one
+      while (line->value.load(std::memory_order_acquire) != 2 * i + 1) {
+      }
+      line->value.store(2 * i + 2, std::memory_order_release);
+    }
+  });
+  while (partnerCpu.load() == -2) std::this_thread::yield();
+  std::vector<double> ns;
+  if (partnerCpu.load() >= 0) {
+    long i = 0;
+    for (int r = 0; r < kRepeats; ++r) {
+      const double t0 = nowMs();
+      for (int k = 0; k < roundTrips; ++k, ++i) {
+        line->value.store(2 * i + 1, std::memory_order_release);
+        while (line->value.load(std::memory_order_acquire) != 2 * i + 2) {
+        }
+      }
+      ns.push_back((nowMs() - t0) * 1e6 / roundTrips);
+    }
+  }
+  partner.join();
+  return ns.empty() ? -1 : summarize(ns).median;
 }
 
 long peakRssKiB() {
