@@ -138,7 +138,14 @@ double crossCpuRoundTripNs(int roundTrips) {
   };
   const auto line = std::make_unique<Line>();
   std::atomic<int> partnerCpu{-2};  // -2: not yet pinned, -1: no other CPU
+  // The caller stays on its CPU meanwhile (on the partner's, each spin would wait for the scheduler).
+  cpu_set_t callerMask;
+  const bool haveMask = pthread_getaffinity_np(pthread_self(), sizeof callerMask, &callerMask) == 0;
   const int self = sched_getcpu();
+  cpu_set_t selfOnly;
+  CPU_ZERO(&selfOnly);
+  CPU_SET(self, &selfOnly);
+  pthread_setaffinity_np(pthread_self(), sizeof selfOnly, &selfOnly);
   const long total = static_cast<long>(roundTrips) * kRepeats;
   std::thread partner([&] {
     int pinned = -1;
@@ -172,6 +179,7 @@ double crossCpuRoundTripNs(int roundTrips) {
     }
   }
   partner.join();
+  if (haveMask) pthread_setaffinity_np(pthread_self(), sizeof callerMask, &callerMask);
   return ns.empty() ? -1 : summarize(ns).median;
 }
 

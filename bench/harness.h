@@ -57,7 +57,8 @@ int pinCallingThread();
 // Median round trip (ns) of one cache line between the calling thread's CPU and another CPU this
 // process may use (a ping-pong of `roundTrips` hand-overs, five times): what every hand-over between
 // two threads costs here. On this VM it moves with where the host places the two vCPUs (96–98 ns and
-// 324–525 ns measured), and T5 with it. -1 where no other CPU is allowed.
+// 324–525 ns measured), and T5 with it. -1 where no other CPU is allowed. The caller is held on its
+// current CPU during the measurement and gets its own CPU mask back afterwards.
 double crossCpuRoundTripNs(int roundTrips = 20000);
 
 // Peak resident set of this process so far (KiB), from /proc/self/status VmHWM (0 when unknown).
