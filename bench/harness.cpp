@@ -118,15 +118,22 @@ bool argFlag(int argc, char** argv, const char* name) {
   return false;
 }
 
+namespace {
+// Pins the calling thread to `cpu` alone; false where that CPU is not allowed.
+bool pinTo(int cpu) {
+  cpu_set_t one;
+  CPU_ZERO(&one);
+  CPU_SET(cpu, &one);
+  return pthread_setaffinity_np(pthread_self(), sizeof one, &one) == 0;
+}
+}  // namespace
+
 int pinCallingThread() {
   cpu_set_t allowed;
   if (sched_getaffinity(0, sizeof allowed, &allowed) != 0) return -1;
   for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu) {
     if (!CPU_ISSET(cpu, &allowed)) continue;
-    cpu_set_t one;
-    CPU_ZERO(&one);
-    CPU_SET(cpu, &one);
-    return pthread_setaffinity_np(pthread_self(), sizeof one, &one) == 0 ? cpu : -1;
+    return pinTo(cpu) ? cpu : -1;
   }
   return -1;
 }
@@ -142,20 +149,12 @@ double crossCpuRoundTripNs(int roundTrips) {
   cpu_set_t callerMask;
   const bool haveMask = pthread_getaffinity_np(pthread_self(), sizeof callerMask, &callerMask) == 0;
   const int self = sched_getcpu();
-  cpu_set_t selfOnly;
-  CPU_ZERO(&selfOnly);
-  CPU_SET(self, &selfOnly);
-  pthread_setaffinity_np(pthread_self(), sizeof selfOnly, &selfOnly);
+  pinTo(self);
   const long total = static_cast<long>(roundTrips) * kRepeats;
   std::thread partner([&] {
     int pinned = -1;
-    for (int cpu = 0; cpu < CPU_SETSIZE && pinned < 0; ++cpu) {
-      if (cpu == self) continue;
-      cpu_set_t one;
-      CPU_ZERO(&one);
-      CPU_SET(cpu, &one);
-      if (pthread_setaffinity_np(pthread_self(), sizeof one, &one) == 0) pinned = cpu;
-    }
+    for (int cpu = 0; cpu < CPU_SETSIZE && pinned < 0; ++cpu)
+      if (cpu != self && pinTo(cpu)) pinned = cpu;
     partnerCpu.store(pinned);
     if (pinned < 0) return;
     for (long i = 0; i < total; ++i) {  // answers each odd value with the next even one
