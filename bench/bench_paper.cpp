@@ -1,7 +1,8 @@
 // cleave-bench-paper: the paper's scenes with per-phase times, and the Bullet peers on the same meshes in
 // the same process, giving targets T1–T5 and T8 of design/BENCHMARKS.md.
 //
-//   dumbbell pull (1-ring 30 it, 2-ring 30 it, 1-ring 5 it) | btSoftBody 30 it, 5 it | btDeformableBody
+//   dumbbell pull (1-ring 30 it, 2-ring 30 it, 1-ring 5 it; particles in slabs, ParticleOrder::Slabs)
+//     | btSoftBody 30 it, 5 it | btDeformableBody
 //   dumbbell pull 1-ring 30 it on 2 threads (T5)
 //   pinned dumbbell sagging under gravity: the peers' validity check (they must really move)
 //   falling sphere and bunny through the Bullet plugin (FractureBody) | btSoftBody on the bunny (T8)
@@ -45,7 +46,9 @@ struct CleaveRun {
 class DumbbellStepper {
  public:
   DumbbellStepper(int rings, int iterations, TaskSystem& tasks, Csv* perStep, std::string label)
-      : body_(Body::create(cookBody(paperDumbbell(), CookSettings{.density = 1000, .rings = rings}).value(),
+      : body_(Body::create(cookBody(paperDumbbell(), CookSettings{.density = 1000, .rings = rings,
+                                                                  .particleOrder = ParticleOrder::Slabs})
+                               .value(),
                            dumbbellPullSettings(iterations))
                   .value()),
         tasks_(tasks), perStep_(perStep), label_(std::move(label)) {
@@ -262,7 +265,8 @@ int main(int argc, char** argv) {
   Csv scenes(out + "/paper_scenes.csv",
              "cleave paper scenes: step time (ms) median/p10/p90/max over the timed steps and median per phase; "
              "surface share = (splitting + fracture vertices + surface rebuild) / step; fracture_step = first step "
-             "with two particle groups (-1: none); prepare_ms = Body::prepareFracture at load (dumbbell pulls)",
+             "with two particle groups (-1: none); prepare_ms = Body::prepareFracture at load (dumbbell pulls); "
+             "the dumbbell pulls' particles are numbered in slabs (ParticleOrder::Slabs)",
              "scene,rings,iterations,rotation,threads,particles,clusters,steps," + StepLog::header() +
                  ",first_step_ms,fracture_step,particle_groups,surface_fragments,prepare_ms");
   Csv perStep(out + "/dumbbell_steps.csv", "every timed step of the dumbbell pulls (ms)",

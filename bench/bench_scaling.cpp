@@ -8,8 +8,9 @@
 // The three sizes run three times over (rounds); T6 is the median of the rounds' ratios.
 //
 // Scene: a box of about N particles clamped at one end, sagging under gravity (it deforms, so shape
-// matching and fracture detection do real work), 2 rings, 10 iterations, warm-started quaternion,
-// fracture and surfaces on.
+// matching and fracture detection do real work), its particles numbered in slabs across its length
+// (ParticleOrder::Slabs, as the paper bench's dumbbell), 2 rings, 10 iterations, warm-started
+// quaternion, fracture and surfaces on.
 //
 // usage: cleave-bench-scaling --out DIR [--steps N]   (the 100k box is capped at N/5 timed steps)
 #include <algorithm>
@@ -40,7 +41,7 @@ int child(int particles, int steps) {
   const double t0 = nowMs();
   // The mesh moves into the asset (cookBody takes it by value): a copy kept here would count the
   // mesh twice, and the measure is one body's mesh + asset + body + surface + scratch.
-  auto asset = cookBody(std::move(*mesh), CookSettings{.density = 1000, .rings = 2}).value();
+  auto asset = cookBody(std::move(*mesh), CookSettings{.density = 1000, .rings = 2, .particleOrder = ParticleOrder::Slabs}).value();
   const double cookMs = nowMs() - t0;
   BodySettings s;
   s.iterations = 10;
@@ -131,7 +132,7 @@ int main(int argc, char** argv) {
   // back to back), and T9 the largest of the rounds' 100k memory figures.
   constexpr int kRounds = 3;
   Csv csv(out + "/scaling.csv",
-          "box clamped at one end under gravity, 2 rings, 10 it, warm quaternion, fracture detection + surfaces on (toughness 10: no breaking), 1 thread; "
+          "box clamped at one end under gravity, particles in slabs (ParticleOrder::Slabs), 2 rings, 10 it, warm quaternion, fracture detection + surfaces on (toughness 10: no breaking), 1 thread; "
           "one child process per size, three rounds of the sizes; bytes_per_particle = (VmHWM after the run - VmHWM at child start) / particles",
           "round,particles,clusters,timed_steps,median_ms,p10_ms,p90_ms,us_per_particle,cook_ms,peak_kib,baseline_kib,"
           "bytes_per_particle");

@@ -1,7 +1,10 @@
 #include "cleave/body_asset.h"
 
 #include <cmath>
+#include <numeric>
 #include <sstream>
+
+#include "particle_order.h"
 
 namespace cleave {
 
@@ -11,7 +14,21 @@ Result<std::shared_ptr<const BodyAsset>> cookBody(TetMesh mesh, const CookSettin
   if (settings.rings < 1 || settings.rings > 16) return Error{"cookBody: rings must be in 1..16"};
   if (mesh.tets.empty() || mesh.neighborOffsets.size() != mesh.rest.size() + 1)
     return Error{"cookBody: the mesh was not built by buildTetMesh (no topology)"};
+  if (settings.particleOrder != ParticleOrder::AsGiven && settings.particleOrder != ParticleOrder::Slabs)
+    return Error{"cookBody: particleOrder must be ParticleOrder::AsGiven or ParticleOrder::Slabs"};
   auto asset = std::make_shared<BodyAsset>();
+  asset->sourceVertex.resize(mesh.rest.size());
+  std::iota(asset->sourceVertex.begin(), asset->sourceVertex.end(), 0);
+  // With slabs, clusters are seeded walking the input order, so they are the same particle sets.
+  std::vector<int> seedWalk;
+  if (settings.particleOrder == ParticleOrder::Slabs) {
+    asset->sourceVertex = slabOrder(mesh);
+    Result<TetMesh> renumbered = renumberVertices(mesh, asset->sourceVertex);
+    if (!renumbered) return Error{"cookBody: " + renumbered.error()};
+    mesh = std::move(*renumbered);
+    seedWalk.resize(mesh.rest.size());
+    for (size_t k = 0; k < seedWalk.size(); ++k) seedWalk[asset->sourceVertex[k]] = static_cast<int>(k);
+  }
   asset->density = settings.density;
   asset->rings = settings.rings;
   asset->mass.assign(mesh.rest.size(), 0.0);
@@ -20,7 +37,7 @@ Result<std::shared_ptr<const BodyAsset>> cookBody(TetMesh mesh, const CookSettin
     for (int k : t) asset->mass[k] += settings.density * v / 4;  // lumped mass: ρV/4 per corner
   }
   for (double m : asset->mass) asset->totalMass += m;
-  asset->clusters = buildClusters(mesh, settings.rings);
+  asset->clusters = buildClusters(mesh, settings.rings, seedWalk.empty() ? nullptr : &seedWalk);
   asset->mesh = std::move(mesh);
   return std::shared_ptr<const BodyAsset>(std::move(asset));
 }

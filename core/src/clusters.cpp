@@ -31,7 +31,7 @@ void collectWithinHops(const TetMesh& mesh, int start, int maxHops, std::vector<
 
 }  // namespace
 
-Clusters buildClusters(const TetMesh& mesh, int rings) {
+Clusters buildClusters(const TetMesh& mesh, int rings, const std::vector<int>* seedWalk) {
   rings = std::max(rings, 1);
   const int n = mesh.vertexCount();
   Clusters c;
@@ -40,11 +40,15 @@ Clusters buildClusters(const TetMesh& mesh, int rings) {
   std::vector<int> stamp(n, -1);
   std::vector<int> reach;
   int mark = 0;
-  for (int v = 0; v < n; ++v) {
+  for (int k = 0; k < n; ++k) {
+    const int v = seedWalk ? (*seedWalk)[k] : k;
     if (covered[v]) continue;
     c.seeds.push_back(v);
     collectWithinHops(mesh, v, rings - 1, stamp, mark++, reach);
     for (int w : reach) covered[w] = 1;
+  }
+  std::sort(c.seeds.begin(), c.seeds.end());  // already ascending when walking in index order
+  for (int v : c.seeds) {
     collectWithinHops(mesh, v, rings, stamp, mark++, reach);
     std::sort(reach.begin(), reach.end());
     c.members.insert(c.members.end(), reach.begin(), reach.end());

@@ -314,9 +314,10 @@ struct PullResult {
 
 // The paper's Fig. 7 set-up: the dumbbell held at its top, its lower end pulled down at 0.5 m/s,
 // with crack surfaces on. Runs until the particles separate, plus a few steps.
-PullResult pullDumbbell(int rings, int iterations, TaskSystem& tasks = serialTaskSystem()) {
-  const TetMesh mesh = makePaperDumbbell().value();
-  auto asset = cookBody(mesh, CookSettings{.density = 1000, .rings = rings}).value();
+PullResult pullDumbbell(int rings, int iterations, TaskSystem& tasks = serialTaskSystem(),
+                        ParticleOrder order = ParticleOrder::AsGiven) {
+  auto asset = cookBody(makePaperDumbbell().value(), CookSettings{.density = 1000, .rings = rings, .particleOrder = order}).value();
+  const TetMesh& mesh = asset->mesh;
   BodySettings settings;
   settings.iterations = iterations;
   settings.rotationMethod = RotationMethod::WarmQuaternion;
@@ -400,6 +401,24 @@ TEST(Fracture, PulledDumbbellIsBitIdenticalOnOneTwoAndFourThreads) {
   for (int threads : {1, 2, 4}) {
     ThreadPoolTaskSystem pool(threads);
     const PullResult r = pullDumbbell(1, 30, pool);
+    EXPECT_EQ(r.step, serial.step) << threads << " threads";
+    EXPECT_EQ(r.hash, serial.hash) << threads << " threads";
+  }
+}
+
+// The same with the particles numbered in slabs (what the benchmarks run): it breaks in its bar into
+// two closed fragments, and the thread count changes no bit.
+TEST(Fracture, PulledDumbbellInSlabOrderBreaksInItsBarBitIdenticallyOnOneTwoAndFourThreads) {
+  const DumbbellShape shape;
+  const PullResult serial = pullDumbbell(1, 30, serialTaskSystem(), ParticleOrder::Slabs);
+  EXPECT_EQ(serial.groups, 2);
+  EXPECT_EQ(serial.fragments, 2);
+  EXPECT_TRUE(serial.closed);
+  EXPECT_GT(serial.crackY, -shape.barLength / 2 - 0.03);
+  EXPECT_LT(serial.crackY, shape.barLength / 2 + 0.03);
+  for (int threads : {1, 2, 4}) {
+    ThreadPoolTaskSystem pool(threads);
+    const PullResult r = pullDumbbell(1, 30, pool, ParticleOrder::Slabs);
     EXPECT_EQ(r.step, serial.step) << threads << " threads";
     EXPECT_EQ(r.hash, serial.hash) << threads << " threads";
   }

@@ -10,13 +10,29 @@
 
 namespace cleave {
 
+// How cookBody numbers the particles.
+enum class ParticleOrder {
+  // Particle i is vertex i of the mesh given (BodyAsset::sourceVertex is the identity).
+  AsGiven,
+  // Renumbered in slabs across the body's longest axis (rows across the middle axis, then along the
+  // shortest), so that each thread's share of the index range is a compact slab of the body: fewer of
+  // its memberships join a particle and a cluster that different threads handle. Clusters are the
+  // same sets of particles as with AsGiven (seeds are picked walking the input order). Buys: the
+  // paper dumbbell (1 ring, 30 it) on two threads went from 1.22x to 1.48x its one-thread speed on
+  // this VM; costs: particle i is input vertex sourceVertex[i], so a host naming particles by its
+  // own vertex numbers maps them through sourceVertex.
+  Slabs,
+};
+
 struct CookSettings {
   double density = 1000;  // kg/m³; each tet gives density·V/4 to each corner (lumped mass)
   int rings = 1;          // cluster size in edge hops (1 = a vertex and its neighbours); 1..16
+  ParticleOrder particleOrder = ParticleOrder::AsGiven;
 };
 
 struct BodyAsset {
-  TetMesh mesh;
+  TetMesh mesh;                  // the mesh given, its vertices in particle order
+  std::vector<int> sourceVertex;  // #V: vertex of the mesh given that particle i is (see ParticleOrder)
   std::vector<double> mass;  // #V particle masses (kg)
   double totalMass = 0;      // kg, Σ mass
   double density = 0;        // kg/m³
@@ -24,7 +40,8 @@ struct BodyAsset {
   Clusters clusters;         // the clusters before any fracture
 };
 
-// Validates the settings, lumps masses and builds clusters. Errors name the bad setting.
+// Validates the settings, numbers the particles, lumps masses and builds clusters. Errors name the
+// bad setting.
 Result<std::shared_ptr<const BodyAsset>> cookBody(TetMesh mesh, const CookSettings& settings = {});
 
 }  // namespace cleave
