@@ -23,7 +23,7 @@ Result<std::shared_ptr<const BodyAsset>> cookBody(TetMesh mesh, const CookSettin
   std::vector<int> seedWalk;
   if (settings.particleOrder == ParticleOrder::Slabs) {
     asset->sourceVertex = slabOrder(mesh);
-    Result<TetMesh> renumbered = renumberVertices(mesh, asset->sourceVertex);
+    Result<TetMesh> renumbered = renumberVertices(std::move(mesh), asset->sourceVertex);
     if (!renumbered) return Error{"cookBody: " + renumbered.error()};
     mesh = std::move(*renumbered);
     seedWalk.resize(mesh.rest.size());

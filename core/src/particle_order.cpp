@@ -45,7 +45,7 @@ std::vector<int> slabOrder(const TetMesh& mesh) {
   return order;
 }
 
-Result<TetMesh> renumberVertices(const TetMesh& mesh, const std::vector<int>& order) {
+Result<TetMesh> renumberVertices(TetMesh mesh, const std::vector<int>& order) {
   const int n = mesh.vertexCount();
   if (static_cast<int>(order.size()) != n) return Error{"renumberVertices: the order does not list every vertex"};
   std::vector<int> newIndex(n, -1);
@@ -56,9 +56,10 @@ Result<TetMesh> renumberVertices(const TetMesh& mesh, const std::vector<int>& or
   }
   std::vector<Vec3> rest(n);
   for (int k = 0; k < n; ++k) rest[k] = mesh.rest[order[k]];
-  std::vector<Tet> tets = mesh.tets;
+  std::vector<Tet> tets = std::move(mesh.tets);
   for (Tet& t : tets)
     for (int& v : t) v = newIndex[v];
+  mesh = TetMesh{};  // its topology freed before the new one is built (a lower peak at cook time)
   std::stable_sort(tets.begin(), tets.end(), [](const Tet& a, const Tet& b) {
     return *std::min_element(a.begin(), a.end()) < *std::min_element(b.begin(), b.end());
   });

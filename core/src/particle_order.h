@@ -17,6 +17,6 @@ std::vector<int> slabOrder(const TetMesh& mesh);
 // The mesh with vertex order[k] as vertex k (order a permutation of the vertices); tets keep their
 // corners' order and are sorted by their lowest new corner (ties: input order), so a tet sits near its
 // vertices in memory. The topology is rebuilt (buildTetMesh).
-Result<TetMesh> renumberVertices(const TetMesh& mesh, const std::vector<int>& order);
+Result<TetMesh> renumberVertices(TetMesh mesh, const std::vector<int>& order);
 
 }  // namespace cleave
