@@ -160,6 +160,59 @@ TEST(ThreadPoolTaskSystem, UsesSeveralThreads) {
   EXPECT_LE(ids.size(), 4u);
 }
 
+// A thread far behind (here: its first chunk sleeps) is taken over from: the caller runs more than
+// its own half of the chunks, and every chunk still runs once. (With each chunk taking 0.2 ms, the
+// worker has taken the job long before the caller is done with its segment.)
+TEST(ThreadPoolTaskSystem, ASegmentFarBehindIsTakenOver) {
+  ThreadPoolTaskSystem pool(2);
+  const std::thread::id caller = std::this_thread::get_id();
+  for (int round = 0; round < 3; ++round) {
+    std::atomic<int> byCaller{0}, byWorker{0};
+    std::vector<std::atomic<int>> hits(64);
+    pool.parallelFor(64, 1, [&](int b, int e) {
+      if (std::this_thread::get_id() == caller) {
+        byCaller.fetch_add(1);
+      } else if (byWorker.fetch_add(1) == 0) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
+      std::this_thread::sleep_for(std::chrono::microseconds(200));  // the worker takes the job meanwhile
+      for (int i = b; i < e; ++i) hits[static_cast<size_t>(i)].fetch_add(1);
+    });
+    for (auto& h : hits) ASSERT_EQ(h.load(), 1);
+    EXPECT_GT(byCaller.load(), 32) << "round " << round;
+  }
+}
+
+// A thread takes over only from a segment at least half unclaimed, so the last half of each segment
+// stays with its own thread (and its data in that thread's caches), unless the caller withdrew the job
+// from a worker that had not taken it and ran that whole segment itself.
+TEST(ThreadPoolTaskSystem, TheLastHalfOfASegmentStaysWithItsThread) {
+  ThreadPoolTaskSystem pool(2);
+  const std::thread::id caller = std::this_thread::get_id();
+  int workerCalls = 0;
+  for (int call = 0; call < 300; ++call) {
+    std::vector<std::atomic<int>> byCaller(78), byWorker(78);
+    pool.parallelFor(78, 1, [&](int b, int) {
+      (std::this_thread::get_id() == caller ? byCaller : byWorker)[static_cast<size_t>(b)].fetch_add(1);
+      if (call % 3 == 0) std::this_thread::sleep_for(std::chrono::microseconds(b % 7));  // some uneven load
+    });
+    // Segment 0 is chunks 0..38 (the caller's), segment 1 chunks 39..77 (the worker's).
+    bool workerRan = false;
+    for (int c = 0; c < 78; ++c) {
+      ASSERT_EQ(byCaller[c].load() + byWorker[c].load(), 1) << "chunk " << c;
+      workerRan = workerRan || byWorker[c].load() > 0;
+    }
+    workerCalls += workerRan;
+    for (int c = 39 - 19; c < 39; ++c) {
+      EXPECT_EQ(byWorker[c].load(), 0) << "call " << call << " chunk " << c;
+    }
+    if (workerRan) {
+      for (int c = 78 - 19; c < 78; ++c) EXPECT_EQ(byCaller[c].load(), 0) << "call " << call << " chunk " << c;
+    }
+  }
+  EXPECT_GT(workerCalls, 0);  // the worker did take jobs
+}
+
 TEST(ThreadPoolTaskSystem, DestroysCleanly) {
   // Never used, used once, destroyed right after work, destroyed after an exception.
   for (int k = 0; k < 50; ++k) {

@@ -41,14 +41,18 @@ class SerialTaskSystem final : public TaskSystem {
 // A fixed pool: `threads − 1` background threads plus the calling thread (threads < 1 → 1).
 // parallelFor blocks the caller, which also runs ranges. Chunks are split into one contiguous segment
 // per thread (the caller first); each thread claims from its own segment first and then helps with
-// the others', so under even load a thread gets the same ranges from call to call (its caches keep
-// its part of the body) and under uneven load the fast ones take over. Low latency for the solver's many short
-// loops (tens per step): a new job is published with one atomic store; idle workers poll for it for
-// ~kSpinMicroseconds after their last job and only then sleep on a condition variable (so a
-// stepping body keeps them awake, an idle pool costs nothing); the caller waits for the last ranges
-// by polling, yielding the core if they take long. A nested parallelFor from inside a body (on any of
-// this pool's threads) runs serially inline instead of deadlocking; concurrent calls from different
-// outside threads are serialised. The pool must not be destroyed while a parallelFor on it is running.
+// another's while at least half of it is unclaimed, so under even load a thread gets the same ranges
+// from call to call (its caches keep its part of the body) and a thread far behind (woken late,
+// descheduled) is taken over from. Low latency for the solver's many short
+// loops (tens per step): each background thread has a mailbox, one cache line holding its segment and
+// the job, and a job is posted to it with one store into that line; idle workers poll their mailbox for
+// ~kSpinMicroseconds after their last job and only then sleep on a condition variable (so a stepping
+// body keeps them awake, an idle pool costs nothing). A worker takes a posted job by marking its mailbox;
+// once the caller has run out of chunks it withdraws the job from workers that have not taken it
+// and waits, polling (yielding the core if it takes long), for those that have. A nested parallelFor
+// from inside a body (on any of this pool's threads) runs serially inline instead of deadlocking;
+// concurrent calls from different outside threads are serialised. The pool must not be destroyed
+// while a parallelFor on it is running.
 class ThreadPoolTaskSystem final : public TaskSystem {
  public:
   explicit ThreadPoolTaskSystem(int threads);
@@ -59,26 +63,33 @@ class ThreadPoolTaskSystem final : public TaskSystem {
   int workerCount() const override { return workerCount_; }
   void parallelFor(int count, int grainSize, const std::function<void(int begin, int end)>& body) override;
 
-  struct Job;  // one parallelFor in flight (implementation detail)
-  struct alignas(64) Segment {  // one thread's share of a job's chunks, on its own cache line
-    std::atomic<int> next{0};
-    int end = 0;
+  // One thread's share of a job and, for a background thread, the job itself: everything a worker
+  // reads to start lies on this one cache line, written by the caller just before it posts.
+  struct alignas(64) Mailbox {
+    std::atomic<unsigned long> state{0};  // 8 × job number + phase (posted, taken, done, withdrawn)
+    std::atomic<int> next{0};             // the next chunk of this thread's segment
+    int begin = 0;                        // its first chunk
+    int end = 0;                          // one past its last chunk
+    const std::function<void(int, int)>* body = nullptr;
+    int count = 0, grain = 1, segmentCount = 0;
   };
   static constexpr int kSpinMicroseconds = 100;
 
  private:
   void workerLoop(int self);
+  void runChunks(int self);  // own segment, then help where another is far behind
+  void runSegment(const Mailbox& job, Mailbox& seg, int leave);
 
   int workerCount_ = 1;
   std::vector<std::thread> threads_;
-  std::vector<Segment> segments_;  // #threads; set up by parallelFor before it publishes a job
-  std::mutex submitMutex_;  // one parallelFor at a time
-  std::mutex mutex_;        // with wake_: sleeping workers
+  std::vector<Mailbox> mailboxes_;  // #threads; [0] holds the caller's segment
+  unsigned long jobNumber_ = 0;     // of the last job posted (under submitMutex_)
+  std::mutex submitMutex_;          // one parallelFor at a time
+  std::mutex mutex_;                // with wake_: sleeping workers
   std::condition_variable wake_;
-  // Each on its own cache line: workers poll generation_ while the caller writes job_ and reads busy_.
-  alignas(64) std::atomic<Job*> job_{nullptr};
-  alignas(64) std::atomic<unsigned long> generation_{0};
-  alignas(64) std::atomic<int> busyWorkers_{0};  // workers between "saw a job" and "done with it"
+  std::mutex errorMutex_;  // with error_: the first exception of the job in flight
+  std::exception_ptr error_;
+  alignas(64) std::atomic<bool> failed_{false};  // a body of the job in flight has thrown
   alignas(64) std::atomic<int> sleepers_{0};     // workers waiting on wake_
   std::atomic<bool> stop_{false};
 };
