@@ -33,7 +33,7 @@ TaskSystem& serialTaskSystem() {
 namespace {
 
 // Mailbox phases (the low 3 bits of Mailbox::state; the rest is the job number).
-constexpr unsigned long kPosted = 1, kTaken = 2, kDone = 3, kWithdrawn = 4;
+constexpr unsigned long kPosted = 1, kTaken = 2, kWithdrawn = 3;
 constexpr unsigned long kPhaseMask = 7;
 
 // The pool whose job the current thread is running (workers: always their pool). A nested
@@ -124,7 +124,7 @@ void ThreadPoolTaskSystem::workerLoop(int self) {
     const unsigned long job = state & ~kPhaseMask;
     if (!box.state.compare_exchange_strong(state, job | kTaken, std::memory_order_acq_rel)) continue;
     runChunks(self);
-    box.state.store(job | kDone, std::memory_order_release);
+    box.done.store(job, std::memory_order_release);
   }
 }
 
@@ -176,7 +176,7 @@ void ThreadPoolTaskSystem::parallelFor(int count, int grainSize, const std::func
       runSegment(mailboxes_[0], m, 0);  // the rest of its segment (others may still take chunks of it)
       continue;
     }
-    for (int k = 0; m.state.load(std::memory_order_acquire) != (job | kDone); ++k) {
+    for (int k = 0; m.done.load(std::memory_order_acquire) != job; ++k) {
       if (k < 4096) {
         cpuRelax();
       } else {

@@ -64,14 +64,17 @@ class ThreadPoolTaskSystem final : public TaskSystem {
   void parallelFor(int count, int grainSize, const std::function<void(int begin, int end)>& body) override;
 
   // One thread's share of a job and, for a background thread, the job itself: everything a worker
-  // reads to start lies on this one cache line, written by the caller just before it posts.
+  // reads to start lies on the first cache line, written by the caller just before it posts. The
+  // worker reports the job done on a second line, which the caller polls without taking the first
+  // from the worker while it still claims chunks there.
   struct alignas(64) Mailbox {
-    std::atomic<unsigned long> state{0};  // 8 × job number + phase (posted, taken, done, withdrawn)
+    std::atomic<unsigned long> state{0};  // 8 × job number + phase (posted, taken, withdrawn)
     std::atomic<int> next{0};             // the next chunk of this thread's segment
     int begin = 0;                        // its first chunk
     int end = 0;                          // one past its last chunk
     const std::function<void(int, int)>* body = nullptr;
     int count = 0, grain = 1, segmentCount = 0;
+    alignas(64) std::atomic<unsigned long> done{0};  // 8 × the number of the last job it finished
   };
   static constexpr int kSpinMicroseconds = 100;
 
