@@ -17,10 +17,12 @@ enum class ParticleOrder {
   // Renumbered in slabs across the body's longest axis (rows across the middle axis, then along the
   // shortest), so that each thread's share of the index range is a compact slab of the body: fewer of
   // its memberships join a particle and a cluster that different threads handle. Clusters are the
-  // same sets of particles as with AsGiven (seeds are picked walking the input order). Buys: the
-  // paper dumbbell (1 ring, 30 it) on two threads went from 1.22x to 1.48x its one-thread speed on
-  // this VM; costs: particle i is input vertex sourceVertex[i], so a host naming particles by its
-  // own vertex numbers maps them through sourceVertex.
+  // same sets of particles as with AsGiven (seeds are picked walking the input order). Buys, on the
+  // paper dumbbell (1 ring, 30 it; its lattice numbered across the bar): memberships joining the two
+  // threads' halves 8.96 % -> 0.49 %, and on two vCPUs 400 ns apart a 2-thread speed-up of 1.48
+  // instead of 1.22 (the same pool). Costs: cook time (the topology is rebuilt; 100k-particle box
+  // 139 -> 320 ms), and particle i is input vertex sourceVertex[i], so a host naming particles by
+  // its own vertex numbers maps them through sourceVertex.
   Slabs,
 };
 
