@@ -1,5 +1,6 @@
 #include "cleave/body.h"
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <functional>
@@ -103,23 +104,34 @@ void Body::step(double dt, TaskSystem& tasks) {
   const int n = particleCount();
   const int nc = s.clusters->count();
   const auto& mass = asset_->mass;
+  // Every per-particle loop of the step runs on the task system, each thread over its own index range
+  // as in the solver's passes, so a thread's particles stay in its caches from pass to pass (a serial
+  // loop over all particles moved the other threads' halves to the caller's core and back every step).
+
   // Quarantine, before any arithmetic: state beyond the bounds (only reachable by writing the state
   // directly, e.g. memory corruption) freezes the body at rest instead of overflowing the step.
-  for (int i = 0; i < n; ++i)
-    if (!isFiniteWithin(s.x[i], kMaxCoordinate) || !isFiniteWithin(s.v[i], kMaxSpeed) ||
-        !isFiniteWithin(s.force[i], kMaxForce)) {
-      freeze();
-      return;
-    }
+  std::atomic<bool> outOfBounds{false};
+  tasks.parallelFor(n, kParticleGrain, [&](int b, int e) {
+    for (int i = b; i < e; ++i)
+      if (!isFiniteWithin(s.x[i], kMaxCoordinate) || !isFiniteWithin(s.v[i], kMaxSpeed) ||
+          !isFiniteWithin(s.force[i], kMaxForce)) {
+        outOfBounds.store(true, std::memory_order_relaxed);
+        return;
+      }
+  });
+  if (outOfBounds.load()) {
+    freeze();
+    return;
+  }
 
   // Work relative to the particle nearest the rest centroid: rounding then scales with the body's
   // size, not with its distance from the world origin (keeps momentum conserved to ~1e-12 far from the
   // origin); the solver's sums are taken at these positions.
-  const Vec3 origin = s.x[s.referenceParticle];
-  for (Vec3& xi : s.x) xi -= origin;
+  const Vec3 origin = n > 0 ? s.x[s.referenceParticle] : Vec3::Zero();
 
   auto t0 = Clock::now();
   tasks.parallelFor(n, kParticleGrain, [&](int b, int e) {
+    for (int i = b; i < e; ++i) s.x[i] -= origin;
     predictParticles(b, e, dt, settings_.gravity, mass, s.x, s.force, s.pinned, s.pinVelocity, s.v, s.p);
   });
   s.stats.predictMs = msSince(t0);
@@ -131,9 +143,11 @@ void Body::step(double dt, TaskSystem& tasks) {
   // Built once per step, not per iteration (a std::function of a large closure allocates).
   int it = 0;
   const std::function<void(int, int)> match = [&](int b, int e) {
-    std::vector<Mat3>* rotation = it + 1 == settings_.iterations ? &s.rotation : nullptr;
+    const bool last = it + 1 == settings_.iterations;
     matchClusters(b, e, *s.clusters, s.clusterRest, restRef, s.p, settings_.rotationSource, settings_.rotationMethod,
-                  settings_.quaternionIterations, s.warmRotation, rotation, s.centre, s.goalFrame);
+                  settings_.quaternionIterations, s.warmRotation, last ? &s.rotation : nullptr, s.centre, s.goalFrame);
+    if (last)
+      for (int c = b; c < e; ++c) s.centre[c] += origin;  // back to world space (the goal pass uses the frames)
   };
   const std::function<void(int, int)> move = [&](int b, int e) {
     moveTowardGoals(b, e, s.memberships, s.goalFrame, rest, restRef, settings_.stiffness, s.pinned, s.p);
@@ -145,20 +159,27 @@ void Body::step(double dt, TaskSystem& tasks) {
   s.stats.clustersMatched = static_cast<std::int64_t>(nc) * settings_.iterations;
 
   // Quarantine: a non-finite prediction leaves the last good state in place and freezes the body.
-  bool finite = true;
-  for (int i = 0; i < n && finite; ++i) finite = isFinite(s.p[i]);
-  if (!finite) {
+  std::atomic<bool> nonFinite{false};
+  tasks.parallelFor(n, kParticleGrain, [&](int b, int e) {
+    for (int i = b; i < e; ++i)
+      if (!isFinite(s.p[i])) {
+        nonFinite.store(true, std::memory_order_relaxed);
+        return;
+      }
+  });
+  if (nonFinite.load()) {
     for (Vec3& xi : s.x) xi += origin;
     freeze();
     return;
   }
   tasks.parallelFor(n, kParticleGrain, [&](int b, int e) {
     updateVelocities(b, e, dt, settings_.linearDamping, settings_.maxSpeed, s.x, s.p, s.v);
+    for (int i = b; i < e; ++i) {
+      s.x[i] += origin;
+      s.force[i].setZero();  // forces apply to one step
+    }
   });
-  for (Vec3& xi : s.x) xi += origin;
-  for (Vec3& c : s.centre) c += origin;
   s.stats.shapeMatchingMs = msSince(t0);
-  for (Vec3& f : s.force) f.setZero();
   ++s.stepCount;
 
   if (settings_.plasticity.enabled) {
@@ -172,7 +193,7 @@ void Body::step(double dt, TaskSystem& tasks) {
     detectAndSplit(s, *asset_, settings_, tasks);
     if (settings_.fracture.surfaces) {
       const auto t1 = Clock::now();
-      updateSurface(s, *asset_);
+      updateSurface(s, *asset_, tasks);
       s.stats.fractureVerticesMs = msSince(t1);
     }
   }

@@ -26,6 +26,12 @@ double meanEdgeLength(const TetMesh& m) {
 
 // Clusters per detection range: an F, a bound and (rarely) an SVD each, ~0.1–1 µs.
 constexpr int kDetectionGrain = 64;
+// Particles per range of the relative-position copy (the step's per-particle grain).
+constexpr int kRelativeGrain = 128;
+// Crack-vertex parents per range of the surface update (a rotation sum and an SVD each, ~0.5 µs), and
+// surface vertices per range of its positions (~3 ns each).
+constexpr int kSurfaceSlotGrain = 16;
+constexpr int kSurfaceVertexGrain = 1024;
 
 struct Candidate {
   double stretch;
@@ -98,9 +104,13 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   f.relative.resize(particles);
   if (particles > 0) {
     const Vec3 origin = s.x[s.referenceParticle];
-    for (int i = 0; i < particles; ++i) f.relative[i] = s.x[i] - origin;
+    tasks.parallelFor(particles, kRelativeGrain, [&](int b, int e) {
+      for (int i = b; i < e; ++i) f.relative[i] = s.x[i] - origin;
+    });
   }
   f.probes.resize(nc);
+  f.tested.resize(nc);
+  f.candidate.resize(nc);
   // σ₁² = λmax(FᵀF) ≤ max row sum of |FᵀF| (Gershgorin circle theorem): clusters whose bound stays
   // below (1 + toughness)² by a margin far above the rounding of the bound and of the SVD (~1e-14
   // relative) cannot have σ₁ − 1 ≥ toughness, so they skip the SVD with the decision unchanged.
@@ -118,12 +128,11 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
       int which[kBlock];
       int m = 0;
       for (int c = c0; c < std::min(end, c0 + kBlock); ++c) {
-        StretchProbe& pr = f.probes[c];
-        pr.tested = pr.candidate = 0;
+        f.tested[c] = f.candidate[c] = 0;
         const int k0 = s.clusters->memberOffsets[c], k1 = s.clusters->memberOffsets[c + 1];
         if (k1 - k0 < fs.minClusterSize || !(s.clusterRest.mass[c] > 0)) continue;
         if (f.gripped[c]) continue;
-        pr.tested = 1;
+        f.tested[c] = 1;
         Mat3 fc;
         clusterDeformationBySums(c, *s.clusters, s.clusterRest, f.relative, fc);
         const Mat3 ftf = fc.transpose() * fc;
@@ -138,24 +147,23 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
       principalStretches(m, F, info);
       for (int j = 0; j < m; ++j) {
         const int c = which[j];
-        StretchProbe& pr = f.probes[c];
         const double stretch = info[j].singularValues[0] - 1;
         if (f.cooling[c]) {
           if (stretch < fs.toughness) f.cooling[c] = 0;
           continue;
         }
         if (stretch > fs.toughness) {
-          pr.candidate = 1;
-          pr.stretch = stretch;
-          pr.info = info[j];
+          f.candidate[c] = 1;
+          f.probes[c] = {info[j], stretch};
         }
       }
     }
   });
   std::vector<Candidate> candidates;
+  // (Flags in their own byte arrays: this serial scan reads 2 bytes a cluster, not each probe.)
   for (int c = 0; c < nc; ++c) {
-    s.stats.clustersTested += f.probes[c].tested;
-    if (f.probes[c].candidate) candidates.push_back({f.probes[c].stretch, c, f.probes[c].info});
+    s.stats.clustersTested += f.tested[c];
+    if (f.candidate[c]) candidates.push_back({f.probes[c].stretch, c, f.probes[c].info});
   }
   std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
     return a.stretch != b.stretch ? a.stretch > b.stretch : a.cluster < b.cluster;
@@ -400,7 +408,7 @@ void ensureSurfaceTopology(BodyState& s, const BodyAsset& asset) {
   ensureGeometry(s, asset);
 }
 
-void updateSurface(BodyState& s, const BodyAsset& asset) {
+void updateSurface(BodyState& s, const BodyAsset& asset, TaskSystem& tasks) {
   ensureSurfaceTopology(s, asset);
   FractureState& f = s.fracture;
   const FractureGeometry& g = f.geometry;
@@ -433,22 +441,28 @@ void updateSurface(BodyState& s, const BodyAsset& asset) {
   }
   // Mean rotation of each slot's particle's clusters, re-orthonormalised (paper eq. 2 averaged).
   // (The SVDs as one batch: the FP environment held once, not once per slot.)
-  const size_t slots = sc.slotParticle.size();
+  // Slots and vertices on the task system (per-index outputs: the same bits on any thread count); the
+  // normals' scatter over triangles stays serial, in triangle order.
+  const int slots = static_cast<int>(sc.slotParticle.size());
   sc.rotationSum.resize(slots);
   sc.meanRotation.resize(slots);
-  for (size_t j = 0; j < slots; ++j) {
-    const int p = sc.slotParticle[j];
-    Mat3 sum = Mat3::Zero();
-    for (int e = s.memberships.offsets[p]; e < s.memberships.offsets[p + 1]; ++e) sum += s.rotation[s.memberships.cluster[e]];
-    sc.rotationSum[j] = sum;
-  }
-  rotationsBySvd(static_cast<int>(slots), sc.rotationSum.data(), sc.meanRotation.data());
+  tasks.parallelFor(slots, kSurfaceSlotGrain, [&](int b, int e) {
+    for (int j = b; j < e; ++j) {
+      const int p = sc.slotParticle[j];
+      Mat3 sum = Mat3::Zero();
+      for (int k = s.memberships.offsets[p]; k < s.memberships.offsets[p + 1]; ++k) sum += s.rotation[s.memberships.cluster[k]];
+      sc.rotationSum[j] = sum;
+    }
+    rotationsBySvd(e - b, sc.rotationSum.data() + b, sc.meanRotation.data() + b);
+  });
   out.positions.resize(nv);
-  for (size_t v = 0; v < nv; ++v) {
-    const int slot = sc.rotationSlot[v];
-    const Vec3& xp = s.x[g.vertexParent[v]];
-    out.positions[v] = slot < 0 ? xp : Vec3(xp + sc.meanRotation[slot] * g.vertexOffset[v]);
-  }
+  tasks.parallelFor(static_cast<int>(nv), kSurfaceVertexGrain, [&](int b, int e) {
+    for (int v = b; v < e; ++v) {
+      const int slot = sc.rotationSlot[v];
+      const Vec3& xp = s.x[g.vertexParent[v]];
+      out.positions[v] = slot < 0 ? xp : Vec3(xp + sc.meanRotation[slot] * g.vertexOffset[v]);
+    }
+  });
   out.normals.assign(nv, Vec3::Zero());
   for (const Tri& tr : out.triangles) {
     const Vec3 nrm = (out.positions[tr[1]] - out.positions[tr[0]]).cross(out.positions[tr[2]] - out.positions[tr[0]]);

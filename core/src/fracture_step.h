@@ -22,12 +22,11 @@ struct CrackPlane {
   double radius;  // rest radius of the broken cluster (m)
 };
 
-// Fracture detection's result for one cluster (scratch of detectAndSplit, reused from step to step).
+// Fracture detection's result for a candidate cluster (scratch of detectAndSplit, reused from step to
+// step; set for candidates only).
 struct StretchProbe {
-  StretchInfo info;          // principal stretch of F (set for candidates)
-  double stretch = 0;        // σ₁ − 1 (set for candidates)
-  std::uint8_t candidate = 0;  // tested, not cooling, σ₁ − 1 > toughness
-  std::uint8_t tested = 0;     // big enough, massive, not gripped
+  StretchInfo info;    // principal stretch of F
+  double stretch = 0;  // σ₁ − 1
 };
 
 // What a split writes its new cluster table and per-cluster arrays into: swapped with the arrays they
@@ -68,6 +67,8 @@ struct FractureState {
   std::int64_t surfaceStep = -1;      // -1: the topology changed since `surface` was last filled
   SurfaceScratch surfaceScratch;
   std::vector<StretchProbe> probes;   // #C, detection scratch
+  std::vector<std::uint8_t> tested;     // #C, detection scratch: big enough, massive, not gripped
+  std::vector<std::uint8_t> candidate;  // #C, detection scratch: tested, not cooling, σ₁ − 1 > toughness
   std::vector<std::uint8_t> gripped;  // #C, detection scratch: holds a pinned particle
   std::vector<Vec3> relative;         // #P, detection scratch: positions relative to the reference particle
   SplitBuffers split;
@@ -93,7 +94,8 @@ void prepareSplitBuffers(BodyState& s, double headroom);
 void ensureSurfaceTopology(BodyState& s, const BodyAsset& asset);
 
 // Recomputes surface positions and normals from the particles (eq. 2: x_parent + R̄ u⁰, R̄ the
-// re-orthonormalised mean rotation of the parent's clusters).
-void updateSurface(BodyState& s, const BodyAsset& asset);
+// re-orthonormalised mean rotation of the parent's clusters). Mean rotations and positions run on
+// `tasks`; the result does not depend on the thread count.
+void updateSurface(BodyState& s, const BodyAsset& asset, TaskSystem& tasks = serialTaskSystem());
 
 }  // namespace cleave
