@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "cleave/body_asset.h"
 #include "cleave/bullet/coupling_settings.h"
 #include "cleave/settings.h"
 #include "cleave/types.h"
@@ -41,6 +42,7 @@ struct BodySpec {
   std::string preset;     // "fast", "balanced", "accurate" or empty; already applied to the fields below
   double density = 1000;  // kg/m³
   int rings = 1;
+  ParticleOrder particleOrder = ParticleOrder::AsGiven;  // "particleOrder": "asGiven" | "slabs"
   Vec3 position = Vec3::Zero();
   Quat rotation = Quat::Identity();
   Vec3 velocity = Vec3::Zero();

@@ -244,6 +244,8 @@ void readBody(const Json& value, const std::string& path, const Scene& scene, Co
   }
   b.density = o.number("density", base.cook.density, 1e-3, 1e6);
   b.rings = o.integer("rings", base.cook.rings, 1, 16);
+  b.particleOrder = o.choice("particleOrder", "asGiven", {"asGiven", "slabs"}) == "slabs" ? ParticleOrder::Slabs
+                                                                                           : ParticleOrder::AsGiven;
   b.position = o.vec3("position", Vec3::Zero(), kBound);
   b.rotation = readRotation(o, "rotation");
   b.velocity = o.vec3("velocity", Vec3::Zero(), kBound);

@@ -78,19 +78,23 @@ Result<std::unique_ptr<SceneWorld>> SceneWorld::create(const Scene& scene, TaskS
   // Bodies with the same mesh and cook settings share one asset (the pile: one cook for 20 bodies).
   std::map<std::string, std::shared_ptr<const BodyAsset>> assets;
   for (const BodySpec& b : scene.bodies) {
-    const std::string key = b.mesh.describe() + " density " + std::to_string(b.density) + " rings " + std::to_string(b.rings);
+    const bool slabs = b.particleOrder == ParticleOrder::Slabs;
+    const std::string key = b.mesh.describe() + " density " + std::to_string(b.density) + " rings " + std::to_string(b.rings) +
+                            (slabs ? " slabs" : "");
     auto& asset = assets[key];
     if (!asset) {
       const auto t0 = std::chrono::steady_clock::now();
       auto mesh = buildBodyMesh(b.mesh);
       if (!mesh) return Error{b.keyPath + ".mesh: " + mesh.error()};
-      auto cooked = cookBody(std::move(mesh).value(), CookSettings{.density = b.density, .rings = b.rings});
+      auto cooked = cookBody(std::move(mesh).value(),
+                             CookSettings{.density = b.density, .rings = b.rings, .particleOrder = b.particleOrder});
       if (!cooked) return Error{b.keyPath + ": " + cooked.error()};
       asset = cooked.value();
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       log(b.name + ": " + std::to_string(asset->mesh.vertexCount()) + " particles, " +
           std::to_string(asset->mesh.tetCount()) + " tets, " + std::to_string(asset->clusters.count()) + " clusters (" +
-          std::to_string(b.rings) + "-ring" + (b.preset.empty() ? "" : ", preset " + b.preset) + "), built in " + std::to_string(int(s * 1000)) + " ms");
+          std::to_string(b.rings) + "-ring" + (b.preset.empty() ? "" : ", preset " + b.preset) +
+          (slabs ? ", particles in slabs" : "") + "), built in " + std::to_string(int(s * 1000)) + " ms");
     }
     WorldBody wb;
     wb.name = b.name;

@@ -62,6 +62,13 @@ add_test(NAME scene_pinned_body_collides
     "'${CLEAVE_RUN}' '${CLEAVE_SCENES}/dumbbell_2ring_30it.json' --no-outputs --set bodies[0].collide=true > pinned_collide.log 2>&1 && grep -q 'particles pinned' pinned_collide.log && grep -Eq 'done: 90 frames.* [1-9][0-9]* fracture events' pinned_collide.log")
 set_tests_properties(scene_pinned_body_collides PROPERTIES LABELS demos TIMEOUT 120)
 
+# Particles in slabs from a scene ("particleOrder": "slabs"): the dumbbell pull on two threads still
+# breaks into two fragments, and the log says how the particles were numbered.
+add_test(NAME scene_particle_order_slabs
+  COMMAND ${CMAKE_COMMAND} -E chdir ${CMAKE_CURRENT_BINARY_DIR} sh -c
+    "'${CLEAVE_RUN}' '${CLEAVE_SCENES}/dumbbell_1ring_30it.json' --no-outputs --threads 2 --set bodies[0].particleOrder=slabs > slabs.log 2>&1 && grep -q 'particles in slabs' slabs.log && grep -Eq 'frame 90/90 .* fragments 2 ' slabs.log")
+set_tests_properties(scene_particle_order_slabs PROPERTIES LABELS demos TIMEOUT 120)
+
 # Debris from a scene: the ball smashes the wall and the small fragments become plain Bullet rigid bodies
 # ("coupling": {"debrisMaxParticles": N}); without the key no fragment is handed off.
 add_test(NAME scene_debris_handoff
