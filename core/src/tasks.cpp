@@ -71,9 +71,14 @@ void ThreadPoolTaskSystem::runSegment(const Mailbox& job, Mailbox& seg, int leav
   const std::function<void(int, int)>& body = *job.body;
   for (;;) {
     if (failed_.load(std::memory_order_relaxed)) return;
-    if (seg.next.load(std::memory_order_relaxed) >= seg.end - leave) return;  // spare the RMW on a drained segment
-    const int c = seg.next.fetch_add(1, std::memory_order_relaxed);
-    if (c >= seg.end) return;
+    int c = seg.next.load(std::memory_order_relaxed);
+    if (c >= seg.end - leave) return;  // spare the RMW on a drained segment
+    if (leave == 0) {
+      c = seg.next.fetch_add(1, std::memory_order_relaxed);
+      if (c >= seg.end) return;
+    } else if (!seg.next.compare_exchange_weak(c, c + 1, std::memory_order_relaxed)) {
+      continue;  // taking over: claim only a chunk that leaves more than `leave` unclaimed
+    }
     const long begin = static_cast<long>(c) * job.grain;
     const long end = std::min<long>(begin + job.grain, job.count);
     try {
