@@ -104,7 +104,7 @@ void Body::step(double dt, TaskSystem& tasks) {
   const int n = particleCount();
   const int nc = s.clusters->count();
   const auto& mass = asset_->mass;
-  // Every per-particle loop of the step runs on the task system, each thread over its own index range
+  // The step's loops over all particles run on the task system, each thread over its own index range
   // as in the solver's passes, so a thread's particles stay in its caches from pass to pass (a serial
   // loop over all particles moved the other threads' halves to the caller's core and back every step).
 

@@ -440,9 +440,9 @@ void updateSurface(BodyState& s, const BodyAsset& asset, TaskSystem& tasks) {
       for (int k : out.triangles[t]) out.vertexFragment[k] = out.triangleFragment[t];
   }
   // Mean rotation of each slot's particle's clusters, re-orthonormalised (paper eq. 2 averaged).
-  // (The SVDs as one batch: the FP environment held once, not once per slot.)
   // Slots and vertices on the task system (per-index outputs: the same bits on any thread count); the
-  // normals' scatter over triangles stays serial, in triangle order.
+  // SVDs batched per range, the FP environment held once a range, not once a slot. The normals' scatter
+  // over triangles stays serial, in triangle order.
   const int slots = static_cast<int>(sc.slotParticle.size());
   sc.rotationSum.resize(slots);
   sc.meanRotation.resize(slots);
