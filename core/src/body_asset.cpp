@@ -4,6 +4,7 @@
 #include <numeric>
 #include <sstream>
 
+#include "clusters_seeded.h"
 #include "particle_order.h"
 
 namespace cleave {
@@ -37,7 +38,7 @@ Result<std::shared_ptr<const BodyAsset>> cookBody(TetMesh mesh, const CookSettin
     for (int k : t) asset->mass[k] += settings.density * v / 4;  // lumped mass: ρV/4 per corner
   }
   for (double m : asset->mass) asset->totalMass += m;
-  asset->clusters = buildClusters(mesh, settings.rings, seedWalk.empty() ? nullptr : &seedWalk);
+  asset->clusters = buildClustersWalkingSeeds(mesh, settings.rings, seedWalk.empty() ? nullptr : &seedWalk);
   asset->mesh = std::move(mesh);
   return std::shared_ptr<const BodyAsset>(std::move(asset));
 }

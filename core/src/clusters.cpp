@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "clusters_seeded.h"
+
 namespace cleave {
 
 namespace {
@@ -31,7 +33,9 @@ void collectWithinHops(const TetMesh& mesh, int start, int maxHops, std::vector<
 
 }  // namespace
 
-Clusters buildClusters(const TetMesh& mesh, int rings, const std::vector<int>* seedWalk) {
+Clusters buildClusters(const TetMesh& mesh, int rings) { return buildClustersWalkingSeeds(mesh, rings, nullptr); }
+
+Clusters buildClustersWalkingSeeds(const TetMesh& mesh, int rings, const std::vector<int>* seedWalk) {
   rings = std::max(rings, 1);
   const int n = mesh.vertexCount();
   Clusters c;

@@ -33,12 +33,11 @@ struct ParticleMemberships {
   std::vector<int> cluster;     // cluster of each entry
 };
 
-// Builds n-ring clusters (rings ≥ 1). Seeds: walk vertices in index order (or in the order of
-// `seedWalk`, a permutation of the vertices); a vertex becomes a seed unless an existing seed lies
-// within rings−1 edge hops. Clusters are numbered by ascending seed; each seed's cluster is its
-// rings-hop neighbourhood. A tet is owned by every cluster holding all four corners; a tet no cluster
-// holds whole is owned by the lowest-index cluster holding any of its corners, so no tet is orphaned.
-Clusters buildClusters(const TetMesh& mesh, int rings, const std::vector<int>* seedWalk = nullptr);
+// Builds n-ring clusters (rings ≥ 1). Seeds: walk vertices in index order; a vertex becomes a seed
+// unless an existing seed lies within rings−1 edge hops. Each seed's cluster is its rings-hop
+// neighbourhood. A tet is owned by every cluster holding all four corners; a tet no cluster holds whole
+// is owned by the lowest-index cluster holding any of its corners, so no tet is orphaned.
+Clusters buildClusters(const TetMesh& mesh, int rings);
 
 // Recomputes weights as 1 / (number of clusters holding the particle).
 void assignPartitionOfUnityWeights(Clusters& clusters, int particleCount);
