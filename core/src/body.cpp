@@ -24,6 +24,21 @@ double msSince(Clock::time_point t0) {
 constexpr int kParticleGrain = 128;
 constexpr int kClusterGrain = 32;
 
+// True when pred(i) holds for some particle i < n; each range of the task system tests its own
+// particles (and stops at its first hit), so no thread reads another's half.
+template <class Pred>
+bool anyParticle(TaskSystem& tasks, int n, const Pred& pred) {
+  std::atomic<bool> found{false};
+  tasks.parallelFor(n, kParticleGrain, [&](int b, int e) {
+    for (int i = b; i < e; ++i)
+      if (pred(i)) {
+        found.store(true, std::memory_order_relaxed);
+        return;
+      }
+  });
+  return found.load();
+}
+
 }  // namespace
 
 void BodyState::refreshClusterData(const std::vector<Vec3>& rest, const std::vector<double>& mass,
@@ -110,16 +125,10 @@ void Body::step(double dt, TaskSystem& tasks) {
 
   // Quarantine, before any arithmetic: state beyond the bounds (only reachable by writing the state
   // directly, e.g. memory corruption) freezes the body at rest instead of overflowing the step.
-  std::atomic<bool> outOfBounds{false};
-  tasks.parallelFor(n, kParticleGrain, [&](int b, int e) {
-    for (int i = b; i < e; ++i)
-      if (!isFiniteWithin(s.x[i], kMaxCoordinate) || !isFiniteWithin(s.v[i], kMaxSpeed) ||
-          !isFiniteWithin(s.force[i], kMaxForce)) {
-        outOfBounds.store(true, std::memory_order_relaxed);
-        return;
-      }
-  });
-  if (outOfBounds.load()) {
+  if (anyParticle(tasks, n, [&](int i) {
+        return !isFiniteWithin(s.x[i], kMaxCoordinate) || !isFiniteWithin(s.v[i], kMaxSpeed) ||
+               !isFiniteWithin(s.force[i], kMaxForce);
+      })) {
     freeze();
     return;
   }
@@ -159,15 +168,7 @@ void Body::step(double dt, TaskSystem& tasks) {
   s.stats.clustersMatched = static_cast<std::int64_t>(nc) * settings_.iterations;
 
   // Quarantine: a non-finite prediction leaves the last good state in place and freezes the body.
-  std::atomic<bool> nonFinite{false};
-  tasks.parallelFor(n, kParticleGrain, [&](int b, int e) {
-    for (int i = b; i < e; ++i)
-      if (!isFinite(s.p[i])) {
-        nonFinite.store(true, std::memory_order_relaxed);
-        return;
-      }
-  });
-  if (nonFinite.load()) {
+  if (anyParticle(tasks, n, [&](int i) { return !isFinite(s.p[i]); })) {
     for (Vec3& xi : s.x) xi += origin;
     freeze();
     return;

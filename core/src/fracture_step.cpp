@@ -18,12 +18,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-double meanEdgeLength(const TetMesh& m) {
-  double s = 0;
-  for (const Edge& e : m.edges) s += (m.rest[e[0]] - m.rest[e[1]]).norm();
-  return m.edges.empty() ? 1.0 : s / static_cast<double>(m.edges.size());
-}
-
 // Clusters per detection range: an F, a bound and (rarely) an SVD each, ~0.1–1 µs.
 constexpr int kDetectionGrain = 64;
 // Particles per range of the relative-position copy (the step's per-particle grain).

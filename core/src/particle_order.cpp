@@ -22,9 +22,7 @@ std::vector<int> slabOrder(const TetMesh& mesh) {
   const Vec3 extent = hi - lo;
   std::array<int, 3> axis{0, 1, 2};
   std::stable_sort(axis.begin(), axis.end(), [&](int a, int b) { return extent[a] > extent[b]; });
-  double width = 0;
-  for (const Edge& e : mesh.edges) width += (mesh.rest[e[0]] - mesh.rest[e[1]]).norm();
-  width = mesh.edges.empty() ? 1.0 : width / static_cast<double>(mesh.edges.size());
+  double width = meanEdgeLength(mesh);
   if (!(width > 0)) width = 1.0;
   struct Key {
     std::int64_t slab, row;

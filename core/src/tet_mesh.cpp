@@ -18,6 +18,12 @@ double totalRestVolume(const TetMesh& mesh) {
   return v;
 }
 
+double meanEdgeLength(const TetMesh& mesh) {
+  double s = 0;
+  for (const Edge& e : mesh.edges) s += (mesh.rest[e[0]] - mesh.rest[e[1]]).norm();
+  return mesh.edges.empty() ? 1.0 : s / static_cast<double>(mesh.edges.size());
+}
+
 namespace {
 
 Error fail(const std::string& source, const std::string& what) { return Error{source + ": " + what}; }

@@ -52,6 +52,9 @@ double signedTetVolume(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& 
 // Sum of the tets' rest volumes (m³).
 double totalRestVolume(const TetMesh& mesh);
 
+// Mean rest length of the mesh's edges (m); 1 for a mesh without edges.
+double meanEdgeLength(const TetMesh& mesh);
+
 // True when every boundary edge is shared by exactly two boundary faces with opposite orientation.
 bool isClosedManifold(const std::vector<Tri>& faces);
 
