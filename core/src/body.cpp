@@ -150,21 +150,19 @@ void Body::step(double dt, TaskSystem& tasks) {
   const auto& rest = asset_->mesh.rest;
   const Vec3 restRef = n > 0 ? rest[s.referenceParticle] : Vec3::Zero();
   // Built once per step, not per iteration (a std::function of a large closure allocates).
-  int it = 0;
-  const std::function<void(int, int)> match = [&](int b, int e) {
+  const std::function<void(int, int, int)> match = [&](int it, int b, int e) {
     const bool last = it + 1 == settings_.iterations;
     matchClusters(b, e, *s.clusters, s.clusterRest, restRef, s.p, settings_.rotationSource, settings_.rotationMethod,
                   settings_.quaternionIterations, s.warmRotation, last ? &s.rotation : nullptr, s.centre, s.goalFrame);
     if (last)
       for (int c = b; c < e; ++c) s.centre[c] += origin;  // back to world space (the goal pass uses the frames)
   };
-  const std::function<void(int, int)> move = [&](int b, int e) {
+  const std::function<void(int, int, int)> move = [&](int, int b, int e) {
     moveTowardGoals(b, e, s.memberships, s.goalFrame, rest, restRef, settings_.stiffness, s.pinned, s.p);
   };
-  for (; it < settings_.iterations; ++it) {
-    tasks.parallelFor(nc, kClusterGrain, match);
-    tasks.parallelFor(n, kParticleGrain, move);
-  }
+  // Each iteration: the clusters' goal frames, then the particles toward their goals (one job on a pool).
+  const TaskSystem::RoundLoop iteration[] = {{nc, kClusterGrain, &match}, {n, kParticleGrain, &move}};
+  tasks.parallelRounds(settings_.iterations, iteration, 2);
   s.stats.clustersMatched = static_cast<std::int64_t>(nc) * settings_.iterations;
 
   // Quarantine: a non-finite prediction leaves the last good state in place and freezes the body.

@@ -2,10 +2,12 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -238,6 +240,147 @@ TEST(TaskSystem, UsableThroughBaseReference) {
     });
     for (int i = 0; i < 500; ++i) ASSERT_EQ(out[static_cast<size_t>(i)], 2.0 * i);
   }
+}
+
+// A host scheduler that implements parallelFor only (here on a pool): parallelRounds is the default.
+class ParallelForOnly final : public TaskSystem {
+ public:
+  explicit ParallelForOnly(TaskSystem& inner) : inner_(inner) {}
+  int workerCount() const override { return inner_.workerCount(); }
+  void parallelFor(int count, int grainSize, const std::function<void(int, int)>& body) override {
+    inner_.parallelFor(count, grainSize, body);
+  }
+
+ private:
+  TaskSystem& inner_;
+};
+
+// parallelRounds over loops A and B: each round, every index of A once, then every index of B once;
+// no range of a loop starts before every range of the loop ahead of it has finished, the round passed
+// is the round running, and the ranges are non-empty, in bounds and at most the chunk size long.
+void expectRoundsInOrder(TaskSystem& tasks, int rounds, int countA, int grainA, int countB, int grainB) {
+  std::vector<std::atomic<int>> hitsA(static_cast<size_t>(std::max(countA, 0)));
+  std::vector<std::atomic<int>> hitsB(static_cast<size_t>(std::max(countB, 0)));
+  std::atomic<long> doneA{0}, doneB{0};
+  std::atomic<int> bad{0};
+  const long a = std::max(countA, 0), b = std::max(countB, 0);
+  const int maxA = chunkSize(countA, grainA, tasks.workerCount());
+  const int maxB = chunkSize(countB, grainB, tasks.workerCount());
+  const std::function<void(int, int, int)> bodyA = [&](int r, int begin, int end) {
+    if (begin < 0 || end > countA || begin >= end || end - begin > maxA) ++bad;
+    if (doneB.load() != r * b || doneA.load() < r * a) ++bad;  // B of the round before has finished
+    for (int i = begin; i < end; ++i) hitsA[static_cast<size_t>(i)].fetch_add(1);
+    doneA.fetch_add(end - begin);
+  };
+  const std::function<void(int, int, int)> bodyB = [&](int r, int begin, int end) {
+    if (begin < 0 || end > countB || begin >= end || end - begin > maxB) ++bad;
+    if (doneA.load() != (r + 1) * a || doneB.load() < r * b) ++bad;  // A of this round has finished
+    for (int i = begin; i < end; ++i) hitsB[static_cast<size_t>(i)].fetch_add(1);
+    doneB.fetch_add(end - begin);
+  };
+  const TaskSystem::RoundLoop loops[] = {{countA, grainA, &bodyA}, {countB, grainB, &bodyB}};
+  tasks.parallelRounds(rounds, loops, 2);
+  EXPECT_EQ(bad.load(), 0) << "rounds " << rounds << " A " << countA << "/" << grainA << " B " << countB << "/"
+                           << grainB << " workers " << tasks.workerCount();
+  const int times = std::max(rounds, 0);
+  for (auto& h : hitsA) ASSERT_EQ(h.load(), times);
+  for (auto& h : hitsB) ASSERT_EQ(h.load(), times);
+}
+
+TEST(TaskSystem, RoundsRunEachLoopInTurnCoveringItOnce) {
+  ThreadPoolTaskSystem two(2), three(3), four(4);
+  ParallelForOnly host(two);
+  for (TaskSystem* t : {static_cast<TaskSystem*>(&serialTaskSystem()), static_cast<TaskSystem*>(&two),
+                        static_cast<TaskSystem*>(&three), static_cast<TaskSystem*>(&four),
+                        static_cast<TaskSystem*>(&host)}) {
+    for (int rounds : {0, 1, 2, 7, 30}) {
+      expectRoundsInOrder(*t, rounds, 2489, 32, 2489, 64);
+      expectRoundsInOrder(*t, rounds, 100, 1, 3, 1);   // the second loop has fewer chunks than threads
+      expectRoundsInOrder(*t, rounds, 0, 1, 17, 0);    // an empty loop
+      expectRoundsInOrder(*t, rounds, 1, 1, 1, 1);     // one chunk each: runs inline
+      expectRoundsInOrder(*t, rounds, 4097, -1, 1000, 3);
+    }
+  }
+}
+
+// Each loop of a round gets the ranges parallelFor would give it.
+TEST(ThreadPoolTaskSystem, RoundsGiveTheRangesOfParallelFor) {
+  ThreadPoolTaskSystem pool(3);
+  for (int count : {1, 7, 100, 4097}) {
+    for (int grain : {-1, 1, 3, 64}) {
+      std::mutex m;
+      std::vector<std::pair<int, int>> byFor, byRounds;
+      pool.parallelFor(count, grain, [&](int b, int e) {
+        const std::lock_guard<std::mutex> lock(m);
+        byFor.emplace_back(b, e);
+      });
+      const std::function<void(int, int, int)> body = [&](int r, int b, int e) {
+        const std::lock_guard<std::mutex> lock(m);
+        if (r == 1) byRounds.emplace_back(b, e);
+      };
+      const TaskSystem::RoundLoop loop{count, grain, &body};
+      pool.parallelRounds(2, &loop, 1);
+      std::sort(byFor.begin(), byFor.end());
+      std::sort(byRounds.begin(), byRounds.end());
+      EXPECT_EQ(byFor, byRounds) << "count " << count << " grain " << grain;
+    }
+  }
+}
+
+// A body that throws: the exception reaches the caller and no loop after the failing one starts.
+TEST(ThreadPoolTaskSystem, AThrowingRoundSkipsTheLoopsAfterIt) {
+  for (int threads : {1, 2, 4}) {
+    ThreadPoolTaskSystem pool(threads);
+    std::atomic<int> late{0};
+    const std::function<void(int, int, int)> first = [&](int r, int, int) { late += r >= 2; };
+    const std::function<void(int, int, int)> second = [&](int r, int b, int) {
+      if (r == 1 && b == 0) throw std::runtime_error("round 1");
+      late += r >= 2;
+    };
+    const TaskSystem::RoundLoop loops[] = {{500, 10, &first}, {500, 10, &second}};
+    EXPECT_THROW(pool.parallelRounds(5, loops, 2), std::runtime_error);
+    EXPECT_EQ(late.load(), 0) << threads << " threads";
+    expectRoundsInOrder(pool, 3, 300, 7, 300, 5);  // the pool still works
+  }
+}
+
+TEST(ThreadPoolTaskSystem, NestedRoundsRunInline) {
+  ThreadPoolTaskSystem pool(3);
+  std::atomic<long> inner{0};
+  const std::function<void(int, int, int)> leaf = [&](int, int b, int e) { inner += e - b; };
+  const TaskSystem::RoundLoop innerLoop{10, 1, &leaf};
+  const std::function<void(int, int, int)> outer = [&](int, int b, int e) {
+    for (int i = b; i < e; ++i) pool.parallelRounds(2, &innerLoop, 1);
+  };
+  const TaskSystem::RoundLoop outerLoop{40, 1, &outer};
+  pool.parallelRounds(3, &outerLoop, 1);
+  EXPECT_EQ(inner.load(), 3L * 40 * 2 * 10);
+}
+
+// A worker asleep when a job of rounds is posted may be withdrawn from it before it wakes (the first
+// loop here is a few nanoseconds of work); the caller and the others then run its segments whole in the
+// later loops. Every index still runs once per round, in order.
+TEST(ThreadPoolTaskSystem, RoundsWithoutAWithdrawnWorkerStillCoverEverything) {
+  ThreadPoolTaskSystem pool(2);
+  const std::thread::id caller = std::this_thread::get_id();
+  int callerAlone = 0;
+  for (int call = 0; call < 20; ++call) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));  // the worker goes to sleep
+    std::atomic<int> byWorker{0};
+    std::vector<std::atomic<int>> hits(64 * 6);
+    const std::function<void(int, int, int)> tiny = [&](int, int, int) {
+      if (std::this_thread::get_id() != caller) ++byWorker;
+    };
+    const std::function<void(int, int, int)> work = [&](int r, int b, int e) {
+      if (std::this_thread::get_id() != caller) ++byWorker;
+      for (int i = b; i < e; ++i) hits[static_cast<size_t>(r * 64 + i)].fetch_add(1);
+    };
+    const TaskSystem::RoundLoop loops[] = {{2, 1, &tiny}, {64, 1, &work}};
+    pool.parallelRounds(6, loops, 2);
+    for (auto& h : hits) ASSERT_EQ(h.load(), 1) << "call " << call;
+    callerAlone += byWorker.load() == 0;
+  }
+  EXPECT_GT(callerAlone, 0);  // the withdrawn path ran
 }
 
 }  // namespace

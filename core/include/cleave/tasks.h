@@ -29,6 +29,21 @@ class TaskSystem {
   // first exception is rethrown on the calling thread after all running ranges have finished;
   // ranges not yet started are then skipped.
   virtual void parallelFor(int count, int grainSize, const std::function<void(int begin, int end)>& body) = 0;
+
+  // One loop of parallelRounds: body(round, begin, end) over [0, count) in ranges of at most grainSize.
+  struct RoundLoop {
+    int count = 0;
+    int grainSize = 0;
+    const std::function<void(int round, int begin, int end)>* body = nullptr;
+  };
+  // Runs, for round = 0, 1, …, rounds − 1, each of the loops in turn, as that many consecutive
+  // parallelFor calls would: every range of one loop finishes before any range of the next starts,
+  // and the ranges are the ones parallelFor(count, grainSize, …) gives. If a body throws, the later
+  // loops are skipped and the first exception is rethrown as by parallelFor. The default makes those
+  // parallelFor calls; a pool may run the whole sequence as one job, its threads meeting at a barrier
+  // between loops instead of being handed a new job each time (the solver's iterations: two short
+  // loops per iteration, tens of iterations per step).
+  virtual void parallelRounds(int rounds, const RoundLoop* loops, int loopCount);
 };
 
 // Runs every range inline on the calling thread, in ascending order.
@@ -62,33 +77,59 @@ class ThreadPoolTaskSystem final : public TaskSystem {
 
   int workerCount() const override { return workerCount_; }
   void parallelFor(int count, int grainSize, const std::function<void(int begin, int end)>& body) override;
+  // One job: the threads that took it run every loop of every round, each its own segment of each
+  // loop (the same rule as parallelFor), and wait for each other between loops (a thread's finish is
+  // a store to its own cache line, which the others poll). A worker withdrawn from the job before it
+  // took it is left out of it: from the second loop on, the others run its segments whole.
+  void parallelRounds(int rounds, const RoundLoop* loops, int loopCount) override;
 
-  // One thread's share of a job and, for a background thread, the job itself: everything a worker
-  // reads to start lies on the first cache line, written by the caller just before it posts. The
-  // worker reports the job done on a second line, which the caller polls without taking the first
-  // from the worker while it still claims chunks there.
-  struct alignas(64) Mailbox {
-    std::atomic<unsigned long> state{0};  // 8 × job number + phase (posted, taken, withdrawn)
-    std::atomic<int> next{0};             // the next chunk of this thread's segment
-    int begin = 0;                        // its first chunk
-    int end = 0;                          // one past its last chunk
-    const std::function<void(int, int)>* body = nullptr;
-    int count = 0, grain = 1, segmentCount = 0;
-    alignas(64) std::atomic<unsigned long> done{0};  // 8 × the number of the last job it finished
-  };
   static constexpr int kSpinMicroseconds = 100;
 
  private:
+  // A posted job, on the caller's stack: `phaseCount` loops run one after another (phase k runs
+  // loops[k % loopCount] for round k / loopCount). Phases are numbered across jobs from 1, so a
+  // thread's "finished phase" count never repeats.
+  struct Job {
+    const RoundLoop* loops = nullptr;
+    int loopCount = 0;
+    int phaseCount = 0;
+    int postCount = 0;               // threads in the job (the caller and mailboxes 1..postCount−1)
+    unsigned long number = 0;        // 8 × the job's number (see Mailbox::state)
+    unsigned long firstPhase = 0;    // the pool-wide number of phase 0
+  };
+  // One thread's part of a job: everything a worker reads to start lies on the first cache line,
+  // written by the caller just before it posts; its claims run on that line too. It reports each phase
+  // finished on a second line, which the others poll without taking the first from it.
+  struct alignas(64) Mailbox {
+    std::atomic<unsigned long> state{0};  // 8 × job number + phase (posted, taken, withdrawn)
+    std::atomic<int> next[2] = {};        // the next chunk of this thread's segment, even / odd phases
+    const Job* job = nullptr;
+    alignas(64) std::atomic<unsigned long> finished{0};  // the number of the last phase it finished
+  };
+  // Chunk geometry of one phase; segment w is chunks [w·C/S, (w+1)·C/S) for w < S.
+  struct Phase {
+    const RoundLoop* loop = nullptr;
+    int round = 0, grain = 1, chunks = 0, segments = 0;
+    int begin(int w) const { return w < segments ? static_cast<int>(static_cast<long>(chunks) * w / segments) : 0; }
+    int end(int w) const { return w < segments ? static_cast<int>(static_cast<long>(chunks) * (w + 1) / segments) : 0; }
+  };
+
+  Phase phaseOf(const Job& job, int k) const;
+  void runJob(const Job& job, int self);  // every phase, with the barriers between them
+  void runPhase(const Phase& phase, int k, int self, bool absenceKnown);
+  void runSegment(const Phase& phase, int k, int owner, int leave);  // claims while > leave unclaimed
+  void resetClaims(const Job& job, int k, int w);                   // w's counter for phase k
+  void waitForPhase(const Job& job, int k, int self);
   void workerLoop(int self);
-  void runChunks(int self);  // own segment, then help where another is far behind
-  void runSegment(const Mailbox& job, Mailbox& seg, int leave);
 
   int workerCount_ = 1;
   std::vector<std::thread> threads_;
-  std::vector<Mailbox> mailboxes_;  // #threads; [0] holds the caller's segment
-  unsigned long jobNumber_ = 0;     // of the last job posted (under submitMutex_)
-  std::mutex submitMutex_;          // one parallelFor at a time
-  std::mutex mutex_;                // with wake_: sleeping workers
+  std::vector<Mailbox> mailboxes_;       // #threads; [0] holds the caller's segment
+  std::vector<unsigned char> absent_;    // withdrawn from the job in flight (written in its phase 0)
+  unsigned long jobNumber_ = 0;          // of the last job posted (under submitMutex_)
+  unsigned long phaseNumber_ = 0;        // of the last phase posted (under submitMutex_)
+  std::mutex submitMutex_;               // one job at a time
+  std::mutex mutex_;                     // with wake_: sleeping workers
   std::condition_variable wake_;
   std::mutex errorMutex_;  // with error_: the first exception of the job in flight
   std::exception_ptr error_;
