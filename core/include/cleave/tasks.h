@@ -88,8 +88,9 @@ class ThreadPoolTaskSystem final : public TaskSystem {
  private:
   // A posted job, on the caller's stack: `phaseCount` loops run one after another (phase k runs
   // loops[k % loopCount] for round k / loopCount). Phases are numbered across jobs from 1, so a
-  // thread's "finished phase" count never repeats.
-  struct Job {
+  // thread's "finished phase" count never repeats. On a cache line of its own: the workers read it
+  // in every phase, while the caller writes its stack around it.
+  struct alignas(64) Job {
     const RoundLoop* loops = nullptr;
     int loopCount = 0;
     int phaseCount = 0;
