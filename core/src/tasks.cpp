@@ -42,9 +42,15 @@ TaskSystem& serialTaskSystem() {
 
 namespace {
 
-// Mailbox phases (the low 3 bits of Mailbox::state; the rest is the job number).
+// Mailbox::state: the job's number × 2^24, the gate (the first phase a worker taking the job now is in)
+// × 8 and a flag (posted, taken, withdrawn).
 constexpr unsigned long kPosted = 1, kTaken = 2, kWithdrawn = 3;
-constexpr unsigned long kPhaseMask = 7;
+constexpr unsigned long kFlagMask = 7;
+constexpr int kGateShift = 3, kJobShift = 24;
+constexpr unsigned long kFlagAndGateMask = (1UL << kJobShift) - 1;
+constexpr int kMaxPhases = 1 << (kJobShift - kGateShift - 1);
+unsigned long gateBits(int k) { return static_cast<unsigned long>(k) << kGateShift; }
+int gateOf(unsigned long state) { return static_cast<int>((state & kFlagAndGateMask) >> kGateShift); }
 
 // The pool whose job the current thread is running (workers: always their pool). A nested
 // parallelFor on the same pool must run inline: waiting for the pool from inside it would deadlock.
@@ -63,7 +69,7 @@ void cpuRelax() {
 ThreadPoolTaskSystem::ThreadPoolTaskSystem(int threads)
     : workerCount_(std::max(1, threads)),
       mailboxes_(static_cast<size_t>(workerCount_)),
-      absent_(static_cast<size_t>(workerCount_), 0) {
+      callerSeesIn_(static_cast<size_t>(workerCount_), 0) {
   threads_.reserve(static_cast<size_t>(workerCount_ - 1));
   for (int i = 1; i < workerCount_; ++i) threads_.emplace_back([this, i] { workerLoop(i); });
 }
@@ -116,35 +122,41 @@ void ThreadPoolTaskSystem::runSegment(const Phase& phase, int k, int owner, int 
   }
 }
 
-// A thread's own segment to the end, then the others' while at least half of one is unclaimed (whole,
-// from phase 1 on, the segments of a thread withdrawn from the job). A chunk taken over carries its
-// data to another core, and back in the next pass (the same ranges go to the same threads call after
-// call): with the VM's two vCPUs placed far apart (a 400 ns cache-line round trip) taking over the
-// last chunks of each pass made the 2-thread dumbbell step slower than never taking over (speed-up
-// 1.40–1.50 against 1.53–1.58), and this rule 1.54–1.61. It still takes over a segment whose thread
-// is far behind (woken late, or descheduled).
-void ThreadPoolTaskSystem::runPhase(const Phase& phase, int k, int self, bool absenceKnown) {
+// A thread's own segment to the end, then the others' while at least half of one is unclaimed. A chunk
+// taken over carries its data to another core, and back in the next pass (the same ranges go to the
+// same threads call after call): with the VM's two vCPUs placed far apart (a 400 ns cache-line round
+// trip) taking over the last chunks of each pass made the 2-thread dumbbell step slower than never
+// taking over (speed-up 1.40–1.50 against 1.53–1.58), and this rule 1.54–1.61. It still takes over a
+// segment whose thread is far behind (woken late, or descheduled).
+void ThreadPoolTaskSystem::runPhase(const Phase& phase, int k, int self) {
   for (int d = 0; d < phase.segments; ++d) {
     const int owner = (self + d) % phase.segments;
-    const bool whole = owner == self || (absenceKnown && absent_[static_cast<size_t>(owner)] != 0);
-    runSegment(phase, k, owner, whole ? 0 : (phase.end(owner) - phase.begin(owner)) / 2);
+    runSegment(phase, k, owner, owner == self ? 0 : (phase.end(owner) - phase.begin(owner)) / 2);
   }
 }
 
-// Before w's segment of phase k can be claimed: set by the caller for phases 0 and 1, then by each
-// thread (by the caller for a withdrawn one) during phase k − 1, when no one claims from that counter
-// (it last served phase k − 2, which everyone finished before the barrier ahead of phase k − 1).
+// Before w's segment of phase k can be claimed: set by the caller for phases 0 and 1, then during phase
+// k − 1 by w itself once it is in the job and by the caller while it may not be, when no one claims
+// from that counter (it last served phase k − 2, which everyone in the job finished before the barrier
+// ahead of phase k − 1).
 void ThreadPoolTaskSystem::resetClaims(const Job& job, int k, int w) {
   if (k >= job.phaseCount) return;
   mailboxes_[static_cast<size_t>(w)].next[k & 1].store(phaseOf(job, k).begin(w), std::memory_order_relaxed);
 }
 
-// The barrier after phase k: every thread in the job has finished it. Whom the caller withdrew is
-// known once the caller has finished phase 0 (it withdraws before it reports the phase finished).
-void ThreadPoolTaskSystem::waitForPhase(const Job& job, int k, int self) {
+// Whether worker w is in phase k of the job (it took the job at a gate ≤ k). Read by a worker once the
+// caller has finished phase k, which settles it (see runJob).
+bool ThreadPoolTaskSystem::inPhase(const Job& job, int w, int k) const {
+  const unsigned long state = mailboxes_[static_cast<size_t>(w)].state.load(std::memory_order_acquire);
+  return (state & ~kFlagAndGateMask) == job.number && (state & kFlagMask) == kTaken && gateOf(state) <= k;
+}
+
+// The barrier after phase k (k < 0: none): every thread in phase k has finished it. `present` caches, for
+// the first 64 threads, those known to be in the job (they stay in it).
+void ThreadPoolTaskSystem::waitForPhase(const Job& job, int k, int self, std::uint64_t& present) {
+  if (k < 0) return;
   const unsigned long target = job.firstPhase + static_cast<unsigned long>(k) + 1;
-  for (int w = self == 0 ? 1 : 0; w < job.postCount; ++w) {
-    if (w == self || (w > 0 && absent_[static_cast<size_t>(w)] != 0)) continue;
+  auto await = [&](int w) {
     const std::atomic<unsigned long>& finished = mailboxes_[static_cast<size_t>(w)].finished;
     for (int spin = 0; finished.load(std::memory_order_acquire) < target; ++spin) {
       if (spin < 4096) {
@@ -153,37 +165,53 @@ void ThreadPoolTaskSystem::waitForPhase(const Job& job, int k, int self) {
         std::this_thread::yield();  // a thread was descheduled mid-range: give it the core
       }
     }
+  };
+  if (self != 0) await(0);  // first the caller: after it, who is in phase k is settled
+  for (int w = 1; w < job.postCount; ++w) {
+    if (w == self) continue;
+    const bool known = w < 64 && (present >> w & 1) != 0;
+    if (!known) {
+      if (self == 0 ? !callerSeesIn_[static_cast<size_t>(w)] : !inPhase(job, w, k)) continue;
+      if (w < 64) present |= std::uint64_t{1} << w;
+    }
+    await(w);
   }
 }
 
-void ThreadPoolTaskSystem::runJob(const Job& job, int self) {
+// Every phase of the job from `gate` on, with the barriers between them. The caller (self 0) runs all of
+// them; a worker from the gate at which it took the job. At the end of each phase the caller moves the
+// gate of each worker that has not taken the job one phase on (or withdraws the job from it after the
+// last) and runs what is left of its segment; a worker that took the job meanwhile is in that phase.
+void ThreadPoolTaskSystem::runJob(const Job& job, int self, int gate) {
   Mailbox& box = mailboxes_[static_cast<size_t>(self)];
   const int phaseCount = job.phaseCount;
-  for (int k = 0; k < phaseCount; ++k) {
-    if (k > 0) {
-      resetClaims(job, k + 1, self);
-      if (self == 0)
-        for (int w = 1; w < job.postCount; ++w)
-          if (absent_[static_cast<size_t>(w)] != 0) resetClaims(job, k + 1, w);
-    }
+  std::uint64_t present = 1;  // the caller
+  waitForPhase(job, gate - 1, self, present);
+  for (int k = gate; k < phaseCount; ++k) {
+    if (k > 0) resetClaims(job, k + 1, self);
+    if (self == 0 && k > 0)
+      for (int w = 1; w < job.postCount; ++w)
+        if (!callerSeesIn_[static_cast<size_t>(w)]) resetClaims(job, k + 1, w);
     const Phase phase = phaseOf(job, k);
-    runPhase(phase, k, self, k > 0);
-    if (self == 0 && k == 0) {
-      // Withdraw the job from workers that have not taken it and run what is left of their segments
-      // (others may still take chunks of them).
+    runPhase(phase, k, self);
+    if (self == 0) {
+      const bool last = k + 1 == phaseCount;
       for (int w = 1; w < job.postCount; ++w) {
+        if (callerSeesIn_[static_cast<size_t>(w)]) continue;
         Mailbox& m = mailboxes_[static_cast<size_t>(w)];
-        unsigned long posted = job.number | kPosted;
-        if (m.state.compare_exchange_strong(posted, job.number | kWithdrawn, std::memory_order_acq_rel)) {
-          absent_[static_cast<size_t>(w)] = 1;
-          if (w < phase.segments) runSegment(phase, k, w, 0);
+        unsigned long posted = job.number | gateBits(k) | kPosted;
+        const unsigned long moved = last ? job.number | gateBits(k) | kWithdrawn : job.number | gateBits(k + 1) | kPosted;
+        if (m.state.compare_exchange_strong(posted, moved, std::memory_order_acq_rel)) {
+          if (w < phase.segments) runSegment(phase, k, w, 0);  // (others may still take chunks of it)
+        } else {
+          callerSeesIn_[static_cast<size_t>(w)] = 1;  // it took the job at gate k or before
         }
       }
     }
     // After its last phase a worker is done with the job, which the caller may then end: no more reads.
     box.finished.store(job.firstPhase + static_cast<unsigned long>(k) + 1, std::memory_order_release);
     if (self != 0 && k + 1 == phaseCount) return;
-    waitForPhase(job, k, self);
+    waitForPhase(job, k, self, present);
   }
 }
 
@@ -194,21 +222,20 @@ void ThreadPoolTaskSystem::workerLoop(int self) {
     // Poll the mailbox for a posted job for a while, then sleep until one is posted.
     unsigned long state = box.state.load(std::memory_order_acquire);
     const auto spinUntil = std::chrono::steady_clock::now() + std::chrono::microseconds(kSpinMicroseconds);
-    for (int k = 0; (state & kPhaseMask) != kPosted && !stop_.load(std::memory_order_relaxed); ++k) {
+    for (int k = 0; (state & kFlagMask) != kPosted && !stop_.load(std::memory_order_relaxed); ++k) {
       cpuRelax();
       if ((k & 255) == 255 && std::chrono::steady_clock::now() > spinUntil) {
         std::unique_lock<std::mutex> lock(mutex_);
-        sleepers_.fetch_add(1);  // seq_cst: before re-reading the mailbox (see post)
-        wake_.wait(lock, [&] { return stop_.load() || (box.state.load() & kPhaseMask) == kPosted; });
+        sleepers_.fetch_add(1);  // seq_cst: before re-reading the mailbox (see parallelRounds)
+        wake_.wait(lock, [&] { return stop_.load() || (box.state.load() & kFlagMask) == kPosted; });
         sleepers_.fetch_sub(1);
       }
       state = box.state.load(std::memory_order_acquire);
     }
     if (stop_.load()) return;
-    // Take the job unless the caller has withdrawn it meanwhile (it then runs this segment itself).
-    const unsigned long job = state & ~kPhaseMask;
-    if (!box.state.compare_exchange_strong(state, job | kTaken, std::memory_order_acq_rel)) continue;
-    runJob(*box.job, self);
+    // Take the job at its gate unless the caller has moved the gate or withdrawn the job meanwhile.
+    if (!box.state.compare_exchange_strong(state, (state & ~kFlagMask) | kTaken, std::memory_order_acq_rel)) continue;
+    runJob(*box.job, self, gateOf(state));
   }
 }
 
@@ -221,7 +248,7 @@ void ThreadPoolTaskSystem::parallelFor(int count, int grainSize, const std::func
 
 void ThreadPoolTaskSystem::parallelRounds(int rounds, const RoundLoop* loops, int loopCount) {
   if (rounds <= 0 || loopCount <= 0) return;
-  if (rounds > (1 << 30) / loopCount) throw std::invalid_argument("parallelRounds: rounds × loops exceeds 2^30");
+  if (rounds > kMaxPhases / loopCount) throw std::invalid_argument("parallelRounds: rounds × loops exceeds 2^20");
   Job job;
   job.loops = loops;
   job.loopCount = loopCount;
@@ -242,7 +269,7 @@ void ThreadPoolTaskSystem::parallelRounds(int rounds, const RoundLoop* loops, in
 
   const std::lock_guard<std::mutex> submit(submitMutex_);
   // No worker touches a mailbox now: the last job ended with each of its workers done or withdrawn from.
-  job.number = ++jobNumber_ << 3;
+  job.number = ++jobNumber_ << kJobShift;
   job.firstPhase = phaseNumber_ + 1;
   phaseNumber_ += static_cast<unsigned long>(job.phaseCount);
   failed_.store(false, std::memory_order_relaxed);
@@ -252,12 +279,12 @@ void ThreadPoolTaskSystem::parallelRounds(int rounds, const RoundLoop* loops, in
     resetClaims(job, 0, w);
     resetClaims(job, 1, w);
     m.job = &job;
-    absent_[static_cast<size_t>(w)] = 0;
+    callerSeesIn_[static_cast<size_t>(w)] = 0;
   }
   // seq_cst: publishes every mailbox's counters with the job. A worker increments sleepers_ before its
   // last look at its mailbox (all seq_cst), so either it sees the job or we see it sleeping; locking
   // the mutex orders the notify after its wait.
-  for (int w = 1; w < job.postCount; ++w) mailboxes_[static_cast<size_t>(w)].state.store(job.number | kPosted);
+  for (int w = 1; w < job.postCount; ++w) mailboxes_[static_cast<size_t>(w)].state.store(job.number | gateBits(0) | kPosted);
   if (sleepers_.load() > 0) {
     { const std::lock_guard<std::mutex> lock(mutex_); }
     wake_.notify_all();
@@ -265,7 +292,7 @@ void ThreadPoolTaskSystem::parallelRounds(int rounds, const RoundLoop* loops, in
 
   const ThreadPoolTaskSystem* const previous = tlsActivePool;  // the caller may be another pool's worker
   tlsActivePool = this;
-  runJob(job, 0);               // returns once every worker in the job has finished its last phase
+  runJob(job, 0, 0);            // returns once every worker in the job has finished its last phase
   tlsActivePool = previous;     // only now: the withdrawn segments' bodies may nest parallelFor too
   if (failed_.load(std::memory_order_relaxed)) {
     std::exception_ptr error;

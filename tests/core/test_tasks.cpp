@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+
 #include "cleave/tasks.h"
 
 namespace cleave {
@@ -357,30 +358,45 @@ TEST(ThreadPoolTaskSystem, NestedRoundsRunInline) {
   EXPECT_EQ(inner.load(), 3L * 40 * 2 * 10);
 }
 
-// A worker asleep when a job of rounds is posted may be withdrawn from it before it wakes (the first
-// loop here is a few nanoseconds of work); the caller and the others then run its segments whole in the
-// later loops. Every index still runs once per round, in order.
-TEST(ThreadPoolTaskSystem, RoundsWithoutAWithdrawnWorkerStillCoverEverything) {
+// A worker asleep when a job of rounds is posted wakes after the caller has given up on it for the first
+// loop (chunks 0–2 here take nanoseconds: the caller runs them and then, the worker not in the job,
+// moves it on to the second loop and runs chunk 3, which takes 2 ms); the worker joins at the second
+// loop, but only once the first has finished. Every index runs once per round, no loop starts before the
+// one ahead of it has finished, and the worker does join late.
+TEST(ThreadPoolTaskSystem, AWorkerWokenLateJoinsAtALaterLoop) {
   ThreadPoolTaskSystem pool(2);
   const std::thread::id caller = std::this_thread::get_id();
-  int callerAlone = 0;
+  int joinedLate = 0;
   for (int call = 0; call < 20; ++call) {
     std::this_thread::sleep_for(std::chrono::milliseconds(2));  // the worker goes to sleep
-    std::atomic<int> byWorker{0};
-    std::vector<std::atomic<int>> hits(64 * 6);
-    const std::function<void(int, int, int)> tiny = [&](int, int, int) {
-      if (std::this_thread::get_id() != caller) ++byWorker;
+    std::atomic<int> firstWorkerPhase{1000}, firstDone{0}, secondDone{0}, outOfOrder{0};
+    std::vector<std::atomic<int>> hits(2 * 64);
+    auto seen = [&](int phase) {
+      if (std::this_thread::get_id() == caller) return;
+      int first = firstWorkerPhase.load();
+      while (phase < first && !firstWorkerPhase.compare_exchange_weak(first, phase)) {
+      }
     };
-    const std::function<void(int, int, int)> work = [&](int r, int b, int e) {
-      if (std::this_thread::get_id() != caller) ++byWorker;
+    const std::function<void(int, int, int)> first = [&](int r, int b, int) {
+      seen(2 * r);
+      outOfOrder += secondDone.load() != 64 * r;
+      if (b == 3) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      ++firstDone;
+    };
+    const std::function<void(int, int, int)> second = [&](int r, int b, int e) {
+      seen(2 * r + 1);
+      outOfOrder += firstDone.load() != 4 * (r + 1);
+      std::this_thread::sleep_for(std::chrono::microseconds(20));
       for (int i = b; i < e; ++i) hits[static_cast<size_t>(r * 64 + i)].fetch_add(1);
+      secondDone += e - b;
     };
-    const TaskSystem::RoundLoop loops[] = {{2, 1, &tiny}, {64, 1, &work}};
-    pool.parallelRounds(6, loops, 2);
+    const TaskSystem::RoundLoop loops[] = {{4, 1, &first}, {64, 1, &second}};
+    pool.parallelRounds(2, loops, 2);
     for (auto& h : hits) ASSERT_EQ(h.load(), 1) << "call " << call;
-    callerAlone += byWorker.load() == 0;
+    ASSERT_EQ(outOfOrder.load(), 0) << "call " << call;
+    joinedLate += firstWorkerPhase.load() == 1;
   }
-  EXPECT_GT(callerAlone, 0);  // the withdrawn path ran
+  EXPECT_GT(joinedLate, 0);
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 
 #include <atomic>
 #include <condition_variable>
+#include <cstdint>
 #include <exception>
 #include <functional>
 #include <mutex>
@@ -95,14 +96,14 @@ class ThreadPoolTaskSystem final : public TaskSystem {
     int loopCount = 0;
     int phaseCount = 0;
     int postCount = 0;               // threads in the job (the caller and mailboxes 1..postCount−1)
-    unsigned long number = 0;        // 8 × the job's number (see Mailbox::state)
+    unsigned long number = 0;        // the job's number × 2^24 (see Mailbox::state)
     unsigned long firstPhase = 0;    // the pool-wide number of phase 0
   };
   // One thread's part of a job: everything a worker reads to start lies on the first cache line,
   // written by the caller just before it posts; its claims run on that line too. It reports each phase
   // finished on a second line, which the others poll without taking the first from it.
   struct alignas(64) Mailbox {
-    std::atomic<unsigned long> state{0};  // 8 × job number + phase (posted, taken, withdrawn)
+    std::atomic<unsigned long> state{0};  // job number, gate and flag (posted, taken, withdrawn)
     std::atomic<int> next[2] = {};        // the next chunk of this thread's segment, even / odd phases
     const Job* job = nullptr;
     alignas(64) std::atomic<unsigned long> finished{0};  // the number of the last phase it finished
@@ -116,17 +117,18 @@ class ThreadPoolTaskSystem final : public TaskSystem {
   };
 
   Phase phaseOf(const Job& job, int k) const;
-  void runJob(const Job& job, int self);  // every phase, with the barriers between them
-  void runPhase(const Phase& phase, int k, int self, bool absenceKnown);
+  void runJob(const Job& job, int self, int gate);  // phases gate.., with the barriers between them
+  void runPhase(const Phase& phase, int k, int self);
   void runSegment(const Phase& phase, int k, int owner, int leave);  // claims while > leave unclaimed
   void resetClaims(const Job& job, int k, int w);                   // w's counter for phase k
-  void waitForPhase(const Job& job, int k, int self);
+  bool inPhase(const Job& job, int w, int k) const;
+  void waitForPhase(const Job& job, int k, int self, std::uint64_t& present);
   void workerLoop(int self);
 
   int workerCount_ = 1;
   std::vector<std::thread> threads_;
   std::vector<Mailbox> mailboxes_;       // #threads; [0] holds the caller's segment
-  std::vector<unsigned char> absent_;    // withdrawn from the job in flight (written in its phase 0)
+  std::vector<unsigned char> callerSeesIn_;  // the caller's: workers known to be in the job in flight
   unsigned long jobNumber_ = 0;          // of the last job posted (under submitMutex_)
   unsigned long phaseNumber_ = 0;        // of the last phase posted (under submitMutex_)
   std::mutex submitMutex_;               // one job at a time
