@@ -123,26 +123,29 @@ void Body::step(double dt, TaskSystem& tasks) {
   // as in the solver's passes, so a thread's particles stay in its caches from pass to pass (a serial
   // loop over all particles moved the other threads' halves to the caller's core and back every step).
 
-  // Quarantine, before any arithmetic: state beyond the bounds (only reachable by writing the state
-  // directly, e.g. memory corruption) freezes the body at rest instead of overflowing the step.
-  if (anyParticle(tasks, n, [&](int i) {
-        return !isFiniteWithin(s.x[i], kMaxCoordinate) || !isFiniteWithin(s.v[i], kMaxSpeed) ||
-               !isFiniteWithin(s.force[i], kMaxForce);
-      })) {
-    freeze();
-    return;
-  }
-
   // Work relative to the particle nearest the rest centroid: rounding then scales with the body's
   // size, not with its distance from the world origin (keeps momentum conserved to ~1e-12 far from the
   // origin); the solver's sums are taken at these positions.
   const Vec3 origin = n > 0 ? s.x[s.referenceParticle] : Vec3::Zero();
 
+  // Quarantine, before any arithmetic on a range: state beyond the bounds (only reachable by writing
+  // the state directly, e.g. memory corruption) freezes the body at rest instead of overflowing the
+  // step. The prediction writes p only, so the state is as it was when a range finds such a particle.
   auto t0 = Clock::now();
+  std::atomic<bool> outOfBounds{false};
   tasks.parallelFor(n, kParticleGrain, [&](int b, int e) {
-    for (int i = b; i < e; ++i) s.x[i] -= origin;
-    predictParticles(b, e, dt, settings_.gravity, mass, s.x, s.force, s.pinned, s.pinVelocity, s.v, s.p);
+    for (int i = b; i < e; ++i)
+      if (!isFiniteWithin(s.x[i], kMaxCoordinate) || !isFiniteWithin(s.v[i], kMaxSpeed) ||
+          !isFiniteWithin(s.force[i], kMaxForce)) {
+        outOfBounds.store(true, std::memory_order_relaxed);
+        return;
+      }
+    predictPositions(b, e, dt, settings_.gravity, origin, mass, s.x, s.v, s.force, s.pinned, s.pinVelocity, s.p);
   });
+  if (outOfBounds.load()) {
+    freeze();
+    return;
+  }
   s.stats.predictMs = msSince(t0);
 
   t0 = Clock::now();
@@ -167,16 +170,12 @@ void Body::step(double dt, TaskSystem& tasks) {
 
   // Quarantine: a non-finite prediction leaves the last good state in place and freezes the body.
   if (anyParticle(tasks, n, [&](int i) { return !isFinite(s.p[i]); })) {
-    for (Vec3& xi : s.x) xi += origin;
     freeze();
     return;
   }
   tasks.parallelFor(n, kParticleGrain, [&](int b, int e) {
-    updateVelocities(b, e, dt, settings_.linearDamping, settings_.maxSpeed, s.x, s.p, s.v);
-    for (int i = b; i < e; ++i) {
-      s.x[i] += origin;
-      s.force[i].setZero();  // forces apply to one step
-    }
+    updateVelocities(b, e, dt, settings_.linearDamping, settings_.maxSpeed, origin, s.x, s.p, s.v);
+    for (int i = b; i < e; ++i) s.force[i].setZero();  // forces apply to one step
   });
   s.stats.shapeMatchingMs = msSince(t0);
   ++s.stepCount;

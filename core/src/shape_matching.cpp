@@ -9,17 +9,13 @@
 
 namespace cleave {
 
-void predictParticles(int begin, int end, double h, const Vec3& gravity, const std::vector<double>& mass,
-                      const std::vector<Vec3>& x, const std::vector<Vec3>& force,
-                      const std::vector<std::uint8_t>& pinned, const std::vector<Vec3>& pinVelocity,
-                      std::vector<Vec3>& v, std::vector<Vec3>& p) {
+void predictPositions(int begin, int end, double h, const Vec3& gravity, const Vec3& origin,
+                      const std::vector<double>& mass, const std::vector<Vec3>& x, const std::vector<Vec3>& v,
+                      const std::vector<Vec3>& force, const std::vector<std::uint8_t>& pinned,
+                      const std::vector<Vec3>& pinVelocity, std::vector<Vec3>& p) {
   for (int i = begin; i < end; ++i) {
-    if (pinned[i]) {
-      v[i] = pinVelocity[i];
-    } else {
-      v[i] += h * (gravity + force[i] / mass[i]);
-    }
-    p[i] = x[i] + h * v[i];
+    const Vec3 vi = pinned[i] ? pinVelocity[i] : Vec3(v[i] + h * (gravity + force[i] / mass[i]));
+    p[i] = (x[i] - origin) + h * vi;
   }
 }
 
@@ -421,16 +417,16 @@ bool clusterDeformationBySums(int c, const Clusters& clusters, const ClusterRest
   return clusterMatrix(c, clusters, rest, p, RotationSource::DeformationGradient, useAvx(allowAvx), centre, f.data(), 1);
 }
 
-void updateVelocities(int begin, int end, double h, double damping, double maxSpeed, std::vector<Vec3>& x,
-                      const std::vector<Vec3>& p, std::vector<Vec3>& v) {
+void updateVelocities(int begin, int end, double h, double damping, double maxSpeed, const Vec3& origin,
+                      std::vector<Vec3>& x, const std::vector<Vec3>& p, std::vector<Vec3>& v) {
   const double decay = damping > 0 ? std::exp(-damping * h) : 1.0;
   for (int i = begin; i < end; ++i) {
-    Vec3 vi = (p[i] - x[i]) / h;
+    Vec3 vi = (p[i] - (x[i] - origin)) / h;
     if (damping > 0) vi *= decay;
     const double speed2 = vi.squaredNorm();
     if (speed2 > maxSpeed * maxSpeed) vi *= maxSpeed / std::sqrt(speed2);
     v[i] = vi;
-    x[i] = p[i];
+    x[i] = p[i] + origin;
   }
 }
 

@@ -10,11 +10,13 @@
 
 namespace cleave {
 
-// Explicit prediction: v += h·(g + f/m), p = x + h·v (pinned: p = x + h·v_pin). Müller 2005 §4.
-void predictParticles(int begin, int end, double h, const Vec3& gravity, const std::vector<double>& mass,
-                      const std::vector<Vec3>& x, const std::vector<Vec3>& force,
-                      const std::vector<std::uint8_t>& pinned, const std::vector<Vec3>& pinVelocity,
-                      std::vector<Vec3>& v, std::vector<Vec3>& p);
+// Explicit prediction relative to origin o: p = (x − o) + h·v', v' = v + h·(g + f/m) (pinned: v' = v_pin).
+// Müller 2005 §4. Writes p only (v' is not kept: updateVelocities derives v from p), so the state is
+// untouched until the velocity update.
+void predictPositions(int begin, int end, double h, const Vec3& gravity, const Vec3& origin,
+                      const std::vector<double>& mass, const std::vector<Vec3>& x, const std::vector<Vec3>& v,
+                      const std::vector<Vec3>& force, const std::vector<std::uint8_t>& pinned,
+                      const std::vector<Vec3>& pinVelocity, std::vector<Vec3>& p);
 
 // Cluster c's goal map x⁰ ↦ R_c q + c_c as an affine map of the rest position: with q = P (x⁰ − c⁰),
 // R q + c = M (x⁰ − r⁰) + t, M = R·P, t = c − M (c⁰ − r⁰), for a fixed rest point r⁰ of the body.
@@ -64,8 +66,8 @@ Mat3 clusterDeformation(const Clusters& clusters, const ClusterRest& rest, const
 bool clusterDeformationBySums(int c, const Clusters& clusters, const ClusterRest& rest, const std::vector<Vec3>& p,
                               Mat3& f, bool allowAvx = true);
 
-// v = (p − x)/h · exp(−d·h), clamped to maxSpeed; x = p.
-void updateVelocities(int begin, int end, double h, double damping, double maxSpeed, std::vector<Vec3>& x,
-                      const std::vector<Vec3>& p, std::vector<Vec3>& v);
+// With p relative to origin o: v = (p − (x − o))/h · exp(−d·h), clamped to maxSpeed; x = p + o.
+void updateVelocities(int begin, int end, double h, double damping, double maxSpeed, const Vec3& origin,
+                      std::vector<Vec3>& x, const std::vector<Vec3>& p, std::vector<Vec3>& v);
 
 }  // namespace cleave
