@@ -65,10 +65,11 @@ class SerialTaskSystem final : public TaskSystem {
 // ~kSpinMicroseconds after their last job and only then sleep on a condition variable (so a stepping
 // body keeps them awake, an idle pool costs nothing). A worker takes a posted job by marking its mailbox;
 // once the caller has run out of chunks it withdraws the job from workers that have not taken it
-// and waits, polling (yielding the core if it takes long), for those that have. A nested parallelFor
-// from inside a body (on any of this pool's threads) runs serially inline instead of deadlocking;
-// concurrent calls from different outside threads are serialised. The pool must not be destroyed
-// while a parallelFor on it is running.
+// and waits, polling (yielding the core if it takes long), for those that have. parallelRounds is one
+// such job of several loops: the threads that took it meet at a barrier after each loop, and a worker
+// that takes it late joins at a later loop. A nested parallelFor or parallelRounds from inside a body (on
+// any of this pool's threads) runs serially inline instead of deadlocking; concurrent calls from
+// different outside threads are serialised. The pool must not be destroyed while a call on it is running.
 class ThreadPoolTaskSystem final : public TaskSystem {
  public:
   explicit ThreadPoolTaskSystem(int threads);
