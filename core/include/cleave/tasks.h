@@ -79,10 +79,10 @@ class ThreadPoolTaskSystem final : public TaskSystem {
 
   int workerCount() const override { return workerCount_; }
   void parallelFor(int count, int grainSize, const std::function<void(int begin, int end)>& body) override;
-  // One job: the threads that took it run every loop of every round, each its own segment of each
-  // loop (the same rule as parallelFor), and wait for each other between loops (a thread's finish is
-  // a store to its own cache line, which the others poll). A worker withdrawn from the job before it
-  // took it is left out of it: from the second loop on, the others run its segments whole.
+  // One job: the threads in it run every loop of every round, each its own segment of each loop (the
+  // same rule as parallelFor), and wait for each other between loops (a thread's finish is a store to
+  // its own cache line, which the others poll). A worker that has not taken the job by the end of a
+  // loop is left out of that loop (the caller runs what is left of its segment) and may join at the next.
   void parallelRounds(int rounds, const RoundLoop* loops, int loopCount) override;
 
   static constexpr int kSpinMicroseconds = 100;
