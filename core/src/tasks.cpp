@@ -258,11 +258,8 @@ void ThreadPoolTaskSystem::parallelRounds(int rounds, const RoundLoop* loops, in
     // Inline, in ascending order, with the ranges the pool would give.
     for (int k = 0; k < job.phaseCount; ++k) {
       const Phase phase = phaseOf(job, k);
-      for (int c = 0; c < phase.chunks; ++c) {
-        const long begin = static_cast<long>(c) * phase.grain;
-        (*phase.loop->body)(phase.round, static_cast<int>(begin),
-                            static_cast<int>(std::min<long>(begin + phase.grain, phase.loop->count)));
-      }
+      SerialTaskSystem().parallelFor(phase.loop->count, phase.grain,
+                                     [&phase](int b, int e) { (*phase.loop->body)(phase.round, b, e); });
     }
     return;
   }

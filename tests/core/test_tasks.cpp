@@ -12,7 +12,6 @@
 
 #include <gtest/gtest.h>
 
-
 #include "cleave/tasks.h"
 
 namespace cleave {
