@@ -24,12 +24,20 @@ double msSince(Clock::time_point t0) {
 constexpr int kParticleGrain = 128;
 constexpr int kClusterGrain = 32;
 
-// True when pred(i) holds for some particle i < n; each range of the task system tests its own
-// particles (and stops at its first hit), so no thread reads another's half.
+// Calls body(begin, end) on the particle ranges of the blocks (one block a chunk), so that every loop of
+// the step over the particles gives each thread the particles of its share of the goal pass.
+template <class F>
+void forParticleBlocks(TaskSystem& tasks, const WorkBlocks& blocks, const F& body) {
+  tasks.parallelFor(blocks.particleBlocks(), 1,
+                    [&](int b, int e) { body(blocks.particleStart[b], blocks.particleStart[e]); });
+}
+
+// True when pred(i) holds for some particle; each range of the task system tests its own particles
+// (and stops at its first hit), so no thread reads another's.
 template <class Pred>
-bool anyParticle(TaskSystem& tasks, int n, const Pred& pred) {
+bool anyParticle(TaskSystem& tasks, const WorkBlocks& blocks, const Pred& pred) {
   std::atomic<bool> found{false};
-  tasks.parallelFor(n, kParticleGrain, [&](int b, int e) {
+  forParticleBlocks(tasks, blocks, [&](int b, int e) {
     for (int i = b; i < e; ++i)
       if (pred(i)) {
         found.store(true, std::memory_order_relaxed);
@@ -51,6 +59,7 @@ void BodyState::refreshClusterData(const std::vector<Vec3>& rest, const std::vec
   for (int i = 1; i < static_cast<int>(rest.size()); ++i)
     if ((rest[i] - mean).squaredNorm() < (rest[referenceParticle] - mean).squaredNorm()) referenceParticle = i;
   transposeMemberships(*clusters, n, memberships);
+  workBlocks = makeWorkBlocks(*clusters, memberships, kParticleGrain, kClusterGrain);
   if (!(carriedFrom && previous && plastic.empty() && carryClusterRest(*clusters, *carriedFrom, *previous, rest, mass, clusterRest)))
     clusterRest = computeClusterRest(*clusters, rest, mass, plastic.empty() ? nullptr : &plastic);
   const int nc = clusters->count();
@@ -133,7 +142,8 @@ void Body::step(double dt, TaskSystem& tasks) {
   // step. The prediction writes p only, so the state is as it was when a range finds such a particle.
   auto t0 = Clock::now();
   std::atomic<bool> outOfBounds{false};
-  tasks.parallelFor(n, kParticleGrain, [&](int b, int e) {
+  const WorkBlocks& blocks = s.workBlocks;
+  forParticleBlocks(tasks, blocks, [&](int b, int e) {
     for (int i = b; i < e; ++i)
       if (!isFiniteWithin(s.x[i], kMaxCoordinate) || !isFiniteWithin(s.v[i], kMaxSpeed) ||
           !isFiniteWithin(s.force[i], kMaxForce)) {
@@ -153,27 +163,29 @@ void Body::step(double dt, TaskSystem& tasks) {
   const auto& rest = asset_->mesh.rest;
   const Vec3 restRef = n > 0 ? rest[s.referenceParticle] : Vec3::Zero();
   // Built once per step, not per iteration (a std::function of a large closure allocates).
-  const std::function<void(int, int, int)> match = [&](int it, int b, int e) {
+  const std::function<void(int, int, int)> match = [&](int it, int bb, int be) {
+    const int b = blocks.clusterStart[bb], e = blocks.clusterStart[be];
     const bool last = it + 1 == settings_.iterations;
     matchClusters(b, e, *s.clusters, s.clusterRest, restRef, s.p, settings_.rotationSource, settings_.rotationMethod,
                   settings_.quaternionIterations, s.warmRotation, last ? &s.rotation : nullptr, s.centre, s.goalFrame);
     if (last)
       for (int c = b; c < e; ++c) s.centre[c] += origin;  // back to world space (the goal pass uses the frames)
   };
-  const std::function<void(int, int, int)> move = [&](int, int b, int e) {
-    moveTowardGoals(b, e, s.memberships, s.goalFrame, rest, restRef, settings_.stiffness, s.pinned, s.p);
+  const std::function<void(int, int, int)> move = [&](int, int bb, int be) {
+    moveTowardGoals(blocks.particleStart[bb], blocks.particleStart[be], s.memberships, s.goalFrame, rest, restRef, settings_.stiffness, s.pinned, s.p);
   };
-  // Each iteration: the clusters' goal frames, then the particles toward their goals (one job on a pool).
-  const TaskSystem::RoundLoop iteration[] = {{nc, kClusterGrain, &match}, {n, kParticleGrain, &move}};
+  // Each iteration: the clusters' goal frames, then the particles toward their goals (one job on a pool),
+  // block by block.
+  const TaskSystem::RoundLoop iteration[] = {{blocks.clusterBlocks(), 1, &match}, {blocks.particleBlocks(), 1, &move}};
   tasks.parallelRounds(settings_.iterations, iteration, 2);
   s.stats.clustersMatched = static_cast<std::int64_t>(nc) * settings_.iterations;
 
   // Quarantine: a non-finite prediction leaves the last good state in place and freezes the body.
-  if (anyParticle(tasks, n, [&](int i) { return !isFinite(s.p[i]); })) {
+  if (anyParticle(tasks, blocks, [&](int i) { return !isFinite(s.p[i]); })) {
     freeze();
     return;
   }
-  tasks.parallelFor(n, kParticleGrain, [&](int b, int e) {
+  forParticleBlocks(tasks, blocks, [&](int b, int e) {
     updateVelocities(b, e, dt, settings_.linearDamping, settings_.maxSpeed, origin, s.x, s.p, s.v);
     for (int i = b; i < e; ++i) s.force[i].setZero();  // forces apply to one step
   });

@@ -10,6 +10,7 @@
 #include "cluster_rest.h"
 #include "fracture_step.h"
 #include "shape_matching.h"
+#include "work_blocks.h"
 
 namespace cleave {
 
@@ -32,6 +33,8 @@ struct BodyState {
   std::vector<Vec3> centre;        // #C current centre (m)
   // Scratch of Body::step: each cluster's goal map as of the last cluster pass (see GoalFrame).
   std::vector<GoalFrame> goalFrame;  // #C
+  // The step's loops in blocks of about equal work (see WorkBlocks), for the clusters and memberships above.
+  WorkBlocks workBlocks;
   // The particle nearest the body's rest centroid: Body::step works relative to its position (and
   // the goal frames to its rest position), so the solver's sums stay at the body's half-size.
   int referenceParticle = 0;

@@ -1,0 +1,108 @@
+// Work blocks: the step's loops in ranges of about equal work, the cluster pass's lined up with the
+// goal pass's so that a thread's clusters are mostly those of its own particles, before and after splits.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+
+#include "body_state.h"
+#include "cleave/body.h"
+#include "cleave/body_asset.h"
+#include "cleave/mesh_generators.h"
+#include "work_blocks.h"
+
+using namespace cleave;
+
+namespace {
+
+// Prefix sums of `weights`.
+std::vector<int> prefixOf(const std::vector<int>& weights) {
+  std::vector<int> offsets{0};
+  for (int w : weights) offsets.push_back(offsets.back() + w);
+  return offsets;
+}
+
+// Memberships whose cluster is in the first `clusterEnd` clusters and whose particle is not in the
+// first `particleEnd` particles, or the other way round: a membership a thread reads from the other's half.
+long crossHalf(const Clusters& clusters, int clusterEnd, int particleEnd) {
+  long cross = 0;
+  for (int c = 0; c < clusters.count(); ++c)
+    for (int k = clusters.memberOffsets[c]; k < clusters.memberOffsets[c + 1]; ++k)
+      cross += (c < clusterEnd) != (clusters.members[k] < particleEnd);
+  return cross;
+}
+
+}  // namespace
+
+TEST(WorkBlocks, StartsCoverTheRangeAscendingAlignedAndEvenlyWeighted) {
+  std::mt19937 rng(7);
+  for (int count : {1, 2, 7, 16, 100, 2489})
+    for (int blocks : {1, 2, 3, 4, 20, 80})
+      for (int align : {1, 8, 16}) {
+        std::vector<int> weights(count);
+        for (int& w : weights) w = static_cast<int>(rng() % 30);
+        const std::vector<int> offsets = prefixOf(weights);
+        const std::vector<int> start = equalWeightStarts(offsets, blocks, align);
+        ASSERT_EQ(start.size(), static_cast<size_t>(blocks) + 1);
+        EXPECT_EQ(start.front(), 0);
+        EXPECT_EQ(start.back(), count);
+        const long total = offsets.back();
+        for (int k = 1; k < blocks; ++k) {
+          EXPECT_LE(start[k - 1], start[k]);
+          EXPECT_EQ(start[k] % align, 0) << "start " << k << " of " << blocks;
+          // The prefix at a start falls short of its share by less than the weights of one alignment step
+          // and of the index the rounding skipped (at most align + 1 indices of weight < 30).
+          const long share = total * k / blocks;
+          EXPECT_LE(offsets[start[k]], share + 29) << "count " << count << " blocks " << blocks << " align " << align;
+          EXPECT_GE(offsets[start[k]], share - 29L * (align + 1)) << "count " << count << " blocks " << blocks << " align " << align;
+        }
+      }
+}
+
+TEST(WorkBlocks, EmptyAndWeightlessRangesGiveEmptyBlocksNotAFault) {
+  EXPECT_EQ(equalWeightStarts({}, 3, 8), (std::vector<int>{0, 0, 0, 0}));
+  EXPECT_EQ(equalWeightStarts({0}, 3, 8), (std::vector<int>{0, 0, 0, 0}));
+  EXPECT_EQ(equalWeightStarts({0, 0, 0, 0}, 2, 1), (std::vector<int>{0, 0, 3}));
+}
+
+// The paper dumbbell (1 ring, particles in slabs) pulled apart: at every step, before and after its
+// clusters split, the two threads' halves of the cluster pass read fewer memberships of the other
+// thread's particles than halves by index would, and under 1 % of them.
+TEST(WorkBlocks, ClusterBlocksStayLinedUpWithTheParticlesThroughSplits) {
+  auto asset = cookBody(makePaperDumbbell().value(),
+                        CookSettings{.density = 1000, .rings = 1, .particleOrder = ParticleOrder::Slabs})
+                   .value();
+  BodySettings settings;
+  settings.iterations = 10;
+  settings.gravity.setZero();
+  settings.fracture.enabled = true;
+  settings.fracture.toughness = 0.2;
+  settings.fracture.deformationLimit = 0.6;
+  Body body = Body::create(asset, settings).value();
+  for (int i = 0; i < body.particleCount(); ++i) {
+    if (asset->mesh.rest[i].y() > 0.27) body.pin(i);
+    if (asset->mesh.rest[i].y() < -0.27) body.pin(i, Vec3(0, -0.5, 0));
+  }
+  int split = 0;
+  long worseByIndex = 0;
+  for (int k = 0; k < 20; ++k) {
+    body.step(1.0 / 60);
+    split += body.lastStepStats().clustersSplit;
+    const BodyState& s = body.state();
+    const WorkBlocks& w = s.workBlocks;
+    const int n = body.particleCount(), nc = s.clusters->count();
+    ASSERT_EQ(w.particleStart.back(), n);
+    ASSERT_EQ(w.clusterStart.back(), nc);
+    ASSERT_EQ(w.clusterBlocks() % w.particleBlocks(), 0);
+    ASSERT_EQ(w.particleBlocks() % 2, 0);
+    const long total = static_cast<long>(s.clusters->members.size());
+    const long byBlocks = crossHalf(*s.clusters, w.clusterStart[w.clusterBlocks() / 2], w.particleStart[w.particleBlocks() / 2]);
+    const long byIndex = crossHalf(*s.clusters, nc / 2, n / 2);
+    EXPECT_LE(byBlocks, byIndex) << "step " << k;
+    EXPECT_LT(byBlocks, total / 100) << "step " << k;
+    worseByIndex = std::max(worseByIndex, byIndex - byBlocks);
+  }
+  EXPECT_GT(split, 20);                 // the bar cracked: the table was rebuilt with children
+  // After the splits, halves by index cross the particle halves much more (the test can tell the two apart).
+  EXPECT_GT(worseByIndex, 300) << worseByIndex;
+}
