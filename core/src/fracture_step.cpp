@@ -284,17 +284,31 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   std::vector<int>& stamp = buf.stamp;
   stamp.assign(rest.size(), -1);
   int stampId = 0;
-  auto pushCluster = [&](int from, const std::vector<int>& memberIdx, bool child) {
-    for (int k : memberIdx) {
-      next.members.push_back(s.clusters->members[k]);
-      next.weights.push_back(s.clusters->weights[k]);
-      stamp[s.clusters->members[k]] = stampId;
+  // A kept cluster is copied whole (members, weights and tets as ranges); a child takes the members
+  // listed and the parent's tets holding one of them.
+  auto pushCluster = [&](int from, const std::vector<int>* memberIdx) {
+    const bool child = memberIdx != nullptr;
+    const int k0 = s.clusters->memberOffsets[from], k1 = s.clusters->memberOffsets[from + 1];
+    if (child) {
+      for (int k : *memberIdx) {
+        next.members.push_back(s.clusters->members[k]);
+        next.weights.push_back(s.clusters->weights[k]);
+        stamp[s.clusters->members[k]] = stampId;
+      }
+    } else {
+      next.members.insert(next.members.end(), s.clusters->members.begin() + k0, s.clusters->members.begin() + k1);
+      next.weights.insert(next.weights.end(), s.clusters->weights.begin() + k0, s.clusters->weights.begin() + k1);
     }
     next.memberOffsets.push_back(static_cast<int>(next.members.size()));
-    for (int k = s.clusters->tetOffsets[from]; k < s.clusters->tetOffsets[from + 1]; ++k) {
-      const Tet& t = asset.mesh.tets[s.clusters->tets[k]];
-      if (!child || stamp[t[0]] == stampId || stamp[t[1]] == stampId || stamp[t[2]] == stampId || stamp[t[3]] == stampId)
-        next.tets.push_back(s.clusters->tets[k]);
+    const int j0 = s.clusters->tetOffsets[from], j1 = s.clusters->tetOffsets[from + 1];
+    if (child) {
+      for (int k = j0; k < j1; ++k) {
+        const Tet& t = asset.mesh.tets[s.clusters->tets[k]];
+        if (stamp[t[0]] == stampId || stamp[t[1]] == stampId || stamp[t[2]] == stampId || stamp[t[3]] == stampId)
+          next.tets.push_back(s.clusters->tets[k]);
+      }
+    } else {
+      next.tets.insert(next.tets.end(), s.clusters->tets.begin() + j0, s.clusters->tets.begin() + j1);
     }
     next.tetOffsets.push_back(static_cast<int>(next.tets.size()));
     next.seeds.push_back(child ? -1 : s.clusters->seeds[from]);
@@ -309,20 +323,19 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
     }
     ++stampId;
   };
-  std::vector<int> idx, plus, minus;
+  std::vector<int> plus, minus;
   for (int c = 0; c < nc; ++c) {
-    idx.clear();
-    for (int k = s.clusters->memberOffsets[c]; k < s.clusters->memberOffsets[c + 1]; ++k) idx.push_back(k);
     if (planOf[c] < 0) {
-      pushCluster(c, idx, false);
+      pushCluster(c, nullptr);
       continue;
     }
     const SplitPlan& pl = plans[planOf[c]];
     plus.clear();
     minus.clear();
-    for (int k : idx) ((rest[s.clusters->members[k]] - pl.point).dot(pl.normal) > -snapEpsilon ? plus : minus).push_back(k);
-    pushCluster(c, plus, true);
-    pushCluster(c, minus, true);
+    for (int k = s.clusters->memberOffsets[c]; k < s.clusters->memberOffsets[c + 1]; ++k)
+      ((rest[s.clusters->members[k]] - pl.point).dot(pl.normal) > -snapEpsilon ? plus : minus).push_back(k);
+    pushCluster(c, &plus);
+    pushCluster(c, &minus);
   }
   s.stats.clustersSplit = 0;
   for (const auto& pc : planClusters) s.stats.clustersSplit += static_cast<int>(pc.size());
