@@ -97,10 +97,23 @@ void FractureGeometry::rebuildAdjacency(int originalTetCount) {
 
 void FractureGeometry::updateFaceNeighbours(const std::vector<int>& touched) {
   faceNeighbour.resize(pieces.size(), {-1, -1, -1, -1});
+  // Pairing a face pairs every face with its node triple: a touched piece's face already paired from
+  // its neighbour's side is skipped (the same faces, so the same pairing).
+  std::vector<std::uint8_t>& isTouched = scratch.pieceMark;
+  std::vector<int>& position = scratch.piecePosition;
+  isTouched.assign(pieces.size(), 0);
+  position.resize(pieces.size());
+  for (size_t j = 0; j < touched.size(); ++j) {
+    isTouched[touched[j]] = 1;
+    position[touched[j]] = static_cast<int>(j);
+  }
+  std::vector<std::uint8_t> paired(4 * touched.size(), 0);
   std::vector<std::pair<std::array<int, 3>, int>> sharing;
   std::vector<int> abc;
-  for (int p : touched)
+  for (size_t j = 0; j < touched.size(); ++j) {
+    const int p = touched[j];
     for (int f = 0; f < 4; ++f) {
+      if (paired[4 * j + f]) continue;
       const int a = pieces[p][kTetFace[f][0]], b = pieces[p][kTetFace[f][1]], c = pieces[p][kTetFace[f][2]];
       piecesSharingFace(nodePieces, pieces, a, b, c, abc);
       sharing.clear();
@@ -110,7 +123,10 @@ void FractureGeometry::updateFaceNeighbours(const std::vector<int>& touched) {
           if (sortedTriple(pieces[q][kTetFace[g][0]], pieces[q][kTetFace[g][1]], pieces[q][kTetFace[g][2]]) == key)
             sharing.push_back({key, 4 * q + g});
       pairFaces(sharing, faceNeighbour);
+      for (const auto& [k, face] : sharing)
+        if (isTouched[face / 4]) paired[4 * static_cast<size_t>(position[face / 4]) + face % 4] = 1;
     }
+  }
 }
 
 void FractureGeometry::reserveGrowth(double headroom) {
