@@ -96,6 +96,25 @@ void anchorPiecesInEveryGroup(const std::vector<Tet>& pieces, int particleCount,
   const int np = static_cast<int>(pieces.size());
   for (int p = 0; p < np; ++p) {
     const Tet& t = pieces[p];
+    // Most pieces have their particle corners in one group (or none): that group is the best, and its
+    // first corner the anchor unless the anchor is in it already (what the general rule below gives).
+    int only = -1, onlyCorner = -1;
+    bool oneGroup = true;
+    for (int n : t) {
+      if (n >= particleCount) continue;
+      const int g = particleGroup[n];
+      if (only < 0) {
+        only = g;
+        onlyCorner = n;
+      } else if (g != only) {
+        oneGroup = false;
+      }
+    }
+    if (oneGroup) {
+      if (only >= 0 && particleGroup[anchor[p]] != only) anchor[p] = onlyCorner;
+      ++owned[particleGroup[anchor[p]]];
+      continue;
+    }
     int best = -1, bestCount = 0, first = -1;
     bool mixed = false;
     for (int k = 0; k < 4; ++k) {
