@@ -9,6 +9,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "body_state.h"
+#include "dumbbell_pull.h"
 #include "pulled_bar.h"
 #include "cleave/body.h"
 #include "cleave/mesh_generators.h"
@@ -318,18 +319,8 @@ PullResult pullDumbbell(int rings, int iterations, TaskSystem& tasks = serialTas
                         ParticleOrder order = ParticleOrder::AsGiven) {
   auto asset = cookBody(makePaperDumbbell().value(), CookSettings{.density = 1000, .rings = rings, .particleOrder = order}).value();
   const TetMesh& mesh = asset->mesh;
-  BodySettings settings;
-  settings.iterations = iterations;
-  settings.rotationMethod = RotationMethod::WarmQuaternion;
-  settings.gravity.setZero();
-  settings.fracture.enabled = true;
-  settings.fracture.toughness = 0.2;
-  settings.fracture.deformationLimit = 0.6;
-  Body body = Body::create(asset, settings).value();
-  for (int i = 0; i < body.particleCount(); ++i) {
-    if (mesh.rest[i].y() > 0.27) body.pin(i);
-    if (mesh.rest[i].y() < -0.27) body.pin(i, Vec3(0, -0.5, 0));
-  }
+  Body body = Body::create(asset, test::dumbbellPullSettings(iterations)).value();
+  test::pinDumbbellPull(body, *asset);
   PullResult r;
   for (int k = 0; k < 120 && r.groups < 2; ++k) {
     body.step(1.0 / 60, tasks);

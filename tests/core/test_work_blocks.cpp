@@ -9,6 +9,7 @@
 #include "cleave/body.h"
 #include "cleave/body_asset.h"
 #include "cleave/mesh_generators.h"
+#include "dumbbell_pull.h"
 #include "work_blocks.h"
 
 using namespace cleave;
@@ -66,23 +67,14 @@ TEST(WorkBlocks, EmptyAndWeightlessRangesGiveEmptyBlocksNotAFault) {
 }
 
 // The paper dumbbell (1 ring, particles in slabs) pulled apart: at every step, before and after its
-// clusters split, the two threads' halves of the cluster pass read fewer memberships of the other
+// clusters split, the two threads' halves of the cluster pass read no more memberships of the other
 // thread's particles than halves by index would, and under 1 % of them.
 TEST(WorkBlocks, ClusterBlocksStayLinedUpWithTheParticlesThroughSplits) {
   auto asset = cookBody(makePaperDumbbell().value(),
                         CookSettings{.density = 1000, .rings = 1, .particleOrder = ParticleOrder::Slabs})
                    .value();
-  BodySettings settings;
-  settings.iterations = 10;
-  settings.gravity.setZero();
-  settings.fracture.enabled = true;
-  settings.fracture.toughness = 0.2;
-  settings.fracture.deformationLimit = 0.6;
-  Body body = Body::create(asset, settings).value();
-  for (int i = 0; i < body.particleCount(); ++i) {
-    if (asset->mesh.rest[i].y() > 0.27) body.pin(i);
-    if (asset->mesh.rest[i].y() < -0.27) body.pin(i, Vec3(0, -0.5, 0));
-  }
+  Body body = Body::create(asset, test::dumbbellPullSettings(10)).value();
+  test::pinDumbbellPull(body, *asset);
   int split = 0;
   long worseByIndex = 0;
   for (int k = 0; k < 20; ++k) {
