@@ -170,6 +170,7 @@ void FractureGeometry::reserveGrowth(double headroom) {
   grow(t.parentDistance, room(vertexNode.size()));
   grow(t.nodeDistance, nn);
   grow(t.nodeKnown, nn);
+  grow(t.nodeMark, nn);
   grow(t.pairs.glued, 2 * np);  // about two closed pairs per piece
   grow(t.pairs.single, room(surfaceTriangles.size()));
 }
@@ -522,12 +523,22 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     for (const auto& [a, b] : pairs.glued) closed[a] = closed[b] = 1;
     std::vector<int> changedNodes;
     if (warm) {
-      changedNodes.swap(cache.changedNodes);
+      // Distinct by a mark per node, then sorted: the cut lists every node of each piece it replaced
+      // (5k–12k entries for 108–326 nodes in the 1-ring pull; sorting them all took 0.12–0.37 ms a cut).
+      std::vector<std::uint8_t>& listed = scratch.nodeMark;
+      listed.assign(nodeRest.size(), 0);
+      auto list = [&](int n) {
+        if (!listed[n]) {
+          listed[n] = 1;
+          changedNodes.push_back(n);
+        }
+      };
+      for (int n : cache.changedNodes) list(n);
       cache.closed.resize(faces.size(), 0);
       for (size_t i = 0; i < faces.size(); ++i)
-        if (closed[i] != cache.closed[i]) changedNodes.insert(changedNodes.end(), faces[i].key.begin(), faces[i].key.end());
+        if (closed[i] != cache.closed[i])
+          for (int n : faces[i].key) list(n);
       std::sort(changedNodes.begin(), changedNodes.end());
-      changedNodes.erase(std::unique(changedNodes.begin(), changedNodes.end()), changedNodes.end());
       // A slot's class holds the slots of the same node joined through closed faces around that node:
       // re-derived at the changed nodes only, each class named by its lowest slot.
       cache.slotClass.resize(faces.size(), 0);

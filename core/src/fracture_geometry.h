@@ -48,6 +48,7 @@ struct TopologyScratch {
   std::vector<int> candidatePair, slots, joined, adopt, rootVertex, fragments, rootFragment, previousFragment, piecePosition;
   std::vector<double> parentDistance;
   std::vector<std::uint32_t> faceMark;  // faceMark[i] == faceMarkStamp: face i already listed
+  std::vector<std::uint8_t> nodeMark;   // node already listed as changed
   std::uint32_t faceMarkStamp = 0;
   // cutByPlane's
   std::vector<double> nodeDistance;
