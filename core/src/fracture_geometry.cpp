@@ -160,6 +160,7 @@ void FractureGeometry::reserveGrowth(double headroom) {
   grow(c.slotClass, nf);
   grow(c.emitted, nf);
   grow(c.edgeShared, 3 * nf);
+  grow(c.pinched, nf);
   TopologyScratch& t = scratch;
   for (auto* v : {&t.closed, &t.pinched, &t.emitted}) grow(*v, nf);
   grow(t.edgeShared, 3 * nf);
@@ -696,12 +697,15 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
       if (round == 0) {
         if (warm) {
           // The cached state before the rounds, re-derived where the classes or the faces changed.
+          // The pinched flags and their count too: updateAround re-derives them at every face whose
+          // emitted flag or edges it re-derives (new faces start unemitted, unshared and unpinched).
           emittedFlag.swap(cache.emitted);
           edgeShared.swap(cache.edgeShared);
+          pinched.swap(cache.pinched);
           emittedFlag.resize(faces.size(), 0);
           edgeShared.resize(faces.size() * 3, 0);
-          pinched.assign(faces.size(), 0);  // setPinched below needs it consistent; recounted after
-          pinchedCount = 0;
+          pinched.resize(faces.size(), 0);
+          pinchedCount = cache.pinchedCount;
           updateAround(changedNodes);
         } else {
           emittedFlag.assign(faces.size(), 0);
@@ -717,14 +721,16 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
           edgeShared.assign(faces.size() * 3, 0);
           for (size_t i = 1; i < directed.size(); ++i)
             if (directed[i].first == directed[i - 1].first) edgeShared[directed[i].second] = edgeShared[directed[i - 1].second] = 1;
+          pinched.assign(faces.size(), 0);
+          pinchedCount = 0;
+          for (size_t i = 0; i < faces.size(); ++i) setPinched(i);
         }
         cache.emitted = emittedFlag;
         cache.edgeShared = edgeShared;
+        cache.pinched = pinched;
+        cache.pinchedCount = pinchedCount;
         cache.valid = true;
         warm = true;  // a later pass starts from this state
-        pinched.assign(faces.size(), 0);
-        pinchedCount = 0;
-        for (size_t i = 0; i < faces.size(); ++i) setPinched(i);
       } else {
         // Only slots at the nodes of the faces just held closed changed class.
         touchedNodes.clear();

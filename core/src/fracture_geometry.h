@@ -84,6 +84,8 @@ struct FractureGeometry {
     std::vector<int> slotClass;               // corner slot 4·piece + corner → lowest slot joined to it
     std::vector<std::uint8_t> emitted;        // face on the surface
     std::vector<std::uint8_t> edgeShared;     // 3·face + edge: directed edge also on another surface face
+    std::vector<std::uint8_t> pinched;        // face emitted with an edge shared (see edgeShared)
+    long pinchedCount = 0;                    // faces pinched
     std::vector<int> changedPieces, changedNodes;  // by cutByPlane since the last call
   };
   TopologyCache topologyCache;
