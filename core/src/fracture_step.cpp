@@ -22,7 +22,8 @@ double msSince(Clock::time_point t0) { return std::chrono::duration<double, std:
 constexpr int kDetectionGrain = 64;
 // Particles per range of the relative-position copy (the step's per-particle grain).
 constexpr int kRelativeGrain = 128;
-// Crack-vertex parents per range of the surface update (a rotation sum and an SVD each, ~0.5 µs), and
+// Crack-vertex parents per range of the surface update (a rotation sum and a Newton polar rotation
+// each, ~0.15 µs), and
 // surface vertices per range of its positions (~3 ns each).
 constexpr int kSurfaceSlotGrain = 16;
 constexpr int kSurfaceVertexGrain = 1024;
@@ -446,10 +447,10 @@ void updateSurface(BodyState& s, const BodyAsset& asset, TaskSystem& tasks) {
     for (size_t t = 0; t < out.triangles.size(); ++t)
       for (int k : out.triangles[t]) out.vertexFragment[k] = out.triangleFragment[t];
   }
-  // Mean rotation of each slot's particle's clusters, re-orthonormalised (paper eq. 2 averaged).
-  // Slots and vertices on the task system (per-index outputs: the same bits on any thread count); the
-  // SVDs batched per range, the FP environment held once a range, not once a slot. The normals' scatter
-  // over triangles stays serial, in triangle order.
+  // Mean rotation of each slot's particle's clusters, re-orthonormalised (paper eq. 2 averaged) by
+  // Newton's polar iteration (the SVD's rotation to rounding, ~7x cheaper; rotationByNewtonPolar).
+  // Slots and vertices on the task system (per-index outputs: the same bits on any thread count). The
+  // normals' scatter over triangles stays serial, in triangle order.
   const int slots = static_cast<int>(sc.slotParticle.size());
   sc.rotationSum.resize(slots);
   sc.meanRotation.resize(slots);
@@ -460,7 +461,7 @@ void updateSurface(BodyState& s, const BodyAsset& asset, TaskSystem& tasks) {
       for (int k = s.memberships.offsets[p]; k < s.memberships.offsets[p + 1]; ++k) sum += s.rotation[s.memberships.cluster[k]];
       sc.rotationSum[j] = sum;
     }
-    rotationsBySvd(e - b, sc.rotationSum.data() + b, sc.meanRotation.data() + b);
+    rotationsByNewtonPolar(e - b, sc.rotationSum.data() + b, sc.meanRotation.data() + b);
   });
   out.positions.resize(nv);
   tasks.parallelFor(static_cast<int>(nv), kSurfaceVertexGrain, [&](int b, int e) {

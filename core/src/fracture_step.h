@@ -54,7 +54,7 @@ struct SurfaceScratch {
   std::vector<int> slotParticle;    // per slot: the parent particle
   std::vector<int> slotOfParticle;  // #P: the particle's slot, or -1
   std::vector<Mat3> rotationSum;    // per slot, this step: the sum of its particle's cluster rotations
-  std::vector<Mat3> meanRotation;   // per slot, this step: rotationBySvd of the sum
+  std::vector<Mat3> meanRotation;   // per slot, this step: rotationByNewtonPolar of the sum
 };
 
 struct FractureState {

@@ -74,6 +74,35 @@ Mat3 rotationBySvd(const Mat3& A) {
 
 void rotationsBySvd(int count, const Mat3* A, Mat3* R) { forEachHeld(count, A, R, rotationBySvdHeld); }
 
+// Higham 1986: X_{k+1} = (X_k + X_k⁻ᵀ)/2 converges to the orthogonal polar factor of X_0; X⁻ᵀ = cof(X)/det X,
+// cof(X) = [x1×x2, x2×x0, x0×x1] for columns x0, x1, x2.
+Mat3 rotationByNewtonPolar(const Mat3& A) {
+  if (!allEntriesFinite(A)) return rotationBySvd(A);
+  const double scale = maxAbsEntry(A);
+  if (scale == 0.0) return rotationBySvd(A);
+  Mat3 x = normalised(A, scale);
+  // det > 0 keeps every iterate's singular values positive (σ → (σ + 1/σ)/2), so its polar factor is
+  // the proper rotation the SVD gives; the floor keeps 1/det and the iteration count small.
+  if (!(x.col(0).dot(x.col(1).cross(x.col(2))) > 1e-6)) return rotationBySvd(A);
+  for (int iteration = 0; iteration < 40; ++iteration) {
+    Mat3 inverseTranspose;
+    inverseTranspose.col(0) = x.col(1).cross(x.col(2));
+    inverseTranspose.col(1) = x.col(2).cross(x.col(0));
+    inverseTranspose.col(2) = x.col(0).cross(x.col(1));
+    inverseTranspose /= x.col(0).dot(inverseTranspose.col(0));
+    const Mat3 next = 0.5 * (x + inverseTranspose);
+    const double stepSquared = (next - x).squaredNorm();
+    x = next;
+    // A step under 1e-10 leaves an error of ~its square (quadratic convergence): rounding level.
+    if (stepSquared < 1e-20) return x;
+  }
+  return rotationBySvd(A);
+}
+
+void rotationsByNewtonPolar(int count, const Mat3* A, Mat3* R) {
+  for (int k = 0; k < count; ++k) R[k] = rotationByNewtonPolar(A[k]);
+}
+
 namespace {
 
 // |x| as its bit pattern: for non-negative doubles the integer order is the numeric order, and ±∞ and

@@ -66,6 +66,9 @@ void warmQuaternionRotations(int count, const Mat3* A, Quat* warm, Mat3* R, int 
 // the batch (as principalStretches below).
 void rotationsBySvd(int count, const Mat3* A, Mat3* R);
 
+// For k in [0, count): R[k] = rotationByNewtonPolar(A[k]).
+void rotationsByNewtonPolar(int count, const Mat3* A, Mat3* R);
+
 // For k in [0, count): out[k] = principalStretch(F[k]), bit for bit, with the FP environment held once
 // for the batch rather than once per matrix (feholdexcept + fesetenv cost about a quarter of a 3×3
 // SVD; fracture detection runs one per cluster per step).

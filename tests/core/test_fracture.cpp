@@ -195,10 +195,11 @@ TEST(Fracture, CarriedClusterRestDataEqualTheFromScratchComputationBitForBit) {
 }
 
 // A crack vertex moves with its parent particle and the mean rotation of the parent's clusters (the
-// sum of their rotations re-orthonormalised by SVD, paper eq. 2 averaged); every other surface vertex
-// sits on its parent. updateSurface keeps the per-vertex parents' rotation slots from one topology
-// change to the next: at every step of a pull that cracks, each vertex must be where the formula puts
-// it from this step's state, bit for bit.
+// sum of their rotations re-orthonormalised, paper eq. 2 averaged: by Newton's polar iteration, the
+// SVD's rotation to rounding); every other surface vertex sits on its parent. updateSurface keeps the
+// per-vertex parents' rotation slots from one topology change to the next: at every step of a pull
+// that cracks, each vertex must be where the formula puts it from this step's state, bit for bit, and
+// within rounding of where the SVD's rotation puts it.
 TEST(Fracture, CrackVerticesMoveWithTheMeanRotationOfTheirParentsClusters) {
   auto asset = test::pulledBarAsset();
   for (RotationMethod method : {RotationMethod::WarmQuaternion, RotationMethod::Svd}) {
@@ -222,8 +223,10 @@ TEST(Fracture, CrackVerticesMoveWithTheMeanRotationOfTheirParentsClusters) {
         }
         Mat3 sum = Mat3::Zero();
         for (int e = s.memberships.offsets[p]; e < s.memberships.offsets[p + 1]; ++e) sum += s.rotation[s.memberships.cluster[e]];
-        const Vec3 expected = s.x[p] + rotationBySvd(sum) * g.vertexOffset[v];
+        const Vec3 expected = s.x[p] + rotationByNewtonPolar(sum) * g.vertexOffset[v];
         ASSERT_TRUE(sameBits(surface.positions[v], expected)) << "step " << k << " vertex " << v;
+        const Vec3 bySvd = s.x[p] + rotationBySvd(sum) * g.vertexOffset[v];
+        ASSERT_LT((surface.positions[v] - bySvd).norm(), 1e-13 * (1 + s.x[p].norm())) << "step " << k << " vertex " << v;
         ++checked;
       }
     }

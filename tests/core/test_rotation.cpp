@@ -204,6 +204,100 @@ TEST(RotationBySvd, RandomMatricesAlwaysGiveRotations) {
   }
 }
 
+// ---------------------------------------------------------------- Newton polar path
+
+// Sum of `count` rotations within about `spread` rad of a random one (a crack vertex's parent: the
+// sum of its clusters' rotations).
+Mat3 rotationSum(int count, double spread) {
+  const Mat3 base = randomRotation();
+  Mat3 sum = Mat3::Zero();
+  for (int k = 0; k < count; ++k) {
+    const Vec3 axis = Vec3(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1)).normalized();
+    sum += base * Eigen::AngleAxisd(uniform(-spread, spread), axis).toRotationMatrix();
+  }
+  return sum;
+}
+
+bool sameMatrixBits(const Mat3& a, const Mat3& b) { return std::memcmp(a.data(), b.data(), sizeof(double) * 9) == 0; }
+
+// Where it iterates, it must give the SVD's rotation to rounding: sums of rotations as the surface
+// update meets them (up to 1.5 rad apart, i.e. far beyond a shape-matching step) and SPD × rotation
+// with stretches up to 100:1.
+TEST(RotationByNewtonPolar, AgreesWithSvdToRounding) {
+  double worst = 0;
+  for (double spread : {0.0, 0.01, 0.3, 1.0, 1.5})
+    for (int k = 0; k < 2000; ++k) {
+      const Mat3 A = rotationSum(1 + k % 12, spread);
+      const Mat3 R = rotationByNewtonPolar(A);
+      expectProperRotation(R, 1e-14);
+      worst = std::max(worst, (R - rotationBySvd(A)).norm());
+    }
+  for (auto [lo, hi] : {std::pair{0.9, 1.1}, std::pair{0.5, 2.0}, std::pair{0.1, 10.0}})
+    for (int k = 0; k < 2000; ++k) {
+      const Mat3 A = randomRotation() * randomSpd(lo, hi);
+      const Mat3 R = rotationByNewtonPolar(A);
+      expectProperRotation(R, 1e-14);
+      worst = std::max(worst, (R - rotationBySvd(A)).norm());
+    }
+  EXPECT_LT(worst, 1e-13);
+  std::printf("[ rotation ] Newton polar vs SVD: worst Frobenius difference %.3g\n", worst);
+}
+
+// A rotation is its own polar factor: returned to rounding. Scaling A by a power of two changes
+// nothing, bit for bit (A is divided by its largest entry first, exactly).
+TEST(RotationByNewtonPolar, RotationsAndScaleInvariance) {
+  for (int k = 0; k < 200; ++k) {
+    const Mat3 R0 = randomRotation();
+    EXPECT_LT((rotationByNewtonPolar(R0) - R0).cwiseAbs().maxCoeff(), 1e-15);
+    const Mat3 A = rotationSum(8, 0.4);
+    const Mat3 R = rotationByNewtonPolar(A);
+    for (double s : {0x1p-900, 0x1p-20, 0x1p30, 0x1p900}) EXPECT_TRUE(sameMatrixBits(rotationByNewtonPolar(A * s), R));
+  }
+}
+
+// Inputs where it does not iterate give the SVD's result bit for bit: det ≤ 0 (inverted or reflected),
+// nearly singular, rank 1 and 2, zero and non-finite, and random matrices of both signs of det.
+TEST(RotationByNewtonPolar, FallsBackToTheSvdBitForBit) {
+  const Mat3 R0 = randomRotation();
+  std::vector<Mat3> inputs = {Mat3::Zero(), R0 * Vec3(1, 1, -1).asDiagonal(), R0 * Vec3(2, 1, -0.5).asDiagonal(),
+                              -Mat3::Identity(), R0 * Vec3(1, 1, 1e-7).asDiagonal(), R0 * Vec3(1, 0, 0).asDiagonal(),
+                              R0 * Vec3(1, 0.5, 0).asDiagonal()};
+  Mat3 nan = R0, inf = R0;
+  nan(1, 2) = std::numeric_limits<double>::quiet_NaN();
+  inf(0, 1) = -std::numeric_limits<double>::infinity();
+  inputs.push_back(nan);
+  inputs.push_back(inf);
+  for (const Mat3& A : inputs) EXPECT_TRUE(sameMatrixBits(rotationByNewtonPolar(A), rotationBySvd(A))) << A;
+  int inverted = 0;
+  for (int k = 0; k < 10000; ++k) {
+    const Mat3 A = fuzzMatrix(k);
+    const Mat3 R = rotationByNewtonPolar(A);
+    expectProperRotation(R);
+    const Mat3 unit = A / A.cwiseAbs().maxCoeff();  // as the kernel scales it
+    const Mat3::Scalar det = unit.col(0).dot(unit.col(1).cross(unit.col(2)));
+    if (det <= 1e-6) {
+      inverted += det <= 0;
+      EXPECT_TRUE(sameMatrixBits(R, rotationBySvd(A))) << "input " << k;
+    } else {
+      EXPECT_LT((R - rotationBySvd(A)).norm(), 1e-9) << "input " << k;
+    }
+    if (::testing::Test::HasFailure()) {
+      ADD_FAILURE() << "input " << k << ":\n" << A;
+      return;
+    }
+  }
+  EXPECT_GT(inverted, 1000);
+}
+
+// The batch gives each matrix's own result, whatever its neighbours.
+TEST(RotationByNewtonPolar, BatchIsElementwise) {
+  std::vector<Mat3> in;
+  for (int k = 0; k < 64; ++k) in.push_back(k % 5 == 0 ? fuzzMatrix(k) : rotationSum(1 + k % 9, 0.5));
+  std::vector<Mat3> out(in.size());
+  rotationsByNewtonPolar(static_cast<int>(in.size()), in.data(), out.data());
+  for (size_t k = 0; k < in.size(); ++k) EXPECT_TRUE(sameMatrixBits(out[k], rotationByNewtonPolar(in[k]))) << k;
+}
+
 // ---------------------------------------------------------------- warm quaternion path
 
 TEST(RotationByWarmQuaternion, IdentityAndRotations) {

@@ -25,6 +25,16 @@ enum class RotationMethod {
 // Orthonormal to ~1e-15 and det = +1 to ~1e-15 on every input.
 Mat3 rotationBySvd(const Mat3& A);
 
+// The same rotation as rotationBySvd (to rounding: within ~1e-14 in the Frobenius norm), by Newton's
+// iteration for the orthogonal polar factor, X ← (X + X⁻ᵀ)/2 from X = A / max|a_ij| (Higham 1986,
+// "Computing the polar decomposition — with applications", SIAM J. Sci. Stat. Comput. 7(4)), X⁻ᵀ from
+// the columns' cross products. Quadratic convergence: 4–6 iterations for a sum of rotations a few
+// tenths of a radian apart, ~7× cheaper than the Jacobi SVD there. Where the iteration is not the
+// answer or not quick, rotationBySvd's result, bit for bit: det(A / max|a_ij|) ≤ 1e-6 (inverted,
+// reflected or nearly singular A), a zero or non-finite A, or no convergence within 40 iterations.
+// Pure and deterministic; same guarantees as rotationBySvd (proper rotation, never NaN).
+Mat3 rotationByNewtonPolar(const Mat3& A);
+
 // Müller, Bender, Chentanez, Macklin 2016, "A Robust Method to Extract the Rotational Part of
 // Deformations" (MIG '16): starting from warmStart, `iterations` times
 //   ω = Σ_i r_i × a_i / (|Σ_i r_i · a_i| + 1e-9),  R ← exp(ω)·R      (r_i, a_i: columns of R, A)
