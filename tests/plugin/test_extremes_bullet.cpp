@@ -16,9 +16,12 @@
 //
 // Documented limits (docs/limits.md; listed cells are skipped with GTEST_SKIP and the reason):
 //   ground_ratio_1000_speed_10 (L6): a 1e6 kg ball at 10 m/s on a 1e3 kg body resting on static ground
-//     gains 2.5 % kinetic energy in the first contact step (Bullet's penetration recovery pushing the
-//     ball out of the proxy it sank into); bound 2 %. The other ratio-1e3 cells (speeds 0, 1, 100 m/s,
-//     in space and on the ground) hold.
+//     gains 2.5 % kinetic energy in its second step; bound 2 %. With the world's default 10 solver
+//     iterations Bullet's sequential impulses do not carry the ball's momentum through the 1e3 kg proxy
+//     to the ground: the ball speeds up (10.11 -> 10.24 m/s) while penetration recovery lifts it back (it
+//     moves 0.027 m). The other ratio-1e3 cells (speeds 0, 1, 100 m/s, in space and on the ground) hold,
+//     and so does this one with 50 solver iterations (ground_ratio_1000_speed_10_solver_50; 20 are too
+//     few).
 #include <gtest/gtest.h>
 
 #include "param_name.h"
@@ -52,6 +55,7 @@ struct BulletCell {
   bool fracture = false;
   bool perRegion = false;
   int steps = 90;
+  int solverIterations = 10;    // the world's (Bullet's default: 10)
   const char* limit = nullptr;  // non-null: a documented limit (docs/limits.md), skipped with this reason
 };
 
@@ -78,6 +82,7 @@ void checkSurfaceClosed(const Body& b) {
 void runBulletCell(const BulletCell& cell) {
   const btVector3 gravity = cell.ground ? btVector3(0, -9.81f, 0) : btVector3(0, 0, 0);
   TestWorld w(false, gravity);
+  w.world->getSolverInfo().m_numIterations = cell.solverIterations;
   if (cell.ground) w.addRigid(w.own(std::make_unique<btBoxShape>(btVector3(5, 0.5f, 5))), 0, btVector3(0, -0.5f, 0));
 
   BodySettings settings;
@@ -176,9 +181,12 @@ std::vector<BulletCell> impactCells() {
         BulletCell c{.name = std::string(ground ? "ground" : "space") + "_ratio_" + cleave::test::paramLabel(ratio) + "_speed_" + cleave::test::paramLabel(speed),
                      .ground = ground, .massRatio = ratio, .speed = speed};
         if (ground && ratio == 1e3 && speed == 10.0)
-          c.limit = "L6: penetration recovery adds 2.5 % energy at mass ratio 1e3 on the ground";
+          c.limit = "L6: with 10 solver iterations, 2.5 % energy gained at mass ratio 1e3 on the ground";
         cells.push_back(c);
       }
+  // L6's cell with enough solver iterations for that mass ratio.
+  cells.push_back(BulletCell{.name = "ground_ratio_1000_speed_10_solver_50", .ground = true, .massRatio = 1e3, .speed = 10.0,
+                             .solverIterations = 50});
   // Fracture on, both proxy modes (only per-region proxies let an impact deform, hence break, the body).
   for (bool perRegion : {false, true})
     for (double ratio : {1e-1, 1.0, 1e2})
