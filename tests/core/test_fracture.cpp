@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <memory>
+#include <vector>
 
 #include <Eigen/Eigenvalues>
 
@@ -229,10 +231,51 @@ TEST(Fracture, CrackVerticesMoveWithTheMeanRotationOfTheirParentsClusters) {
         ASSERT_LT((surface.positions[v] - bySvd).norm(), 1e-13 * (1 + s.x[p].norm())) << "step " << k << " vertex " << v;
         ++checked;
       }
+      // Normals: area-weighted, each the normalised sum of its triangles' cross products added in
+      // triangle order (as a serial scatter over the triangles adds them), bit for bit.
+      std::vector<Vec3> normals(surface.positions.size(), Vec3::Zero());
+      for (const Tri& tr : surface.triangles) {
+        const Vec3 n = (surface.positions[tr[1]] - surface.positions[tr[0]]).cross(surface.positions[tr[2]] - surface.positions[tr[0]]);
+        for (int c : tr) normals[c] += n;
+      }
+      for (size_t v = 0; v < normals.size(); ++v) {
+        const double len = normals[v].norm();
+        const Vec3 expected = len > 1e-300 ? Vec3(normals[v] / len) : Vec3(0, 1, 0);
+        ASSERT_TRUE(sameBits(surface.normals[v], expected)) << "step " << k << " normal " << v;
+      }
     }
     EXPECT_GT(checked, 100);
     EXPECT_GE(topologyChanges, 2);  // the slots were rebuilt after a crack and used across steps after it
   }
+}
+
+// The surface update runs its crack vertices' mean rotations and every vertex's position on the task
+// system (the normals' scatter stays serial): through a pull that cracks, the surface must not depend on
+// the thread count, bit for bit.
+TEST(Fracture, SurfaceIsBitIdenticalOnOneTwoAndFourThreads) {
+  auto asset = test::pulledBarAsset();
+  Body serial = Body::create(asset, test::pulledBarSettings()).value();
+  test::pullBarEnds(serial, *asset);
+  std::vector<Body> bodies(3, serial);
+  std::vector<std::unique_ptr<ThreadPoolTaskSystem>> pools;
+  for (int threads : {1, 2, 4}) pools.push_back(std::make_unique<ThreadPoolTaskSystem>(threads));
+  int cracked = 0;
+  for (int k = 0; k < 60; ++k) {
+    serial.step(1.0 / 60);
+    cracked += serial.lastStepStats().clustersSplit > 0;
+    const BodySurface& a = serial.surface();
+    for (size_t j = 0; j < bodies.size(); ++j) {
+      bodies[j].step(1.0 / 60, *pools[j]);
+      const BodySurface& b = bodies[j].surface();
+      ASSERT_EQ(a.triangles, b.triangles) << "step " << k;
+      ASSERT_EQ(a.positions.size(), b.positions.size());
+      for (size_t v = 0; v < a.positions.size(); ++v) {
+        ASSERT_TRUE(sameBits(a.positions[v], b.positions[v])) << "step " << k << " vertex " << v << ", pool " << j;
+        ASSERT_TRUE(sameBits(a.normals[v], b.normals[v])) << "step " << k << " normal " << v << ", pool " << j;
+      }
+    }
+  }
+  EXPECT_GE(cracked, 2);
 }
 
 // A split overwrites the body's own cluster table in place (the split buffers) only while nothing else
