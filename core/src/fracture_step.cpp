@@ -22,9 +22,8 @@ double msSince(Clock::time_point t0) { return std::chrono::duration<double, std:
 constexpr int kDetectionGrain = 64;
 // Particles per range of the relative-position copy (the step's per-particle grain).
 constexpr int kRelativeGrain = 128;
-// Crack-vertex parents per range of the surface update (a rotation sum and a Newton polar rotation
-// each, ~0.15 µs), and
-// surface vertices per range of its positions (~3 ns each).
+// Crack-vertex parents per range of the surface update (a rotation sum and a Newton polar rotation each,
+// ~0.15 µs), and surface vertices per range of its positions (~3 ns each).
 constexpr int kSurfaceSlotGrain = 16;
 constexpr int kSurfaceVertexGrain = 1024;
 
