@@ -28,33 +28,6 @@ const TetMesh& paperDumbbell() {
   return orDie(mesh, "the paper dumbbell");
 }
 
-BodySettings dumbbellPullSettings(int iterations, RotationMethod rotation) {
-  BodySettings s;
-  s.iterations = iterations;
-  s.rotationMethod = rotation;
-  s.gravity.setZero();
-  s.fracture.enabled = true;
-  s.fracture.surfaces = true;
-  s.fracture.toughness = 0.2;
-  s.fracture.deformationLimit = 0.6;
-  return s;
-}
-
-int dumbbellRole(const Vec3& rest) {
-  if (rest.y() > kHoldAbove) return 1;
-  if (rest.y() < kPullBelow) return -1;
-  return 0;
-}
-
-void pinDumbbellPull(Body& body) {
-  const auto& rest = body.asset().mesh.rest;
-  for (int i = 0; i < body.particleCount(); ++i) {
-    const int role = dumbbellRole(rest[i]);
-    if (role > 0) body.pin(i);
-    if (role < 0) body.pin(i, Vec3(0, -kPullSpeed, 0));
-  }
-}
-
 const TetMesh& cantileverBox() {
   static const Result<TetMesh> mesh = makeBox(Vec3(0.4, 0.08, 0.08), Eigen::Vector3i(10, 2, 2));
   return orDie(mesh, "the cantilever");

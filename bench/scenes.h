@@ -8,21 +8,19 @@
 #include "cleave/body.h"
 #include "cleave/mesh_generators.h"
 #include "cleave/tet_mesh.h"
+#include "dumbbell_pull_setup.h"
 
 namespace cleave::bench {
 
-// --- Dumbbell pull (demos/dumbbell_pull.cpp, paper Fig. 7) ---------------------------------------------
-constexpr double kHoldAbove = 0.27;  // m: particles with rest y above this are held still
-constexpr double kPullBelow = -0.27; // m: particles with rest y below this are pulled down
-constexpr double kPullSpeed = 0.5;   // m/s
+// --- Dumbbell pull (paper Fig. 7; the set-up is demos/dumbbell_pull_setup.h, shared with cleave-dumbbell)
+using demo::dumbbellPullSettings;
+using demo::dumbbellRole;
+using demo::kHoldAbove;
+using demo::kPullBelow;
+using demo::kPullSpeed;
+using demo::pinDumbbellPull;
 
 const TetMesh& paperDumbbell();  // built once per process
-// The pull's settings: gravity off, fracture with toughness 0.2 and deformation limit 0.6.
-BodySettings dumbbellPullSettings(int iterations, RotationMethod rotation = RotationMethod::WarmQuaternion);
-// Pins the held and pulled particles of a body made from paperDumbbell().
-void pinDumbbellPull(Body& body);
-// Held (+1), pulled (−1) or free (0) for each rest vertex of a dumbbell.
-int dumbbellRole(const Vec3& rest);
 
 // --- Cantilever: a 0.4 × 0.08 × 0.08 m box clamped at x = −0.2, sagging under gravity -----------------
 const TetMesh& cantileverBox();

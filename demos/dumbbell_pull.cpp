@@ -16,6 +16,7 @@
 #include "cleave/body.h"
 #include "cleave/mesh_generators.h"
 #include "cleave/mesh_io.h"
+#include "dumbbell_pull_setup.h"
 
 using namespace cleave;
 
@@ -114,18 +115,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cleave-dumbbell: %s\n", asset.error().c_str());
     return 1;
   }
-  BodySettings settings;
-  settings.iterations = iterations;
-  settings.rotationMethod = RotationMethod::WarmQuaternion;
-  settings.gravity.setZero();
-  settings.fracture.enabled = true;
-  settings.fracture.toughness = 0.2;
-  settings.fracture.deformationLimit = 0.6;
-  Body body = Body::create(*asset, settings).value();
-  for (int i = 0; i < body.particleCount(); ++i) {
-    if (mesh->rest[i].y() > 0.27) body.pin(i);                          // held at the top
-    if (mesh->rest[i].y() < -0.27) body.pin(i, Vec3(0, -0.5, 0));       // pulled down at 0.5 m/s
-  }
+  Body body = Body::create(*asset, demo::dumbbellPullSettings(iterations)).value();
+  demo::pinDumbbellPull(body);  // held at the top, pulled down at 0.5 m/s at the bottom
   std::printf("dumbbell: %d particles, %d clusters (%d-ring), %d iterations, %d frames -> %s\n", body.particleCount(),
               body.clusters().count(), rings, iterations, frames, outDir.c_str());
   std::ofstream csv(outDir + "/stats.csv");

@@ -11,7 +11,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "body_state.h"
-#include "dumbbell_pull.h"
+#include "dumbbell_pull_setup.h"
 #include "pulled_bar.h"
 #include "cleave/body.h"
 #include "cleave/mesh_generators.h"
@@ -365,8 +365,8 @@ PullResult pullDumbbell(int rings, int iterations, TaskSystem& tasks = serialTas
                         ParticleOrder order = ParticleOrder::AsGiven) {
   auto asset = cookBody(makePaperDumbbell().value(), CookSettings{.density = 1000, .rings = rings, .particleOrder = order}).value();
   const TetMesh& mesh = asset->mesh;
-  Body body = Body::create(asset, test::dumbbellPullSettings(iterations)).value();
-  test::pinDumbbellPull(body, *asset);
+  Body body = Body::create(asset, demo::dumbbellPullSettings(iterations)).value();
+  demo::pinDumbbellPull(body);
   PullResult r;
   for (int k = 0; k < 120 && r.groups < 2; ++k) {
     body.step(1.0 / 60, tasks);

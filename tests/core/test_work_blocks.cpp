@@ -9,7 +9,7 @@
 #include "cleave/body.h"
 #include "cleave/body_asset.h"
 #include "cleave/mesh_generators.h"
-#include "dumbbell_pull.h"
+#include "dumbbell_pull_setup.h"
 #include "work_blocks.h"
 
 using namespace cleave;
@@ -73,8 +73,8 @@ TEST(WorkBlocks, ClusterBlocksStayLinedUpWithTheParticlesThroughSplits) {
   auto asset = cookBody(makePaperDumbbell().value(),
                         CookSettings{.density = 1000, .rings = 1, .particleOrder = ParticleOrder::Slabs})
                    .value();
-  Body body = Body::create(asset, test::dumbbellPullSettings(10)).value();
-  test::pinDumbbellPull(body, *asset);
+  Body body = Body::create(asset, demo::dumbbellPullSettings(10)).value();
+  demo::pinDumbbellPull(body);
   int split = 0;
   long worseByIndex = 0;
   for (int k = 0; k < 20; ++k) {
