@@ -2,7 +2,7 @@
 # GNUInstallDirs first: CMAKE_INSTALL_INCLUDEDIR must be set before the INSTALL_INTERFACE below uses it (on a
 # fresh configure it is not yet in the cache, and the installed cleave::core would have no include path).
 include(GNUInstallDirs)
-file(GLOB CLEAVE_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+file(GLOB_RECURSE CLEAVE_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(cleave_core ${CLEAVE_CORE_SOURCES})
 add_library(cleave::core ALIAS cleave_core)
 set_target_properties(cleave_core PROPERTIES EXPORT_NAME core OUTPUT_NAME cleave_core POSITION_INDEPENDENT_CODE ON)

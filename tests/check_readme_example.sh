@@ -7,7 +7,7 @@
 set -euo pipefail
 root="$(dirname "$0")/.."
 heading="${1:-## Using the core}"
-testfile="${2:-tests/core/test_readme_example.cpp}"
+testfile="${2:-tests/core/body/test_readme_example.cpp}"
 block=$(awk -v h="$heading" '$0 == h {found = 1; next} found && !inside && $0 == "```cpp" {inside = 1; next}
   inside && $0 == "```" {exit} inside {print}' "$root/README.md")
 if [ -z "$block" ]; then echo "README.md: no \`\`\`cpp block after \"$heading\""; exit 1; fi

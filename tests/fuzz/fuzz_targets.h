@@ -1,5 +1,5 @@
 // One function per hostile-input reader, shared by the libFuzzer harnesses (tests/fuzz/fuzz_*.cpp)
-// and the GoogleTest that replays the committed crash files (tests/core/test_fuzz_regressions.cpp),
+// and the GoogleTest that replays the committed crash files (tests/core/io/test_fuzz_regressions.cpp),
 // so a regression file exercises exactly the code path the fuzzer found it on.
 //
 // Each function accepts any bytes. An accepted input is checked for the reader's own promises

@@ -16,7 +16,7 @@
 
 #include <gtest/gtest.h>
 
-#include "../../core/src/body_state.h"  // surface vertex → particle (FractureGeometry::vertexParent)
+#include "body/body_state.h"  // surface vertex → particle (FractureGeometry::vertexParent)
 #include "plugin_test_world.h"
 #include "pulled_dumbbell.h"
 

@@ -35,7 +35,7 @@
 #include <string>
 #include <vector>
 
-#include "../../core/src/body_state.h"  // quarantine test: writes into the core state
+#include "body/body_state.h"  // quarantine test: writes into the core state
 #include "cleave/surface_mesh.h"
 #include "cleave/tet_mesh.h"
 #include "plugin_test_world.h"

@@ -10,13 +10,13 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "body_state.h"
+#include "body/body_state.h"
 #include "dumbbell_pull_setup.h"
 #include "pulled_bar.h"
 #include "cleave/body.h"
 #include "cleave/mesh_generators.h"
 #include "cleave/tasks.h"
-#include "fracture_step.h"
+#include "fracture/fracture_step.h"
 
 using namespace cleave;
 

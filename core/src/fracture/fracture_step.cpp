@@ -5,10 +5,10 @@
 #include <cmath>
 #include <limits>
 
-#include "body_state.h"
+#include "body/body_state.h"
 #include "cleave/rotation.h"
-#include "rotation_batch.h"
-#include "shape_matching.h"
+#include "solver/rotation_batch.h"
+#include "solver/shape_matching.h"
 #include "uncut_surface.h"
 
 namespace cleave {

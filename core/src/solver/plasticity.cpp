@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "body_state.h"
+#include "body/body_state.h"
 #include "shape_matching.h"
 #include <Eigen/Eigenvalues>
 

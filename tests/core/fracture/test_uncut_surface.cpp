@@ -7,14 +7,14 @@
 
 #include <cstring>
 
-#include "body_state.h"
+#include "body/body_state.h"
 #include "pulled_bar.h"
 #include "cleave/body.h"
 #include "cleave/clusters.h"
 #include "cleave/mesh_generators.h"
-#include "fracture_geometry.h"
-#include "fracture_step.h"
-#include "uncut_surface.h"
+#include "fracture/fracture_geometry.h"
+#include "fracture/fracture_step.h"
+#include "fracture/uncut_surface.h"
 
 using namespace cleave;
 

@@ -6,8 +6,8 @@
 #include <functional>
 
 #include "body_state.h"
-#include "plasticity.h"
-#include "shape_matching.h"
+#include "solver/plasticity.h"
+#include "solver/shape_matching.h"
 
 namespace cleave {
 

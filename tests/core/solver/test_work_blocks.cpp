@@ -5,12 +5,12 @@
 #include <algorithm>
 #include <random>
 
-#include "body_state.h"
+#include "body/body_state.h"
 #include "cleave/body.h"
 #include "cleave/body_asset.h"
 #include "cleave/mesh_generators.h"
 #include "dumbbell_pull_setup.h"
-#include "work_blocks.h"
+#include "solver/work_blocks.h"
 
 using namespace cleave;
 

@@ -4,8 +4,8 @@
 #include <numeric>
 #include <sstream>
 
-#include "clusters_seeded.h"
-#include "particle_order.h"
+#include "clusters/clusters_seeded.h"
+#include "clusters/particle_order.h"
 
 namespace cleave {
 

@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "body_state.h"
-#include "byte_stream.h"
+#include "io/byte_stream.h"
 
 namespace cleave {
 

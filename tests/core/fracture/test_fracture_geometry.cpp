@@ -8,7 +8,8 @@
 #include "cleave/clusters.h"
 #include "cleave/mesh_generators.h"
 #include "cleave/tet_mesh.h"
-#include "fracture_geometry.h"
+#include "fracture/fracture_geometry.h"
+#include "topology_reference.h"
 
 using namespace cleave;
 
@@ -127,7 +128,7 @@ TEST(FractureGeometry, TwoHundredRandomCracksConserveVolumeAndKeepSurfacesClosed
       FractureGeometry reference;
       if (crack % 20 == 0) {
         reference = g;
-        reference.rebuildTopologyFromScratch(stepMemberships, mesh.rest, stepGroups);
+        rebuildTopologyFromScratch(reference, stepMemberships, mesh.rest, stepGroups);
       }
       idChecks += rebuildKeepingFragmentIds(g, stepMemberships, mesh.rest, stepGroups, crack);
       if (crack % 20 == 0) {
@@ -160,7 +161,7 @@ TEST(FractureGeometry, TwoHundredRandomCracksConserveVolumeAndKeepSurfacesClosed
         FractureGeometry incremental = g;
         FractureGeometry reference = scratch;
         incremental.rebuildTopology(*c.m, mesh.rest, c.groups);
-        reference.rebuildTopologyFromScratch(*c.m, mesh.rest, c.groups);
+        rebuildTopologyFromScratch(reference, *c.m, mesh.rest, c.groups);
         FractureGeometry cold = scratch;  // no cached state
         cold.rebuildTopology(*c.m, mesh.rest, c.groups);
         EXPECT_EQ(cold.surfaceTriangles, reference.surfaceTriangles) << "after crack " << crack;
@@ -350,7 +351,7 @@ TEST(FractureGeometry, EveryParticleGroupOwnsPieces) {
   FractureGeometry reference = g;
   const ParticleMemberships m = memberships(n, false);
   g.rebuildTopology(m, mesh.rest, &group);
-  reference.rebuildTopologyFromScratch(m, mesh.rest, &group);
+  rebuildTopologyFromScratch(reference, m, mesh.rest, &group);
   EXPECT_EQ(g.anchor, reference.anchor);
   EXPECT_EQ(g.surfaceTriangles, reference.surfaceTriangles);
   EXPECT_EQ(g.pieceFragment, reference.pieceFragment);

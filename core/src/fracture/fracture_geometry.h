@@ -128,11 +128,6 @@ struct FractureGeometry {
   // (fracture_detail::anchorPiecesInEveryGroup).
   void rebuildTopology(const ParticleMemberships& memberships, const std::vector<Vec3>& particleRest,
                        const std::vector<int>* particleGroup = nullptr);
-  // The same result, bit for bit, by re-deriving every surface vertex, surface face and surface edge
-  // of the body in every pinch round (rebuildTopology re-derives only around the faces each round
-  // holds closed). The reference for tests.
-  void rebuildTopologyFromScratch(const ParticleMemberships& memberships, const std::vector<Vec3>& particleRest,
-                                  const std::vector<int>* particleGroup = nullptr);
 
   // Rebuilds nodePieces, originPieces and faceNeighbour from pieces and origin (after a snapshot
   // restore; also the from-scratch reference for the incremental updates).

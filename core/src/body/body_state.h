@@ -7,10 +7,10 @@
 
 #include "cleave/body.h"
 #include "cleave/clusters.h"
-#include "cluster_rest.h"
-#include "fracture_step.h"
-#include "shape_matching.h"
-#include "work_blocks.h"
+#include "clusters/cluster_rest.h"
+#include "fracture/fracture_step.h"
+#include "solver/shape_matching.h"
+#include "solver/work_blocks.h"
 
 namespace cleave {
 

@@ -6,12 +6,12 @@
 #include <cstring>
 #include <random>
 
-#include "body_state.h"
+#include "body/body_state.h"
 #include "cleave/body.h"
 #include "cleave/mesh_generators.h"
 #include "cleave/rotation.h"
-#include "rotation_batch.h"
-#include "shape_matching.h"
+#include "solver/rotation_batch.h"
+#include "solver/shape_matching.h"
 
 using namespace cleave;
 

@@ -6,7 +6,7 @@
 
 #include "cleave/clusters.h"
 #include "cleave/settings.h"
-#include "cluster_rest.h"
+#include "clusters/cluster_rest.h"
 
 namespace cleave {
 

@@ -9,7 +9,7 @@
 #include "cleave/body.h"
 #include "cleave/body_asset.h"
 #include "cleave/mesh_generators.h"
-#include "particle_order.h"
+#include "clusters/particle_order.h"
 
 using namespace cleave;
 

@@ -40,7 +40,7 @@
 #include <string>
 #include <vector>
 
-#include "body_state.h"
+#include "body/body_state.h"
 #include "cleave/body.h"
 #include "cleave/mesh_generators.h"
 #include "cleave/tet_mesh.h"

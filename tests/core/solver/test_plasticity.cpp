@@ -4,7 +4,7 @@
 
 #include <random>
 
-#include "body_state.h"
+#include "body/body_state.h"
 #include "cleave/body.h"
 #include "cleave/mesh_generators.h"
 

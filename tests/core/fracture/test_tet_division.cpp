@@ -6,8 +6,8 @@
 
 #include "cleave/mesh_generators.h"
 #include "cleave/tet_mesh.h"
-#include "fracture_geometry.h"
-#include "tet_division.h"
+#include "fracture/fracture_geometry.h"
+#include "fracture/tet_division.h"
 
 using namespace cleave;
 

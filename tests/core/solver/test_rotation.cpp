@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "cleave/rotation.h"
-#include "rotation_batch.h"
+#include "solver/rotation_batch.h"
 
 namespace cleave {
 namespace {

@@ -1,33 +1,34 @@
 // The from-scratch reference of FractureGeometry::rebuildTopology: every pinch round re-derives every
 // surface vertex, emitted face and directed edge of the body. rebuildTopology gives the same result
 // bit for bit, re-deriving only what the faces held closed in each round change; tests compare the two.
+#include "topology_reference.h"
+
 #include <algorithm>
 #include <limits>
 
-#include "fracture_geometry.h"
-#include "fracture_topology_util.h"
+#include "fracture/fracture_topology_util.h"
 
 namespace cleave {
 
 using namespace fracture_detail;  // the topology steps shared with the from-scratch reference
 
-void FractureGeometry::rebuildTopologyFromScratch(const ParticleMemberships& memberships, const std::vector<Vec3>& particleRest,
-                                       const std::vector<int>* particleGroup) {
-  const int np = static_cast<int>(pieces.size());
+void rebuildTopologyFromScratch(FractureGeometry& g, const ParticleMemberships& memberships,
+                                const std::vector<Vec3>& particleRest, const std::vector<int>* particleGroup) {
+  const int np = static_cast<int>(g.pieces.size());
   // Face i = 4·piece + face; pairs come from the maintained adjacency (no global sort).
-  if (faceNeighbour.size() != pieces.size()) rebuildAdjacency(static_cast<int>(originPieces.size()));
+  if (g.faceNeighbour.size() != g.pieces.size()) g.rebuildAdjacency(static_cast<int>(g.originPieces.size()));
   // Every particle group follows some pieces before the faces between groups are classified (L1).
-  if (particleGroup) fracture_detail::anchorPiecesInEveryGroup(pieces, particleCount, *particleGroup, anchor);
+  if (particleGroup) fracture_detail::anchorPiecesInEveryGroup(g.pieces, g.particleCount, *particleGroup, g.anchor);
   std::vector<FaceRecord> faces(static_cast<size_t>(np) * 4);
   for (int p = 0; p < np; ++p)
     for (int f = 0; f < 4; ++f)
       faces[4 * static_cast<size_t>(p) + f] = {
-          sortedTriple(pieces[p][kTetFace[f][0]], pieces[p][kTetFace[f][1]], pieces[p][kTetFace[f][2]]), p, f};
+          sortedTriple(g.pieces[p][kTetFace[f][0]], g.pieces[p][kTetFace[f][1]], g.pieces[p][kTetFace[f][2]]), p, f};
 
   FacePairs pairs;
   TopologyScratch own;  // the reference keeps nothing between calls
   std::vector<std::uint8_t> hasParticle;
-  piecesHoldingParticles(*this, hasParticle);
+  piecesHoldingParticles(g, hasParticle);
   // Passes: classify and emit; where a face between two particle groups still pinches the surface
   // (a piece of one group wedged between pieces of another around an edge), a particle-free piece
   // there joins the group across that face, and the pass repeats. Pieces with particle corners
@@ -36,7 +37,7 @@ void FractureGeometry::rebuildTopologyFromScratch(const ParticleMemberships& mem
   std::vector<size_t> emitted;
   bool any = false;
   for (int pass = 0;; ++pass) {
-    classifyFacePairs(faces, faceNeighbour, faceTag, memberships, particleGroup, hasParticle, anchor, pairs, own);
+    classifyFacePairs(faces, g.faceNeighbour, g.faceTag, memberships, particleGroup, hasParticle, g.anchor, pairs, own);
 
 
     // An open crack face whose vertices are all still held together elsewhere would pinch the surface
@@ -46,18 +47,18 @@ void FractureGeometry::rebuildTopologyFromScratch(const ParticleMemberships& mem
     // (vertex classes depend on the unions made, not their order).
     Dsu slots(static_cast<size_t>(np) * 4);
     auto glue = [&](const FaceRecord& fa, const FaceRecord& fb) {
-      for (int n : fa.key) slots.unite(fa.piece * 4 + cornerOf(pieces[fa.piece], n), fb.piece * 4 + cornerOf(pieces[fb.piece], n));
+      for (int n : fa.key) slots.unite(fa.piece * 4 + cornerOf(g.pieces[fa.piece], n), fb.piece * 4 + cornerOf(g.pieces[fb.piece], n));
     };
     for (const auto& [a, b] : pairs.glued) glue(faces[a], faces[b]);
     for (int round = 0;; ++round) {
       // Surface vertices: one per class of corner slots.
-      numberSurfaceVertices(*this, slots, particleRest);
+      numberSurfaceVertices(g, slots, particleRest);
 
       // Surface faces: unmatched faces, and both sides of each open crack face pair.
       emitted = pairs.single;
       for (size_t k = 0; k < pairs.open.size(); ++k) {
         if (heldClosed[k]) continue;
-        Tri ta = faceVertices(*this, faces[pairs.open[k].first]), tb = faceVertices(*this, faces[pairs.open[k].second]);
+        Tri ta = faceVertices(g, faces[pairs.open[k].first]), tb = faceVertices(g, faces[pairs.open[k].second]);
         std::sort(ta.begin(), ta.end());
         std::sort(tb.begin(), tb.end());
         if (ta == tb) continue;  // every vertex still shared: the two faces coincide and cancel
@@ -66,7 +67,7 @@ void FractureGeometry::rebuildTopologyFromScratch(const ParticleMemberships& mem
       }
       std::vector<std::pair<std::pair<int, int>, size_t>> directed;
       for (size_t i : emitted) {
-        const Tri t = faceVertices(*this, faces[i]);
+        const Tri t = faceVertices(g, faces[i]);
         for (int k = 0; k < 3; ++k) directed.push_back({{t[k], t[(k + 1) % 3]}, i});
       }
       std::sort(directed.begin(), directed.end());
@@ -87,13 +88,13 @@ void FractureGeometry::rebuildTopologyFromScratch(const ParticleMemberships& mem
       if (!changed) break;
     }
     if (!any || pass >= 16) break;
-    if (!adoptPinchedParticleFreePieces(pairs, pinched, hasParticle, anchor)) break;
+    if (!adoptPinchedParticleFreePieces(pairs, pinched, hasParticle, g.anchor)) break;
   }
-  labelFragments(*this, pairs, heldClosed);
+  labelFragments(g, pairs, heldClosed);
 
   std::vector<std::uint8_t> emittedFlag(faces.size(), 0);
   for (size_t i : emitted) emittedFlag[i] = 1;
-  emitSurfaceFaces(*this, faces, emittedFlag);
+  emitSurfaceFaces(g, faces, emittedFlag);
 }
 
 }  // namespace cleave
