@@ -23,6 +23,7 @@
 
 #include "bullet_peers.h"
 #include "cleave/bullet/fracture_body.h"
+#include "cleave/thread_pool.h"
 #include "harness.h"
 #include "scenes.h"
 #include "step_log.h"

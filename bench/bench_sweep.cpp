@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "cleave/presets.h"
+#include "cleave/thread_pool.h"
 #include "harness.h"
 #include "scenes.h"
 #include "step_log.h"

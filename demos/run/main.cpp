@@ -19,6 +19,7 @@
 #include "progress.h"
 #include "render_osmesa.h"
 #include "scene_parser.h"
+#include "cleave/thread_pool.h"
 #include "scene_world.h"
 #include "stats_csv.h"
 #include "surface_frame.h"

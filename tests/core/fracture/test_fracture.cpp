@@ -10,12 +10,13 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "body/body_state.h"
+#include "body/body_internals.h"
 #include "dumbbell_pull_setup.h"
 #include "pulled_bar.h"
 #include "cleave/body.h"
 #include "cleave/mesh_generators.h"
 #include "cleave/tasks.h"
+#include "cleave/thread_pool.h"
 #include "fracture/fracture_step.h"
 
 using namespace cleave;
@@ -36,7 +37,7 @@ int splitsUnderUniformDeformation(const Vec3& scale, double toughness) {
   settings.fracture.toughness = toughness;
   settings.fracture.deformationLimit = 10;
   Body body = Body::create(asset, settings).value();
-  BodyState& s = body.state();
+  BodyState& s = BodyInternals::state(body);
   for (int i = 0; i < body.particleCount(); ++i) s.x[i] = asset->mesh.rest[i].cwiseProduct(scale);
   detectAndSplit(s, *asset, settings);
   return s.stats.clustersSplit;
@@ -64,7 +65,7 @@ TEST(Fracture, AClusterHoldingAPinnedParticleIsGrippedAndNotTested) {
   auto detect = [&](const std::vector<int>& pins) {
     Body body = Body::create(asset, settings).value();
     for (int i : pins) body.pin(i);
-    BodyState& s = body.state();
+    BodyState& s = BodyInternals::state(body);
     for (int i = 0; i < body.particleCount(); ++i) s.x[i] = far + asset->mesh.rest[i].cwiseProduct(Vec3(1.3, 1, 1));
     detectAndSplit(s, *asset, settings);
     return s.stats;
@@ -105,7 +106,7 @@ TEST(Fracture, SwitchedOffItDoesNoWorkAtAll) {
     EXPECT_EQ(off.lastStepStats().clustersMatched, on.lastStepStats().clustersMatched);
   }
   EXPECT_GT(on.lastStepStats().clustersTested, 0);
-  EXPECT_TRUE(off.state().fracture.geometry.pieces.empty());  // no fracture geometry was ever built
+  EXPECT_TRUE(BodyInternals::state(off).fracture.geometry.pieces.empty());  // no fracture geometry was ever built
   for (int i = 0; i < off.particleCount(); ++i) ASSERT_EQ(off.positions()[i], on.positions()[i]);  // moves identically
 }
 
@@ -123,7 +124,7 @@ TEST(Fracture, SnapshotRestoreKeepsSurfacesAndFragmentIds) {
   }
   // Saved once the ids differ from a numbering by lowest piece (what a restore without them would give).
   auto numberedByLowestPiece = [&] {
-    const std::vector<int>& ids = body.state().fracture.geometry.pieceFragment;
+    const std::vector<int>& ids = BodyInternals::state(body).fracture.geometry.pieceFragment;
     int next = 0;
     std::vector<int> seen(body.fragmentCount(), 0);
     for (int f : ids)
@@ -143,7 +144,7 @@ TEST(Fracture, SnapshotRestoreKeepsSurfacesAndFragmentIds) {
   // A version-1 snapshot (without fragment ids: the same bytes less the ids array and count, which come
   // just before the two empty plasticity arrays) still restores; its fragments are numbered afresh.
   std::vector<std::uint8_t> v1 = snap;
-  const size_t idsBytes = 8 + 4 * body.state().fracture.geometry.pieceFragment.size() + 4, tail = 8 + 8;
+  const size_t idsBytes = 8 + 4 * BodyInternals::state(body).fracture.geometry.pieceFragment.size() + 4, tail = 8 + 8;
   v1.erase(v1.end() - static_cast<std::ptrdiff_t>(tail + idsBytes), v1.end() - static_cast<std::ptrdiff_t>(tail));
   const std::uint32_t one = 1;
   std::memcpy(v1.data() + 8, &one, sizeof one);
@@ -178,7 +179,7 @@ TEST(Fracture, CarriedClusterRestDataEqualTheFromScratchComputationBitForBit) {
     body.step(1.0 / 60);
     if (body.lastStepStats().clustersSplit == 0) continue;
     ++splitSteps;
-    const BodyState& s = body.state();
+    const BodyState& s = BodyInternals::state(body);
     const ClusterRest ref = computeClusterRest(*s.clusters, asset->mesh.rest, asset->mass);
     ASSERT_EQ(s.clusterRest.mass.size(), ref.mass.size());
     ASSERT_EQ(s.clusterRest.weightedOffset.size(), ref.weightedOffset.size());
@@ -214,7 +215,7 @@ TEST(Fracture, CrackVerticesMoveWithTheMeanRotationOfTheirParentsClusters) {
       body.step(1.0 / 60);
       topologyChanges += body.lastStepStats().clustersSplit > 0;
       const BodySurface& surface = body.surface();
-      const BodyState& s = body.state();
+      const BodyState& s = BodyInternals::state(body);
       const FractureGeometry& g = s.fracture.geometry;
       ASSERT_EQ(surface.positions.size(), g.vertexParent.size());
       for (size_t v = 0; v < g.vertexParent.size(); ++v) {
@@ -335,7 +336,7 @@ TEST(Fracture, SplittingKeepsMassExactAndEveryParticleClustered) {
   }
   for (double wi : w) EXPECT_NEAR(wi, 1.0, 1e-12);  // no particle lost its clusters or its mass
   EXPECT_NEAR(mass, asset->totalMass, 1e-12 * asset->totalMass);
-  const FractureGeometry& g = body.state().fracture.geometry;
+  const FractureGeometry& g = BodyInternals::state(body).fracture.geometry;
   double volume = 0;
   for (int p = 0; p < static_cast<int>(g.pieces.size()); ++p) volume += g.pieceRestVolume(p);
   EXPECT_NEAR(volume, 2.0, 2e-10);
@@ -376,7 +377,7 @@ PullResult pullDumbbell(int rings, int iterations, TaskSystem& tasks = serialTas
   for (int k = 0; k < 5; ++k) body.step(1.0 / 60, tasks);
   body.particleGroupIds(&r.groups);
   const BodySurface& surface = body.surface();
-  const FractureGeometry& g = body.state().fracture.geometry;
+  const FractureGeometry& g = BodyInternals::state(body).fracture.geometry;
   r.fragments = surface.fragmentCount;
   std::vector<std::vector<Tri>> perFragment(surface.fragmentCount);
   for (size_t t = 0; t < surface.triangles.size(); ++t) perFragment[surface.triangleFragment[t]].push_back(surface.triangles[t]);

@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "cleave/tasks.h"
+#include "cleave/thread_pool.h"
 
 namespace cleave {
 namespace {

@@ -1,0 +1,46 @@
+// ThreadPoolTaskSystem: the core's own TaskSystem on a fixed set of std::threads.
+#pragma once
+
+#include <memory>
+
+#include "cleave/tasks.h"
+
+namespace cleave {
+
+// A fixed pool: `threads − 1` background threads plus the calling thread (threads < 1 → 1).
+// parallelFor blocks the caller, which also runs ranges. Chunks are split into one contiguous segment
+// per thread (the caller first); each thread claims from its own segment first and then helps with
+// another's while at least half of it is unclaimed, so under even load a thread gets the same ranges
+// from call to call (its caches keep its part of the body) and a thread far behind (woken late,
+// descheduled) is taken over from. Low latency for the solver's many short
+// loops (tens per step): each background thread has a mailbox, one cache line holding its segment and
+// the job, and a job is posted to it with one store into that line; idle workers poll their mailbox for
+// ~100 µs after their last job and only then sleep on a condition variable (so a stepping
+// body keeps them awake, an idle pool costs nothing). A worker takes a posted job by marking its mailbox;
+// once the caller has run out of chunks it withdraws the job from workers that have not taken it
+// and waits, polling (yielding the core if it takes long), for those that have. parallelRounds is one
+// such job of several loops: the threads that took it meet at a barrier after each loop, and a worker
+// that takes it late joins at a later loop. A nested parallelFor or parallelRounds from inside a body (on
+// any of this pool's threads) runs serially inline instead of deadlocking; concurrent calls from
+// different outside threads are serialised. The pool must not be destroyed while a call on it is running.
+class ThreadPoolTaskSystem final : public TaskSystem {
+ public:
+  explicit ThreadPoolTaskSystem(int threads);
+  ~ThreadPoolTaskSystem() override;
+  ThreadPoolTaskSystem(const ThreadPoolTaskSystem&) = delete;
+  ThreadPoolTaskSystem& operator=(const ThreadPoolTaskSystem&) = delete;
+
+  int workerCount() const override;
+  void parallelFor(int count, int grainSize, const std::function<void(int begin, int end)>& body) override;
+  // One job: the threads in it run every loop of every round, each its own segment of each loop (the
+  // same rule as parallelFor), and wait for each other between loops (a thread's finish is a store to
+  // its own cache line, which the others poll). A worker that has not taken the job by the end of a
+  // loop is left out of that loop (the caller runs what is left of its segment) and may join at the next.
+  void parallelRounds(int rounds, const RoundLoop* loops, int loopCount) override;
+
+ private:
+  struct Pool;  // the threads, their mailboxes and the job in flight (core/src/tasks/thread_pool.cpp)
+  std::unique_ptr<Pool> pool_;
+};
+
+}  // namespace cleave
