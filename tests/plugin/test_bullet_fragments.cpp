@@ -16,7 +16,7 @@
 
 #include <gtest/gtest.h>
 
-#include "body/body_state.h"  // surface vertex → particle (FractureGeometry::vertexParent)
+#include "body/body_internals.h"  // surface vertex → particle (FractureGeometry::vertexParent)
 #include "plugin_test_world.h"
 #include "pulled_dumbbell.h"
 
@@ -68,7 +68,7 @@ struct Interpenetration {
 Interpenetration deepestInterpenetration(const FractureBody& fb) {
   const Body& body = fb.body();
   const BodySurface& s = body.surface();
-  const std::vector<int>& vertexParent = body.state().fracture.geometry.vertexParent;
+  const std::vector<int>& vertexParent = BodyInternals::state(body).fracture.geometry.vertexParent;
   const std::vector<int>& groups = fb.particleFragments();
   const int nf = s.fragmentCount;
   std::vector<int> fragmentGroup(nf, -1);

@@ -35,7 +35,7 @@
 #include <string>
 #include <vector>
 
-#include "body/body_state.h"  // quarantine test: writes into the core state
+#include "body/body_internals.h"  // quarantine test: writes into the core state
 #include "cleave/surface_mesh.h"
 #include "cleave/tet_mesh.h"
 #include "plugin_test_world.h"
@@ -231,7 +231,7 @@ TEST(BulletQuarantine, FrozenBodyLeavesTheWorldStepping) {
   } off;
   // FractureBody exposes its body read-only; the test reaches past that on purpose.
   Body& core = const_cast<Body&>(body->body());
-  core.state().force[0] = Vec3(0, std::numeric_limits<double>::infinity(), 0);
+  BodyInternals::state(core).force[0] = Vec3(0, std::numeric_limits<double>::infinity(), 0);
   const btScalar y0 = other->getWorldTransform().getOrigin().y();
   int eventFrames = 0, eventFrame = -1;
   std::int64_t stepsAtFreeze = -1;

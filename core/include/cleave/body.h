@@ -35,7 +35,7 @@ constexpr double kMaxForce = 1e20;       // N
 constexpr double kMinTimeStep = 1e-9;    // s; Body::step ignores smaller (or non-finite) steps
 constexpr double kMaxTimeStep = 1.0;     // s; and larger ones
 
-struct BodyState;  // defined in core/src/body_state.h
+struct BodyState;  // internal (core/src/body/body_state.h)
 
 class Body {
  public:
@@ -120,11 +120,8 @@ class Body {
   // FNV-1a hash of positions, velocities and cluster topology (for determinism tests and traces).
   std::uint64_t stateHash() const;
 
-  // Internal state, for the fracture and plugin modules.
-  BodyState& state() { return *state_; }
-  const BodyState& state() const { return *state_; }
-
  private:
+  friend struct BodyInternals;  // the state's accessor inside the core (not installed)
   Body(std::shared_ptr<const BodyAsset> asset, const BodySettings& settings);
   void freeze();
   std::shared_ptr<const BodyAsset> asset_;

@@ -231,11 +231,13 @@ void moveParticlesAvx(int begin, int end, const ParticleMemberships& memberships
 #pragma GCC pop_options
 #endif
 
-// Whether a kernel takes its AVX loops: where the caller allows them and the CPU has AVX (the AVX
-// loops give the same bits as the SSE2 ones; allowAvx = false is for the test that checks it).
-bool useAvx(bool allowAvx) {
+thread_local bool tlsSse2Only = false;  // see Sse2KernelsOnThisThread
+
+// Whether a kernel takes its AVX loops: where the CPU has AVX and this thread has not asked for SSE2
+// (the AVX loops give the same bits as the SSE2 ones).
+bool useAvx() {
   static const bool hasAvx = rotationLaneWidth() >= 4;
-  return allowAvx && hasAvx;
+  return hasAvx && !tlsSse2Only;
 }
 
 // clusterSums' prefetchEnd for a table: its membership count where its offsets take at least
@@ -300,6 +302,9 @@ void goalFrame(int c, const ClusterRest& rest, const Vec3& restRef, const Mat3& 
 
 }  // namespace
 
+Sse2KernelsOnThisThread::Sse2KernelsOnThisThread() : previous_(tlsSse2Only) { tlsSse2Only = true; }
+Sse2KernelsOnThisThread::~Sse2KernelsOnThisThread() { tlsSse2Only = previous_; }
+
 bool prefetchesOffsets(const Clusters& clusters) {
   return clusters.members.size() * sizeof(WeightedOffset) >= kPrefetchFromBytes;
 }
@@ -307,8 +312,8 @@ bool prefetchesOffsets(const Clusters& clusters) {
 void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRest& rest, const Vec3& restRef,
                    const std::vector<Vec3>& p, RotationSource source, RotationMethod method,
                    int quaternionIterations, std::vector<Quat>& warm, std::vector<Mat3>* rotation,
-                   std::vector<Vec3>& centre, std::vector<GoalFrame>& frame, bool allowAvx) {
-  const bool avx = useAvx(allowAvx);
+                   std::vector<Vec3>& centre, std::vector<GoalFrame>& frame) {
+  const bool avx = useAvx();
   if (method == RotationMethod::Svd) {
     for (int c = begin; c < end; ++c) {
       Mat3 a;
@@ -389,14 +394,13 @@ void makeGoalFrames(int begin, int end, const ClusterRest& rest, const Vec3& res
 
 void moveTowardGoals(int begin, int end, const ParticleMemberships& memberships, const std::vector<GoalFrame>& frame,
                      const std::vector<Vec3>& rest, const Vec3& restRef, double stiffness,
-                     const std::vector<std::uint8_t>& pinned, std::vector<Vec3>& p, bool allowAvx) {
+                     const std::vector<std::uint8_t>& pinned, std::vector<Vec3>& p) {
 #ifdef CLEAVE_AVX_KERNELS
-  if (useAvx(allowAvx)) {
+  if (useAvx()) {
     moveParticlesAvx(begin, end, memberships, frame.data(), rest.data(), restRef, stiffness, pinned.data(), p.data());
     return;
   }
 #endif
-  (void)allowAvx;
   moveParticlesSse2(begin, end, memberships, frame.data(), rest.data(), restRef, stiffness, pinned.data(), p.data());
 }
 
@@ -412,9 +416,9 @@ Mat3 clusterDeformation(const Clusters& clusters, const ClusterRest& rest, const
 }
 
 bool clusterDeformationBySums(int c, const Clusters& clusters, const ClusterRest& rest, const std::vector<Vec3>& p,
-                              Mat3& f, bool allowAvx) {
+                              Mat3& f) {
   Vec3 centre;
-  return clusterMatrix(c, clusters, rest, p, RotationSource::DeformationGradient, useAvx(allowAvx), centre, f.data(), 1);
+  return clusterMatrix(c, clusters, rest, p, RotationSource::DeformationGradient, useAvx(), centre, f.data(), 1);
 }
 
 void updateVelocities(int begin, int end, double h, double damping, double maxSpeed, const Vec3& origin,

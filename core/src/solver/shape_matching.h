@@ -34,7 +34,7 @@ struct alignas(32) GoalFrame {
 void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRest& rest, const Vec3& restRef,
                    const std::vector<Vec3>& p, RotationSource source, RotationMethod method,
                    int quaternionIterations, std::vector<Quat>& warm, std::vector<Mat3>* rotation,
-                   std::vector<Vec3>& centre, std::vector<GoalFrame>& frame, bool allowAvx = true);
+                   std::vector<Vec3>& centre, std::vector<GoalFrame>& frame);
 
 // Whether the cluster sums (matchClusters, clusterDeformationBySums) prefetch this table's rest offsets
 // ahead of the loop: where the offsets take at least 16 MB (measured in shape_matching.cpp). Changes
@@ -50,10 +50,20 @@ void makeGoalFrames(int begin, int end, const ClusterRest& rest, const Vec3& res
 // then their sum), so the result does not depend on how the range is split between threads.
 void moveTowardGoals(int begin, int end, const ParticleMemberships& memberships, const std::vector<GoalFrame>& frame,
                      const std::vector<Vec3>& rest, const Vec3& restRef, double stiffness,
-                     const std::vector<std::uint8_t>& pinned, std::vector<Vec3>& p, bool allowAvx = true);
+                     const std::vector<std::uint8_t>& pinned, std::vector<Vec3>& p);
 
-// allowAvx = false: the SSE2 loops even where the CPU has AVX (the AVX loops, used where it has, give
-// the same bits; for the test that checks it).
+// While one lives on the calling thread, the kernels above take their SSE2 loops even where the CPU has
+// AVX (the AVX loops, used where it has, give the same bits; tests compare the two).
+class Sse2KernelsOnThisThread {
+ public:
+  Sse2KernelsOnThisThread();
+  ~Sse2KernelsOnThisThread();
+  Sse2KernelsOnThisThread(const Sse2KernelsOnThisThread&) = delete;
+  Sse2KernelsOnThisThread& operator=(const Sse2KernelsOnThisThread&) = delete;
+
+ private:
+  bool previous_;
+};
 
 // Deformation of cluster c at positions x: F = Apq·Aqq⁻¹ (Jones et al. 2016 §4), with the
 // cluster's current rest offsets (plastic ones in ductile mode).
@@ -64,7 +74,7 @@ Mat3 clusterDeformation(const Clusters& clusters, const ClusterRest& rest, const
 // rounding of Σ w m q ≈ 0 scales with the body's size, not its distance from the origin. False (f not
 // written) for a massless cluster.
 bool clusterDeformationBySums(int c, const Clusters& clusters, const ClusterRest& rest, const std::vector<Vec3>& p,
-                              Mat3& f, bool allowAvx = true);
+                              Mat3& f);
 
 // With p relative to origin o: v = (p − (x − o))/h · exp(−d·h), clamped to maxSpeed; x = p + o.
 void updateVelocities(int begin, int end, double h, double damping, double maxSpeed, const Vec3& origin,

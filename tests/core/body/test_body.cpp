@@ -4,12 +4,14 @@
 
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <random>
 
-#include "body/body_state.h"
+#include "body/body_internals.h"
 #include "cleave/body.h"
 #include "cleave/mesh_generators.h"
 #include "cleave/rotation.h"
+#include "cleave/thread_pool.h"
 #include "solver/rotation_batch.h"
 #include "solver/shape_matching.h"
 
@@ -31,11 +33,13 @@ Eigen::Isometry3d someTransform() {
 // One goal pass as Body::step runs it: the clusters' goal frames from `rotation` and `centre`, then
 // every particle moved toward the mean of its clusters' goals.
 void moveByFrames(const Body& body, const BodyState& s, const std::vector<Mat3>& rotation,
-                  const std::vector<Vec3>& centre, double stiffness, std::vector<Vec3>& p, bool allowAvx = true) {
+                  const std::vector<Vec3>& centre, double stiffness, std::vector<Vec3>& p, bool sse2Only = false) {
   const auto& rest = body.asset().mesh.rest;
   std::vector<GoalFrame> frame(s.clusters->count());
   makeGoalFrames(0, s.clusters->count(), s.clusterRest, rest[0], rotation, centre, frame);
-  moveTowardGoals(0, body.particleCount(), s.memberships, frame, rest, rest[0], stiffness, s.pinned, p, allowAvx);
+  std::optional<Sse2KernelsOnThisThread> sse2;
+  if (sse2Only) sse2.emplace();
+  moveTowardGoals(0, body.particleCount(), s.memberships, frame, rest, rest[0], stiffness, s.pinned, p);
 }
 
 // The 2 × 1 × 0.5 m box (8 × 4 × 2 cells), rotated and moved by someTransform, with every `every`-th
@@ -43,7 +47,7 @@ void moveByFrames(const Body& body, const BodyState& s, const std::vector<Mat3>&
 // plasticity would.
 Body ductileBox(int rings, int every, double amount) {
   Body body = Body::create(boxAsset(Vec3(2, 1, 0.5), Eigen::Vector3i(8, 4, 2), rings), {}, someTransform()).value();
-  BodyState& s = body.state();
+  BodyState& s = BodyInternals::state(body);
   s.plastic.assign(s.clusters->count(), Mat3::Identity());
   for (int c = 0; c < s.clusters->count(); c += every) s.plastic[c] = Mat3::Identity() + amount * Mat3::Random();
   s.refreshClusterData(body.asset().mesh.rest, body.asset().mass);
@@ -68,7 +72,7 @@ TEST_P(RigidRecovery, GoalEqualsPositionForARigidlyMovedBody) {
   settings.rotationMethod = method;
   settings.quaternionIterations = 30;
   Body body = Body::create(asset, settings, someTransform()).value();
-  BodyState& s = body.state();
+  BodyState& s = BodyInternals::state(body);
   s.p = s.x;
   for (auto& q : s.warmRotation) q = Quat::Identity();  // the quaternion path must find R from scratch
   // From identity the quaternion iteration converges linearly (rate set by the cluster's anisotropy).
@@ -98,7 +102,7 @@ INSTANTIATE_TEST_SUITE_P(
 // ductile rest offsets Fᵖ q on some clusters.
 TEST(Body, OnePassClusterMatchingEqualsTheTwoPassDefinition) {
   Body body = ductileBox(2, 3, 0.1);
-  BodyState& s = body.state();
+  BodyState& s = BodyInternals::state(body);
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-1, 1);
   Mat3 shear = Mat3::Identity();
@@ -134,7 +138,7 @@ TEST(Body, OnePassClusterMatchingEqualsTheTwoPassDefinition) {
 // from the origin. A frame that dropped Fᵖ, the centre or a cluster would be off by ~0.1 m.
 TEST(Body, GoalFramesGiveTheMeanOfTheClusterGoals) {
   Body body = ductileBox(1, 2, 0.2);
-  BodyState& s = body.state();
+  BodyState& s = BodyInternals::state(body);
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(-1, 1);
   const int nc = s.clusters->count();
@@ -173,7 +177,7 @@ TEST(Body, AvxAndSse2ShapeMatchingGiveTheSameBits) {
   if (rotationLaneWidth() < 4) GTEST_SKIP() << "this CPU or build has only the SSE2 loops";
   auto asset = boxAsset(Vec3(2, 1, 0.5), Eigen::Vector3i(8, 4, 2), 2);
   Body body = Body::create(asset, {}, someTransform()).value();
-  BodyState& s = body.state();
+  BodyState& s = BodyInternals::state(body);
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u(-1, 1);
   const Vec3 far(1e3, -2e3, 5e2);
@@ -189,12 +193,15 @@ TEST(Body, AvxAndSse2ShapeMatchingGiveTheSameBits) {
       std::vector<GoalFrame> frameA(nc), frameB(nc), frameRef(nc);
       const Vec3& restRef = body.asset().mesh.rest[0];
       const Clusters& cl = *s.clusters;
-      matchClusters(0, nc, cl, s.clusterRest, restRef, s.p, source, method, 3, warmA, &rotA, centreA, frameA, false);
-      matchClusters(0, nc, cl, s.clusterRest, restRef, s.p, source, method, 3, warmB, &rotB, centreB, frameB, true);
+      {
+        const Sse2KernelsOnThisThread sse2;
+        matchClusters(0, nc, cl, s.clusterRest, restRef, s.p, source, method, 3, warmA, &rotA, centreA, frameA);
+      }
+      matchClusters(0, nc, cl, s.clusterRest, restRef, s.p, source, method, 3, warmB, &rotB, centreB, frameB);
       makeGoalFrames(0, nc, s.clusterRest, restRef, rotA, centreA, frameRef);
       std::vector<Vec3> pA = s.p, pB = s.p;
-      moveByFrames(body, s, rotA, centreA, 0.7, pA, false);
-      moveByFrames(body, s, rotA, centreA, 0.7, pB, true);
+      moveByFrames(body, s, rotA, centreA, 0.7, pA, true);
+      moveByFrames(body, s, rotA, centreA, 0.7, pB, false);
       for (int c = 0; c < nc; ++c) {
         ASSERT_EQ(std::memcmp(centreA[c].data(), centreB[c].data(), sizeof(Vec3)), 0) << "centre " << c;
         ASSERT_EQ(std::memcmp(rotA[c].data(), rotB[c].data(), sizeof(Mat3)), 0) << "rotation " << c;
@@ -214,7 +221,7 @@ TEST(Body, AvxAndSse2ShapeMatchingGiveTheSameBits) {
 TEST(Body, PrefetchingTheOffsetsOfALargeTableChangesNoBits) {
   auto asset = boxAsset(Vec3(1.32, 0.66, 0.66), Eigen::Vector3i(66, 33, 33), 2);  // 76k particles
   Body body = Body::create(asset, {}, someTransform()).value();
-  BodyState& s = body.state();
+  BodyState& s = BodyInternals::state(body);
   const Clusters& full = *s.clusters;
   ASSERT_TRUE(prefetchesOffsets(full)) << full.members.size() << " memberships";
   // The first m clusters (their own member range) as a table of their own.
@@ -264,7 +271,7 @@ TEST(Body, PrefetchingTheOffsetsOfALargeTableChangesNoBits) {
 TEST(Body, DeformationBySumsMatchesTheTwoPassDeformation) {
   auto asset = boxAsset(Vec3(2, 1, 0.5), Eigen::Vector3i(8, 4, 2), 2);
   Body body = Body::create(asset, {}).value();
-  const BodyState& s = body.state();
+  const BodyState& s = BodyInternals::state(body);
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(-1, 1);
   const Vec3 far(1e3, -2e3, 5e2);
@@ -279,8 +286,11 @@ TEST(Body, DeformationBySumsMatchesTheTwoPassDeformation) {
   for (int c = 0; c < s.clusters->count(); ++c) {
     const Mat3 reference = clusterDeformation(*s.clusters, s.clusterRest, x, c);
     Mat3 avx, sse2;
-    ASSERT_TRUE(clusterDeformationBySums(c, *s.clusters, s.clusterRest, relative, avx, true));
-    ASSERT_TRUE(clusterDeformationBySums(c, *s.clusters, s.clusterRest, relative, sse2, false));
+    ASSERT_TRUE(clusterDeformationBySums(c, *s.clusters, s.clusterRest, relative, avx));
+    {
+      const Sse2KernelsOnThisThread sse2Only;
+      ASSERT_TRUE(clusterDeformationBySums(c, *s.clusters, s.clusterRest, relative, sse2));
+    }
     ASSERT_EQ(std::memcmp(avx.data(), sse2.data(), sizeof(Mat3)), 0) << "cluster " << c;
     worst = std::max(worst, (avx - reference).cwiseAbs().maxCoeff());
     ASSERT_GT(reference.cwiseAbs().maxCoeff(), 0.5);

@@ -40,7 +40,7 @@
 #include <string>
 #include <vector>
 
-#include "body/body_state.h"
+#include "body/body_internals.h"
 #include "cleave/body.h"
 #include "cleave/mesh_generators.h"
 #include "cleave/tet_mesh.h"
@@ -159,7 +159,7 @@ void checkMassAndAccounting(const Body& b) {
   }
   for (int g = 0; g < groups; ++g) EXPECT_GT(groupSize[g], 0) << "empty particle group " << g;
 
-  const FractureGeometry& geo = b.state().fracture.geometry;
+  const FractureGeometry& geo = BodyInternals::state(b).fracture.geometry;
   if (!geo.pieces.empty()) {
     double volume = 0;
     for (int p = 0; p < static_cast<int>(geo.pieces.size()); ++p) {
@@ -202,7 +202,7 @@ void checkSurface(const Body& b) {
   // fragment never spans two groups that move apart).
   int groups = 0;
   const std::vector<int> groupOf = b.particleGroupIds(&groups);
-  const FractureGeometry& geo = b.state().fracture.geometry;
+  const FractureGeometry& geo = BodyInternals::state(b).fracture.geometry;
   ASSERT_EQ(geo.pieceFragment.size(), geo.pieces.size());
   std::vector<int> fragmentGroup(s.fragmentCount, -1);
   std::vector<int> groupFragments(groups, 0);
@@ -542,7 +542,7 @@ TEST(Quarantine, HugeVelocityInStateFreezesTheBody) {
   Body b = quarantineBody();
   const std::vector<Vec3> before(b.positions().begin(), b.positions().end());
   const std::int64_t steps = b.stepCount();
-  b.state().v[7] = Vec3(1e300, -1e300, 1e300);
+  BodyInternals::state(b).v[7] = Vec3(1e300, -1e300, 1e300);
   TrapsOff off;
   b.step(1.0 / 60);
   expectQuarantined(b, before, steps);
@@ -552,7 +552,7 @@ TEST(Quarantine, HugeCoordinateInStateFreezesTheBody) {
   Body b = quarantineBody();
   const std::vector<Vec3> before(b.positions().begin(), b.positions().end());
   const std::int64_t steps = b.stepCount();
-  b.state().x[2].x() = 2 * kMaxCoordinate;
+  BodyInternals::state(b).x[2].x() = 2 * kMaxCoordinate;
   TrapsOff off;
   b.step(1.0 / 60);
   EXPECT_TRUE(b.isFrozen());
@@ -572,7 +572,7 @@ TEST(Quarantine, NaNVelocityInStateFreezesTheBody) {
   Body b = quarantineBody();
   const std::vector<Vec3> before(b.positions().begin(), b.positions().end());
   const std::int64_t steps = b.stepCount();
-  b.state().v[3].y() = std::numeric_limits<double>::quiet_NaN();
+  BodyInternals::state(b).v[3].y() = std::numeric_limits<double>::quiet_NaN();
   TrapsOff off;
   b.step(1.0 / 60);
   expectQuarantined(b, before, steps);
@@ -582,7 +582,7 @@ TEST(Quarantine, InfiniteForceInStateFreezesTheBody) {
   Body b = quarantineBody();
   const std::vector<Vec3> before(b.positions().begin(), b.positions().end());
   const std::int64_t steps = b.stepCount();
-  b.state().force[0] = Vec3(0, std::numeric_limits<double>::infinity(), 0);
+  BodyInternals::state(b).force[0] = Vec3(0, std::numeric_limits<double>::infinity(), 0);
   TrapsOff off;
   b.step(1.0 / 60);
   expectQuarantined(b, before, steps);

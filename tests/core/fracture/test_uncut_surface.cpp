@@ -7,7 +7,7 @@
 
 #include <cstring>
 
-#include "body/body_state.h"
+#include "body/body_internals.h"
 #include "pulled_bar.h"
 #include "cleave/body.h"
 #include "cleave/clusters.h"
@@ -85,14 +85,14 @@ TEST(UncutSurface, PieceGeometryWaitsForTheFirstCrackAndChangesNothing) {
   test::pullBarEnds(lazy, *asset);
   Body eager = lazy;
   eager.prepareFracture();  // the piece geometry from the start, as before the lazy build
-  ASSERT_FALSE(eager.state().fracture.geometry.pieces.empty());
+  ASSERT_FALSE(BodyInternals::state(eager).fracture.geometry.pieces.empty());
   bool cracked = false;
   for (int k = 0; k < 60; ++k) {
     lazy.step(1.0 / 60);
     eager.step(1.0 / 60);
     if (!cracked) {
-      cracked = !lazy.state().fracture.cracks.empty();
-      EXPECT_EQ(lazy.state().fracture.geometry.pieces.empty(), !cracked) << "step " << k;
+      cracked = !BodyInternals::state(lazy).fracture.cracks.empty();
+      EXPECT_EQ(BodyInternals::state(lazy).fracture.geometry.pieces.empty(), !cracked) << "step " << k;
     }
     for (int i = 0; i < lazy.particleCount(); ++i) ASSERT_TRUE(sameBits(lazy.positions()[i], eager.positions()[i])) << "step " << k;
     const BodySurface &a = lazy.surface(), &b = eager.surface();
@@ -109,7 +109,7 @@ TEST(UncutSurface, PieceGeometryWaitsForTheFirstCrackAndChangesNothing) {
   }
   EXPECT_TRUE(cracked);
   EXPECT_GT(lazy.surface().fragmentCount, 1);
-  EXPECT_EQ(lazy.state().fracture.geometry.pieces, eager.state().fracture.geometry.pieces);
+  EXPECT_EQ(BodyInternals::state(lazy).fracture.geometry.pieces, BodyInternals::state(eager).fracture.geometry.pieces);
 }
 
 // prepareFracture builds nothing when there is nothing to crack: fracture off, or fracture surfaces off.
@@ -118,18 +118,18 @@ TEST(UncutSurface, PrepareFractureBuildsOnlyWhenSurfacesCanCrack) {
   BodySettings off;
   Body a = Body::create(asset, off).value();
   a.prepareFracture();
-  EXPECT_TRUE(a.state().fracture.geometry.pieces.empty());
+  EXPECT_TRUE(BodyInternals::state(a).fracture.geometry.pieces.empty());
   BodySettings noSurfaces;
   noSurfaces.fracture.enabled = true;
   noSurfaces.fracture.surfaces = false;
   Body b = Body::create(asset, noSurfaces).value();
   b.prepareFracture();
-  EXPECT_TRUE(b.state().fracture.geometry.pieces.empty());
+  EXPECT_TRUE(BodyInternals::state(b).fracture.geometry.pieces.empty());
   BodySettings on;
   on.fracture.enabled = true;
   Body c = Body::create(asset, on).value();
   c.prepareFracture();
-  EXPECT_EQ(static_cast<int>(c.state().fracture.geometry.pieces.size()), asset->mesh.tetCount());
+  EXPECT_EQ(static_cast<int>(BodyInternals::state(c).fracture.geometry.pieces.size()), asset->mesh.tetCount());
   const std::uint64_t hash = c.stateHash();
   c.prepareFracture();  // already built: unchanged
   EXPECT_EQ(c.stateHash(), hash);

@@ -4,7 +4,7 @@
 
 #include <random>
 
-#include "body/body_state.h"
+#include "body/body_internals.h"
 #include "cleave/body.h"
 #include "cleave/mesh_generators.h"
 
@@ -71,7 +71,7 @@ TEST(Plasticity, FlowConservesMomentumAndVolume) {
   const Vec3 p0 = body.linearMomentum();
   for (int k = 0; k < 300; ++k) body.step(1.0 / 60);
   EXPECT_LT((body.linearMomentum() - p0).norm(), 1e-10 * p0.norm());
-  const BodyState& s = body.state();
+  const BodyState& s = BodyInternals::state(body);
   ASSERT_EQ(static_cast<int>(s.plastic.size()), body.clusters().count());
   int flowed = 0;
   for (const Mat3& fp : s.plastic) {
@@ -102,6 +102,6 @@ TEST(Plasticity, OffItLeavesNoState) {
   auto asset = barAsset();
   Body body = Body::create(asset, {}).value();
   for (int k = 0; k < 10; ++k) body.step(1.0 / 60);
-  EXPECT_TRUE(body.state().plastic.empty());
+  EXPECT_TRUE(BodyInternals::state(body).plastic.empty());
   EXPECT_EQ(body.lastStepStats().plasticityMs, 0.0);
 }

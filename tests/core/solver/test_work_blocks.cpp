@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <random>
 
-#include "body/body_state.h"
+#include "body/body_internals.h"
 #include "cleave/body.h"
 #include "cleave/body_asset.h"
 #include "cleave/mesh_generators.h"
@@ -80,7 +80,7 @@ TEST(WorkBlocks, ClusterBlocksStayLinedUpWithTheParticlesThroughSplits) {
   for (int k = 0; k < 20; ++k) {
     body.step(1.0 / 60);
     split += body.lastStepStats().clustersSplit;
-    const BodyState& s = body.state();
+    const BodyState& s = BodyInternals::state(body);
     const WorkBlocks& w = s.workBlocks;
     const int n = body.particleCount(), nc = s.clusters->count();
     ASSERT_EQ(w.particleStart.back(), n);
