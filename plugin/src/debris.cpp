@@ -1,10 +1,9 @@
 // FractureBody debris: small fragments handed off to plain Bullet rigid bodies (see fracture_body.h).
 #include <algorithm>
 
-#include <Eigen/Eigenvalues>
-
 #include "cleave/bullet/fracture_body.h"
 #include "cleave/rotation.h"
+#include "rigid_mass.h"
 
 namespace cleave::bullet {
 
@@ -37,30 +36,18 @@ void FractureBody::handOffDebris() {
 void FractureBody::handOff(const std::vector<int>& particles) {
   const std::span<const Vec3> x = body_.positions(), v = body_.velocities();
   const std::span<const double> m = body_.masses();
-  double mass = 0;
-  Vec3 c = Vec3::Zero(), p = Vec3::Zero();
-  for (int i : particles) {
-    mass += m[i];
-    c += m[i] * x[i];
-    p += m[i] * v[i];
-  }
-  c /= mass;
+  const RigidMass rigid = rigidMassOf(particles, x, m);
+  const double mass = rigid.mass;
+  const Vec3& c = rigid.centre;
+  Vec3 p = Vec3::Zero();
+  for (int i : particles) p += m[i] * v[i];
   const Vec3 vel = p / mass;
-  Mat3 inertia = Mat3::Zero();
   Vec3 angularMomentum = Vec3::Zero();  // about the centre of mass
-  for (int i : particles) {
-    const Vec3 d = x[i] - c;
-    inertia += m[i] * (d.squaredNorm() * Mat3::Identity() - d * d.transpose());
-    angularMomentum += m[i] * d.cross(v[i] - vel);
-  }
+  for (int i : particles) angularMomentum += m[i] * (x[i] - c).cross(v[i] - vel);
   // Principal frame of the particles' inertia: Bullet's diagonal inertia is then exact in it.
-  Eigen::SelfAdjointEigenSolver<Mat3> eig(inertia);
-  Mat3 frame = isFinite(eig.eigenvectors()) ? Mat3(eig.eigenvectors()) : Mat3::Identity();
-  if (frame.determinant() < 0) frame.col(2) = -frame.col(2);
-  Vec3 principal = (frame.transpose() * inertia * frame).diagonal();
-  // Only degenerate (collinear, ≤ 2-particle) fragments hit this floor (≥ 1 mm radius of gyration).
-  principal = principal.cwiseMax(std::max(1e-2 * principal.maxCoeff(), 1e-6 * mass));
-  const Vec3 omega = frame * (frame.transpose() * angularMomentum).cwiseQuotient(principal);  // ω = I⁻¹·L
+  const Mat3 frame = principalFrame(rigid.inertia);
+  const Vec3 principal = principalMoments(rigid.inertia, frame, mass);
+  const Vec3 omega = angularVelocity(frame, principal, angularMomentum);
 
   const int index = static_cast<int>(debris_.size());
   Debris& d = debris_.emplace_back();

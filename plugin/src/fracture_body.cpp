@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
-#include <Eigen/Eigenvalues>
 #include <LinearMath/btTransformUtil.h>
 
 #include "cleave/rotation.h"
+#include "rigid_mass.h"
 
 namespace cleave::bullet {
 
@@ -47,22 +47,15 @@ void FractureBody::addProxy(int g, int r0, int r1) {
   const auto& mass = body_.asset().mass;
   const int* i0 = regions_.particles.data() + regions_.particleOffsets[r0];
   const int* i1 = regions_.particles.data() + regions_.particleOffsets[r1];
-  Vec3 c = Vec3::Zero(), lo = rest[*i0], hi = rest[*i0];
+  Vec3 lo = rest[*i0], hi = rest[*i0];
   for (const int* i = i0; i != i1; ++i) {
-    p.mass += mass[*i];
-    c += mass[*i] * rest[*i];
     lo = lo.cwiseMin(rest[*i]);
     hi = hi.cwiseMax(rest[*i]);
   }
-  p.restCentre = c / (p.mass > 0 ? p.mass : 1.0);
-  Mat3 inertia = Mat3::Zero();
-  for (const int* i = i0; i != i1; ++i) {
-    const Vec3 q = rest[*i] - p.restCentre;
-    inertia += mass[*i] * (q.squaredNorm() * Mat3::Identity() - q * q.transpose());
-  }
-  Eigen::SelfAdjointEigenSolver<Mat3> eig(inertia);
-  p.restFrame = isFinite(eig.eigenvectors()) ? Mat3(eig.eigenvectors()) : Mat3::Identity();
-  if (p.restFrame.determinant() < 0) p.restFrame.col(2) = -p.restFrame.col(2);
+  const RigidMass restMass = rigidMassOf(std::span<const int>(i0, i1), rest, mass);
+  p.mass = restMass.mass;
+  p.restCentre = restMass.centre;
+  p.restFrame = principalFrame(restMass.inertia);
 
   p.shape = std::make_unique<btCompoundShape>(true, r1 - r0);
   for (int r = r0; r < r1; ++r) {
@@ -277,10 +270,8 @@ void FractureBody::writeProxy(int g) {
   // Proxy frame: the particles' best-fit rotation applied to its rest principal axes, so the inertia
   // tensor stays nearly diagonal in it; the off-diagonal terms deformation creates are dropped.
   const Mat3 frame = rotationBySvd(apq) * p.restFrame;
-  Vec3 principal = (frame.transpose() * inertia * frame).diagonal();
-  const double floorInertia = std::max(1e-2 * principal.maxCoeff(), 1e-6 * mass);  // ≥ 1 mm gyration radius
-  principal = principal.cwiseMax(floorInertia);
-  const Vec3 omega = frame * (frame.transpose() * angularMomentum).cwiseQuotient(principal);
+  const Vec3 principal = principalMoments(inertia, frame, mass);
+  const Vec3 omega = angularVelocity(frame, principal, angularMomentum);
 
   const btTransform t(toBtBasis(frame), toBt(c));
   b.setWorldTransform(t);

@@ -4,8 +4,9 @@
 #include <array>
 #include <cmath>
 
-#include <Eigen/Eigenvalues>
 #include <LinearMath/btConvexHullComputer.h>
+
+#include "rigid_mass.h"
 
 namespace cleave::bullet {
 
@@ -17,15 +18,6 @@ struct CellKey {
   bool operator<(const CellKey& o) const { return tie() < o.tie(); }
   bool operator==(const CellKey& o) const { return tie() == o.tie(); }
 };
-
-// Principal axes of a symmetric inertia tensor as a proper rotation (eigenvalues ascending).
-Mat3 principalFrame(const Mat3& inertia) {
-  Eigen::SelfAdjointEigenSolver<Mat3> eig(inertia);
-  Mat3 f = eig.eigenvectors();
-  if (!isFinite(f)) return Mat3::Identity();
-  if (f.determinant() < 0) f.col(2) = -f.col(2);
-  return f;
-}
 
 // Indices (into `candidates`) of the convex hull vertices of the candidates' rest positions.
 std::vector<int> hullVertices(const std::vector<Vec3>& rest, const std::vector<int>& candidates) {
@@ -137,22 +129,16 @@ ProxyRegions buildProxyRegions(const BodyAsset& asset, const std::vector<int>& g
     const int* p0 = out.particles.data() + out.particleOffsets[r];
     const int* p1 = out.particles.data() + out.particleOffsets[r + 1];
     out.group[r] = groups[*p0];
-    Vec3 c = Vec3::Zero(), rlo = rest[*p0], rhi = rest[*p0];
+    Vec3 rlo = rest[*p0], rhi = rest[*p0];
     for (const int* p = p0; p != p1; ++p) {
-      out.mass[r] += asset.mass[*p];
-      c += asset.mass[*p] * rest[*p];
       rlo = rlo.cwiseMin(rest[*p]);
       rhi = rhi.cwiseMax(rest[*p]);
     }
-    c /= out.mass[r] > 0 ? out.mass[r] : 1.0;
-    out.restCentre[r] = c;
+    const RigidMass rigid = rigidMassOf(std::span<const int>(p0, p1), rest, asset.mass);
+    out.mass[r] = rigid.mass;
+    out.restCentre[r] = rigid.centre;
     out.restExtent[r] = (rhi - rlo).minCoeff();
-    Mat3 inertia = Mat3::Zero();
-    for (const int* p = p0; p != p1; ++p) {
-      const Vec3 q = rest[*p] - c;
-      inertia += asset.mass[*p] * (q.squaredNorm() * Mat3::Identity() - q * q.transpose());
-    }
-    out.restFrame[r] = principalFrame(inertia);
+    out.restFrame[r] = principalFrame(rigid.inertia);
 
     // Hull candidates: own particles and their edge neighbours in other regions of the same fragment.
     std::vector<int> candidates;
@@ -180,21 +166,15 @@ ProxyRegions buildProxyRegions(const BodyAsset& asset, const std::vector<int>& g
     const int* p0 = out.particles.data() + out.particleOffsets[out.groupRegionOffsets[g]];
     const int* p1 = out.particles.data() + out.particleOffsets[out.groupRegionOffsets[g + 1]];
     if (p0 == p1) continue;
-    Vec3 c = Vec3::Zero(), glo = rest[*p0], ghi = rest[*p0];
+    Vec3 glo = rest[*p0], ghi = rest[*p0];
     for (const int* p = p0; p != p1; ++p) {
-      out.groupMass[g] += asset.mass[*p];
-      c += asset.mass[*p] * rest[*p];
       glo = glo.cwiseMin(rest[*p]);
       ghi = ghi.cwiseMax(rest[*p]);
     }
-    c /= out.groupMass[g] > 0 ? out.groupMass[g] : 1.0;
-    Mat3 inertia = Mat3::Zero();
-    for (const int* p = p0; p != p1; ++p) {
-      const Vec3 q = rest[*p] - c;
-      inertia += asset.mass[*p] * (q.squaredNorm() * Mat3::Identity() - q * q.transpose());
-    }
-    out.groupRestCentre[g] = c;
-    out.groupRestFrame[g] = principalFrame(inertia);
+    const RigidMass rigid = rigidMassOf(std::span<const int>(p0, p1), rest, asset.mass);
+    out.groupMass[g] = rigid.mass;
+    out.groupRestCentre[g] = rigid.centre;
+    out.groupRestFrame[g] = principalFrame(rigid.inertia);
     out.groupRestExtent[g] = (ghi - glo).minCoeff();
   }
   return out;

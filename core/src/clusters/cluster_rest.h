@@ -18,10 +18,10 @@ struct alignas(32) WeightedOffset {
 
 struct ClusterRest {
   std::vector<double> mass;                      // #C  Σ w·m (kg)
-  std::vector<Vec3> centre;                      // #C  rest centre c⁰ = Σ w m x⁰ / Σ w m
-  std::vector<Mat3> aqqInverse;                  // #C  pseudo-inverse of Aqq = Σ w m q qᵀ
+  std::vector<Vec3> centre;                      // #C  rest centre c⁰ = Σ w m x⁰ / Σ w m (m)
+  std::vector<Mat3> aqqInverse;                  // #C  pseudo-inverse of Aqq = Σ w m q qᵀ (1/(kg·m²))
   std::vector<WeightedOffset> weightedOffset;    // per membership: q = P·(x⁰ − c⁰) (m), weighted
-  std::vector<Mat3> shape;                       // #C  P (Fᵖ in ductile mode); empty while every P is the identity
+  std::vector<Mat3> shape;                       // #C  P (Fᵖ in ductile mode, dimensionless); empty while every P is the identity
 };
 
 // Aqq⁻¹ uses a pseudo-inverse relative to the cluster's own size (eigenvalues below
@@ -36,7 +36,8 @@ ClusterRest computeClusterRest(const Clusters& clusters, const std::vector<Vec3>
 // cluster from[c] of previousClusters, with the same member range (cluster splitting: children replace
 // their parent's range in place), or new where from[c] < 0. Returns false, leaving `r` as it was, when
 // the tables do not fit that pattern or `r` has plastic shapes. (Splitting replaces a few clusters and
-// keeps the rest: an Aqq⁻¹ each, ~1 µs, and no new 32 bytes per membership.)
+// keeps the rest: this computes an Aqq⁻¹ per new cluster only and writes no new WeightedOffset for a
+// carried membership.)
 bool carryClusterRest(const Clusters& clusters, const std::vector<int>& from, const Clusters& previousClusters,
                       const std::vector<Vec3>& rest, const std::vector<double>& mass, ClusterRest& r);
 

@@ -38,8 +38,8 @@ struct FacePairs {
 };
 
 // Working storage of cutByPlane and the topology pass, kept between calls so that a fracture step does not allocate
-// (and first-touch) its per-face and per-piece arrays afresh: a new 4 KB page cost ~10 µs on the VM
-// measured (8 MB: 20 ms fresh, 0.15 ms reused). Holds no state: every array is overwritten before it is read.
+// (and first-touch) its per-face and per-piece arrays afresh: every fresh page costs a page fault when first
+// written, a reused one none. Holds no state: every array is overwritten before it is read.
 struct TopologyScratch {
   FacePairs pairs;
   std::vector<std::pair<size_t, size_t>> stillOpen;  // the slit rule's open pairs that stay open
@@ -135,8 +135,8 @@ struct FractureGeometry {
 
   // Grows the capacity of the per-piece, per-face, per-node and surface arrays (and their working
   // storage) to `headroom` × their current sizes and touches it, so that the cracks that add up to that
-  // many pieces do not pay for allocation and first-touch page faults (~10 µs per 4 KB page on the VM
-  // measured). For load time (Body::prepareFracture); contents are unchanged.
+  // many pieces do not pay for allocation and first-touch page faults. For load time
+  // (Body::prepareFracture); contents are unchanged.
   void reserveGrowth(double headroom);
 
   double pieceRestVolume(int piece) const;

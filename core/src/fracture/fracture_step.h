@@ -17,8 +17,8 @@ namespace cleave {
 struct BodyState;
 
 struct CrackPlane {
-  Vec3 restPoint;
-  Vec3 restNormal;
+  Vec3 restPoint;   // m, rest space
+  Vec3 restNormal;  // unit, rest space
   double radius;  // rest radius of the broken cluster (m)
 };
 
@@ -31,7 +31,7 @@ struct StretchProbe {
 
 // What a split writes its new cluster table and per-cluster arrays into: swapped with the arrays they
 // replace, so a split step reuses the last split's storage instead of allocating and first-touching it
-// afresh (a new 4 KB page cost ~10 µs on the VM measured; a table is ~1 MB on the paper dumbbell).
+// afresh (every fresh page costs a page fault when first written).
 // Holds no state: everything is overwritten before it is read. prepareFracture touches it at load.
 struct SplitBuffers {
   // The body's own cluster table when s.clusters points at it. A split overwrites it in place (after

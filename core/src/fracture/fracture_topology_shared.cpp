@@ -1,5 +1,5 @@
 // The parts of the fracture topology pass that rebuildTopology and its from-scratch reference share:
-// face-pair classification (ALGORITHM.md §4–5: a crack face opens when its pieces' anchors share no
+// face-pair classification (paper §2.3, docs/algorithm.md: a crack face opens when its pieces' anchors share no
 // cluster), surface-vertex numbering, orphan adoption and fragment labels. They differ only in how they
 // re-derive surface vertices, faces and edges in the pinch rounds, which is what the tests compare.
 #include <algorithm>

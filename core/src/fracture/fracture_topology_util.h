@@ -1,5 +1,5 @@
 // Small helpers shared by the fracture topology passes (fracture_geometry.cpp and the from-scratch
-// reference in fracture_topology_reference.cpp).
+// reference in tests/support/topology_reference.cpp).
 #pragma once
 
 #include <algorithm>

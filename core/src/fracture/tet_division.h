@@ -1,4 +1,5 @@
-// Division of one tetrahedron by a plane into tets (paper Fig. 4; ALGORITHM.md §4, §6).
+// Division of one tetrahedron by a plane into tets (paper §2.3, Fig. 4; docs/algorithm.md,
+// "Tetrahedra division").
 #pragma once
 
 #include <array>

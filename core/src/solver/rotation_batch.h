@@ -70,7 +70,7 @@ void rotationsBySvd(int count, const Mat3* A, Mat3* R);
 void rotationsByNewtonPolar(int count, const Mat3* A, Mat3* R);
 
 // For k in [0, count): out[k] = principalStretch(F[k]), bit for bit, with the FP environment held once
-// for the batch rather than once per matrix (feholdexcept + fesetenv cost about a quarter of a 3×3
+// for the batch rather than once per matrix (feholdexcept + fesetenv cost a sizeable part of a 3×3
 // SVD; fracture detection runs one per cluster per step).
 void principalStretches(int count, const Mat3* F, StretchInfo* out);
 

@@ -37,8 +37,8 @@ void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRe
                    std::vector<Vec3>& centre, std::vector<GoalFrame>& frame);
 
 // Whether the cluster sums (matchClusters, clusterDeformationBySums) prefetch this table's rest offsets
-// ahead of the loop: where the offsets take at least 16 MB (measured in shape_matching.cpp). Changes
-// no result; for the test that checks it.
+// ahead of the loop: where the offsets take at least kPrefetchFromBytes (shape_matching.cpp), too much
+// to stay in the caches. Changes no result; for the test that checks it.
 bool prefetchesOffsets(const Clusters& clusters);
 
 // frame[c] for clusters [begin, end) from rotation and centre.

@@ -5,10 +5,10 @@
 // system's threads, and when cluster block m·k starts where particle block k does (by the running
 // count of memberships), a thread's clusters are mostly those of its own particles: a 1-ring table,
 // cluster c seeded at particle c, has the same prefix of memberships on both sides, and a split puts
-// its two children where their parent was, so the count still lines them up. By index instead, the
-// split's extra clusters (~80 in the dumbbell's crack, all in its first half) moved the cluster pass's
-// halves off the particles': 360 of the 375 memberships in the second thread's first chunk were the
-// first thread's particles.
+// its two children where their parent was, so the count still lines them up. Blocks by cluster index
+// would not: a crack's extra clusters all sit in one part of the index range and shift the cluster
+// pass's blocks off the particles' ones, so a thread's clusters would largely hold another thread's
+// particles.
 #pragma once
 
 #include <vector>
