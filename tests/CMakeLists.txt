@@ -54,6 +54,7 @@ if(CLEAVE_FUZZ)
 endif()
 add_subdirectory(soak)
 add_subdirectory(install)  # cmake --install + find_package(cleave) from an outside project
+add_subdirectory(docs)
 
 if(TARGET cleave-run)
   add_subdirectory(regression)  # cleave-run: golden traces, scene runs and their outputs, bad scenes
