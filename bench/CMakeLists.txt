@@ -1,5 +1,6 @@
-# Benchmark programs (issue 6, design/BENCHMARKS.md). Built with everything else so they always compile
-# (-Werror in CI), never registered with ctest: benchmarks are programs, run by scripts/bench.
+# Benchmark programs (targets and how they are measured: docs/performance.md). Built with everything
+# else so they always compile (-Werror in CI), never registered with ctest: benchmarks are programs,
+# run by scripts/bench.
 if(NOT TARGET cleave_bullet)
   message(STATUS "cleave bench: skipped (needs the Bullet plugin)")
   return()

@@ -1,5 +1,5 @@
 // cleave-bench-paper: the paper's scenes with per-phase times, and the Bullet peers on the same meshes in
-// the same process, giving targets T1–T5 and T8 of design/BENCHMARKS.md.
+// the same process, giving targets T1–T5 and T8 (listed in docs/performance.md).
 //
 //   dumbbell pull (1-ring 30 it, 2-ring 30 it, 1-ring 5 it; particles in slabs, ParticleOrder::Slabs)
 //     | btSoftBody 30 it, 5 it | btDeformableBody
@@ -137,8 +137,8 @@ double bottomSag(const Peer& peer, const TetMesh& mesh) {
   return n ? sum / n : 0;
 }
 
-// Motion checks: a peer row is valid only if the peer did what its scene asks (BENCHMARKS.md: a body
-// that sleeps or collapses invalidates the row), beyond PeerCheck's generic ones.
+// Motion checks: a peer row is valid only if the peer did what its scene asks (a body that sleeps or
+// collapses invalidates the row; docs/performance.md lists the checks), beyond PeerCheck's generic ones.
 //   sag:  the pinned dumbbell's bottom ball sags by a plausible, non-zero amount under gravity;
 //   pull: the free nodes (bar, between the held and the driven ball) move down by a fraction of the
 //         driven ball's travel strictly between 0.1 and 0.9: an elastic bar stretched between a fixed

@@ -1,6 +1,6 @@
 // cleave-bench-sweep: the speed–accuracy trade. One CSV row per configuration with its cost (dumbbell
-// pull, fracture and surfaces on) and the accuracy measures of design/BENCHMARKS.md, then the presets
-// fast / balanced / accurate picked from the measured Pareto front.
+// pull, fracture and surfaces on) and the accuracy measures (described in docs/performance.md), then
+// the presets fast / balanced / accurate picked from the measured Pareto front.
 //
 // Design (not the full cross product): the iterations × rings grid {1,2,5,10,30,60} × {1,2,3,5} at
 // dt 1/60, warm-started quaternion, 1 thread; and around the base point (10 it, 2 rings) and the paper

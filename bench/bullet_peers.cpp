@@ -119,7 +119,7 @@ class BulletPeerBase : public Peer {
   void configureBody(const PeerSetup& setup) {
     setup_ = setup;
     // setTotalMass(m) spreads the mass over the nodes; setTotalMass(m, true) weighs by face area and
-    // leaves interior nodes massless, so the body collapses (BENCHMARKS.md pitfall).
+    // leaves interior nodes massless, so the body collapses.
     body_->setTotalMass(btScalar(setup.totalMass));
     for (int i = 0; i < body_->m_nodes.size(); ++i)
       if (i < static_cast<int>(setup.role.size()) && setup.role[i] != 0) body_->setMass(i, 0);

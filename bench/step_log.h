@@ -1,6 +1,7 @@
-// StepLog: every timed step of one run (wall time and the core's per-phase split), summarised the way
-// BENCHMARKS.md asks: median, p10, p90 of the step, median per phase, and the share of fracture-surface
-// generation (splitting + fracture-surface vertices + surface rebuild) per step, with the worst step.
+// StepLog: every timed step of one run (wall time and the core's per-phase split), summarised as the
+// benchmark targets need it (docs/performance.md): median, p10, p90 of the step, median per phase, and
+// the share of fracture-surface generation (splitting + fracture-surface vertices + surface rebuild)
+// per step, with the worst step.
 #pragma once
 
 #include <string>

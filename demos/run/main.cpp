@@ -55,7 +55,7 @@ std::string numbered(const std::string& dir, const char* stem, int frame, const 
   return dir + name;
 }
 
-void must(const Result<bool>& r) {
+void must(const Result<void>& r) {
   if (!r) throw Failure{3, r.error()};
 }
 

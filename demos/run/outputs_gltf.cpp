@@ -48,7 +48,7 @@ int addMaterial(tinygltf::Model& model, const char* name, std::vector<double> co
 
 }  // namespace
 
-Result<bool> writeGltfSurface(const std::string& path, const FrameSurface& s) {
+Result<void> writeGltfSurface(const std::string& path, const FrameSurface& s) {
   tinygltf::Model model;
   model.asset.version = "2.0";
   model.asset.generator = "cleave-run";
@@ -105,7 +105,7 @@ Result<bool> writeGltfSurface(const std::string& path, const FrameSurface& s) {
 
   tinygltf::TinyGLTF writer;
   if (!writer.WriteGltfSceneToFile(&model, path, true, true, false, true)) return Error{path + ": cannot write glTF"};
-  return true;
+  return {};
 }
 
 }  // namespace cleave::run

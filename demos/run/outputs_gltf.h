@@ -9,6 +9,6 @@
 
 namespace cleave::run {
 
-Result<bool> writeGltfSurface(const std::string& path, const FrameSurface& surface);
+Result<void> writeGltfSurface(const std::string& path, const FrameSurface& surface);
 
 }  // namespace cleave::run

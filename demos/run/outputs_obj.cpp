@@ -13,15 +13,15 @@ struct FileCloser {
 };
 using File = std::unique_ptr<std::FILE, FileCloser>;
 
-Result<bool> closeChecked(File& f, const std::string& path) {
+Result<void> closeChecked(File& f, const std::string& path) {
   const bool bad = std::ferror(f.get()) != 0;
   if (std::fclose(f.release()) != 0 || bad) return Error{path + ": write failed (disk full?)"};
-  return true;
+  return {};
 }
 
 }  // namespace
 
-Result<bool> writeObjMaterials(const std::string& path) {
+Result<void> writeObjMaterials(const std::string& path) {
   File f(std::fopen(path.c_str(), "w"));
   if (!f) return Error{path + ": cannot create"};
   std::fputs("# cleave surface materials\n"
@@ -31,7 +31,7 @@ Result<bool> writeObjMaterials(const std::string& path) {
   return closeChecked(f, path);
 }
 
-Result<bool> writeObjSurface(const std::string& path, const FrameSurface& s, const std::string& materialFile) {
+Result<void> writeObjSurface(const std::string& path, const FrameSurface& s, const std::string& materialFile) {
   File f(std::fopen(path.c_str(), "w"));
   if (!f) return Error{path + ": cannot create"};
   std::FILE* o = f.get();
@@ -53,7 +53,7 @@ Result<bool> writeObjSurface(const std::string& path, const FrameSurface& s, con
   return closeChecked(f, path);
 }
 
-Result<bool> writePlySurface(const std::string& path, const FrameSurface& s) {
+Result<void> writePlySurface(const std::string& path, const FrameSurface& s) {
   File f(std::fopen(path.c_str(), "w"));
   if (!f) return Error{path + ": cannot create"};
   std::FILE* o = f.get();

@@ -11,10 +11,10 @@
 namespace cleave::run {
 
 // The two materials the OBJ files refer to (exterior grey, fracture red), once per output folder.
-Result<bool> writeObjMaterials(const std::string& path);
+Result<void> writeObjMaterials(const std::string& path);
 // `materialFile` is the .mtl's file name as the OBJ refers to it (same folder).
-Result<bool> writeObjSurface(const std::string& path, const FrameSurface& surface, const std::string& materialFile);
+Result<void> writeObjSurface(const std::string& path, const FrameSurface& surface, const std::string& materialFile);
 // ASCII PLY (meshio 7 cannot read per-face properties of binary PLY): vertices with normals; faces with "fracture" (uchar) and "fragment" (int).
-Result<bool> writePlySurface(const std::string& path, const FrameSurface& surface);
+Result<void> writePlySurface(const std::string& path, const FrameSurface& surface);
 
 }  // namespace cleave::run

@@ -5,7 +5,7 @@
 
 namespace cleave::run {
 
-Result<bool> writeSurfaceVtu(const std::string& path, const FrameSurface& s) {
+Result<void> writeSurfaceVtu(const std::string& path, const FrameSurface& s) {
   std::ofstream out(path);
   if (!out) return Error{path + ": cannot create"};
   out.precision(9);
@@ -33,10 +33,10 @@ Result<bool> writeSurfaceVtu(const std::string& path, const FrameSurface& s) {
   out << "</DataArray>\n</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n";
   out.close();
   if (!out) return Error{path + ": write failed"};
-  return true;
+  return {};
 }
 
-Result<bool> VtkSeries::add(int frame, double time, const FrameSurface& surface) {
+Result<void> VtkSeries::add(int frame, double time, const FrameSurface& surface) {
   char name[64];
   std::snprintf(name, sizeof name, "_%04d.vtu", frame);
   const std::string file = stem_ + name;
@@ -50,7 +50,7 @@ Result<bool> VtkSeries::add(int frame, double time, const FrameSurface& surface)
   out << "</Collection>\n</VTKFile>\n";
   out.close();
   if (!out) return Error{pvd + ": write failed"};
-  return true;
+  return {};
 }
 
 }  // namespace cleave::run

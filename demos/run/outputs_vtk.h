@@ -12,14 +12,14 @@
 namespace cleave::run {
 
 // Triangles (VTK_TRIANGLE) with point data "normal" and cell data "fracture", "fragment", "body".
-Result<bool> writeSurfaceVtu(const std::string& path, const FrameSurface& surface);
+Result<void> writeSurfaceVtu(const std::string& path, const FrameSurface& surface);
 
 class VtkSeries {
  public:
   // Files go to folder/<stem>_NNNN.vtu and folder/<stem>.pvd.
   VtkSeries(std::string folder, std::string stem) : folder_(std::move(folder)), stem_(std::move(stem)) {}
   // Writes the frame's .vtu and rewrites the .pvd, so the collection is valid after every frame.
-  Result<bool> add(int frame, double time, const FrameSurface& surface);
+  Result<void> add(int frame, double time, const FrameSurface& surface);
 
  private:
   std::string folder_, stem_;

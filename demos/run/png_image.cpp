@@ -6,12 +6,12 @@
 
 namespace cleave::run {
 
-Result<bool> writePng(const std::string& path, const Image& image) {
+Result<void> writePng(const std::string& path, const Image& image) {
   if (image.width <= 0 || image.height <= 0 || image.rgb.size() != std::size_t(3 * image.width * image.height))
     return Error{path + ": empty image"};
   if (!stbi_write_png(path.c_str(), image.width, image.height, 3, image.rgb.data(), 3 * image.width))
     return Error{path + ": cannot write PNG"};
-  return true;
+  return {};
 }
 
 Image horizontalStrip(const std::vector<Image>& images, int gap) {

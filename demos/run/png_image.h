@@ -14,7 +14,7 @@ struct Image {
   std::vector<std::uint8_t> rgb;  // row-major from the top row, 3 bytes per pixel
 };
 
-Result<bool> writePng(const std::string& path, const Image& image);
+Result<void> writePng(const std::string& path, const Image& image);
 // The images side by side (heights must match), separated by `gap` white pixels.
 Image horizontalStrip(const std::vector<Image>& images, int gap = 4);
 

@@ -140,7 +140,7 @@ SceneWorld::~SceneWorld() {
     if (r.body) world_->removeRigidBody(r.body.get());
 }
 
-Result<bool> SceneWorld::addRigid(const RigidSpec& spec) {
+Result<void> SceneWorld::addRigid(const RigidSpec& spec) {
   WorldRigid r;
   r.spec = &spec;
   const RigidShape& s = spec.shape;
@@ -188,7 +188,7 @@ Result<bool> SceneWorld::addRigid(const RigidSpec& spec) {
   r.mesh = renderMeshOf(s);
   world_->addRigidBody(r.body.get());
   rigids_.push_back(std::move(r));
-  return true;
+  return {};
 }
 
 const WorldStepStats& SceneWorld::step() {

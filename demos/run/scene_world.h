@@ -76,7 +76,7 @@ class SceneWorld {
   };
 
   SceneWorld() = default;
-  Result<bool> addRigid(const RigidSpec& spec);
+  Result<void> addRigid(const RigidSpec& spec);
 
   std::unique_ptr<btDefaultCollisionConfiguration> config_;
   std::unique_ptr<btCollisionDispatcher> dispatcher_;

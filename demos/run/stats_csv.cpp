@@ -22,11 +22,11 @@ void StatsCsv::row(std::int64_t step, int frame, double time, const WorldStepSta
                c.fractureVerticesMs, c.surfaceRebuildMs, s.clusters, c.clustersSplit, s.fragments, s.fractureEvents);
 }
 
-Result<bool> StatsCsv::close() {
+Result<void> StatsCsv::close() {
   std::FILE* f = file_;
   file_ = nullptr;
   if (!f || std::fclose(f) != 0) return Error{path_ + ": write failed"};
-  return true;
+  return {};
 }
 
 }  // namespace cleave::run

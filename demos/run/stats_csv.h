@@ -19,7 +19,7 @@ class StatsCsv {
   StatsCsv& operator=(StatsCsv&&) = delete;
   ~StatsCsv();
   void row(std::int64_t step, int frame, double time, const WorldStepStats& s);
-  Result<bool> close();
+  Result<void> close();
 
  private:
   StatsCsv(std::FILE* f, std::string path) : file_(f), path_(std::move(path)) {}

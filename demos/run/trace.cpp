@@ -87,7 +87,7 @@ std::string traceHeaderText(const TraceHeader& h) {
   return s.str();
 }
 
-Result<bool> appendTraceRecord(const TraceHeader& h, const TraceState& s, std::vector<std::uint8_t>& out) {
+Result<void> appendTraceRecord(const TraceHeader& h, const TraceState& s, std::vector<std::uint8_t>& out) {
   const bool full = h.fullRecord(s.step);
   if (s.bodies.size() != h.bodies.size() || s.rigids.size() != h.rigids.size())
     return Error{"record of step " + std::to_string(s.step) + " does not fit the header (body or rigid count)"};
@@ -111,7 +111,7 @@ Result<bool> appendTraceRecord(const TraceHeader& h, const TraceState& s, std::v
     for (double c : {q.x(), q.y(), q.z(), q.w()}) put(out, c);
   }
   if (out.size() - start != h.recordBytes(full)) return Error{"internal error: record size does not match the header"};
-  return true;
+  return {};
 }
 
 // --- Writer ---------------------------------------------------------------------------------------
@@ -131,22 +131,22 @@ TraceWriter::~TraceWriter() {
   if (file_) std::fclose(file_);
 }
 
-Result<bool> TraceWriter::write(const TraceState& s) {
+Result<void> TraceWriter::write(const TraceState& s) {
   std::vector<std::uint8_t> out;
   if (auto r = appendTraceRecord(header_, s, out); !r) return Error{path_ + ": " + r.error()};
   if (std::fwrite(out.data(), 1, out.size(), file_) != out.size()) return Error{path_ + ": write failed"};
   ++written_;
-  return true;
+  return {};
 }
 
-Result<bool> TraceWriter::close() {
+Result<void> TraceWriter::close() {
   std::FILE* f = file_;
   file_ = nullptr;
   if (std::fclose(f) != 0) return Error{path_ + ": write failed"};
   if (written_ != header_.records())
     return Error{path_ + ": run ended after " + std::to_string(written_) + " of " + std::to_string(header_.records()) +
                  " records"};
-  return true;
+  return {};
 }
 
 // --- Reader ---------------------------------------------------------------------------------------

@@ -85,14 +85,14 @@ struct TraceState {
 std::string traceHeaderText(const TraceHeader& header);
 // Appends the record of `state` in the layout `header` gives it; fails if the state does not fit the
 // header (body or rigid count, or a full record without 3·particles positions).
-Result<bool> appendTraceRecord(const TraceHeader& header, const TraceState& state, std::vector<std::uint8_t>& out);
+Result<void> appendTraceRecord(const TraceHeader& header, const TraceState& state, std::vector<std::uint8_t>& out);
 
 class TraceWriter {
  public:
   static Result<std::unique_ptr<TraceWriter>> create(const std::string& path, const TraceHeader& header);
   ~TraceWriter();
-  Result<bool> write(const TraceState& state);
-  Result<bool> close();  // checks that every record was written
+  Result<void> write(const TraceState& state);
+  Result<void> close();  // checks that every record was written
   const TraceHeader& header() const { return header_; }
 
  private:

@@ -57,7 +57,7 @@ class Body {
   const std::shared_ptr<const BodyAsset>& assetPtr() const { return asset_; }
   const BodySettings& settings() const { return settings_; }
   // Changes settings that need no re-cook (iterations, stiffness, gravity, thresholds, ...).
-  Result<bool> setSettings(const BodySettings& settings);
+  Result<void> setSettings(const BodySettings& settings);
 
   int particleCount() const;
   std::span<const Vec3> positions() const;   // m
@@ -98,13 +98,12 @@ class Body {
   // Groups of particles still joined by clusters (the pieces that move as one).
   std::vector<int> particleGroupIds(int* groupCount = nullptr) const;
   // The tet pieces a crack divides are built at the first crack (a body that never breaks does not
-  // hold them). That step then pays for the build, and the first splits for the memory they grow into
-  // (measured on the 2,489-particle dumbbell, 1 ring: 10-30 ms for the build, and 400-700 first-touch
-  // page faults of ~10 µs each on the VM measured). Call this at load time to pay it now instead: it
-  // builds the pieces, gives the body its own copy of the cluster table, and touches 1.25× room in the
-  // piece, face, surface and split arrays (measured: +3.4 KB resident per particle; once that pull has
-  // broken, 3.9 KB per particle more than before it, against 4.1 KB without this call). Results are
-  // bit-identical either way. Does nothing when fracture or fracture surfaces are off, or when done.
+  // hold them), so that step pays for the build and the first splits for first touching the memory they
+  // grow into. Call this at load time to pay it now instead: it builds the pieces, gives the body its own
+  // copy of the cluster table, and touches room for growth (kPrepareHeadroom in body.cpp) in the piece,
+  // face, surface and split arrays, memory the body then holds from load on, whether it breaks or not.
+  // Results are bit-identical either way. Does nothing when fracture or fracture surfaces are off, or
+  // when done.
   void prepareFracture();
 
   // True after a non-finite or out-of-bounds state was caught (the step that produced it is undone,
@@ -116,7 +115,7 @@ class Body {
   // The whole mutable state as bytes; restoring it continues bit-identically.
   std::vector<std::uint8_t> saveState() const;
   // Rejects data from another asset, truncated or corrupted data, with a message.
-  Result<bool> restoreState(std::span<const std::uint8_t> bytes);
+  Result<void> restoreState(std::span<const std::uint8_t> bytes);
   // FNV-1a hash of positions, velocities and cluster topology (for determinism tests and traces).
   std::uint64_t stateHash() const;
 

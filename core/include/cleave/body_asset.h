@@ -16,13 +16,11 @@ enum class ParticleOrder {
   AsGiven,
   // Renumbered in slabs across the body's longest axis (rows across the middle axis, then along the
   // shortest), so that each thread's share of the index range is a compact slab of the body: fewer of
-  // its memberships join a particle and a cluster that different threads handle. Clusters are the
-  // same sets of particles as with AsGiven (seeds are picked walking the input order). Buys, on the
-  // paper dumbbell (1 ring, 30 it; its lattice numbered across the bar): memberships joining the two
-  // threads' halves 8.96 % -> 0.49 %, and on two vCPUs 400 ns apart a 2-thread speed-up of 1.48
-  // instead of 1.22 (the same pool). Costs: cook time (the topology is rebuilt; 100k-particle box
-  // 139 -> 320 ms), and particle i is input vertex sourceVertex[i], so a host naming particles by
-  // its own vertex numbers maps them through sourceVertex.
+  // its memberships join a particle and a cluster that different threads handle, so a step scales
+  // better over threads (most where the input numbers the vertices across the long axis). Clusters are the same sets of particles as with AsGiven (seeds
+  // are picked walking the input order). Costs: cook time (the topology is rebuilt), and particle i is
+  // input vertex sourceVertex[i], so a host naming particles by its own vertex numbers maps them
+  // through sourceVertex. Use it for bodies stepped on more than one thread.
   Slabs,
 };
 
@@ -38,7 +36,7 @@ struct BodyAsset {
   std::vector<double> mass;  // #V particle masses (kg)
   double totalMass = 0;      // kg, Σ mass
   double density = 0;        // kg/m³
-  int rings = 1;
+  int rings = 1;             // cluster size in edge hops (CookSettings::rings)
   Clusters clusters;         // the clusters before any fracture
 };
 

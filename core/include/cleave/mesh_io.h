@@ -35,7 +35,7 @@ Result<TetMesh> readTetMeshFile(const std::string& path, MeshReport* report = nu
                                 const MeshBuildOptions& options = {});
 
 // Writes basePath.node and basePath.ele, 0-based, with round-trip precision (%.17g).
-Result<bool> writeTetGen(const TetMesh& mesh, const std::string& basePath);
+Result<void> writeTetGen(const TetMesh& mesh, const std::string& basePath);
 
 // One per-point array written to a .vtu file: values holds components × #points numbers, point-major.
 struct VtuPointArray {
@@ -45,10 +45,10 @@ struct VtuPointArray {
 };
 
 // VTK XML UnstructuredGrid, ASCII, connectivity/offsets/types layout with VTK_TETRA cells.
-Result<bool> writeVtu(const std::string& path, const std::vector<Vec3>& positions, const std::vector<Tet>& tets,
+Result<void> writeVtu(const std::string& path, const std::vector<Vec3>& positions, const std::vector<Tet>& tets,
                       const std::vector<VtuPointArray>& pointData = {});
 // Writes the mesh at its rest positions.
-Result<bool> writeVtu(const std::string& path, const TetMesh& mesh, const std::vector<VtuPointArray>& pointData = {});
+Result<void> writeVtu(const std::string& path, const TetMesh& mesh, const std::vector<VtuPointArray>& pointData = {});
 
 // Reads the ASCII .vtu files writeVtu produces (tetra cells only; point data is ignored).
 Result<TetMesh> readVtu(const std::string& path, MeshReport* report = nullptr, const MeshBuildOptions& options = {});

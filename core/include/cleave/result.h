@@ -1,4 +1,5 @@
-// Result<T>: a value or a readable error message; returned by every loader and cook function.
+// Result<T>: a value or a readable error message; returned by every loader, cook function, validator
+// and setter that can refuse its input. Result<void>: success or a message.
 #pragma once
 
 #include <optional>
@@ -45,6 +46,26 @@ class Result {
   }
   std::optional<T> value_;
   std::string error_;
+};
+
+// Success (default-constructed) or an error message.
+template <>
+class Result<void> {
+ public:
+  Result() = default;
+  Result(Error error) : error_(std::move(error.message)), failed_(true) {}  // NOLINT(google-explicit-constructor)
+
+  bool ok() const { return !failed_; }
+  explicit operator bool() const { return ok(); }
+  const std::string& error() const { return error_; }
+  // Throws when this is an error (for callers that treat an error as a bug).
+  void value() const {
+    if (failed_) throw std::runtime_error("cleave::Result failed: " + error_);
+  }
+
+ private:
+  std::string error_;
+  bool failed_ = false;
 };
 
 }  // namespace cleave

@@ -28,8 +28,8 @@ Mat3 rotationBySvd(const Mat3& A);
 // The same rotation as rotationBySvd (to rounding: within ~1e-14 in the Frobenius norm), by Newton's
 // iteration for the orthogonal polar factor, X ← (X + X⁻ᵀ)/2 from X = A / max|a_ij| (Higham 1986,
 // "Computing the polar decomposition — with applications", SIAM J. Sci. Stat. Comput. 7(4)), X⁻ᵀ from
-// the columns' cross products. Quadratic convergence: 4–6 iterations for a sum of rotations a few
-// tenths of a radian apart, ~7× cheaper than the Jacobi SVD there. Where the iteration is not the
+// the columns' cross products. Quadratic convergence: a few iterations for a sum of rotations a few
+// tenths of a radian apart, much cheaper than the Jacobi SVD there. Where the iteration is not the
 // answer or not quick, rotationBySvd's result, bit for bit: det(A / max|a_ij|) ≤ 1e-6 (inverted,
 // reflected or nearly singular A), a zero or non-finite A, or no convergence within 40 iterations.
 // Pure and deterministic; same guarantees as rotationBySvd (proper rotation, never NaN).
@@ -45,18 +45,13 @@ Mat3 rotationByNewtonPolar(const Mat3& A);
 // non-finite A returns the (normalised) warm start unchanged.
 // Convergence is linear, not quadratic: near the answer, the error about the principal axis k of
 // S (A = R·S) shrinks per iteration by ρ_k = σ_k / (σ1+σ2+σ3), i.e. 1/3 for isotropic S, up to
-// ~2/3 for σ = (2, 0.5, 0.5), → 1 as S approaches rank 1 about a dominant axis. Measured by
-// tests/core/test_rotation.cpp (WarmStartAccuracy) and a lag study, worst case over random R:
-//  - warm start = previous exact answer, answer changed by 0.1 rad; error after 1 / 2 / 3 iterations:
-//      S isotropic:            3.3e-2 / 1.1e-2 / 3.7e-3 rad   (factor 3 per iteration)
-//      S eigenvalues 0.8–1.25: 4.2e-2 / 1.8e-2 / 7.4e-3 rad
-//      S eigenvalues 0.5–2:    6.4e-2 / 4.2e-2 / 2.8e-2 rad
-//    so 1–3 iterations are accurate only relative to the per-step change (errors scale linearly
-//    with it: a 0.01 rad change gives 10x smaller errors).
-//  - steady rotation by δ per step with k iterations per step: constant lag δ·ρᵏ/(1 − ρᵏ), i.e.
-//    0.5δ / 0.12δ / 0.04δ for isotropic S and k = 1/2/3; up to 2δ / 0.8δ / 0.4δ for σ = (2,.5,.5).
-//  - from identity (answer within 2.5 rad), agreement with rotationBySvd to 1e-10 takes ≤ 31
-//    iterations for isotropic S, ≤ 36 for eigenvalues 0.8–1.25, ≤ 56 for 0.5–2, ≤ 108 for 0.3–3.
+// ~2/3 for σ = (2, 0.5, 0.5), → 1 as S approaches rank 1 about a dominant axis. Hence
+// (tests/core/solver/test_rotation.cpp: WarmStartAccuracy, SteadyRotationLag):
+//  - warm-started from the previous answer, 1–3 iterations are accurate only relative to the
+//    per-step change of the answer (rad): the error scales linearly with that change;
+//  - a steady rotation by δ per step (rad) with k iterations per step lags by a constant δ·ρᵏ/(1 − ρᵏ);
+//  - from identity, matching rotationBySvd to 1e-10 takes tens of iterations, more the more
+//    anisotropic S is, so a cold start needs many more iterations than a warm one;
 //  - det(A) < 0: converges to a proper rotation that is a local, not necessarily the global,
 //    maximiser of tr(Rᵀ A); it may differ from rotationBySvd, but never fits worse than the warm
 //    start. Rank-deficient A: a rotation with Rᵀ A symmetric (planar: the SVD answer, at rate

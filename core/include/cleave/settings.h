@@ -18,10 +18,10 @@ struct FractureSettings {
   bool enabled = false;           // cluster splitting on/off; off costs nothing
   bool surfaces = true;           // regenerate crack surfaces by tetrahedra division (needs enabled)
   double toughness = 0.2;         // a cluster is a candidate when σ₁ − 1 exceeds this (dimensionless strain)
-  double deformationLimit = 0.6;  // clusters past σ₁ − 1 > this break too, even if not the most stretched
+  double deformationLimit = 0.6;  // clusters past σ₁ − 1 > this (dimensionless) break too, even if not the most stretched
   int maxSplitsPerStep = 64;      // budget: at most this many clusters (broken + propagated) split per step
-  int minClusterSize = 4;         // clusters smaller than this after a split are rigid-only (no fracture test)
-  double crackSmoothing = 0;      // weight of nearby fracture-surface normals in the crack normal (0 = paper)
+  int minClusterSize = 4;         // particles: smaller clusters after a split are rigid-only (no fracture test)
+  double crackSmoothing = 0;      // weight (dimensionless) of nearby fracture-surface normals in the crack normal (0 = paper)
   double snapRadius = 1.0;        // §5 snapping: search radius for existing fracture vertices, × the broken
                                   // cluster's rest radius (1 = anywhere in the cluster; 0 = no snapping)
 };

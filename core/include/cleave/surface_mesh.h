@@ -18,10 +18,10 @@ struct TriangleSurface {
 
 // Limits checked before anything is allocated, so a hostile file cannot exhaust memory.
 struct ObjLimits {
-  long long maxFileBytes = 512LL << 20;  // readObj refuses larger files
+  long long maxFileBytes = 512LL << 20;  // bytes: readObj refuses larger files
   int maxVertices = 10'000'000;
   int maxTriangles = 20'000'000;
-  int maxFaceCorners = 1024;  // corners of one polygon before fan triangulation
+  int maxFaceCorners = 1024;  // corners of one polygon, before fan triangulation
 };
 
 // Parses OBJ text: "v x y z [w]" and "f a b c ..." with corners "v", "v/vt", "v//vn", "v/vt/vn"; negative
@@ -36,8 +36,8 @@ Result<TriangleSurface> readObj(const std::string& path, const ObjLimits& limits
 // OBJ text of a surface ("v" lines with 17 significant digits, then 1-based "f" lines).
 std::string formatObj(const TriangleSurface& surface);
 
-// Writes formatObj(surface) to path; the value is true on success.
-Result<bool> writeObj(const TriangleSurface& surface, const std::string& path);
+// Writes formatObj(surface) to path, or an error naming the file.
+Result<void> writeObj(const TriangleSurface& surface, const std::string& path);
 
 // True when indices are valid and every edge is shared by exactly two triangles with opposite orientation.
 bool isClosedSurface(const TriangleSurface& surface);

@@ -30,11 +30,11 @@ struct TetMesh {
 struct MeshReport {
   int flippedTets = 0;         // negatively oriented tets that were re-ordered
   int droppedVertices = 0;     // vertices referenced by no tet, removed (indices compacted)
-  double minRelativeVolume = 0;  // min over tets of 6V / (longest edge)³ after flipping
+  double minRelativeVolume = 0;  // min over tets of 6V / (longest edge)³ after flipping (dimensionless)
 };
 
 struct MeshBuildOptions {
-  // A tet whose 6·|V| / (longest edge)³ is below this is degenerate and rejected.
+  // A tet whose 6·|V| / (longest edge)³ (dimensionless) is below this is degenerate and rejected.
   double degenerateTolerance = 1e-10;
   // Vertices used by no tet are removed (true) or are an error (false).
   bool dropUnusedVertices = true;

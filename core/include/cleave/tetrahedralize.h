@@ -7,9 +7,8 @@
 // accepted while every incident tet keeps 6V/l_max³ >= minSnapQuality, so no tet is ever inverted.
 //
 // Units: positions are taken as they are in the surface (the library reads them as m). The bundled
-// demos/assets/bunny.obj spans about 9.9 × 9.7 × 7.5 units (x −4.96..4.95, y 0..9.65, z −3.73..3.81),
-// enclosing 194.3 units³; scale it (e.g. by 0.01 for a 10 cm bunny) before or after meshing. At the target of
-// 4,910 vertices it gives 4,937 vertices, 22,815 tets, volume −0.3 %, min dihedral 8.9°, ≈ 1.5 s (Release, 1 core).
+// demos/assets/bunny.obj is about 10 units across; scale it (e.g. by 0.01 for a 10 cm bunny) before or
+// after meshing. Mesh at load time, not per frame (each bisection step runs a whole lattice selection).
 // Sharp edges and corners of the input are rounded off (snapping goes to the closest point, not to features).
 #pragma once
 
@@ -22,9 +21,9 @@ namespace cleave {
 struct TetrahedralizeOptions {
   int targetVertexCount = 5000;  // used when cellSize is 0: the cell size is bisected to hit this count
   double cellSize = 0;           // BCC cube edge (m); > 0 overrides targetVertexCount (≈ 2 vertices per cellSize³)
-  double countTolerance = 0.03;  // relative vertex-count error at which the bisection stops
-  // 6V/l_max³ floor while snapping (regular tet 0.71, BCC tet 0.5). Bunny at 4,910 vertices: 0.05 → min dihedral
-  // 4.6°, 0.1 → 8.9°, 0.15 → 14.8°; a higher floor leaves more boundary vertices short of the surface.
+  double countTolerance = 0.03;  // relative vertex-count error at which the bisection stops (dimensionless)
+  // 6V/l_max³ floor while snapping (dimensionless; regular tet 0.71, BCC tet 0.5). A higher floor gives a larger
+  // minimum dihedral angle but leaves more boundary vertices short of the surface.
   double minSnapQuality = 0.1;
 };
 
@@ -39,8 +38,8 @@ struct LatticeMeshReport {
   int snappedVertices = 0;     // boundary vertices moved all the way onto the surface
   double maxSurfaceGap = 0;    // largest remaining distance of a boundary vertex from the surface (m)
   double meanSurfaceGap = 0;   // mean distance of the boundary vertices from the surface (m)
-  double minRelativeVolume = 0;  // min over tets of 6V/l_max³
-  double minDihedralDegrees = 0;  // min over tets of the dihedral angles
+  double minRelativeVolume = 0;  // min over tets of 6V/l_max³ (dimensionless)
+  double minDihedralDegrees = 0;  // min over tets of the dihedral angles (degrees)
 };
 
 // Tetrahedralises a closed, outward-oriented surface (rejects an open or non-manifold one, naming an edge).

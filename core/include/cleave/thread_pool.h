@@ -15,8 +15,8 @@ namespace cleave {
 // descheduled) is taken over from. Low latency for the solver's many short
 // loops (tens per step): each background thread has a mailbox, one cache line holding its segment and
 // the job, and a job is posted to it with one store into that line; idle workers poll their mailbox for
-// ~100 µs after their last job and only then sleep on a condition variable (so a stepping
-// body keeps them awake, an idle pool costs nothing). A worker takes a posted job by marking its mailbox;
+// a short while after their last job (kSpinMicroseconds in thread_pool.cpp) and only then sleep on a
+// condition variable (so a stepping body keeps them awake, an idle pool costs nothing). A worker takes a posted job by marking its mailbox;
 // once the caller has run out of chunks it withdraws the job from workers that have not taken it
 // and waits, polling (yielding the core if it takes long), for those that have. parallelRounds is one
 // such job of several loops: the threads that took it meet at a barrier after each loop, and a worker

@@ -114,10 +114,10 @@ Result<Body> Body::create(std::shared_ptr<const BodyAsset> asset, const BodySett
   return body;
 }
 
-Result<bool> Body::setSettings(const BodySettings& settings) {
+Result<void> Body::setSettings(const BodySettings& settings) {
   if (const std::string bad = validateSettings(settings); !bad.empty()) return Error{"Body::setSettings: " + bad};
   settings_ = settings;
-  return true;
+  return {};
 }
 
 void Body::step(double dt, TaskSystem& tasks) {

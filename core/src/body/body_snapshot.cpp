@@ -67,7 +67,7 @@ std::vector<std::uint8_t> Body::saveState() const {
   return std::move(w.bytes);
 }
 
-Result<bool> Body::restoreState(std::span<const std::uint8_t> bytes) {
+Result<void> Body::restoreState(std::span<const std::uint8_t> bytes) {
   auto fail = [](const std::string& m) { return Error{"restoreState: " + m}; };
   ByteReader r(bytes);
   char magic[8] = {};
@@ -187,7 +187,7 @@ Result<bool> Body::restoreState(std::span<const std::uint8_t> bytes) {
   t.rotation = std::move(rot);
   t.centre = std::move(centre);
   *state_ = std::move(t);
-  return true;
+  return {};
 }
 
 std::uint64_t Body::stateHash() const {

@@ -133,7 +133,7 @@ Result<TetMesh> readTetGen(const std::string& path, MeshReport* report, const Me
   return parseTetGen(*nodeText, *eleText, base, report, options);
 }
 
-Result<bool> writeTetGen(const TetMesh& mesh, const std::string& basePath) {
+Result<void> writeTetGen(const TetMesh& mesh, const std::string& basePath) {
   std::string node = std::to_string(mesh.vertexCount()) + " 3 0 0\n";
   for (int i = 0; i < mesh.vertexCount(); ++i) {
     node += std::to_string(i);
@@ -149,7 +149,7 @@ Result<bool> writeTetGen(const TetMesh& mesh, const std::string& basePath) {
     for (int v : mesh.tets[static_cast<std::size_t>(t)]) ele += ' ' + std::to_string(v);
     ele += '\n';
   }
-  Result<bool> wroteNodes = detail::saveTextFile(basePath + ".node", node);
+  Result<void> wroteNodes = detail::saveTextFile(basePath + ".node", node);
   if (!wroteNodes) return wroteNodes;
   return detail::saveTextFile(basePath + ".ele", ele);
 }

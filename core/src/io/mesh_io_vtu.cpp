@@ -197,7 +197,7 @@ class VtuReader {
 
 }  // namespace
 
-Result<bool> writeVtu(const std::string& path, const std::vector<Vec3>& positions, const std::vector<Tet>& tets,
+Result<void> writeVtu(const std::string& path, const std::vector<Vec3>& positions, const std::vector<Tet>& tets,
                       const std::vector<VtuPointArray>& pointData) {
   const long long pointCount = static_cast<long long>(positions.size());
   for (std::size_t t = 0; t < tets.size(); ++t)
@@ -245,7 +245,7 @@ Result<bool> writeVtu(const std::string& path, const std::vector<Vec3>& position
   return detail::saveTextFile(path, out);
 }
 
-Result<bool> writeVtu(const std::string& path, const TetMesh& mesh, const std::vector<VtuPointArray>& pointData) {
+Result<void> writeVtu(const std::string& path, const TetMesh& mesh, const std::vector<VtuPointArray>& pointData) {
   return writeVtu(path, mesh.rest, mesh.tets, pointData);
 }
 

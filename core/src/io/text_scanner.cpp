@@ -225,13 +225,13 @@ Result<std::string> loadTextFile(const std::string& path) {
   return text;
 }
 
-Result<bool> saveTextFile(const std::string& path, std::string_view text) {
+Result<void> saveTextFile(const std::string& path, std::string_view text) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out) return Error{path + ": cannot open file for writing"};
   out.write(text.data(), static_cast<std::streamsize>(text.size()));
   out.close();
   if (!out) return Error{path + ": cannot write file"};
-  return true;
+  return {};
 }
 
 void appendReal(std::string& out, double value) {

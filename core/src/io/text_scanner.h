@@ -67,7 +67,7 @@ class TextScanner {
 // The whole file as text, or "<path>: cannot open file".
 Result<std::string> loadTextFile(const std::string& path);
 // Replaces the file's content, or "<path>: cannot write file".
-Result<bool> saveTextFile(const std::string& path, std::string_view text);
+Result<void> saveTextFile(const std::string& path, std::string_view text);
 // Appends a double with round-trip precision (%.17g).
 void appendReal(std::string& out, double value);
 

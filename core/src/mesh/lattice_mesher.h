@@ -19,7 +19,7 @@ struct ShapeQuery {
 
 // Topology of the kept lattice tets, before snapping (vertices compacted to those used).
 struct LatticeSelection {
-  std::vector<Vec3> vertices;
+  std::vector<Vec3> vertices;         // lattice positions (m)
   std::vector<ClosestPoint> closest;  // per vertex, the query answer at its lattice position
   std::vector<Tet> tets;              // positively oriented
   int selectedTets = 0, repairTets = 0, droppedTets = 0;

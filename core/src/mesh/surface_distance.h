@@ -9,7 +9,7 @@
 namespace cleave {
 
 struct ClosestPoint {
-  Vec3 point = Vec3::Zero();  // nearest point on the surface
+  Vec3 point = Vec3::Zero();  // nearest point on the surface (m)
   double distance = 0;        // |p − point|, negative when p is inside (m)
 };
 

@@ -21,13 +21,13 @@ std::string formatObj(const TriangleSurface& surface) {
   return out;
 }
 
-Result<bool> writeObj(const TriangleSurface& surface, const std::string& path) {
+Result<void> writeObj(const TriangleSurface& surface, const std::string& path) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out) return Error{path + ": cannot open file for writing"};
   const std::string text = formatObj(surface);
   out.write(text.data(), static_cast<std::streamsize>(text.size()));
   if (!out) return Error{path + ": write failed"};
-  return true;
+  return {};
 }
 
 bool isClosedSurface(const TriangleSurface& surface) {

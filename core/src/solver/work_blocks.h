@@ -6,7 +6,7 @@
 // count of memberships), a thread's clusters are mostly those of its own particles: a 1-ring table,
 // cluster c seeded at particle c, has the same prefix of memberships on both sides, and a split puts
 // its two children where their parent was, so the count still lines them up. Blocks by cluster index
-// would not: a crack's extra clusters all sit in one part of the index range and shift the cluster
+// would not: a crack's extra clusters shift every later cluster index, and with them the cluster
 // pass's blocks off the particles' ones, so a thread's clusters would largely hold another thread's
 // particles.
 #pragma once

@@ -149,7 +149,7 @@ TEST(Fracture, SnapshotRestoreKeepsSurfacesAndFragmentIds) {
   const std::uint32_t one = 1;
   std::memcpy(v1.data() + 8, &one, sizeof one);
   Body old = Body::create(asset, test::pulledBarSettings()).value();
-  const Result<bool> oldRestored = old.restoreState(v1);
+  const Result<void> oldRestored = old.restoreState(v1);
   ASSERT_TRUE(oldRestored.ok()) << oldRestored.error();
   EXPECT_EQ(old.stateHash(), restored.stateHash());
   EXPECT_EQ(old.surface().fragmentCount, body.fragmentCount());

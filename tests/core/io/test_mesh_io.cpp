@@ -136,7 +136,7 @@ v[] = Extrude {0, 0, 0.5} { Surface{s[1]}; };
 TEST(MeshIo, TetGenRoundTripIsBitIdentical) {
   TempDir dir;
   const TetMesh mesh = cubeGrid(3, 2, 2, 0.1);
-  Result<bool> wrote = writeTetGen(mesh, dir.file("grid"));
+  Result<void> wrote = writeTetGen(mesh, dir.file("grid"));
   ASSERT_TRUE(wrote.ok()) << wrote.error();
   for (const std::string& path : {dir.file("grid"), dir.file("grid.node"), dir.file("grid.ele")}) {
     MeshReport report;
@@ -159,7 +159,7 @@ TEST(MeshIo, VtuRoundTripIsBitIdentical) {
   data[1].name = "displacement";
   data[1].components = 3;
   data[1].values.assign(3 * mesh.rest.size(), 0.25);
-  Result<bool> wrote = writeVtu(dir.file("grid.vtu"), mesh, data);
+  Result<void> wrote = writeVtu(dir.file("grid.vtu"), mesh, data);
   ASSERT_TRUE(wrote.ok()) << wrote.error();
   Result<TetMesh> back = readVtu(dir.file("grid.vtu"));
   ASSERT_TRUE(back.ok()) << back.error();
@@ -177,7 +177,7 @@ TEST(MeshIo, WritersReportInvalidInput) {
   shortArray[0].name = "short";
   shortArray[0].values = {1.0};
   TempDir dir;
-  Result<bool> wrote = writeVtu(dir.file("bad.vtu"), mesh, shortArray);
+  Result<void> wrote = writeVtu(dir.file("bad.vtu"), mesh, shortArray);
   ASSERT_FALSE(wrote.ok());
   EXPECT_NE(wrote.error().find("short"), std::string::npos) << wrote.error();
   EXPECT_FALSE(writeVtu(dir.file("bad.vtu"), mesh.rest, {Tet{0, 1, 2, 99}}).ok());

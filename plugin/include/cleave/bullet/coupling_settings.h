@@ -9,13 +9,13 @@ struct BulletCouplingSettings {
   // Proxy regions: each fragment (particle group) is cut in rest space by a grid of about this cell
   // size; every cell becomes one proxy rigid body (a convex hull). ≤ 0: one proxy per fragment.
   double regionSize = 0.5;     // m
-  int minRegionParticles = 8;  // cells with fewer particles join the nearest region of their fragment
+  int minRegionParticles = 8;  // particles: cells with fewer join the nearest region of their fragment
   // false (default): one proxy per fragment, a compound of its region hulls: Bullet's solve sees the
   //   fragment's full mass, so resting and stacking are exact, but impulses reach the particles as a
   //   rigid velocity change (impacts do not deform the body, hence do not fracture it).
   // true: one proxy per region (siblings ignore each other): impacts act locally and deform (and can
-  //   fracture) the body, but Bullet sees only the region's mass, so resting fragments sink about
-  //   1-2 cm into the ground at 60 Hz (the core carries the other regions' weight after the solve).
+  //   fracture) the body, but Bullet sees only the region's mass, so resting fragments sink a little
+  //   into the ground (the core carries the other regions' weight after the solve).
   bool proxyPerRegion = false;
 
   // Local impacts with one proxy per fragment (experimental, off by default): this fraction of every
@@ -23,13 +23,12 @@ struct BulletCouplingSettings {
   // point) goes to the fragment's particles within impactRadius of the point (weights falling linearly
   // with distance), so an impact deforms, and with fracture on can break, the fragment; the rest of the
   // velocity change stays rigid and is chosen so that the fragment's linear and angular momentum change
-  // exactly as Bullet's solver said. Measured (tests/plugin/test_bullet_coupling.cpp): at 0.5 momentum
-  // holds and kinetic energy never exceeds its initial value at mass ratios 0.1-10 and a 200 kg ball at
-  // 25 m/s breaks the ball_wall scene's wall (none at 0). Measured once by hand (not a test): at 1.0 a
-  // ratio-10 impact gains 3.75 % kinetic energy (Bullet sized the impulse for the whole fragment's mass),
-  // and the 1 m box dropped 0.3 m onto a plane dips deeper before it rests (lowest particle 3.7 cm below
-  // the plane at 0.5, 5.3 cm at 1.0, 1.7 cm at 0; at rest all on the margin), so it stays off by default.
-  double impactLocality = 0;   // 0..1 (ignored with proxyPerRegion, whose proxies are local already)
+  // exactly as Bullet's solver said. At 0.5, momentum holds, kinetic energy does not grow and a heavy
+  // ball breaks the ball_wall scene's wall (tests/plugin/test_bullet_coupling.cpp). Near 1.0 an impact
+  // between unequal masses can gain kinetic energy (Bullet sized the impulse for the whole fragment's
+  // mass), and the larger the fraction the deeper a dropped body dips before it rests on the margin;
+  // hence off by default.
+  double impactLocality = 0;   // 0..1, dimensionless (ignored with proxyPerRegion, whose proxies are local already)
   double impactRadius = 0.25;  // m
   double margin = 0.01;      // m: collision margin of the proxy hulls (Bullet's default 0.04 floats bodies)
   double friction = 0.5;     // dimensionless, Bullet's combined friction = product of the two bodies'

@@ -4,10 +4,10 @@
 // btCompoundShape of convex hulls, one per rest-space region (proxy_regions.h), with the fragment's mass
 // and inertia; with BulletCouplingSettings::proxyPerRegion each region is its own proxy (see there).
 // Why one rigid proxy per fragment and not one per region: independent region proxies let Bullet stop
-// only the touching region while the core moved the rest of the fragment afterwards, so resting bodies
-// sank by 1-10 cm into the ground and a ball resting on top fell through (measured); one proxy per
-// fragment gives Bullet the right mass ratios in one solve and rests exactly on the margin, while the
-// regions still give non-convex fragments a tight collision shape.
+// only the touching region while the core moves the rest of the fragment afterwards, so resting bodies
+// sink into the ground and a body resting on top can fall through; one proxy per fragment gives Bullet
+// the right mass ratios in one solve and rests exactly on the margin, while the regions still give
+// non-convex fragments a tight collision shape.
 //
 // Coupling (once per Bullet internal substep, in updateAction, i.e. after Bullet integrated):
 //  1. read each proxy's velocity minus what was written last substep (the impulses Bullet's solver
@@ -186,8 +186,8 @@ class FractureBody : public btActionInterface {
     Mat3 restFrame = Mat3::Identity();   // principal axes of the rest inertia
     Vec3 centre = Vec3::Zero();     // m, centre of mass at the last write (double)
     btTransform writtenTransform;   // what was written, to tell Bullet's changes from ours
-    btVector3 writtenLinear{0, 0, 0};
-    btVector3 writtenAngular{0, 0, 0};
+    btVector3 writtenLinear{0, 0, 0};   // m/s, as written
+    btVector3 writtenAngular{0, 0, 0};  // rad/s, as written
     bool outOfWorld = false;        // quarantined with a non-finite transform: never added to a world
   };
 
