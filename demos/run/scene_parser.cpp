@@ -138,18 +138,28 @@ std::vector<Pin> readPins(JsonObject& parent) {
   return pins;
 }
 
+namespace R = setting_range;
+
+// A setting's key read within its range (cleave/settings.h: the ranges validateSettings checks).
+double number(JsonObject& o, const char* key, double fallback, const SettingRange& r) {
+  return o.number(key, fallback, r.lo, r.hi);
+}
+int integer(JsonObject& o, const char* key, int fallback, const SettingRange& r) {
+  return o.integer(key, fallback, static_cast<int>(r.lo), static_cast<int>(r.hi));
+}
+
 void readFracture(JsonObject& parent, FractureSettings& f) {
   const Json* v = parent.child("fracture");
   if (!v) return;
   JsonObject o(*v, parent.path("fracture"), parent.errors());
   f.enabled = o.boolean("enabled", true);  // writing a fracture block means wanting fracture
   f.surfaces = o.boolean("surfaces", f.surfaces);
-  f.toughness = o.number("toughness", f.toughness, 0, 1e3);
-  f.deformationLimit = o.number("deformationLimit", f.deformationLimit, 0, 1e3);
-  f.maxSplitsPerStep = o.integer("maxSplitsPerStep", f.maxSplitsPerStep, 0, 1'000'000);
-  f.minClusterSize = o.integer("minClusterSize", f.minClusterSize, 1, 1'000'000);
-  f.crackSmoothing = o.number("crackSmoothing", f.crackSmoothing, 0, 1);
-  f.snapRadius = o.number("snapRadius", f.snapRadius, 0, 10);
+  f.toughness = number(o, "toughness", f.toughness, R::toughness);
+  f.deformationLimit = number(o, "deformationLimit", f.deformationLimit, R::deformationLimit);
+  f.maxSplitsPerStep = integer(o, "maxSplitsPerStep", f.maxSplitsPerStep, R::maxSplitsPerStep);
+  f.minClusterSize = integer(o, "minClusterSize", f.minClusterSize, R::minClusterSize);
+  f.crackSmoothing = number(o, "crackSmoothing", f.crackSmoothing, R::crackSmoothing);
+  f.snapRadius = number(o, "snapRadius", f.snapRadius, R::snapRadius);
   o.finish();
 }
 
@@ -158,10 +168,10 @@ void readPlasticity(JsonObject& parent, PlasticitySettings& p) {
   if (!v) return;
   JsonObject o(*v, parent.path("plasticity"), parent.errors());
   p.enabled = o.boolean("enabled", true);
-  p.yield = o.number("yield", p.yield, 0, 1e3);
-  p.flowRate = o.number("flowRate", p.flowRate, 0, 1e6);
-  p.hardening = o.number("hardening", p.hardening, 0, 1e6);
-  p.maxStrain = o.number("maxStrain", p.maxStrain, 0, 1e3);
+  p.yield = number(o, "yield", p.yield, R::yield);
+  p.flowRate = number(o, "flowRate", p.flowRate, R::flowRate);
+  p.hardening = number(o, "hardening", p.hardening, R::hardening);
+  p.maxStrain = number(o, "maxStrain", p.maxStrain, R::maxStrain);
   o.finish();
 }
 
@@ -173,8 +183,8 @@ BodySettings readSettings(JsonObject& parent, const Vec3& gravity, const BodySet
   const Json* v = parent.child("settings");
   if (!v) return s;
   JsonObject o(*v, parent.path("settings"), parent.errors());
-  s.iterations = o.integer("iterations", s.iterations, 1, 10000);
-  s.stiffness = o.number("stiffness", s.stiffness, 0, 1);
+  s.iterations = integer(o, "iterations", s.iterations, R::iterations);
+  s.stiffness = number(o, "stiffness", s.stiffness, R::stiffness);
   s.rotationSource = o.choice("rotationSource", s.rotationSource == RotationSource::Apq ? "apq" : "deformationGradient",
                               {"apq", "deformationGradient"}) == "apq"
                          ? RotationSource::Apq
@@ -183,14 +193,14 @@ BodySettings readSettings(JsonObject& parent, const Vec3& gravity, const BodySet
                               {"svd", "warmQuaternion"}) == "svd"
                          ? RotationMethod::Svd
                          : RotationMethod::WarmQuaternion;
-  s.quaternionIterations = o.integer("quaternionIterations", s.quaternionIterations, 1, 1000);
-  s.gravity = o.vec3("gravity", s.gravity, 1e4);
-  s.linearDamping = o.number("linearDamping", s.linearDamping, 0, 1e4);
-  s.maxSpeed = o.number("maxSpeed", s.maxSpeed, 1e-6, 1e9);
+  s.quaternionIterations = integer(o, "quaternionIterations", s.quaternionIterations, R::quaternionIterations);
+  s.gravity = o.vec3("gravity", s.gravity, R::gravityComponent.hi);
+  s.linearDamping = number(o, "linearDamping", s.linearDamping, R::linearDamping);
+  s.maxSpeed = number(o, "maxSpeed", s.maxSpeed, R::maxSpeed);
   readFracture(o, s.fracture);
   readPlasticity(o, s.plasticity);
   o.finish();
-  if (const std::string bad = validateSettings(s); !bad.empty()) o.errors().add(o.path(), bad);
+  if (const Result<void> valid = validateSettings(s); !valid) o.errors().add(o.path(), valid.error());
   return s;
 }
 
@@ -199,25 +209,27 @@ bullet::BulletCouplingSettings readCoupling(JsonObject& parent) {
   const Json* v = parent.child("coupling");
   if (!v) return c;
   JsonObject o(*v, parent.path("coupling"), parent.errors());
-  c.regionSize = o.number("regionSize", c.regionSize, -1, 1e4);
-  c.minRegionParticles = o.integer("minRegionParticles", c.minRegionParticles, 1, 1'000'000);
+  namespace C = bullet::coupling_range;
+  c.regionSize = number(o, "regionSize", c.regionSize, C::regionSize);
+  c.minRegionParticles = integer(o, "minRegionParticles", c.minRegionParticles, C::minRegionParticles);
   c.proxyPerRegion = o.boolean("proxyPerRegion", c.proxyPerRegion);
-  c.impactLocality = o.number("impactLocality", c.impactLocality, 0, 1);
-  c.debrisMaxParticles = o.integer("debrisMaxParticles", c.debrisMaxParticles, 0, 1'000'000);
-  c.margin = o.number("margin", c.margin, 0, 1);
-  c.friction = o.number("friction", c.friction, 0, 100);
-  c.restitution = o.number("restitution", c.restitution, 0, 1);
-  c.rollingFriction = o.number("rollingFriction", c.rollingFriction, 0, 100);
-  c.collisionGroup = o.integer("collisionGroup", c.collisionGroup, -32768, 32767);
-  c.collisionMask = o.integer("collisionMask", c.collisionMask, -32768, 32767);
+  c.impactLocality = number(o, "impactLocality", c.impactLocality, C::impactLocality);
+  c.impactRadius = number(o, "impactRadius", c.impactRadius, C::impactRadius);
+  c.debrisMaxParticles = integer(o, "debrisMaxParticles", c.debrisMaxParticles, C::debrisMaxParticles);
+  c.margin = number(o, "margin", c.margin, C::margin);
+  c.friction = number(o, "friction", c.friction, C::friction);
+  c.restitution = number(o, "restitution", c.restitution, C::restitution);
+  c.rollingFriction = number(o, "rollingFriction", c.rollingFriction, C::rollingFriction);
+  c.collisionGroup = integer(o, "collisionGroup", c.collisionGroup, C::collisionFilter);
+  c.collisionMask = integer(o, "collisionMask", c.collisionMask, C::collisionFilter);
   c.useWorldGravity = o.boolean("useWorldGravity", c.useWorldGravity);
-  c.ccdMotionThreshold = o.number("ccdMotionThreshold", c.ccdMotionThreshold, -1, 1e4);
-  c.ccdSweptSphereRadius = o.number("ccdSweptSphereRadius", c.ccdSweptSphereRadius, -1, 1e4);
+  c.ccdMotionThreshold = number(o, "ccdMotionThreshold", c.ccdMotionThreshold, C::ccdMotionThreshold);
+  c.ccdSweptSphereRadius = number(o, "ccdSweptSphereRadius", c.ccdSweptSphereRadius, C::ccdSweptSphereRadius);
   c.sleeping = o.boolean("sleeping", c.sleeping);
-  c.linearSleepingThreshold = o.number("linearSleepingThreshold", c.linearSleepingThreshold, 0, 1e4);
-  c.angularSleepingThreshold = o.number("angularSleepingThreshold", c.angularSleepingThreshold, 0, 1e4);
+  c.linearSleepingThreshold = number(o, "linearSleepingThreshold", c.linearSleepingThreshold, C::sleepingThreshold);
+  c.angularSleepingThreshold = number(o, "angularSleepingThreshold", c.angularSleepingThreshold, C::sleepingThreshold);
   o.finish();
-  if (const std::string bad = bullet::validateCouplingSettings(c); !bad.empty()) o.errors().add(o.path(), bad);
+  if (const Result<void> valid = bullet::validateCouplingSettings(c); !valid) o.errors().add(o.path(), valid.error());
   return c;
 }
 

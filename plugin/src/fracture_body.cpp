@@ -14,8 +14,8 @@ Result<std::unique_ptr<FractureBody>> FractureBody::create(std::shared_ptr<const
                                                            const BodySettings& bodySettings,
                                                            const BulletCouplingSettings& coupling,
                                                            const btTransform& transform) {
-  if (const std::string bad = validateCouplingSettings(coupling); !bad.empty())
-    return Error{"FractureBody::create: " + bad};
+  if (const Result<void> valid = validateCouplingSettings(coupling); !valid)
+    return Error{"FractureBody::create: " + valid.error()};
   // A float basis is orthonormal only to ~1e-7; the core wants a rotation to 1e-9, so go through a quaternion.
   const btQuaternion q = transform.getRotation();
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();

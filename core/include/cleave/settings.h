@@ -1,8 +1,9 @@
 // BodySettings: per-instance simulation settings, with defaults and units on every field.
 #pragma once
 
-#include <string>
+#include <cmath>
 
+#include "cleave/result.h"
 #include "cleave/rotation.h"
 #include "cleave/types.h"
 
@@ -50,7 +51,37 @@ struct BodySettings {
   PlasticitySettings plasticity;
 };
 
-// Returns an empty string when the settings are usable, or a message naming the bad field.
-std::string validateSettings(const BodySettings& settings);
+// The accepted values of a numeric setting: [lo, hi], or (lo, hi] when loOpen. validateSettings and
+// cleave-run's scene reader both take their bounds from here.
+struct SettingRange {
+  double lo = 0, hi = 0;
+  bool loOpen = false;
+  bool contains(double v) const {  // false for NaN, without raising FE_INVALID
+    return (loOpen ? std::isgreater(v, lo) : std::isgreaterequal(v, lo)) && std::islessequal(v, hi);
+  }
+};
+
+namespace setting_range {
+inline constexpr SettingRange iterations{1, 10000};
+inline constexpr SettingRange stiffness{0, 1};
+inline constexpr SettingRange quaternionIterations{1, 100};
+inline constexpr SettingRange gravityComponent{-1e4, 1e4};  // m/s²
+inline constexpr SettingRange linearDamping{0, 1e4};       // 1/s
+inline constexpr SettingRange maxSpeed{1e-6, 1e9};         // m/s
+inline constexpr SettingRange toughness{0, 1e3, true};
+inline constexpr SettingRange deformationLimit{0, 1e3, true};  // and ≥ toughness
+inline constexpr SettingRange maxSplitsPerStep{1, 1e6};
+inline constexpr SettingRange minClusterSize{1, 1e6};
+inline constexpr SettingRange crackSmoothing{0, 1};
+inline constexpr SettingRange snapRadius{0, 10};
+inline constexpr SettingRange yield{0, 1e3};
+inline constexpr SettingRange flowRate{0, 1e6};            // 1/s
+inline constexpr SettingRange hardening{0, 1e6};
+inline constexpr SettingRange maxStrain{0, 1e3};
+}  // namespace setting_range
+
+// Success when every field lies in its range, else a message naming the first bad field, its range
+// and the value given.
+Result<void> validateSettings(const BodySettings& settings);
 
 }  // namespace cleave

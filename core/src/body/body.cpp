@@ -86,7 +86,7 @@ Body& Body::operator=(const Body& o) {
 Result<Body> Body::create(std::shared_ptr<const BodyAsset> asset, const BodySettings& settings,
                           const Eigen::Isometry3d& transform) {
   if (!asset) return Error{"Body::create: asset is null"};
-  if (const std::string bad = validateSettings(settings); !bad.empty()) return Error{"Body::create: " + bad};
+  if (const Result<void> valid = validateSettings(settings); !valid) return Error{"Body::create: " + valid.error()};
   if (!isFinite(transform.matrix())) return Error{"Body::create: transform is not finite"};
   const Mat3 r = transform.linear();
   if (!((r.transpose() * r - Mat3::Identity()).norm() < 1e-9 && r.determinant() > 0))
@@ -115,7 +115,7 @@ Result<Body> Body::create(std::shared_ptr<const BodyAsset> asset, const BodySett
 }
 
 Result<void> Body::setSettings(const BodySettings& settings) {
-  if (const std::string bad = validateSettings(settings); !bad.empty()) return Error{"Body::setSettings: " + bad};
+  if (const Result<void> valid = validateSettings(settings); !valid) return Error{"Body::setSettings: " + valid.error()};
   settings_ = settings;
   return {};
 }

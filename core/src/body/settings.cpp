@@ -1,31 +1,51 @@
 #include "cleave/settings.h"
 
 #include <cmath>
+#include <sstream>
 
 namespace cleave {
 
-std::string validateSettings(const BodySettings& s) {
-  auto finite = [](double v) { return std::isfinite(v); };
-  if (s.iterations < 1 || s.iterations > 10000) return "iterations must be in 1..10000";
-  if (!(finite(s.stiffness) && s.stiffness >= 0 && s.stiffness <= 1)) return "stiffness must be in [0, 1]";
-  if (s.quaternionIterations < 1 || s.quaternionIterations > 100) return "quaternionIterations must be in 1..100";
-  if (!isFinite(s.gravity)) return "gravity must be finite (m/s²)";
-  if (!(finite(s.linearDamping) && s.linearDamping >= 0)) return "linearDamping must be ≥ 0 (1/s)";
-  if (!(finite(s.maxSpeed) && s.maxSpeed > 0)) return "maxSpeed must be > 0 (m/s)";
+namespace {
+
+// "name must be in [lo, hi] (unit), got v".
+Error outOfRange(const char* name, const SettingRange& r, double v, const char* unit = "") {
+  std::ostringstream out;
+  out << name << " must be in " << (r.loOpen ? "(" : "[") << r.lo << ", " << r.hi << "]";
+  if (*unit) out << " " << unit;
+  out << ", got " << v;
+  return Error{out.str()};
+}
+
+}  // namespace
+
+Result<void> validateSettings(const BodySettings& s) {
+  namespace R = setting_range;
+  if (!R::iterations.contains(s.iterations)) return outOfRange("iterations", R::iterations, s.iterations);
+  if (!R::stiffness.contains(s.stiffness)) return outOfRange("stiffness", R::stiffness, s.stiffness);
+  if (!R::quaternionIterations.contains(s.quaternionIterations))
+    return outOfRange("quaternionIterations", R::quaternionIterations, s.quaternionIterations);
+  for (int k = 0; k < 3; ++k)
+    if (!R::gravityComponent.contains(s.gravity[k]))
+      return outOfRange("gravity (each component)", R::gravityComponent, s.gravity[k], "m/s²");
+  if (!R::linearDamping.contains(s.linearDamping)) return outOfRange("linearDamping", R::linearDamping, s.linearDamping, "1/s");
+  if (!R::maxSpeed.contains(s.maxSpeed)) return outOfRange("maxSpeed", R::maxSpeed, s.maxSpeed, "m/s");
   const FractureSettings& f = s.fracture;
-  if (!(finite(f.toughness) && f.toughness > 0)) return "fracture.toughness must be > 0";
-  if (!(finite(f.deformationLimit) && f.deformationLimit >= f.toughness))
-    return "fracture.deformationLimit must be ≥ fracture.toughness";
-  if (f.maxSplitsPerStep < 1) return "fracture.maxSplitsPerStep must be ≥ 1";
-  if (f.minClusterSize < 1) return "fracture.minClusterSize must be ≥ 1";
-  if (!(finite(f.crackSmoothing) && f.crackSmoothing >= 0 && f.crackSmoothing <= 1))
-    return "fracture.crackSmoothing must be in [0, 1]";
-  if (!(finite(f.snapRadius) && f.snapRadius >= 0)) return "fracture.snapRadius must be ≥ 0";
+  if (!R::toughness.contains(f.toughness)) return outOfRange("fracture.toughness", R::toughness, f.toughness);
+  if (!R::deformationLimit.contains(f.deformationLimit))
+    return outOfRange("fracture.deformationLimit", R::deformationLimit, f.deformationLimit);
+  if (!(f.deformationLimit >= f.toughness)) return Error{"fracture.deformationLimit must be ≥ fracture.toughness"};
+  if (!R::maxSplitsPerStep.contains(f.maxSplitsPerStep))
+    return outOfRange("fracture.maxSplitsPerStep", R::maxSplitsPerStep, f.maxSplitsPerStep);
+  if (!R::minClusterSize.contains(f.minClusterSize))
+    return outOfRange("fracture.minClusterSize", R::minClusterSize, f.minClusterSize);
+  if (!R::crackSmoothing.contains(f.crackSmoothing))
+    return outOfRange("fracture.crackSmoothing", R::crackSmoothing, f.crackSmoothing);
+  if (!R::snapRadius.contains(f.snapRadius)) return outOfRange("fracture.snapRadius", R::snapRadius, f.snapRadius);
   const PlasticitySettings& pl = s.plasticity;
-  if (!(finite(pl.yield) && pl.yield >= 0)) return "plasticity.yield must be ≥ 0";
-  if (!(finite(pl.flowRate) && pl.flowRate >= 0)) return "plasticity.flowRate must be ≥ 0 (1/s)";
-  if (!(finite(pl.hardening) && pl.hardening >= 0)) return "plasticity.hardening must be ≥ 0";
-  if (!(finite(pl.maxStrain) && pl.maxStrain >= 0)) return "plasticity.maxStrain must be ≥ 0";
+  if (!R::yield.contains(pl.yield)) return outOfRange("plasticity.yield", R::yield, pl.yield);
+  if (!R::flowRate.contains(pl.flowRate)) return outOfRange("plasticity.flowRate", R::flowRate, pl.flowRate, "1/s");
+  if (!R::hardening.contains(pl.hardening)) return outOfRange("plasticity.hardening", R::hardening, pl.hardening);
+  if (!R::maxStrain.contains(pl.maxStrain)) return outOfRange("plasticity.maxStrain", R::maxStrain, pl.maxStrain);
   return {};
 }
 

@@ -31,7 +31,7 @@ TEST(Presets, AreValidNamedAndOrderedByStiffness) {
   for (const char* name : {"fast", "balanced", "accurate"}) {
     const auto p = presetFromName(name);
     ASSERT_TRUE(p.has_value()) << name;
-    EXPECT_EQ(validateSettings(presetSettings(*p).body), "") << name;
+    EXPECT_TRUE(validateSettings(presetSettings(*p).body).ok()) << name << ": " << validateSettings(presetSettings(*p).body).error();
   }
   EXPECT_FALSE(presetFromName("quick").has_value());
   EXPECT_LT(presetSettings(Preset::Fast).body.iterations, presetSettings(Preset::Balanced).body.iterations);

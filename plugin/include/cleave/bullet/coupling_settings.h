@@ -1,7 +1,8 @@
 // BulletCouplingSettings: how a cleave body appears in a Bullet world (proxies, filters, CCD, sleeping).
 #pragma once
 
-#include <string>
+#include "cleave/result.h"
+#include "cleave/settings.h"
 
 namespace cleave::bullet {
 
@@ -60,7 +61,26 @@ struct BulletCouplingSettings {
   int debrisMaxParticles = 0;  // particles
 };
 
-// Empty when usable, else a message naming the bad field.
-std::string validateCouplingSettings(const BulletCouplingSettings& settings);
+// The accepted values of each numeric coupling setting (see cleave::SettingRange); validateCouplingSettings
+// and cleave-run's scene reader both take their bounds from here.
+namespace coupling_range {
+inline constexpr SettingRange regionSize{-1e6, 1e6};         // m (≤ 0: one proxy per fragment)
+inline constexpr SettingRange minRegionParticles{1, 1e6};
+inline constexpr SettingRange impactLocality{0, 1};
+inline constexpr SettingRange impactRadius{0, 1e6, true};     // m
+inline constexpr SettingRange margin{0, 1};                   // m
+inline constexpr SettingRange friction{0, 100};
+inline constexpr SettingRange restitution{0, 1};
+inline constexpr SettingRange rollingFriction{0, 100};
+inline constexpr SettingRange collisionFilter{-32768, 32767};  // group and mask bits
+inline constexpr SettingRange ccdMotionThreshold{-1e6, 1e6};   // m (< 0: automatic)
+inline constexpr SettingRange ccdSweptSphereRadius{-1e6, 1e6}; // m (< 0: automatic)
+inline constexpr SettingRange sleepingThreshold{0, 1e4};       // m/s or rad/s
+inline constexpr SettingRange debrisMaxParticles{0, 1e6};
+}  // namespace coupling_range
+
+// Success when every field lies in its range, else a message naming the first bad field, its range
+// and the value given.
+Result<void> validateCouplingSettings(const BulletCouplingSettings& settings);
 
 }  // namespace cleave::bullet
