@@ -70,7 +70,7 @@ class DumbbellStepper {
     body_.particleGroupIds(&groups);  // outside the timed region
     if (groups >= 2 && run.fractureStep < 0) run.fractureStep = k;
     run.groups = groups;
-    run.fragments = body_.fragmentCount();
+    run.fragments = body_.surfaceFragmentCount();
     if (k == 0) {
       run.initialSurfaceMs = s.totalMs;
       return;
@@ -237,7 +237,7 @@ CleaveRun runPluginDrop(const TetMesh& mesh, int rings, int iterations, double h
     const StepStats& p = st.core;
     st.bulletMs = std::max(0.0, st.totalMs - (p.predictMs + p.shapeMatchingMs + p.fractureDetectionMs + p.splittingMs +
                                               p.fractureVerticesMs + p.surfaceRebuildMs));
-    if (body->fragmentCount() >= 2 && run.fractureStep < 0) run.fractureStep = k;
+    if (body->particleGroupCount() >= 2 && run.fractureStep < 0) run.fractureStep = k;
     if (between) between(k);
     if (k == 0) {
       run.initialSurfaceMs = st.totalMs;
@@ -245,8 +245,8 @@ CleaveRun runPluginDrop(const TetMesh& mesh, int rings, int iterations, double h
     }
     run.log.add(st);
   }
-  run.fragments = body->body().fragmentCount();
-  run.groups = body->fragmentCount();
+  run.fragments = body->body().surfaceFragmentCount();
+  run.groups = body->particleGroupCount();
   body->removeFromWorld();
   return run;
 }

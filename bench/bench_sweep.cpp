@@ -145,7 +145,7 @@ Pull dumbbellPull(const Config& c, int steps, TaskSystem& tasks, bool stopAtFrac
     }
     if (!stopAtFracture && k >= 10 && nowMs() - start > kPullBudgetMs) break;  // references run to fracture
   }
-  pull.fragments = body.fragmentCount();
+  pull.fragments = body.surfaceFragmentCount();
   return pull;
 }
 

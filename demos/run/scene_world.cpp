@@ -210,8 +210,8 @@ const WorldStepStats& SceneWorld::step() {
     }
     stats_.clusters += body.clusters().count();
     stats_.fragments += body.settings().fracture.enabled && body.settings().fracture.surfaces
-                            ? body.fragmentCount()
-                            : (b.coupled ? b.coupled->fragmentCount() : 1);
+                            ? body.surfaceFragmentCount()
+                            : (b.coupled ? b.coupled->particleGroupCount() : 1);
     if (b.coupled) {
       stats_.fractureEvents += static_cast<int>(b.coupled->fractureEvents().size());
       stats_.debris += b.coupled->debrisCount();

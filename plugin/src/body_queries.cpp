@@ -22,7 +22,7 @@ void FractureBody::aabb(btVector3& aabbMin, btVector3& aabbMax) const {
   aabbMax = toBt(hi);
 }
 
-btTransform FractureBody::fragmentTransform(int fragment) const {
+btTransform FractureBody::groupTransform(int fragment) const {
   for (int i = 0; i < body_.particleCount(); ++i)
     if (groups_[i] == fragment && particleDebris(i) >= 0) {  // debris: where its rigid body is
       const Debris& d = debris_[particleDebris(i)];
@@ -46,7 +46,7 @@ btTransform FractureBody::fragmentTransform(int fragment) const {
   return btTransform(toBtBasis(rotationBySvd(sum)), toBt(c));
 }
 
-bool FractureBody::isFragmentSleeping(int fragment) const {
+bool FractureBody::isGroupSleeping(int fragment) const {
   return fragment >= 0 && fragment < int(groupSleeping_.size()) && groupSleeping_[fragment];
 }
 

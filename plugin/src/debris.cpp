@@ -25,8 +25,7 @@ void FractureBody::handOffDebris() {
   for (int i = 0; i < n; ++i) {
     const int g = groups_[i];
     members[g].push_back(i);
-    const bool userPinned = i < static_cast<int>(userPinned_.size()) && userPinned_[i];
-    if (particleDebris_[i] >= 0 || userPinned) eligible[g] = 0;  // already debris, or gripped by the user
+    if (particleDebris_[i] >= 0 || body_.isPinned(i)) eligible[g] = 0;  // already debris, or gripped by the user
   }
   for (int g = 0; g < groupCount; ++g)
     if (eligible[g] && !members[g].empty() && static_cast<int>(members[g].size()) <= coupling_.debrisMaxParticles)
@@ -63,7 +62,7 @@ void FractureBody::handOff(const std::vector<int>& particles) {
   }
   d.shape->recalcLocalAabb();
   d.shape->setMargin(btScalar(coupling_.margin));
-  d.fragmentRotation = toMat3(fragmentTransform(groups_[particles.front()]).getBasis());
+  d.fragmentRotation = toMat3(groupTransform(groups_[particles.front()]).getBasis());
   d.bodyRotation = frame;
 
   btRigidBody::btRigidBodyConstructionInfo info(btScalar(mass), nullptr, d.shape.get(), toBt(principal));
@@ -85,10 +84,10 @@ void FractureBody::handOff(const std::vector<int>& particles) {
   b.setUserPointer(this);
   b.setUserIndex(-1);
   b.setUserIndex2(index);
-  // The particles stay in the core body, pinned still: followDebris() places them every substep.
+  // The particles stay in the core body, carried: followDebris() places them every substep.
   for (int i : particles) {
     particleDebris_[i] = index;
-    body_.pin(i, Vec3::Zero());
+    body_.setHeld(i, Body::Hold::Carried, true);
   }
   if (world_) world_->addRigidBody(&b, coupling_.collisionGroup, coupling_.collisionMask);  // world gravity on
   debrisEvents_.push_back(index);

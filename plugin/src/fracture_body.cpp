@@ -176,7 +176,7 @@ void FractureBody::readProxy(int g, btScalar dt) {
   const Mat3 turn = rotationBySvd(toMat3(actual.getBasis() * expected.getBasis().transpose()));
   for (int k = i0; k < i1; ++k) {
     const int i = regions_.particles[k];
-    if (body_.isPinned(i)) continue;  // pinned particles follow their prescribed path only
+    if (body_.isHeld(i)) continue;  // held particles follow their prescribed path only
     body_.setPosition(i, p.centre + shift + turn * (x[i] - p.centre));
   }
 }
@@ -331,12 +331,8 @@ bool FractureBody::refreshSleeping() {
       for (int k = regions_.particleOffsets[proxies_[k0].regionBegin];
            k < regions_.particleOffsets[proxies_[k1 - 1].regionEnd]; ++k) {
         const int i = regions_.particles[k];
-        if (awake) {
-          releaseSleepPin(i);
-        } else {
-          body_.setVelocity(i, Vec3::Zero());
-          body_.pin(i, Vec3::Zero());  // pinned particles ignore gravity and clusters: the fragment holds still
-        }
+        if (!awake) body_.setVelocity(i, Vec3::Zero());
+        body_.setHeld(i, Body::Hold::Asleep, !awake);  // held particles ignore gravity and clusters
       }
     }
     k0 = k1;
@@ -344,38 +340,19 @@ bool FractureBody::refreshSleeping() {
   return anyAwake;
 }
 
-void FractureBody::releaseSleepPin(int i) {
-  if (particleDebris(i) >= 0) {
-    body_.pin(i, Vec3::Zero());  // debris particles stay pinned: followDebris() places them
-  } else if (i < static_cast<int>(userPinned_.size()) && userPinned_[i]) {
-    body_.pin(i, userPinVelocity_[i]);  // the user's pin outlives sleeping
-  } else {
-    body_.unpin(i);
-  }
+Result<void> FractureBody::pin(int particle, const btVector3& velocity) {
+  if (particle >= 0 && particle < body_.particleCount() && particleDebris(particle) >= 0)
+    return Error{"FractureBody::pin: particle " + std::to_string(particle) + " is debris (a rigid body carries it)"};
+  return body_.pin(particle, Vec3(double(velocity.x()), double(velocity.y()), double(velocity.z())));
 }
 
-void FractureBody::pin(int particle, const btVector3& velocity) {
-  if (particle < 0 || particle >= body_.particleCount() || particleDebris(particle) >= 0) return;
-  const Vec3 v(double(velocity.x()), double(velocity.y()), double(velocity.z()));
-  if (!isFiniteWithin(v, kMaxSpeed)) return;
-  userPinned_.resize(body_.particleCount(), 0);
-  userPinVelocity_.resize(body_.particleCount(), Vec3::Zero());
-  userPinned_[particle] = 1;
-  userPinVelocity_[particle] = v;
-  body_.pin(particle, v);
-}
-
-void FractureBody::unpin(int particle) {
-  if (particle < 0 || particle >= static_cast<int>(userPinned_.size()) || particleDebris(particle) >= 0) return;
-  userPinned_[particle] = 0;
-  body_.unpin(particle);
-}
+Result<void> FractureBody::unpin(int particle) { return body_.unpin(particle); }
 
 void FractureBody::refreshGroupsAfterFracture() {
   int groupCount = 0;
   std::vector<int> groups = particleGroups(body_.clusters(), body_.particleCount(), &groupCount);
   if (groups == groups_) return;
-  for (int i = 0; i < body_.particleCount(); ++i) releaseSleepPin(i);  // a break wakes every fragment
+  for (int i = 0; i < body_.particleCount(); ++i) body_.setHeld(i, Body::Hold::Asleep, false);  // a break wakes all
   destroyProxies();
   groups_ = std::move(groups);
   handOffDebris();

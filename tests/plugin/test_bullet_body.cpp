@@ -50,7 +50,7 @@ TEST(Proxies, HaveTheBodysMassNoGravityNoDamping) {
   auto body = makeBody(boxAsset(), btVector3(1, 2, 3));
   body->addToWorld(w.world.get());
   ASSERT_EQ(body->proxyCount(), 1);
-  ASSERT_EQ(body->fragmentCount(), 1);
+  ASSERT_EQ(body->particleGroupCount(), 1);
   const btRigidBody* p = body->proxy(0);
   EXPECT_NEAR(1 / double(p->getInvMass()), body->body().totalMass(), 1e-3);
   EXPECT_TRUE(p->getFlags() & BT_DISABLE_WORLD_GRAVITY);
@@ -61,7 +61,7 @@ TEST(Proxies, HaveTheBodysMassNoGravityNoDamping) {
   EXPECT_EQ(body->proxyShape(0)->getNumChildShapes(), 8);
   EXPECT_GT(p->getCcdMotionThreshold(), 0);
   EXPECT_NEAR(double(p->getWorldTransform().getOrigin().y()), 2.0, 1e-5);
-  const btTransform t = body->fragmentTransform(0);
+  const btTransform t = body->groupTransform(0);
   EXPECT_NEAR(double(t.getOrigin().x()), 1.0, 1e-5);
   EXPECT_NEAR(double(t.getBasis().getRow(0).x()), 1.0, 1e-5);
   btVector3 lo, hi;
@@ -113,9 +113,9 @@ TEST(Sleeping, RestingBodySleepsAndAFallingBallWakesIt) {
   auto body = makeBody(boxAsset(0.6, 4), btVector3(0, 0.32f, 0));
   body->addToWorld(w.world.get());
   int step = 0;
-  for (; step < 600 && !body->isFragmentSleeping(0); ++step) w.world->stepSimulation(kDt, 0);
+  for (; step < 600 && !body->isGroupSleeping(0); ++step) w.world->stepSimulation(kDt, 0);
   std::printf("[sleep] asleep after %.2f s\n", step * double(kDt));
-  ASSERT_TRUE(body->isFragmentSleeping(0));
+  ASSERT_TRUE(body->isGroupSleeping(0));
   const std::int64_t steps = body->body().stepCount();
   for (int k = 0; k < 30; ++k) w.world->stepSimulation(kDt, 0);
   EXPECT_EQ(body->body().stepCount(), steps) << "a sleeping body is not stepped";
@@ -124,7 +124,7 @@ TEST(Sleeping, RestingBodySleepsAndAFallingBallWakesIt) {
   bool woke = false;
   for (int k = 0; k < 120; ++k) {
     w.world->stepSimulation(kDt, 0);
-    woke = woke || !body->isFragmentSleeping(0);
+    woke = woke || !body->isGroupSleeping(0);
   }
   EXPECT_TRUE(woke);
   EXPECT_GT(double(ball->getWorldTransform().getOrigin().y()), 0.6);  // the ball rests on the body
@@ -156,11 +156,11 @@ TEST(Fracture, SplitsRebuildProxiesPerFragment) {
     w.world->stepSimulation(kDt, 0);
     if (body->proxyRebuildCount() > 0) ++after;  // a few substeps with the rebuilt proxies, then stop
   }
-  std::printf("[fracture] fragments %d, proxies %d (before %d), rebuilds %lld, events %zu\n", body->fragmentCount(),
+  std::printf("[fracture] fragments %d, proxies %d (before %d), rebuilds %lld, events %zu\n", body->particleGroupCount(),
               body->proxyCount(), proxiesBefore, (long long)body->proxyRebuildCount(), body->fractureEvents().size());
-  if (body->fragmentCount() == 1) GTEST_SKIP() << "the core did not split clusters in this scene";
-  EXPECT_GE(body->proxyCount(), body->fragmentCount());
-  EXPECT_EQ(body->proxyFragment(body->proxyCount() - 1), body->fragmentCount() - 1);
+  if (body->particleGroupCount() == 1) GTEST_SKIP() << "the core did not split clusters in this scene";
+  EXPECT_GE(body->proxyCount(), body->particleGroupCount());
+  EXPECT_EQ(body->proxyFragment(body->proxyCount() - 1), body->particleGroupCount() - 1);
   EXPECT_EQ(w.world->getNumCollisionObjects(), before - proxiesBefore + body->proxyCount());
   EXPECT_GT(body->proxyRebuildCount(), 0);
   EXPECT_FALSE(body->fractureEvents().empty());

@@ -84,9 +84,9 @@ int wallFragmentsAfterBall(double locality) {
   btRigidBody* ball = w.addBall(0.25f, 200, btVector3(0.2f, 0.8f, 2.0f), 0.1f);
   ball->setLinearVelocity(btVector3(0, 0, -25));
   for (int k = 0; k < 60; ++k) w.world->stepSimulation(kDt, 2, kDt / 2);
-  std::printf("[impact locality %.1f] ball_wall: %d fragments, ball vz %.2f m/s\n", locality, body->fragmentCount(),
+  std::printf("[impact locality %.1f] ball_wall: %d fragments, ball vz %.2f m/s\n", locality, body->particleGroupCount(),
               double(ball->getLinearVelocity().z()));
-  return body->fragmentCount();
+  return body->particleGroupCount();
 }
 
 TEST(ImpactLocality, LetsABallBreakAFragmentProxy) {
@@ -137,7 +137,7 @@ TEST(Rest, SphereOnPlaneSettles) {
     if (step == 299) before.assign(body->positions().begin(), body->positions().end());
     w.world->stepSimulation(kDt, 0);
     for (const Vec3& x : body->positions()) lowest = std::min(lowest, x.y());
-    if (sleptAt < 0 && body->isFragmentSleeping(0)) sleptAt = step;
+    if (sleptAt < 0 && body->isGroupSleeping(0)) sleptAt = step;
     if (sleptAt < 0) speedBeforeSleep = maxParticleSpeed(*body);
   }
   maxSpeedAt5 = maxParticleSpeed(*body);

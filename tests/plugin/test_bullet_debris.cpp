@@ -114,7 +114,7 @@ DebrisRun breakDumbbell(int debrisMaxParticles, bool settle = true) {
       if (d < 0) continue;
       const Vec3 expected = toVec3(body->debris(d)->getWorldTransform() * toBt(offset[i]));
       r.worstFollowError = std::max(r.worstFollowError, (body->positions()[i] - expected).norm());
-      const btVector3 o = body->fragmentTransform(body->particleFragments()[i]).getOrigin();
+      const btVector3 o = body->groupTransform(body->particleGroupIds()[i]).getOrigin();
       r.worstFragmentOriginError = std::max(
           r.worstFragmentOriginError, double((o - body->debris(d)->getWorldTransform().getOrigin()).length()));
     }
@@ -126,8 +126,8 @@ DebrisRun breakDumbbell(int debrisMaxParticles, bool settle = true) {
     checkHandOffs();
     checkFollow();
     r.totalMassError = std::max(r.totalMassError, totalMassError(*body));
-    std::vector<int> size(body->fragmentCount(), 0);
-    for (int g : body->particleFragments()) ++size[g];
+    std::vector<int> size(body->particleGroupCount(), 0);
+    for (int g : body->particleGroupIds()) ++size[g];
     if (std::count_if(size.begin(), size.end(), [](int n) { return n >= kPiece; }) >= 2) r.brokeAt = step;
   }
   for (int i = 0; i < body->particleCount(); ++i) body->unpin(i);
@@ -145,7 +145,7 @@ DebrisRun breakDumbbell(int debrisMaxParticles, bool settle = true) {
       }
   }
   r.debris = body->debrisCount();
-  r.fragments = body->fragmentCount();
+  r.fragments = body->particleGroupCount();
   std::vector<const btRigidBody*> rigids;
   for (int d = 0; d < body->debrisCount(); ++d) {
     const btRigidBody& b = *body->debris(d);

@@ -69,7 +69,7 @@ Interpenetration deepestInterpenetration(const FractureBody& fb) {
   const Body& body = fb.body();
   const BodySurface& s = body.surface();
   const std::vector<int>& vertexParent = BodyInternals::state(body).fracture.geometry.vertexParent;
-  const std::vector<int>& groups = fb.particleFragments();
+  const std::vector<int>& groups = fb.particleGroupIds();
   const int nf = s.fragmentCount;
   std::vector<int> fragmentGroup(nf, -1);
   std::vector<std::vector<Tri>> tris(nf);
@@ -84,7 +84,7 @@ Interpenetration deepestInterpenetration(const FractureBody& fb) {
       fragmentGroup[f] = g;
     }
   }
-  std::vector<int> size(fb.fragmentCount(), 0);
+  std::vector<int> size(fb.particleGroupCount(), 0);
   for (int g : groups) ++size[g];
   Interpenetration worst;
   const auto x = body.positions();
@@ -122,8 +122,8 @@ struct Settled {
 };
 
 std::vector<int> fragmentSizes(const FractureBody& body) {
-  std::vector<int> size(body.fragmentCount(), 0);
-  for (int g : body.particleFragments()) ++size[g];
+  std::vector<int> size(body.particleGroupCount(), 0);
+  for (int g : body.particleGroupIds()) ++size[g];
   return size;
 }
 
@@ -157,7 +157,7 @@ Settled settleBrokenDumbbell(bool fragmentsCollide) {
     w.world->stepSimulation(kDt, 4, kDt / 4);
     const std::vector<int> size = fragmentSizes(*body);
     for (int i = 0; i < body->particleCount(); ++i) {
-      double& low = size[body->particleFragments()[i]] >= kPiece ? r.lowestPiece : r.lowestChip;
+      double& low = size[body->particleGroupIds()[i]] >= kPiece ? r.lowestPiece : r.lowestChip;
       low = std::min(low, body->positions()[i].y());
     }
     if (k % 4 == 0) {
@@ -179,9 +179,9 @@ Settled settleBrokenDumbbell(bool fragmentsCollide) {
   }
   const std::vector<int> size = fragmentSizes(*body);
   for (int i = 0; i < body->particleCount(); ++i)
-    if (size[body->particleFragments()[i]] >= kPiece)
+    if (size[body->particleGroupIds()[i]] >= kPiece)
       r.pieceSpeed = std::max(r.pieceSpeed, body->body().velocities()[i].norm());
-  r.fragments = body->fragmentCount();
+  r.fragments = body->particleGroupCount();
   r.proxies = body->proxyCount();
   std::printf("[fragments%s] bar broke at step %d into", fragmentsCollide ? "" : ", not colliding", r.brokeAt);
   for (int n : r.piecesAtBreak) std::printf(" %d", n);

@@ -141,7 +141,7 @@ void runBulletCell(const BulletCell& cell) {
   EXPECT_NEAR(sum, bodyMass, 1e-12 * bodyMass);
   int groups = 0;
   const std::vector<int> id = body->body().particleGroupIds(&groups);
-  EXPECT_EQ(groups, body->fragmentCount());
+  EXPECT_EQ(groups, body->particleGroupCount());
   std::vector<int> seen(groups, 0);
   for (int gId : id) {
     ASSERT_TRUE(gId >= 0 && gId < groups);

@@ -70,7 +70,7 @@ TEST(ReadmeBulletExample, RunsAsWrittenAndComesToRest) {
   const double ballSpeed = double(ball.getLinearVelocity().length());
   std::printf("[readme bullet] body lowest y %.4f m, top %.4f m, fastest particle %.2e m/s; ball y %.4f m "
               "(top + radius %.4f m), speed %.2e m/s; fragments %d\n",
-              lowest, highest, fastest, ballY, highest + 0.15, ballSpeed, body->fragmentCount());
+              lowest, highest, fastest, ballY, highest + 0.15, ballSpeed, body->particleGroupCount());
   EXPECT_GT(lowest, -0.005);
   EXPECT_LT(lowest, coupling.margin + 0.05);
   EXPECT_LT(fastest, 0.01) << "the body is not at rest";

@@ -134,7 +134,7 @@ int main(int argc, char** argv) {
       ++quarter.steps;
       quarter.ms += ms;
       quarter.proxies += body->proxyCount();
-      quarter.fragments += body->fragmentCount();
+      quarter.fragments += body->particleGroupCount();
       if (k % 20 == 0 || k == steps - 1) {
         const long rss = rssKiB();
         quarter.rssPeak = std::max(quarter.rssPeak, rss);

@@ -65,17 +65,24 @@ class Body {
   std::span<const double> masses() const;    // kg (the asset's; fracture never changes them)
   double totalMass() const { return asset_->totalMass; }
 
-  // Setters ignore an out-of-range particle index and non-finite or out-of-bounds values.
-  void setPosition(int particle, const Vec3& x);
-  void setVelocity(int particle, const Vec3& v);
-  void addVelocity(int particle, const Vec3& dv);
-  void setAllVelocities(const Vec3& v);
+  // Setters refuse (and change nothing for) an out-of-range particle index or a non-finite or
+  // out-of-bounds value (kMaxCoordinate, kMaxSpeed, kMaxForce), with a message naming it.
+  Result<void> setPosition(int particle, const Vec3& x);    // m
+  Result<void> setVelocity(int particle, const Vec3& v);    // m/s
+  Result<void> addVelocity(int particle, const Vec3& dv);   // m/s
+  Result<void> setAllVelocities(const Vec3& v);             // m/s
   // Force applied during the next step only (N), in addition to gravity.
-  void addForce(int particle, const Vec3& f);
+  Result<void> addForce(int particle, const Vec3& f);
   // A pinned particle ignores forces and clusters and moves with its prescribed velocity (m/s).
-  void pin(int particle, const Vec3& velocity = Vec3::Zero());
-  void unpin(int particle);
-  bool isPinned(int particle) const;
+  Result<void> pin(int particle, const Vec3& velocity = Vec3::Zero());
+  Result<void> unpin(int particle);
+  bool isPinned(int particle) const;  // by pin()
+  // Other reasons a host holds a particle out of the solve, each set and cleared on its own: an asleep
+  // particle stays where it is; a carried one stays put in the step and is placed by the host
+  // (setPosition), e.g. following a rigid body. Asleep or carried overrides a pin's velocity.
+  enum class Hold : std::uint8_t { Asleep = 2, Carried = 4 };
+  Result<void> setHeld(int particle, Hold reason, bool held);
+  bool isHeld(int particle) const;  // pinned, asleep or carried: ignores forces and clusters
 
   // Current clusters (changes when fracture splits them) and their latest rotation and centre. The
   // references and spans are valid until the next step (a split may rewrite the table in place).
@@ -93,8 +100,9 @@ class Body {
   // The closed surface of every fragment, with fracture faces tagged; built on first use when
   // fracture surfaces are off, kept current by each step when they are on.
   const BodySurface& surface() const;
-  // Connected fragments of the surface (1 until something breaks off).
-  int fragmentCount() const;
+  // Closed components of the surface (1 until something breaks off). A particle group whose pieces
+  // meet only at a node or an edge shows as several, so this may exceed the particle group count.
+  int surfaceFragmentCount() const;
   // Groups of particles still joined by clusters (the pieces that move as one).
   std::vector<int> particleGroupIds(int* groupCount = nullptr) const;
   // The tet pieces a crack divides are built at the first crack (a body that never breaks does not

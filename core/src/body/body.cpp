@@ -100,7 +100,7 @@ Result<Body> Body::create(std::shared_ptr<const BodyAsset> asset, const BodySett
   s.v.assign(n, Vec3::Zero());
   s.p = s.x;
   s.force.assign(n, Vec3::Zero());
-  s.pinned.assign(n, 0);
+  s.held.assign(n, 0);
   s.pinVelocity.assign(n, Vec3::Zero());
   s.clusters = std::shared_ptr<const Clusters>(body.asset_, &body.asset_->clusters);  // shared until a split
   s.refreshClusterData(mesh.rest, body.asset_->mass);
@@ -150,7 +150,7 @@ void Body::step(double dt, TaskSystem& tasks) {
         outOfBounds.store(true, std::memory_order_relaxed);
         return;
       }
-    predictPositions(b, e, dt, settings_.gravity, origin, mass, s.x, s.v, s.force, s.pinned, s.pinVelocity, s.p);
+    predictPositions(b, e, dt, settings_.gravity, origin, mass, s.x, s.v, s.force, s.held, s.pinVelocity, s.p);
   });
   if (outOfBounds.load()) {
     freeze();
@@ -172,7 +172,7 @@ void Body::step(double dt, TaskSystem& tasks) {
       for (int c = b; c < e; ++c) s.centre[c] += origin;  // back to world space (the goal pass uses the frames)
   };
   const std::function<void(int, int, int)> move = [&](int, int bb, int be) {
-    moveTowardGoals(blocks.particleStart[bb], blocks.particleStart[be], s.memberships, s.goalFrame, rest, restRef, settings_.stiffness, s.pinned, s.p);
+    moveTowardGoals(blocks.particleStart[bb], blocks.particleStart[be], s.memberships, s.goalFrame, rest, restRef, settings_.stiffness, s.held, s.p);
   };
   // Each iteration: the clusters' goal frames, then the particles toward their goals (one job on a pool),
   // block by block.
@@ -227,7 +227,7 @@ const BodySurface& Body::surface() const {
   return s.fracture.surface;
 }
 
-int Body::fragmentCount() const { return surface().fragmentCount; }
+int Body::surfaceFragmentCount() const { return surface().fragmentCount; }
 
 // Room prepareFracture leaves for growth (× today's counts): the 1-ring 30-iteration dumbbell pull ends
 // with 1.04× its clusters and 1.25× its pieces.
@@ -249,31 +249,73 @@ std::span<const Vec3> Body::positions() const { return state_->x; }
 std::span<const Vec3> Body::velocities() const { return state_->v; }
 std::span<const double> Body::masses() const { return asset_->mass; }
 
-void Body::setPosition(int i, const Vec3& x) {
-  if (i >= 0 && i < particleCount() && within(x, kMaxCoordinate)) state_->x[i] = x;
+static_assert((static_cast<std::uint8_t>(Body::Hold::Asleep) & kHeldByPin) == 0 &&
+              (static_cast<std::uint8_t>(Body::Hold::Carried) & kHeldByPin) == 0);
+
+namespace {
+
+// The refusal of a setter: the index or the value that is out of range.
+Error badIndex(const char* setter, int i, int n) {
+  return Error{std::string("Body::") + setter + ": particle " + std::to_string(i) + " is not in [0, " + std::to_string(n) + ")"};
 }
-void Body::setVelocity(int i, const Vec3& v) {
-  if (i >= 0 && i < particleCount() && within(v, kMaxSpeed)) state_->v[i] = v;
+Error badValue(const char* setter, const char* what, double limit) {
+  return Error{std::string("Body::") + setter + ": " + what + " must be finite with every component within ±" +
+               std::to_string(limit)};
 }
-void Body::addVelocity(int i, const Vec3& dv) {
-  if (i >= 0 && i < particleCount() && within(dv, kMaxSpeed)) state_->v[i] += dv;
+
+}  // namespace
+
+Result<void> Body::setPosition(int i, const Vec3& x) {
+  if (i < 0 || i >= particleCount()) return badIndex("setPosition", i, particleCount());
+  if (!within(x, kMaxCoordinate)) return badValue("setPosition", "position (m)", kMaxCoordinate);
+  state_->x[i] = x;
+  return {};
 }
-void Body::setAllVelocities(const Vec3& v) {
-  if (within(v, kMaxSpeed))
-    for (Vec3& vi : state_->v) vi = v;
+Result<void> Body::setVelocity(int i, const Vec3& v) {
+  if (i < 0 || i >= particleCount()) return badIndex("setVelocity", i, particleCount());
+  if (!within(v, kMaxSpeed)) return badValue("setVelocity", "velocity (m/s)", kMaxSpeed);
+  state_->v[i] = v;
+  return {};
 }
-void Body::addForce(int i, const Vec3& f) {
-  if (i >= 0 && i < particleCount() && within(f, kMaxForce)) state_->force[i] += f;
+Result<void> Body::addVelocity(int i, const Vec3& dv) {
+  if (i < 0 || i >= particleCount()) return badIndex("addVelocity", i, particleCount());
+  if (!within(dv, kMaxSpeed)) return badValue("addVelocity", "velocity change (m/s)", kMaxSpeed);
+  state_->v[i] += dv;
+  return {};
 }
-void Body::pin(int i, const Vec3& velocity) {
-  if (i < 0 || i >= particleCount() || !within(velocity, kMaxSpeed)) return;
-  state_->pinned[i] = 1;
+Result<void> Body::setAllVelocities(const Vec3& v) {
+  if (!within(v, kMaxSpeed)) return badValue("setAllVelocities", "velocity (m/s)", kMaxSpeed);
+  for (Vec3& vi : state_->v) vi = v;
+  return {};
+}
+Result<void> Body::addForce(int i, const Vec3& f) {
+  if (i < 0 || i >= particleCount()) return badIndex("addForce", i, particleCount());
+  if (!within(f, kMaxForce)) return badValue("addForce", "force (N)", kMaxForce);
+  state_->force[i] += f;
+  return {};
+}
+Result<void> Body::pin(int i, const Vec3& velocity) {
+  if (i < 0 || i >= particleCount()) return badIndex("pin", i, particleCount());
+  if (!within(velocity, kMaxSpeed)) return badValue("pin", "velocity (m/s)", kMaxSpeed);
+  state_->held[i] |= kHeldByPin;
   state_->pinVelocity[i] = velocity;
+  return {};
 }
-void Body::unpin(int i) {
-  if (i >= 0 && i < particleCount()) state_->pinned[i] = 0;
+Result<void> Body::unpin(int i) {
+  if (i < 0 || i >= particleCount()) return badIndex("unpin", i, particleCount());
+  state_->held[i] &= static_cast<std::uint8_t>(~kHeldByPin);
+  return {};
 }
-bool Body::isPinned(int i) const { return i >= 0 && i < particleCount() && state_->pinned[i]; }
+bool Body::isPinned(int i) const { return i >= 0 && i < particleCount() && (state_->held[i] & kHeldByPin); }
+Result<void> Body::setHeld(int i, Hold reason, bool held) {
+  if (i < 0 || i >= particleCount()) return badIndex("setHeld", i, particleCount());
+  const auto bit = static_cast<std::uint8_t>(reason);
+  if (bit != static_cast<std::uint8_t>(Hold::Asleep) && bit != static_cast<std::uint8_t>(Hold::Carried))
+    return Error{"Body::setHeld: unknown reason " + std::to_string(bit)};
+  state_->held[i] = held ? static_cast<std::uint8_t>(state_->held[i] | bit) : static_cast<std::uint8_t>(state_->held[i] & ~bit);
+  return {};
+}
+bool Body::isHeld(int i) const { return i >= 0 && i < particleCount() && state_->held[i] != 0; }
 
 const Clusters& Body::clusters() const { return *state_->clusters; }
 std::span<const Mat3> Body::clusterRotations() const { return state_->rotation; }

@@ -38,7 +38,7 @@ std::vector<std::uint8_t> Body::saveState() const {
   w.putArray(s.x);
   w.putArray(s.v);
   w.putArray(s.force);
-  w.putArray(s.pinned);
+  w.putArray(s.held);
   w.putArray(s.pinVelocity);
   w.putArray(s.clusters->memberOffsets);
   w.putArray(s.clusters->members);
@@ -86,7 +86,7 @@ Result<void> Body::restoreState(std::span<const std::uint8_t> bytes) {
   r.getArray(t.x, "positions", n);
   r.getArray(t.v, "velocities", n);
   r.getArray(t.force, "forces", n);
-  r.getArray(t.pinned, "pins", n);
+  r.getArray(t.held, "pins", n);
   r.getArray(t.pinVelocity, "pin velocities", n);
   r.getArray(tc.memberOffsets, "cluster offsets");
   r.getArray(tc.members, "cluster members");

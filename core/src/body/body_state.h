@@ -20,8 +20,8 @@ struct BodyState {
   std::vector<Vec3> v;            // velocities (m/s)
   std::vector<Vec3> p;            // predicted positions during a step (m)
   std::vector<Vec3> force;        // external force for the next step (N)
-  std::vector<std::uint8_t> pinned;
-  std::vector<Vec3> pinVelocity;  // m/s
+  std::vector<std::uint8_t> held;  // why each particle is out of the solve: kHeldByPin | Body::Hold bits (0: free)
+  std::vector<Vec3> pinVelocity;   // m/s, of a pin (a held particle moves with it only when held by a pin alone)
 
   // Clusters as they are now: the asset's own table (shared, through the aliasing constructor) until
   // the first split replaces it with the body's; never modified in place, so copies of a body share it.

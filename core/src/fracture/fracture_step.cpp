@@ -109,11 +109,11 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   // below (1 + toughness)² by a margin far above the rounding of the bound and of the SVD (~1e-14
   // relative) cannot have σ₁ − 1 ≥ toughness, so they skip the SVD with the decision unchanged.
   const double below = (1 + fs.toughness) * (1 + fs.toughness) * (1 - 1e-9);
-  // A cluster holding a pinned particle is gripped: its stretch is imposed, so it does not break.
-  // Marked from the pinned particles' memberships (a pass over the particles, not over every member).
+  // A cluster holding a held particle (pinned, asleep or carried) is gripped: its stretch is imposed, so
+  // it does not break. Marked from the held particles' memberships (a pass over the particles, not over every member).
   f.gripped.assign(nc, 0);
   for (int i = 0; i < particles; ++i)
-    if (s.pinned[i])
+    if (s.held[i])
       for (int e = s.memberships.offsets[i]; e < s.memberships.offsets[i + 1]; ++e) f.gripped[s.memberships.cluster[e]] = 1;
   tasks.parallelFor(nc, kDetectionGrain, [&](int begin, int end) {
     constexpr int kBlock = 16;  // SVDs are batched to hold the FP environment once per block

@@ -11,10 +11,11 @@ namespace cleave {
 
 void predictPositions(int begin, int end, double h, const Vec3& gravity, const Vec3& origin,
                       const std::vector<double>& mass, const std::vector<Vec3>& x, const std::vector<Vec3>& v,
-                      const std::vector<Vec3>& force, const std::vector<std::uint8_t>& pinned,
+                      const std::vector<Vec3>& force, const std::vector<std::uint8_t>& held,
                       const std::vector<Vec3>& pinVelocity, std::vector<Vec3>& p) {
   for (int i = begin; i < end; ++i) {
-    const Vec3 vi = pinned[i] ? pinVelocity[i] : Vec3(v[i] + h * (gravity + force[i] / mass[i]));
+    const Vec3 vi = held[i] == 0 ? Vec3(v[i] + h * (gravity + force[i] / mass[i]))
+                    : held[i] == kHeldByPin ? pinVelocity[i] : Vec3::Zero();
     p[i] = (x[i] - origin) + h * vi;
   }
 }
@@ -154,12 +155,12 @@ void rigidFramesSse2(int n, const double (&r)[9][kRotationBatch], const double (
 // goal from the sum. Compiled twice (AVX and SSE2) with the same operations.
 [[gnu::always_inline]] inline void moveParticles(int begin, int end, const ParticleMemberships& memberships,
                                                  const GoalFrame* frame, const Vec3* rest, const Vec3& restRef,
-                                                 double stiffness, const std::uint8_t* pinned, Vec3* p) {
+                                                 double stiffness, const std::uint8_t* held, Vec3* p) {
   const int* cluster = memberships.cluster.data();
   const int* offsets = memberships.offsets.data();
   for (int i = begin; i < end; ++i) {
     const int e0 = offsets[i], e1 = offsets[i + 1];
-    if (pinned[i] || e1 == e0) continue;
+    if (held[i] || e1 == e0) continue;
     V4 a0 = {0, 0, 0, 0}, a1 = a0, a2 = a0, b0 = a0, b1 = a0, b2 = a0;
     int e = e0;
     for (; e + 1 < e1; e += 2) {
@@ -195,8 +196,8 @@ void rigidFramesSse2(int n, const double (&r)[9][kRotationBatch], const double (
 }
 
 void moveParticlesSse2(int begin, int end, const ParticleMemberships& memberships, const GoalFrame* frame,
-                       const Vec3* rest, const Vec3& restRef, double stiffness, const std::uint8_t* pinned, Vec3* p) {
-  moveParticles(begin, end, memberships, frame, rest, restRef, stiffness, pinned, p);
+                       const Vec3* rest, const Vec3& restRef, double stiffness, const std::uint8_t* held, Vec3* p) {
+  moveParticles(begin, end, memberships, frame, rest, restRef, stiffness, held, p);
 }
 
 #pragma GCC diagnostic pop
@@ -225,8 +226,8 @@ void rigidFramesAvx(int n, const double (&r)[9][kRotationBatch], const double (&
 
 // moveParticles compiled for AVX (the same operations, one register per four doubles).
 void moveParticlesAvx(int begin, int end, const ParticleMemberships& memberships, const GoalFrame* frame,
-                      const Vec3* rest, const Vec3& restRef, double stiffness, const std::uint8_t* pinned, Vec3* p) {
-  moveParticles(begin, end, memberships, frame, rest, restRef, stiffness, pinned, p);
+                      const Vec3* rest, const Vec3& restRef, double stiffness, const std::uint8_t* held, Vec3* p) {
+  moveParticles(begin, end, memberships, frame, rest, restRef, stiffness, held, p);
 }
 #pragma GCC pop_options
 #endif
@@ -394,14 +395,14 @@ void makeGoalFrames(int begin, int end, const ClusterRest& rest, const Vec3& res
 
 void moveTowardGoals(int begin, int end, const ParticleMemberships& memberships, const std::vector<GoalFrame>& frame,
                      const std::vector<Vec3>& rest, const Vec3& restRef, double stiffness,
-                     const std::vector<std::uint8_t>& pinned, std::vector<Vec3>& p) {
+                     const std::vector<std::uint8_t>& held, std::vector<Vec3>& p) {
 #ifdef CLEAVE_AVX_KERNELS
   if (useAvx()) {
-    moveParticlesAvx(begin, end, memberships, frame.data(), rest.data(), restRef, stiffness, pinned.data(), p.data());
+    moveParticlesAvx(begin, end, memberships, frame.data(), rest.data(), restRef, stiffness, held.data(), p.data());
     return;
   }
 #endif
-  moveParticlesSse2(begin, end, memberships, frame.data(), rest.data(), restRef, stiffness, pinned.data(), p.data());
+  moveParticlesSse2(begin, end, memberships, frame.data(), rest.data(), restRef, stiffness, held.data(), p.data());
 }
 
 Mat3 clusterDeformation(const Clusters& clusters, const ClusterRest& rest, const std::vector<Vec3>& x, int c) {

@@ -10,12 +10,16 @@
 
 namespace cleave {
 
-// Explicit prediction relative to origin o: p = (x − o) + h·v', v' = v + h·(g + f/m) (pinned: v' = v_pin).
+// A particle's held bits: this one for a pin, Body::Hold's for the other reasons (0: free).
+constexpr std::uint8_t kHeldByPin = 1;
+
+// Explicit prediction relative to origin o: p = (x − o) + h·v', v' = v + h·(g + f/m) (held: v' = v_pin if
+// pinned only, else 0).
 // Müller 2005 §4. Writes p only (v' is not kept: updateVelocities derives v from p), so the state is
 // untouched until the velocity update.
 void predictPositions(int begin, int end, double h, const Vec3& gravity, const Vec3& origin,
                       const std::vector<double>& mass, const std::vector<Vec3>& x, const std::vector<Vec3>& v,
-                      const std::vector<Vec3>& force, const std::vector<std::uint8_t>& pinned,
+                      const std::vector<Vec3>& force, const std::vector<std::uint8_t>& held,
                       const std::vector<Vec3>& pinVelocity, std::vector<Vec3>& p);
 
 // Cluster c's goal map x⁰ ↦ R_c q + c_c as an affine map of the rest position: with q = P (x⁰ − c⁰),
@@ -50,7 +54,7 @@ void makeGoalFrames(int begin, int end, const ClusterRest& rest, const Vec3& res
 // then their sum), so the result does not depend on how the range is split between threads.
 void moveTowardGoals(int begin, int end, const ParticleMemberships& memberships, const std::vector<GoalFrame>& frame,
                      const std::vector<Vec3>& rest, const Vec3& restRef, double stiffness,
-                     const std::vector<std::uint8_t>& pinned, std::vector<Vec3>& p);
+                     const std::vector<std::uint8_t>& held, std::vector<Vec3>& p);
 
 // While one lives on the calling thread, the kernels above take their SSE2 loops even where the CPU has
 // AVX (the AVX loops, used where it has, give the same bits; tests compare the two).

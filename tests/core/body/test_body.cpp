@@ -39,7 +39,7 @@ void moveByFrames(const Body& body, const BodyState& s, const std::vector<Mat3>&
   makeGoalFrames(0, s.clusters->count(), s.clusterRest, rest[0], rotation, centre, frame);
   std::optional<Sse2KernelsOnThisThread> sse2;
   if (sse2Only) sse2.emplace();
-  moveTowardGoals(0, body.particleCount(), s.memberships, frame, rest, rest[0], stiffness, s.pinned, p);
+  moveTowardGoals(0, body.particleCount(), s.memberships, frame, rest, rest[0], stiffness, s.held, p);
 }
 
 // The 2 × 1 × 0.5 m box (8 × 4 × 2 cells), rotated and moved by someTransform, with every `every`-th
@@ -81,7 +81,7 @@ TEST_P(RigidRecovery, GoalEqualsPositionForARigidlyMovedBody) {
                 s.warmRotation, &s.rotation, s.centre, frame);
   std::vector<Vec3> p = s.p;  // moved as Body::step moves it, with matchClusters' own frames
   moveTowardGoals(0, body.particleCount(), s.memberships, frame, body.asset().mesh.rest, body.asset().mesh.rest[0], 1.0,
-                  s.pinned, p);
+                  s.held, p);
   double worst = 0, scale = 0;
   for (int i = 0; i < body.particleCount(); ++i) {
     worst = std::max(worst, (p[i] - s.x[i]).norm());
@@ -149,12 +149,12 @@ TEST(Body, GoalFramesGiveTheMeanOfTheClusterGoals) {
     rotation[c] = Eigen::AngleAxisd(3 * u(rng), Vec3(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix();
     centre[c] = far + Vec3(u(rng), u(rng), u(rng));
   }
-  s.pinned[5] = 1;
+  s.held[5] = 1;
   std::vector<Vec3> p = s.p;
   moveByFrames(body, s, rotation, centre, 1.0, p);
   double worst = 0;
   for (int i = 0; i < body.particleCount(); ++i) {
-    if (s.pinned[i]) {
+    if (s.held[i]) {
       EXPECT_EQ(p[i], s.p[i]) << "a pinned particle moved";
       continue;
     }
@@ -183,7 +183,7 @@ TEST(Body, AvxAndSse2ShapeMatchingGiveTheSameBits) {
   const Vec3 far(1e3, -2e3, 5e2);
   for (int i = 0; i < body.particleCount(); ++i)
     s.p[i] = far + someTransform().linear() * (s.x[i] + 0.05 * Vec3(u(rng), u(rng), u(rng)));
-  s.pinned[3] = 1;
+  s.held[3] = 1;
   const int nc = s.clusters->count();
   for (RotationSource source : {RotationSource::Apq, RotationSource::DeformationGradient})
     for (RotationMethod method : {RotationMethod::Svd, RotationMethod::WarmQuaternion}) {
@@ -503,7 +503,7 @@ TEST(Body, ThreadCountDoesNotChangeTheResult) {
   EXPECT_EQ(hashes[0], hashes[2]);
 }
 
-TEST(Body, BadSettingsAndInputsAreRejectedOrIgnored) {
+TEST(Body, BadSettingsAndInputsAreRejected) {
   auto asset = boxAsset(Vec3(1, 1, 1), Eigen::Vector3i(2, 2, 2), 1);
   BodySettings bad;
   bad.iterations = 0;
@@ -523,10 +523,53 @@ TEST(Body, BadSettingsAndInputsAreRejectedOrIgnored) {
 
   Body body = Body::create(asset, {}).value();
   const std::uint64_t h = body.stateHash();
-  body.setVelocity(0, Vec3(NAN, 0, 0));
-  body.addForce(-1, Vec3(1, 0, 0));
-  body.addForce(100000, Vec3(1, 0, 0));
+  const int n = body.particleCount();
+  // Every setter refuses a bad index or value with a message naming it, and changes nothing.
+  auto refused = [](const Result<void>& result, const char* names) {
+    EXPECT_FALSE(result.ok()) << names << " was accepted";
+    EXPECT_NE(result.error().find(names), std::string::npos) << "\"" << result.error() << "\" does not name " << names;
+  };
+  refused(body.setVelocity(0, Vec3(NAN, 0, 0)), "velocity");
+  refused(body.setVelocity(n, Vec3::Zero()), "particle");
+  refused(body.setPosition(0, Vec3(0, 2 * kMaxCoordinate, 0)), "position");
+  refused(body.setPosition(-1, Vec3::Zero()), "particle");
+  refused(body.addVelocity(0, Vec3(0, 0, INFINITY)), "velocity");
+  refused(body.setAllVelocities(Vec3(2 * kMaxSpeed, 0, 0)), "velocity");
+  refused(body.addForce(-1, Vec3(1, 0, 0)), "particle");
+  refused(body.addForce(100000, Vec3(1, 0, 0)), "particle");
+  refused(body.addForce(0, Vec3(NAN, 0, 0)), "force");
+  refused(body.pin(n, Vec3::Zero()), "particle");
+  refused(body.pin(0, Vec3(NAN, 0, 0)), "velocity");
+  refused(body.unpin(-3), "particle");
+  refused(body.setHeld(n, Body::Hold::Asleep, true), "particle");
+  EXPECT_FALSE(body.isPinned(0));
   body.step(-1);
   body.step(NAN);
   EXPECT_EQ(body.stateHash(), h);
+  EXPECT_TRUE(body.setVelocity(0, Vec3(1, 0, 0)).ok());
+  EXPECT_NE(body.stateHash(), h);
+}
+
+// Pins, sleep and carrying hold a particle each on its own: releasing one reason keeps the others, and
+// a held particle stays where it is unless it is held by a pin alone, which moves it at its velocity.
+TEST(Body, HoldsAreIndependentAndOnlyAPinAloneMovesTheParticle) {
+  auto asset = boxAsset(Vec3(1, 1, 1), Eigen::Vector3i(2, 2, 2), 1);
+  Body body = Body::create(asset, {}).value();
+  const Vec3 v(0.5, 0, 0);
+  ASSERT_TRUE(body.pin(0, v).ok());
+  ASSERT_TRUE(body.setHeld(0, Body::Hold::Asleep, true).ok());
+  ASSERT_TRUE(body.setHeld(1, Body::Hold::Carried, true).ok());
+  EXPECT_TRUE(body.isPinned(0) && body.isHeld(0) && body.isHeld(1) && !body.isPinned(1) && !body.isHeld(2));
+  const Vec3 x0 = body.positions()[0], x1 = body.positions()[1], x2 = body.positions()[2];
+  body.step(0.1);
+  EXPECT_EQ(body.positions()[0], x0) << "asleep overrides the pin's velocity";
+  EXPECT_EQ(body.positions()[1], x1) << "a carried particle stays put in the step";
+  EXPECT_NE(body.positions()[2], x2) << "a free particle falls";
+  ASSERT_TRUE(body.setHeld(0, Body::Hold::Asleep, false).ok());
+  EXPECT_TRUE(body.isPinned(0)) << "waking keeps the pin";
+  body.step(0.1);
+  EXPECT_NEAR((body.positions()[0] - (x0 + 0.1 * v)).norm(), 0, 1e-12) << "pinned alone: moves at its velocity";
+  ASSERT_TRUE(body.unpin(0).ok());
+  ASSERT_TRUE(body.setHeld(1, Body::Hold::Carried, false).ok());
+  EXPECT_FALSE(body.isHeld(0) || body.isHeld(1));
 }

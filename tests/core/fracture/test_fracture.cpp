@@ -126,7 +126,7 @@ TEST(Fracture, SnapshotRestoreKeepsSurfacesAndFragmentIds) {
   auto numberedByLowestPiece = [&] {
     const std::vector<int>& ids = BodyInternals::state(body).fracture.geometry.pieceFragment;
     int next = 0;
-    std::vector<int> seen(body.fragmentCount(), 0);
+    std::vector<int> seen(body.surfaceFragmentCount(), 0);
     for (int f : ids)
       if (!seen[f]) {
         if (f != next++) return false;
@@ -135,8 +135,8 @@ TEST(Fracture, SnapshotRestoreKeepsSurfacesAndFragmentIds) {
     return true;
   };
   int k = 0;
-  for (; k < 200 && (body.fragmentCount() < 3 || numberedByLowestPiece()); ++k) body.step(1.0 / 60);
-  ASSERT_GE(body.fragmentCount(), 3) << "the bar did not break into three fragments in " << k << " steps";
+  for (; k < 200 && (body.surfaceFragmentCount() < 3 || numberedByLowestPiece()); ++k) body.step(1.0 / 60);
+  ASSERT_GE(body.surfaceFragmentCount(), 3) << "the bar did not break into three fragments in " << k << " steps";
   ASSERT_FALSE(numberedByLowestPiece()) << "the fragment ids are those a numbering by lowest piece gives";
   const std::vector<std::uint8_t> snap = body.saveState();
   Body restored = Body::create(asset, test::pulledBarSettings()).value();
@@ -152,7 +152,7 @@ TEST(Fracture, SnapshotRestoreKeepsSurfacesAndFragmentIds) {
   const Result<void> oldRestored = old.restoreState(v1);
   ASSERT_TRUE(oldRestored.ok()) << oldRestored.error();
   EXPECT_EQ(old.stateHash(), restored.stateHash());
-  EXPECT_EQ(old.surface().fragmentCount, body.fragmentCount());
+  EXPECT_EQ(old.surface().fragmentCount, body.surfaceFragmentCount());
   int maxFragments = 0;
   for (int j = 0; j < 30; ++j) {
     body.step(1.0 / 60);
@@ -165,7 +165,7 @@ TEST(Fracture, SnapshotRestoreKeepsSurfacesAndFragmentIds) {
     maxFragments = std::max(maxFragments, a.fragmentCount);
   }
   std::printf("[ snapshot ] saved at step %d with %d fragments; %d fragments within 30 more steps\n", k,
-              body.fragmentCount(), maxFragments);
+              body.surfaceFragmentCount(), maxFragments);
 }
 
 // Splitting carries the rest data of the clusters it keeps and computes only the children's; the

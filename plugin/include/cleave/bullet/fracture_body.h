@@ -41,8 +41,8 @@
 // every substep (before the core step, so the surface follows) at the rigid body's transform times their
 // hand-off offsets; from the substep after the hand-off their velocities() are the rigid body's point
 // velocities (in the hand-off substep they are still the core's, which the rigid body's momentum
-// equals). So positions(), particlePosition(), aabb(), the body's surface, particleFragments() and
-// fragmentTransform() keep reporting the fragment where the rigid body is. Debris never breaks or
+// equals). So positions(), particlePosition(), aabb(), the body's surface, particleGroupIds() and
+// groupTransform() keep reporting the fragment where the rigid body is. Debris never breaks or
 // returns to the core body; it leaves the world with the FractureBody. A frozen (quarantined) body no
 // longer moves its debris particles; the debris bodies stay ordinary rigid bodies.
 //
@@ -111,20 +111,22 @@ class FractureBody : public btActionInterface {
   // --- Queries -------------------------------------------------------------------------------------
   const Body& body() const { return body_; }
   // Pins a particle to move at `velocity` (m/s, world frame) — a grip or a kinematic pull — while
-  // the body keeps colliding; the pin survives sleeping and fracture. Bad indices/values are ignored,
-  // and so are debris particles (they follow their rigid body).
-  void pin(int particle, const btVector3& velocity = btVector3(0, 0, 0));
-  void unpin(int particle);
+  // the body keeps colliding; the pin survives sleeping and fracture. Refuses, with a message, bad
+  // indices or values and debris particles (they follow their rigid body).
+  Result<void> pin(int particle, const btVector3& velocity = btVector3(0, 0, 0));
+  Result<void> unpin(int particle);
   int particleCount() const { return body_.particleCount(); }
   std::span<const Vec3> positions() const { return body_.positions(); }  // m, world, double
   btVector3 particlePosition(int particle) const;                           // m, world
   btScalar totalMass() const { return btScalar(body_.totalMass()); }      // kg
   void aabb(btVector3& aabbMin, btVector3& aabbMax) const;                // m, of the particles
-  int fragmentCount() const { return regions_.groupCount; }              // particle groups
-  const std::vector<int>& particleFragments() const { return groups_; }  // fragment of each particle
-  // Centre of mass of the fragment's particles + the rotation closest to its clusters' mean rotation.
-  btTransform fragmentTransform(int fragment) const;
-  bool isFragmentSleeping(int fragment) const;
+  // Fragments here are particle groups: the particles still joined by clusters, which move as one
+  // (Body::surfaceFragmentCount counts closed surface components instead).
+  int particleGroupCount() const { return regions_.groupCount; }
+  const std::vector<int>& particleGroupIds() const { return groups_; }  // group of each particle
+  // Centre of mass of the group's particles + the rotation closest to its clusters' mean rotation.
+  btTransform groupTransform(int group) const;
+  bool isGroupSleeping(int group) const;
 
   // Proxies, ordered by fragment then region (for inspection, tests and user contact filtering).
   // Valid until the next rebuild (fracture), see proxyRebuildCount().
@@ -196,7 +198,7 @@ class FractureBody : public btActionInterface {
     std::unique_ptr<btRigidBody> body;
     std::vector<int> particles;
     std::vector<Vec3> offsets;  // m: each particle in the rigid body's frame at the hand-off
-    Mat3 fragmentRotation = Mat3::Identity();  // fragmentTransform's rotation at the hand-off
+    Mat3 fragmentRotation = Mat3::Identity();  // groupTransform's rotation at the hand-off
     Mat3 bodyRotation = Mat3::Identity();      // the rigid body's rotation at the hand-off
   };
 
@@ -213,16 +215,13 @@ class FractureBody : public btActionInterface {
   void readProxy(int index, btScalar dt);
   void writeProxy(int index);
   void spreadLocally(int index, const Vec3& dv, const Vec3& dw);  // impactLocality > 0
-  bool refreshSleeping();  // pins/unpins fragments; false when every fragment sleeps
+  bool refreshSleeping();  // holds or releases fragments as Bullet sleeps or wakes them; false when all sleep
   void refreshGroupsAfterFracture();
   // The single place fracture events are produced: fills events_ from the core's last step.
   void collectFractureEvents();
 
-  void releaseSleepPin(int particle);
   void quarantine();  // the core froze: proxies become static (or leave the world), the freeze event is set
   Body body_;
-  std::vector<std::uint8_t> userPinned_;  // pins set through pin(), re-applied after sleep pins
-  std::vector<Vec3> userPinVelocity_;
   BulletCouplingSettings coupling_;
   TaskSystem* tasks_ = &serialTaskSystem();
   btDiscreteDynamicsWorld* world_ = nullptr;

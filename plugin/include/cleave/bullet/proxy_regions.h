@@ -41,7 +41,7 @@ struct ProxyRegions {
   int count() const { return static_cast<int>(group.size()); }
 };
 
-// groups: particle group per particle (particleGroups()), groupCount groups. regionSize ≤ 0: one region
+// groups: particle group per particle (particleGroupIds()), groupCount groups. regionSize ≤ 0: one region
 // per group.
 ProxyRegions buildProxyRegions(const BodyAsset& asset, const std::vector<int>& groups, int groupCount,
                                double regionSize, int minRegionParticles);
