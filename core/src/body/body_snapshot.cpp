@@ -138,6 +138,10 @@ Result<void> Body::restoreState(std::span<const std::uint8_t> bytes) {
   if (!bounded(t.x, kMaxCoordinate) || !bounded(t.v, kMaxSpeed) || !bounded(t.force, kMaxForce) ||
       !bounded(t.pinVelocity, kMaxSpeed) || !bounded(t.centre, kMaxCoordinate) || !bounded(t.rotation, 1 + 1e-9))
     return fail("particle or cluster state is not finite or out of bounds");
+  constexpr std::uint8_t kHeldBits = kHeldByPin | static_cast<std::uint8_t>(Body::Hold::Asleep) |
+                                     static_cast<std::uint8_t>(Body::Hold::Carried);
+  if (!std::all_of(t.held.begin(), t.held.end(), [](std::uint8_t h) { return (h & ~kHeldBits) == 0; }))
+    return fail("pins hold an unknown reason");
   if (!std::all_of(t.warmRotation.begin(), t.warmRotation.end(),
                    [](const Quat& q) { return isFiniteWithin(q.coeffs(), 1.0 + 1e-6) && std::abs(q.squaredNorm() - 1) < 1e-6; }))
     return fail("cluster warm rotations are not unit quaternions");

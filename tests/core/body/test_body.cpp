@@ -488,6 +488,25 @@ TEST(Body, CorruptOrForeignSnapshotsAreRejectedWithoutDamage) {
   EXPECT_EQ(body.stateHash(), before);
 }
 
+TEST(Body, SnapshotsKeepEveryHoldAndThePinVelocity) {
+  auto asset = boxAsset(Vec3(1, 1, 1), Eigen::Vector3i(2, 2, 2), 1);
+  Body body = Body::create(asset, {}).value();
+  ASSERT_TRUE(body.pin(0, Vec3(0.3, 0, 0)).ok());
+  ASSERT_TRUE(body.setHeld(0, Body::Hold::Asleep, true).ok());
+  ASSERT_TRUE(body.setHeld(2, Body::Hold::Carried, true).ok());
+  const std::vector<std::uint8_t> snap = body.saveState();
+  Body restored = Body::create(asset, {}).value();
+  ASSERT_TRUE(restored.restoreState(snap).ok());
+  EXPECT_TRUE(restored.isPinned(0) && restored.isHeld(0) && restored.isHeld(2) && !restored.isPinned(2));
+  EXPECT_FALSE(restored.isHeld(1));
+  // Waking particle 0 in both: the pin's velocity came through the snapshot.
+  ASSERT_TRUE(body.setHeld(0, Body::Hold::Asleep, false).ok());
+  ASSERT_TRUE(restored.setHeld(0, Body::Hold::Asleep, false).ok());
+  body.step(1.0 / 60);
+  restored.step(1.0 / 60);
+  EXPECT_EQ(restored.stateHash(), body.stateHash());
+}
+
 TEST(Body, ThreadCountDoesNotChangeTheResult) {
   auto asset = boxAsset(Vec3(2, 1, 1), Eigen::Vector3i(10, 5, 5), 1);
   std::uint64_t hashes[3];
