@@ -194,7 +194,7 @@ void Body::step(double dt, TaskSystem& tasks) {
 
   if (settings_.plasticity.enabled) {
     const auto t1 = Clock::now();
-    applyPlasticity(s, asset_->mesh.rest, settings_.plasticity, dt);
+    applyPlasticity(*s.clusters, asset_->mesh.rest, s.x, settings_.plasticity, dt, s.clusterRest, s.plastic, s.plasticStrain);
     s.stats.plasticityMs = msSince(t1);
   }
 
