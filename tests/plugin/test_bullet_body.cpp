@@ -158,7 +158,9 @@ TEST(Fracture, SplitsRebuildProxiesPerFragment) {
   }
   std::printf("[fracture] fragments %d, proxies %d (before %d), rebuilds %lld, events %zu\n", body->particleGroupCount(),
               body->proxyCount(), proxiesBefore, (long long)body->proxyRebuildCount(), body->fractureEvents().size());
-  if (body->particleGroupCount() == 1) GTEST_SKIP() << "the core did not split clusters in this scene";
+  // The scene is set up to break (heavy fast ball, low toughness, proxy per region): a body that did
+  // not split is a failure of the coupling or the fracture, not a reason to skip.
+  ASSERT_GE(body->particleGroupCount(), 2) << "the ball did not break the body";
   EXPECT_GE(body->proxyCount(), body->particleGroupCount());
   EXPECT_EQ(body->proxyFragment(body->proxyCount() - 1), body->particleGroupCount() - 1);
   EXPECT_EQ(w.world->getNumCollisionObjects(), before - proxiesBefore + body->proxyCount());
