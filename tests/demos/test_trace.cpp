@@ -254,7 +254,29 @@ int registerReplays() {
   return int(files.size());
 }
 
-[[maybe_unused]] const int kReplays = registerReplays();
+const int kReplays = registerReplays();
+
+// The folder holds at least the trace fuzzer's seeds (two per golden trace, written by
+// fuzz_make_trace_seeds), so the replays above are never an empty list: each seed is a trace the
+// reader accepts, and any other file there (a crash) is one it accepts or refuses without breaking a
+// promise of traceOne.
+TEST(Trace, FuzzRegressionFolderHoldsTheSeeds) {
+  const fs::path dir = fs::path(CLEAVE_TEST_DATA) / "fuzz_regressions" / "trace";
+  ASSERT_TRUE(fs::is_directory(dir));
+  const auto golden = goldenTraces();
+  EXPECT_GE(kReplays, 2 * int(golden.size()));
+  EXPECT_GT(kReplays, 0);
+  for (const fs::path& g : golden)
+    for (int k = 0; k < 2; ++k) {
+      const fs::path seed = dir / (g.stem().string() + "-" + std::to_string(k) + ".trace");
+      ASSERT_TRUE(fs::is_regular_file(seed)) << seed << ": run fuzz_make_trace_seeds " << dir << " tests/regression/*.trace";
+      const std::vector<std::uint8_t> b = readBytes(seed);
+      const auto t = parseTrace(b, seed.filename().string());
+      ASSERT_TRUE(t.ok()) << t.error();
+      EXPECT_EQ(compareHeaders(t->header, t->header), "");
+      EXPECT_EQ(t->header.frames, 3) << seed;
+    }
+}
 
 }  // namespace
 }  // namespace cleave::run

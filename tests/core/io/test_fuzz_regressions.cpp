@@ -78,9 +78,14 @@ int registerReplays() {
 const int kRegistered = registerReplays();
 
 // The replay is only as good as its file list: an empty or missing directory would pass silently.
+// docs/limits.md promises the two snapshot crashes ever found (F1, F2) are replayed.
 TEST(FuzzRegressions, CorpusIsPresent) {
-  EXPECT_TRUE(fs::is_directory(fs::path(CLEAVE_TEST_DATA) / "fuzz_regressions"));
-  EXPECT_GE(kRegistered, 0);
+  const fs::path root = fs::path(CLEAVE_TEST_DATA) / "fuzz_regressions";
+  ASSERT_TRUE(fs::is_directory(root));
+  EXPECT_GT(kRegistered, 0);
+  EXPECT_GE(kRegistered, 2);
+  for (const char* f : {"snapshot/memcpy-null-empty-array.bin", "snapshot/piece-with-repeated-node.bin"})
+    EXPECT_TRUE(fs::is_regular_file(root / f)) << f << " (docs/limits.md F1, F2)";
 }
 
 // The snapshot seeds must restore: otherwise the snapshot fuzzer would only ever test the rejection path.
