@@ -9,8 +9,11 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "../fuzz/fuzz_trace_target.h"
@@ -222,6 +225,90 @@ TEST(Trace, FuzzSeedsAreValidTraces) {
       EXPECT_EQ(fuzz::traceOne(seed.data(), seed.size()), 0);
     }
   }
+}
+
+// --- compareStates on states that differ ----------------------------------------------------------
+
+// The first state that compareStates finds beyond tolerance, and its message, as cleave-run's
+// regression check walks a trace (demos/run/main.cpp stops at the first difference).
+std::pair<std::int64_t, std::string> firstDifference(const Trace& expected, const Trace& actual, double pos, double rot) {
+  for (std::size_t k = 0; k < expected.states.size(); ++k)
+    if (std::string d = compareStates(expected.header, expected.states[k], actual.states[k], pos, rot); !d.empty())
+      return {expected.states[k].step, d};
+  return {-1, {}};
+}
+
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+// Each compared quantity, moved by half the tolerance (passes) and by twice it (fails, naming the step
+// and the quantity); a tolerance made 1000 times looser, or a quantity left out, fails here.
+TEST(TraceCompare, ReportsTheStepAndQuantityBeyondToleranceAndNothingWithin) {
+  const double posTol = 1e-3, rotTol = 2e-3;
+  struct Case {
+    const char* quantity;  // expected in the message
+    std::function<void(TraceState&, double)> move;  // moves the quantity by `by` (m or rad)
+    double tolerance;
+  };
+  const Case cases[] = {
+      {"body 1 (ball body) centre of mass differs by", [](TraceState& s, double by) { s.bodies[1].centre.y() += by; }, posTol},
+      {"body 0 (bar) bounds min differs by", [](TraceState& s, double by) { s.bodies[0].lo.x() -= by; }, posTol},
+      {"body 1 (ball body) bounds max differs by", [](TraceState& s, double by) { s.bodies[1].hi.z() += by; }, posTol},
+      {"body 0 (bar) particle 2 position differs by",
+       [](TraceState& s, double by) { if (!s.bodies[0].positions.empty()) s.bodies[0].positions[7] += float(by); }, posTol},
+      {"rigid body 0 (ground) position differs by", [](TraceState& s, double by) { s.rigids[0].first.x() += by; }, posTol},
+      {"rigid body 0 (ground) rotation differs by",
+       [](TraceState& s, double by) { s.rigids[0].second = Quat(Eigen::AngleAxisd(by, Vec3::UnitY())); }, rotTol},
+  };
+  const Trace expected = smallTrace();
+  for (const Case& c : cases) {
+    for (const std::int64_t at : {std::int64_t(2), std::int64_t(4)}) {  // full records (positions present)
+      Trace within = expected, beyond = expected;
+      for (std::size_t k = std::size_t(at); k < expected.states.size(); ++k) {  // from `at` on, as a drift would
+        c.move(within.states[k], 0.5 * c.tolerance);
+        c.move(beyond.states[k], 2.0 * c.tolerance);
+      }
+      EXPECT_EQ(firstDifference(expected, within, posTol, rotTol).first, -1)
+          << c.quantity << ": half the tolerance reported: " << firstDifference(expected, within, posTol, rotTol).second;
+      const auto [step, message] = firstDifference(expected, beyond, posTol, rotTol);
+      EXPECT_EQ(step, at) << c.quantity << ": " << message;
+      EXPECT_EQ(message.rfind("step " + std::to_string(at) + " (t = ", 0), 0u) << message;
+      EXPECT_TRUE(contains(message, c.quantity)) << "wanted \"" << c.quantity << "\" in: " << message;
+      EXPECT_TRUE(contains(message, c.tolerance == rotTol ? "(tolerance 0.002 rad)" : "(tolerance 0.001 m)"))
+          << message;
+      // Zero tolerance reports even the half step; a tolerance above the change reports nothing.
+      EXPECT_EQ(firstDifference(expected, within, 0, 0).first, at) << c.quantity;
+      EXPECT_EQ(firstDifference(expected, beyond, 3 * posTol, 3 * rotTol).first, -1) << c.quantity;
+    }
+  }
+}
+
+// Counts are compared exactly, whatever the tolerance: clusters (fracture), groups and topology.
+TEST(TraceCompare, CountsAndTopologyDifferAtAnyTolerance) {
+  const Trace expected = smallTrace();
+  Trace a = expected;
+  a.states[3].bodies[1].clusters = 5;
+  auto [step, message] = firstDifference(expected, a, 1e9, 1e9);
+  EXPECT_EQ(step, 3);
+  EXPECT_TRUE(contains(message, "body 1 (ball body) has 5 clusters, the trace 4 (fracture differs)")) << message;
+  a = expected;
+  a.states[1].bodies[0].groups = 2;
+  std::tie(step, message) = firstDifference(expected, a, 1e9, 1e9);
+  EXPECT_EQ(step, 1);
+  EXPECT_TRUE(contains(message, "body 0 (bar) fragment topology differs: 2 particle groups, the trace 1")) << message;
+  a = expected;
+  a.states[2].bodies[0].topology ^= 1;
+  std::tie(step, message) = firstDifference(expected, a, 1e9, 1e9);
+  EXPECT_EQ(step, 2);
+  EXPECT_TRUE(contains(message, "(same count, different membership)")) << message;
+  // Two differences: the earlier step is reported, and within a step the earlier body.
+  a = expected;
+  a.states[4].bodies[0].centre.x() += 1;
+  a.states[3].bodies[1].centre.x() += 1;
+  a.states[3].bodies[0].hi.x() += 1;
+  std::tie(step, message) = firstDifference(expected, a, 1e-3, 1e-3);
+  EXPECT_EQ(step, 3);
+  EXPECT_TRUE(contains(message, "body 0 (bar) bounds max")) << message;
+  EXPECT_TRUE(compareStates(expected.header, expected.states[3], expected.states[3], 0, 0).empty());
 }
 
 // --- Crash files found by the trace fuzzer, one test each --------------------------------------------

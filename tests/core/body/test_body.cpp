@@ -170,6 +170,72 @@ TEST(Body, GoalFramesGiveTheMeanOfTheClusterGoals) {
   EXPECT_LT(worst, 1e-11);
 }
 
+// Stiffness α in one pass (Müller 2005 eq. 9 with α): after matchClusters, moveTowardGoals moves every
+// free particle exactly α of the way from p to its goal ḡ, the mean over its clusters of R_c q + c_c,
+// with R_c and c_c computed here from the definition (two-pass centre, Apq, its polar rotation by SVD).
+// The body is sheared and noisy so that the goals are ~0.1 m from p; α = 1 lands on the goal.
+TEST(Body, OneGoalPassMovesEachParticleAlphaOfTheWayToItsGoal) {
+  for (const int rings : {1, 2}) {
+    Body body = Body::create(boxAsset(Vec3(2, 1, 0.5), Eigen::Vector3i(8, 4, 2), rings), {}, someTransform()).value();
+    BodyState& s = BodyInternals::state(body);
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(-1, 1);
+    Mat3 shear = Mat3::Identity();
+    shear(0, 1) = 0.3;
+    shear(2, 0) = -0.2;
+    for (int i = 0; i < body.particleCount(); ++i) s.p[i] = shear * s.x[i] + 0.05 * Vec3(u(rng), u(rng), u(rng));
+    s.held[3] = kHeldByPin;
+    const Clusters& cl = *s.clusters;
+    const ClusterRest& r = s.clusterRest;
+    const auto& rest = body.asset().mesh.rest;
+    std::vector<Mat3> rotation(cl.count());
+    std::vector<Vec3> centre(cl.count());
+    for (int c = 0; c < cl.count(); ++c) {
+      Vec3 sum = Vec3::Zero();
+      for (int k = cl.memberOffsets[c]; k < cl.memberOffsets[c + 1]; ++k)
+        sum += r.weightedOffset[k].weightedMass() * s.p[cl.members[k]];
+      centre[c] = sum / r.mass[c];
+      Mat3 apq = Mat3::Zero();
+      for (int k = cl.memberOffsets[c]; k < cl.memberOffsets[c + 1]; ++k)
+        apq += r.weightedOffset[k].weightedMass() * (s.p[cl.members[k]] - centre[c]) * r.weightedOffset[k].offset().transpose();
+      const Eigen::JacobiSVD<Mat3> svd(apq, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      Mat3 d = Mat3::Identity();
+      d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1 : 1;
+      rotation[c] = svd.matrixU() * d * svd.matrixV().transpose();
+    }
+    std::vector<Vec3> goal(body.particleCount());
+    double meanDistance = 0;
+    for (int i = 0; i < body.particleCount(); ++i) {
+      Vec3 sum = Vec3::Zero();
+      const int e0 = s.memberships.offsets[i], e1 = s.memberships.offsets[i + 1];
+      for (int e = e0; e < e1; ++e) {
+        const int c = s.memberships.cluster[e];
+        sum += rotation[c] * r.weightedOffset[s.memberships.membership[e]].offset() + centre[c];
+      }
+      goal[i] = sum / (e1 - e0);
+      meanDistance += (goal[i] - s.p[i]).norm() / body.particleCount();
+    }
+    ASSERT_GT(meanDistance, 0.02) << "the goals must be well away from p for the test to mean anything";
+    std::vector<GoalFrame> frame(cl.count());
+    std::vector<Quat> warm = s.warmRotation;
+    matchClusters(0, cl.count(), cl, r, rest[0], s.p, RotationSource::Apq, RotationMethod::Svd, 0, warm, nullptr,
+                  s.centre, frame);
+    for (const double alpha : {0.0, 0.1, 0.37, 0.8, 1.0}) {
+      std::vector<Vec3> p = s.p;
+      moveTowardGoals(0, body.particleCount(), s.memberships, frame, rest, rest[0], alpha, s.held, p);
+      double worst = 0;
+      for (int i = 0; i < body.particleCount(); ++i) {
+        if (s.held[i]) {
+          EXPECT_EQ(p[i], s.p[i]) << "a pinned particle moved";
+          continue;
+        }
+        worst = std::max(worst, (p[i] - (s.p[i] + alpha * (goal[i] - s.p[i]))).norm());
+      }
+      EXPECT_LT(worst, 1e-11) << rings << " ring(s), alpha " << alpha;
+    }
+  }
+}
+
 // Where the CPU has AVX the solver's loops run x, y and z in one register; the SSE2 loops (used
 // elsewhere) must give the same bits: centres, rotations, warm starts, goal frames and moved positions, for both
 // rotation sources and methods, on a sheared, rotated, noisy body far from the origin.
@@ -397,10 +463,11 @@ namespace {
 
 // Tip sag of a cantilever: box along x, pinned at x = −L/2, gravity −y; returns the steady sag (m)
 // and the sag change over the last 100 steps.
-std::pair<double, double> cantileverSag(int iterations, int rings) {
+std::pair<double, double> cantileverSag(int iterations, int rings, double stiffness = 1.0) {
   auto asset = boxAsset(Vec3(4, 1, 1), Eigen::Vector3i(12, 3, 3), rings);
   BodySettings settings;
   settings.iterations = iterations;
+  settings.stiffness = stiffness;
   settings.linearDamping = 2;
   Body body = Body::create(asset, settings).value();
   std::vector<int> tip;
@@ -434,6 +501,19 @@ TEST(Body, CantileverSagsLessWithMoreIterationsAndBiggerClustersAndSettles) {
   EXPECT_GT(i5, r2);
   EXPECT_GT(i30, 0);
   for (double d : {d5, d30, dr2}) EXPECT_LT(d, 1e-3);  // steady: moved < 1 mm in the last 100 steps
+}
+
+// Stiffness α in the body's step: a softer bar sags more. The steady sag at 5 iterations, 1 ring, for
+// α = 0.1, 0.4, 1 must strictly decrease (a step that ignored α, or used 1 − α, would not).
+TEST(Body, CantileverSagsLessWithHigherStiffness) {
+  const auto [a01, d01] = cantileverSag(5, 1, 0.1);
+  const auto [a04, d04] = cantileverSag(5, 1, 0.4);
+  const auto [a10, d10] = cantileverSag(5, 1, 1.0);
+  std::printf("[ sag      ] 1-ring it5: alpha 0.1 %.4f  0.4 %.4f  1 %.4f m\n", a01, a04, a10);
+  EXPECT_GT(a01, a04 * 1.05);
+  EXPECT_GT(a04, a10 * 1.05);
+  EXPECT_GT(a10, 0);
+  for (double d : {d01, d04, d10}) EXPECT_LT(d, 1e-3);
 }
 
 TEST(Body, SnapshotRestoreContinuesBitIdentically) {
