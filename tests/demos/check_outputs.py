@@ -2,9 +2,10 @@
 """Reads back what cleave-run wrote into an output folder with an independent reader (Debian's
 python3-meshio): every OBJ, PLY and VTU must load with points and triangles; OBJ files must put
 fracture faces in their own group/material; the .pvd must list the .vtu files that exist; stats.csv
-must have a row per step.
+must have a row per step (steps 1..N in order, each frame the same number of substeps, ending at
+frame F when --frames F is given).
 
-usage: /usr/bin/python3 check_outputs.py OUTPUT_DIR [--expect-fracture]
+usage: /usr/bin/python3 check_outputs.py OUTPUT_DIR [--expect-fracture] [--frames F]
 Run with Debian's /usr/bin/python3 (meshio is a Debian package, not a pip one)."""
 import glob
 import os
@@ -37,6 +38,9 @@ def main():
         fail("usage: check_outputs.py OUTPUT_DIR [--expect-fracture]")
     d = sys.argv[1]
     expect_fracture = "--expect-fracture" in sys.argv
+    frames_run = None  # --frames F: the run's frame count, so stats.csv must end at frame F
+    if "--frames" in sys.argv:
+        frames_run = int(sys.argv[sys.argv.index("--frames") + 1])
     objs = sorted(glob.glob(os.path.join(d, "surface_*.obj")))
     vtus = sorted(glob.glob(os.path.join(d, "surface_*.vtu")))
     plys = sorted(glob.glob(os.path.join(d, "surface_*.ply")))
@@ -77,6 +81,27 @@ def main():
         rows = open(stats).read().strip().split("\n")
         if len(rows) < 2 or not rows[0].startswith("step,frame,time_s,step_ms"):
             fail(f"{stats}: no header or no rows")
+        # A row per step: steps 1..N in order, frames 1..F each with the same number of substeps
+        # (N = F x substeps), time increasing.
+        table = [r.split(",") for r in rows[1:]]
+        try:
+            steps = [int(r[0]) for r in table]
+            frames = [int(r[1]) for r in table]
+            times = [float(r[2]) for r in table]
+        except (ValueError, IndexError):
+            fail(f"{stats}: a row without step, frame and time")
+        if steps != list(range(1, len(steps) + 1)):
+            fail(f"{stats}: steps are not 1..{len(steps)} in order (a row per step)")
+        last_frame = frames[-1]
+        if len(steps) % last_frame != 0:
+            fail(f"{stats}: {len(steps)} rows for {last_frame} frames")
+        if frames_run is not None and last_frame != frames_run:
+            fail(f"{stats}: rows end at frame {last_frame}, the run had {frames_run} frames")
+        substeps = len(steps) // last_frame
+        if frames != [(k - 1) // substeps + 1 for k in steps]:
+            fail(f"{stats}: frames do not have {substeps} steps each")
+        if any(b <= a for a, b in zip(times, times[1:])):
+            fail(f"{stats}: time does not increase from row to row")
     if expect_fracture and not fracture_seen:
         fail(f"{d}: no fracture faces in any output")
     print(f"ok: {len(objs)} OBJ, {len(plys)} PLY, {len(vtus)} VTU read by meshio {meshio.__version__}"

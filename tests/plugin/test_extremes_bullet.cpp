@@ -203,6 +203,16 @@ std::string cellName(const ::testing::TestParamInfo<BulletCell>& info) { return 
 
 INSTANTIATE_TEST_SUITE_P(Impact, BulletExtremes, ::testing::ValuesIn(impactCells()), cellName);
 
+// docs/testing.md: "142 cells tried, 141 hold, 1 is a documented limit" — 69 of them here (the other 73
+// in tests/core/body/test_extremes.cpp), of which exactly one, L6, is a documented limit.
+TEST(BulletExtremesMatrix, CellCountsAreTheDocumentedOnes) {
+  std::size_t limits = 0;
+  const auto cells = impactCells();
+  for (const BulletCell& c : cells) limits += c.limit != nullptr;
+  EXPECT_EQ(cells.size(), 69u);
+  EXPECT_EQ(limits, 1u);
+}
+
 // Quarantine in a world: the core body's state is poisoned (an infinite force written straight into it,
 // as a bug or memory corruption would), the body freezes, and Bullet keeps stepping: the plugin raises
 // the freeze event in exactly one frame, stops stepping the body, and turns its proxies into static

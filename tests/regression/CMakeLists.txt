@@ -100,7 +100,7 @@ foreach(scene ${CLEAVE_SCENE_FILES})
   if(name STREQUAL "ball_wall" OR name STREQUAL "dumbbell_2ring_30it")
     set(expect --expect-fracture)
   endif()
-  add_test(NAME scene_${name}_meshio COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/demos/check_outputs.py ${out} ${expect})
+  add_test(NAME scene_${name}_meshio COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/demos/check_outputs.py ${out} --frames 10 ${expect})
   add_test(NAME scene_${name}_gltf_png COMMAND check_gltf_png ${out} --min-glb 2 --min-png 2)
   set_tests_properties(scene_${name}_meshio scene_${name}_gltf_png PROPERTIES LABELS demos TIMEOUT 60
     FIXTURES_REQUIRED scene_${name}_out)

@@ -6,6 +6,7 @@
 #include <map>
 #include <vector>
 
+#include "cleave/body.h"
 #include "cleave/surface_mesh.h"
 #include "cleave/tet_mesh.h"
 
@@ -37,6 +38,23 @@ inline void expectValid(const TetMesh& m) {
   }
   // The boundary encloses the tets: its volume equals the tets' volume.
   EXPECT_NEAR(enclosedVolume(boundarySurface(m)), totalRestVolume(m), 1e-9 * totalRestVolume(m));
+}
+
+// A body's surface is closed per fragment: every fragment id in range and holding triangles, and each
+// fragment's triangles a closed 2-manifold (what BodySurface promises).
+inline void expectClosedFragments(const BodySurface& s) {
+  ASSERT_GE(s.fragmentCount, 1);
+  ASSERT_EQ(s.triangleFragment.size(), s.triangles.size());
+  std::vector<std::vector<Tri>> perFragment(static_cast<std::size_t>(s.fragmentCount));
+  for (std::size_t t = 0; t < s.triangles.size(); ++t) {
+    ASSERT_GE(s.triangleFragment[t], 0);
+    ASSERT_LT(s.triangleFragment[t], s.fragmentCount);
+    perFragment[static_cast<std::size_t>(s.triangleFragment[t])].push_back(s.triangles[t]);
+  }
+  for (int f = 0; f < s.fragmentCount; ++f) {
+    EXPECT_FALSE(perFragment[static_cast<std::size_t>(f)].empty()) << "fragment " << f << " has no triangles";
+    EXPECT_TRUE(isClosedManifold(perFragment[static_cast<std::size_t>(f)])) << "fragment " << f << " is not closed";
+  }
 }
 
 }  // namespace cleave

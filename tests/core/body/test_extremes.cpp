@@ -632,5 +632,18 @@ INSTANTIATE_TEST_SUITE_P(Scale, Extremes, ::testing::ValuesIn(scaleCells()), cel
 INSTANTIATE_TEST_SUITE_P(Shape, Extremes, ::testing::ValuesIn(shapeCells()), cellName);
 INSTANTIATE_TEST_SUITE_P(Shatter, Extremes, ::testing::ValuesIn(shatterCells()), cellName);
 
+// docs/testing.md: "142 cells tried, 141 hold, 1 is a documented limit" — 73 of them here, none a limit
+// (the 69 others and the one limit, L6, are in tests/plugin/test_extremes_bullet.cpp).
+TEST(ExtremesMatrix, CoreCellCountsAreTheDocumentedOnes) {
+  std::size_t cells = 0, limits = 0;
+  for (const auto& group : {timeStepCells(), solverCells(), scaleCells(), shapeCells(), shatterCells()})
+    for (const Cell& c : group) {
+      ++cells;
+      limits += c.limit != nullptr;
+    }
+  EXPECT_EQ(cells, 73u);
+  EXPECT_EQ(limits, 0u);
+}
+
 }  // namespace
 }  // namespace cleave

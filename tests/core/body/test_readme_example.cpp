@@ -3,6 +3,7 @@
 
 #include "cleave/body.h"
 #include "cleave/mesh_generators.h"
+#include "mesh_checks.h"
 
 TEST(ReadmeExample, RunsAsWritten) {
   // --- README begin ---
@@ -20,4 +21,5 @@ TEST(ReadmeExample, RunsAsWritten) {
   EXPECT_FALSE(body.isFrozen());
   EXPECT_GT(s.triangles.size(), 0u);
   EXPECT_GE(s.fragmentCount, 1);
+  cleave::expectClosedFragments(s);  // the comment's promise: a closed surface per fragment
 }

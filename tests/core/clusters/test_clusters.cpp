@@ -110,6 +110,10 @@ TEST(Clusters, PaperDumbbellClusterCounts) {
   EXPECT_EQ(one, m.vertexCount());
   EXPECT_GT(two, m.vertexCount() / 8);
   EXPECT_LT(two, m.vertexCount() / 3);
+  // The generator and the seed rule are deterministic: the figures docs/core-api.md states, exactly.
+  EXPECT_EQ(m.vertexCount(), 2489);
+  EXPECT_EQ(one, 2489);
+  EXPECT_EQ(two, 558);
   std::printf("[ counts   ] dumbbell %d vertices: %d clusters (1-ring), %d clusters (2-ring)\n", m.vertexCount(),
               one, two);
 }

@@ -164,6 +164,7 @@ TEST(ParticleOrder, ABodyInSlabsMovesAsTheBodyAsGiven) {
     std::printf("[ order    ] %d rings: sagged up to %.3g m; slabs against as given: %.3g m apart at most\n", rings, sag, worst);
     EXPECT_GT(sag, 1e-3) << rings << " rings";  // it did move (hanging under gravity)
     EXPECT_LT(worst, 1e-9) << rings << " rings";
+    EXPECT_LT(worst, 2e-14) << rings << " rings";  // the figure docs/testing.md and core-api.md state (1.4e-14 m measured)
   }
 }
 

@@ -162,6 +162,14 @@ TEST(Fracture, SnapshotRestoreKeepsSurfacesAndFragmentIds) {
     ASSERT_EQ(a.fragmentCount, b.fragmentCount) << "step " << j;
     ASSERT_EQ(a.triangles, b.triangles) << "step " << j;
     ASSERT_EQ(a.triangleFragment, b.triangleFragment) << "step " << j;
+    // The surface's geometry continues bit-identically too, not only its connectivity and ids.
+    ASSERT_EQ(a.positions.size(), b.positions.size()) << "step " << j;
+    ASSERT_EQ(std::memcmp(a.positions.data(), b.positions.data(), a.positions.size() * sizeof(Vec3)), 0)
+        << "surface positions differ at step " << j;
+    ASSERT_EQ(std::memcmp(a.normals.data(), b.normals.data(), a.normals.size() * sizeof(Vec3)), 0)
+        << "surface normals differ at step " << j;
+    ASSERT_EQ(a.faceKind, b.faceKind) << "step " << j;
+    ASSERT_EQ(a.vertexFragment, b.vertexFragment) << "step " << j;
     maxFragments = std::max(maxFragments, a.fragmentCount);
   }
   std::printf("[ snapshot ] saved at step %d with %d fragments; %d fragments within 30 more steps\n", k,
@@ -429,6 +437,7 @@ TEST(Fracture, PulledDumbbellBreaksInTwoInItsBarWithClosedSurfacesRepeatably) {
   EXPECT_GT(a.crackY, -shape.barLength / 2 - 0.03);  // in the bar, one cell of slack at its ends
   EXPECT_LT(a.crackY, shape.barLength / 2 + 0.03);
   EXPECT_GT(a.crackTilt, 0.9);  // across the pull direction
+  EXPECT_NEAR(a.crackY, -0.094, 0.0005);  // the figure docs/testing.md states (deterministic)
 }
 
 // Shape matching and fracture detection run on the task system; the split, its crack and the state
@@ -477,8 +486,17 @@ TEST(Fracture, CrackRoughnessOfThePaperConfigurations) {
   EXPECT_GT(oneRing5.roughness, oneRing30.roughness);
   EXPECT_LT(twoRing30.roughness, oneRing30.roughness);
   EXPECT_LE(twoRing30.step, oneRing30.step);
+  // The figures docs/testing.md states (deterministic: the pulls are bit-identical when repeated and
+  // on any thread count): the step each separated at and the roughness to the three decimals given.
+  EXPECT_EQ(oneRing30.step, 8);
+  EXPECT_EQ(twoRing30.step, 7);
+  EXPECT_EQ(oneRing5.step, 25);
+  EXPECT_NEAR(oneRing30.roughness, 0.061, 0.0005);
+  EXPECT_NEAR(twoRing30.roughness, 0.017, 0.0005);
+  EXPECT_NEAR(oneRing5.roughness, 0.068, 0.0005);
   for (const PullResult* r : {&oneRing30, &twoRing30, &oneRing5}) {
     EXPECT_GE(r->groups, 2);
+    EXPECT_EQ(r->groups, 2);  // exactly two fragments, as docs/testing.md says
     EXPECT_TRUE(r->closed);  // every fragment surface closed and 2-manifold
     EXPECT_EQ(r->fragments, r->groups);  // fragments are the particle groups: no particle-free chips
   }

@@ -501,4 +501,5 @@ TEST(MeshIo, BadCorpusAndTableAgree) {
     EXPECT_TRUE(covered.count(entry.path().stem().string())) << entry.path() << " is not in kBadFiles";
   }
   EXPECT_GE(files, 25);
+  EXPECT_EQ(std::size(kBadFiles), 48u) << "docs/testing.md says a corpus of 48 bad files";
 }

@@ -139,6 +139,7 @@ TEST(Tetrahedralize, StanfordBunny) {
   expectValid(*m);
   EXPECT_TRUE(isClosedManifold(m->boundaryFaces));
   EXPECT_NEAR(m->vertexCount(), 4910, 491);
+  EXPECT_EQ(m->vertexCount(), 4937);  // deterministic: the figure docs/core-api.md states
   EXPECT_NEAR(totalRestVolume(*m) / surfaceVolume, 1.0, 0.05);
   EXPECT_GT(r.minRelativeVolume, 0.099);
   EXPECT_GT(r.minDihedralDegrees, 5.0);
