@@ -93,6 +93,8 @@ bool runChild(const char* self, int particles, int steps, SizeResult& r) {
 // bare pass over body.clusters().
 struct KernelResult {
   double iterationMs = 0, passMs = 0;
+  double bytes = 0, triadBytesPerMs = 0;  // the honest floor: bytes one iteration must move / triad bandwidth
+  double floorMs() const { return triadBytesPerMs > 0 ? bytes / triadBytesPerMs : 0; }
 };
 KernelResult kernels(RotationMethod rotation, int steps) {
   const TetMesh& mesh = paperDumbbell();
@@ -116,7 +118,8 @@ KernelResult kernels(RotationMethod rotation, int steps) {
     sink = sink + streamingPass(body.clusters(), data);
     if (k >= 10) pass.push_back(nowMs() - a);
   }
-  return {summarize(sm).median, summarize(pass).median};
+  const std::size_t bytes = iterationBytes(body.clusters(), data);
+  return {summarize(sm).median, summarize(pass).median, static_cast<double>(bytes), triadBytesPerMs(bytes, 200)};
 }
 
 }  // namespace
@@ -130,6 +133,7 @@ int main(int argc, char** argv) {
   // Three rounds of the three sizes, each in its own child: the VM drifts between fast and slow spells
   // over minutes, so T6 is the median of the rounds' own 100k / 10k ratios (the sizes of a round run
   // back to back), and T9 the largest of the rounds' 100k memory figures.
+  const bool kernelsOnly = argFlag(argc, argv, "--kernels-only");  // T7 alone (skips the T6/T9 rounds)
   constexpr int kRounds = 3;
   Csv csv(out + "/scaling.csv",
           "box clamped at one end under gravity, particles in slabs (ParticleOrder::Slabs), 2 rings, 10 it, warm quaternion, fracture detection + surfaces on (toughness 10: no breaking), 1 thread; "
@@ -139,7 +143,7 @@ int main(int argc, char** argv) {
   std::vector<double> ratios;
   double t9 = -1;
   bool have = true;
-  for (int round = 1; round <= kRounds; ++round) {
+  for (int round = 1; round <= (kernelsOnly ? 0 : kRounds); ++round) {
     std::vector<SizeResult> results;
     for (int n : {1000, 10000, 100000}) {
       SizeResult r;
@@ -164,6 +168,7 @@ int main(int argc, char** argv) {
     }
   }
   std::sort(ratios.begin(), ratios.end());
+  have = have && !ratios.empty();
   const double t6 = have ? ratios[ratios.size() / 2] : -1;
   std::printf("T6 per round:");
   for (double r : ratios) std::printf(" %.3f", r);
@@ -179,6 +184,18 @@ int main(int argc, char** argv) {
   kcsv.row(fmt("svd,%.5f,%.5f,%.3f", ks.iterationMs, ks.passMs, ks.iterationMs / ks.passMs));
   std::printf("T7: iteration %.4f ms (quaternion), %.4f ms (SVD), bare pass %.4f ms\n", kq.iterationMs, ks.iterationMs,
               kq.passMs);
+  // The honest floor (issue 30): the bare pass is plain scalar code and slower than the vectorised
+  // iteration, so it bounds nothing; bytes moved / a triad's bandwidth on arrays of the same size does.
+  std::printf("T7 floor: %.0f KiB per iteration at %.1f GB/s (triad, same size) = %.4f ms; iteration / floor %.2f, "
+              "bare pass / floor %.2f\n",
+              kq.bytes / 1024, kq.triadBytesPerMs * 1e-6, kq.floorMs(), kq.iterationMs / kq.floorMs(),
+              kq.passMs / kq.floorMs());
+  Csv fcsv(out + "/kernels_floor.csv",
+           "T7's honest floor: bytes one iteration must move (each array once per pass) / bandwidth of a STREAM-like "
+           "triad over arrays of the same total size, same machine",
+           "rotation,iteration_ms,bare_pass_ms,bytes,triad_gb_s,floor_ms,iteration_over_floor,bare_pass_over_floor");
+  fcsv.row(fmt("warm-quaternion,%.5f,%.5f,%.0f,%.2f,%.5f,%.3f,%.3f", kq.iterationMs, kq.passMs, kq.bytes,
+               kq.triadBytesPerMs * 1e-6, kq.floorMs(), kq.iterationMs / kq.floorMs(), kq.passMs / kq.floorMs()));
 
   Csv targets(out + "/targets_scaling.csv", "", "id,measure,value,target,met");
   const double t7 = kq.iterationMs / kq.passMs;

@@ -1,5 +1,9 @@
 #include "streaming_pass.h"
 
+#include <algorithm>
+
+#include "harness.h"
+
 namespace cleave::bench {
 
 StreamingPassData prepareStreamingPass(const Clusters& clusters, std::span<const Vec3> rest,
@@ -78,6 +82,38 @@ double streamingPass(const Clusters& clusters, StreamingPassData& d) {
     checksum += g.x();
   }
   return checksum;
+}
+
+std::size_t iterationBytes(const Clusters& clusters, const StreamingPassData& d) {
+  const std::size_t m = clusters.members.size(), c = static_cast<std::size_t>(clusters.count()),
+                    n = d.positions.size();
+  const std::size_t pass1 = m * (sizeof(int) + sizeof(std::array<double, 4>)) +
+                            c * (sizeof(int) + sizeof(double) + sizeof(Vec3) + sizeof(std::array<double, 12>)) +
+                            n * sizeof(Vec3);
+  const std::size_t pass2 = (n + 1) * sizeof(int) + m * sizeof(int) + c * sizeof(std::array<double, 12>) +
+                            n * (sizeof(Vec3) + 2 * sizeof(Vec3));
+  return pass1 + pass2;
+}
+
+double triadBytesPerMs(std::size_t bytes, int repeats) {
+  const std::size_t n = std::max<std::size_t>(bytes / (3 * sizeof(double)), 1024);
+  std::vector<double> a(n, 0.0), b(n, 1.0), c(n, 2.0);
+  std::vector<double> ms;
+  const double s = 1.000001;
+  for (int r = 0; r < repeats + 5; ++r) {
+    const double t = nowMs();
+    double* __restrict pa = a.data();
+    const double* __restrict pb = b.data();
+    const double* __restrict pc = c.data();
+    for (std::size_t i = 0; i < n; ++i) pa[i] = pb[i] + s * pc[i];
+    const double dt = nowMs() - t;
+    if (r >= 5) ms.push_back(dt);
+    std::swap(a, b);  // the next pass reads what this one wrote
+  }
+  volatile double sink = a[n / 2] + b[n / 3];
+  (void)sink;
+  std::sort(ms.begin(), ms.end());
+  return static_cast<double>(3 * sizeof(double) * n) / ms[ms.size() / 2];
 }
 
 }  // namespace cleave::bench

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <span>
 #include <vector>
 
@@ -31,5 +32,16 @@ StreamingPassData prepareStreamingPass(const Clusters& clusters, std::span<const
 
 // One pass over clusters [0, count); returns a checksum so the compiler cannot drop the work.
 double streamingPass(const Clusters& clusters, StreamingPassData& data);
+
+// The honest floor of T7 (issue 30): the bytes one iteration must move at least, each array it reads
+// or writes counted once per pass that touches it (membership rows: index and weighted offset; per
+// cluster: offsets, mass, rest centre, frame written then read; per particle: memberships' cluster
+// ids and offsets, rest position, position read in pass 1 and read and written in pass 2) ...
+std::size_t iterationBytes(const Clusters& clusters, const StreamingPassData& data);
+// ... and the bandwidth (bytes/ms) of a STREAM-like triad a[i] = b[i] + s·c[i] over three double
+// arrays of `bytes` together (so they sit in the same cache level as the iteration's arrays), counting
+// 24 bytes an element as STREAM does; the median of `repeats` passes. bytes / bandwidth is the time
+// the iteration cannot beat on this machine.
+double triadBytesPerMs(std::size_t bytes, int repeats);
 
 }  // namespace cleave::bench
