@@ -503,6 +503,56 @@ TEST(Body, CantileverSagsLessWithMoreIterationsAndBiggerClustersAndSettles) {
   for (double d : {d5, d30, dr2}) EXPECT_LT(d, 1e-3);  // steady: moved < 1 mm in the last 100 steps
 }
 
+// Body::step is, with fracture off: the prediction, exactly `iterations` cluster passes each followed by
+// a goal pass, then the velocity update. Replayed here with the kernels on a copy of the state (a
+// sheared, moving body, stiffness 0.6, so every pass moves it); a step that ran one pass fewer or more,
+// or skipped the prediction or the update, is ~1e-3 m off.
+TEST(Body, StepRunsTheConfiguredNumberOfPasses) {
+  for (const int iterations : {1, 2, 5}) {
+    BodySettings settings;
+    settings.iterations = iterations;
+    settings.stiffness = 0.6;
+    settings.linearDamping = 0.5;
+    Body body = Body::create(boxAsset(Vec3(2, 1, 0.5), Eigen::Vector3i(8, 4, 2), 1), settings, someTransform()).value();
+    BodyState& s = BodyInternals::state(body);
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(-1, 1);
+    Mat3 shear = Mat3::Identity();
+    shear(0, 1) = 0.2;
+    for (int i = 0; i < body.particleCount(); ++i) {
+      s.x[i] = shear * s.x[i] + 0.01 * Vec3(u(rng), u(rng), u(rng));
+      s.v[i] = Vec3(u(rng), u(rng), u(rng));
+    }
+    body.pin(0);
+    const BodyState before = s;
+    const double dt = 1.0 / 60;
+    body.step(dt);
+
+    BodyState r = before;
+    const auto& rest = body.asset().mesh.rest;
+    const Vec3 origin = r.x[r.referenceParticle], restRef = rest[r.referenceParticle];
+    const int n = body.particleCount(), nc = r.clusters->count();
+    predictPositions(0, n, dt, settings.gravity, origin, body.asset().mass, r.x, r.v, r.force, r.held, r.pinVelocity, r.p);
+    std::vector<GoalFrame> frame(nc);
+    for (int it = 0; it < iterations; ++it) {
+      matchClusters(0, nc, *r.clusters, r.clusterRest, restRef, r.p, settings.rotationSource, settings.rotationMethod,
+                    settings.quaternionIterations, r.warmRotation, &r.rotation, r.centre, frame);
+      moveTowardGoals(0, n, r.memberships, frame, rest, restRef, settings.stiffness, r.held, r.p);
+    }
+    updateVelocities(0, n, dt, settings.linearDamping, settings.maxSpeed, origin, r.x, r.p, r.v);
+    double worstX = 0, worstV = 0, moved = 0;
+    for (int i = 0; i < n; ++i) {
+      worstX = std::max(worstX, (body.positions()[i] - r.x[i]).norm());
+      worstV = std::max(worstV, (body.velocities()[i] - r.v[i]).norm());
+      moved = std::max(moved, (r.x[i] - before.x[i]).norm());
+    }
+    EXPECT_GT(moved, 1e-3);
+    EXPECT_LT(worstX, 1e-12) << iterations << " iterations";
+    EXPECT_LT(worstV, 1e-10) << iterations << " iterations";
+    EXPECT_EQ(body.stepCount(), 1);
+  }
+}
+
 // Stiffness α in the body's step: a softer bar sags more. The steady sag at 5 iterations, 1 ring, for
 // α = 0.1, 0.4, 1 must strictly decrease (a step that ignored α, or used 1 − α, would not).
 TEST(Body, CantileverSagsLessWithHigherStiffness) {
