@@ -59,6 +59,7 @@ void BodyState::refreshClusterData(const std::vector<Vec3>& rest, const std::vec
   for (int i = 1; i < static_cast<int>(rest.size()); ++i)
     if ((rest[i] - mean).squaredNorm() < (rest[referenceParticle] - mean).squaredNorm()) referenceParticle = i;
   transposeMemberships(*clusters, n, memberships);
+  group = particleGroups(*clusters, n, &groupCount);
   workBlocks = makeWorkBlocks(*clusters, memberships, kParticleGrain, kClusterGrain);
   if (!(carriedFrom && previous && plastic.empty() && carryClusterRest(*clusters, *carriedFrom, *previous, rest, mass, clusterRest)))
     clusterRest = computeClusterRest(*clusters, rest, mass, plastic.empty() ? nullptr : &plastic);
@@ -156,6 +157,12 @@ void Body::step(double dt, TaskSystem& tasks) {
     freeze();
     return;
   }
+  // Each free group's rigid turn over the step, in its prediction and its clusters' warm starts (see
+  // group_motion.h).
+  GroupMotion& motion = s.groupMotion;
+  measureGroupMotion(s.group, s.groupCount, mass, s.pinned, origin, s.x, s.p, dt, motion);
+  forParticleBlocks(tasks, blocks, [&](int b, int e) { rotateOffsets(b, e, s.group, motion, dt, origin, s.x, s.p); });
+  advanceWarmStarts(0, nc, *s.clusters, s.group, motion, s.warmRotation);
   s.stats.predictMs = msSince(t0);
 
   t0 = Clock::now();
@@ -185,10 +192,14 @@ void Body::step(double dt, TaskSystem& tasks) {
     freeze();
     return;
   }
+  const double decay = settings_.linearDamping > 0 ? std::exp(-settings_.linearDamping * dt) : 1.0;
   forParticleBlocks(tasks, blocks, [&](int b, int e) {
     updateVelocities(b, e, dt, settings_.linearDamping, settings_.maxSpeed, origin, s.x, s.p, s.v);
+    transportVelocities(b, e, s.group, motion, dt, decay, origin, s.x, s.v);
     for (int i = b; i < e; ++i) s.force[i].setZero();  // forces apply to one step
   });
+  // What the passes took from each free group's momenta, back as a rigid motion.
+  restoreMomenta(s.group, s.groupCount, mass, decay, settings_.maxSpeed, origin, s.x, s.v, motion);
   s.stats.shapeMatchingMs = msSince(t0);
   ++s.stepCount;
 

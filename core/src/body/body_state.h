@@ -9,6 +9,7 @@
 #include "cleave/clusters.h"
 #include "clusters/cluster_rest.h"
 #include "fracture/fracture_step.h"
+#include "solver/group_motion.h"
 #include "solver/shape_matching.h"
 #include "solver/work_blocks.h"
 
@@ -38,6 +39,10 @@ struct BodyState {
   // The particle nearest the body's rest centroid: Body::step works relative to its position (and
   // the goal frames to its rest position), so the solver's sums stay at the body's half-size.
   int referenceParticle = 0;
+  // The particle groups of `clusters` (particleGroups), and Body::step's scratch of their rigid motion.
+  std::vector<int> group;  // #V
+  int groupCount = 0;
+  GroupMotion groupMotion;
   // Ductile mode (empty until plasticity first runs): plastic deformation Fᵖ of each cluster's rest
   // shape and its accumulated plastic strain.
   std::vector<Mat3> plastic;

@@ -352,7 +352,7 @@ TEST(Body, RestStaysAtRest) {
   }
 }
 
-TEST(Body, FreeFlightConservesLinearMomentumAndBoundsAngularMomentum) {
+TEST(Body, FreeFlightConservesLinearAndAngularMomentum) {
   auto asset = boxAsset(Vec3(2, 1, 1), Eigen::Vector3i(6, 3, 3), 1);
   BodySettings settings;
   settings.gravity.setZero();
@@ -363,19 +363,17 @@ TEST(Body, FreeFlightConservesLinearMomentumAndBoundsAngularMomentum) {
   for (int i = 0; i < body.particleCount(); ++i) body.setVelocity(i, Vec3(2, 0.5, -1) + 0.3 * Vec3(u(rng), u(rng), u(rng)));
   const Vec3 p0 = body.linearMomentum();
   const Vec3 c0 = body.centreOfMass();
-  const double l0 = body.angularMomentum(c0).norm();
-  double massSpeed = 0;
-  for (int i = 0; i < body.particleCount(); ++i) massSpeed += body.masses()[i] * body.velocities()[i].norm();
+  const Vec3 l0 = body.angularMomentum(c0);
   double worstL = 0;
   for (int k = 0; k < 1000; ++k) {
     body.step(1.0 / 60);
-    worstL = std::max(worstL, body.angularMomentum(body.centreOfMass()).norm());
+    worstL = std::max(worstL, (body.angularMomentum(body.centreOfMass()) - l0).norm());
   }
   EXPECT_LT((body.linearMomentum() - p0).norm(), 1e-10 * p0.norm());
-  // Clustered shape matching conserves angular momentum only approximately; it must stay bounded.
-  EXPECT_LE(worstL, l0 * 1.05 + 1e-12 * massSpeed);
-  std::printf("[ momentum ] |ΔP|/|P| = %.2e, max |L|/|L0| = %.4f\n", (body.linearMomentum() - p0).norm() / p0.norm(),
-              worstL / l0);
+  // The step gives each free particle group back the angular momentum its passes took (group_motion.h).
+  EXPECT_LE(worstL, 1e-9 * l0.norm());
+  std::printf("[ momentum ] |ΔP|/|P| = %.2e, max |ΔL|/|L0| = %.2e\n", (body.linearMomentum() - p0).norm() / p0.norm(),
+              worstL / l0.norm());
   // The centre of mass moves in a straight line at constant speed.
   const Vec3 expected = c0 + p0 / body.totalMass() * (1000.0 / 60);
   EXPECT_LT((body.centreOfMass() - expected).norm(), 1e-9 * expected.norm());

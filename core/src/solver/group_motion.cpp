@@ -1,0 +1,192 @@
+#include "group_motion.h"
+
+#include <cmath>
+
+#include "cleave/rotation.h"
+
+namespace cleave {
+
+namespace {
+
+// Inertia eigenvalues below this fraction of the largest count as zero (no spin about that axis).
+constexpr double kInertiaRelativeThreshold = 1e-12;
+// The largest turn a step predicts (rad): a faster spin is turned this far and moves on straight lines
+// beyond it, as no spin the step resolves turns further (and a wildly deforming fragment's I⁻¹L,
+// which is no rigid spin, cannot turn its prediction around).
+constexpr double kMaxTurn = 0.5;
+// The energy projection stops once ½ u·I⁻¹u is this close to its target, relative (rounding).
+constexpr double kEnergyTolerance = 1e-15;
+constexpr int kProjectionSteps = 4;
+
+Mat3 inertiaInverse(const Mat3& second) {
+  return pseudoInverseSymmetric(second.trace() * Mat3::Identity() - second, kInertiaRelativeThreshold);
+}
+
+Mat3 cross(const Vec3& w) {
+  Mat3 k;
+  k << 0, -w.z(), w.y(), w.z(), 0, -w.x(), -w.y(), w.x(), 0;
+  return k;
+}
+
+// GroupSums for positions r(i) and velocities u(i), in two passes (the centres first, then the moments
+// about them: their rounding scales with the group's size, not with its distance from the origin).
+template <class R, class U>
+void sumGroups(const std::vector<int>& group, int groupCount, const std::vector<double>& mass, const R& r,
+               const U& u, GroupSums& out) {
+  out.mass.assign(groupCount, 0.0);
+  out.centre.assign(groupCount, Vec3::Zero());
+  out.velocity.assign(groupCount, Vec3::Zero());
+  out.angular.assign(groupCount, Vec3::Zero());
+  out.second.assign(groupCount, Mat3::Zero());
+  const int n = static_cast<int>(group.size());
+  for (int i = 0; i < n; ++i) {
+    const int g = group[i];
+    out.mass[g] += mass[i];
+    out.centre[g] += mass[i] * r(i);
+    out.velocity[g] += mass[i] * u(i);
+  }
+  for (int g = 0; g < groupCount; ++g) {
+    const double inv = out.mass[g] > 0 ? 1.0 / out.mass[g] : 0.0;
+    out.centre[g] *= inv;
+    out.velocity[g] *= inv;
+  }
+  for (int i = 0; i < n; ++i) {
+    const int g = group[i];
+    const Vec3 d = r(i) - out.centre[g];
+    out.angular[g] += mass[i] * d.cross(u(i) - out.velocity[g]);
+    out.second[g].noalias() += mass[i] * d * d.transpose();
+  }
+}
+
+// The rotation over h of a free rigid body with angular momentum l, inverse inertia iInv (world axes)
+// and ω = iInv·l: exp(h·ω), then turned by the least rotation that puts Rᵀl back on the energy
+// ellipsoid u·iInv·u = l·iInv·l of the sphere |u| = |l|, by a few Newton steps along the sphere (on
+// unit vectors and iInv over its largest entry: no overflow whatever the scales). The explicit
+// rotation's energy error is of second order in its turn, and so is the correction: one reaching
+// further than the turn times the explicit rotation's own move of Rᵀl/|l| is not made (near a
+// principal axis the gradient vanishes and the explicit rotation is already right).
+Mat3 freeRotation(const Vec3& l, const Mat3& iInv, const Vec3& omega, double h) {
+  const double angle = omega.norm() * h;
+  const double lNorm = l.norm();
+  const double scale = iInv.cwiseAbs().maxCoeff();
+  if (!(angle > 0 && lNorm > 0 && scale > 0)) return Mat3::Identity();
+  const Mat3 explicitR = Eigen::AngleAxisd(angle, omega / omega.norm()).toRotationMatrix();
+  const Mat3 m = iInv / scale;
+  const Vec3 l1 = l / lNorm;
+  const double target = 0.5 * l1.dot(m * l1);
+  const Vec3 u0 = explicitR.transpose() * l1;
+  const double reach = angle * (u0 - l1).norm();
+  Vec3 u = u0;
+  for (int k = 0; k < kProjectionSteps; ++k) {
+    const Vec3 mu = m * u;
+    const double f = 0.5 * u.dot(mu) - target;
+    if (!(std::abs(f) > kEnergyTolerance * target)) break;
+    const Vec3 grad = mu - u.dot(mu) * u;  // ∇(½ u·M u) along the unit sphere
+    const double gradNorm = grad.norm();
+    if (!(std::abs(f) <= reach * gradNorm)) break;  // a Newton step beyond the reach (or none)
+    const Vec3 next = (u - (f / gradNorm) * (grad / gradNorm)).normalized();
+    if (!((next - u0).norm() <= reach)) break;
+    u = next;
+  }
+  // Rᵀl = |l|·u: R = explicitR·S with S u = u0.
+  return explicitR * Quat::FromTwoVectors(u, u0).toRotationMatrix();
+}
+
+}  // namespace
+
+void measureGroupMotion(const std::vector<int>& group, int groupCount, const std::vector<double>& mass,
+                        const std::vector<std::uint8_t>& pinned, const Vec3& origin, const std::vector<Vec3>& x,
+                        const std::vector<Vec3>& p, double h, GroupMotion& motion) {
+  const double invH = 1.0 / h;
+  sumGroups(
+      group, groupCount, mass, [&](int i) -> Vec3 { return x[i] - origin; },
+      [&](int i) -> Vec3 { return (p[i] - (x[i] - origin)) * invH; }, motion.predicted);
+  motion.held.assign(groupCount, 0);
+  for (int i = 0; i < static_cast<int>(group.size()); ++i)
+    if (pinned[i]) motion.held[group[i]] = 1;
+  motion.spin.assign(groupCount, Vec3::Zero());
+  motion.rotation.assign(groupCount, Mat3::Identity());
+  for (int g = 0; g < groupCount; ++g) {
+    if (motion.held[g]) continue;
+    const Mat3 iInv = inertiaInverse(motion.predicted.second[g]);
+    const Vec3 l = motion.predicted.angular[g];
+    const Vec3 omega = iInv * l;
+    const double turn = omega.norm() * h;
+    if (!(turn > 0)) continue;
+    if (turn <= kMaxTurn) {
+      motion.spin[g] = omega;
+      motion.rotation[g] = freeRotation(l, iInv, omega, h);
+    } else {
+      motion.spin[g] = omega * (kMaxTurn / turn);
+      motion.rotation[g] = Eigen::AngleAxisd(kMaxTurn, omega / omega.norm()).toRotationMatrix();
+    }
+  }
+}
+
+void rotateOffsets(int begin, int end, const std::vector<int>& group, const GroupMotion& motion, double h,
+                   const Vec3& origin, const std::vector<Vec3>& x, std::vector<Vec3>& p) {
+  for (int i = begin; i < end; ++i) {
+    const int g = group[i];
+    if (motion.held[g]) continue;
+    const Vec3 d = (x[i] - origin) - motion.predicted.centre[g];
+    p[i] += (motion.rotation[g] * d - d) - h * motion.spin[g].cross(d);
+  }
+}
+
+void advanceWarmStarts(int begin, int end, const Clusters& clusters, const std::vector<int>& group,
+                       const GroupMotion& motion, std::vector<Quat>& warm) {
+  for (int c = begin; c < end; ++c) {
+    const int k0 = clusters.memberOffsets[c];
+    if (k0 == clusters.memberOffsets[c + 1]) continue;
+    const int g = group[clusters.members[k0]];
+    if (motion.held[g]) continue;
+    warm[c] = (Quat(motion.rotation[g]) * warm[c]).normalized();
+  }
+}
+
+void transportVelocities(int begin, int end, const std::vector<int>& group, const GroupMotion& motion, double h,
+                         double decay, const Vec3& origin, const std::vector<Vec3>& x, std::vector<Vec3>& v) {
+  // The group's matrix is rebuilt only where the group changes (a group's particles are mostly
+  // contiguous).
+  int last = -1;
+  Mat3 t = Mat3::Zero();
+  Vec3 c = Vec3::Zero();
+  for (int i = begin; i < end; ++i) {
+    const int g = group[i];
+    if (motion.held[g]) continue;
+    if (g != last) {
+      const Mat3& r = motion.rotation[g];
+      t = decay * (r * cross(motion.spin[g]) * r.transpose() - (Mat3::Identity() - r.transpose()) / h);
+      c = motion.predicted.centre[g] + h * motion.predicted.velocity[g];
+      last = g;
+    }
+    v[i] += t * ((x[i] - origin) - c);
+  }
+}
+
+void restoreMomenta(const std::vector<int>& group, int groupCount, const std::vector<double>& mass, double decay,
+                    double maxSpeed, const Vec3& origin, const std::vector<Vec3>& x, std::vector<Vec3>& v,
+                    GroupMotion& motion) {
+  const GroupSums& before = motion.predicted;
+  GroupSums& after = motion.after;
+  sumGroups(
+      group, groupCount, mass, [&](int i) -> Vec3 { return x[i] - origin; }, [&](int i) -> Vec3 { return v[i]; },
+      after);
+  // Δv̄ and Δω per group, into after.velocity and after.angular (the sums are not needed past this).
+  for (int g = 0; g < groupCount; ++g) {
+    if (motion.held[g]) continue;
+    after.velocity[g] = decay * before.velocity[g] - after.velocity[g];
+    after.angular[g] = inertiaInverse(after.second[g]) * (decay * before.angular[g] - after.angular[g]);
+  }
+  const int n = static_cast<int>(group.size());
+  for (int i = 0; i < n; ++i) {
+    const int g = group[i];
+    if (motion.held[g]) continue;
+    Vec3 vi = v[i] + after.velocity[g] + after.angular[g].cross((x[i] - origin) - after.centre[g]);
+    const double speed2 = vi.squaredNorm();
+    if (speed2 > maxSpeed * maxSpeed) vi *= maxSpeed / std::sqrt(speed2);
+    v[i] = vi;
+  }
+}
+
+}  // namespace cleave
