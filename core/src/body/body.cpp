@@ -160,7 +160,7 @@ void Body::step(double dt, TaskSystem& tasks) {
   // Each free group's rigid turn over the step, in its prediction and its clusters' warm starts (see
   // group_motion.h).
   GroupMotion& motion = s.groupMotion;
-  measureGroupMotion(s.group, s.groupCount, mass, s.pinned, origin, s.x, s.p, dt, motion);
+  measureGroupMotion(s.group, s.groupCount, mass, s.held, origin, s.x, s.p, dt, motion);
   forParticleBlocks(tasks, blocks, [&](int b, int e) { rotateOffsets(b, e, s.group, motion, dt, origin, s.x, s.p); });
   advanceWarmStarts(0, nc, *s.clusters, s.group, motion, s.warmRotation);
   s.stats.predictMs = msSince(t0);

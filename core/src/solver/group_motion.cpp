@@ -95,7 +95,7 @@ Mat3 freeRotation(const Vec3& l, const Mat3& iInv, const Vec3& omega, double h) 
 }  // namespace
 
 void measureGroupMotion(const std::vector<int>& group, int groupCount, const std::vector<double>& mass,
-                        const std::vector<std::uint8_t>& pinned, const Vec3& origin, const std::vector<Vec3>& x,
+                        const std::vector<std::uint8_t>& heldParticle, const Vec3& origin, const std::vector<Vec3>& x,
                         const std::vector<Vec3>& p, double h, GroupMotion& motion) {
   const double invH = 1.0 / h;
   sumGroups(
@@ -103,7 +103,7 @@ void measureGroupMotion(const std::vector<int>& group, int groupCount, const std
       [&](int i) -> Vec3 { return (p[i] - (x[i] - origin)) * invH; }, motion.predicted);
   motion.held.assign(groupCount, 0);
   for (int i = 0; i < static_cast<int>(group.size()); ++i)
-    if (pinned[i]) motion.held[group[i]] = 1;
+    if (heldParticle[i]) motion.held[group[i]] = 1;
   motion.spin.assign(groupCount, Vec3::Zero());
   motion.rotation.assign(groupCount, Mat3::Identity());
   for (int g = 0; g < groupCount; ++g) {

@@ -4,7 +4,7 @@
 // the step around it loses spin: the prediction moves particles on straight lines (a spinning group
 // comes out stretched and turned short), the passes pull it back onto the goals (at stiffness α, in
 // finitely many passes, with a warm-started rotation that lags), and the velocity (p − x)/h of a
-// turning particle is a chord, not the tangent. So per group not holding a pinned particle:
+// turning particle is a chord, not the tangent. So per group holding no held particle (pinned, asleep or carried):
 //  1. from the predicted motion (after forces) take its angular momentum L about its centre of mass
 //     and its inertia I, and its rotation R over the step: exp(h·ω), ω = I⁻¹L, turned (by the least
 //     rotation) so that ½ L·I′⁻¹L with the turned inertia I′ = R I Rᵀ stays as it was, as the free
@@ -48,7 +48,7 @@ struct GroupSums {
 struct GroupMotion {
   GroupSums predicted;  // of the predicted motion
   GroupSums after;      // after the velocity update (restoreMomenta's scratch)
-  // The rigid turn over the step: held (a pinned particle: no rigid treatment), ω and R (zero and
+  // The rigid turn over the step: held (a held particle: no rigid treatment), ω and R (zero and
   // identity where held or not spinning).
   std::vector<std::uint8_t> held;
   std::vector<Vec3> spin;  // rad/s
@@ -57,7 +57,7 @@ struct GroupMotion {
 
 // Fills `motion` from positions x − o and predicted velocities (p − (x − o))/h (step 1 above).
 void measureGroupMotion(const std::vector<int>& group, int groupCount, const std::vector<double>& mass,
-                        const std::vector<std::uint8_t>& pinned, const Vec3& origin, const std::vector<Vec3>& x,
+                        const std::vector<std::uint8_t>& heldParticle, const Vec3& origin, const std::vector<Vec3>& x,
                         const std::vector<Vec3>& p, double h, GroupMotion& motion);
 
 // Particles [begin, end): p += (R − I − h[ω]×)(x − o − c) (step 2).
