@@ -252,7 +252,8 @@ void Body::prepareFracture() {
 }
 
 std::vector<int> Body::particleGroupIds(int* groupCount) const {
-  return particleGroups(*state_->clusters, particleCount(), groupCount);
+  if (groupCount) *groupCount = state_->groupCount;
+  return state_->group;  // kept with the clusters (refreshClusterData), not recomputed
 }
 
 int Body::particleCount() const { return static_cast<int>(state_->x.size()); }
