@@ -22,9 +22,30 @@ if(NOT nlohmann_json_FOUND OR NOT CLI11_FOUND OR NOT TinyGLTF_FOUND OR NOT CLEAV
   return()
 endif()
 
-file(GLOB CLEAVE_RUN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/run/*.cpp)
-add_executable(cleave-run ${CLEAVE_RUN_SOURCES})
-target_link_libraries(cleave-run PRIVATE cleave::bullet nlohmann_json::nlohmann_json CLI11::CLI11 TinyGLTF::TinyGLTF
-  PkgConfig::CLEAVE_OSMESA PkgConfig::CLEAVE_STB)
+# The scene code cleave-run and cleave-view share (parser, Bullet world, traces, writers): everything in
+# run/ but the program and its OSMesa renderer (OSMesa and a windowed OpenGL do not mix in one program).
+file(GLOB CLEAVE_SCENE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/run/*.cpp)
+list(REMOVE_ITEM CLEAVE_SCENE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/run/main.cpp ${CMAKE_CURRENT_SOURCE_DIR}/run/render_osmesa.cpp)
+add_library(cleave_scene STATIC ${CLEAVE_SCENE_SOURCES})
+target_include_directories(cleave_scene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/run)
+target_link_libraries(cleave_scene PUBLIC cleave::bullet nlohmann_json::nlohmann_json PRIVATE TinyGLTF::TinyGLTF
+  PkgConfig::CLEAVE_STB)
+target_compile_options(cleave_scene PRIVATE ${CLEAVE_WARNINGS})
+
+add_executable(cleave-run run/main.cpp run/render_osmesa.cpp)
+target_link_libraries(cleave-run PRIVATE cleave_scene CLI11::CLI11 PkgConfig::CLEAVE_OSMESA)
 target_compile_options(cleave-run PRIVATE ${CLEAVE_WARNINGS})
 install(TARGETS cleave-run RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# cleave-view: the interactive viewer (GLFW + OpenGL 3.3 core), optional.
+find_package(glfw3 3.3 QUIET)
+find_package(OpenGL QUIET COMPONENTS OpenGL)
+if(NOT glfw3_FOUND OR NOT OpenGL_OpenGL_FOUND)
+  message(STATUS "cleave-view: not built (needs libglfw3-dev and libgl-dev; run scripts/setup)")
+  return()
+endif()
+file(GLOB CLEAVE_VIEW_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/view/*.cpp)
+add_executable(cleave-view ${CLEAVE_VIEW_SOURCES})
+target_link_libraries(cleave-view PRIVATE cleave_scene CLI11::CLI11 glfw OpenGL::OpenGL PkgConfig::CLEAVE_STB)
+target_compile_options(cleave-view PRIVATE ${CLEAVE_WARNINGS})
+install(TARGETS cleave-view RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

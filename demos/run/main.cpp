@@ -198,6 +198,7 @@ int runScene(const Options& opt) {
     progress.update(frame, totalMs / double(step), fragments, events);
   }
   progress.finish();
+  for (const std::string& p : world.eventProblems()) std::fprintf(stderr, "cleave-run: warning: %s\n", p.c_str());
   if (frameOutputs) frameOutputs->finish();
   if (stats) must(stats->close());
   if (writer) must(writer->close());

@@ -5,6 +5,7 @@
 
 #include <memory>
 
+#include "camera_fit.h"
 #include "cleave/result.h"
 #include "png_image.h"
 #include "scene.h"
@@ -12,9 +13,6 @@
 #include "surface_frame.h"
 
 namespace cleave::run {
-
-// A camera framing the bodies' current bounds (used when the scene gives none).
-Camera fitCamera(const SceneWorld& world, double fovDegrees = 40);
 
 class Renderer {
  public:

@@ -3,6 +3,7 @@
 // only place that knows the JSON spelling.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -78,6 +79,21 @@ struct RigidSpec {
   bool ccd = true;  // Bullet's CCD for fast bodies (threshold and swept sphere from the shape's size)
 };
 
+// A timed action on the running scene: what cleave-view records from its user (a shot ball, a dragged
+// particle, a changed setting) so that cleave-run replays the session step for step.
+struct SceneEvent {
+  enum class Kind { AddRigid, Pin, Unpin, Settings };
+  Kind kind = Kind::AddRigid;
+  std::string keyPath;    // "events[3]"
+  std::int64_t step = 0;  // applies when this many Bullet steps are done, before the next one
+  RigidSpec rigid;        // addRigid: a rigid body joining the world (a shot ball), as in Scene::rigids
+  int body = 0;           // pin, unpin, settings:: index into Scene::bodies
+  int particle = 0;       // pin, unpin
+  Vec3 velocity = Vec3::Zero();  // pin: the particle's prescribed velocity, m/s, world
+  std::optional<int> iterations;                // settings: BodySettings::iterations
+  std::optional<double> stiffness, toughness;   // settings: BodySettings::stiffness, FractureSettings::toughness
+};
+
 struct Camera {
   bool automatic = true;  // fitted to the bodies' initial bounds when the scene gives none
   Vec3 eye = Vec3(0, 1, 3), target = Vec3::Zero(), up = Vec3::UnitY();
@@ -104,12 +120,14 @@ struct Outputs {
 struct Scene {
   std::string name;
   std::string path;          // the scene file
+  std::vector<std::string> overrides;  // the "key.path=JSON" edits it was read with (--set)
   double timeStep = 1.0 / 60;  // s per frame
   int substeps = 1;            // Bullet steps per frame (each timeStep/substeps long)
   int frames = 60;
   Vec3 gravity = Vec3(0, -9.81, 0);
   std::vector<BodySpec> bodies;
   std::vector<RigidSpec> rigids;
+  std::vector<SceneEvent> events;  // in the order they apply (steps never decrease)
   Outputs outputs;
 };
 

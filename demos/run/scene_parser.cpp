@@ -402,6 +402,76 @@ RigidSpec readRigid(const Json& value, const std::string& path, std::size_t inde
   return r;
 }
 
+// "events": [{"step": k, <one action>}, ...], steps never decreasing; body indices are checked here,
+// particle indices when the world is built (scene_world.cpp).
+std::vector<SceneEvent> readEvents(JsonObject& root, const Scene& scene, Context& ctx) {
+  std::vector<SceneEvent> events;
+  const Json* v = root.child("events");
+  if (!v) return events;
+  if (!v->is_array()) {
+    ctx.errors.add("events", "must be a list of {\"step\": k, and one of \"rigidBody\", \"pin\", \"unpin\", \"settings\"}");
+    return events;
+  }
+  const std::int64_t lastStep = std::int64_t(scene.frames) * scene.substeps;
+  for (std::size_t i = 0; i < v->size(); ++i) {
+    SceneEvent e;
+    e.keyPath = indexPath("events", i);
+    JsonObject o((*v)[i], e.keyPath, ctx.errors);
+    if (!o.has("step")) o.errors().add(o.path("step"), "missing (Bullet steps done when the event applies)");
+    e.step = o.integer("step", 0, 0, 1'000'000'000);
+    if (e.step > lastStep)
+      o.errors().add(o.path("step"), "after the scene's last step (" + std::to_string(lastStep) + ")");
+    if (!events.empty() && e.step < events.back().step)
+      o.errors().add(o.path("step"), "before the previous event's step (events are listed in the order they apply)");
+    const char* actions[] = {"rigidBody", "pin", "unpin", "settings"};
+    int given = 0;
+    for (const char* a : actions) given += o.has(a) ? 1 : 0;
+    if (given != 1) {
+      o.errors().add(o.path(), "needs exactly one of \"rigidBody\", \"pin\", \"unpin\", \"settings\"");
+      for (const char* a : actions) o.allow(a);
+      o.finish();
+      continue;
+    }
+    auto bodyIndex = [&](JsonObject& a) {
+      const int b = a.integer("body", 0, 0, kMaxBodies);
+      if (b >= static_cast<int>(scene.bodies.size()))
+        a.errors().add(a.path("body"), "no such body (the scene has " + std::to_string(scene.bodies.size()) + ")");
+      return b;
+    };
+    if (const Json* r = o.child("rigidBody")) {
+      e.kind = SceneEvent::Kind::AddRigid;
+      e.rigid = readRigid(*r, o.path("rigidBody"), scene.rigids.size() + i, ctx);
+      if (!(e.rigid.mass > 0)) ctx.errors.add(o.path("rigidBody") + ".mass", "must be > 0 (a body joining a running world moves)");
+    } else if (const Json* p = o.child("pin")) {
+      e.kind = SceneEvent::Kind::Pin;
+      JsonObject a(*p, o.path("pin"), ctx.errors);
+      e.body = bodyIndex(a);
+      e.particle = a.integer("particle", 0, 0, 1'000'000'000);
+      e.velocity = a.vec3("velocity", Vec3::Zero(), kBound);
+      a.finish();
+    } else if (const Json* u = o.child("unpin")) {
+      e.kind = SceneEvent::Kind::Unpin;
+      JsonObject a(*u, o.path("unpin"), ctx.errors);
+      e.body = bodyIndex(a);
+      e.particle = a.integer("particle", 0, 0, 1'000'000'000);
+      a.finish();
+    } else if (const Json* st = o.child("settings")) {
+      e.kind = SceneEvent::Kind::Settings;
+      JsonObject a(*st, o.path("settings"), ctx.errors);
+      e.body = bodyIndex(a);
+      if (a.has("iterations")) e.iterations = integer(a, "iterations", 1, R::iterations);
+      if (a.has("stiffness")) e.stiffness = number(a, "stiffness", 1, R::stiffness);
+      if (a.has("toughness")) e.toughness = number(a, "toughness", 0.1, R::toughness);
+      if (!e.iterations && !e.stiffness && !e.toughness)
+        a.errors().add(a.path(), "needs one or more of \"iterations\", \"stiffness\", \"toughness\"");
+      a.finish();
+    }
+    o.finish();
+    events.push_back(std::move(e));
+  }
+  return events;
+}
+
 // A format entry: true/false, or {"every": N, "frames": [...], "last": bool}.
 std::optional<FrameSelection> readSelection(JsonObject& parent, const char* key, int defaultEvery, bool byDefault) {
   const Json* v = parent.child(key);
@@ -503,6 +573,31 @@ bool toPointer(const std::string& path, std::string& pointer) {
   return !pointer.empty();
 }
 
+// The --set edits, each "key.path=JSON value", applied to the parsed scene.
+Result<void> applyOverrides(Json& root, const std::vector<std::string>& overrides) {
+  for (const std::string& edit : overrides) {
+    const std::size_t eq = edit.find('=');
+    std::string pointer;
+    if (eq == std::string::npos || !toPointer(edit.substr(0, eq), pointer))
+      return Error{"--set " + edit + ": expected key.path=value, e.g. bodies[0].settings.iterations=29"};
+    Json value;
+    try {
+      value = Json::parse(edit.substr(eq + 1));
+    } catch (const Json::exception&) {
+      value = edit.substr(eq + 1);  // a bare word is a string
+    }
+    try {
+      const Json::json_pointer ptr(pointer);
+      if (!root.contains(ptr.parent_pointer()) || !root[ptr.parent_pointer()].is_structured())
+        return Error{"--set " + edit + ": " + edit.substr(0, eq) + " is not inside the scene"};
+      root[ptr] = value;
+    } catch (const Json::exception& e) {
+      return Error{"--set " + edit + ": " + e.what()};
+    }
+  }
+  return {};
+}
+
 std::string lineOf(const std::string& text, std::size_t byte) {
   if (text.empty()) return {};
   byte = std::min(byte, text.size() - 1);
@@ -514,7 +609,99 @@ std::string lineOf(const std::string& text, std::size_t byte) {
   return line;
 }
 
+Json vec3Json(const Vec3& v) { return Json::array({v.x(), v.y(), v.z()}); }
+
+Result<Json> eventJson(const SceneEvent& e) {
+  Json j = {{"step", e.step}};
+  switch (e.kind) {
+    case SceneEvent::Kind::AddRigid: {
+      const RigidSpec& r = e.rigid;
+      if (r.shape.kind != RigidShape::Kind::Sphere || r.rotation.coeffs() != Quat::Identity().coeffs())
+        return Error{"a session can record only unrotated spheres joining the world (" + r.name + ")"};
+      j["rigidBody"] = {{"name", r.name},
+                        {"shape", {{"type", "sphere"}, {"radius", r.shape.radius}}},
+                        {"mass", r.mass},
+                        {"position", vec3Json(r.position)},
+                        {"velocity", vec3Json(r.velocity)},
+                        {"angularVelocity", vec3Json(r.angularVelocity)},
+                        {"friction", r.friction},
+                        {"restitution", r.restitution},
+                        {"rollingFriction", r.rollingFriction},
+                        {"ccd", r.ccd}};
+      break;
+    }
+    case SceneEvent::Kind::Pin:
+      j["pin"] = {{"body", e.body}, {"particle", e.particle}, {"velocity", vec3Json(e.velocity)}};
+      break;
+    case SceneEvent::Kind::Unpin: j["unpin"] = {{"body", e.body}, {"particle", e.particle}}; break;
+    case SceneEvent::Kind::Settings: {
+      Json s = {{"body", e.body}};
+      if (e.iterations) s["iterations"] = *e.iterations;
+      if (e.stiffness) s["stiffness"] = *e.stiffness;
+      if (e.toughness) s["toughness"] = *e.toughness;
+      j["settings"] = s;
+      break;
+    }
+  }
+  return j;
+}
+
+// A relative "file" under `object` made absolute against `folder` (a session file lives elsewhere).
+void absoluteFile(Json& object, const char* key, const fs::path& folder) {
+  if (!object.is_object() || !object.contains(key)) return;
+  Json& holder = object[key];
+  if (!holder.is_object() || !holder.contains("file") || !holder["file"].is_string()) return;
+  const fs::path p(holder["file"].get<std::string>());
+  if (!p.is_absolute()) holder["file"] = (folder / p).lexically_normal().string();
+}
+
+Result<std::string> readText(const std::string& path) {
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (ec) return Error{path + ": cannot read the scene: " + ec.message()};
+  if (size > kMaxSceneBytes) return Error{path + ": scene file larger than 16 MiB"};
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Error{path + ": cannot open the scene"};
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
 }  // namespace
+
+Result<std::string> sessionSceneText(const Scene& scene, const std::vector<SceneEvent>& added, int frames) {
+  auto text = readText(scene.path);
+  if (!text) return Error{text.error()};
+  Json root;
+  try {
+    root = Json::parse(text.value());
+  } catch (const Json::exception& e) {
+    return Error{scene.path + ": malformed JSON: " + e.what()};
+  }
+  if (Result<void> edited = applyOverrides(root, scene.overrides); !edited) return Error{edited.error()};
+  const fs::path folder = fs::absolute(fs::path(scene.path)).parent_path();
+  for (const char* list : {"bodies", "rigidBodies"})
+    if (root.contains(list) && root[list].is_array())
+      for (Json& item : root[list]) absoluteFile(item, list[0] == 'b' ? "mesh" : "shape", folder);
+  Json merged = Json::array();
+  const Json original = root.contains("events") ? root["events"] : Json::array();
+  std::size_t i = 0, j = 0;
+  // An event added at step k was applied before the scene's own events of step k (SceneWorld::schedule).
+  while (i < original.size() || j < added.size()) {
+    const bool takeAdded = j < added.size() && (i >= original.size() || added[j].step <= original[i].value("step", 0LL));
+    if (takeAdded) {
+      auto e = eventJson(added[j++]);
+      if (!e) return Error{e.error()};
+      merged.push_back(std::move(e).value());
+    } else {
+      merged.push_back(original[i++]);
+    }
+  }
+  root.erase("duration");
+  root["frames"] = frames;
+  root["events"] = std::move(merged);
+  root["comment"] = "a cleave-view session of " + fs::absolute(fs::path(scene.path)).lexically_normal().string() +
+                    " (cleave-run replays it: --check with the session's trace)";
+  return root.dump(2) + "\n";
+}
 
 std::string MeshSource::describe() const {
   std::ostringstream s;
@@ -545,31 +732,13 @@ Result<Scene> parseScene(const std::string& text, const std::string& scenePath, 
   } catch (const Json::exception& e) {
     return Error{scenePath + ": malformed JSON: " + e.what()};
   }
-  for (const std::string& edit : overrides) {
-    const std::size_t eq = edit.find('=');
-    std::string pointer;
-    if (eq == std::string::npos || !toPointer(edit.substr(0, eq), pointer))
-      return Error{"--set " + edit + ": expected key.path=value, e.g. bodies[0].settings.iterations=29"};
-    Json value;
-    try {
-      value = Json::parse(edit.substr(eq + 1));
-    } catch (const Json::exception&) {
-      value = edit.substr(eq + 1);  // a bare word is a string
-    }
-    try {
-      const Json::json_pointer ptr(pointer);
-      if (!root.contains(ptr.parent_pointer()) || !root[ptr.parent_pointer()].is_structured())
-        return Error{"--set " + edit + ": " + edit.substr(0, eq) + " is not inside the scene"};
-      root[ptr] = value;
-    } catch (const Json::exception& e) {
-      return Error{"--set " + edit + ": " + e.what()};
-    }
-  }
+  if (Result<void> edited = applyOverrides(root, overrides); !edited) return Error{edited.error()};
 
   Context ctx;
   ctx.folder = fs::absolute(fs::path(scenePath)).parent_path();
   Scene scene;
   scene.path = scenePath;
+  scene.overrides = overrides;
   JsonObject o(root, "", ctx.errors);
   o.allow("comment");
   o.allow("description");
@@ -603,6 +772,7 @@ Result<Scene> parseScene(const std::string& text, const std::string& scenePath, 
   }
   if (scene.bodies.empty() && scene.rigids.empty() && ctx.errors.empty())
     ctx.errors.add("bodies", "the scene has no bodies and no rigid bodies");
+  scene.events = readEvents(o, scene, ctx);
   scene.outputs = readOutputs(o);
   o.finish();
 
@@ -615,14 +785,9 @@ Result<Scene> parseScene(const std::string& text, const std::string& scenePath, 
 }
 
 Result<Scene> loadScene(const std::string& scenePath, const std::vector<std::string>& overrides) {
-  std::error_code ec;
-  const auto size = fs::file_size(scenePath, ec);
-  if (ec) return Error{scenePath + ": cannot read the scene: " + ec.message()};
-  if (size > kMaxSceneBytes) return Error{scenePath + ": scene file larger than 16 MiB"};
-  std::ifstream in(scenePath, std::ios::binary);
-  if (!in) return Error{scenePath + ": cannot open the scene"};
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  return parseScene(text, scenePath, overrides);
+  auto text = readText(scenePath);
+  if (!text) return Error{text.error()};
+  return parseScene(text.value(), scenePath, overrides);
 }
 
 }  // namespace cleave::run

@@ -17,4 +17,9 @@ Result<Scene> parseScene(const std::string& text, const std::string& scenePath,
 // Reads the file (at most 16 MiB) and parses it.
 Result<Scene> loadScene(const std::string& scenePath, const std::vector<std::string>& overrides = {});
 
+// The JSON text of a scene that replays a viewer session: `scene`'s file with its overrides applied
+// and its files made absolute, `frames` long, with the `added` events merged into its own "events".
+// Refuses added rigid bodies other than unrotated spheres (the viewer shoots only those).
+Result<std::string> sessionSceneText(const Scene& scene, const std::vector<SceneEvent>& added, int frames);
+
 }  // namespace cleave::run

@@ -73,7 +73,7 @@ Result<std::unique_ptr<SceneWorld>> SceneWorld::create(const Scene& scene, TaskS
   w->world_->setGravity(bt(scene.gravity));
 
   for (const RigidSpec& r : scene.rigids)
-    if (auto added = w->addRigid(r); !added) return Error{added.error()};
+    if (auto added = w->addRigid(r, true); !added) return Error{added.error()};
 
   // Bodies with the same mesh and cook settings share one asset (the pile: one cook for 20 bodies).
   std::map<std::string, std::shared_ptr<const BodyAsset>> assets;
@@ -130,19 +130,98 @@ Result<std::unique_ptr<SceneWorld>> SceneWorld::create(const Scene& scene, TaskS
     w->bodies_.push_back(std::move(wb));
   }
   w->lastCoreStep_.assign(w->bodies_.size(), 0);
+  for (const SceneEvent& e : scene.events) {
+    if (auto valid = w->check(e); !valid) return Error{e.keyPath + ": " + valid.error()};
+    w->eventRigid_.push_back(-1);
+    if (e.kind == SceneEvent::Kind::AddRigid) {
+      if (auto added = w->addRigid(e.rigid, false); !added) return Error{added.error()};
+      w->eventRigid_.back() = w->rigidCount() - 1;
+    }
+    w->events_.push_back(e);
+  }
   return w;
+}
+
+Result<void> SceneWorld::check(const SceneEvent& e) const {
+  if (e.kind == SceneEvent::Kind::AddRigid) {
+    if (!(e.rigid.mass > 0)) return Error{"an added rigid body needs a mass > 0"};
+    return {};
+  }
+  if (e.body < 0 || e.body >= bodyCount()) return Error{"no body " + std::to_string(e.body)};
+  const Body& b = body(e.body);
+  if ((e.kind == SceneEvent::Kind::Pin || e.kind == SceneEvent::Kind::Unpin) &&
+      (e.particle < 0 || e.particle >= b.particleCount()))
+    return Error{"no particle " + std::to_string(e.particle) + " in body " + std::to_string(e.body) + " (" +
+                 std::to_string(b.particleCount()) + " particles)"};
+  if (e.kind == SceneEvent::Kind::Pin && !(e.velocity.allFinite() && e.velocity.norm() <= kMaxSpeed))
+    return Error{"pin velocity must be finite and at most " + std::to_string(kMaxSpeed) + " m/s"};
+  if (e.kind == SceneEvent::Kind::Settings) {
+    BodySettings s = b.settings();
+    if (e.iterations) s.iterations = *e.iterations;
+    if (e.stiffness) s.stiffness = *e.stiffness;
+    if (e.toughness) s.fracture.toughness = *e.toughness;
+    if (auto valid = validateSettings(s); !valid) return Error{valid.error()};
+  }
+  return {};
+}
+
+Result<void> SceneWorld::schedule(SceneEvent event) {
+  event.step = steps_;
+  if (auto valid = check(event); !valid) return valid;
+  int rigid = -1;
+  if (event.kind == SceneEvent::Kind::AddRigid) {
+    if (auto added = addRigid(event.rigid, false); !added) return added;
+    rigid = rigidCount() - 1;
+  }
+  // Ahead of the scene's events of this step (nextEvent_ is the first not yet applied).
+  events_.insert(events_.begin() + std::ptrdiff_t(nextEvent_), event);
+  eventRigid_.insert(eventRigid_.begin() + std::ptrdiff_t(nextEvent_), rigid);
+  added_.push_back(std::move(event));
+  return {};
+}
+
+void SceneWorld::apply(std::size_t index) {
+  const SceneEvent& e = events_[index];
+  auto problem = [&](const std::string& what) {
+    eventProblems_.push_back((e.keyPath.empty() ? "event at step " + std::to_string(e.step) : e.keyPath) + ": " + what);
+  };
+  if (e.kind == SceneEvent::Kind::AddRigid) {
+    WorldRigid& r = rigids_[eventRigid_[index]];
+    world_->addRigidBody(r.body.get());
+    r.inWorld = true;
+    return;
+  }
+  WorldBody& wb = bodies_[e.body];
+  Result<void> done;
+  switch (e.kind) {
+    case SceneEvent::Kind::Pin:
+      done = wb.coupled ? wb.coupled->pin(e.particle, bt(e.velocity)) : wb.free->pin(e.particle, e.velocity);
+      break;
+    case SceneEvent::Kind::Unpin: done = wb.coupled ? wb.coupled->unpin(e.particle) : wb.free->unpin(e.particle); break;
+    case SceneEvent::Kind::Settings: {
+      BodySettings s = body(e.body).settings();
+      if (e.iterations) s.iterations = *e.iterations;
+      if (e.stiffness) s.stiffness = *e.stiffness;
+      if (e.toughness) s.fracture.toughness = *e.toughness;
+      done = wb.coupled ? wb.coupled->setSettings(s) : wb.free->setSettings(s);
+      break;
+    }
+    case SceneEvent::Kind::AddRigid: break;
+  }
+  if (!done) problem(done.error());
 }
 
 SceneWorld::~SceneWorld() {
   for (WorldBody& b : bodies_)
     if (b.coupled) b.coupled->removeFromWorld();
   for (WorldRigid& r : rigids_)
-    if (r.body) world_->removeRigidBody(r.body.get());
+    if (r.body && r.inWorld) world_->removeRigidBody(r.body.get());
 }
 
-Result<void> SceneWorld::addRigid(const RigidSpec& spec) {
+Result<void> SceneWorld::addRigid(const RigidSpec& spec, bool inWorld) {
   WorldRigid r;
-  r.spec = &spec;
+  r.spec = spec;
+  r.inWorld = inWorld;
   const RigidShape& s = spec.shape;
   switch (s.kind) {
     case RigidShape::Kind::Plane: r.shape = std::make_unique<btStaticPlaneShape>(bt(s.normal), btScalar(s.offset)); break;
@@ -186,12 +265,13 @@ Result<void> SceneWorld::addRigid(const RigidSpec& spec) {
     }
   }
   r.mesh = renderMeshOf(s);
-  world_->addRigidBody(r.body.get());
+  if (inWorld) world_->addRigidBody(r.body.get());
   rigids_.push_back(std::move(r));
   return {};
 }
 
 const WorldStepStats& SceneWorld::step() {
+  for (; nextEvent_ < events_.size() && events_[nextEvent_].step <= steps_; ++nextEvent_) apply(nextEvent_);
   const auto t0 = std::chrono::steady_clock::now();
   // maxSubSteps = 0: exactly one internal step of dt_ (no accumulator whose rounding could skip a step).
   world_->stepSimulation(btScalar(dt_), 0);
@@ -213,10 +293,13 @@ const WorldStepStats& SceneWorld::step() {
                             ? body.surfaceFragmentCount()
                             : (b.coupled ? b.coupled->particleGroupCount() : 1);
     if (b.coupled) {
+      for (const bullet::FractureEvent& e : b.coupled->fractureEvents())
+        cracks_.push_back({int(i), steps_ + 1, bullet::toVec3(e.position), bullet::toVec3(e.normal)});
       stats_.fractureEvents += static_cast<int>(b.coupled->fractureEvents().size());
       stats_.debris += b.coupled->debrisCount();
       b.coupled->clearFractureEvents();
     } else {
+      for (const FractureEvent& e : body.fractureEvents()) cracks_.push_back({int(i), steps_ + 1, e.position, e.normal});
       stats_.fractureEvents += static_cast<int>(body.fractureEvents().size());
     }
   }
@@ -224,6 +307,12 @@ const WorldStepStats& SceneWorld::step() {
   time_ += dt_;
   ++steps_;
   return stats_;
+}
+
+void SceneWorld::debugDraw(btIDebugDraw& drawer) {
+  world_->setDebugDrawer(&drawer);
+  world_->debugDrawWorld();
+  world_->setDebugDrawer(nullptr);
 }
 
 const Body& SceneWorld::body(int i) const {

@@ -20,6 +20,13 @@
 
 namespace cleave::run {
 
+// A crack plane as it formed (from the bodies' fracture events).
+struct CrackPlane {
+  int body = 0;
+  std::int64_t step = 0;  // the step it formed in (1-based, as stepCount() after it)
+  Vec3 position = Vec3::Zero(), normal = Vec3::UnitX();  // m, world; unit
+};
+
 // Sums over all bodies for one Bullet step.
 struct WorldStepStats {
   StepStats core;        // phases summed over the bodies that stepped
@@ -51,10 +58,28 @@ class SceneWorld {
   // Particle group of each particle, relabelled by first appearance (independent of internal numbering).
   std::vector<int> canonicalGroups(int i) const;
 
+  // Adds an event (a shot ball, a pin, an unpin, a settings change) made now, by a user: it applies
+  // before the next step, ahead of the scene's own events of this step. Refuses, with a message,
+  // events that could not apply (no such body or particle, settings out of range).
+  Result<void> schedule(SceneEvent event);
+  // The events schedule() added, in order (what a session adds to its scene).
+  const std::vector<SceneEvent>& addedEvents() const { return added_; }
+  // Scene events that failed when they applied (e.g. a pin on a particle that became debris).
+  const std::vector<std::string>& eventProblems() const { return eventProblems_; }
+
+  // Rigid bodies: the scene's, then one per event that adds one (present from the start, at rest at
+  // their initial pose, until their event puts them in the world).
   int rigidCount() const { return static_cast<int>(rigids_.size()); }
-  const RigidSpec& rigidSpec(int i) const { return *rigids_[i].spec; }
+  const RigidSpec& rigidSpec(int i) const { return rigids_[i].spec; }
+  bool rigidInWorld(int i) const { return rigids_[i].inWorld; }
   Eigen::Isometry3d rigidTransform(int i) const;
   const RenderMesh& rigidMesh(int i) const { return rigids_[i].mesh; }
+
+  // Every crack plane so far, in the order they formed.
+  const std::vector<CrackPlane>& cracks() const { return cracks_; }
+  // Bullet's debug drawing of the world (collision shapes, contacts, the bodies' own debugDraw), as
+  // the drawer's debug mode selects.
+  void debugDraw(btIDebugDraw& drawer);
 
   double time() const { return time_; }
   std::int64_t stepCount() const { return steps_; }
@@ -67,7 +92,8 @@ class SceneWorld {
     std::optional<Body> free;  // pinned bodies: not in Bullet's collision (see scene.h: BodySpec::collide)
   };
   struct WorldRigid {
-    const RigidSpec* spec = nullptr;
+    RigidSpec spec;
+    bool inWorld = false;
     std::unique_ptr<btCollisionShape> shape;
     std::unique_ptr<btTriangleMesh> triangles;  // owned here: the BVH shape points into it
     std::unique_ptr<btDefaultMotionState> motion;
@@ -76,7 +102,9 @@ class SceneWorld {
   };
 
   SceneWorld() = default;
-  Result<void> addRigid(const RigidSpec& spec);
+  Result<void> addRigid(const RigidSpec& spec, bool inWorld);
+  Result<void> check(const SceneEvent& e) const;
+  void apply(std::size_t event);  // events_[event], at its step
 
   std::unique_ptr<btDefaultCollisionConfiguration> config_;
   std::unique_ptr<btCollisionDispatcher> dispatcher_;
@@ -86,6 +114,12 @@ class SceneWorld {
   std::vector<WorldRigid> rigids_;
   std::vector<WorldBody> bodies_;
   std::vector<std::int64_t> lastCoreStep_;
+  std::vector<SceneEvent> events_;  // the scene's and the scheduled ones, in the order they apply
+  std::vector<int> eventRigid_;     // per event: its rigid body's index, or -1
+  std::size_t nextEvent_ = 0;
+  std::vector<SceneEvent> added_;
+  std::vector<std::string> eventProblems_;
+  std::vector<CrackPlane> cracks_;
   TaskSystem* tasks_ = nullptr;
   double dt_ = 1.0 / 60;
   double time_ = 0;

@@ -348,6 +348,12 @@ Result<void> FractureBody::pin(int particle, const btVector3& velocity) {
 
 Result<void> FractureBody::unpin(int particle) { return body_.unpin(particle); }
 
+Result<void> FractureBody::setSettings(const BodySettings& settings) {
+  BodySettings s = settings;
+  s.gravity = body_.settings().gravity;  // updateAction keeps it equal to the world's
+  return body_.setSettings(s);
+}
+
 void FractureBody::refreshGroupsAfterFracture() {
   int groupCount = 0;
   std::vector<int> groups = particleGroups(body_.clusters(), body_.particleCount(), &groupCount);

@@ -115,6 +115,9 @@ class FractureBody : public btActionInterface {
   // indices or values and debris particles (they follow their rigid body).
   Result<void> pin(int particle, const btVector3& velocity = btVector3(0, 0, 0));
   Result<void> unpin(int particle);
+  // Changes the core body's settings that need no re-cook (Body::setSettings: iterations, stiffness,
+  // fracture thresholds, ...); the gravity stays the world's.
+  Result<void> setSettings(const BodySettings& settings);
   int particleCount() const { return body_.particleCount(); }
   std::span<const Vec3> positions() const { return body_.positions(); }  // m, world, double
   btVector3 particlePosition(int particle) const;                           // m, world
