@@ -59,3 +59,6 @@ add_subdirectory(docs)
 if(TARGET cleave-run)
   add_subdirectory(regression)  # cleave-run: golden traces, scene runs and their outputs, bad scenes
 endif()
+if(TARGET cleave-view)
+  add_subdirectory(demos/viewer)  # cleave-view: its input scripts and camera, and runs under Xvfb
+endif()

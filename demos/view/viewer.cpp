@@ -104,6 +104,19 @@ Result<void> Viewer::restart() {
   return {};
 }
 
+void Viewer::frameBodies() {
+  // The deformable bodies' bounds fill the view from the current direction (rigid bodies aside).
+  Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+  for (int b = 0; b < world_->bodyCount(); ++b)
+    for (const Vec3& x : world_->body(b).positions()) {
+      lo = lo.cwiseMin(x);
+      hi = hi.cwiseMax(x);
+    }
+  if (!(lo.x() <= hi.x())) return;
+  camera_.target = 0.5 * (lo + hi);
+  camera_.distance = 1.15 * std::max(0.5 * (hi - lo).norm(), 1e-3) / std::sin(0.5 * camera_.fovDegrees * M_PI / 180);
+}
+
 void Viewer::say(const std::string& message) {
   message_ = message;
   std::printf("cleave-view: %s\n", message.c_str());
@@ -124,11 +137,7 @@ void Viewer::key(int key) {
       else say("restarted " + scene_.name);
       break;
     case GLFW_KEY_T: speedLevel_ = (speedLevel_ + 1) % 3; break;
-    case GLFW_KEY_F: {
-      const run::Camera c = run::fitCamera(*world_, camera_.fovDegrees);
-      camera_ = OrbitCamera::from(c);
-      break;
-    }
+    case GLFW_KEY_F: frameBodies(); break;
     case GLFW_KEY_LEFT_BRACKET: ballMass_ = std::max(1e-3, ballMass_ / 2); break;
     case GLFW_KEY_RIGHT_BRACKET: ballMass_ = std::min(1e9, ballMass_ * 2); break;
     case GLFW_KEY_MINUS: ballSpeed_ = std::max(0.1, ballSpeed_ / 1.25); break;

@@ -53,6 +53,7 @@ class Viewer {
   Viewer(const ViewerOptions& options, TaskSystem& tasks) : options_(options), tasks_(tasks), session_(options.traceEvery) {}
   Result<void> restart();
   void stepFrame();
+  void frameBodies();
   void shoot(double x, double y);
   void startDrag(double x, double y);
   void endDrag();
