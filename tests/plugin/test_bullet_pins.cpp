@@ -46,3 +46,38 @@ TEST(BulletPins, UnpinLetsItFall) {
   EXPECT_LT(body->body().centreOfMass().y(), y0 - 0.5);  // about ½ g t² = 1.2 m
   body->removeFromWorld();
 }
+
+// FractureBody::setSettings while a body hangs from its pins: fewer iterations make it softer (its
+// centre hangs lower than its twin's), the world's gravity stays the body's whatever the settings say,
+// and settings out of range are refused with a message, the old ones kept.
+TEST(BulletPins, SetSettingsSoftensAHangingBodyAndKeepsTheWorldsGravity) {
+  double hang[2] = {0, 0};
+  for (int soft = 0; soft < 2; ++soft) {
+    TestWorld w;
+    auto body = makeBody(boxAsset(1.0, 4, 1), btVector3(0, 2, 0));
+    body->addToWorld(w.world.get());
+    for (int i = 0; i < body->body().particleCount(); ++i)
+      if (body->body().asset().mesh.rest[i].y() > 0.49) body->pin(i);
+    for (int k = 0; k < 5; ++k) w.world->stepSimulation(1.0f / 60, 1, 1.0f / 60);
+    const Vec3 gravity = body->body().settings().gravity;
+    if (soft) {
+      BodySettings s = body->body().settings();
+      s.iterations = 1;
+      s.stiffness = 0.5;
+      s.gravity = Vec3(0, 50, 0);
+      ASSERT_TRUE(body->setSettings(s));
+      EXPECT_EQ(body->body().settings().iterations, 1);
+      EXPECT_EQ(body->body().settings().gravity, gravity);
+      s.stiffness = 2;
+      const auto refused = body->setSettings(s);
+      ASSERT_FALSE(refused);
+      EXPECT_NE(refused.error().find("stiffness"), std::string::npos) << refused.error();
+      EXPECT_EQ(body->body().settings().stiffness, 0.5);
+    }
+    for (int k = 0; k < 120; ++k) w.world->stepSimulation(1.0f / 60, 1, 1.0f / 60);
+    EXPECT_EQ(body->body().settings().gravity, gravity);
+    hang[soft] = body->body().centreOfMass().y();
+    body->removeFromWorld();
+  }
+  EXPECT_LT(hang[1], hang[0] - 1e-3) << "stiff " << hang[0] << " m, soft " << hang[1] << " m";
+}

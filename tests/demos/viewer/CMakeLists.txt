@@ -44,3 +44,18 @@ set_tests_properties(viewer_click_shoots_and_breaks_wall viewer_click_shoots_and
   viewer_click_shoots_and_breaks_capsule
   viewer_session_replays_ball_wall viewer_session_replays_bunny_ears viewer_session_replays_dumbbell_2ring_30it
   PROPERTIES LABELS viewer TIMEOUT 120)
+
+# The interactive loop (real-time pacing, slow motion on) runs under Xvfb until a scripted esc quits it; a
+# bad script is refused before any window opens, naming its line; without a display the viewer says so.
+set(CLEAVE_CHECK_FAILS ${PROJECT_SOURCE_DIR}/tests/regression/check_fails.sh)
+add_test(NAME viewer_interactive_loop_quits_on_esc
+  COMMAND xvfb-run -a ${CLEAVE_VIEW} ${CLEAVE_SCENES}/ball_wall.json --script ${CMAKE_CURRENT_SOURCE_DIR}/quit.script
+    --session ${CLEAVE_VIEW_OUT}/quit)
+add_test(NAME viewer_refuses_bad_script
+  COMMAND ${CLEAVE_CHECK_FAILS} 2 "bad.script:2: unknown action \"jump\""
+    ${CLEAVE_VIEW} ${CLEAVE_SCENES}/ball_wall.json --script ${CMAKE_CURRENT_SOURCE_DIR}/bad.script --frames 5)
+add_test(NAME viewer_without_display_says_so
+  COMMAND ${CMAKE_COMMAND} -E env --unset=DISPLAY --unset=WAYLAND_DISPLAY
+    ${CLEAVE_CHECK_FAILS} 3 "cannot start GLFW" ${CLEAVE_VIEW} ${CLEAVE_SCENES}/ball_wall.json --frames 5)
+set_tests_properties(viewer_interactive_loop_quits_on_esc viewer_refuses_bad_script viewer_without_display_says_so
+  PROPERTIES LABELS viewer TIMEOUT 120)
