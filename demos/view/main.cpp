@@ -34,18 +34,18 @@ struct Options {
   int threads = 1;
 };
 
-Viewer* g_viewer = nullptr;  // GLFW's callbacks carry no user pointer of ours beyond the window's
+Viewer& viewerOf(GLFWwindow* w) { return *static_cast<Viewer*>(glfwGetWindowUserPointer(w)); }
 
-void onKey(GLFWwindow*, int key, int, int action, int) {
-  if (action == GLFW_PRESS || action == GLFW_REPEAT) g_viewer->key(key);
+void onKey(GLFWwindow* w, int key, int, int action, int) {
+  if (action == GLFW_PRESS || action == GLFW_REPEAT) viewerOf(w).key(key);
 }
 void onButton(GLFWwindow* w, int button, int action, int mods) {
   double x, y;
   glfwGetCursorPos(w, &x, &y);
-  g_viewer->mouseButton(button, action == GLFW_PRESS, x, y, (mods & GLFW_MOD_SHIFT) != 0);
+  viewerOf(w).mouseButton(button, action == GLFW_PRESS, x, y, (mods & GLFW_MOD_SHIFT) != 0);
 }
-void onMove(GLFWwindow*, double x, double y) { g_viewer->mouseMove(x, y); }
-void onScroll(GLFWwindow*, double, double dy) { g_viewer->scroll(dy); }
+void onMove(GLFWwindow* w, double x, double y) { viewerOf(w).mouseMove(x, y); }
+void onScroll(GLFWwindow* w, double, double dy) { viewerOf(w).scroll(dy); }
 void onError(int code, const char* what) { std::fprintf(stderr, "cleave-view: GLFW error %d: %s\n", code, what); }
 
 void feed(Viewer& v, const InputEvent& e) {
@@ -104,7 +104,7 @@ int runViewer(const Options& opt) {
       code = gl ? 2 : 3;
     } else {
       Viewer& v = *viewer.value();
-      g_viewer = &v;
+      glfwSetWindowUserPointer(window, &v);
       glfwSetKeyCallback(window, onKey);
       glfwSetMouseButtonCallback(window, onButton);
       glfwSetCursorPosCallback(window, onMove);
@@ -140,7 +140,7 @@ int runViewer(const Options& opt) {
         glfwSwapBuffers(window);
         glfwPollEvents();
       }
-      g_viewer = nullptr;
+      glfwSetWindowUserPointer(window, nullptr);
     }
   }
   glfwDestroyWindow(window);

@@ -3,6 +3,7 @@
 // (cluster centres, crack planes, Bullet's debug drawing of proxies, contacts and bounds).
 #pragma once
 
+#include <utility>
 #include <vector>
 
 #include "scene_world.h"
