@@ -87,8 +87,8 @@ std::string traceHeaderText(const TraceHeader& h) {
   return s.str();
 }
 
-Result<void> appendTraceRecord(const TraceHeader& h, const TraceState& s, std::vector<std::uint8_t>& out) {
-  const bool full = h.fullRecord(s.step);
+Result<void> appendTraceRecord(const TraceHeader& h, const TraceState& s, std::vector<std::uint8_t>& out, bool last) {
+  const bool full = h.fullRecord(s.step) || last;
   if (s.bodies.size() != h.bodies.size() || s.rigids.size() != h.rigids.size())
     return Error{"record of step " + std::to_string(s.step) + " does not fit the header (body or rigid count)"};
   for (std::size_t b = 0; b < s.bodies.size(); ++b)
@@ -131,9 +131,9 @@ TraceWriter::~TraceWriter() {
   if (file_) std::fclose(file_);
 }
 
-Result<void> TraceWriter::write(const TraceState& s) {
+Result<void> TraceWriter::write(const TraceState& s, bool last) {
   std::vector<std::uint8_t> out;
-  if (auto r = appendTraceRecord(header_, s, out); !r) return Error{path_ + ": " + r.error()};
+  if (auto r = appendTraceRecord(header_, s, out, last); !r) return Error{path_ + ": " + r.error()};
   if (std::fwrite(out.data(), 1, out.size(), file_) != out.size()) return Error{path_ + ": write failed"};
   ++written_;
   return {};
@@ -147,6 +147,25 @@ Result<void> TraceWriter::close() {
     return Error{path_ + ": run ended after " + std::to_string(written_) + " of " + std::to_string(header_.records()) +
                  " records"};
   return {};
+}
+
+Result<void> TraceWriter::closeAfter(int frames) {
+  if (frames < 1 || frames > header_.frames) return Error{path_ + ": cannot end the trace after " + std::to_string(frames) + " frames"};
+  const std::string before = traceHeaderText(header_);
+  TraceHeader shorter = header_;
+  shorter.frames = frames;
+  std::string text = traceHeaderText(shorter);
+  // Fewer frames never takes more digits; spaces at the end of the line keep every record where it is.
+  const std::size_t lineEnd = text.find('\n', text.find("\nframes ") + 1);
+  text.insert(lineEnd, before.size() - text.size(), ' ');
+  if (std::fflush(file_) != 0 || std::fseek(file_, 0, SEEK_SET) != 0 ||
+      std::fwrite(text.data(), 1, text.size(), file_) != text.size()) {
+    std::fclose(file_);
+    file_ = nullptr;
+    return Error{path_ + ": write failed"};
+  }
+  header_ = shorter;
+  return close();
 }
 
 // --- Reader ---------------------------------------------------------------------------------------

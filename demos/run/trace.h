@@ -83,16 +83,21 @@ struct TraceState {
 
 // The text header, "cleave-trace 1" through "end_header\n", as TraceWriter writes it.
 std::string traceHeaderText(const TraceHeader& header);
-// Appends the record of `state` in the layout `header` gives it; fails if the state does not fit the
-// header (body or rigid count, or a full record without 3·particles positions).
-Result<void> appendTraceRecord(const TraceHeader& header, const TraceState& state, std::vector<std::uint8_t>& out);
+// Appends the record of `state` in the layout `header` gives it (`last`: the last record of a run stopped
+// early, full as a last record is); fails if the state does not fit the header (body or rigid count, or a
+// full record without 3·particles positions).
+Result<void> appendTraceRecord(const TraceHeader& header, const TraceState& state, std::vector<std::uint8_t>& out,
+                               bool last = false);
 
 class TraceWriter {
  public:
   static Result<std::unique_ptr<TraceWriter>> create(const std::string& path, const TraceHeader& header);
   ~TraceWriter();
-  Result<void> write(const TraceState& state);
+  Result<void> write(const TraceState& state, bool last = false);  // last: see appendTraceRecord
   Result<void> close();  // checks that every record was written
+  // Ends a run stopped early after `frames` whole frames: rewrites the header's frame count in place
+  // (padded to its old length) so the shorter trace is valid; checks that exactly its records were written.
+  Result<void> closeAfter(int frames);
   const TraceHeader& header() const { return header_; }
 
  private:
