@@ -17,6 +17,8 @@ option(CLEAVE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CLEAVE_BUILD_PLUGIN "Build the Bullet plugin (cleave::bullet)" ON)
 option(CLEAVE_BUILD_DEMOS "Build cleave-run and the demos" ON)
 option(CLEAVE_BUILD_BENCH "Build the benchmark programs" ON)
+set(CLEAVE_CORE_PREBUILT "" CACHE FILEPATH
+  "Link this libcleave_core.a (built from this tree with the same compiler) instead of building the core")
 
 set(CLEAVE_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 if(CLEAVE_WERROR)
@@ -32,11 +34,16 @@ if(CLEAVE_TSAN)
   add_link_options(-fsanitize=thread)
 endif()
 
+list(PREPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)  # FindcleaveBullet.cmake
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 
 add_subdirectory(core)
 if(CLEAVE_BUILD_PLUGIN AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/plugin/CMakeLists.txt)
+  # Bullet as imported targets (cmake/FindcleaveBullet.cmake), here so that the plugin, its tests and the
+  # bench all see them; the installed package finds them again on the user's machine.
+  set(cleaveBullet_DOUBLE ${CLEAVE_BULLET_DOUBLE})
+  find_package(cleaveBullet REQUIRED)
   add_subdirectory(plugin)
 endif()
 if(CLEAVE_BUILD_DEMOS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/demos/CMakeLists.txt)
@@ -51,8 +58,15 @@ if(CLEAVE_BUILD_TESTS)
 endif()
 
 # Package config so an outside project can find_package(cleave).
+if(CLEAVE_CORE_PREBUILT)
+  return()  # the core is not ours to install
+endif()
 include(CMakePackageConfigHelpers)
 include(GNUInstallDirs)
+set(CLEAVE_PACKAGE_HAS_BULLET OFF)
+if(TARGET cleave_bullet)
+  set(CLEAVE_PACKAGE_HAS_BULLET ON)
+endif()
 install(EXPORT cleaveTargets NAMESPACE cleave:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cleave)
 configure_package_config_file(cmake/cleaveConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/cleaveConfig.cmake
@@ -60,4 +74,5 @@ configure_package_config_file(cmake/cleaveConfig.cmake.in
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/cleaveConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/cleaveConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/cleaveConfigVersion.cmake
+  ${CMAKE_CURRENT_SOURCE_DIR}/cmake/FindcleaveBullet.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cleave)

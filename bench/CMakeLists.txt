@@ -8,7 +8,7 @@ endif()
 
 add_library(cleave_bench_common STATIC harness.cpp scenes.cpp bullet_peers.cpp step_log.cpp streaming_pass.cpp)
 target_include_directories(cleave_bench_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/demos)
-target_link_libraries(cleave_bench_common PUBLIC cleave::core cleave::bullet)
+target_link_libraries(cleave_bench_common PUBLIC cleave::core cleave::bullet cleaveBullet::SoftBody)  # btSoftBody peers
 target_compile_options(cleave_bench_common PRIVATE ${CLEAVE_WARNINGS})
 string(TOUPPER "${CMAKE_BUILD_TYPE}" CLEAVE_BENCH_BUILD_TYPE)
 target_compile_definitions(cleave_bench_common PRIVATE

@@ -27,7 +27,7 @@ if(TARGET cleave_bullet)
   foreach(src ${CLEAVE_PLUGIN_TESTS})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src} ${CMAKE_CURRENT_SOURCE_DIR}/support/test_main.cpp)
-    target_link_libraries(${name} PRIVATE cleave::bullet GTest::gtest)
+    target_link_libraries(${name} PRIVATE cleave::bullet cleaveBullet::SoftBody GTest::gtest)  # btSoftRigidDynamicsWorld
     target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support ${PROJECT_SOURCE_DIR}/core/src)
     target_compile_definitions(${name} PRIVATE CLEAVE_TEST_DATA="${CLEAVE_TEST_DATA}" CLEAVE_ASSETS="${CLEAVE_ASSETS}")
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS plugin)
@@ -53,7 +53,9 @@ if(CLEAVE_FUZZ)
   add_subdirectory(fuzz)
 endif()
 add_subdirectory(soak)
-add_subdirectory(install)  # cmake --install + find_package(cleave) from an outside project
+if(NOT CLEAVE_CORE_PREBUILT)
+  add_subdirectory(install)  # cmake --install + find_package(cleave) from an outside project
+endif()
 add_subdirectory(docs)
 
 if(TARGET cleave-run)

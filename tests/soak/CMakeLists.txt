@@ -2,7 +2,7 @@
 # CTest runs a short version; scripts/soak runs the full 20,000 steps.
 if(TARGET cleave_bullet)
   add_executable(cleave_soak soak.cpp)
-  target_link_libraries(cleave_soak PRIVATE cleave::bullet)
+  target_link_libraries(cleave_soak PRIVATE cleave::bullet cleaveBullet::SoftBody)  # the tests' world (btSoftRigidDynamicsWorld)
   target_include_directories(cleave_soak PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../plugin)
   target_compile_options(cleave_soak PRIVATE ${CLEAVE_WARNINGS})
   add_test(NAME soak_short COMMAND cleave_soak --steps 2000 --lifetime 250)

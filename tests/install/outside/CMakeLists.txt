@@ -1,8 +1,7 @@
-# A project outside the cleave tree: it sees cleave only through the installed package.
+# A project outside the cleave tree: it sees cleave only through the installed package. It sets no C++
+# standard of its own: cleave's targets carry cxx_std_20 as a usage requirement.
 cmake_minimum_required(VERSION 3.20)
 project(cleave_outside LANGUAGES CXX)
-set(CMAKE_CXX_STANDARD 20)
-set(CMAKE_CXX_STANDARD_REQUIRED ON)
 option(CLEAVE_OUTSIDE_BULLET "Also build against cleave::bullet (must then be exported)" OFF)
 
 find_package(cleave 0.1 REQUIRED)
