@@ -12,7 +12,8 @@
 
 namespace cleave {
 
-// TetGen: `path` is base.node, base.ele or the base name itself; both files are read.
+// TetGen: `path` is base.node, base.ele (in any case) or the base name itself; both files are read, the
+// other one in the same case as the one given (M.NODE and M.ELE), else in lower case.
 // 0- or 1-based indexing is taken from the first node index; only 4-node tets are accepted.
 Result<TetMesh> readTetGen(const std::string& path, MeshReport* report = nullptr,
                            const MeshBuildOptions& options = {});
@@ -30,7 +31,11 @@ Result<TetMesh> readMedit(const std::string& path, MeshReport* report = nullptr,
 Result<TetMesh> parseMedit(std::string_view text, const std::string& name, MeshReport* report = nullptr,
                            const MeshBuildOptions& options = {});
 
-// Dispatches on the extension: .node/.ele → TetGen, .msh → Gmsh, .mesh → Medit, .vtu → VTK.
+// The extension of `path`, lower-cased (".node", ".msh", ".obj"; "" when there is none). Every reader and
+// cleave-run dispatch on it, so extensions are case-insensitive everywhere ("M.NODE" is a TetGen file).
+std::string meshFileExtension(const std::string& path);
+
+// Dispatches on meshFileExtension: .node/.ele → TetGen, .msh → Gmsh, .mesh → Medit, .vtu → VTK.
 Result<TetMesh> readTetMeshFile(const std::string& path, MeshReport* report = nullptr,
                                 const MeshBuildOptions& options = {});
 

@@ -18,8 +18,12 @@
 
 namespace cleave {
 
+// The most vertices tetrahedralizeSurface makes, asked for by count or implied by cellSize (a larger mesh
+// takes minutes and gigabytes to build); beyond it the call fails at once, saying what was asked.
+inline constexpr int kMaxTetrahedralizeVertices = 1'000'000;
+
 struct TetrahedralizeOptions {
-  int targetVertexCount = 5000;  // used when cellSize is 0: the cell size is bisected to hit this count
+  int targetVertexCount = 5000;  // used when cellSize is 0: the cell size is bisected to hit this count (8..kMax...)
   double cellSize = 0;           // BCC cube edge (m); > 0 overrides targetVertexCount (≈ 2 vertices per cellSize³)
   double countTolerance = 0.03;  // relative vertex-count error at which the bisection stops (dimensionless)
   // 6V/l_max³ floor while snapping (dimensionless; regular tet 0.71, BCC tet 0.5). A higher floor gives a larger

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "cleave/mesh_io.h"
+#include "mesh_file_checks.h"
 #include "text_scanner.h"
 
 namespace cleave {
@@ -258,7 +259,7 @@ Result<TetMesh> parseGmsh(std::string_view text, const std::string& name, MeshRe
   TextScanner scanner(text, name);
   GmshMesh mesh;
   if (!parseSections(scanner, mesh)) return scanner.error();
-  return buildTetMesh(std::move(mesh.positions), std::move(mesh.tets), name, options, report);
+  return detail::buildFileTetMesh(std::move(mesh.positions), std::move(mesh.tets), name, options, report);
 }
 
 Result<TetMesh> readGmsh(const std::string& path, MeshReport* report, const MeshBuildOptions& options) {

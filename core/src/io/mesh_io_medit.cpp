@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "cleave/mesh_io.h"
+#include "mesh_file_checks.h"
 #include "text_scanner.h"
 
 namespace cleave {
@@ -127,7 +128,7 @@ Result<TetMesh> parseMedit(std::string_view text, const std::string& name, MeshR
   std::vector<Vec3> vertices;
   std::vector<Tet> tets;
   if (!parseSections(scanner, vertices, tets)) return scanner.error();
-  return buildTetMesh(std::move(vertices), std::move(tets), name, options, report);
+  return detail::buildFileTetMesh(std::move(vertices), std::move(tets), name, options, report);
 }
 
 Result<TetMesh> readMedit(const std::string& path, MeshReport* report, const MeshBuildOptions& options) {

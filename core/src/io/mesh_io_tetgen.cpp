@@ -1,8 +1,10 @@
 // TetGen .node/.ele reader and writer.
+#include <filesystem>
 #include <string>
 #include <vector>
 
 #include "cleave/mesh_io.h"
+#include "mesh_file_checks.h"
 #include "text_scanner.h"
 
 namespace cleave {
@@ -104,11 +106,24 @@ bool parseTets(TextScanner& s, const TetGenNodes& nodes, std::vector<Tet>& tets)
   return expectNothingMore(s, "tet");
 }
 
-std::string tetGenBase(const std::string& path) {
-  for (const std::string ext : {".node", ".ele"})
-    if (path.size() > ext.size() && path.compare(path.size() - ext.size(), ext.size(), ext) == 0)
-      return path.substr(0, path.size() - ext.size());
-  return path;
+// The base name and the two files' names: "M.NODE" → M.NODE and M.ELE; "M.node" or "M" → M.node and M.ele.
+struct TetGenFiles {
+  std::string base, node, ele;
+};
+
+TetGenFiles tetGenFiles(const std::string& path) {
+  const std::string ext = meshFileExtension(path);
+  if (ext != ".node" && ext != ".ele") return {path, path + ".node", path + ".ele"};
+  const std::string base = path.substr(0, path.size() - ext.size());
+  const std::string given = path.substr(base.size());
+  const bool upper = given == ".NODE" || given == ".ELE";
+  TetGenFiles f{base, base + (upper ? ".NODE" : ".node"), base + (upper ? ".ELE" : ".ele")};
+  (ext == ".node" ? f.node : f.ele) = path;  // the file named is read as named
+  std::error_code ec;
+  std::string& other = ext == ".node" ? f.ele : f.node;
+  const std::string lower = base + (ext == ".node" ? ".ele" : ".node");
+  if (!std::filesystem::exists(other, ec) && std::filesystem::exists(lower, ec)) other = lower;
+  return f;
 }
 
 }  // namespace
@@ -121,16 +136,16 @@ Result<TetMesh> parseTetGen(std::string_view nodeText, std::string_view eleText,
   TextScanner eleScanner(eleText, name + ".ele", '#');
   std::vector<Tet> tets;
   if (!parseTets(eleScanner, nodes, tets)) return eleScanner.error();
-  return buildTetMesh(std::move(nodes.positions), std::move(tets), name + ".ele", options, report);
+  return detail::buildFileTetMesh(std::move(nodes.positions), std::move(tets), name + ".ele", options, report);
 }
 
 Result<TetMesh> readTetGen(const std::string& path, MeshReport* report, const MeshBuildOptions& options) {
-  const std::string base = tetGenBase(path);
-  Result<std::string> nodeText = detail::loadTextFile(base + ".node");
+  const TetGenFiles files = tetGenFiles(path);
+  Result<std::string> nodeText = detail::loadTextFile(files.node);
   if (!nodeText) return Error{nodeText.error()};
-  Result<std::string> eleText = detail::loadTextFile(base + ".ele");
+  Result<std::string> eleText = detail::loadTextFile(files.ele);
   if (!eleText) return Error{eleText.error()};
-  return parseTetGen(*nodeText, *eleText, base, report, options);
+  return parseTetGen(*nodeText, *eleText, files.base, report, options);
 }
 
 Result<void> writeTetGen(const TetMesh& mesh, const std::string& basePath) {

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "cleave/mesh_io.h"
+#include "mesh_file_checks.h"
 #include "text_scanner.h"
 
 namespace cleave {
@@ -255,7 +256,7 @@ Result<TetMesh> parseVtu(std::string_view text, const std::string& name, MeshRep
   std::vector<Vec3> positions;
   std::vector<Tet> tets;
   if (!reader.read(positions, tets)) return reader.failure();
-  return buildTetMesh(std::move(positions), std::move(tets), name, options, report);
+  return detail::buildFileTetMesh(std::move(positions), std::move(tets), name, options, report);
 }
 
 Result<TetMesh> readVtu(const std::string& path, MeshReport* report, const MeshBuildOptions& options) {

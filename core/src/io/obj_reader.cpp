@@ -1,10 +1,12 @@
 // OBJ reading: "v" and "f" statements into a TriangleSurface, with errors naming file and line.
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "cleave/surface_mesh.h"
+#include "mesh_file_checks.h"
 
 namespace cleave {
 
@@ -97,6 +99,8 @@ Result<TriangleSurface> parseObj(std::string_view text, const std::string& name,
 }
 
 Result<TriangleSurface> readObj(const std::string& path, const ObjLimits& limits) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) return Error{path + ": is a directory, not an OBJ file"};
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) return Error{path + ": cannot open file"};
   const std::streamoff size = in.tellg();
@@ -107,6 +111,7 @@ Result<TriangleSurface> readObj(const std::string& path, const ObjLimits& limits
   std::string text(static_cast<size_t>(size), '\0');
   in.seekg(0);
   if (!in.read(text.data(), size)) return Error{path + ": read failed"};
+  if (auto cut = detail::checkNotCutShort(text, path); !cut) return Error{cut.error()};
   return parseObj(text, path, limits);
 }
 

@@ -1,5 +1,8 @@
 #include "text_scanner.h"
 
+#include "cleave/body.h"
+#include "mesh_file_checks.h"
+
 #include <algorithm>
 #include <charconv>
 #include <cstdio>
@@ -10,6 +13,8 @@
 #include <system_error>
 
 namespace cleave::detail {
+
+static_assert(kMaxCoordinateMagnitude == kMaxCoordinate, "a mesh that loads must fit in a body");
 
 namespace {
 
@@ -188,7 +193,7 @@ bool TextScanner::readReal(double& value, std::string_view what) {
 bool TextScanner::readCoordinate(double& value, std::string_view what) {
   if (!readReal(value, what)) return false;
   if (std::abs(value) > kMaxCoordinateMagnitude)
-    return fail(std::string(what) + " " + std::to_string(value) + " exceeds the coordinate limit of 1e15");
+    return fail(std::string(what) + " " + std::to_string(value) + " exceeds the coordinate limit of 1e12 (m)");
   return true;
 }
 
@@ -217,11 +222,22 @@ bool TextScanner::failAt(int line, std::string_view problem) {
 
 Result<std::string> loadTextFile(const std::string& path) {
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) return Error{path + ": cannot open file (missing or not a regular file)"};
+  const auto status = std::filesystem::status(path, ec);
+  if (std::filesystem::is_directory(status)) return Error{path + ": is a directory, not a mesh file"};
+  if (!std::filesystem::exists(status)) return Error{path + ": cannot open file (no such file)"};
+  if (!std::filesystem::is_regular_file(status)) return Error{path + ": cannot open file (not a regular file)"};
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) return Error{path + ": cannot read file: " + ec.message()};
+  if (size > static_cast<std::uintmax_t>(kMaxMeshFileBytes))
+    return Error{path + ": " + std::to_string(size) + " bytes, more than the " + std::to_string(kMaxMeshFileBytes) +
+                 "-byte (1 GiB) limit for mesh files"};
   std::ifstream in(path, std::ios::binary);
   if (!in) return Error{path + ": cannot open file"};
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) return Error{path + ": cannot read file"};
+  std::string text(static_cast<std::size_t>(size), '\0');
+  in.read(text.data(), static_cast<std::streamsize>(size));
+  if (static_cast<std::uintmax_t>(in.gcount()) != size || in.peek() != std::char_traits<char>::eof())
+    return Error{path + ": cannot read file (it changed while it was read)"};
+  if (auto cut = checkNotCutShort(text, path); !cut) return Error{cut.error()};
   return text;
 }
 

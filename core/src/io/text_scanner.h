@@ -14,8 +14,11 @@ namespace cleave::detail {
 
 // Largest element or node count a mesh file may declare; checked before anything is allocated.
 inline constexpr long long kMaxMeshFileCount = 50'000'000;
-// Coordinates beyond this (m) would overflow the volume products of mesh validation.
-inline constexpr double kMaxCoordinateMagnitude = 1e15;
+// Coordinates beyond this (m) are refused: it is the most a body may hold (kMaxCoordinate in
+// cleave/body.h), so a mesh that loads is never frozen for its coordinates at its first step.
+inline constexpr double kMaxCoordinateMagnitude = 1e12;
+// Mesh files larger than this are refused, before any of it is read (bytes; 1 GiB, about 20 M nodes).
+inline constexpr long long kMaxMeshFileBytes = 1LL << 30;
 
 class TextScanner {
  public:
@@ -64,7 +67,8 @@ class TextScanner {
   std::string error_;
 };
 
-// The whole file as text, or "<path>: cannot open file".
+// The whole file as text: refuses, naming the path, a directory, a missing file, one over
+// kMaxMeshFileBytes (before reading it) and one cut short inside its last number (checkNotCutShort).
 Result<std::string> loadTextFile(const std::string& path);
 // Replaces the file's content, or "<path>: cannot write file".
 Result<void> saveTextFile(const std::string& path, std::string_view text);

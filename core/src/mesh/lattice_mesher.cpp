@@ -41,16 +41,20 @@ struct Lattice {
 
 Result<Lattice> buildLattice(const Eigen::AlignedBox3d& bounds, double h, const std::string& source) {
   const Vec3 size = bounds.sizes();
-  long long n[3];
-  for (int a = 0; a < 3; ++a) n[a] = static_cast<long long>(std::ceil(size[a] / h)) + 2 * kPad;
-  const long long corners = (n[0] + 1) * (n[1] + 1) * (n[2] + 1);
-  const long long centres = n[0] * n[1] * n[2];
-  if (corners + centres > kMaxLatticeVertices) {
+  // Counted in double first: at a tiny cell size the cell counts overflow 64-bit products.
+  double cells[3];
+  for (int a = 0; a < 3; ++a) cells[a] = std::ceil(size[a] / h) + 2 * kPad;
+  const double needed = (cells[0] + 1) * (cells[1] + 1) * (cells[2] + 1) + cells[0] * cells[1] * cells[2];
+  if (!(needed <= double(kMaxLatticeVertices))) {
     std::ostringstream s;
-    s << source << ": cell size " << h << " needs " << corners + centres << " lattice vertices, more than "
+    s << source << ": cell size " << h << " needs " << needed << " lattice vertices, more than "
       << kMaxLatticeVertices;
     return Error{s.str()};
   }
+  long long n[3];
+  for (int a = 0; a < 3; ++a) n[a] = static_cast<long long>(cells[a]);
+  const long long corners = (n[0] + 1) * (n[1] + 1) * (n[2] + 1);
+  const long long centres = n[0] * n[1] * n[2];
   const int nx = static_cast<int>(n[0]), ny = static_cast<int>(n[1]), nz = static_cast<int>(n[2]);
   // Centre the lattice on the shape so symmetric shapes get symmetric lattices.
   const Vec3 origin = bounds.center() - 0.5 * h * Vec3(nx, ny, nz);

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 #include "lattice_mesher.h"
@@ -58,6 +59,16 @@ Result<TetMesh> tetrahedralizeSurface(const TriangleSurface& surface, const Tetr
   if (!(volume > 0)) return Error{source + ": surface encloses no volume (inside out?)"};
   if (!std::isfinite(options.cellSize) || options.cellSize < 0)
     return Error{source + ": cell size must be finite and >= 0"};
+  if (options.cellSize == 0 && (options.targetVertexCount < 8 || options.targetVertexCount > kMaxTetrahedralizeVertices))
+    return Error{source + ": target vertex count " + std::to_string(options.targetVertexCount) + " is outside 8.." +
+                 std::to_string(kMaxTetrahedralizeVertices)};
+  // A BCC lattice has 2 vertices per cube: 2·V/h³ estimates the mesh's vertices before any is made.
+  if (options.cellSize > 0 && 2 * volume / std::pow(options.cellSize, 3) > kMaxTetrahedralizeVertices) {
+    char b[200];
+    std::snprintf(b, sizeof b, ": cell size %g m would make about %.2g vertices in this surface (%.3g m^3), more than %d",
+                  options.cellSize, 2 * volume / std::pow(options.cellSize, 3), volume, kMaxTetrahedralizeVertices);
+    return Error{source + b};
+  }
 
   const SurfaceDistance distance(surface);
   ShapeQuery shape;

@@ -115,6 +115,34 @@ TEST(Tetrahedralize, CubeSurface) {
   EXPECT_NEAR(totalRestVolume(*m), 1.0, 0.05);
 }
 
+// What the mesher would make is bounded before it starts: a target count beyond the limit, or a cell size
+// implying more vertices (on the cube and on the bunny at two scales), fails at once with what was asked;
+// a cell size whose lattice counts overflow 64-bit products is a message too, not a length_error.
+TEST(Tetrahedralize, SizesBeyondTheLimitFailAtOnce) {
+  Result<TriangleSurface> cube = parseObj(kCube, "cube.obj");
+  Result<TriangleSurface> bunny = readObj(std::string(CLEAVE_ASSETS) + "/bunny.obj");
+  ASSERT_TRUE(cube && bunny);
+  TriangleSurface smallBunny = *bunny;
+  for (Vec3& v : smallBunny.vertices) v *= 0.01;
+  for (const TriangleSurface* s : {&*cube, &*bunny, &smallBunny}) {
+    TetrahedralizeOptions options;
+    options.targetVertexCount = kMaxTetrahedralizeVertices + 1;
+    Result<TetMesh> many = tetrahedralizeSurface(*s, options);
+    ASSERT_FALSE(many);
+    EXPECT_NE(many.error().find("target vertex count 1000001 is outside 8..1000000"), std::string::npos) << many.error();
+    for (double cell : {1e-7, 1e-30}) {
+      options.cellSize = cell;
+      Result<TetMesh> fine = tetrahedralizeSurface(*s, options);
+      ASSERT_FALSE(fine);
+      EXPECT_NE(fine.error().find("would make about"), std::string::npos) << fine.error();
+    }
+  }
+  // The generators' lattice: counted without overflow.
+  Result<TetMesh> sphere = makeSphere(1e6, 1e-9);
+  ASSERT_FALSE(sphere);
+  EXPECT_NE(sphere.error().find("lattice vertices, more than"), std::string::npos) << sphere.error();
+}
+
 TEST(Tetrahedralize, StanfordBunny) {
   Result<TriangleSurface> s = readObj(std::string(CLEAVE_ASSETS) + "/bunny.obj");
   ASSERT_TRUE(s) << s.error();
