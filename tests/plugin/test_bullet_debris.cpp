@@ -40,6 +40,7 @@ struct DebrisRun {
   double worstFollowError = 0;    // m: reported particle position vs the rigid body's transform of it
   double worstFragmentOriginError = 0;  // m: fragmentTransform origin vs the debris body's
   double lowestDebrisParticle = 1e300;  // m, over the 6 s after the release
+  double fastestFall = 0;               // m/s: the fastest downward speed of any debris body over those 6 s
   double lowestDebrisParticleAtEnd = 1e300;  // m
   double highestHandOff = -1e300;       // m: debris centre height at its hand-off
   double highestAtEnd = -1e300;         // m: debris centre height at the end
@@ -143,6 +144,8 @@ DebrisRun breakDumbbell(int debrisMaxParticles, bool settle = true) {
                       double(body->debris(body->particleDebris(i))->getLinearVelocity().y()));
         r.lowestDebrisParticle = std::min(r.lowestDebrisParticle, body->positions()[i].y());
       }
+    for (int d = 0; d < body->debrisCount(); ++d)
+      r.fastestFall = std::max(r.fastestFall, -double(body->debris(d)->getLinearVelocity().y()));
   }
   r.debris = body->debrisCount();
   r.fragments = body->particleGroupCount();
@@ -210,9 +213,10 @@ TEST(Debris, ChipsBecomeRigidBodiesThatConserveMassAndMomentumAndRestOnTheFloor)
   EXPECT_LT(r.worstFollowError, 1e-5);
   EXPECT_LT(r.worstFragmentOriginError, 1e-5);
   // Falls (the chips break off at the bar, ≥ 0.2 m up) and rests on the floor or a piece, not through
-  // it. Stated tolerance while landing: 2 cm below the plane (Bullet's discrete penetration at the
-  // impact substep; measured 1.44 cm, float, for a 3-particle chip landing at 8.1 m/s with 240 Hz
-  // substeps). At 6 s no debris particle is below the plane by more than 1 mm, and most debris lies on
+  // it. While landing a particle may be inside the plane by at most the distance the fastest debris
+  // falls in one substep (Bullet's discrete collision sees the contact one substep late): 1.44 cm
+  // measured with float Bullet for a 3-particle chip landing at 8.1 m/s with 240 Hz substeps (bound
+  // 3.4 cm), 2.41 cm with double Bullet, whose chips break off differently. At 6 s no debris particle is below the plane by more than 1 mm, and most debris lies on
   // the floor, most of that at rest (slower than Bullet's default linear sleeping threshold, 0.05 m/s)
   // and none of it bouncing or jittering (0.5 m/s). Not all of it at rest: with no rolling friction
   // (the default) a rounded chip may keep rocking; after the goal-frame change of the shape-matching
@@ -221,7 +225,8 @@ TEST(Debris, ChipsBecomeRigidBodiesThatConserveMassAndMomentumAndRestOnTheFloor)
   // velocity moved one such chip from 0.032 to 0.082 m/s).
   EXPECT_GT(r.highestHandOff, 0.2);
   EXPECT_LT(r.highestAtEnd, r.highestHandOff - 0.05);
-  EXPECT_GT(r.lowestDebrisParticle, -0.02);
+  EXPECT_GT(r.fastestFall, 0.5);  // they did fall
+  EXPECT_GT(r.lowestDebrisParticle, -r.fastestFall * double(kDt) / 4);
   EXPECT_GT(r.lowestDebrisParticleAtEnd, -1e-3);
   EXPECT_GE(2 * r.debrisOnFloor, r.debris);
   EXPECT_GT(2 * r.restingOnFloor, r.debrisOnFloor);
