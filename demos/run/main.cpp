@@ -2,7 +2,9 @@
 // (surfaces as OBJ/PLY/VTK/glTF, PNG pictures, stats.csv), or records / checks a regression trace.
 //
 // Exit codes: 0 done (and --check matched), 1 --check found a difference, 2 bad scene or arguments,
-// 3 a failure while running (an output could not be written, out of memory, ...).
+// 3 a failure while running (an output could not be written, out of memory, ...), 130 / 143 stopped
+// by SIGINT / SIGTERM after a whole frame (its outputs, stats.csv and a shorter trace are complete).
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
@@ -13,6 +15,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "output_estimate.h"
 #include "outputs_gltf.h"
 #include "outputs_obj.h"
 #include "outputs_vtk.h"
@@ -22,6 +25,8 @@
 #include "cleave/thread_pool.h"
 #include "scene_world.h"
 #include "stats_csv.h"
+#include "run_limits.h"
+#include "stop_signal.h"
 #include "surface_frame.h"
 #include "trace.h"
 #include "trace_capture.h"
@@ -40,6 +45,7 @@ struct Options {
   double tolerance = -1;
   std::vector<std::string> overrides;
   bool noOutputs = false;
+  bool allowLargeOutputs = false;
   bool quiet = false;
   int threads = 1;
 };
@@ -133,12 +139,22 @@ int runScene(const Options& opt) {
 
   const bool outputs = !opt.noOutputs;
   const std::string dir = opt.out.empty() ? "out/" + scene.name : opt.out;
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) throw Failure{3, dir + ": cannot create the output folder: " + ec.message()};
+  TraceHeader header = makeTraceHeader(scene, world, opt.traceEvery);
+  if (opt.tolerance >= 0 && !opt.record.empty()) header.positionTolerance = header.rotationTolerance = opt.tolerance;
+  // Sizes the outputs before anything is written: a long run at a high rate can fill a disk unasked.
+  const OutputEstimate estimate = estimateOutputs(scene, world, outputs, opt.record.empty() ? nullptr : &header);
+  if (!opt.quiet && estimate.bytes > 0)
+    progress.message("  outputs: about " + byteText(double(estimate.bytes)) + " (" + estimate.detail + ")");
+  if (estimate.bytes > kDefaultMaxOutputBytes && !opt.allowLargeOutputs)
+    throw Failure{2, opt.scene + ": the outputs would take about " + byteText(double(estimate.bytes)) + " (" +
+                         estimate.detail + "), more than " + byteText(double(kDefaultMaxOutputBytes)) +
+                         ": pass --allow-large-outputs to write them, or ask for fewer frames or outputs"};
   std::optional<FrameOutputs> frameOutputs;
   std::optional<StatsCsv> stats;
   if (outputs) {
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) throw Failure{3, dir + ": cannot create the output folder: " + ec.message()};
     frameOutputs.emplace(scene, dir, world);
     if (scene.outputs.stats) {
       auto s = StatsCsv::open(dir + "/stats.csv");
@@ -147,10 +163,8 @@ int runScene(const Options& opt) {
     }
   }
 
-  TraceHeader header = makeTraceHeader(scene, world, opt.traceEvery);
   std::unique_ptr<TraceWriter> writer;
   if (!opt.record.empty()) {
-    if (opt.tolerance >= 0) header.positionTolerance = header.rotationTolerance = opt.tolerance;
     auto w = TraceWriter::create(opt.record, header);
     if (!w) throw Failure{3, w.error()};
     writer = std::move(w).value();
@@ -164,10 +178,11 @@ int runScene(const Options& opt) {
   }
   // In check mode a trace's positions_every decides which records are full.
   const TraceHeader& layout = reader ? reader->header() : header;
-  auto trace = [&](std::int64_t step) {
-    const bool last = step == std::int64_t(scene.frames) * scene.substeps;
+  // `stopping`: the last record of a run stopped early, full as a trace's last record is.
+  auto trace = [&](std::int64_t step, bool stopping) {
+    const bool last = step == std::int64_t(scene.frames) * scene.substeps || stopping;
     const TraceState state = captureState(world, step, layout.fullRecord(step) || (last && !reader));
-    if (writer) must(writer->write(state));
+    if (writer) must(writer->write(state, stopping));
     if (reader) {
       auto expected = reader->next();
       if (!expected) throw Failure{2, expected.error()};
@@ -176,13 +191,30 @@ int runScene(const Options& opt) {
     }
   };
 
-  trace(0);
+  trace(0, false);
   if (frameOutputs) frameOutputs->write(world, 0);
   double totalMs = 0;
   int events = 0;
   int debris = 0;
   std::int64_t step = 0;
-  for (int frame = 1; frame <= scene.frames; ++frame) {
+  int framesRun = 0, stoppedBy = 0;
+  // A frozen body no longer moves and a body asleep from its first step may never move: both are said.
+  auto warn = [&](const std::string& text) {
+    if (opt.quiet) std::fprintf(stderr, "cleave-run: warning: %s\n", text.c_str());
+    else progress.message("warning: " + text);
+  };
+  std::vector<char> frozeSaid(std::size_t(world.bodyCount()), 0), asleepThroughout(std::size_t(world.bodyCount()), 1);
+  auto watchBodies = [&](std::int64_t atStep) {
+    for (int b = 0; b < world.bodyCount(); ++b) {
+      if (world.bodyFrozen(b) && !frozeSaid[std::size_t(b)]) {
+        frozeSaid[std::size_t(b)] = 1;
+        warn("body " + std::to_string(b) + " (" + world.bodyName(b) + ") froze at step " + std::to_string(atStep) +
+             ": its state went non-finite or beyond the body's bounds; it stays still from here (stats.csv frozen_bodies)");
+      }
+      if (!world.bodySleeping(b)) asleepThroughout[std::size_t(b)] = 0;
+    }
+  };
+  for (int frame = 1; frame <= scene.frames && stoppedBy == 0; ++frame) {
     int fragments = 0;
     for (int s = 0; s < scene.substeps; ++s) {
       const WorldStepStats& st = world.step();
@@ -192,21 +224,45 @@ int runScene(const Options& opt) {
       debris = st.debris;
       fragments = st.fragments;
       if (stats) stats->row(step, frame, world.time(), st);
-      trace(step);
+      if (st.frozenBodies > 0 || st.sleepingBodies > 0 || step == 1) watchBodies(step);
+      else std::fill(asleepThroughout.begin(), asleepThroughout.end(), 0);
+      // A stop is taken at the frame's last step, read once, so that step's record can be the last one.
+      if (s == scene.substeps - 1 && frame < scene.frames) stoppedBy = stopSignal();
+      trace(step, stoppedBy != 0);
     }
     if (frameOutputs) frameOutputs->write(world, frame);
+    framesRun = frame;
     progress.update(frame, totalMs / double(step), fragments, events);
   }
+  for (int b = 0; b < world.bodyCount() && step > 0; ++b)
+    if (asleepThroughout[std::size_t(b)] && !frozeSaid[std::size_t(b)])
+      warn("body " + std::to_string(b) + " (" + world.bodyName(b) + ") was asleep in Bullet from its first step to the last (" +
+           std::to_string(step) + " steps) and never moved: its speeds stay under coupling.linearSleepingThreshold "
+           "(m/s) or it is too large for Bullet's broadphase; \"coupling\": {\"sleeping\": false} keeps it awake "
+           "(stats.csv sleeping_bodies)");
   progress.finish();
   if (frameOutputs) frameOutputs->finish();
   if (stats) must(stats->close());
-  if (writer) must(writer->close());
-  if (!opt.quiet) {
-    const std::string debrisNote = debris > 0 ? ", " + std::to_string(debris) + " debris bodies" : "";
+  if (writer) must(stoppedBy ? writer->closeAfter(framesRun) : writer->close());
+  const std::string debrisNote = debris > 0 ? ", " + std::to_string(debris) + " debris bodies" : "";
+  const std::string outputsNote = outputs ? ", outputs in " + dir : "";
+  if (stoppedBy) {
+    // Said even with --quiet: the run did not do what was asked, and this is what it left.
+    std::string wrote = "stopped by " + std::string(signalName(stoppedBy)) + " after frame " + std::to_string(framesRun) +
+                        " of " + std::to_string(scene.frames) + " (" + std::to_string(step) + " steps)";
+    if (stats) wrote += ", " + std::to_string(step) + " rows in " + dir + "/stats.csv";
+    if (outputs) wrote += ", outputs of frames 0.." + std::to_string(framesRun) + " in " + dir;
+    if (writer) wrote += ", trace " + opt.record + " of " + std::to_string(framesRun) + " frames";
+    std::printf("%s\n", wrote.c_str());
+    if (reader)
+      std::printf("check stopped: %lld steps of %s match %s so far\n", static_cast<long long>(step), scene.name.c_str(),
+                  opt.check.c_str());
+    return 128 + stoppedBy;
+  }
+  if (!opt.quiet)
     std::printf("done: %d frames, %lld steps, %.1f ms/step, %d fracture events%s%s%s\n", scene.frames,
                 static_cast<long long>(step), totalMs / double(step > 0 ? step : 1), events, debrisNote.c_str(),
-                outputs ? (", outputs in " + dir).c_str() : "", writer ? (", trace " + opt.record).c_str() : "");
-  }
+                outputsNote.c_str(), writer ? (", trace " + opt.record).c_str() : "");
   if (reader)
     std::printf("check passed: %lld steps of %s match %s within %.3g m / %.3g rad\n", static_cast<long long>(step),
                 scene.name.c_str(), opt.check.c_str(), posTol, rotTol);
@@ -221,7 +277,7 @@ int main(int argc, char** argv) {
   app.add_option("scene", opt.scene, "scene file (JSON)")->required();
   app.add_option("--out", opt.out, "output folder (default out/<scene name>)");
   app.add_option("--frames", opt.frames, "number of frames to run (overrides the scene's duration)")
-      ->check(CLI::Range(1, 10'000'000));
+      ->check(CLI::Range(1, kMaxFrames));
   app.add_option("--record", opt.record, "write a regression trace of every step to this file");
   app.add_option("--check", opt.check, "replay and compare with this trace; exit 1 at the first difference");
   app.add_option("--trace-every", opt.traceEvery, "full particle positions every K steps in --record (summary every step)")
@@ -232,6 +288,8 @@ int main(int argc, char** argv) {
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   app.add_flag("--no-outputs", opt.noOutputs, "write no outputs (traces only)");
+  app.add_flag("--allow-large-outputs", opt.allowLargeOutputs,
+               "write outputs (files and trace) estimated above 2 GiB, which are refused otherwise");
   app.add_option("--threads", opt.threads, "threads for the core solver (results are identical for any count)")
       ->check(CLI::Range(1, 256));
   app.add_flag("--quiet", opt.quiet, "no progress output");
@@ -245,6 +303,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cleave-run: --record and --check exclude each other\n");
     return 2;
   }
+  installStopHandlers();
   try {
     return runScene(opt);
   } catch (const Failure& f) {

@@ -4,11 +4,15 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <set>
 #include <sstream>
 
 #include "cleave/presets.h"
 #include "cleave/surface_mesh.h"
+#include "cleave/tetrahedralize.h"
 #include "json_reader.h"
+#include "run_limits.h"
 
 namespace cleave::run {
 
@@ -19,7 +23,44 @@ namespace {
 constexpr double kBound = 1e6;        // m, m/s: coordinates and speeds a scene may use
 constexpr int kMaxBodies = 10000;     // after "repeat"
 constexpr int kMaxRigids = 10000;
-constexpr std::uintmax_t kMaxSceneBytes = 16u << 20;
+
+// nlohmann::json keeps the last of two equal keys without a word; a scene refuses them, as it refuses
+// unknown keys. Follows the parser's events to name the key path of the first key given twice.
+class DuplicateKeyFinder {
+ public:
+  bool operator()(int /*depth*/, Json::parse_event_t event, const Json& parsed) {
+    using E = Json::parse_event_t;
+    if (event == E::object_start || event == E::array_start) {
+      levels_.push_back({event == E::array_start, 0, {}, {}, levels_.empty() ? "" : childName()});
+    } else if (event == E::key && !levels_.empty()) {
+      Level& l = levels_.back();
+      l.key = parsed.get<std::string>();
+      if (!l.keys.insert(l.key).second && first_.empty()) first_ = childPath(l.path, l.key);
+    } else if (event == E::object_end || event == E::array_end) {
+      if (!levels_.empty()) levels_.pop_back();
+      if (!levels_.empty() && levels_.back().array) ++levels_.back().count;
+    } else if (event == E::value && !levels_.empty() && levels_.back().array) {
+      ++levels_.back().count;
+    }
+    return true;
+  }
+  const std::string& first() const { return first_; }
+
+ private:
+  struct Level {
+    bool array;
+    std::size_t count;
+    std::set<std::string> keys;
+    std::string key;
+    std::string path;
+  };
+  std::string childName() const {
+    const Level& l = levels_.back();
+    return l.array ? indexPath(l.path, l.count) : childPath(l.path, l.key);
+  }
+  std::vector<Level> levels_;
+  std::string first_;
+};
 
 struct Context {
   fs::path folder;  // relative files are resolved against the scene file's folder
@@ -39,8 +80,12 @@ std::string resolveFile(JsonObject& o, const char* key, Context& ctx, bool requi
   }
   const fs::path p = fs::path(name).is_absolute() ? fs::path(name) : ctx.folder / name;
   std::error_code ec;
+  if (fs::is_directory(p, ec)) {
+    o.errors().add(o.path(key), "cannot read " + p.string() + ": it is a directory, not a file");
+    return {};
+  }
   if (!fs::is_regular_file(p, ec)) {
-    o.errors().add(o.path(key), "cannot read " + p.string() + " (no such file)");
+    o.errors().add(o.path(key), "cannot read " + p.string() + (fs::exists(p, ec) ? " (not a regular file)" : " (no such file)"));
     return {};
   }
   return p.lexically_normal().string();
@@ -76,7 +121,7 @@ MeshSource readMesh(JsonObject& parent, Context& ctx) {
     m.kind = MeshSource::Kind::File;
     m.file = resolveFile(o, "file", ctx, true);
     m.scale = o.number("scale", 1, 1e-9, 1e9);
-    m.targetVertices = o.integer("targetVertices", 5000, 8, 2'000'000);
+    m.targetVertices = o.integer("targetVertices", 5000, 8, kMaxTetrahedralizeVertices);
     m.cellSize = o.number("cellSize", 0, 0, 1e6);
   } else {
     const std::string g =
@@ -538,13 +583,16 @@ bool FrameSelection::at(int frame, int lastFrame) const {
 
 Result<Scene> parseScene(const std::string& text, const std::string& scenePath, const std::vector<std::string>& overrides) {
   Json root;
+  DuplicateKeyFinder duplicates;
   try {
-    root = Json::parse(text);
+    root = Json::parse(text, std::ref(duplicates));
   } catch (const Json::parse_error& e) {
     return Error{scenePath + ": malformed JSON: " + e.what() + "\n  near: " + lineOf(text, e.byte == 0 ? 0 : e.byte - 1)};
   } catch (const Json::exception& e) {
     return Error{scenePath + ": malformed JSON: " + e.what()};
   }
+  if (!duplicates.first().empty())
+    return Error{scenePath + ": " + duplicates.first() + ": key given twice (JSON would keep only the last one)"};
   for (const std::string& edit : overrides) {
     const std::size_t eq = edit.find('=');
     std::string pointer;
@@ -575,13 +623,22 @@ Result<Scene> parseScene(const std::string& text, const std::string& scenePath, 
   o.allow("description");
   scene.name = o.string("name", fs::path(scenePath).stem().string());
   scene.timeStep = o.number("timeStep", scene.timeStep, 1e-5, 1);
-  scene.substeps = o.integer("substeps", scene.substeps, 1, 1000);
+  scene.substeps = o.integer("substeps", scene.substeps, 1, kMaxSubsteps);
   if (o.has("duration") && o.has("frames")) ctx.errors.add("frames", "give \"duration\" or \"frames\", not both");
   if (o.has("frames")) {
-    scene.frames = o.integer("frames", scene.frames, 1, 1'000'000);
+    scene.frames = o.integer("frames", scene.frames, 1, kMaxFrames);
   } else {
     const double duration = o.number("duration", 1, 1e-5, 3600);
-    scene.frames = std::max(1, static_cast<int>(std::lround(duration / scene.timeStep)));
+    // The frames a duration implies are bounded as "frames" and --frames are (run_limits.h).
+    const double frames = std::round(duration / scene.timeStep);
+    if (frames > kMaxFrames) {
+      ctx.errors.add("duration", "implies " + std::to_string(static_cast<long long>(frames)) + " frames at timeStep " +
+                                     std::to_string(scene.timeStep) + " s, more than the limit of " +
+                                     std::to_string(kMaxFrames));
+      scene.frames = 1;
+    } else {
+      scene.frames = std::max(1, static_cast<int>(frames));
+    }
   }
   scene.gravity = o.vec3("gravity", scene.gravity, 1e4);
 

@@ -212,6 +212,8 @@ const WorldStepStats& SceneWorld::step() {
     stats_.fragments += body.settings().fracture.enabled && body.settings().fracture.surfaces
                             ? body.surfaceFragmentCount()
                             : (b.coupled ? b.coupled->particleGroupCount() : 1);
+    stats_.frozenBodies += body.isFrozen();
+    stats_.sleepingBodies += bodySleeping(static_cast<int>(i));
     if (b.coupled) {
       stats_.fractureEvents += static_cast<int>(b.coupled->fractureEvents().size());
       stats_.debris += b.coupled->debrisCount();
@@ -229,6 +231,14 @@ const WorldStepStats& SceneWorld::step() {
 const Body& SceneWorld::body(int i) const {
   const WorldBody& b = bodies_[i];
   return b.coupled ? b.coupled->body() : *b.free;
+}
+
+bool SceneWorld::bodySleeping(int i) const {
+  const WorldBody& b = bodies_[i];
+  if (!b.coupled) return false;
+  for (int g = 0; g < b.coupled->particleGroupCount(); ++g)
+    if (!b.coupled->isGroupSleeping(g)) return false;
+  return true;
 }
 
 std::vector<int> SceneWorld::canonicalGroups(int i) const {

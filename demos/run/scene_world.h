@@ -29,6 +29,8 @@ struct WorldStepStats {
   int fragments = 0;     // surface fragments of all bodies (particle groups for bodies without surfaces)
   int fractureEvents = 0;
   int debris = 0;        // fragments handed off to plain Bullet rigid bodies so far (coupling.debrisMaxParticles)
+  int frozenBodies = 0;    // bodies quarantined (Body::isFrozen): they no longer move
+  int sleepingBodies = 0;  // coupled bodies whose every fragment Bullet has put to sleep
 };
 
 class SceneWorld {
@@ -48,6 +50,9 @@ class SceneWorld {
   int bodyCount() const { return static_cast<int>(bodies_.size()); }
   const Body& body(int i) const;
   const std::string& bodyName(int i) const { return bodies_[i].name; }
+  bool bodyFrozen(int i) const { return body(i).isFrozen(); }
+  // Every fragment of the body asleep in Bullet (never true for pinned bodies, which the runner steps).
+  bool bodySleeping(int i) const;
   // Particle group of each particle, relabelled by first appearance (independent of internal numbering).
   std::vector<int> canonicalGroups(int i) const;
 

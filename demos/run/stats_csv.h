@@ -1,5 +1,6 @@
 // stats.csv: one row per Bullet step — wall time by phase (the core's StepStats summed over the
-// bodies, plus Bullet and coupling), clusters, fragments and fracture events.
+// bodies, plus Bullet and coupling), clusters, fragments, fracture events, and how many bodies are
+// frozen (quarantined) or asleep in Bullet at the end of the step.
 #pragma once
 
 #include <cstdio>

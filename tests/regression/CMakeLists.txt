@@ -136,3 +136,45 @@ if(TARGET cleave-dumbbell)
   set_tests_properties(dumbbell_demo_refuses_unknown_argument dumbbell_demo_refuses_bad_value dumbbell_demo_help
     dumbbell_demo_writes_outputs PROPERTIES LABELS demos TIMEOUT 120)
 endif()
+
+# --- Stopping a run ----------------------------------------------------------------------------------
+# SIGTERM / SIGINT end cleave-run after a whole frame: whole stats.csv rows, a shorter trace that --check
+# replays (pile: 2 substeps a frame, full positions every 7 steps; the dumbbell: 1 substep), exit 143 / 130.
+add_test(NAME stop_sigterm_leaves_whole_outputs COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_stop.py
+  ${CLEAVE_RUN} ${CLEAVE_SCENES}/pile.json ${CMAKE_CURRENT_BINARY_DIR}/stop_term TERM --trace-every 7)
+add_test(NAME stop_sigint_leaves_whole_outputs COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_stop.py
+  ${CLEAVE_RUN} ${CLEAVE_SCENES}/dumbbell_1ring_30it.json ${CMAKE_CURRENT_BINARY_DIR}/stop_int INT)
+# --no-outputs writes nothing: no out/<name> appears in the working folder.
+add_test(NAME no_outputs_creates_no_folder COMMAND ${CMAKE_COMMAND} -E chdir ${CMAKE_CURRENT_BINARY_DIR} sh -c
+  "rm -rf no_outputs && mkdir no_outputs && cd no_outputs && '${CLEAVE_RUN}' '${CLEAVE_SCENES}/cantilever.json' --no-outputs --frames 3 --quiet && test -z \"$(ls -A)\"")
+set_tests_properties(stop_sigterm_leaves_whole_outputs stop_sigint_leaves_whole_outputs no_outputs_creates_no_folder
+  PROPERTIES LABELS demos TIMEOUT 120)
+
+# --- Sizes bounded before the run ----------------------------------------------------------------------
+# --frames has the JSON's limit (run_limits.h); outputs estimated above 2 GiB need --allow-large-outputs
+# (here OBJ every frame of a million-frame dumbbell pull: refused before any file is written).
+add_test(NAME cli_frames_over_the_scene_limit
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_fails.sh 2 "--frames.*1000000"
+    ${CLEAVE_RUN} ${CLEAVE_SCENES}/cantilever.json --frames 1000001 --no-outputs --quiet)
+add_test(NAME outputs_over_the_size_limit_need_a_flag
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_refused_before_writing.sh ${CMAKE_CURRENT_BINARY_DIR}/large_outputs
+    "outputs would take about [0-9.]+ [GT]B .obj .1000001 frames.*pass --allow-large-outputs"
+    ${CLEAVE_RUN} ${CLEAVE_SCENES}/dumbbell_1ring_30it.json --frames 1000000 --set "outputs={\"obj\": {\"every\": 1}}"
+    --out ${CMAKE_CURRENT_BINARY_DIR}/large_outputs --quiet)
+add_test(NAME trace_over_the_size_limit_needs_a_flag
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_refused_before_writing.sh ${CMAKE_CURRENT_BINARY_DIR}/large.trace
+    "outputs would take about .*trace .*pass --allow-large-outputs"
+    ${CLEAVE_RUN} ${CLEAVE_SCENES}/bunny_ears.json --frames 1000000 --no-outputs --record ${CMAKE_CURRENT_BINARY_DIR}/large.trace --quiet)
+# Extensions in any case: a scene's TET.OBJ is meshed, its INV.NODE (with INV.ELE) read as TetGen.
+add_test(NAME scene_upper_case_extensions COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_upper_case.sh ${CLEAVE_RUN}
+  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/upper)
+set_tests_properties(cli_frames_over_the_scene_limit outputs_over_the_size_limit_need_a_flag trace_over_the_size_limit_needs_a_flag
+  scene_upper_case_extensions PROPERTIES LABELS scenes_bad TIMEOUT 120)
+set_tests_properties(scene_upper_case_extensions PROPERTIES PASS_REGULAR_EXPRESSION "done: 2 frames")
+
+# --- Scenes that run but warn (tests/scenes_warn/) -------------------------------------------------------
+# A body Bullet keeps asleep from its first step is said at the end and marked in stats.csv.
+add_test(NAME warn_body_asleep_from_the_start COMMAND ${PROJECT_SOURCE_DIR}/tests/scenes_warn/check_warns.sh ${CLEAVE_RUN}
+  ${PROJECT_SOURCE_DIR}/tests/scenes_warn/asleep_from_start.json ${CMAKE_CURRENT_BINARY_DIR}/warn_asleep
+  "was asleep in Bullet from its first step to the last" sleeping_bodies)
+set_tests_properties(warn_body_asleep_from_the_start PROPERTIES LABELS scenes_bad TIMEOUT 60)
