@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "cleave/body_asset.h"
+#include "cleave/contact.h"
 #include "cleave/fracture.h"
 #include "cleave/result.h"
 #include "cleave/settings.h"
@@ -26,6 +27,7 @@ struct StepStats {
   std::int64_t clustersMatched = 0;   // cluster solves done (clusters × iterations)
   std::int64_t clustersTested = 0;    // clusters examined for fracture
   int clustersSplit = 0;              // clusters split this step
+  int contactsIgnored = 0;            // contacts of the step refused (see ParticleContact)
 };
 
 // Bounds on state a caller or a snapshot may set; beyond them values are rejected, not simulated.
@@ -52,6 +54,12 @@ class Body {
   // Never throws for numeric reasons: if the state turns non-finite the step is undone and the
   // body is frozen (see isFrozen()).
   void step(double dt, TaskSystem& tasks = serialTaskSystem());
+  // The same with contacts, enforced after every shape-matching pass (see ParticleContact): the
+  // particles touching them stop at once while the rest of the body catches up through its clusters.
+  void step(double dt, std::span<const ParticleContact> contacts, TaskSystem& tasks = serialTaskSystem());
+  // The impulse each contact of the last step gave its particle (N·s, world; zero for one that never
+  // pushed or was ignored), in the order given: an obstacle takes the opposite.
+  std::span<const Vec3> contactImpulses() const;
 
   const BodyAsset& asset() const { return *asset_; }
   const std::shared_ptr<const BodyAsset>& assetPtr() const { return asset_; }

@@ -121,9 +121,14 @@ Result<void> Body::setSettings(const BodySettings& settings) {
   return {};
 }
 
-void Body::step(double dt, TaskSystem& tasks) {
+void Body::step(double dt, TaskSystem& tasks) { step(dt, std::span<const ParticleContact>(), tasks); }
+
+std::span<const Vec3> Body::contactImpulses() const { return state_->contactImpulse; }
+
+void Body::step(double dt, std::span<const ParticleContact> contacts, TaskSystem& tasks) {
   BodyState& s = *state_;
   s.stats = StepStats{};
+  s.contactImpulse.assign(contacts.size(), Vec3::Zero());
   // dt outside [kMinTimeStep, kMaxTimeStep] is ignored: a subnormal dt would overflow (p − x)/dt.
   if (s.frozen || !(std::isfinite(dt) && dt >= kMinTimeStep && dt <= kMaxTimeStep)) return;
   const int n = particleCount();
@@ -178,8 +183,14 @@ void Body::step(double dt, TaskSystem& tasks) {
     if (last)
       for (int c = b; c < e; ++c) s.centre[c] += origin;  // back to world space (the goal pass uses the frames)
   };
+  buildContactTable(contacts, n, s.contactTable);
+  s.stats.contactsIgnored = s.contactTable.ignored;
+  s.contactShift.assign(contacts.size(), Vec3::Zero());
+  const bool touching = !s.contactTable.index.empty();
   const std::function<void(int, int, int)> move = [&](int, int bb, int be) {
-    moveTowardGoals(blocks.particleStart[bb], blocks.particleStart[be], s.memberships, s.goalFrame, rest, restRef, settings_.stiffness, s.held, s.p);
+    const int b = blocks.particleStart[bb], e = blocks.particleStart[be];
+    moveTowardGoals(b, e, s.memberships, s.goalFrame, rest, restRef, settings_.stiffness, s.held, s.p);
+    if (touching) projectContacts(b, e, s.contactTable, contacts, dt, origin, s.x, s.held, s.p, s.contactShift);
   };
   // Each iteration: the clusters' goal frames, then the particles toward their goals (one job on a pool),
   // block by block.
@@ -198,8 +209,21 @@ void Body::step(double dt, TaskSystem& tasks) {
     transportVelocities(b, e, s.group, motion, dt, decay, origin, s.x, s.v);
     for (int i = b; i < e; ++i) s.force[i].setZero();  // forces apply to one step
   });
-  // What the passes took from each free group's momenta, back as a rigid motion.
-  restoreMomenta(s.group, s.groupCount, mass, decay, settings_.maxSpeed, origin, s.x, s.v, motion);
+  // The contacts' impulses, and in particle order (the table's: the sums then do not depend on the input's).
+  s.pushParticle.clear();
+  s.pushImpulse.clear();
+  s.pushRolling.clear();
+  for (const int k : s.contactTable.index) {
+    if (s.contactShift[k].isZero()) continue;
+    const int i = contacts[k].particle;
+    s.contactImpulse[k] = s.contactShift[k] * (mass[i] / dt);
+    s.pushParticle.push_back(i);
+    s.pushImpulse.push_back(s.contactImpulse[k]);
+    s.pushRolling.push_back(contacts[k].rolling * std::max(0.0, contacts[k].normal.dot(s.contactImpulse[k])));
+  }
+  // What the passes took from each free group's momenta, back as a rigid motion (the contacts' impulses kept).
+  restoreMomenta(s.group, s.groupCount, mass, decay, settings_.maxSpeed, origin, s.x, s.v, s.pushParticle, s.pushImpulse,
+                 s.pushRolling, motion);
   s.stats.shapeMatchingMs = msSince(t0);
   ++s.stepCount;
 

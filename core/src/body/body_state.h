@@ -9,6 +9,7 @@
 #include "cleave/clusters.h"
 #include "clusters/cluster_rest.h"
 #include "fracture/fracture_step.h"
+#include "solver/contacts.h"
 #include "solver/group_motion.h"
 #include "solver/shape_matching.h"
 #include "solver/work_blocks.h"
@@ -49,6 +50,15 @@ struct BodyState {
   std::vector<double> plasticStrain;
 
   FractureState fracture;
+
+  // The last step's contacts grouped by particle, each contact's change of its particle's position
+  // over the passes (m) and the impulse that is (N·s). Scratch: a step's input, not carried over.
+  ContactTable contactTable;
+  std::vector<Vec3> contactShift;
+  std::vector<Vec3> contactImpulse;
+  std::vector<int> pushParticle;   // the contacts that pushed, in particle order: particle, impulse
+  std::vector<Vec3> pushImpulse;
+  std::vector<double> pushRolling;  // N·m·s: rolling resistance × normal impulse
 
   std::int64_t stepCount = 0;
   bool frozen = false;

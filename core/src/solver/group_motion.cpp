@@ -166,17 +166,41 @@ void transportVelocities(int begin, int end, const std::vector<int>& group, cons
 
 void restoreMomenta(const std::vector<int>& group, int groupCount, const std::vector<double>& mass, double decay,
                     double maxSpeed, const Vec3& origin, const std::vector<Vec3>& x, std::vector<Vec3>& v,
+                    std::span<const int> impulseParticle, std::span<const Vec3> impulse, std::span<const double> rolling,
                     GroupMotion& motion) {
   const GroupSums& before = motion.predicted;
   GroupSums& after = motion.after;
   sumGroups(
       group, groupCount, mass, [&](int i) -> Vec3 { return x[i] - origin; }, [&](int i) -> Vec3 { return v[i]; },
       after);
+  // The contacts' impulses per group, in the order given (serial: no thread changes the sums).
+  std::vector<Vec3>& linear = motion.contactLinear;
+  std::vector<Vec3>& angular = motion.contactAngular;
+  std::vector<double>& budget = motion.rollingBudget;
+  linear.assign(groupCount, Vec3::Zero());
+  angular.assign(groupCount, Vec3::Zero());
+  budget.assign(groupCount, 0.0);
+  for (int k = 0; k < static_cast<int>(impulse.size()); ++k) {
+    if (impulse[k].isZero()) continue;
+    const int i = impulseParticle[k];
+    const int g = group[i];
+    linear[g] += impulse[k];
+    angular[g] += ((x[i] - origin) - after.centre[g]).cross(impulse[k]);
+    budget[g] += rolling[k];
+  }
   // Δv̄ and Δω per group, into after.velocity and after.angular (the sums are not needed past this).
   for (int g = 0; g < groupCount; ++g) {
     if (motion.held[g]) continue;
-    after.velocity[g] = decay * before.velocity[g] - after.velocity[g];
-    after.angular[g] = inertiaInverse(after.second[g]) * (decay * before.angular[g] - after.angular[g]);
+    const double invMass = after.mass[g] > 0 ? 1.0 / after.mass[g] : 0.0;
+    const bool pushed = !linear[g].isZero() || !angular[g].isZero();  // untouched groups: no +0 to flip a −0
+    after.velocity[g] = decay * (pushed ? Vec3(before.velocity[g] + linear[g] * invMass) : before.velocity[g]) -
+                        after.velocity[g];
+    Vec3 target = decay * (pushed ? Vec3(before.angular[g] + angular[g]) : before.angular[g]);
+    if (budget[g] > 0) {  // rolling resistance
+      const double spin = target.norm();
+      target *= spin > budget[g] ? 1.0 - budget[g] / spin : 0.0;
+    }
+    after.angular[g] = inertiaInverse(after.second[g]) * (target - after.angular[g]);
   }
   const int n = static_cast<int>(group.size());
   for (int i = 0; i < n; ++i) {

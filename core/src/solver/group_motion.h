@@ -20,7 +20,7 @@
 //     group's after the update, which changes neither the group's linear momentum nor its relative
 //     motion; and the rounding the passes left in its linear momentum, as a uniform Δv̄
 //     (restoreMomenta).
-// Pins, forces, gravity, damping and contacts (applied before the step) change the momenta as they
+// Pins, forces, gravity, damping, velocities set before the step and contacts in the passes change the momenta as they
 // should: the predicted motion includes them, and the restoration only returns the passes' loss.
 // Every sum over particles runs in particle order on one thread (the per-particle passes are
 // independent), so results do not depend on the task system's threads.
@@ -28,6 +28,8 @@
 
 #include <cstdint>
 #include <vector>
+
+#include <span>
 
 #include "cleave/clusters.h"
 #include "cleave/types.h"
@@ -53,6 +55,10 @@ struct GroupMotion {
   std::vector<std::uint8_t> held;
   std::vector<Vec3> spin;  // rad/s
   std::vector<Mat3> rotation;
+  // restoreMomenta's scratch: the contacts' impulse and its moment about c′ per group.
+  std::vector<Vec3> contactLinear;   // N·s
+  std::vector<Vec3> contactAngular;  // N·m·s
+  std::vector<double> rollingBudget;  // N·m·s
 };
 
 // Fills `motion` from positions x − o and predicted velocities (p − (x − o))/h (step 1 above).
@@ -73,12 +79,17 @@ void advanceWarmStarts(int begin, int end, const Clusters& clusters, const std::
 void transportVelocities(int begin, int end, const std::vector<int>& group, const GroupMotion& motion, double h,
                          double decay, const Vec3& origin, const std::vector<Vec3>& x, std::vector<Vec3>& v);
 
-// Step 4 for every group not held: v += Δv̄ + Δω × (x − o − c), Δv̄ = decay·v̄ − v̄′,
-// I·Δω = decay·L − L′ (primes: the sums at (x, v)); speeds clamped to maxSpeed again. A group whose
-// inertia is singular about an axis (one particle, or collinear ones) gets no spin about it
-// (pseudo-inverse).
+// Step 4 for every group not held: v += Δv̄ + Δω × (x − o − c), Δv̄ = decay·(v̄ + J/M) − v̄′,
+// I·Δω = decay·(L + Σ r × j) − L′ (primes: the sums at (x, v)); speeds clamped to maxSpeed again. J = Σ j
+// are the impulses the contacts gave the group's particles in the passes (impulse[k] on particle
+// impulseParticle[k], N·s, summed in that order; r its final offset from c′), which the passes' loss must
+// not take back; then |decay·(L + Σ r × j)| is cut by up to Σ rolling[k] (N·m·s, the contacts' rolling
+// resistance times their normal impulse), along it.
+// A group whose inertia is singular about an axis (one particle, or collinear ones) gets no spin about
+// it (pseudo-inverse).
 void restoreMomenta(const std::vector<int>& group, int groupCount, const std::vector<double>& mass, double decay,
                     double maxSpeed, const Vec3& origin, const std::vector<Vec3>& x, std::vector<Vec3>& v,
+                    std::span<const int> impulseParticle, std::span<const Vec3> impulse, std::span<const double> rolling,
                     GroupMotion& motion);
 
 }  // namespace cleave

@@ -1,0 +1,32 @@
+// ParticleContact: a half-space a particle must stay out of during one Body::step (an explicit input of
+// the step, e.g. from a collision detector), with Coulomb friction.
+#pragma once
+
+#include "cleave/types.h"
+
+namespace cleave {
+
+// Particle `particle` must end each shape-matching pass on the positive side of the plane through
+// `point` with normal `normal` (n·(x − point) ≥ 0); while it is pushed out, its tangential motion
+// relative to the surface is cut by up to friction × the push (Coulomb). Position-level and inelastic:
+// a particle that hits the plane stops along the normal. Several contacts of one particle are applied
+// in the order given; contacts of different particles are independent, so the result does not
+// depend on their order in the input nor on the task system's threads.
+struct ParticleContact {
+  int particle = -1;
+  Vec3 point = Vec3::Zero();         // m, world: a point of the obstacle's surface at the end of the step
+  Vec3 normal = Vec3::UnitY();       // unit, world: out of the obstacle
+  Vec3 velocity = Vec3::Zero();      // m/s, world: the obstacle surface's velocity there (friction only)
+  double friction = 0.5;             // Coulomb coefficient μ ≥ 0 (dimensionless)
+  // Rolling resistance (m, ≥ 0): the spin of the particle's group (its angular momentum about its centre
+  // of mass) is cut by up to this × the contact's normal impulse per step, as Bullet's rolling friction
+  // does, so that a ball or a rocking body comes to rest. 0: none.
+  double rolling = 0;
+};
+
+// Contacts Body::step ignores (and counts in StepStats::contactsIgnored): a particle index out of
+// range, a non-finite or out-of-bounds point or velocity, a normal whose length is not 1 within this,
+// or a negative or non-finite friction or rolling resistance.
+constexpr double kContactNormalTolerance = 1e-6;
+
+}  // namespace cleave

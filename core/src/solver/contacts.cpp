@@ -1,0 +1,71 @@
+#include "contacts.h"
+
+#include <cmath>
+
+#include "cleave/body.h"
+
+namespace cleave {
+
+namespace {
+
+bool validContact(const ParticleContact& c, int particleCount) {
+  return c.particle >= 0 && c.particle < particleCount && isFiniteWithin(c.point, kMaxCoordinate) &&
+         isFiniteWithin(c.velocity, kMaxSpeed) && isFiniteWithin(c.normal, 2.0) &&
+         std::abs(c.normal.norm() - 1.0) <= kContactNormalTolerance && finiteBits(c.friction) && c.friction >= 0 &&
+         finiteBits(c.rolling) && c.rolling >= 0;
+}
+
+}  // namespace
+
+void buildContactTable(std::span<const ParticleContact> contacts, int particleCount, ContactTable& table) {
+  table.offsets.assign(particleCount + 1, 0);
+  table.index.clear();
+  table.ignored = 0;
+  const int n = static_cast<int>(contacts.size());
+  for (int k = 0; k < n; ++k) {
+    if (validContact(contacts[k], particleCount)) {
+      ++table.offsets[contacts[k].particle + 1];
+    } else {
+      ++table.ignored;
+    }
+  }
+  for (int i = 0; i < particleCount; ++i) table.offsets[i + 1] += table.offsets[i];
+  table.index.resize(table.offsets[particleCount]);
+  std::vector<int> next(table.offsets.begin(), table.offsets.end() - 1);
+  for (int k = 0; k < n; ++k)
+    if (validContact(contacts[k], particleCount)) table.index[next[contacts[k].particle]++] = k;
+}
+
+void projectContacts(int begin, int end, const ContactTable& table, std::span<const ParticleContact> contacts,
+                     double h, const Vec3& origin, const std::vector<Vec3>& x, const std::vector<std::uint8_t>& held,
+                     std::vector<Vec3>& p, std::vector<Vec3>& shift) {
+  for (int i = begin; i < end; ++i) {
+    const int k0 = table.offsets[i], k1 = table.offsets[i + 1];
+    if (k0 == k1 || held[i]) continue;
+    for (int kk = k0; kk < k1; ++kk) {
+      const int k = table.index[kk];
+      const ParticleContact& c = contacts[k];
+      const double depth = -c.normal.dot(p[i] + origin - c.point);
+      const Vec3 before = p[i];
+      if (depth > 0) p[i] += depth * c.normal;
+      // Friction over the whole step: the push so far bounds the tangential correction so far.
+      const Vec3 pushed = shift[k] + (p[i] - before);
+      const double normalPush = c.normal.dot(pushed);
+      if (!(normalPush > 0)) {
+        shift[k] = pushed;
+        continue;
+      }
+      const Vec3 applied = pushed - normalPush * c.normal;  // the friction correction so far
+      const Vec3 motion = (p[i] - (x[i] - origin)) - h * c.velocity;
+      const Vec3 slip = motion - c.normal.dot(motion) * c.normal;
+      const Vec3 free = slip - applied;  // the slip without friction
+      const double length = free.norm();
+      const double grip = c.friction * normalPush;
+      const Vec3 kept = length > grip ? Vec3(free * (1.0 - grip / length)) : Vec3::Zero();
+      p[i] += kept - slip;
+      shift[k] += p[i] - before;
+    }
+  }
+}
+
+}  // namespace cleave

@@ -1,0 +1,33 @@
+// Particle contacts inside the shape-matching passes: pure kernels over particle ranges [begin, end).
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "cleave/contact.h"
+#include "cleave/types.h"
+
+namespace cleave {
+
+// The step's valid contacts grouped by particle: particle i's are index[offsets[i] .. offsets[i+1]),
+// indices into the input, in input order (a stable counting sort, serial).
+struct ContactTable {
+  std::vector<int> offsets;  // #V + 1
+  std::vector<int> index;    // #valid contacts
+  int ignored = 0;           // contacts refused (see kContactNormalTolerance)
+};
+
+// Builds `table` from the input; a contact on a held particle is kept (it is skipped in the passes).
+void buildContactTable(std::span<const ParticleContact> contacts, int particleCount, ContactTable& table);
+
+// Per particle i of [begin, end), not held, per contact k of it in order, with p relative to origin o:
+// depth d = −n·(p + o − a); if d > 0: p += d·n. Then, once the contact has pushed this step (D = n·shift > 0),
+// the tangential slip s of the relative motion (p − (x − o)) − h·u over the step, less the friction already
+// applied, is cut to max(0, 1 − μD/|s|)·s (position-based Coulomb friction over the step, Macklin et al.
+// 2014, "Unified particle physics for real-time applications", eq. 24); shift[k] += the change of p.
+void projectContacts(int begin, int end, const ContactTable& table, std::span<const ParticleContact> contacts,
+                     double h, const Vec3& origin, const std::vector<Vec3>& x, const std::vector<std::uint8_t>& held,
+                     std::vector<Vec3>& p, std::vector<Vec3>& shift);
+
+}  // namespace cleave
