@@ -10,6 +10,7 @@ else()
   set(CLEAVE_BULLET_OTHER_PC bullet-float64)
 endif()
 pkg_check_modules(CLEAVE_BULLET REQUIRED ${CLEAVE_BULLET_PC})
+pkg_check_modules(CLEAVE_CCD REQUIRED ccd)  # libccd: GJK/EPA of the particle contacts against convex shapes
 
 file(GLOB CLEAVE_BULLET_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(cleave_bullet ${CLEAVE_BULLET_SOURCES})
@@ -23,6 +24,8 @@ target_include_directories(cleave_bullet SYSTEM PUBLIC ${CLEAVE_BULLET_INCLUDE_D
 target_compile_options(cleave_bullet PUBLIC ${CLEAVE_BULLET_CFLAGS_OTHER})
 target_compile_definitions(cleave_bullet PUBLIC CLEAVE_BULLET_SCALAR_BYTES=${CLEAVE_BULLET_SCALAR_BYTES})
 target_link_libraries(cleave_bullet PUBLIC cleave::core ${CLEAVE_BULLET_LINK_LIBRARIES})
+target_link_libraries(cleave_bullet PRIVATE ${CLEAVE_CCD_LINK_LIBRARIES})
+target_include_directories(cleave_bullet SYSTEM PRIVATE ${CLEAVE_CCD_INCLUDE_DIRS})
 target_compile_options(cleave_bullet PRIVATE ${CLEAVE_WARNINGS})
 include(GNUInstallDirs)
 install(TARGETS cleave_bullet EXPORT cleaveTargets

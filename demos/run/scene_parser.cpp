@@ -213,6 +213,8 @@ bullet::BulletCouplingSettings readCoupling(JsonObject& parent) {
   c.regionSize = number(o, "regionSize", c.regionSize, C::regionSize);
   c.minRegionParticles = integer(o, "minRegionParticles", c.minRegionParticles, C::minRegionParticles);
   c.proxyPerRegion = o.boolean("proxyPerRegion", c.proxyPerRegion);
+  c.particleContacts = o.boolean("particleContacts", c.particleContacts);
+  c.contactRolling = number(o, "contactRolling", c.contactRolling, C::contactRolling);
   c.impactLocality = number(o, "impactLocality", c.impactLocality, C::impactLocality);
   c.impactRadius = number(o, "impactRadius", c.impactRadius, C::impactRadius);
   c.debrisMaxParticles = integer(o, "debrisMaxParticles", c.debrisMaxParticles, C::debrisMaxParticles);

@@ -13,6 +13,7 @@ Result<void> validateCouplingSettings(const BulletCouplingSettings& s) {
   } fields[] = {
       {"regionSize", R::regionSize, s.regionSize},
       {"minRegionParticles", R::minRegionParticles, double(s.minRegionParticles)},
+      {"contactRolling", R::contactRolling, s.contactRolling},
       {"impactLocality", R::impactLocality, s.impactLocality},
       {"impactRadius", R::impactRadius, s.impactRadius},
       {"margin", R::margin, s.margin},

@@ -1,11 +1,13 @@
 #include "cleave/bullet/fracture_body.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include <LinearMath/btTransformUtil.h>
 
 #include "cleave/rotation.h"
+#include "particle_contacts.h"
 #include "rigid_mass.h"
 
 namespace cleave::bullet {
@@ -110,7 +112,40 @@ void FractureBody::buildProxies() {
       proxies_[a].body->setIgnoreCollisionCheck(proxies_[b].body.get(), true);
       proxies_[b].body->setIgnoreCollisionCheck(proxies_[a].body.get(), true);
     }
+  for (Proxy& p : proxies_)
+    for (const btCollisionObject* o : particleObjects_) p.body->setIgnoreCollisionCheck(o, true);
   for (int k = 0; k < np; ++k) writeProxy(k);
+}
+
+void FractureBody::ignoreAtProxies(const btCollisionObject* object) {
+  particleObjects_.push_back(object);
+  for (Proxy& p : proxies_) {
+    p.body->setIgnoreCollisionCheck(object, true);
+    // Pairs Bullet already made with the object (and their manifolds) go; the rest are made again.
+    if (world_ && p.body->getBroadphaseHandle())
+      world_->getBroadphase()->getOverlappingPairCache()->cleanProxyFromPairs(p.body->getBroadphaseHandle(),
+                                                                              world_->getDispatcher());
+  }
+}
+
+void FractureBody::findContacts(btScalar dt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  contacts_.clear();
+  const int n = body_.particleCount();
+  std::vector<std::uint8_t> skip(n);
+  for (int i = 0; i < n; ++i) skip[i] = body_.isHeld(i) || particleDebris(i) >= 0;
+  ContactQuery query;
+  query.dt = double(dt);
+  query.margin = coupling_.margin;
+  query.friction = coupling_.friction;
+  query.rolling = coupling_.contactRolling;
+  query.collisionGroup = coupling_.collisionGroup;
+  query.collisionMask = coupling_.collisionMask;
+  std::vector<const btCollisionObject*> near;
+  findParticleContacts(*world_, body_, groups_, regions_.groupCount, skip, query, contacts_, &near);
+  for (const btCollisionObject* o : near)
+    if (std::find(particleObjects_.begin(), particleObjects_.end(), o) == particleObjects_.end()) ignoreAtProxies(o);
+  contactQueryMs_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
 void FractureBody::destroyProxies() {
@@ -133,6 +168,7 @@ void FractureBody::addToWorld(btDiscreteDynamicsWorld* world) {
   if (!world) return;
   world_ = world;
   addProxiesToWorld();
+  if (coupling_.particleContacts) findContacts(0);  // the proxies ignore what is near before Bullet's first substep
   for (Debris& d : debris_) world_->addRigidBody(d.body.get(), coupling_.collisionGroup, coupling_.collisionMask);
   world_->addAction(this);
 }
@@ -348,6 +384,20 @@ Result<void> FractureBody::pin(int particle, const btVector3& velocity) {
 
 Result<void> FractureBody::unpin(int particle) { return body_.unpin(particle); }
 
+Result<void> FractureBody::setVelocity(const btVector3& linear, const btVector3& angular) {
+  const Vec3 v = toVec3(linear), w = toVec3(angular);
+  if (!isFiniteWithin(v, kMaxSpeed) || !isFiniteWithin(w, kMaxSpeed))
+    return Error{"FractureBody::setVelocity: velocities must be finite, each component within ±" + std::to_string(kMaxSpeed)};
+  const Vec3 c = body_.centreOfMass();
+  const std::span<const Vec3> x = body_.positions();
+  for (int i = 0; i < body_.particleCount(); ++i) {
+    if (body_.isHeld(i) || particleDebris(i) >= 0) continue;
+    if (const Result<void> r = body_.setVelocity(i, v + w.cross(x[i] - c)); !r) return Error{"FractureBody::setVelocity: " + r.error()};
+  }
+  for (int k = 0; k < int(proxies_.size()); ++k) writeProxy(k);
+  return {};
+}
+
 void FractureBody::refreshGroupsAfterFracture() {
   int groupCount = 0;
   std::vector<int> groups = particleGroups(body_.clusters(), body_.particleCount(), &groupCount);
@@ -433,13 +483,23 @@ void FractureBody::updateAction(btCollisionWorld* /*world*/, btScalar dt) {
       body_.setSettings(s);
     }
   }
-  body_.step(double(dt), *tasks_);
+  if (coupling_.particleContacts) findContacts(dt);
+  body_.step(double(dt), contacts_, *tasks_);
   if (body_.isFrozen()) {  // quarantine: the step was undone; nothing of it may reach the world
     quarantine();
     return;
   }
   gravityAhead_ = body_.settings().gravity * double(dt);
   setDebrisVelocities();
+  if (!contacts_.empty()) {  // the contacts' impulses join Bullet's in the fracture events
+    std::vector<Vec3> impulse(proxies_.size(), Vec3::Zero());
+    const std::span<const Vec3> j = body_.contactImpulses();
+    for (std::size_t k = 0; k < contacts_.size(); ++k) {
+      const int proxy = regionProxy_[regions_.regionOf[contacts_[k].particle]];
+      if (proxy >= 0) impulse[proxy] += j[k];
+    }
+    for (std::size_t k = 0; k < proxies_.size(); ++k) proxyImpulse_[k] += impulse[k].norm();
+  }
 
   if (!body_.fractureEvents().empty()) collectFractureEvents();
   if (body_.lastStepStats().clustersSplit > 0) refreshGroupsAfterFracture();

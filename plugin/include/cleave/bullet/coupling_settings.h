@@ -29,6 +29,17 @@ struct BulletCouplingSettings {
   // between unequal masses can gain kinetic energy (Bullet sized the impulse for the whole fragment's
   // mass), and the larger the fraction the deeper a dropped body dips before it rests on the margin;
   // hence off by default.
+  // Contacts with static and kinematic Bullet objects (mass 0) at the particles (off by default for now).
+  // Each substep every particle within reach of such an object (what it can travel in the substep, plus
+  // `margin`) gets a contact with the object's nearest surface point: closed forms for planes, boxes,
+  // spheres and capsules, libccd's GJK+EPA for other convex shapes, the nearest child of a compound.
+  // The core enforces them inside its shape-matching passes (non-penetration, Coulomb friction with
+  // `friction` × the object's; no restitution), so the particles that touch stop at once and the body
+  // deforms, and can break, where it lands. The proxies ignore those objects (setIgnoreCollisionCheck),
+  // so no contact is counted twice; objects of other shapes (triangle meshes) and dynamic bodies still
+  // meet the proxies.
+  bool particleContacts = false;
+  double contactRolling = 0.01;  // m: rolling resistance of those contacts (ParticleContact::rolling)
   double impactLocality = 0;   // 0..1, dimensionless (ignored with proxyPerRegion, whose proxies are local already)
   double impactRadius = 0.25;  // m
   double margin = 0.01;      // m: collision margin of the proxy hulls (Bullet's default 0.04 floats bodies)
@@ -66,6 +77,7 @@ struct BulletCouplingSettings {
 namespace coupling_range {
 inline constexpr SettingRange regionSize{-1e6, 1e6};         // m (≤ 0: one proxy per fragment)
 inline constexpr SettingRange minRegionParticles{1, 1e6};
+inline constexpr SettingRange contactRolling{0, 1};            // m
 inline constexpr SettingRange impactLocality{0, 1};
 inline constexpr SettingRange impactRadius{0, 1e6, true};     // m
 inline constexpr SettingRange margin{0, 1};                   // m

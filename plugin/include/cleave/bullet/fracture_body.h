@@ -115,6 +115,9 @@ class FractureBody : public btActionInterface {
   // indices or values and debris particles (they follow their rigid body).
   Result<void> pin(int particle, const btVector3& velocity = btVector3(0, 0, 0));
   Result<void> unpin(int particle);
+  // Sets the body moving rigidly: every particle not held or debris gets v + ω × (x − c) (m/s and rad/s,
+  // world; c the body's centre of mass), and the proxies are written to match. Refuses non-finite values.
+  Result<void> setVelocity(const btVector3& linear, const btVector3& angular = btVector3(0, 0, 0));
   int particleCount() const { return body_.particleCount(); }
   std::span<const Vec3> positions() const { return body_.positions(); }  // m, world, double
   btVector3 particlePosition(int particle) const;                           // m, world
@@ -138,6 +141,11 @@ class FractureBody : public btActionInterface {
   int proxyFragment(int index) const { return proxies_[index].group; }
   std::int64_t proxyRebuildCount() const { return rebuilds_; }  // times fracture rebuilt the proxies
   const BulletCouplingSettings& couplingSettings() const { return coupling_; }
+  // With BulletCouplingSettings::particleContacts: the contacts of the last substep (the core's input)
+  // and the impulse each gave its particle (N·s, Body::contactImpulses), and the wall time of finding
+  // them (ms; broadphase and narrow phase, the core's enforcement is in its step).
+  const std::vector<ParticleContact>& particleContacts() const { return contacts_; }
+  double contactQueryMs() const { return contactQueryMs_; }
 
   // Fracture events of the substeps since the last clearFractureEvents(), in deterministic order
   // (substep, then the core's order: most stretched first). Call clearFractureEvents() once per frame;
@@ -220,6 +228,8 @@ class FractureBody : public btActionInterface {
   // The single place fracture events are produced: fills events_ from the core's last step.
   void collectFractureEvents();
 
+  void findContacts(btScalar dt);  // contacts_ for the coming step (particleContacts)
+  void ignoreAtProxies(const btCollisionObject* object);  // the proxies leave it to the particles
   void quarantine();  // the core froze: proxies become static (or leave the world), the freeze event is set
   Body body_;
   BulletCouplingSettings coupling_;
@@ -239,6 +249,9 @@ class FractureBody : public btActionInterface {
   std::vector<int> debrisEvents_;
   bool frozen_ = false;
   bool frozeThisFrame_ = false;
+  std::vector<ParticleContact> contacts_;
+  std::vector<const btCollisionObject*> particleObjects_;  // handled at the particles, ignored by the proxies
+  double contactQueryMs_ = 0;
 };
 
 }  // namespace cleave::bullet

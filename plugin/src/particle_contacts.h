@@ -1,0 +1,32 @@
+// Particle contacts against the static and kinematic objects of a Bullet world: Bullet's broadphase
+// finds the objects overlapping each fragment's bounds, surface_distance.h gives each particle within
+// reach its nearest surface point, and the core enforces them inside its passes (cleave::ParticleContact).
+#pragma once
+
+#include <vector>
+
+#include <BulletCollision/CollisionDispatch/btCollisionWorld.h>
+
+#include "cleave/body.h"
+
+namespace cleave::bullet {
+
+struct ContactQuery {
+  double dt = 0;              // s, the coming step
+  double margin = 0;          // m, added to each particle's reach (what it can travel in dt)
+  double friction = 0.5;      // the body's, times each object's (Bullet's combined friction)
+  double rolling = 0;         // m: rolling resistance of every contact
+  int collisionGroup = 1;     // the body's filter; an object collides when both group/mask tests pass
+  int collisionMask = -1;
+  double watch = 0.1;         // m: the fragments' bounds grow by this too when asking the broadphase
+};
+
+// Appends to `out` one contact per particle and object within reach, for particles by ascending index
+// and, per particle, objects by their index in the world (a fixed order, whatever the broadphase's).
+// Particles with skip[i] set (held, debris) get none. `objects` gets every object the broadphase found
+// near a fragment (its bounds grown by reach and watch) whose shape has a surface query.
+void findParticleContacts(btCollisionWorld& world, const Body& body, const std::vector<int>& group, int groupCount,
+                          const std::vector<std::uint8_t>& skip, const ContactQuery& query,
+                          std::vector<ParticleContact>& out, std::vector<const btCollisionObject*>* objects = nullptr);
+
+}  // namespace cleave::bullet

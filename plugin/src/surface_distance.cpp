@@ -1,0 +1,166 @@
+#include "surface_distance.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <BulletCollision/CollisionShapes/btBoxShape.h>
+#include <BulletCollision/CollisionShapes/btCapsuleShape.h>
+#include <BulletCollision/CollisionShapes/btCompoundShape.h>
+#include <BulletCollision/CollisionShapes/btConvexShape.h>
+#include <BulletCollision/CollisionShapes/btSphereShape.h>
+#include <BulletCollision/CollisionShapes/btStaticPlaneShape.h>
+#include <ccd/ccd.h>
+
+#include "cleave/bullet/precision.h"
+
+namespace cleave::bullet {
+
+namespace {
+
+bool plane(const btStaticPlaneShape& s, const Vec3& x, double reach, SurfacePoint& out) {
+  const Vec3 n = toVec3(s.getPlaneNormal()).normalized();
+  const double d = n.dot(x) - double(s.getPlaneConstant());
+  if (d > reach) return false;
+  out = {d, x - d * n, n};
+  return true;
+}
+
+// Box [−e, e]: outside, the clamped point; inside, the nearest face.
+bool box(const btBoxShape& s, const Vec3& x, double reach, SurfacePoint& out) {
+  const Vec3 e = toVec3(s.getHalfExtentsWithMargin());
+  const Vec3 clamped = x.cwiseMax(-e).cwiseMin(e);
+  if (clamped != x) {
+    const Vec3 d = x - clamped;
+    const double dist = d.norm();
+    if (dist > reach) return false;
+    out = {dist, clamped, d / dist};
+    return true;
+  }
+  int axis = 0;
+  double best = 1e300;
+  for (int a = 0; a < 3; ++a) {
+    const double gap = e[a] - std::abs(x[a]);
+    if (gap < best) best = gap, axis = a;
+  }
+  Vec3 n = Vec3::Zero();
+  n[axis] = x[axis] < 0 ? -1 : 1;
+  Vec3 p = x;
+  p[axis] = n[axis] * e[axis];
+  out = {-best, p, n};
+  return true;
+}
+
+// Points within radius r of the segment from −a to a (a sphere where a = 0).
+bool roundSegment(const Vec3& a, double r, const Vec3& x, double reach, SurfacePoint& out) {
+  const double len2 = a.squaredNorm();
+  const double t = len2 > 0 ? std::clamp(x.dot(a) / len2, -1.0, 1.0) : 0.0;
+  const Vec3 axisPoint = t * a;
+  const Vec3 d = x - axisPoint;
+  const double dist = d.norm();
+  if (dist - r > reach) return false;
+  Vec3 n;
+  if (dist > 0) {
+    n = d / dist;
+  } else {  // on the axis: any normal across it
+    n = (len2 > 0 ? a.unitOrthogonal() : Vec3::UnitY());
+  }
+  out = {dist - r, axisPoint + r * n, n};
+  return true;
+}
+
+struct Inflated {
+  Vec3 centre;
+  double radius;
+};
+
+void supportConvex(const void* obj, const ccd_vec3_t* dir, ccd_vec3_t* vec) {
+  const auto& s = *static_cast<const btConvexShape*>(obj);
+  const btVector3 v = s.localGetSupportingVertex(btVector3(btScalar(dir->v[0]), btScalar(dir->v[1]), btScalar(dir->v[2])));
+  ccdVec3Set(vec, double(v.x()), double(v.y()), double(v.z()));
+}
+
+void supportSphere(const void* obj, const ccd_vec3_t* dir, ccd_vec3_t* vec) {
+  const auto& s = *static_cast<const Inflated*>(obj);
+  Vec3 d(dir->v[0], dir->v[1], dir->v[2]);
+  const double len = d.norm();
+  const Vec3 v = s.centre + (len > 0 ? Vec3(d * (s.radius / len)) : Vec3::Zero());
+  ccdVec3Set(vec, v.x(), v.y(), v.z());
+}
+
+void centreConvex(const void*, ccd_vec3_t* c) { ccdVec3Set(c, 0, 0, 0); }
+void centreSphere(const void* obj, ccd_vec3_t* c) {
+  const auto& s = *static_cast<const Inflated*>(obj);
+  ccdVec3Set(c, s.centre.x(), s.centre.y(), s.centre.z());
+}
+
+// Any convex shape: the point as a sphere of radius r = 2·reach (EPA is inexact for grazing overlaps, so
+// the sphere reaches twice as far as asked); translating it by depth·dir separates the two (libccd: obj2
+// out of obj1), so dir is the outward normal and r − depth the signed distance.
+bool convex(const btConvexShape& s, const Vec3& x, double reach, SurfacePoint& out) {
+  ccd_t ccd;
+  CCD_INIT(&ccd);
+  ccd.support1 = supportConvex;
+  ccd.support2 = supportSphere;
+  ccd.center1 = centreConvex;
+  ccd.center2 = centreSphere;
+  ccd.max_iterations = 500;
+  ccd.epa_tolerance = 1e-6;
+  const double r = 2 * std::max(reach, 1e-6);
+  const Inflated sphere{x, r};
+  ccd_real_t depth = 0;
+  ccd_vec3_t dir, pos;
+  if (ccdGJKPenetration(&s, &sphere, &ccd, &depth, &dir, &pos) != 0) return false;
+  const Vec3 n(dir.v[0], dir.v[1], dir.v[2]);
+  if (!(std::abs(n.norm() - 1) < 1e-6)) return false;
+  const double dist = r - depth;
+  if (dist > reach) return false;
+  out = {dist, x - dist * n, n};
+  return true;
+}
+
+}  // namespace
+
+bool nearestSurfacePoint(const btCollisionShape& shape, const Vec3& x, double reach, SurfacePoint& out) {
+  switch (shape.getShapeType()) {
+    case STATIC_PLANE_PROXYTYPE: return plane(static_cast<const btStaticPlaneShape&>(shape), x, reach, out);
+    case BOX_SHAPE_PROXYTYPE: return box(static_cast<const btBoxShape&>(shape), x, reach, out);
+    case SPHERE_SHAPE_PROXYTYPE:
+      return roundSegment(Vec3::Zero(), double(static_cast<const btSphereShape&>(shape).getRadius()), x, reach, out);
+    case CAPSULE_SHAPE_PROXYTYPE: {
+      const auto& c = static_cast<const btCapsuleShape&>(shape);
+      Vec3 a = Vec3::Zero();
+      a[c.getUpAxis()] = double(c.getHalfHeight());
+      return roundSegment(a, double(c.getRadius()), x, reach, out);
+    }
+    case COMPOUND_SHAPE_PROXYTYPE: {
+      const auto& c = static_cast<const btCompoundShape&>(shape);
+      bool found = false;
+      for (int k = 0; k < c.getNumChildShapes(); ++k) {
+        const btTransform& t = c.getChildTransform(k);
+        const Mat3 r = toMat3(t.getBasis());
+        const Vec3 o = toVec3(t.getOrigin());
+        SurfacePoint child;
+        if (!nearestSurfacePoint(*c.getChildShape(k), r.transpose() * (x - o), reach, child)) continue;
+        if (!found || child.distance < out.distance) {
+          out = {child.distance, r * child.point + o, r * child.normal};
+          found = true;
+        }
+      }
+      return found;
+    }
+    default:
+      if (shape.isConvex()) return convex(static_cast<const btConvexShape&>(shape), x, reach, out);
+      return false;
+  }
+}
+
+bool hasSurfaceQuery(const btCollisionShape& shape) {
+  if (shape.getShapeType() == STATIC_PLANE_PROXYTYPE || shape.isConvex()) return true;
+  if (shape.getShapeType() != COMPOUND_SHAPE_PROXYTYPE) return false;
+  const auto& c = static_cast<const btCompoundShape&>(shape);
+  for (int k = 0; k < c.getNumChildShapes(); ++k)
+    if (!hasSurfaceQuery(*c.getChildShape(k))) return false;
+  return true;
+}
+
+}  // namespace cleave::bullet

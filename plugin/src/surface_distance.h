@@ -1,0 +1,27 @@
+// The closest point of a Bullet collision shape's surface to a point, in the shape's own frame: the
+// narrow phase of the particle contacts (particle_contacts.h).
+#pragma once
+
+#include <BulletCollision/CollisionShapes/btCollisionShape.h>
+
+#include "cleave/types.h"
+
+namespace cleave::bullet {
+
+struct SurfacePoint {
+  double distance = 0;         // m: signed, negative inside the shape
+  Vec3 point = Vec3::Zero();   // m: on the surface (margins included, as Bullet collides)
+  Vec3 normal = Vec3::UnitY(); // unit, out of the shape at `point`
+};
+
+// The shape's surface point nearest to `x` (shape frame) when it lies within `reach` (m) outside or
+// anywhere inside; false when farther, or for a shape without a query here. Closed forms for planes,
+// boxes, spheres and capsules; libccd's GJK+EPA through Bullet's support function for other convex
+// shapes (the point inflated to a sphere of twice `reach`, so one penetration query gives the
+// distance on both sides); the nearest child of a compound.
+bool nearestSurfacePoint(const btCollisionShape& shape, const Vec3& x, double reach, SurfacePoint& out);
+
+// Whether nearestSurfacePoint answers for this shape (a compound: for every child).
+bool hasSurfaceQuery(const btCollisionShape& shape);
+
+}  // namespace cleave::bullet

@@ -1,0 +1,91 @@
+// The particle contacts' narrow phase (plugin/src/surface_distance.h): the closed forms for boxes, spheres and
+// capsules agree with libccd's GJK+EPA on the same solids given as generic convex shapes, inside and outside,
+// and the nearest point lies at the signed distance along the normal.
+#include <cstdio>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include <btBulletCollisionCommon.h>
+
+#include "../../plugin/src/surface_distance.h"
+
+namespace cleave::bullet {
+namespace {
+
+// Over 400 random points: where the closed form finds the surface within 0.9·reach outside or 2 cm inside
+// (where contacts are made: deeper, EPA through the inflated point is not reliable), libccd answers too (all
+// but 2 %), its distance agrees within 1 cm and, 2 cm or more outside, its normal within 18°.
+void expectAgree(const char* name, const btCollisionShape& closed, const btCollisionShape& generic, double scale) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-scale, scale);
+  int compared = 0, missed = 0, asked = 0;
+  double worst = 0;
+  for (int k = 0; k < 400; ++k) {
+    const Vec3 x(u(rng), u(rng), u(rng));
+    SurfacePoint a, b;
+    const double reach = 0.3;
+    const bool hasA = nearestSurfacePoint(closed, x, reach, a);
+    const bool hasB = nearestSurfacePoint(generic, x, reach, b);
+    if (hasA) EXPECT_LT((a.point + a.distance * a.normal - x).norm(), 1e-9);
+    if (!hasA || !(a.distance < 0.9 * reach && a.distance > -0.02)) continue;
+    ++asked;
+    if (!hasB) {
+      ++missed;
+      continue;
+    }
+    ++compared;
+    worst = std::max(worst, std::abs(a.distance - b.distance));
+    EXPECT_NEAR(a.distance, b.distance, 0.01) << x.transpose();
+    if (a.distance > 0.02) EXPECT_GT(a.normal.dot(b.normal), 0.95) << x.transpose();
+  }
+  std::printf("[%s] %d points within reach, libccd missed %d, largest distance difference %.2e m\n", name, asked,
+              missed, worst);
+  EXPECT_GT(compared, 100);
+  EXPECT_LE(missed, asked / 50);
+}
+
+TEST(SurfaceDistance, BoxClosedFormAgreesWithLibccd) {
+  const btBoxShape box(btVector3(0.4f, 0.2f, 0.3f));
+  btConvexHullShape hull;
+  for (int c = 0; c < 8; ++c)
+    hull.addPoint(btVector3(c & 1 ? 0.4f : -0.4f, c & 2 ? 0.2f : -0.2f, c & 4 ? 0.3f : -0.3f));
+  hull.setMargin(0);
+  expectAgree("box", box, hull, 0.6);
+}
+
+TEST(SurfaceDistance, SphereAndCapsuleClosedFormsAgreeWithLibccd) {
+  const btSphereShape sphere(0.35f);
+  const btVector3 centre(0, 0, 0);
+  const btScalar radius = 0.35f;
+  const btMultiSphereShape generic(&centre, &radius, 1);
+  expectAgree("sphere", sphere, generic, 0.6);
+  const btCapsuleShape capsule(0.2f, 0.5f);  // radius, cylinder height along y
+  const btVector3 ends[2] = {btVector3(0, -0.25f, 0), btVector3(0, 0.25f, 0)};
+  const btScalar radii[2] = {0.2f, 0.2f};
+  const btMultiSphereShape capsuleAsSpheres(ends, radii, 2);
+  expectAgree("capsule", capsule, capsuleAsSpheres, 0.6);
+}
+
+TEST(SurfaceDistance, PlaneAndCompound) {
+  const btStaticPlaneShape plane(btVector3(0, 1, 0), 0.5f);
+  SurfacePoint s;
+  ASSERT_TRUE(nearestSurfacePoint(plane, Vec3(1, 0.4, 2), 0.1, s));
+  EXPECT_NEAR(s.distance, -0.1, 1e-6);
+  EXPECT_FALSE(nearestSurfacePoint(plane, Vec3(1, 0.7, 2), 0.1, s));
+  // Two boxes side by side: the point is nearest the second one's face.
+  btBoxShape a(btVector3(0.5f, 0.5f, 0.5f)), b(btVector3(0.5f, 0.5f, 0.5f));
+  btCompoundShape compound;
+  compound.addChildShape(btTransform(btQuaternion::getIdentity(), btVector3(-0.5f, 0, 0)), &a);
+  compound.addChildShape(btTransform(btQuaternion(btVector3(0, 0, 1), 0.3f), btVector3(1.5f, 0, 0)), &b);
+  ASSERT_TRUE(nearestSurfacePoint(compound, Vec3(1.5, 0.7, 0), 0.5, s));
+  EXPECT_GT(s.normal.y(), 0.9);
+  EXPECT_TRUE(hasSurfaceQuery(compound));
+  btTriangleMesh mesh;
+  mesh.addTriangle(btVector3(0, 0, 0), btVector3(1, 0, 0), btVector3(0, 0, 1));
+  const btBvhTriangleMeshShape triangles(&mesh, true);
+  EXPECT_FALSE(hasSurfaceQuery(triangles));  // left to the proxies
+}
+
+}  // namespace
+}  // namespace cleave::bullet
