@@ -95,6 +95,23 @@ TEST(ParticleContacts, DroppedBodiesRestOnStaticShapes) {
     }
 }
 
+// With sleeping on, the same bodies come to rest on the plane and Bullet puts their proxies to sleep.
+TEST(ParticleContacts, RestingBodiesSleepWithSleepingOn) {
+  for (const Case& c : kBodies) {
+    SCOPED_TRACE(c.name);
+    TestWorld w;
+    addGround(w, Ground::Plane);
+    BulletCouplingSettings coupling = particleCoupling();
+    coupling.sleeping = true;
+    auto probe = makeBody(c.asset(), btVector3(0, 0, 0), BodySettings{}, coupling);
+    auto body = makeBody(c.asset(), btVector3(0, btScalar(0.05 - lowestY(*probe)), 0), BodySettings{}, coupling);
+    body->addToWorld(w.world.get());
+    for (int frame = 0; frame < 240; ++frame) w.world->stepSimulation(kDt, 1, kDt);
+    EXPECT_TRUE(body->isGroupSleeping(0));
+    EXPECT_GE(lowestY(*body), -(coupling.margin + 1e-3));
+  }
+}
+
 struct DropResult {
   int firstContactSubstep = -1;
   double bottomSpeed = 0;  // m/s: the fastest downward speed of a touching particle one substep later
@@ -107,7 +124,7 @@ struct DropResult {
 // The paper's Fig. 8 and demos/scenes/sphere_drop.json: a sphere of radius 0.5 m (1.4k particles, 5-ring
 // clusters, the balanced preset, toughness 0.05, deformation limit 0.3) thrown at the ground from 2 cm
 // above it, 60 Hz frames of two substeps.
-DropResult dropSphere(double speed, int frames) {
+DropResult drop(std::shared_ptr<const BodyAsset> asset, double speed, int frames) {
   TestWorld w;
   btRigidBody* ground = w.addRigid(w.own(std::make_unique<btStaticPlaneShape>(btVector3(0, 1, 0), 0)), 0, btVector3(0, 0, 0));
   ground->setFriction(0.8f);
@@ -118,7 +135,6 @@ DropResult dropSphere(double speed, int frames) {
   BulletCouplingSettings coupling;
   coupling.particleContacts = true;
   coupling.friction = 0.6;
-  auto asset = sphereAsset();
   auto probe = makeBody(asset, btVector3(0, 0, 0));
   auto body = makeBody(asset, btVector3(0, btScalar(0.02 - lowestY(*probe)), 0), settings, coupling);
   body->addToWorld(w.world.get());
@@ -154,19 +170,25 @@ DropResult dropSphere(double speed, int frames) {
 
 // Where the ball touches, its particles stop at once while the rest still falls (the body deforms); nothing
 // passes the ground. It does not break: shape matching has no Poisson effect, so the squash is compression
-// (σ₁ − 1 stays under 1 %, below the scene's toughness; docs/coupling.md has the figures).
+// (σ₁ − 1 stays under 1 %, below the scene's toughness; docs/coupling.md has the figures). A 2-ring box and
+// the bunny thrown down with the same settings deform too (the bunny breaks at 8 m/s, which is printed).
 TEST(ParticleContacts, PaperSphereStopsWhereItTouches) {
-  for (const double speed : {8.0, 2.0}) {
-    SCOPED_TRACE(speed);
-    const DropResult r = dropSphere(speed, 30);
-    std::printf("[sphere drop %.0f m/s] first contact substep %d, touching particles' speed %.3f m/s, top %.3f m/s, "
-                "deepest %.2e m, events %d, fragments %d\n",
-                speed, r.firstContactSubstep, r.bottomSpeed, r.topSpeed, r.deepest, r.events, r.fragments);
-    ASSERT_GE(r.firstContactSubstep, 0);
-    EXPECT_LT(r.bottomSpeed, 0.1 * speed);
-    EXPECT_GT(r.topSpeed, 0.5 * speed);
-    EXPECT_GE(r.deepest, -0.011);
-  }
+  const Case bodies[] = {{"sphere", [] { return sphereAsset(); }}, kBodies[0], kBodies[2]};
+  for (const Case& c : bodies)
+    for (const double speed : {8.0, 2.0}) {
+      SCOPED_TRACE(std::string(c.name) + " " + std::to_string(speed));
+      const DropResult r = drop(c.asset(), speed, c.name == std::string("sphere") ? 30 : 10);
+      std::printf("[drop %s %.0f m/s] first contact substep %d, touching particles' speed %.3f m/s, top %.3f m/s, "
+                  "deepest %.2e m, events %d, fragments %d\n",
+                  c.name, speed, r.firstContactSubstep, r.bottomSpeed, r.topSpeed, r.deepest, r.events, r.fragments);
+      ASSERT_GE(r.firstContactSubstep, 0);
+      EXPECT_LT(r.bottomSpeed, 0.5 * r.topSpeed);  // the body deforms: where it touches it is slower
+      EXPECT_GE(r.deepest, -0.011);
+      if (c.name == std::string("sphere")) {  // the round bottom stops, the top hardly feels it yet
+        EXPECT_LT(r.bottomSpeed, 0.1 * speed);
+        EXPECT_GT(r.topSpeed, 0.5 * speed);
+      }
+    }
 }
 
 }  // namespace

@@ -183,8 +183,12 @@ void Body::step(double dt, std::span<const ParticleContact> contacts, TaskSystem
     if (last)
       for (int c = b; c < e; ++c) s.centre[c] += origin;  // back to world space (the goal pass uses the frames)
   };
-  buildContactTable(contacts, n, s.contactTable);
-  s.stats.contactsIgnored = s.contactTable.ignored;
+  if (!contacts.empty()) {
+    buildContactTable(contacts, n, s.contactTable);
+    s.stats.contactsIgnored = s.contactTable.ignored;
+  } else {
+    s.contactTable.index.clear();
+  }
   s.contactShift.assign(contacts.size(), Vec3::Zero());
   const bool touching = !s.contactTable.index.empty();
   const std::function<void(int, int, int)> move = [&](int, int bb, int be) {
