@@ -6,6 +6,8 @@
 #include <BulletCollision/CollisionShapes/btBoxShape.h>
 #include <BulletCollision/CollisionShapes/btCapsuleShape.h>
 #include <BulletCollision/CollisionShapes/btCompoundShape.h>
+#include <BulletCollision/CollisionShapes/btConcaveShape.h>
+#include <BulletCollision/CollisionShapes/btTriangleCallback.h>
 #include <BulletCollision/CollisionShapes/btConvexShape.h>
 #include <BulletCollision/CollisionShapes/btSphereShape.h>
 #include <BulletCollision/CollisionShapes/btStaticPlaneShape.h>
@@ -118,6 +120,64 @@ bool convex(const btConvexShape& s, const Vec3& x, double reach, SurfacePoint& o
   return true;
 }
 
+// Closest point of triangle abc to p (Ericson, Real-Time Collision Detection §5.1.5, by Voronoi regions).
+Vec3 closestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Vec3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + d1 / (d1 - d3) * ab;
+  const Vec3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + d2 / (d2 - d6) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
+  const double denom = 1 / (va + vb + vc);
+  return a + ab * (vb * denom) + ac * (vc * denom);
+}
+
+// The nearest of the triangles Bullet's own tree gives for the box around x.
+struct NearestTriangle : btTriangleCallback {
+  Vec3 x = Vec3::Zero();
+  double best = 0;  // squared distance limit, then of the nearest
+  bool found = false;
+  Vec3 point = Vec3::Zero(), faceNormal = Vec3::UnitY();
+  void processTriangle(btVector3* t, int, int) override {
+    const Vec3 a = toVec3(t[0]), b = toVec3(t[1]), c = toVec3(t[2]);
+    const Vec3 q = closestOnTriangle(x, a, b, c);
+    const double d2 = (x - q).squaredNorm();
+    if (d2 > best) return;
+    const Vec3 n = (b - a).cross(c - a);
+    if (!(n.squaredNorm() > 0)) return;  // degenerate
+    best = d2, found = true, point = q, faceNormal = n.normalized();
+  }
+};
+
+// Triangle meshes and heightfields, unsigned: the nearest triangle point, the normal from it toward x, so the
+// particle is kept on the side it is on (whatever the mesh's winding). The surface given is kTriangleSkin out
+// from the triangles, so a particle the passes leave on it is off the triangle by more than rounding and
+// keeps its side at the next step.
+constexpr double kTriangleSkin = 1e-4;  // m
+bool concave(const btConcaveShape& s, const Vec3& x, double reach, SurfacePoint& out) {
+  NearestTriangle nearest;
+  nearest.x = x;
+  nearest.best = reach * reach;
+  const btScalar e = btScalar(reach);
+  const btVector3 r(e, e, e);
+  s.processAllTriangles(&nearest, toBt(x) - r, toBt(x) + r);
+  if (!nearest.found) return false;
+  const Vec3 d = x - nearest.point;
+  const double dist = d.norm();
+  const Vec3 n = dist > 0 ? Vec3(d / dist) : nearest.faceNormal;
+  out = {dist - kTriangleSkin, nearest.point + kTriangleSkin * n, n};
+  return true;
+}
+
 }  // namespace
 
 bool nearestSurfacePoint(const btCollisionShape& shape, const Vec3& x, double reach, SurfacePoint& out) {
@@ -150,12 +210,13 @@ bool nearestSurfacePoint(const btCollisionShape& shape, const Vec3& x, double re
     }
     default:
       if (shape.isConvex()) return convex(static_cast<const btConvexShape&>(shape), x, reach, out);
+      if (shape.isConcave()) return concave(static_cast<const btConcaveShape&>(shape), x, reach, out);
       return false;
   }
 }
 
 bool hasSurfaceQuery(const btCollisionShape& shape) {
-  if (shape.getShapeType() == STATIC_PLANE_PROXYTYPE || shape.isConvex()) return true;
+  if (shape.getShapeType() == STATIC_PLANE_PROXYTYPE || shape.isConvex() || shape.isConcave()) return true;
   if (shape.getShapeType() != COMPOUND_SHAPE_PROXYTYPE) return false;
   const auto& c = static_cast<const btCompoundShape&>(shape);
   for (int k = 0; k < c.getNumChildShapes(); ++k)

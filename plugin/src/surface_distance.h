@@ -18,7 +18,9 @@ struct SurfacePoint {
 // anywhere inside; false when farther, or for a shape without a query here. Closed forms for planes,
 // boxes, spheres and capsules; libccd's GJK+EPA through Bullet's support function for other convex
 // shapes (the point inflated to a sphere of twice `reach`, so one penetration query gives the
-// distance on both sides); the nearest child of a compound.
+// distance on both sides); the nearest child of a compound; for triangle meshes and heightfields the
+// nearest triangle among those Bullet's tree gives for the reach box, unsigned (distance ≥ 0, the normal
+// toward x: the particle stays on the side it is on, whatever the winding; the surface lies 0.1 mm out).
 bool nearestSurfacePoint(const btCollisionShape& shape, const Vec3& x, double reach, SurfacePoint& out);
 
 // Whether nearestSurfacePoint answers for this shape (a compound: for every child).

@@ -51,12 +51,26 @@ double lowestY(const FractureBody& body) {
   return y;
 }
 
-// Both grounds have their top at y = 0: a static plane, and a static 3 × 1 × 3 m box turned about y.
-enum class Ground { Plane, Box };
+// The grounds have their top at y = 0: a static plane, a static 3 × 1 × 3 m box turned about y, and a static
+// 4 × 4 m triangle mesh (a 0.5 m grid, every other triangle wound the other way).
+enum class Ground { Plane, Box, Mesh };
+
+const char* groundName(Ground g) { return g == Ground::Plane ? "plane" : g == Ground::Box ? "box" : "mesh"; }
 
 void addGround(TestWorld& w, Ground g) {
   if (g == Ground::Plane) {
     w.addRigid(w.own(std::make_unique<btStaticPlaneShape>(btVector3(0, 1, 0), 0)), 0, btVector3(0, 0, 0));
+  } else if (g == Ground::Mesh) {
+    w.meshes.push_back(std::make_unique<btTriangleMesh>());
+    btTriangleMesh& m = *w.meshes.back();
+    for (int i = 0; i < 8; ++i)
+      for (int k = 0; k < 8; ++k) {
+        const btScalar x0 = btScalar(-2 + 0.5 * i), z0 = btScalar(-2 + 0.5 * k), e = 0.5f;
+        const btVector3 a(x0, 0, z0), b(x0 + e, 0, z0), c(x0 + e, 0, z0 + e), d(x0, 0, z0 + e);
+        m.addTriangle(a, c, b);
+        m.addTriangle(a, c, d);  // the other winding
+      }
+    w.addRigid(w.own(std::make_unique<btBvhTriangleMeshShape>(&m, true)), 0, btVector3(0, 0, 0));
   } else {
     btRigidBody* b = w.addRigid(w.own(std::make_unique<btBoxShape>(btVector3(1.5f, 0.5f, 1.5f))), 0, btVector3(0, -0.5f, 0));
     btTransform t = b->getWorldTransform();
@@ -66,9 +80,9 @@ void addGround(TestWorld& w, Ground g) {
 }
 
 TEST(ParticleContacts, DroppedBodiesRestOnStaticShapes) {
-  for (const Ground ground : {Ground::Plane, Ground::Box})
+  for (const Ground ground : {Ground::Plane, Ground::Box, Ground::Mesh})
     for (const Case& c : kBodies) {
-      SCOPED_TRACE(std::string(c.name) + (ground == Ground::Plane ? " on the plane" : " on the box"));
+      SCOPED_TRACE(std::string(c.name) + " on the " + groundName(ground));
       TestWorld w;
       addGround(w, ground);
       const BulletCouplingSettings coupling = particleCoupling();
@@ -82,7 +96,7 @@ TEST(ParticleContacts, DroppedBodiesRestOnStaticShapes) {
       }
       const double speed = maxParticleSpeed(*body);
       std::printf("[rest %s %s] deepest %.2e m, at rest %.2e m, max speed %.2e m/s, contacts %zu\n", c.name,
-                  ground == Ground::Plane ? "plane" : "box", deepest, lowestY(*body), speed,
+                  groundName(ground), deepest, lowestY(*body), speed,
                   body->particleContacts().size());
       EXPECT_GE(deepest, -(coupling.margin + 1e-3));
       EXPECT_LT(lowestY(*body), coupling.margin);  // resting on it, not floating

@@ -81,10 +81,33 @@ TEST(SurfaceDistance, PlaneAndCompound) {
   ASSERT_TRUE(nearestSurfacePoint(compound, Vec3(1.5, 0.7, 0), 0.5, s));
   EXPECT_GT(s.normal.y(), 0.9);
   EXPECT_TRUE(hasSurfaceQuery(compound));
-  btTriangleMesh mesh;
-  mesh.addTriangle(btVector3(0, 0, 0), btVector3(1, 0, 0), btVector3(0, 0, 1));
-  const btBvhTriangleMeshShape triangles(&mesh, true);
-  EXPECT_FALSE(hasSurfaceQuery(triangles));  // left to the proxies
+}
+
+// Triangle meshes: unsigned, the normal toward the point, whichever way the triangles wind.
+TEST(SurfaceDistance, TriangleMeshKeepsThePointOnItsSide) {
+  for (const bool flipped : {false, true}) {
+    btTriangleMesh mesh;
+    const btVector3 a(-1, 0, -1), b(1, 0, -1), c(1, 0, 1), d(-1, 0, 1);
+    if (flipped) {
+      mesh.addTriangle(a, b, c);
+      mesh.addTriangle(a, c, d);
+    } else {
+      mesh.addTriangle(a, c, b);
+      mesh.addTriangle(a, d, c);
+    }
+    const btBvhTriangleMeshShape triangles(&mesh, true);
+    EXPECT_TRUE(hasSurfaceQuery(triangles));
+    SurfacePoint s;
+    ASSERT_TRUE(nearestSurfacePoint(triangles, Vec3(0.3, 0.05, 0.2), 0.1, s));
+    EXPECT_NEAR(s.distance, 0.05 - 1e-4, 1e-6);  // the surface is 0.1 mm out from the triangles
+    EXPECT_NEAR(s.normal.y(), 1, 1e-6);
+    ASSERT_TRUE(nearestSurfacePoint(triangles, Vec3(0.3, -0.05, 0.2), 0.1, s));
+    EXPECT_NEAR(s.normal.y(), -1, 1e-6);
+    ASSERT_TRUE(nearestSurfacePoint(triangles, Vec3(1.05, 0.0, 0.0), 0.1, s));  // beyond the edge
+    EXPECT_NEAR(s.distance, 0.05 - 1e-4, 1e-6);
+    EXPECT_NEAR(s.normal.x(), 1, 1e-6);
+    EXPECT_FALSE(nearestSurfacePoint(triangles, Vec3(0.3, 0.2, 0.2), 0.1, s));
+  }
 }
 
 }  // namespace

@@ -32,12 +32,12 @@ struct BulletCouplingSettings {
   // Contacts with static and kinematic Bullet objects (mass 0) at the particles (off by default for now).
   // Each substep every particle within reach of such an object (what it can travel in the substep, plus
   // `margin`) gets a contact with the object's nearest surface point: closed forms for planes, boxes,
-  // spheres and capsules, libccd's GJK+EPA for other convex shapes, the nearest child of a compound.
+  // spheres and capsules, libccd's GJK+EPA for other convex shapes, the nearest child of a compound, the
+  // nearest triangle of a triangle mesh or heightfield.
   // The core enforces them inside its shape-matching passes (non-penetration, Coulomb friction with
   // `friction` × the object's; no restitution), so the particles that touch stop at once and the body
   // deforms, and can break, where it lands. The proxies ignore those objects (setIgnoreCollisionCheck),
-  // so no contact is counted twice; objects of other shapes (triangle meshes) and dynamic bodies still
-  // meet the proxies.
+  // so no contact is counted twice; dynamic bodies and other cleave bodies still meet the proxies.
   bool particleContacts = false;
   double contactRolling = 0.01;  // m: rolling resistance of those contacts (ParticleContact::rolling)
   double impactLocality = 0;   // 0..1, dimensionless (ignored with proxyPerRegion, whose proxies are local already)
