@@ -126,6 +126,28 @@ TEST(ParticleContacts, RestingBodiesSleepWithSleepingOn) {
   }
 }
 
+// A body thrown at 20, 50 and 100 m/s onto a 0.1 m static slab does not pass it: each particle's contact is
+// found within what it can travel in the substep (up to 1.7 m here), so it is stopped on the top face.
+TEST(ParticleContacts, FastBodiesDoNotPassAThinStaticSlab) {
+  for (const double speed : {20.0, 50.0, 100.0}) {
+    SCOPED_TRACE(speed);
+    TestWorld w;
+    w.addRigid(w.own(std::make_unique<btBoxShape>(btVector3(2, 0.05f, 2))), 0, btVector3(0, -0.05f, 0));
+    const BulletCouplingSettings coupling = particleCoupling();
+    auto body = makeBody(kBodies[0].asset(), btVector3(0, 1.5f, 0), BodySettings{}, coupling);
+    body->addToWorld(w.world.get());
+    ASSERT_TRUE(body->setVelocity(btVector3(0, btScalar(-speed), 0)));
+    double deepest = 0;
+    for (int frame = 0; frame < 60; ++frame) {
+      w.world->stepSimulation(kDt, 1, kDt);
+      deepest = std::min(deepest, lowestY(*body));
+    }
+    std::printf("[slab %.0f m/s] deepest %.2e m, frozen %d\n", speed, deepest, int(body->isFrozen()));
+    EXPECT_FALSE(body->isFrozen());
+    EXPECT_GE(deepest, -(coupling.margin + 1e-3));
+  }
+}
+
 struct DropResult {
   int firstContactSubstep = -1;
   double bottomSpeed = 0;  // m/s: the fastest downward speed of a touching particle one substep later
