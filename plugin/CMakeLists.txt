@@ -7,6 +7,7 @@ else()
   set(CLEAVE_BULLET_OTHER_PC bullet-float64)
 endif()
 # Bullet's imported targets (cleaveBullet::*) are found in the top-level CMakeLists.txt.
+find_package(ccd REQUIRED CONFIG)  # libccd (its own CMake package, target ccd): GJK/EPA of the particle contacts
 
 file(GLOB CLEAVE_BULLET_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(cleave_bullet ${CLEAVE_BULLET_SOURCES})
@@ -18,6 +19,7 @@ target_include_directories(cleave_bullet
 # No BulletSoftBody: the plugin does not use it (the bench and tests that build btSoftBody worlds link it).
 target_compile_definitions(cleave_bullet PUBLIC CLEAVE_BULLET_SCALAR_BYTES=${CLEAVE_BULLET_SCALAR_BYTES})
 target_link_libraries(cleave_bullet PUBLIC cleave::core cleaveBullet::Dynamics cleaveBullet::Collision cleaveBullet::LinearMath)
+target_link_libraries(cleave_bullet PRIVATE ccd)
 target_compile_options(cleave_bullet PRIVATE ${CLEAVE_WARNINGS})
 include(GNUInstallDirs)
 if(NOT CLEAVE_CORE_PREBUILT)  # such a build installs nothing (CMakeLists.txt)
