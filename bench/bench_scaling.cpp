@@ -12,11 +12,15 @@
 // (ParticleOrder::Slabs, as the paper bench's dumbbell), 2 rings, 10 iterations, warm-started
 // quaternion, fracture and surfaces on.
 //
+// Then the rotation methods against each other (rotation_methods.csv): per cluster-iteration on the dumbbell
+// and in a scene of 200 small spinning boxes.
+//
 // usage: cleave-bench-scaling --out DIR [--steps N]   (the 100k box is capped at N/5 timed steps)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <random>
 #include <string>
 #include <utility>
 #include <vector>
@@ -122,6 +126,45 @@ KernelResult kernels(RotationMethod rotation, int steps) {
   return {summarize(sm).median, summarize(pass).median, static_cast<double>(bytes), triadBytesPerMs(bytes, 200)};
 }
 
+const char* methodName(RotationMethod m) {
+  return m == RotationMethod::Svd ? "svd" : m == RotationMethod::WarmQuaternion ? "warm-quaternion" : "warm-newton";
+}
+
+// The many-small-bodies scene: 200 boxes of 0.3 m, 3 × 3 × 3 cells (64 particles), 1 ring, 10 iterations,
+// each stretched 10 % along a random axis and spinning at 3 rad/s about another, in free fall (no
+// ground: the core alone), so every cluster turns and deforms each step. Returns the median over steps
+// of the summed shape-matching time of the 200 bodies (ms a step).
+double boxesShapeMatchingMs(RotationMethod rotation, int steps) {
+  auto mesh = makeBox(Vec3(0.3, 0.3, 0.3), Eigen::Vector3i(3, 3, 3)).value();
+  auto asset = cookBody(std::move(mesh), CookSettings{.density = 1000, .rings = 1}).value();
+  BodySettings s;
+  s.iterations = 10;
+  s.rotationMethod = rotation;
+  std::vector<Body> bodies;
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n(0, 1);
+  for (int b = 0; b < 200; ++b) {
+    Body body = Body::create(asset, s).value();
+    const Vec3 stretch = Vec3(n(rng), n(rng), n(rng)).normalized(), axis = Vec3(n(rng), n(rng), n(rng)).normalized();
+    for (int i = 0; i < body.particleCount(); ++i) {
+      const Vec3 x = body.positions()[i];
+      body.setPosition(i, x + 0.1 * stretch.dot(x) * stretch);
+      body.setVelocity(i, 3.0 * axis.cross(x));
+    }
+    bodies.push_back(std::move(body));
+  }
+  std::vector<double> ms;
+  for (int k = 0; k < steps + 5; ++k) {
+    double sum = 0;
+    for (Body& body : bodies) {
+      body.step(1.0 / 60);
+      sum += body.lastStepStats().shapeMatchingMs;
+    }
+    if (k >= 5) ms.push_back(sum);
+  }
+  return summarize(ms).median;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -184,6 +227,38 @@ int main(int argc, char** argv) {
   kcsv.row(fmt("svd,%.5f,%.5f,%.3f", ks.iterationMs, ks.passMs, ks.iterationMs / ks.passMs));
   std::printf("T7: iteration %.4f ms (quaternion), %.4f ms (SVD), bare pass %.4f ms\n", kq.iterationMs, ks.iterationMs,
               kq.passMs);
+
+  // The default rotation (warm Newton) against the warm quaternion (3 iterations, its default) and the
+  // SVD: cost per cluster-iteration in the dumbbell's shape matching and in the 200-box scene. Methods
+  // alternate over five rounds (the VM's speed drifts); each ratio is the median of the rounds' ratios.
+  {
+    const int clusters = cookBody(paperDumbbell(), CookSettings{.density = 1000, .rings = 1}).value()->clusters.count();
+    const RotationMethod methods[] = {RotationMethod::WarmQuaternion, RotationMethod::WarmNewton, RotationMethod::Svd};
+    constexpr int kMethodRounds = 5;
+    std::vector<double> iteration[3], boxes[3], iterationRatio[3], boxesRatio[3];
+    for (int round = 0; round < kMethodRounds; ++round)
+      for (int m = 0; m < 3; ++m) {
+        const bool svd = methods[m] == RotationMethod::Svd;
+        iteration[m].push_back(kernels(methods[m], svd ? std::max(20, steps / 4) : steps).iterationMs);
+        boxes[m].push_back(boxesShapeMatchingMs(methods[m], svd ? 10 : 30));
+        iterationRatio[m].push_back(iteration[m].back() / iteration[0].back());
+        boxesRatio[m].push_back(boxes[m].back() / boxes[0].back());
+      }
+    Csv rcsv(out + "/rotation_methods.csv",
+             "shape-matching cost by rotation method: (a) paper dumbbell 1 ring 10 it pinned under gravity, per "
+             "cluster-iteration (median over steps); (b) 200 boxes of 64 particles (3x3x3 cells, 1 ring, 10 it) "
+             "stretched 10 % and spinning at 3 rad/s in free fall, shape-matching ms a step summed over the bodies; "
+             "5 rounds alternating the methods, medians; ratios are medians of each round's ratio to the warm quaternion",
+             "rotation,dumbbell_clusters,dumbbell_ns_per_cluster_iteration,dumbbell_vs_warm_quaternion,boxes200_ms_per_step,"
+             "boxes200_vs_warm_quaternion");
+    for (int m = 0; m < 3; ++m) {
+      const double it = summarize(iteration[m]).median, bx = summarize(boxes[m]).median;
+      const double ir = summarize(iterationRatio[m]).median, br = summarize(boxesRatio[m]).median;
+      rcsv.row(fmt("%s,%d,%.2f,%.3f,%.3f,%.3f", methodName(methods[m]), clusters, 1e6 * it / clusters, ir, bx, br));
+      std::printf("rotation %-15s: %.2f ns per cluster-iteration (x%.3f), 200 boxes %.3f ms a step (x%.3f)\n",
+                  methodName(methods[m]), 1e6 * it / clusters, ir, bx, br);
+    }
+  }
   // The honest floor (issue 30): the bare pass is plain scalar code and slower than the vectorised
   // iteration, so it bounds nothing; bytes moved / a triad's bandwidth on arrays of the same size does.
   std::printf("T7 floor: %.0f KiB per iteration at %.1f GB/s (triad, same size) = %.4f ms; iteration / floor %.2f, "

@@ -189,10 +189,13 @@ BodySettings readSettings(JsonObject& parent, const Vec3& gravity, const BodySet
                               {"apq", "deformationGradient"}) == "apq"
                          ? RotationSource::Apq
                          : RotationSource::DeformationGradient;
-  s.rotationMethod = o.choice("rotationMethod", s.rotationMethod == RotationMethod::Svd ? "svd" : "warmQuaternion",
-                              {"svd", "warmQuaternion"}) == "svd"
-                         ? RotationMethod::Svd
-                         : RotationMethod::WarmQuaternion;
+  const char* const methodName = s.rotationMethod == RotationMethod::Svd              ? "svd"
+                                 : s.rotationMethod == RotationMethod::WarmQuaternion ? "warmQuaternion"
+                                                                                      : "warmNewton";
+  const std::string method = o.choice("rotationMethod", methodName, {"warmNewton", "svd", "warmQuaternion"});
+  s.rotationMethod = method == "svd"              ? RotationMethod::Svd
+                     : method == "warmQuaternion" ? RotationMethod::WarmQuaternion
+                                                  : RotationMethod::WarmNewton;
   s.quaternionIterations = integer(o, "quaternionIterations", s.quaternionIterations, R::quaternionIterations);
   s.gravity = o.vec3("gravity", s.gravity, R::gravityComponent.hi);
   s.linearDamping = number(o, "linearDamping", s.linearDamping, R::linearDamping);

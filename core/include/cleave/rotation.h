@@ -11,6 +11,7 @@ namespace cleave {
 enum class RotationMethod {
   Svd,             // exact reference: Jacobi SVD
   WarmQuaternion,  // Müller et al. 2016: a few cheap iterations from the previous step's rotation
+  WarmNewton,      // default: Newton's method from the previous rotation, to rounding (rotationByWarmNewton)
 };
 
 // Closest proper rotation to A in the Frobenius norm: R = U·diag(1, 1, det(U Vᵀ))·Vᵀ from A = U Σ Vᵀ
@@ -57,8 +58,20 @@ Mat3 rotationByNewtonPolar(const Mat3& A);
 //    start. Rank-deficient A: a rotation with Rᵀ A symmetric (planar: the SVD answer, at rate
 //    σ1/(σ1+σ2); collinear: the dominant direction is matched after ~1 iteration, the spin about
 //    it is left as in the warm start).
-// Use RotationMethod::Svd where the rotation must be exact (e.g. initialisation, fracture tests).
 Quat rotationByWarmQuaternion(const Mat3& A, const Quat& warmStart, int iterations);
+
+// The rotation of rotationBySvd (to ~1e-13 in the Frobenius norm on well-separated singular values),
+// found from warmStart by Newton's method for the maximum of tr(Rᵀ A) over rotations: the step of
+// Müller et al. 2016 (above) with its Hessian approximation |tr(A Rᵀ)|·I replaced by the Hessian
+//   ω = H⁻¹ Σ_i r_i × a_i,  H = tr(M)·I − (M + Mᵀ)/2,  M = A Rᵀ,  R ← exp(ω)·R
+// (Newton's method on a Lie group: Absil, Mahony, Sepulchre 2008, "Optimization Algorithms on Matrix
+// Manifolds", §6). Quadratic convergence: from the previous step's rotation two or three steps. Where
+// H is not safely positive definite or its step exceeds 0.5 rad, Müller's step instead; it stops
+// when a Newton step is below 1e-7 rad. A lane not converged after 40 steps (A near rank 1, or
+// det(A) < 0 with σ2 ≈ σ3: the maximiser is not unique there) returns rotationBySvd's result.
+// Same input handling as rotationByWarmQuaternion (zero or non-finite A: the warm start unchanged).
+// A unit quaternion, never NaN.
+Quat rotationByWarmNewton(const Mat3& A, const Quat& warmStart);
 
 // Dispatcher used by the solver: returns the rotation of A by `method` and stores it in warmStart
 // (also after the SVD path, so switching methods keeps a good warm start).

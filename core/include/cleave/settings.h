@@ -42,8 +42,8 @@ struct BodySettings {
   int iterations = 10;         // shape-matching passes per step (more = stiffer, slower)
   double stiffness = 1.0;      // α ∈ [0, 1]: fraction of the way to the goal per pass
   RotationSource rotationSource = RotationSource::Apq;
-  RotationMethod rotationMethod = RotationMethod::Svd;
-  int quaternionIterations = 3;                // iterations of the warm-started quaternion method per pass
+  RotationMethod rotationMethod = RotationMethod::WarmNewton;  // exact; Svd is the slow reference
+  int quaternionIterations = 3;  // iterations per pass of RotationMethod::WarmQuaternion (only)
   Vec3 gravity = Vec3(0, -9.81, 0);            // m/s², Y up as in Bullet's demos
   double linearDamping = 0;                    // 1/s: velocities decay as exp(−linearDamping·dt) each step
   double maxSpeed = 1e4;                       // m/s: particle speeds are clamped to this (a safety net)

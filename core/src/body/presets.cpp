@@ -5,7 +5,6 @@ namespace cleave {
 PresetSettings presetSettings(Preset preset) {
   PresetSettings p;
   p.cook.rings = 5;
-  p.body.rotationMethod = RotationMethod::WarmQuaternion;
   switch (preset) {
     case Preset::Fast: p.body.iterations = 2; break;
     case Preset::Balanced: p.body.iterations = 10; break;

@@ -126,6 +126,9 @@ inline std::uint64_t maxAbsBits(const double* v, int n) {
   return m;
 }
 
+// Newton's step (rad) below which a lane stops: the error left is of its square, rounding level.
+constexpr double kNewtonStop = 1e-7;
+
 }  // namespace
 
 // The lane kernels, compiled once per register width (rotation_lanes.inc): SSE2 (two lanes, every
@@ -191,7 +194,32 @@ void solveRotationLanes(RotationLanes& lanes, int iterations) {
   solveRotationLanes(width, lanes, iterations);
 }
 
-void warmQuaternionRotations(int count, const Mat3* A, Quat* warm, Mat3* R, int iterations) {
+void solveRotationLanesNewton(int width, RotationLanes& lanes) {
+#ifdef CLEAVE_AVX_KERNELS
+  if (width == 8) {
+    lanes8::solveNewton(lanes, kNewtonMaxIterations);
+    return;
+  }
+  if (width == 4) {
+    lanes4::solveNewton(lanes, kNewtonMaxIterations);
+    return;
+  }
+#endif
+  (void)width;
+  lanes2::solveNewton(lanes, kNewtonMaxIterations);
+}
+
+void solveRotationLanesNewton(RotationLanes& lanes) {
+  static const int width = rotationLaneWidth();
+  solveRotationLanesNewton(width, lanes);
+}
+
+namespace {
+
+// The batches of warmQuaternionRotations and warmNewtonRotations: A and the warm starts into the lanes,
+// solve(lanes), the results back.
+template <class Solve>
+void laneBatches(int count, const Mat3* A, Quat* warm, Mat3* R, Solve solve) {
   constexpr int L = kRotationBatch;
   RotationLanes lanes;
   for (int k0 = 0; k0 < count; k0 += L) {
@@ -201,12 +229,28 @@ void warmQuaternionRotations(int count, const Mat3* A, Quat* warm, Mat3* R, int 
       for (int e = 0; e < 9; ++e) lanes.a[e][l] = used ? A[k0 + l].data()[e] : 0.0;
       lanes.setStart(l, used ? warm[k0 + l] : Quat::Identity());
     }
-    solveRotationLanes(lanes, iterations);
+    solve(lanes);
     for (int l = 0; l < n; ++l) {
       warm[k0 + l] = lanes.result(l);
       if (R) R[k0 + l] = lanes.rotation(l);
     }
   }
+}
+
+}  // namespace
+
+void warmQuaternionRotations(int count, const Mat3* A, Quat* warm, Mat3* R, int iterations) {
+  laneBatches(count, A, warm, R, [iterations](RotationLanes& lanes) { solveRotationLanes(lanes, iterations); });
+}
+
+void warmNewtonRotations(int count, const Mat3* A, Quat* warm, Mat3* R) {
+  laneBatches(count, A, warm, R, [](RotationLanes& lanes) { solveRotationLanesNewton(lanes); });
+}
+
+Quat rotationByWarmNewton(const Mat3& A, const Quat& warmStart) {
+  Quat q = warmStart;
+  warmNewtonRotations(1, &A, &q, nullptr);
+  return q;
 }
 
 Quat rotationByWarmQuaternion(const Mat3& A, const Quat& warmStart, int iterations) {
@@ -222,7 +266,8 @@ Mat3 extractRotation(const Mat3& A, RotationMethod method, Quat& warmStart, int 
     warmStart.normalize();
     return R;
   }
-  warmStart = rotationByWarmQuaternion(A, warmStart, quaternionIterations);
+  warmStart = method == RotationMethod::WarmNewton ? rotationByWarmNewton(A, warmStart)
+                                                   : rotationByWarmQuaternion(A, warmStart, quaternionIterations);
   return warmStart.toRotationMatrix();
 }
 

@@ -49,6 +49,18 @@ struct RotationLanes {
 // the (normalised) start. Every lane is computed for every batch; callers ignore the unused ones.
 void solveRotationLanes(RotationLanes& lanes, int iterations);
 
+// Most Newton iterations solveRotationLanesNewton takes before a lane falls back to the SVD (from a
+// warm start it converges in two or three; from identity, Müller's steps first close to 0.5 rad).
+constexpr int kNewtonMaxIterations = 40;
+
+// For each lane: q ← rotationByWarmNewton(A, q) and r its rotation matrix (as solveRotationLanes).
+void solveRotationLanesNewton(RotationLanes& lanes);
+void solveRotationLanesNewton(int width, RotationLanes& lanes);  // the width chosen as below
+
+// For k in [0, count): warm[k] ← rotationByWarmNewton(A[k], warm[k]) and R[k] its rotation matrix
+// (R may be null).
+void warmNewtonRotations(int count, const Mat3* A, Quat* warm, Mat3* R);
+
 // Lanes per register the rotation kernel uses on this CPU: 8 (AVX-512F), 4 (AVX; both where the CPU
 // has it and the build is GCC on x86-64) or 2 (SSE2). All give the same bits; the width only changes
 // speed. The other AVX loops of the solver run where this is at least 4.

@@ -29,10 +29,14 @@ inline V load(const double* p) {
 
 // One batch of kRotationBatch lanes, W per register. Lanes with active = 0 from the start (padding,
 // or a zero or non-finite A) hold the identity matrix and keep their quaternion; their arithmetic
-// stays finite, so the batch raises no FP exception either.
+// stays finite, so the batch raises no FP exception either. With Newton, a lane whose Hessian is
+// safely positive definite takes Newton's step instead of Müller's and stops once that step is below
+// kNewtonStop; active then marks the lanes that did not converge.
+template <bool Newton>
 void iterate(const V (&a)[9][H], V (&q)[4][H], M (&active)[H], int iterations) {
   for (int it = 0; it < iterations; ++it) {
     V wx[H], wy[H], wz[H], theta2[H];
+    [[maybe_unused]] M newtonStep[H];
     for (int h = 0; h < H; ++h) {
       const V w = q[0][h], x = q[1][h], y = q[2][h], z = q[3][h];
       // R = rotation matrix of the unit quaternion (w, x, y, z).
@@ -56,6 +60,35 @@ void iterate(const V (&a)[9][H], V (&q)[4][H], M (&active)[H], int iterations) {
       wy[h] = oy * inv;
       wz[h] = oz * inv;
       theta2[h] = wx[h] * wx[h] + wy[h] * wy[h] + wz[h] * wz[h];
+      if constexpr (Newton) {
+        // Newton on SO(3): ω = H⁻¹ g with g = Σ r_i × a_i and H = tr(M)·I − sym(M), M = A Rᵀ, the
+        // Hessian of tr(Rᵀ A) along exp(ω)·R (Müller's step takes H ≈ |tr M|·I).
+        const V m00 = A00 * r00 + A01 * r01 + A02 * r02, m11 = A10 * r10 + A11 * r11 + A12 * r12;
+        const V m22 = A20 * r20 + A21 * r21 + A22 * r22;
+        const V s01 = 0.5 * ((A00 * r10 + A01 * r11 + A02 * r12) + (A10 * r00 + A11 * r01 + A12 * r02));
+        const V s02 = 0.5 * ((A00 * r20 + A01 * r21 + A02 * r22) + (A20 * r00 + A21 * r01 + A22 * r02));
+        const V s12 = 0.5 * ((A10 * r20 + A11 * r21 + A12 * r22) + (A20 * r10 + A21 * r11 + A22 * r12));
+        const V h00 = m11 + m22, h11 = m00 + m22, h22 = m00 + m11;  // H's diagonal; off-diagonal −s
+        const V c00 = h11 * h22 - s12 * s12, c11 = h00 * h22 - s02 * s02, c22 = h00 * h11 - s01 * s01;
+        const V c01 = s02 * s12 + s01 * h22, c02 = s01 * s12 + s02 * h11, c12 = s01 * s02 + s12 * h00;
+        const V det = h00 * c00 - (s01 * c01 + s02 * c02);
+        const V trace = h00 + h11 + h22;
+        // Positive definite (Sylvester) with det above 1e-9·tr³ (|a_ij| ≤ 1): near a maximum, away from
+        // the rank-1 and tied-reflection cases where the maximiser is not unique.
+        const M pd = (h00 > 0.0) & (c22 > 0.0) & (det > 1e-9 * (trace * trace * trace));
+        const V invDet = 1.0 / pick(pd, det, V{} + 1.0);
+        const V nx = (c00 * ox + c01 * oy + c02 * oz) * invDet;
+        const V ny = (c01 * ox + c11 * oy + c12 * oz) * invDet;
+        const V nz = (c02 * ox + c12 * oy + c22 * oz) * invDet;
+        const V n2 = nx * nx + ny * ny + nz * nz;
+        // Newton's step where it is at most 0.5 rad (inside its quadratic basin), Müller's otherwise.
+        const M take = pd & (n2 <= 0.25);
+        wx[h] = pick(take, nx, wx[h]);
+        wy[h] = pick(take, ny, wy[h]);
+        wz[h] = pick(take, nz, wz[h]);
+        theta2[h] = pick(take, n2, theta2[h]);
+        newtonStep[h] = take;
+      }
     }
     // Converged: a step below 1e-15 rad changes nothing in double precision; the lane stops.
     M big[H], anyActive{}, anyBig{};
@@ -102,6 +135,8 @@ void iterate(const V (&a)[9][H], V (&q)[4][H], M (&active)[H], int iterations) {
       q[1][h] = pick(active[h], rx * n, x);
       q[2][h] = pick(active[h], ry * n, y);
       q[3][h] = pick(active[h], rz * n, z);
+      // Newton's error after a step of θ is O(θ²): below kNewtonStop the lane is exact to rounding.
+      if constexpr (Newton) active[h] = active[h] & ~(newtonStep[h] & (M)(theta2[h] < kNewtonStop * kNewtonStop));
     }
   }
 }
@@ -110,8 +145,10 @@ void iterate(const V (&a)[9][H], V (&q)[4][H], M (&active)[H], int iterations) {
 // the start quaternion and the scaling by max|a_ij| lane-wise on the bit patterns (no floating-point
 // compare, so NaN lanes raise nothing), the iterations, then the quaternions and their rotation
 // matrices back into the rows. The rare lanes (a start that is not unit to 1e-8, a subnormal scale)
-// take the scalar code afterwards.
-void solve(RotationLanes& lanes, int iterations) {
+// take the scalar code afterwards. With Newton, `iterations` is the most taken, and a lane that has
+// not converged by then gets rotationBySvd's answer.
+template <bool Newton>
+void solveLanes(RotationLanes& lanes, int iterations) {
   constexpr long long kAbs = 0x7fffffffffffffffLL;
   V a[9][H], q[4][H];
   M act[H], tiny[H], oddStart[H], anyTiny{}, anyOddStart{};
@@ -170,7 +207,24 @@ void solve(RotationLanes& lanes, int iterations) {
         const double scale = std::bit_cast<double>(maxAbsBits(entries, 9));
         for (int e = 0; e < 9; ++e) a[e][h][l] = entries[e] / scale;
       }
-  iterate(a, q, act, iterations);
+  iterate<Newton>(a, q, act, iterations);
+  if constexpr (Newton) {
+    M anyLeft{};
+    for (int h = 0; h < H; ++h) anyLeft |= act[h];
+    if (anyLane(anyLeft))
+      for (int h = 0; h < H; ++h)
+        for (int l = 0; l < W; ++l) {
+          if (!act[h][l]) continue;
+          const int k = h * W + l;
+          Mat3 m;
+          for (int e = 0; e < 9; ++e) m.data()[e] = lanes.a[e][k];
+          const Quat n = Quat(rotationBySvd(m)).normalized();
+          q[0][h][l] = n.w();
+          q[1][h][l] = n.x();
+          q[2][h][l] = n.y();
+          q[3][h][l] = n.z();
+        }
+  }
   for (int h = 0; h < H; ++h) {
     // R = the rotation matrix of q, with Eigen's Quaternion::toRotationMatrix formula (same operations
     // in the same order), column-major entries.
@@ -185,3 +239,6 @@ void solve(RotationLanes& lanes, int iterations) {
     for (int e = 0; e < 4; ++e) std::memcpy(lanes.q[e] + h * W, &q[e][h], sizeof q[e][h]);
   }
 }
+
+void solve(RotationLanes& lanes, int iterations) { solveLanes<false>(lanes, iterations); }
+void solveNewton(RotationLanes& lanes, int iterations) { solveLanes<true>(lanes, iterations); }

@@ -325,7 +325,7 @@ void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRe
     }
     return;
   }
-  // Warm quaternion: the matrices of kRotationBatch clusters go straight into the lanes of one batch
+  // Warm quaternion or warm Newton: the matrices of kRotationBatch clusters go straight into the lanes of one batch
   // and the results straight back to the clusters (a lane's result does not depend on its batch or
   // lane, see rotation_batch.h; a massless cluster is an unused lane, a zero matrix, and gets the
   // identity).
@@ -357,7 +357,11 @@ void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRe
         for (int e = 0; e < 9; ++e) lanes.a[e][l] = m.data()[e];
       }
     for (int l = 0; l < L; ++l) lanes.setStart(l, used[l] ? warm[c0 + l] : Quat::Identity());
-    solveRotationLanes(lanes, quaternionIterations);
+    if (method == RotationMethod::WarmNewton) {
+      solveRotationLanesNewton(lanes);
+    } else {
+      solveRotationLanes(lanes, quaternionIterations);
+    }
     for (int l = 0; l < n; ++l) {
       if (used[l]) {
         warm[c0 + l] = lanes.result(l);

@@ -1,4 +1,6 @@
-// Rotation extraction (SVD reference and warm quaternion), principal stretch, pseudo-inverse.
+// Rotation extraction (SVD reference, Newton polar, warm quaternion, warm Newton), principal stretch,
+// pseudo-inverse.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -563,6 +565,150 @@ TEST(RotationByWarmQuaternion, AllRegisterWidthsGiveTheSameBits) {
   }
 }
 
+// ---------------------------------------------------------------- warm Newton path (the default)
+
+Mat3 newtonRotation(const Mat3& A, const Quat& start = Quat::Identity()) {
+  return rotationByWarmNewton(A, start).toRotationMatrix();
+}
+
+// A = U diag(σ) Vᵀ with random U, V and σ in [lo, hi] at least `gap`·hi apart, det(A) of the given sign.
+Mat3 randomDeformation(double lo, double hi, double gap, bool inverted) {
+  Vec3 sigma;
+  do {
+    sigma = Vec3(uniform(lo, hi), uniform(lo, hi), uniform(lo, hi));
+    std::sort(sigma.data(), sigma.data() + 3);
+  } while (sigma[1] - sigma[0] < gap * hi || sigma[2] - sigma[1] < gap * hi);
+  if (inverted) sigma[0] = -sigma[0];  // the least stretched direction reflected
+  return randomRotation() * sigma.asDiagonal() * randomRotation().transpose();
+}
+
+TEST(RotationByWarmNewton, RecoversTheRotationOfKnownDeformations) {
+  // A = R0·S, S symmetric positive definite: the rotation factor is R0. From a warm start (the
+  // solver's case: within 0.2 rad) and from identity (within 3 rad).
+  double worstWarm = 0.0, worstCold = 0.0;
+  for (int k = 0; k < 3000; ++k) {
+    const Mat3 R0 = randomRotation();
+    const Mat3 A = R0 * randomSpd(0.3, 3.0) * std::pow(10.0, uniform(-6.0, 6.0));
+    const Mat3 near = Eigen::AngleAxisd(uniform(0.0, 0.2), randomRotation().col(0)).toRotationMatrix() * R0;
+    const Mat3 Rw = newtonRotation(A, Quat(near));
+    expectProperRotation(Rw);
+    worstWarm = std::fmax(worstWarm, rotationDistance(Rw, R0));
+    const Mat3 far = Eigen::AngleAxisd(uniform(0.0, 3.0), randomRotation().col(0)).toRotationMatrix() * R0;
+    const Mat3 Rc = newtonRotation(A, Quat(far));
+    expectProperRotation(Rc);
+    worstCold = std::fmax(worstCold, rotationDistance(Rc, R0));
+  }
+  std::printf("warm Newton vs the known rotation: warm start %.1e, cold start %.1e rad\n", worstWarm, worstCold);
+  EXPECT_LT(worstWarm, 1e-13);
+  EXPECT_LT(worstCold, 1e-13);
+}
+
+TEST(RotationByWarmNewton, AgreesWithSvdOnGeneralAndInvertedMatrices) {
+  // General A (also det < 0, i.e. a reflected element): the closest proper rotation, as the SVD.
+  for (bool inverted : {false, true}) {
+    double worst = 0.0;
+    for (int k = 0; k < 3000; ++k) {
+      const Mat3 A = randomDeformation(0.05, 2.0, 0.02, inverted);
+      ASSERT_EQ(A.determinant() < 0, inverted);
+      const Mat3 R = newtonRotation(A, Quat(randomRotation()));
+      expectProperRotation(R);
+      worst = std::fmax(worst, rotationDistance(R, rotationBySvd(A)));
+    }
+    std::printf("warm Newton vs SVD, %s: %.1e rad\n", inverted ? "det < 0" : "det > 0", worst);
+    EXPECT_LT(worst, 1e-11) << (inverted ? "inverted" : "proper");
+  }
+}
+
+TEST(RotationByWarmNewton, DegenerateMatrices) {
+  for (int k = 0; k < 500; ++k) {
+    const Mat3 R0 = randomRotation();
+    const Quat start(randomRotation());
+    // Rank 2 (a flattened cluster): unique, exact.
+    const Mat3 planar = R0 * Vec3(uniform(0.5, 2.0), uniform(0.5, 2.0), 0.0).asDiagonal();
+    const Mat3 R2 = newtonRotation(planar, start);
+    expectProperRotation(R2);
+    EXPECT_LT(rotationDistance(R2, R0), 1e-12);
+    // Rank 1 (collinear): not unique; the dominant direction is matched.
+    const Mat3 R1 = newtonRotation(R0 * Vec3(uniform(0.5, 2.0), 0.0, 0.0).asDiagonal(), start);
+    expectProperRotation(R1);
+    EXPECT_LT((R1 * Vec3::UnitX() - R0 * Vec3::UnitX()).norm(), 1e-12);
+    // Reflection with tied σ2 = σ3 (not unique either): a proper rotation fitting as well as the SVD's.
+    const Mat3 tied = R0 * Vec3(2.0, 1.0, -1.0).asDiagonal();
+    const Mat3 Rt = newtonRotation(tied, start);
+    expectProperRotation(Rt);
+    EXPECT_NEAR((tied - Rt).squaredNorm(), (tied - rotationBySvd(tied)).squaredNorm(), 1e-9);
+  }
+  // Zero or non-finite A: the warm start, unchanged.
+  const Quat start(Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()));
+  EXPECT_TRUE(rotationByWarmNewton(Mat3::Zero(), start).isApprox(start, 1e-15));
+  Mat3 bad = Mat3::Identity();
+  bad(0, 1) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_TRUE(rotationByWarmNewton(bad, start).isApprox(start, 1e-15));
+  // Half a turn from the start, the start sits on a saddle: still the answer.
+  const Mat3 half = Eigen::AngleAxisd(M_PI, Vec3::UnitZ()).toRotationMatrix();
+  EXPECT_LT(rotationDistance(newtonRotation(half * randomSpd(0.5, 2.0)), half), 1e-12);
+}
+
+TEST(RotationByWarmNewton, RandomMatricesNeverNaN) {
+  for (int k = 0; k < 10000; ++k) {
+    const Mat3 A = fuzzMatrix(k);
+    const Quat q = rotationByWarmNewton(A, Quat(randomRotation()));
+    expectUnitQuaternion(q);
+    expectProperRotation(q.toRotationMatrix());
+    // Never a worse fit than the SVD's answer (equal to rounding where that answer is unique).
+    const double scale = A.cwiseAbs().maxCoeff();
+    if (scale > 0) {
+      const Mat3 a = A / scale;
+      EXPECT_LE((a - q.toRotationMatrix()).squaredNorm(), (a - rotationBySvd(A)).squaredNorm() + 1e-9);
+    }
+    if (::testing::Test::HasFailure()) {
+      ADD_FAILURE() << "input " << k << ":\n" << A;
+      return;
+    }
+  }
+}
+
+// As for the warm quaternion: a lane's result depends on neither its lane, its neighbours nor the
+// register width.
+TEST(RotationByWarmNewton, LanesAndRegisterWidthsGiveTheSameBits) {
+  constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+  const int n = 200;
+  std::vector<Mat3> inputs(n);
+  std::vector<Quat> starts(n);
+  for (int k = 0; k < n; ++k) {
+    inputs[k] = fuzzMatrix(k);
+    if (k % 37 == 0) inputs[k](1, 1) = kNan;
+    if (k % 41 == 0) inputs[k] = Vec3(2.0, 1.0, -1.0).asDiagonal();  // falls back to the SVD
+    starts[k] = k % 43 == 0 ? Quat(0, 0, 0, 0) : Quat(randomRotation());
+  }
+  std::vector<Quat> alone(starts), batch(starts);
+  std::vector<Mat3> aloneR(n), batchR(n);
+  for (int k = 0; k < n; ++k) warmNewtonRotations(1, &inputs[k], &alone[k], &aloneR[k]);
+  warmNewtonRotations(n, inputs.data(), batch.data(), batchR.data());
+  for (int k = 0; k < n; ++k) {
+    ASSERT_TRUE(sameBits(batch[k].coeffs().data(), alone[k].coeffs().data(), 4)) << "input " << k;
+    ASSERT_TRUE(sameBits(batchR[k].data(), aloneR[k].data(), 9)) << "input " << k;
+  }
+  for (int width = 4; width <= rotationLaneWidth(); width *= 2)
+    for (int k0 = 0; k0 + kRotationBatch <= n; k0 += kRotationBatch) {
+      RotationLanes sse2;
+      for (int l = 0; l < kRotationBatch; ++l) {
+        for (int e = 0; e < 9; ++e) sse2.a[e][l] = inputs[k0 + l].data()[e];
+        sse2.setStart(l, starts[k0 + l]);
+      }
+      RotationLanes wide = sse2;
+      solveRotationLanesNewton(2, sse2);
+      solveRotationLanesNewton(width, wide);
+      for (int l = 0; l < kRotationBatch; ++l)
+        for (int e = 0; e < 9; ++e) {
+          ASSERT_TRUE(sameBits(&sse2.r[e][l], &wide.r[e][l], 1)) << "width " << width << " input " << k0 + l;
+          if (e < 4) {
+            ASSERT_TRUE(sameBits(&sse2.q[e][l], &wide.q[e][l], 1)) << "width " << width;
+          }
+        }
+    }
+}
+
 TEST(ExtractRotation, DispatchesAndUpdatesWarmStart) {
   const Mat3 R0 = Eigen::AngleAxisd(1.0, Vec3(0, 1, 1).normalized()).toRotationMatrix();
   const Mat3 A = R0 * randomSpd(0.5, 2.0);
@@ -576,6 +722,11 @@ TEST(ExtractRotation, DispatchesAndUpdatesWarmStart) {
   const Mat3 Rq = extractRotation(A, RotationMethod::WarmQuaternion, warm, 40);
   EXPECT_LT(rotationDistance(Rq, R0), 1e-9);
   EXPECT_LT((warm.toRotationMatrix() - Rq).cwiseAbs().maxCoeff(), 1e-15);
+
+  warm = Quat::Identity();
+  const Mat3 Rn = extractRotation(A, RotationMethod::WarmNewton, warm, 1);  // the iterations are ignored
+  EXPECT_LT(rotationDistance(Rn, R0), 1e-13);
+  EXPECT_LT((warm.toRotationMatrix() - Rn).cwiseAbs().maxCoeff(), 1e-15);
 }
 
 // ---------------------------------------------------------------- stretch and pseudo-inverse
