@@ -192,7 +192,7 @@ BodySettings readSettings(JsonObject& parent, const Vec3& gravity, const BodySet
   const char* const methodName = s.rotationMethod == RotationMethod::Svd              ? "svd"
                                  : s.rotationMethod == RotationMethod::WarmQuaternion ? "warmQuaternion"
                                                                                       : "warmNewton";
-  const std::string method = o.choice("rotationMethod", methodName, {"warmNewton", "svd", "warmQuaternion"});
+  const std::string method = o.choice("rotationMethod", methodName, {"svd", "warmQuaternion", "warmNewton"});
   s.rotationMethod = method == "svd"              ? RotationMethod::Svd
                      : method == "warmQuaternion" ? RotationMethod::WarmQuaternion
                                                   : RotationMethod::WarmNewton;
@@ -594,6 +594,15 @@ Result<Scene> parseScene(const std::string& text, const std::string& scenePath, 
     } else {
       for (std::size_t i = 0; i < bodies->size() && scene.bodies.size() <= kMaxBodies; ++i)
         readBody((*bodies)[i], indexPath("bodies", i), scene, ctx, scene.bodies);
+    }
+  }
+  // A colliding body's substep must let the proxies' contacts hold it (bullet::maxCouplingStep).
+  for (const BodySpec& b : scene.bodies) {
+    if (!b.collide) continue;
+    const Vec3 g = b.coupling.useWorldGravity ? scene.gravity : b.settings.gravity;
+    if (const Result<void> step = bullet::validateCouplingStep(scene.timeStep / scene.substeps, g, b.coupling); !step) {
+      ctx.errors.add("timeStep", "timeStep / substeps, for " + b.keyPath + " (" + b.name + "): " + step.error());
+      break;
     }
   }
   if (const Json* rigids = o.child("rigidBodies")) {

@@ -1,5 +1,8 @@
 #include "cleave/bullet/coupling_settings.h"
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace cleave::bullet {
@@ -35,6 +38,21 @@ Result<void> validateCouplingSettings(const BulletCouplingSettings& s) {
       return Error{out.str()};
     }
   return {};
+}
+
+double maxCouplingStep(const Vec3& gravity, const BulletCouplingSettings& settings) {
+  const double g = gravity.norm();
+  return g > 0 ? std::sqrt(std::max(settings.margin, 0.0) / (2 * g)) : std::numeric_limits<double>::infinity();
+}
+
+Result<void> validateCouplingStep(double dt, const Vec3& gravity, const BulletCouplingSettings& settings) {
+  const double limit = maxCouplingStep(gravity, settings);
+  if (dt <= limit) return {};
+  std::ostringstream out;
+  out << "timeStep " << dt << " s with gravity " << gravity.norm() << " m/s² is too large for the proxies' margin "
+      << settings.margin << " m: a resting body would sink through static ground (gravity·timeStep² must be at most "
+      << "margin / 2; the largest step here is " << limit << " s: use more substeps, or a larger margin)";
+  return Error{out.str()};
 }
 
 }  // namespace cleave::bullet
