@@ -93,7 +93,7 @@ TEST_P(RigidRecovery, GoalEqualsPositionForARigidlyMovedBody) {
 INSTANTIATE_TEST_SUITE_P(
     AllSwitches, RigidRecovery,
     ::testing::Combine(::testing::Values(RotationSource::Apq, RotationSource::DeformationGradient),
-                       ::testing::Values(RotationMethod::Svd, RotationMethod::WarmQuaternion),
+                       ::testing::Values(RotationMethod::Svd, RotationMethod::WarmQuaternion, RotationMethod::WarmNewton),
                        ::testing::Values(1, 2)));
 
 // matchClusters accumulates Apq in one pass, Σ w m p qᵀ, relying on Σ w m q = 0; check it against
@@ -252,7 +252,7 @@ TEST(Body, AvxAndSse2ShapeMatchingGiveTheSameBits) {
   s.held[3] = 1;
   const int nc = s.clusters->count();
   for (RotationSource source : {RotationSource::Apq, RotationSource::DeformationGradient})
-    for (RotationMethod method : {RotationMethod::Svd, RotationMethod::WarmQuaternion}) {
+    for (RotationMethod method : {RotationMethod::Svd, RotationMethod::WarmQuaternion, RotationMethod::WarmNewton}) {
       std::vector<Quat> warmA = s.warmRotation, warmB = s.warmRotation;
       std::vector<Mat3> rotA(nc), rotB(nc);
       std::vector<Vec3> centreA(nc), centreB(nc);
@@ -309,7 +309,7 @@ TEST(Body, PrefetchingTheOffsetsOfALargeTableChangesNoBits) {
   const int nc = full.count();
   const Vec3& restRef = body.asset().mesh.rest[0];
   for (RotationSource source : {RotationSource::Apq, RotationSource::DeformationGradient})
-    for (RotationMethod method : {RotationMethod::Svd, RotationMethod::WarmQuaternion}) {
+    for (RotationMethod method : {RotationMethod::Svd, RotationMethod::WarmQuaternion, RotationMethod::WarmNewton}) {
       std::vector<Quat> warmA = s.warmRotation, warmB(s.warmRotation.begin(), s.warmRotation.begin() + m);
       std::vector<Mat3> rotA(nc), rotB(m);
       std::vector<Vec3> centreA(nc), centreB(m);
@@ -367,7 +367,8 @@ TEST(Body, DeformationBySumsMatchesTheTwoPassDeformation) {
 }
 
 // The SVD stays the reference: the warm-started quaternion path must reproduce a simulation with SVD
-// rotations, to round-off when given enough iterations, and within a few per cent of the motion with the default 3 per pass.
+// rotations, to round-off when given enough iterations, and within a few per cent of the motion with 3 per
+// pass; the default warm Newton to round-off.
 TEST(Body, WarmQuaternionStepsMatchTheSvdReference) {
   auto asset = boxAsset(Vec3(2, 0.5, 0.5), Eigen::Vector3i(12, 3, 3), 1);
   auto run = [&](RotationMethod method, int quaternionIterations) {
@@ -384,27 +385,30 @@ TEST(Body, WarmQuaternionStepsMatchTheSvdReference) {
   const std::vector<Vec3> svd = run(RotationMethod::Svd, 3);
   const std::vector<Vec3> exact = run(RotationMethod::WarmQuaternion, 60);
   const std::vector<Vec3> fast = run(RotationMethod::WarmQuaternion, 3);
+  const std::vector<Vec3> newton = run(RotationMethod::WarmNewton, 3);  // the default: exact at its cost
   const std::vector<Vec3> start = [&] {
     std::vector<Vec3> x;
     for (const Vec3& r : asset->mesh.rest) x.push_back(someTransform() * r);
     return x;
   }();
-  double dExact = 0, dFast = 0, moved = 0;
+  double dExact = 0, dFast = 0, dNewton = 0, moved = 0;
   for (size_t i = 0; i < svd.size(); ++i) {
     dExact = std::max(dExact, (exact[i] - svd[i]).norm());
+    dNewton = std::max(dNewton, (newton[i] - svd[i]).norm());
     dFast = std::max(dFast, (fast[i] - svd[i]).norm());
     moved = std::max(moved, (svd[i] - start[i]).norm());
   }
-  std::printf("[ svd ref  ] max |x - x_svd| after 60 steps: 60 quaternion it %.2e m, 3 it %.2e m (sag %.3f m)\n",
-              dExact, dFast, moved);
+  std::printf("[ svd ref  ] max |x - x_svd| after 60 steps: 60 quaternion it %.2e m, 3 it %.2e m, warm Newton %.2e m "
+              "(sag %.3f m)\n", dExact, dFast, dNewton, moved);
   EXPECT_GT(moved, 0.05);  // it really sagged
   EXPECT_LT(dExact, 1e-9);
+  EXPECT_LT(dNewton, 1e-10);
   EXPECT_LT(dFast, 0.05 * moved);  // measured 2.6 %: the lag of 3 iterations per pass (rotation.h)
 }
 
 TEST(Body, RestStaysAtRest) {
   auto asset = boxAsset(Vec3(1, 1, 1), Eigen::Vector3i(4, 4, 4), 1);
-  for (RotationMethod method : {RotationMethod::Svd, RotationMethod::WarmQuaternion}) {
+  for (RotationMethod method : {RotationMethod::Svd, RotationMethod::WarmQuaternion, RotationMethod::WarmNewton}) {
     BodySettings settings;
     settings.gravity.setZero();
     settings.rotationMethod = method;

@@ -87,7 +87,8 @@ void expectKept(const SpinResult& r, const std::string& where) {
 }
 
 std::string label(RotationMethod m, RotationSource s) {
-  return std::string(m == RotationMethod::Svd ? "svd" : "warm") + (s == RotationSource::Apq ? "_apq" : "_F");
+  return std::string(m == RotationMethod::Svd ? "svd" : m == RotationMethod::WarmQuaternion ? "warm" : "newton") +
+         (s == RotationSource::Apq ? "_apq" : "_F");
 }
 
 struct MatrixCase {
@@ -129,10 +130,10 @@ TEST_P(FreeSpin, KeepsMomentaAndGainsNoEnergy) {
 }
 
 // 10 s wherever that costs under a few seconds. The Jacobi SVD is the costly method: its cases at
-// 240 Hz or 30 iterations run 1 s, and at both 0.25 s; the warm quaternion's at both 2.5 s.
+// 240 Hz or 30 iterations run 1 s, and at both 0.25 s; the warm quaternion's and warm Newton's at both 2.5 s.
 std::vector<MatrixCase> matrix() {
   std::vector<MatrixCase> cases;
-  for (RotationMethod method : {RotationMethod::Svd, RotationMethod::WarmQuaternion})
+  for (RotationMethod method : {RotationMethod::Svd, RotationMethod::WarmQuaternion, RotationMethod::WarmNewton})
     for (RotationSource source : {RotationSource::Apq, RotationSource::DeformationGradient})
       for (int iterations : {1, 10, 30})
         for (double dt : {1.0 / 60, 1.0 / 240}) {
@@ -163,7 +164,7 @@ TEST(FreeSpin, OtherShapesKeepMomentaAndGainNoEnergy) {
                           {"box, 2 rings", cook(makeBox(Vec3(0.6, 0.4, 0.3), Eigen::Vector3i(3, 2, 2)), 2)}};
   for (const Shape& shape : shapes) {
     const std::vector<Vec3> axes = spinAxes(*shape.asset);
-    for (RotationMethod method : {RotationMethod::Svd, RotationMethod::WarmQuaternion})
+    for (RotationMethod method : {RotationMethod::Svd, RotationMethod::WarmQuaternion, RotationMethod::WarmNewton})
       for (RotationSource source : {RotationSource::Apq, RotationSource::DeformationGradient}) {
         BodySettings settings;
         settings.rotationMethod = method;

@@ -213,7 +213,7 @@ TEST(Fracture, CarriedClusterRestDataEqualTheFromScratchComputationBitForBit) {
 // within rounding of where the SVD's rotation puts it.
 TEST(Fracture, CrackVerticesMoveWithTheMeanRotationOfTheirParentsClusters) {
   auto asset = test::pulledBarAsset();
-  for (RotationMethod method : {RotationMethod::WarmQuaternion, RotationMethod::Svd}) {
+  for (RotationMethod method : {RotationMethod::WarmQuaternion, RotationMethod::Svd, RotationMethod::WarmNewton}) {
     BodySettings settings = test::pulledBarSettings();
     settings.rotationMethod = method;
     Body body = Body::create(asset, settings).value();

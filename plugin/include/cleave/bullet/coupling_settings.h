@@ -85,8 +85,8 @@ Result<void> validateCouplingSettings(const BulletCouplingSettings& settings);
 
 // The largest Bullet substep (s) at which the proxies' contacts hold a body up under `gravity` (m/s²):
 // a resting body falls |g|·dt² per substep before Bullet's contact stops it, and past half the hulls'
-// margin it sinks into static ground (deeper the larger the step, through it at 1/30 s and 9.81 m/s²).
-// dt ≤ √(margin / (2|g|)): 1/44 s at 9.81 m/s² and the default 1 cm margin. Infinite without gravity.
+// margin it sinks into static ground (docs/limits.md). dt ≤ √(margin / (2|g|)): 1/44 s at 9.81 m/s²
+// and the default 1 cm margin. Infinite without gravity.
 double maxCouplingStep(const Vec3& gravity, const BulletCouplingSettings& settings);
 
 // Success when dt ≤ maxCouplingStep(gravity, settings), else a message naming timeStep and gravity,
