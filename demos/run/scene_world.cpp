@@ -71,6 +71,7 @@ Result<std::unique_ptr<SceneWorld>> SceneWorld::create(const Scene& scene, TaskS
   w->world_ = std::make_unique<btDiscreteDynamicsWorld>(w->dispatcher_.get(), w->broadphase_.get(), w->solver_.get(),
                                                         w->config_.get());
   w->world_->setGravity(bt(scene.gravity));
+  bullet::enableMultipointContacts(*w->world_);  // symmetric landings (fracture_body.h)
 
   for (const RigidSpec& r : scene.rigids)
     if (auto added = w->addRigid(r); !added) return Error{added.error()};

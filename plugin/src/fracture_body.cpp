@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <BulletCollision/CollisionDispatch/btCollisionDispatcher.h>
+#include <BulletCollision/CollisionDispatch/btDefaultCollisionConfiguration.h>
 #include <LinearMath/btTransformUtil.h>
 
 #include "cleave/rotation.h"
@@ -125,6 +127,16 @@ void FractureBody::addProxiesToWorld() {
     world_->addRigidBody(p.body.get(), coupling_.collisionGroup, coupling_.collisionMask);
     p.body->setGravity(btVector3(0, 0, 0));
   }
+}
+
+bool enableMultipointContacts(btDiscreteDynamicsWorld& world) {
+  auto* dispatcher = dynamic_cast<btCollisionDispatcher*>(world.getDispatcher());
+  if (!dispatcher) return false;
+  auto* config = dynamic_cast<btDefaultCollisionConfiguration*>(dispatcher->getCollisionConfiguration());
+  if (!config) return false;
+  config->setConvexConvexMultipointIterations(3, 3);
+  config->setPlaneConvexMultipointIterations(3, 3);
+  return true;
 }
 
 void FractureBody::addToWorld(btDiscreteDynamicsWorld* world) {

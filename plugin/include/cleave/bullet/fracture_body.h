@@ -241,4 +241,13 @@ class FractureBody : public btActionInterface {
   bool frozeThisFrame_ = false;
 };
 
+// Turns on Bullet's multipoint contact manifolds for the convex–convex and convex–plane pairs of the
+// whole world (btDefaultCollisionConfiguration::setConvexConvexMultipointIterations and
+// setPlaneConvexMultipointIterations, 3 and 3); call once after creating the world. Without them Bullet
+// adds one contact point per substep to a hull's manifold, so a proxy landing flat touches at one corner
+// first and a symmetric drop ends turned and shifted (docs/limits.md). The world's other convex bodies
+// get the fuller manifolds too. False (nothing changed) where the world's configuration is not a
+// btDefaultCollisionConfiguration.
+bool enableMultipointContacts(btDiscreteDynamicsWorld& world);
+
 }  // namespace cleave::bullet
