@@ -234,10 +234,13 @@ BodySettings readSettings(JsonObject& parent, const Vec3& gravity, const BodySet
                               {"apq", "deformationGradient"}) == "apq"
                          ? RotationSource::Apq
                          : RotationSource::DeformationGradient;
-  s.rotationMethod = o.choice("rotationMethod", s.rotationMethod == RotationMethod::Svd ? "svd" : "warmQuaternion",
-                              {"svd", "warmQuaternion"}) == "svd"
-                         ? RotationMethod::Svd
-                         : RotationMethod::WarmQuaternion;
+  const char* const methodName = s.rotationMethod == RotationMethod::Svd              ? "svd"
+                                 : s.rotationMethod == RotationMethod::WarmQuaternion ? "warmQuaternion"
+                                                                                      : "warmNewton";
+  const std::string method = o.choice("rotationMethod", methodName, {"svd", "warmQuaternion", "warmNewton"});
+  s.rotationMethod = method == "svd"              ? RotationMethod::Svd
+                     : method == "warmQuaternion" ? RotationMethod::WarmQuaternion
+                                                  : RotationMethod::WarmNewton;
   s.quaternionIterations = integer(o, "quaternionIterations", s.quaternionIterations, R::quaternionIterations);
   s.gravity = o.vec3("gravity", s.gravity, R::gravityComponent.hi);
   s.linearDamping = number(o, "linearDamping", s.linearDamping, R::linearDamping);
@@ -819,6 +822,15 @@ Result<Scene> parseScene(const std::string& text, const std::string& scenePath, 
     } else {
       for (std::size_t i = 0; i < bodies->size() && scene.bodies.size() <= kMaxBodies; ++i)
         readBody((*bodies)[i], indexPath("bodies", i), scene, ctx, scene.bodies);
+    }
+  }
+  // A colliding body's substep must let the proxies' contacts hold it (bullet::maxCouplingStep).
+  for (const BodySpec& b : scene.bodies) {
+    if (!b.collide) continue;
+    const Vec3 g = b.coupling.useWorldGravity ? scene.gravity : b.settings.gravity;
+    if (const Result<void> step = bullet::validateCouplingStep(scene.timeStep / scene.substeps, g, b.coupling); !step) {
+      ctx.errors.add("timeStep", "timeStep / substeps, for " + b.keyPath + " (" + b.name + "): " + step.error());
+      break;
     }
   }
   if (const Json* rigids = o.child("rigidBodies")) {
