@@ -19,7 +19,7 @@ set(CLEAVE_VIEW_OUT ${CMAKE_CURRENT_BINARY_DIR})
 # the wall (the control run without the click leaves it whole).
 add_test(NAME viewer_click_shoots_and_breaks_wall
   COMMAND ${CLEAVE_VIEW_CHECK} shot ${CLEAVE_VIEW} ${CLEAVE_RUN} ${CLEAVE_SCENES}/ball_wall.json ${CLEAVE_VIEW_OUT}/shot_wall
-    40 320 240 --set rigidBodies[1].velocity=[0,0,0] --set rigidBodies[1].position=[4,0.25,4])
+    60 320 240 --set rigidBodies[1].velocity=[0,0,0] --set rigidBodies[1].position=[4,0.25,4])
 # The same at another ring size (the wall cooked 2-ring) and on another mesh (a capsule lying on the ground).
 set(CLEAVE_PARKED_BALL --set rigidBodies[1].velocity=[0,0,0] --set rigidBodies[1].position=[4,0.25,4])
 add_test(NAME viewer_click_shoots_and_breaks_wall_2ring
