@@ -230,7 +230,7 @@ Result<std::string> loadTextFile(const std::string& path) {
   if (ec) return Error{path + ": cannot read file: " + ec.message()};
   if (size > static_cast<std::uintmax_t>(kMaxMeshFileBytes))
     return Error{path + ": " + std::to_string(size) + " bytes, more than the " + std::to_string(kMaxMeshFileBytes) +
-                 "-byte (1 GiB) limit for mesh files"};
+                 "-byte (256 MiB) limit for mesh files"};
   std::ifstream in(path, std::ios::binary);
   if (!in) return Error{path + ": cannot open file"};
   std::string text(static_cast<std::size_t>(size), '\0');

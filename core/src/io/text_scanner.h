@@ -17,8 +17,9 @@ inline constexpr long long kMaxMeshFileCount = 50'000'000;
 // Coordinates beyond this (m) are refused: it is the most a body may hold (kMaxCoordinate in
 // cleave/body.h), so a mesh that loads is never frozen for its coordinates at its first step.
 inline constexpr double kMaxCoordinateMagnitude = 1e12;
-// Mesh files larger than this are refused, before any of it is read (bytes; 1 GiB, about 20 M nodes).
-inline constexpr long long kMaxMeshFileBytes = 1LL << 30;
+// Mesh files larger than this are refused, before any of it is read (bytes; 256 MiB, about 5 M TetGen
+// nodes, far beyond a real-time body), so a huge or garbage file costs no read and no memory.
+inline constexpr long long kMaxMeshFileBytes = 1LL << 28;
 
 class TextScanner {
  public:

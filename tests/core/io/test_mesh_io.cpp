@@ -288,14 +288,18 @@ TEST(MeshIo, FileProblemsNameTheFile) {
   Result<TriangleSurface> dobj = readObj(dir.file("d.msh"));
   ASSERT_FALSE(dobj.ok());
   EXPECT_NE(dobj.error().find("is a directory"), std::string::npos) << dobj.error();
-  // Too large: refused from its size alone (a sparse file, nothing is read).
-  {
-    std::ofstream(dir.file("big.msh")) << "$MeshFormat\n";
+  // Too large: refused from its size alone (sparse files, nothing is read): a 1 GB file, and one byte past
+  // the limit.
+  for (const std::uintmax_t size : {std::uintmax_t(1'000'000'000), (std::uintmax_t(1) << 28) + 1}) {
+    {
+      std::ofstream(dir.file("big.msh")) << "$MeshFormat\n";
+    }
+    fs::resize_file(dir.file("big.msh"), size);
+    Result<TetMesh> big = readTetMeshFile(dir.file("big.msh"));
+    ASSERT_FALSE(big.ok());
+    EXPECT_NE(big.error().find("big.msh: " + std::to_string(size) + " bytes, more than the 268435456-byte (256 MiB)"),
+              std::string::npos) << big.error();
   }
-  fs::resize_file(dir.file("big.msh"), (std::uintmax_t(1) << 30) + 1);
-  Result<TetMesh> big = readTetMeshFile(dir.file("big.msh"));
-  ASSERT_FALSE(big.ok());
-  EXPECT_NE(big.error().find("big.msh: 1073741825 bytes, more than"), std::string::npos) << big.error();
   // Cut inside its last number: OBJ too.
   {
     std::ofstream(dir.file("cut.obj")) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2";
