@@ -106,18 +106,18 @@ bool parseTets(TextScanner& s, const TetGenNodes& nodes, std::vector<Tet>& tets)
   return expectNothingMore(s, "tet");
 }
 
-// The base name and the two files' names: "M.NODE" → M.NODE and M.ELE; "M.node" or "M" → M.node and M.ele.
+// The two files' names: "M.NODE" → M.NODE and M.ELE; "M.node" or "M" → M.node and M.ele.
 struct TetGenFiles {
-  std::string base, node, ele;
+  std::string node, ele;
 };
 
 TetGenFiles tetGenFiles(const std::string& path) {
   const std::string ext = meshFileExtension(path);
-  if (ext != ".node" && ext != ".ele") return {path, path + ".node", path + ".ele"};
+  if (ext != ".node" && ext != ".ele") return {path + ".node", path + ".ele"};
   const std::string base = path.substr(0, path.size() - ext.size());
   const std::string given = path.substr(base.size());
   const bool upper = given == ".NODE" || given == ".ELE";
-  TetGenFiles f{base, base + (upper ? ".NODE" : ".node"), base + (upper ? ".ELE" : ".ele")};
+  TetGenFiles f{base + (upper ? ".NODE" : ".node"), base + (upper ? ".ELE" : ".ele")};
   (ext == ".node" ? f.node : f.ele) = path;  // the file named is read as named
   std::error_code ec;
   std::string& other = ext == ".node" ? f.ele : f.node;
@@ -126,17 +126,23 @@ TetGenFiles tetGenFiles(const std::string& path) {
   return f;
 }
 
+// Messages name the two files as given (nodeName, eleName), so an upper-case M.NODE is named M.NODE.
+Result<TetMesh> parseTetGenFiles(std::string_view nodeText, std::string_view eleText, const std::string& nodeName,
+                                 const std::string& eleName, MeshReport* report, const MeshBuildOptions& options) {
+  TextScanner nodeScanner(nodeText, nodeName, '#');
+  TetGenNodes nodes;
+  if (!parseNodes(nodeScanner, nodes)) return nodeScanner.error();
+  TextScanner eleScanner(eleText, eleName, '#');
+  std::vector<Tet> tets;
+  if (!parseTets(eleScanner, nodes, tets)) return eleScanner.error();
+  return detail::buildFileTetMesh(std::move(nodes.positions), std::move(tets), eleName, options, report);
+}
+
 }  // namespace
 
 Result<TetMesh> parseTetGen(std::string_view nodeText, std::string_view eleText, const std::string& name,
                             MeshReport* report, const MeshBuildOptions& options) {
-  TextScanner nodeScanner(nodeText, name + ".node", '#');
-  TetGenNodes nodes;
-  if (!parseNodes(nodeScanner, nodes)) return nodeScanner.error();
-  TextScanner eleScanner(eleText, name + ".ele", '#');
-  std::vector<Tet> tets;
-  if (!parseTets(eleScanner, nodes, tets)) return eleScanner.error();
-  return detail::buildFileTetMesh(std::move(nodes.positions), std::move(tets), name + ".ele", options, report);
+  return parseTetGenFiles(nodeText, eleText, name + ".node", name + ".ele", report, options);
 }
 
 Result<TetMesh> readTetGen(const std::string& path, MeshReport* report, const MeshBuildOptions& options) {
@@ -145,7 +151,7 @@ Result<TetMesh> readTetGen(const std::string& path, MeshReport* report, const Me
   if (!nodeText) return Error{nodeText.error()};
   Result<std::string> eleText = detail::loadTextFile(files.ele);
   if (!eleText) return Error{eleText.error()};
-  return parseTetGen(*nodeText, *eleText, files.base, report, options);
+  return parseTetGenFiles(*nodeText, *eleText, files.node, files.ele, report, options);
 }
 
 Result<void> writeTetGen(const TetMesh& mesh, const std::string& basePath) {

@@ -326,6 +326,13 @@ TEST(MeshIo, ExtensionsAreCaseInsensitive) {
     ASSERT_TRUE(mesh.ok()) << mesh.error();
     EXPECT_EQ(mesh->tetCount(), box->tetCount());
   }
+  // Messages name the files as given, in their case.
+  {
+    std::ofstream(dir.file("M.NODE"), std::ios::app) << "garbage\n";
+  }
+  Result<TetMesh> bad = readTetMeshFile(dir.file("M.ELE"));
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().find("M.NODE:"), std::string::npos) << bad.error();
   ASSERT_TRUE(writeVtu(dir.file("V.VTU"), *box).ok());
   Result<TetMesh> vtu = readTetMeshFile(dir.file("V.VTU"));
   ASSERT_TRUE(vtu.ok()) << vtu.error();
