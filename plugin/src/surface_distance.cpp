@@ -9,6 +9,7 @@
 #include <BulletCollision/CollisionShapes/btConcaveShape.h>
 #include <BulletCollision/CollisionShapes/btTriangleCallback.h>
 #include <BulletCollision/CollisionShapes/btConvexShape.h>
+#include <BulletCollision/CollisionShapes/btMultiSphereShape.h>
 #include <BulletCollision/CollisionShapes/btSphereShape.h>
 #include <BulletCollision/CollisionShapes/btStaticPlaneShape.h>
 #include <ccd/ccd.h>
@@ -191,6 +192,16 @@ bool nearestSurfacePoint(const btCollisionShape& shape, const Vec3& x, double re
       Vec3 a = Vec3::Zero();
       a[c.getUpAxis()] = double(c.getHalfHeight());
       return roundSegment(a, double(c.getRadius()), x, reach, out);
+    }
+    case MULTI_SPHERE_SHAPE_PROXYTYPE: {  // one unscaled sphere: the sphere's closed form (EPA on a round hull
+      const auto& m = static_cast<const btMultiSphereShape&>(shape);  // misses points in double precision)
+      if (m.getSphereCount() == 1 && m.getLocalScaling() == btVector3(1, 1, 1)) {
+        const Vec3 c = toVec3(m.getSpherePosition(0));
+        if (!roundSegment(Vec3::Zero(), double(m.getSphereRadius(0)), x - c, reach, out)) return false;
+        out.point += c;
+        return true;
+      }
+      return convex(m, x, reach, out);
     }
     case COMPOUND_SHAPE_PROXYTYPE: {
       const auto& c = static_cast<const btCompoundShape&>(shape);

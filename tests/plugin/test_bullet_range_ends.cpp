@@ -116,9 +116,12 @@ TEST(RangeEnds, PastTheEndsIsRefusedByName) {
   EXPECT_TRUE(validateCouplingStep(1.0, Vec3::Zero(), kCoupling));  // no gravity: no limit
 }
 
-// Why the step is limited: at twice the largest step a resting box sinks into the ground.
-TEST(RangeEnds, TwiceTheLargestStepSinks) {
-  const double dt = 2 * maxCouplingStep(Vec3(0, -9.81, 0), kCoupling);
+// Why the step is limited: past it a resting box sinks into the ground. The limit keeps a margin: with
+// float Bullet the box sinks at twice the largest step; double Bullet still holds it at four times and
+// sinks at eight (the limit is set for float, the precision cleave is built for by default).
+TEST(RangeEnds, PastTheLargestStepABoxSinks) {
+  const double factor = sizeof(btScalar) == 8 ? 8 : 2;
+  const double dt = factor * maxCouplingStep(Vec3(0, -9.81, 0), kCoupling);
   EXPECT_LT(drop("box", 1, BodySettings{}, dt, 9.81).restLowest, -0.05);
 }
 

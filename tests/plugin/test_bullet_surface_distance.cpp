@@ -58,8 +58,14 @@ TEST(SurfaceDistance, SphereAndCapsuleClosedFormsAgreeWithLibccd) {
   const btSphereShape sphere(0.35f);
   const btVector3 centre(0, 0, 0);
   const btScalar radius = 0.35f;
-  const btMultiSphereShape generic(&centre, &radius, 1);
-  expectAgree("sphere", sphere, generic, 0.6);
+  // A one-sphere btMultiSphereShape takes the sphere's closed form too: through libccd's EPA a perfectly
+  // round hull missed 14 of 199 points in double-precision Bullet. Off centre, to check the offset.
+  const btVector3 offCentre(0.1f, -0.05f, 0.02f);
+  const btMultiSphereShape oneSphere(&offCentre, &radius, 1);
+  const btSphereShape sphereThere(0.35f);
+  btCompoundShape moved;
+  moved.addChildShape(btTransform(btQuaternion::getIdentity(), offCentre), const_cast<btSphereShape*>(&sphereThere));
+  expectAgree("one-sphere multi-sphere", moved, oneSphere, 0.6);
   const btCapsuleShape capsule(0.2f, 0.5f);  // radius, cylinder height along y
   const btVector3 ends[2] = {btVector3(0, -0.25f, 0), btVector3(0, 0.25f, 0)};
   const btScalar radii[2] = {0.2f, 0.2f};
