@@ -200,6 +200,7 @@ void readFracture(JsonObject& parent, FractureSettings& f) {
   f.enabled = o.boolean("enabled", true);  // writing a fracture block means wanting fracture
   f.surfaces = o.boolean("surfaces", f.surfaces);
   f.toughness = number(o, "toughness", f.toughness, R::toughness);
+  f.compressiveToughness = number(o, "compressiveToughness", f.compressiveToughness, R::compressiveToughness);
   f.deformationLimit = number(o, "deformationLimit", f.deformationLimit, R::deformationLimit);
   f.maxSplitsPerStep = integer(o, "maxSplitsPerStep", f.maxSplitsPerStep, R::maxSplitsPerStep);
   f.minClusterSize = integer(o, "minClusterSize", f.minClusterSize, R::minClusterSize);

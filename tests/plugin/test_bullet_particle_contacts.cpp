@@ -1,7 +1,8 @@
 // BulletCouplingSettings::particleContacts against the real Bullet: bodies dropped onto static shapes rest on
 // them (no particle below the surface by more than the margin + 1 mm, every particle slower than 5 mm/s after
-// 2 s, sleeping off), the proxies leave those shapes to the particles, and the paper's falling sphere
-// (Fig. 8) breaks within 3 frames of hitting the ground at 8 m/s but not at 2 m/s.
+// 2 s, sleeping off), the proxies leave those shapes to the particles, and with the squash counted
+// (fracture.compressiveToughness) the paper's falling sphere (Fig. 8) cracks within 3 frames of hitting the
+// ground at 8 m/s but not at 2 m/s.
 #include <cstdio>
 
 #include <gtest/gtest.h>
@@ -155,12 +156,14 @@ struct DropResult {
   double deepest = 0;      // m: the lowest particle over the run
   int events = 0;          // fracture events over the run
   int fragments = 1;       // particle groups at the end
+  int firstEventSubstep = -1;     // the first substep with a fracture event
+  int fragmentsAfter3Frames = 1;  // particle groups 3 frames (6 substeps) after the first contact
 };
 
 // The paper's Fig. 8 and demos/scenes/sphere_drop.json: a sphere of radius 0.5 m (1.4k particles, 5-ring
 // clusters, the balanced preset, toughness 0.05, deformation limit 0.3) thrown at the ground from 2 cm
 // above it, 60 Hz frames of two substeps.
-DropResult drop(std::shared_ptr<const BodyAsset> asset, double speed, int frames) {
+DropResult drop(std::shared_ptr<const BodyAsset> asset, double speed, int frames, double compressiveToughness = 0) {
   TestWorld w;
   btRigidBody* ground = w.addRigid(w.own(std::make_unique<btStaticPlaneShape>(btVector3(0, 1, 0), 0)), 0, btVector3(0, 0, 0));
   ground->setFriction(0.8f);
@@ -168,6 +171,7 @@ DropResult drop(std::shared_ptr<const BodyAsset> asset, double speed, int frames
   settings.fracture.enabled = true;
   settings.fracture.toughness = 0.05;
   settings.fracture.deformationLimit = 0.3;
+  settings.fracture.compressiveToughness = compressiveToughness;
   BulletCouplingSettings coupling;
   coupling.particleContacts = true;
   coupling.friction = 0.6;
@@ -197,6 +201,8 @@ DropResult drop(std::shared_ptr<const BodyAsset> asset, double speed, int frames
           touched[body->particleContacts()[k].particle] = 1;
         }
     r.deepest = std::min(r.deepest, lowestY(*body));
+    if (r.firstEventSubstep < 0 && !body->fractureEvents().empty()) r.firstEventSubstep = substep;
+    if (r.firstContactSubstep >= 0 && substep == r.firstContactSubstep + 5) r.fragmentsAfter3Frames = body->particleGroupCount();
     r.events += int(body->fractureEvents().size());
     body->clearFractureEvents();
   }
@@ -225,6 +231,66 @@ TEST(ParticleContacts, PaperSphereStopsWhereItTouches) {
         EXPECT_GT(r.topSpeed, 0.5 * speed);
       }
     }
+}
+
+// With fracture.compressiveToughness 0.15 (three times the scene's tensile toughness) the squash where a
+// body lands counts: the paper's sphere (5 rings), the same sphere in 4-ring clusters and the 2-ring box crack
+// within 3 frames of first contact at 8 m/s and not at all at 2 m/s; the bunny is printed (its 2-ring clusters
+// at the contact are squashed past 0.15 even at 2 m/s). Nothing passes the ground. Figures: docs/coupling.md.
+TEST(ParticleContacts, SquashCountedCracksAtEightMetresASecondNotAtTwo) {
+  const Case bodies[] = {{"sphere", [] { return sphereAsset(); }},
+                         {"sphere 4 rings", [] { return sphereAsset(4); }},
+                         kBodies[0],
+                         kBodies[2]};
+  for (const Case& c : bodies)
+    for (const double speed : {8.0, 2.0}) {
+      SCOPED_TRACE(std::string(c.name) + " " + std::to_string(speed));
+      const DropResult r = drop(c.asset(), speed, 10, 0.15);
+      std::printf("[squash %s %.0f m/s] first contact substep %d, first crack substep %d, events %d, fragments %d, "
+                  "deepest %.2e m\n",
+                  c.name, speed, r.firstContactSubstep, r.firstEventSubstep, r.events, r.fragments, r.deepest);
+      ASSERT_GE(r.firstContactSubstep, 0);
+      EXPECT_GE(r.deepest, -0.011);
+      if (c.name == std::string("bunny")) continue;
+      if (speed > 5) {
+        EXPECT_GE(r.firstEventSubstep, r.firstContactSubstep);
+        EXPECT_LE(r.firstEventSubstep, r.firstContactSubstep + 5);  // 3 frames of two substeps
+      } else {
+        EXPECT_EQ(r.events, 0);
+      }
+    }
+}
+
+// Counting the squash does not break resting bodies: the box, the 3-ring sphere and the paper's sphere dropped
+// from 5 cm onto the plane with fracture on (toughness 0.05, compressiveToughness 0.15) rest after 2 s with no
+// fracture event and nothing below the plane. (The bunny is left out: at toughness 0.05 its ears crack in tension alone on such a drop.)
+TEST(ParticleContacts, SquashCountedRestingBodiesDoNotCrack) {
+  const Case bodies[] = {kBodies[0], kBodies[1], {"paper sphere", [] { return sphereAsset(); }}};
+  for (const Case& c : bodies) {
+    SCOPED_TRACE(c.name);
+    TestWorld w;
+    addGround(w, Ground::Plane);
+    BodySettings settings;
+    settings.fracture.enabled = true;
+    settings.fracture.toughness = 0.05;
+    settings.fracture.compressiveToughness = 0.15;
+    settings.fracture.deformationLimit = 0.3;
+    const BulletCouplingSettings coupling = particleCoupling();
+    auto probe = makeBody(c.asset(), btVector3(0, 0, 0), settings, coupling);
+    auto body = makeBody(c.asset(), btVector3(0, btScalar(0.05 - lowestY(*probe)), 0), settings, coupling);
+    body->addToWorld(w.world.get());
+    int events = 0;
+    for (int frame = 0; frame < 120; ++frame) {
+      w.world->stepSimulation(kDt, 1, kDt);
+      events += int(body->fractureEvents().size());
+      body->clearFractureEvents();
+    }
+    std::printf("[squash rest %s] events %d, max speed %.2e m/s\n", c.name, events, maxParticleSpeed(*body));
+    EXPECT_EQ(events, 0);
+    EXPECT_GE(lowestY(*body), -(coupling.margin + 1e-3));
+    // The 5-ring sphere still wobbles at 6 mm/s after 2 s (nothing damps its elastic modes; see coupling.md).
+    EXPECT_LT(maxParticleSpeed(*body), c.name == std::string("paper sphere") ? 2e-2 : 5e-3);
+  }
 }
 
 }  // namespace

@@ -13,7 +13,7 @@ struct FractureEvent {
   int cluster = -1;         // index of the broken cluster before the split
   Vec3 position;            // crack plane point in world space (m): the cluster's centre
   Vec3 normal;              // crack plane normal in world space (unit)
-  double stretch = 0;       // σ₁ − 1 of the broken cluster (dimensionless)
+  double stretch = 0;       // σ₁ − 1 of the broken cluster (dimensionless; or toughness/compressiveToughness × (1 − σ₃) if larger)
   int clustersSplit = 0;    // clusters split by this crack (the broken one and its neighbours)
   double impulse = 0;       // set by the Bullet plugin (N·s); 0 in the core
 };

@@ -19,6 +19,8 @@ struct FractureSettings {
   bool enabled = false;           // cluster splitting on/off; off costs nothing
   bool surfaces = true;           // regenerate crack surfaces by tetrahedra division (needs enabled)
   double toughness = 0.2;         // a cluster is a candidate when σ₁ − 1 exceeds this (dimensionless strain)
+  double compressiveToughness = 0;  // > 0: a cluster squashed past 1 − σ₃ > this (dimensionless) is a candidate
+                                    // too and splits along its squash axis (0 = the paper: tension only)
   double deformationLimit = 0.6;  // clusters past σ₁ − 1 > this (dimensionless) break too, even if not the most stretched
   int maxSplitsPerStep = 64;      // budget: at most this many clusters (broken + propagated) split per step
   int minClusterSize = 4;         // particles: smaller clusters after a split are rigid-only (no fracture test)
@@ -69,6 +71,7 @@ inline constexpr SettingRange gravityComponent{-1e4, 1e4};  // m/s²
 inline constexpr SettingRange linearDamping{0, 1e4};       // 1/s
 inline constexpr SettingRange maxSpeed{1e-6, 1e9};         // m/s
 inline constexpr SettingRange toughness{0, 1e3, true};
+inline constexpr SettingRange compressiveToughness{0, 1};  // 0 = off
 inline constexpr SettingRange deformationLimit{0, 1e3, true};  // and ≥ toughness
 inline constexpr SettingRange maxSplitsPerStep{1, 1e6};
 inline constexpr SettingRange minClusterSize{1, 1e6};

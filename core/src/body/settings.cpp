@@ -31,6 +31,8 @@ Result<void> validateSettings(const BodySettings& s) {
   if (!R::maxSpeed.contains(s.maxSpeed)) return outOfRange("maxSpeed", R::maxSpeed, s.maxSpeed, "m/s");
   const FractureSettings& f = s.fracture;
   if (!R::toughness.contains(f.toughness)) return outOfRange("fracture.toughness", R::toughness, f.toughness);
+  if (!R::compressiveToughness.contains(f.compressiveToughness))
+    return outOfRange("fracture.compressiveToughness", R::compressiveToughness, f.compressiveToughness);
   if (!R::deformationLimit.contains(f.deformationLimit))
     return outOfRange("fracture.deformationLimit", R::deformationLimit, f.deformationLimit);
   if (!(f.deformationLimit >= f.toughness)) return Error{"fracture.deformationLimit must be ≥ fracture.toughness"};

@@ -109,6 +109,13 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   // below (1 + toughness)² by a margin far above the rounding of the bound and of the SVD (~1e-14
   // relative) cannot have σ₁ − 1 ≥ toughness, so they skip the SVD with the decision unchanged.
   const double below = (1 + fs.toughness) * (1 + fs.toughness) * (1 - 1e-9);
+  // With compressiveToughness k, σ₃² = λmin(FᵀF) ≥ min row (diagonal − |off-diagonals|) (Gershgorin again):
+  // above (1 − k)² by the same margin, 1 − σ₃ < k too. A squash counts toughness/k times its 1 − σ₃, so
+  // ranking and the deformation limit compare both kinds in units of tension.
+  const double kc = fs.compressiveToughness;
+  const bool compression = kc > 0;
+  const double above = compression ? (1 - kc) * (1 - kc) * (1 + 1e-9) : 0;
+  const double squashScale = compression ? fs.toughness / kc : 0;
   // A cluster holding a held particle (pinned, asleep or carried) is gripped: its stretch is imposed, so
   // it does not break. Marked from the held particles' memberships (a pass over the particles, not over every member).
   f.gripped.assign(nc, 0);
@@ -130,8 +137,11 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
         Mat3 fc;
         clusterDeformationBySums(c, *s.clusters, s.clusterRest, f.relative, fc);
         const Mat3 ftf = fc.transpose() * fc;
-        if (ftf.cwiseAbs().rowwise().sum().maxCoeff() < below) {
-          if (f.cooling[c]) f.cooling[c] = 0;  // σ₁ − 1 < toughness
+        const bool tensionOutOfReach = ftf.cwiseAbs().rowwise().sum().maxCoeff() < below;
+        const bool compressionOutOfReach =
+            !compression || (2 * ftf.diagonal() - ftf.cwiseAbs().rowwise().sum()).minCoeff() > above;
+        if (tensionOutOfReach && compressionOutOfReach) {
+          if (f.cooling[c]) f.cooling[c] = 0;  // strain < toughness
           continue;
         }
         F[m] = fc;
@@ -141,7 +151,10 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
       principalStretches(m, F, info);
       for (int j = 0; j < m; ++j) {
         const int c = which[j];
-        const double stretch = info[j].singularValues[0] - 1;
+        // A squash splits the cluster on a plane holding its squash axis u₃ (the normal u₁ is ⟂ u₃), as brittle
+        // solids split axially under compression (Horii & Nemat-Nasser 1986, J. Geophys. Res. 91(B6)).
+        const double tension = info[j].singularValues[0] - 1;
+        const double stretch = compression ? std::max(tension, squashScale * (1 - info[j].singularValues[2])) : tension;
         if (f.cooling[c]) {
           if (stretch < fs.toughness) f.cooling[c] = 0;
           continue;

@@ -26,7 +26,7 @@ struct CrackPlane {
 // step; set for candidates only).
 struct StretchProbe {
   StretchInfo info;    // principal stretch of F
-  double stretch = 0;  // σ₁ − 1
+  double stretch = 0;  // σ₁ − 1, or or toughness/compressiveToughness × (1 − σ₃) if larger
 };
 
 // What a split writes its new cluster table and per-cluster arrays into: swapped with the arrays they
@@ -58,7 +58,7 @@ struct SurfaceScratch {
 };
 
 struct FractureState {
-  std::vector<std::uint8_t> cooling;  // #C: split recently; may not split again until σ₁ − 1 < toughness
+  std::vector<std::uint8_t> cooling;  // #C: split recently; may not split again until its strain < toughness
   std::vector<FractureEvent> events;  // of the last step
   std::vector<CrackPlane> cracks;     // every crack so far (for normal smoothing)
   bool geometryReady = false;         // surface fields current (pieces built too, unless none cut yet)
@@ -68,7 +68,7 @@ struct FractureState {
   SurfaceScratch surfaceScratch;
   std::vector<StretchProbe> probes;   // #C, detection scratch
   std::vector<std::uint8_t> tested;     // #C, detection scratch: big enough, massive, not gripped
-  std::vector<std::uint8_t> candidate;  // #C, detection scratch: tested, not cooling, σ₁ − 1 > toughness
+  std::vector<std::uint8_t> candidate;  // #C, detection scratch: tested, not cooling, strain > toughness
   std::vector<std::uint8_t> gripped;  // #C, detection scratch: holds a pinned particle
   std::vector<Vec3> relative;         // #P, detection scratch: positions relative to the reference particle
   SplitBuffers split;

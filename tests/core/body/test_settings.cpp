@@ -37,6 +37,8 @@ std::vector<Field> fields() {
        [](BodySettings& s, double v) { s.fracture.maxSplitsPerStep = int(v); }, true},
       {"fracture.minClusterSize", R::minClusterSize, [](BodySettings& s, double v) { s.fracture.minClusterSize = int(v); },
        true},
+      {"fracture.compressiveToughness", R::compressiveToughness,
+       [](BodySettings& s, double v) { s.fracture.compressiveToughness = v; }},
       {"fracture.crackSmoothing", R::crackSmoothing, [](BodySettings& s, double v) { s.fracture.crackSmoothing = v; }},
       {"fracture.snapRadius", R::snapRadius, [](BodySettings& s, double v) { s.fracture.snapRadius = v; }},
       {"plasticity.yield", R::yield, [](BodySettings& s, double v) { s.plasticity.yield = v; }},

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 
 #include "body/body_internals.h"
 #include "dumbbell_pull_setup.h"
@@ -43,7 +44,46 @@ int splitsUnderUniformDeformation(const Vec3& scale, double toughness) {
   return s.stats.clustersSplit;
 }
 
+// Places the body at its rest shape mapped by `map` and runs fracture detection alone, with compression
+// counted (a high tensile toughness, so only a squash can break); returns the step's events.
+std::vector<FractureEvent> eventsUnderSquash(const Mat3& map, double compressiveToughness, double toughness = 0.5) {
+  auto asset = boxAsset(1);
+  BodySettings settings;
+  settings.fracture.enabled = true;
+  settings.fracture.toughness = toughness;
+  settings.fracture.compressiveToughness = compressiveToughness;
+  settings.fracture.deformationLimit = 10;
+  Body body = Body::create(asset, settings).value();
+  BodyState& s = BodyInternals::state(body);
+  for (int i = 0; i < body.particleCount(); ++i) s.x[i] = map * asset->mesh.rest[i];
+  s.rotation.assign(s.rotation.size(), Mat3::Identity());
+  detectAndSplit(s, *asset, settings);
+  const auto e = body.fractureEvents();
+  return {e.begin(), e.end()};
+}
+
 }  // namespace
+
+// compressiveToughness k: a cluster squashed to 1 − σ₃ just above k breaks, just below does not, whatever
+// the squash axis (a turned squash makes FᵀF full, so the skip bound is not exact there); the crack plane
+// holds the squash axis (the event's normal is ⟂ it), and the event's strain is toughness/k × (1 − σ₃).
+TEST(Fracture, CompressiveToughnessJustBelowTheSquashBreaksJustAboveDoesNot) {
+  const Mat3 axisSquash = Vec3(1, 0.8, 1).asDiagonal();  // 1 − σ₃ = 0.2 along y
+  const Mat3 turn = Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()).toRotationMatrix();
+  for (const Mat3& turnBy : {Mat3(Mat3::Identity()), turn}) {
+    const Mat3 map = turnBy * axisSquash * turnBy.transpose();
+    const Vec3 axis = turnBy * Vec3::UnitY();
+    const std::vector<FractureEvent> breaks = eventsUnderSquash(map, 0.199);
+    ASSERT_FALSE(breaks.empty());
+    EXPECT_NEAR(breaks[0].normal.dot(axis), 0, 1e-9);
+    EXPECT_NEAR(breaks[0].stretch, 0.5 / 0.199 * 0.2, 1e-9);
+    EXPECT_TRUE(eventsUnderSquash(map, 0.201).empty());
+    EXPECT_TRUE(eventsUnderSquash(map, 0).empty());  // 0: the paper's criterion, tension only
+  }
+  // A stretch still breaks by the tensile toughness when compression is counted.
+  EXPECT_FALSE(eventsUnderSquash(Vec3(1.3, 1, 1).asDiagonal(), 0.5, 0.299).empty());
+  EXPECT_TRUE(eventsUnderSquash(Vec3(1.3, 1, 1).asDiagonal(), 0.5, 0.301).empty());
+}
 
 TEST(Fracture, ToughnessJustBelowTheStretchBreaksJustAboveDoesNot) {
   // A uniform 30 % stretch along x gives every cluster σ₁ − 1 = 0.3 exactly.
