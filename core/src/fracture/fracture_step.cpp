@@ -152,7 +152,7 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
       for (int j = 0; j < m; ++j) {
         const int c = which[j];
         // A squash splits the cluster on a plane holding its squash axis u₃ (the normal u₁ is ⟂ u₃), as brittle
-        // solids split axially under compression (Horii & Nemat-Nasser 1986, J. Geophys. Res. 91(B6)).
+        // solids split axially under compression (Horii & Nemat-Nasser 1986, Phil. Trans. R. Soc. A 319).
         const double tension = info[j].singularValues[0] - 1;
         const double stretch = compression ? std::max(tension, squashScale * (1 - info[j].singularValues[2])) : tension;
         if (f.cooling[c]) {
