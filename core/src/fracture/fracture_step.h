@@ -26,7 +26,7 @@ struct CrackPlane {
 // step; set for candidates only).
 struct StretchProbe {
   StretchInfo info;    // principal stretch of F
-  double stretch = 0;  // σ₁ − 1, or or toughness/compressiveToughness × (1 − σ₃) if larger
+  double stretch = 0;  // σ₁ − 1, or toughness/compressiveToughness × (1 − σ₃) if larger
 };
 
 // What a split writes its new cluster table and per-cluster arrays into: swapped with the arrays they
