@@ -79,7 +79,10 @@ Result<unsigned> program(const char* vertex, const char* fragment) {
   auto v = compile(GL_VERTEX_SHADER, vertex);
   if (!v) return Error{v.error()};
   auto f = compile(GL_FRAGMENT_SHADER, fragment);
-  if (!f) return Error{f.error()};
+  if (!f) {
+    glDeleteShader(v.value());  // the vertex shader compiled: do not leak it
+    return Error{f.error()};
+  }
   const GLuint p = glCreateProgram();
   glAttachShader(p, v.value());
   glAttachShader(p, f.value());
