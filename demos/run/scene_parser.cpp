@@ -230,6 +230,7 @@ BodySettings readSettings(JsonObject& parent, const Vec3& gravity, const BodySet
   if (!v) return s;
   JsonObject o(*v, parent.path("settings"), parent.errors());
   s.iterations = integer(o, "iterations", s.iterations, R::iterations);
+  s.substeps = integer(o, "substeps", s.substeps, R::substeps);
   s.stiffness = number(o, "stiffness", s.stiffness, R::stiffness);
   s.rotationSource = o.choice("rotationSource", s.rotationSource == RotationSource::Apq ? "apq" : "deformationGradient",
                               {"apq", "deformationGradient"}) == "apq"

@@ -41,7 +41,8 @@ struct PlasticitySettings {
 };
 
 struct BodySettings {
-  int iterations = 10;         // shape-matching passes per step (more = stiffer, slower)
+  int iterations = 10;         // shape-matching passes per substep (more = stiffer, slower)
+  int substeps = 1;            // the step of dt is N solves of dt/N (each: predict, passes, velocities)
   double stiffness = 1.0;      // α ∈ [0, 1]: fraction of the way to the goal per pass
   RotationSource rotationSource = RotationSource::Apq;
   RotationMethod rotationMethod = RotationMethod::WarmNewton;  // exact; Svd is the slow reference
@@ -65,6 +66,7 @@ struct SettingRange {
 
 namespace setting_range {
 inline constexpr SettingRange iterations{1, 10000};
+inline constexpr SettingRange substeps{1, 1000};
 inline constexpr SettingRange stiffness{0, 1};
 inline constexpr SettingRange quaternionIterations{1, 100};
 inline constexpr SettingRange gravityComponent{-1e4, 1e4};  // m/s²

@@ -47,6 +47,108 @@ bool anyParticle(TaskSystem& tasks, const WorkBlocks& blocks, const Pred& pred) 
   return found.load();
 }
 
+// One substep of h seconds: predict, `iterations` shape-matching passes with the contacts inside, the
+// velocity update, the groups' momenta restored, plasticity. False when the state turned non-finite or
+// out of bounds (the caller freezes the body).
+bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings, double h, bool lastSubstep,
+             std::span<const ParticleContact> contacts, TaskSystem& tasks) {
+  const int n = static_cast<int>(s.x.size());
+  const int nc = s.clusters->count();
+  const auto& mass = asset.mass;
+  // The step's loops over all particles run on the task system, each thread over its own index range
+  // as in the solver's passes, so a thread's particles stay in its caches from pass to pass (a serial
+  // loop over all particles moved the other threads' halves to the caller's core and back every step).
+
+  // Work relative to the particle nearest the rest centroid: rounding then scales with the body's
+  // size, not with its distance from the world origin (keeps momentum conserved to ~1e-12 far from the
+  // origin); the solver's sums are taken at these positions.
+  const Vec3 origin = n > 0 ? s.x[s.referenceParticle] : Vec3::Zero();
+
+  // Quarantine, before any arithmetic on a range: state beyond the bounds (only reachable by writing
+  // the state directly, e.g. memory corruption) freezes the body at rest instead of overflowing the
+  // step. The prediction writes p only, so the state is as it was when a range finds such a particle.
+  auto t0 = Clock::now();
+  std::atomic<bool> outOfBounds{false};
+  const WorkBlocks& blocks = s.workBlocks;
+  forParticleBlocks(tasks, blocks, [&](int b, int e) {
+    for (int i = b; i < e; ++i)
+      if (!isFiniteWithin(s.x[i], kMaxCoordinate) || !isFiniteWithin(s.v[i], kMaxSpeed) ||
+          !isFiniteWithin(s.force[i], kMaxForce)) {
+        outOfBounds.store(true, std::memory_order_relaxed);
+        return;
+      }
+    predictPositions(b, e, h, settings.gravity, origin, mass, s.x, s.v, s.force, s.held, s.pinVelocity, s.p);
+  });
+  if (outOfBounds.load()) return false;
+  // Each free group's rigid turn over the substep, in its prediction and its clusters' warm starts (see
+  // group_motion.h).
+  GroupMotion& motion = s.groupMotion;
+  measureGroupMotion(s.group, s.groupCount, mass, s.held, origin, s.x, s.p, h, motion);
+  forParticleBlocks(tasks, blocks, [&](int b, int e) { rotateOffsets(b, e, s.group, motion, h, origin, s.x, s.p); });
+  advanceWarmStarts(0, nc, *s.clusters, s.group, motion, s.warmRotation);
+  s.stats.predictMs += msSince(t0);
+
+  t0 = Clock::now();
+  s.goalFrame.resize(nc);
+  const auto& rest = asset.mesh.rest;
+  const Vec3 restRef = n > 0 ? rest[s.referenceParticle] : Vec3::Zero();
+  // Built once per substep, not per iteration (a std::function of a large closure allocates).
+  const std::function<void(int, int, int)> match = [&](int it, int bb, int be) {
+    const int b = blocks.clusterStart[bb], e = blocks.clusterStart[be];
+    const bool last = it + 1 == settings.iterations;
+    matchClusters(b, e, *s.clusters, s.clusterRest, restRef, s.p, settings.rotationSource, settings.rotationMethod,
+                  settings.quaternionIterations, s.warmRotation, last ? &s.rotation : nullptr, s.centre, s.goalFrame);
+    if (last)
+      for (int c = b; c < e; ++c) s.centre[c] += origin;  // back to world space (the goal pass uses the frames)
+  };
+  s.contactShift.assign(contacts.size(), Vec3::Zero());
+  const bool touching = !s.contactTable.index.empty();
+  const std::function<void(int, int, int)> move = [&](int, int bb, int be) {
+    const int b = blocks.particleStart[bb], e = blocks.particleStart[be];
+    moveTowardGoals(b, e, s.memberships, s.goalFrame, rest, restRef, settings.stiffness, s.held, s.p);
+    if (touching) projectContacts(b, e, s.contactTable, contacts, h, origin, s.x, s.held, s.p, s.contactShift);
+  };
+  // Each iteration: the clusters' goal frames, then the particles toward their goals (one job on a pool),
+  // block by block.
+  const TaskSystem::RoundLoop iteration[] = {{blocks.clusterBlocks(), 1, &match}, {blocks.particleBlocks(), 1, &move}};
+  tasks.parallelRounds(settings.iterations, iteration, 2);
+  s.stats.clustersMatched += static_cast<std::int64_t>(nc) * settings.iterations;
+
+  // Quarantine: a non-finite prediction leaves the last good state in place and freezes the body.
+  if (anyParticle(tasks, blocks, [&](int i) { return !isFinite(s.p[i]); })) return false;
+  const double decay = settings.linearDamping > 0 ? std::exp(-settings.linearDamping * h) : 1.0;
+  forParticleBlocks(tasks, blocks, [&](int b, int e) {
+    updateVelocities(b, e, h, settings.linearDamping, settings.maxSpeed, origin, s.x, s.p, s.v);
+    transportVelocities(b, e, s.group, motion, h, decay, origin, s.x, s.v);
+    if (lastSubstep)
+      for (int i = b; i < e; ++i) s.force[i].setZero();  // forces apply to one step (each of its substeps)
+  });
+  // The contacts' impulses, and in particle order (the table's: the sums then do not depend on the input's).
+  s.pushParticle.clear();
+  s.pushImpulse.clear();
+  s.pushRolling.clear();
+  for (const int k : s.contactTable.index) {
+    if (s.contactShift[k].isZero()) continue;
+    const int i = contacts[k].particle;
+    const Vec3 impulse = s.contactShift[k] * (mass[i] / h);
+    s.contactImpulse[k] += impulse;  // the step's: the sum over its substeps
+    s.pushParticle.push_back(i);
+    s.pushImpulse.push_back(impulse);
+    s.pushRolling.push_back(contacts[k].rolling * std::max(0.0, contacts[k].normal.dot(impulse)));
+  }
+  // What the passes took from each free group's momenta, back as a rigid motion (the contacts' impulses kept).
+  restoreMomenta(s.group, s.groupCount, mass, decay, settings.maxSpeed, origin, s.x, s.v, s.pushParticle, s.pushImpulse,
+                 s.pushRolling, motion);
+  s.stats.shapeMatchingMs += msSince(t0);
+
+  if (settings.plasticity.enabled) {
+    const auto t1 = Clock::now();
+    applyPlasticity(*s.clusters, asset.mesh.rest, s.x, settings.plasticity, h, s.clusterRest, s.plastic, s.plasticStrain);
+    s.stats.plasticityMs += msSince(t1);
+  }
+  return true;
+}
+
 }  // namespace
 
 void BodyState::refreshClusterData(const std::vector<Vec3>& rest, const std::vector<double>& mass,
@@ -131,111 +233,22 @@ void Body::step(double dt, std::span<const ParticleContact> contacts, TaskSystem
   s.contactImpulse.assign(contacts.size(), Vec3::Zero());
   // dt outside [kMinTimeStep, kMaxTimeStep] is ignored: a subnormal dt would overflow (p − x)/dt.
   if (s.frozen || !(std::isfinite(dt) && dt >= kMinTimeStep && dt <= kMaxTimeStep)) return;
-  const int n = particleCount();
-  const int nc = s.clusters->count();
-  const auto& mass = asset_->mass;
-  // The step's loops over all particles run on the task system, each thread over its own index range
-  // as in the solver's passes, so a thread's particles stay in its caches from pass to pass (a serial
-  // loop over all particles moved the other threads' halves to the caller's core and back every step).
-
-  // Work relative to the particle nearest the rest centroid: rounding then scales with the body's
-  // size, not with its distance from the world origin (keeps momentum conserved to ~1e-12 far from the
-  // origin); the solver's sums are taken at these positions.
-  const Vec3 origin = n > 0 ? s.x[s.referenceParticle] : Vec3::Zero();
-
-  // Quarantine, before any arithmetic on a range: state beyond the bounds (only reachable by writing
-  // the state directly, e.g. memory corruption) freezes the body at rest instead of overflowing the
-  // step. The prediction writes p only, so the state is as it was when a range finds such a particle.
-  auto t0 = Clock::now();
-  std::atomic<bool> outOfBounds{false};
-  const WorkBlocks& blocks = s.workBlocks;
-  forParticleBlocks(tasks, blocks, [&](int b, int e) {
-    for (int i = b; i < e; ++i)
-      if (!isFiniteWithin(s.x[i], kMaxCoordinate) || !isFiniteWithin(s.v[i], kMaxSpeed) ||
-          !isFiniteWithin(s.force[i], kMaxForce)) {
-        outOfBounds.store(true, std::memory_order_relaxed);
-        return;
-      }
-    predictPositions(b, e, dt, settings_.gravity, origin, mass, s.x, s.v, s.force, s.held, s.pinVelocity, s.p);
-  });
-  if (outOfBounds.load()) {
-    freeze();
-    return;
-  }
-  // Each free group's rigid turn over the step, in its prediction and its clusters' warm starts (see
-  // group_motion.h).
-  GroupMotion& motion = s.groupMotion;
-  measureGroupMotion(s.group, s.groupCount, mass, s.held, origin, s.x, s.p, dt, motion);
-  forParticleBlocks(tasks, blocks, [&](int b, int e) { rotateOffsets(b, e, s.group, motion, dt, origin, s.x, s.p); });
-  advanceWarmStarts(0, nc, *s.clusters, s.group, motion, s.warmRotation);
-  s.stats.predictMs = msSince(t0);
-
-  t0 = Clock::now();
-  s.goalFrame.resize(nc);
-  const auto& rest = asset_->mesh.rest;
-  const Vec3 restRef = n > 0 ? rest[s.referenceParticle] : Vec3::Zero();
-  // Built once per step, not per iteration (a std::function of a large closure allocates).
-  const std::function<void(int, int, int)> match = [&](int it, int bb, int be) {
-    const int b = blocks.clusterStart[bb], e = blocks.clusterStart[be];
-    const bool last = it + 1 == settings_.iterations;
-    matchClusters(b, e, *s.clusters, s.clusterRest, restRef, s.p, settings_.rotationSource, settings_.rotationMethod,
-                  settings_.quaternionIterations, s.warmRotation, last ? &s.rotation : nullptr, s.centre, s.goalFrame);
-    if (last)
-      for (int c = b; c < e; ++c) s.centre[c] += origin;  // back to world space (the goal pass uses the frames)
-  };
   if (!contacts.empty()) {
-    buildContactTable(contacts, n, s.contactTable);
+    buildContactTable(contacts, particleCount(), s.contactTable);
     s.stats.contactsIgnored = s.contactTable.ignored;
   } else {
     s.contactTable.index.clear();
   }
-  s.contactShift.assign(contacts.size(), Vec3::Zero());
-  const bool touching = !s.contactTable.index.empty();
-  const std::function<void(int, int, int)> move = [&](int, int bb, int be) {
-    const int b = blocks.particleStart[bb], e = blocks.particleStart[be];
-    moveTowardGoals(b, e, s.memberships, s.goalFrame, rest, restRef, settings_.stiffness, s.held, s.p);
-    if (touching) projectContacts(b, e, s.contactTable, contacts, dt, origin, s.x, s.held, s.p, s.contactShift);
-  };
-  // Each iteration: the clusters' goal frames, then the particles toward their goals (one job on a pool),
-  // block by block.
-  const TaskSystem::RoundLoop iteration[] = {{blocks.clusterBlocks(), 1, &match}, {blocks.particleBlocks(), 1, &move}};
-  tasks.parallelRounds(settings_.iterations, iteration, 2);
-  s.stats.clustersMatched = static_cast<std::int64_t>(nc) * settings_.iterations;
-
-  // Quarantine: a non-finite prediction leaves the last good state in place and freezes the body.
-  if (anyParticle(tasks, blocks, [&](int i) { return !isFinite(s.p[i]); })) {
-    freeze();
-    return;
-  }
-  const double decay = settings_.linearDamping > 0 ? std::exp(-settings_.linearDamping * dt) : 1.0;
-  forParticleBlocks(tasks, blocks, [&](int b, int e) {
-    updateVelocities(b, e, dt, settings_.linearDamping, settings_.maxSpeed, origin, s.x, s.p, s.v);
-    transportVelocities(b, e, s.group, motion, dt, decay, origin, s.x, s.v);
-    for (int i = b; i < e; ++i) s.force[i].setZero();  // forces apply to one step
-  });
-  // The contacts' impulses, and in particle order (the table's: the sums then do not depend on the input's).
-  s.pushParticle.clear();
-  s.pushImpulse.clear();
-  s.pushRolling.clear();
-  for (const int k : s.contactTable.index) {
-    if (s.contactShift[k].isZero()) continue;
-    const int i = contacts[k].particle;
-    s.contactImpulse[k] = s.contactShift[k] * (mass[i] / dt);
-    s.pushParticle.push_back(i);
-    s.pushImpulse.push_back(s.contactImpulse[k]);
-    s.pushRolling.push_back(contacts[k].rolling * std::max(0.0, contacts[k].normal.dot(s.contactImpulse[k])));
-  }
-  // What the passes took from each free group's momenta, back as a rigid motion (the contacts' impulses kept).
-  restoreMomenta(s.group, s.groupCount, mass, decay, settings_.maxSpeed, origin, s.x, s.v, s.pushParticle, s.pushImpulse,
-                 s.pushRolling, motion);
-  s.stats.shapeMatchingMs = msSince(t0);
+  // N substeps of h = dt/N, each a whole solve (Macklin et al. 2019, "Small steps in physics simulation"):
+  // a substep's prediction strays h²·g from the last solved shape, so its passes start N² times closer.
+  const int substeps = settings_.substeps;
+  const double h = dt / substeps;
+  for (int k = 0; k < substeps; ++k)
+    if (!advance(s, *asset_, settings_, h, k + 1 == substeps, contacts, tasks)) {
+      freeze();
+      return;
+    }
   ++s.stepCount;
-
-  if (settings_.plasticity.enabled) {
-    const auto t1 = Clock::now();
-    applyPlasticity(*s.clusters, asset_->mesh.rest, s.x, settings_.plasticity, dt, s.clusterRest, s.plastic, s.plasticStrain);
-    s.stats.plasticityMs = msSince(t1);
-  }
 
   s.fracture.events.clear();
   if (settings_.fracture.enabled) {

@@ -21,6 +21,7 @@ Error outOfRange(const char* name, const SettingRange& r, double v, const char* 
 Result<void> validateSettings(const BodySettings& s) {
   namespace R = setting_range;
   if (!R::iterations.contains(s.iterations)) return outOfRange("iterations", R::iterations, s.iterations);
+  if (!R::substeps.contains(s.substeps)) return outOfRange("substeps", R::substeps, s.substeps);
   if (!R::stiffness.contains(s.stiffness)) return outOfRange("stiffness", R::stiffness, s.stiffness);
   if (!R::quaternionIterations.contains(s.quaternionIterations))
     return outOfRange("quaternionIterations", R::quaternionIterations, s.quaternionIterations);
