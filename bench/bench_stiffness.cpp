@@ -235,7 +235,10 @@ struct Row {
   std::string solver;  // "cleave" or "btSoftBody"
   Config c;
   SagRun sag;
-  double ratio = 0;  // median step / median btSoftBody-30 step of the same interleaved run
+  double ratio = 0;  // median over the steps of step / btSoftBody-30 step (see medianRatio)
+  // The larger of that and the ratio of the two medians: the ratio the Jolt comparison uses (on a loaded
+  // machine the two differ, and the comparison should not rest on the kinder one).
+  double worstRatio() const { return std::max(ratio, sag.time.median / sag.peerTime.median); }
   double cantilever = -1, cantileverError = -1;
 };
 
@@ -295,15 +298,16 @@ int main(int argc, char** argv) {
           fmt("stiffness per ms. sag scene: paper dumbbell, 98 top particles pinned, gravity, undamped, fracture off, %d "
               "steps of 1/60 s on 1 thread; step_ms = median step; ratio = median over the steps of each step / the step "
               "of a btSoftBody 30-iteration peer stepped right after it (peer_ms: that peer's median); sag_m = bottom ball's mean drop at the end; "
-              "mean_sag_m = its mean over the second half; cantilever_m = tip sag of the 0.4 m clamped box (damped), "
+              "ratio_of_medians = step_ms / peer_ms; mean_sag_m = its mean over the second half; cantilever_m = tip sag of the 0.4 m clamped box (damped), "
               "cantilever_error_m = |that - the %d-substep x %d-iteration reference of its ring size|",
               steps, kRefSubsteps, kRefIterations),
-          "solver,rings,iterations,substeps,rotation,step_ms,step_p10_ms,step_p90_ms,peer_ms,ratio,sag_m,mean_sag_m,"
+          "solver,rings,iterations,substeps,rotation,step_ms,step_p10_ms,step_p90_ms,peer_ms,ratio,ratio_of_medians,sag_m,mean_sag_m,"
           "cantilever_m,cantilever_error_m");
   for (const Row& r : rows)
-    csv.row(fmt("%s,%d,%d,%d,%s,%.4f,%.4f,%.4f,%.4f,%.4f,%.5g,%.5g,%.5g,%.4g", r.solver.c_str(), r.c.rings,
+    csv.row(fmt("%s,%d,%d,%d,%s,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.5g,%.5g,%.5g,%.4g", r.solver.c_str(), r.c.rings,
                 r.c.iterations, r.c.substeps, r.solver == "cleave" ? rotationName(r.c).c_str() : "-", r.sag.time.median,
-                r.sag.time.p10, r.sag.time.p90, r.sag.peerTime.median, r.ratio, r.sag.sag, r.sag.meanSag, r.cantilever,
+                r.sag.time.p10, r.sag.time.p90, r.sag.peerTime.median, r.ratio, r.sag.time.median / r.sag.peerTime.median,
+                r.sag.sag, r.sag.meanSag, r.cantilever,
                 r.cantileverError));
   {
     Csv refs(out + "/stiffness_references.csv",
@@ -337,7 +341,7 @@ int main(int argc, char** argv) {
   Csv verdict(out + "/stiffness_vs_jolt.csv",
               "per Jolt reference (issue 31): the cheapest cleave setting (ratio to btSoftBody-30) whose sag, both at 1 s "
               "and its mean over the second half second (undamped, the snapshot alone can catch a lucky phase), is at or "
-              "under Jolt's; holds = its ratio <= Jolt's; pull: the same setting in the dumbbell pull with fracture and "
+              "under Jolt's; ratio = the larger of the median per-step ratio and the ratio of the medians; holds = ratio <= Jolt's; pull: the same setting in the dumbbell pull with fracture and "
               "crack surfaces (first separation, crack triangles at the end)",
               "jolt_iterations,jolt_sag_m,jolt_ratio,rings,iterations,substeps,rotation,sag_m,mean_sag_m,ratio,holds,fracture_time_s,"
               "crack_triangles,fragments");
@@ -345,7 +349,7 @@ int main(int argc, char** argv) {
     const Row* best = nullptr;
     for (const Row& r : rows)
       if (r.solver == "cleave" && std::max(r.sag.sag, r.sag.meanSag) <= j.sag &&
-          (!best || r.ratio < best->ratio))
+          (!best || r.worstRatio() < best->worstRatio()))
         best = &r;
     if (!best) {
       verdict.row(fmt("%d,%.4g,%.3g,-,-,-,-,-,-,-,no,-,-,-", j.iterations, j.sag, j.ratio));
@@ -354,13 +358,13 @@ int main(int argc, char** argv) {
     }
     const PullResult p = pull(best->c, serial);
     verdict.row(fmt("%d,%.4g,%.3g,%d,%d,%d,%s,%.5g,%.5g,%.4f,%s,%.4g,%d,%d", j.iterations, j.sag, j.ratio, best->c.rings,
-                    best->c.iterations, best->c.substeps, rotationName(best->c).c_str(), best->sag.sag, best->sag.meanSag, best->ratio, best->ratio <= j.ratio ? "yes" : "no",
+                    best->c.iterations, best->c.substeps, rotationName(best->c).c_str(), best->sag.sag, best->sag.meanSag, best->worstRatio(), best->worstRatio() <= j.ratio ? "yes" : "no",
                     p.fractureTime, p.crackTriangles, p.fragments));
     std::printf("Jolt %d it (sag %.4g m, %.2f x): cleave %d-ring %d it x %d substeps %s, sag %.4g m, %.3f x -> %s; "
                 "pull separates at %.3g s, %d crack triangles, %d fragments\n",
                 j.iterations, j.sag, j.ratio, best->c.rings, best->c.iterations, best->c.substeps,
                 rotationName(best->c).c_str(), best->sag.sag,
-                best->ratio, best->ratio <= j.ratio ? "holds" : "does not hold", p.fractureTime, p.crackTriangles,
+                best->worstRatio(), best->worstRatio() <= j.ratio ? "holds" : "does not hold", p.fractureTime, p.crackTriangles,
                 p.fragments);
   }
   return 0;

@@ -39,6 +39,7 @@ struct Config {
   RotationMethod rotation = RotationMethod::WarmQuaternion;
   int threads = 1;
   std::string axis;  // which design axis this row belongs to
+  int substeps = 1;  // BodySettings::substeps (the presets'; the grid's are 1)
   int substepsPerFrame() const { return static_cast<int>(std::lround(kFrame / dt)); }
 };
 
@@ -46,6 +47,7 @@ BodySettings settingsOf(const Config& c) {
   BodySettings s;
   s.iterations = c.iterations;
   s.rotationMethod = c.rotation;
+  s.substeps = c.substeps;
   return s;
 }
 
@@ -127,6 +129,7 @@ constexpr double kPullBudgetMs = 8000;
 Pull dumbbellPull(const Config& c, int steps, TaskSystem& tasks, bool stopAtFracture) {
   const double start = nowMs();
   BodySettings s = dumbbellPullSettings(c.iterations, c.rotation);
+  s.substeps = c.substeps;
   Body body = Body::create(asset(paperDumbbell(), c.rings), s).value();
   pinDumbbellPull(body);
   Pull pull;
@@ -165,12 +168,12 @@ const char* presetName(Preset p) { return p == Preset::Fast ? "fast" : p == Pres
 
 Config presetConfig(Preset preset) {
   const PresetSettings p = presetSettings(preset);
-  return {p.body.iterations, p.cook.rings, kFrame, p.body.rotationMethod, 1, "preset"};
+  return {p.body.iterations, p.cook.rings, kFrame, p.body.rotationMethod, 1, "preset", p.body.substeps};
 }
 
 bool sameSettings(const Config& a, const Config& b) {
   return a.iterations == b.iterations && a.rings == b.rings && std::fabs(a.dt - b.dt) < 1e-12 &&
-         a.rotation == b.rotation && a.threads == b.threads;
+         a.rotation == b.rotation && a.threads == b.threads && a.substeps == b.substeps;
 }
 
 }  // namespace

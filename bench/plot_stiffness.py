@@ -15,7 +15,7 @@ JOLT = [(30, 0.0032, 2.53), (5, 0.107, 0.42), (3, 0.266, 0.26)]  # iterations, s
 
 rows = [r for r in csv.DictReader(line for line in open(sys.argv[1]) if not line.startswith("#"))]
 fig, ax = plt.subplots(figsize=(10, 7))
-colours = {1: "tab:blue", 2: "tab:orange", 3: "tab:green"}
+colours = {1: "tab:blue", 2: "tab:orange", 3: "tab:green", 5: "tab:purple"}
 kinds = [
     ("iterations, 1 substep", lambda r: r["substeps"] == "1", "o--", "iterations"),
     ("substeps x 1 pass", lambda r: r["iterations"] == "1" and r["substeps"] != "1", "s-", "substeps"),
@@ -24,10 +24,11 @@ kinds = [
 cleave = [r for r in rows if r["solver"] == "cleave" and r["rotation"] == "warm-newton"]
 for rings in sorted({int(r["rings"]) for r in cleave}):
     for name, pick, style, label in kinds:
-        pts = sorted(
-            (float(r["ratio"]), float(r["sag_m"]), r[label])
-            for r in cleave
-            if int(r["rings"]) == rings and pick(r) and float(r["sag_m"]) > 0
+        pts = sorted(  # in the order of the varied count, so each line reads along its parameter
+            ((float(r["ratio"]), float(r["sag_m"]), r[label])
+             for r in cleave
+             if int(r["rings"]) == rings and pick(r) and float(r["sag_m"]) > 0),
+            key=lambda p: int(p[2]),
         )
         if not pts:
             continue
@@ -35,6 +36,13 @@ for rings in sorted({int(r["rings"]) for r in cleave}):
                 label=f"cleave {rings}-ring, {name}")
         for x, y, n in pts:
             ax.annotate(n, (x, y), fontsize=6, xytext=(3, 2), textcoords="offset points", color=colours.get(rings, "k"))
+quat = sorted(
+    (float(r["ratio"]), float(r["sag_m"]), r["rings"] + "r" + r["substeps"])
+    for r in rows
+    if r["solver"] == "cleave" and r["rotation"] == "warm-quaternion-1"
+)
+if quat:
+    ax.plot([p[0] for p in quat], [p[1] for p in quat], "x", color="k", label="substeps x 1 pass, 1 quaternion step")
 soft = sorted((float(r["ratio"]), float(r["sag_m"]), r["iterations"]) for r in rows if r["solver"] == "btSoftBody")
 ax.plot([p[0] for p in soft], [p[1] for p in soft], "D-", color="0.4", label="btSoftBody, iterations")
 for x, y, n in soft:

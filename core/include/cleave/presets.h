@@ -1,7 +1,7 @@
-// Presets: settings picked from the Pareto front of the speed–accuracy sweep (`scripts/bench`; the
-// sweep, the accuracy measures and each preset's cost are in bench/results/ and docs/performance.md).
-// From fast to accurate: more shape-matching iterations at the same cluster size, so stiffer, more
-// accurate and slower. All three use the default rotation (RotationMethod::WarmNewton) and are tuned for
+// Presets: settings picked from the stiffness-per-millisecond curve (`scripts/bench`,
+// cleave-bench-stiffness; each preset's sag and cost are in bench/results/ and docs/performance.md).
+// From fast to accurate: stiffer and slower at the same cluster size (5 rings), by more passes and then
+// by substeps. All three use the default rotation (RotationMethod::WarmNewton) and are tuned for
 // dt = 1/60 s. Rings are part of the asset (CookSettings), so a preset gives both halves.
 #pragma once
 

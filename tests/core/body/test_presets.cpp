@@ -1,5 +1,7 @@
-// Presets: valid settings, ordered by cost (iterations) and by stiffness (cantilever sag).
+// Presets: valid settings, ordered by work (substeps, passes) and by stiffness (cantilever sag).
 #include <gtest/gtest.h>
+
+#include <utility>
 
 #include "cleave/body.h"
 #include "cleave/mesh_generators.h"
@@ -34,8 +36,16 @@ TEST(Presets, AreValidNamedAndOrderedByStiffness) {
     EXPECT_TRUE(validateSettings(presetSettings(*p).body).ok()) << name << ": " << validateSettings(presetSettings(*p).body).error();
   }
   EXPECT_FALSE(presetFromName("quick").has_value());
-  EXPECT_LT(presetSettings(Preset::Fast).body.iterations, presetSettings(Preset::Balanced).body.iterations);
-  EXPECT_LT(presetSettings(Preset::Balanced).body.iterations, presetSettings(Preset::Accurate).body.iterations);
+  // Work per step: substeps (each a prediction and a velocity update) and passes (iterations × substeps).
+  auto work = [](Preset p) {
+    const BodySettings& s = presetSettings(p).body;
+    return std::pair{s.substeps, s.iterations * s.substeps};
+  };
+  for (auto [cheaper, dearer] : {std::pair{Preset::Fast, Preset::Balanced}, std::pair{Preset::Balanced, Preset::Accurate}}) {
+    EXPECT_LE(work(cheaper).first, work(dearer).first);
+    EXPECT_LE(work(cheaper).second, work(dearer).second);
+    EXPECT_NE(work(cheaper), work(dearer));
+  }
   const double fast = sag(Preset::Fast), balanced = sag(Preset::Balanced), accurate = sag(Preset::Accurate);
   std::printf("[ presets  ] cantilever sag: fast %.3f m, balanced %.3f m, accurate %.3f m\n", fast, balanced, accurate);
   EXPECT_GT(fast, balanced);
