@@ -161,13 +161,15 @@ struct DropResult {
 };
 
 // The paper's Fig. 8 and demos/scenes/sphere_drop.json: a sphere of radius 0.5 m (1.4k particles, 5-ring
-// clusters, the balanced preset, toughness 0.05, deformation limit 0.3) thrown at the ground from 2 cm
-// above it, 60 Hz frames of two substeps.
+// clusters, 10 passes a step: the balanced preset the figures of docs/coupling.md were measured with,
+// toughness 0.05, deformation limit 0.3) thrown at the ground from 2 cm above it, 60 Hz frames of two substeps.
 DropResult drop(std::shared_ptr<const BodyAsset> asset, double speed, int frames, double compressiveToughness = 0) {
   TestWorld w;
   btRigidBody* ground = w.addRigid(w.own(std::make_unique<btStaticPlaneShape>(btVector3(0, 1, 0), 0)), 0, btVector3(0, 0, 0));
   ground->setFriction(0.8f);
   BodySettings settings = presetSettings(Preset::Balanced).body;
+  settings.iterations = 10;  // the preset re-picked for issue 31 is 1 pass x 3 substeps
+  settings.substeps = 1;
   settings.fracture.enabled = true;
   settings.fracture.toughness = 0.05;
   settings.fracture.deformationLimit = 0.3;

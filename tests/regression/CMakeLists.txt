@@ -39,15 +39,16 @@ add_test(NAME regression_refuses_foreign_file
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_fails.sh 2 "not a cleave trace"
     ${CLEAVE_RUN} ${CLEAVE_SCENES}/pile.json --check ${CLEAVE_SCENES}/pile.json --no-outputs --quiet)
 # Presets: sphere_drop.json says "preset": "balanced" (its trace was recorded with the same values written
-# out). Swapping in "accurate" changes the run; "accurate" with iterations set back to balanced's 10
-# replays the trace: keys the body writes override the preset (rings and rotation agree for both presets).
+# out). Swapping in "accurate" changes the run; "accurate" with iterations and substeps set back to balanced's
+# 1 x 3 replays the trace: keys the body writes override the preset (rings and rotation agree for both presets).
 add_test(NAME regression_detects_changed_preset
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_fails.sh 1 "check failed .* step [0-9]+ .*sphere"
     ${CLEAVE_RUN} ${CLEAVE_SCENES}/sphere_drop.json --check ${CLEAVE_REGRESSION}/sphere_drop.trace
     --no-outputs --quiet --set bodies[0].preset=accurate)
 add_test(NAME regression_explicit_key_overrides_preset
   COMMAND ${CLEAVE_RUN} ${CLEAVE_SCENES}/sphere_drop.json --check ${CLEAVE_REGRESSION}/sphere_drop.trace
-    --no-outputs --quiet --set bodies[0].preset=accurate --set bodies[0].settings.iterations=10)
+    --no-outputs --quiet --set bodies[0].preset=accurate --set bodies[0].settings.iterations=1
+    --set bodies[0].settings.substeps=3)
 set_tests_properties(regression_explicit_key_overrides_preset PROPERTIES PASS_REGULAR_EXPRESSION "check passed")
 set_tests_properties(regression_detects_changed_preset regression_explicit_key_overrides_preset
   PROPERTIES LABELS regression TIMEOUT 120)
