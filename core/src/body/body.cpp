@@ -125,8 +125,11 @@ void Body::step(double dt, TaskSystem& tasks) { step(dt, std::span<const Particl
 
 std::span<const Vec3> Body::contactImpulses() const { return state_->contactImpulse; }
 
-void Body::step(double dt, std::span<const ParticleContact> contacts, TaskSystem& tasks) {
+void Body::step(double dt, std::span<const ParticleContact> contacts, TaskSystem& taskSystem) {
   BodyState& s = *state_;
+  // A body of one particle block runs its loops alone: its loops are a few microseconds, less than
+  // the threads' barrier between them (200 boxes of 64 particles: 2 threads were 2.4x slower than 1).
+  TaskSystem& tasks = s.workBlocks.particleBlocks() < 2 ? serialTaskSystem() : taskSystem;
   s.stats = StepStats{};
   s.contactImpulse.assign(contacts.size(), Vec3::Zero());
   // dt outside [kMinTimeStep, kMaxTimeStep] is ignored: a subnormal dt would overflow (p − x)/dt.

@@ -6,12 +6,19 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
+#include <cstdio>
 #include <exception>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
 #include <utility>
 #include <vector>
+
+#if defined(__linux__)
+#include <fcntl.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+#endif
 
 namespace cleave {
 
@@ -31,6 +38,28 @@ int gateOf(unsigned long state) { return static_cast<int>((state & kFlagAndGateM
 // parallelFor on the same pool must run inline: waiting for the pool from inside it would deadlock.
 thread_local const void* tlsActivePool = nullptr;
 
+// Nanoseconds thread `tid` of this process has spent on a core, from the scheduler's statistics
+// (/proc/self/task/TID/schedstat, first field); -1 where unavailable.
+long onCpuNs(long tid) {
+#if defined(__linux__)
+  if (tid <= 0) return -1;
+  char path[64];
+  std::snprintf(path, sizeof path, "/proc/self/task/%ld/schedstat", tid);
+  const int fd = ::open(path, O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return -1;
+  char text[128];
+  const ssize_t n = ::read(fd, text, sizeof text - 1);
+  ::close(fd);
+  if (n <= 0) return -1;
+  text[n] = 0;
+  unsigned long long onCpu = 0, queued = 0;
+  return std::sscanf(text, "%llu %llu", &onCpu, &queued) == 2 ? static_cast<long>(onCpu) : -1;
+#else
+  (void)tid;
+  return -1;
+#endif
+}
+
 void cpuRelax() {
 #if defined(__x86_64__) || defined(__i386__)
   __builtin_ia32_pause();
@@ -46,6 +75,14 @@ void cpuRelax() {
 struct ThreadPoolTaskSystem::Pool {
   using RoundLoop = TaskSystem::RoundLoop;
   static constexpr int kSpinMicroseconds = 100;  // idle workers poll this long before they sleep
+  // A thread waiting this long at a barrier (after spinning) looks at the thread it waits for: if that
+  // thread spent most of the wait off any core (descheduled: another process, or this pool's other
+  // thread, has its core), the caller runs the next jobs alone (serialJobs_), doubling the spell at
+  // each such loss.
+  static constexpr int kStallMicroseconds = 100;
+  // A loss costs up to a scheduler time slice (milliseconds, a whole step of a mid-sized body), so a
+  // spell is long enough to pay for it: 64 jobs at first, up to 2048 (a few seconds of a game's steps).
+  static constexpr int kMinSerialJobs = 64, kMaxSerialJobs = 2048;
 
   explicit Pool(int threads);
   ~Pool();
@@ -85,6 +122,7 @@ struct ThreadPoolTaskSystem::Pool {
   void runJob(const Job& job, int self, int gate);  // phases gate.., with the barriers between them
   void runPhase(const Phase& phase, int k, int self);
   void runSegment(const Phase& phase, int k, int owner, int leave);  // claims while > leave unclaimed
+  void runInline(const Job& job);
   void resetClaims(const Job& job, int k, int w);                   // w's counter for phase k
   bool inPhase(const Job& job, int w, int k) const;
   void waitForPhase(const Job& job, int k, int self, std::uint64_t& present);
@@ -97,6 +135,11 @@ struct ThreadPoolTaskSystem::Pool {
   unsigned long jobNumber_ = 0;          // of the last job posted (under submitMutex_)
   unsigned long phaseNumber_ = 0;        // of the last phase posted (under submitMutex_)
   std::mutex submitMutex_;               // one job at a time
+  int serialJobs_ = 0;                   // jobs the caller still runs alone (under submitMutex_)
+  int serialSpell_ = 0;                  // the length of the last such spell (under submitMutex_)
+  int cleanJobs_ = 0;                    // jobs since the last loss (under submitMutex_)
+  std::vector<std::atomic<long>> tids_;  // kernel thread ids: [0] the caller of the job in flight, then the workers
+  alignas(64) std::atomic<bool> stalled_{false};  // a thread of the job in flight waited on a descheduled one
   std::mutex mutex_;                     // with wake_: sleeping workers
   std::condition_variable wake_;
   std::mutex errorMutex_;  // with error_: the first exception of the job in flight
@@ -110,7 +153,8 @@ struct ThreadPoolTaskSystem::Pool {
 ThreadPoolTaskSystem::Pool::Pool(int threads)
     : workerCount_(std::max(1, threads)),
       mailboxes_(static_cast<size_t>(workerCount_)),
-      callerSeesIn_(static_cast<size_t>(workerCount_), 0) {
+      callerSeesIn_(static_cast<size_t>(workerCount_), 0),
+      tids_(static_cast<size_t>(workerCount_)) {
   threads_.reserve(static_cast<size_t>(workerCount_ - 1));
   for (int i = 1; i < workerCount_; ++i) threads_.emplace_back([this, i] { workerLoop(i); });
 }
@@ -197,14 +241,34 @@ bool ThreadPoolTaskSystem::Pool::inPhase(const Job& job, int w, int k) const {
 void ThreadPoolTaskSystem::Pool::waitForPhase(const Job& job, int k, int self, std::uint64_t& present) {
   if (k < 0) return;
   const unsigned long target = job.firstPhase + static_cast<unsigned long>(k) + 1;
+  // Spin, then yield the core (a thread descheduled mid-range may be waiting for it), then after 1 ms
+  // sleep; after kStallMicroseconds it checks once whether the thread it waits for is on a core.
   auto await = [&](int w) {
     const std::atomic<unsigned long>& finished = mailboxes_[static_cast<size_t>(w)].finished;
+    std::chrono::steady_clock::time_point since;
+    long ranSince = -1;
+    bool checked = false;
     for (int spin = 0; finished.load(std::memory_order_acquire) < target; ++spin) {
       if (spin < 4096) {
         cpuRelax();
-      } else {
-        std::this_thread::yield();  // a thread was descheduled mid-range: give it the core
+        continue;
       }
+      if (spin == 4096) {
+        since = std::chrono::steady_clock::now();
+        if (!checked) ranSince = onCpuNs(tids_[static_cast<size_t>(w)].load(std::memory_order_relaxed));
+      }
+      const auto waited = std::chrono::steady_clock::now() - since;
+      if (waited < std::chrono::microseconds(kStallMicroseconds) || (checked && waited < std::chrono::milliseconds(1))) {
+        std::this_thread::yield();
+        continue;
+      }
+      if (!checked) {
+        checked = true;
+        const long ran = onCpuNs(tids_[static_cast<size_t>(w)].load(std::memory_order_relaxed));
+        const long waitedNs = std::chrono::duration_cast<std::chrono::nanoseconds>(waited).count();
+        if (ranSince >= 0 && ran >= 0 && 2 * (ran - ranSince) < waitedNs) stalled_.store(true, std::memory_order_relaxed);
+      }
+      std::this_thread::sleep_for(std::chrono::microseconds(20));
     }
   };
   if (self != 0) await(0);  // first the caller: after it, who is in phase k is settled
@@ -256,8 +320,20 @@ void ThreadPoolTaskSystem::Pool::runJob(const Job& job, int self, int gate) {
   }
 }
 
+// In ascending order on the calling thread, with the ranges the pool would give.
+void ThreadPoolTaskSystem::Pool::runInline(const Job& job) {
+  for (int k = 0; k < job.phaseCount; ++k) {
+    const Phase phase = phaseOf(job, k);
+    SerialTaskSystem().parallelFor(phase.loop->count, phase.grain,
+                                   [&phase](int b, int e) { (*phase.loop->body)(phase.round, b, e); });
+  }
+}
+
 void ThreadPoolTaskSystem::Pool::workerLoop(int self) {
   tlsActivePool = this;
+#if defined(__linux__)
+  tids_[static_cast<size_t>(self)].store(static_cast<long>(syscall(SYS_gettid)), std::memory_order_relaxed);
+#endif
   Mailbox& box = mailboxes_[static_cast<size_t>(self)];
   for (;;) {
     // Poll the mailbox for a posted job for a while, then sleep until one is posted.
@@ -296,16 +372,30 @@ void ThreadPoolTaskSystem::Pool::parallelRounds(int rounds, const RoundLoop* loo
   job.phaseCount = rounds * loopCount;
   for (int l = 0; l < loopCount; ++l) job.postCount = std::max(job.postCount, phaseOf(job, l).segments);
   if (threads_.empty() || job.postCount <= 1 || tlsActivePool == this) {
-    // Inline, in ascending order, with the ranges the pool would give.
-    for (int k = 0; k < job.phaseCount; ++k) {
-      const Phase phase = phaseOf(job, k);
-      SerialTaskSystem().parallelFor(phase.loop->count, phase.grain,
-                                     [&phase](int b, int e) { (*phase.loop->body)(phase.round, b, e); });
-    }
+    runInline(job);
     return;
   }
 
-  const std::lock_guard<std::mutex> submit(submitMutex_);
+  std::unique_lock<std::mutex> submit(submitMutex_);
+  if (serialJobs_ > 0) {
+    // The workers lost their cores lately: the caller alone, with the same ranges (so the same results).
+    --serialJobs_;
+    submit.unlock();
+    const void* const previous = tlsActivePool;
+    tlsActivePool = this;  // a nested call runs inline too, instead of waiting for submitMutex_
+    try {
+      runInline(job);
+    } catch (...) {
+      tlsActivePool = previous;
+      throw;
+    }
+    tlsActivePool = previous;
+    return;
+  }
+  stalled_.store(false, std::memory_order_relaxed);
+#if defined(__linux__)
+  tids_[0].store(static_cast<long>(syscall(SYS_gettid)), std::memory_order_relaxed);  // published with the job
+#endif
   // No worker touches a mailbox now: the last job ended with each of its workers done or withdrawn from.
   job.number = ++jobNumber_ << kJobShift;
   job.firstPhase = phaseNumber_ + 1;
@@ -332,6 +422,14 @@ void ThreadPoolTaskSystem::Pool::parallelRounds(int rounds, const RoundLoop* loo
   tlsActivePool = this;
   runJob(job, 0, 0);            // returns once every worker in the job has finished its last phase
   tlsActivePool = previous;     // only now: the withdrawn segments' bodies may nest parallelFor too
+  if (stalled_.load(std::memory_order_relaxed)) {
+    serialSpell_ = std::clamp(2 * serialSpell_, kMinSerialJobs, kMaxSerialJobs);
+    serialJobs_ = serialSpell_;
+    cleanJobs_ = 0;
+  } else if (++cleanJobs_ >= 2 * std::max(serialSpell_, kMinSerialJobs)) {  // a calm spell halves the next
+    serialSpell_ /= 2;
+    cleanJobs_ = 0;
+  }
   if (failed_.load(std::memory_order_relaxed)) {
     std::exception_ptr error;
     {
