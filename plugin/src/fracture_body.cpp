@@ -1,4 +1,5 @@
 #include "cleave/bullet/fracture_body.h"
+#include "cleave/bullet/fracture_body_group.h"
 
 #include <algorithm>
 #include <chrono>
@@ -40,7 +41,10 @@ FractureBody::FractureBody(Body body, const BulletCouplingSettings& coupling)
   buildProxies();
 }
 
-FractureBody::~FractureBody() { removeFromWorld(); }
+FractureBody::~FractureBody() {
+  if (group_) group_->remove(*this);
+  removeFromWorld();
+}
 
 void FractureBody::addProxy(int g, int r0, int r1) {
   Proxy& p = proxies_.emplace_back();
@@ -480,17 +484,24 @@ void FractureBody::quarantine() {
 }
 
 void FractureBody::updateAction(btCollisionWorld* /*world*/, btScalar dt) {
-  if (!world_ || !(dt > 0) || frozen_) return;
+  if (group_) return;  // the group steps it
+  if (!beforeCoreStep(dt)) return;
+  body_.step(double(dt), contacts_, *tasks_);
+  afterCoreStep(dt);
+}
+
+bool FractureBody::beforeCoreStep(btScalar dt) {
+  if (!world_ || !(dt > 0) || frozen_) return false;
   if (body_.isFrozen()) {  // frozen outside a step of ours (e.g. a restored frozen state)
     quarantine();
-    return;
+    return false;
   }
   for (int g = 0; g < int(proxies_.size()); ++g) readProxy(g, dt);
   const bool awake = refreshSleeping();
   const bool debrisMoving = followDebris();  // before the step, so the step's surface has them in place
   if (!awake && !debrisMoving) {  // everything sleeps: no core step, particles stay pinned
     setDebrisVelocities();          // sleeping debris: Bullet zeroed its velocities
-    return;
+    return false;
   }
 
   if (coupling_.useWorldGravity) {
@@ -502,7 +513,10 @@ void FractureBody::updateAction(btCollisionWorld* /*world*/, btScalar dt) {
     }
   }
   if (coupling_.particleContacts) findContacts(dt);
-  body_.step(double(dt), contacts_, *tasks_);
+  return true;
+}
+
+void FractureBody::afterCoreStep(btScalar dt) {
   if (body_.isFrozen()) {  // quarantine: the step was undone; nothing of it may reach the world
     quarantine();
     return;

@@ -71,6 +71,8 @@
 
 namespace cleave::bullet {
 
+class FractureBodyGroup;
+
 // One broken cluster, from the core's events of the substep it happened in (Box2D style).
 struct FractureEvent {
   int cluster;         // the cluster that broke (index before the split)
@@ -104,7 +106,10 @@ class FractureBody : public btActionInterface {
   void debugDraw(btIDebugDraw* drawer) override;
 
   // The core solver's task system for this body's steps (default: serial). Must outlive the body.
+  // In a FractureBodyGroup the group's task system is used instead.
   void setTaskSystem(TaskSystem& tasks) { tasks_ = &tasks; }
+  // The group stepping this body (its own updateAction then does nothing), or null.
+  FractureBodyGroup* group() const { return group_; }
   // Builds now what the first crack would otherwise build in its step (Body::prepareFracture).
   void prepareFracture() { body_.prepareFracture(); }
 
@@ -213,7 +218,12 @@ class FractureBody : public btActionInterface {
     Mat3 bodyRotation = Mat3::Identity();      // the rigid body's rotation at the hand-off
   };
 
+  friend class FractureBodyGroup;
   FractureBody(Body body, const BulletCouplingSettings& coupling);
+  // updateAction in two halves around the core step (stepCore): before, reading Bullet (false: no core
+  // step this substep, the body sleeps or is frozen), and after, writing Bullet.
+  bool beforeCoreStep(btScalar dt);
+  void afterCoreStep(btScalar dt);
   void handOffDebris();      // groups_ → new debris bodies (before buildProxies); added when in a world
   void handOff(const std::vector<int>& particles);
   bool followDebris();       // places debris particles at their bodies; true if any debris body is active
@@ -237,6 +247,7 @@ class FractureBody : public btActionInterface {
   Body body_;
   BulletCouplingSettings coupling_;
   TaskSystem* tasks_ = &serialTaskSystem();
+  FractureBodyGroup* group_ = nullptr;
   btDiscreteDynamicsWorld* world_ = nullptr;
   std::vector<int> groups_;  // particle group per particle
   ProxyRegions regions_;
