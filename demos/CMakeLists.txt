@@ -5,6 +5,10 @@ add_executable(cleave-dumbbell dumbbell_pull.cpp)
 target_link_libraries(cleave-dumbbell PRIVATE cleave::core)
 target_compile_options(cleave-dumbbell PRIVATE ${CLEAVE_WARNINGS})
 install(TARGETS cleave-dumbbell RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# cleave-job-system: cleave's TaskSystem over a host's job queue (core only; run as a test).
+add_executable(cleave-job-system job_system/main.cpp)
+target_link_libraries(cleave-job-system PRIVATE cleave::core Threads::Threads)
+target_compile_options(cleave-job-system PRIVATE ${CLEAVE_WARNINGS})
 
 if(NOT TARGET cleave_bullet)
   message(STATUS "cleave-run: not built (needs the Bullet plugin)")

@@ -49,6 +49,13 @@ gtest_discover_tests(test_trace DISCOVERY_TIMEOUT 60 PROPERTIES LABELS demos)
 
 add_test(NAME readme_example_matches COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_readme_example.sh)
 
+# The host job-system example (demos/job_system): states equal to one thread's, on 2 and 4 host threads.
+if(TARGET cleave-job-system)
+  add_test(NAME job_system_example_2_threads COMMAND cleave-job-system --threads 2 --steps 40)
+  add_test(NAME job_system_example_4_threads COMMAND cleave-job-system --threads 4 --steps 40)
+  set_tests_properties(job_system_example_2_threads job_system_example_4_threads PROPERTIES LABELS demos)
+endif()
+
 if(CLEAVE_FUZZ)
   add_subdirectory(fuzz)
 endif()
