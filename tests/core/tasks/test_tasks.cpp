@@ -216,6 +216,39 @@ TEST(ThreadPoolTaskSystem, TheLastHalfOfASegmentStaysWithItsThread) {
   EXPECT_GT(workerCalls, 0);  // the worker did take jobs
 }
 
+// A worker that is off its core while the caller waits for it (here: it sleeps in a range, as a thread
+// whose core another process took) makes the caller run the next calls alone, with the same ranges.
+TEST(ThreadPoolTaskSystem, AfterWaitingOnAThreadOffItsCoreTheCallerRunsAlone) {
+  ThreadPoolTaskSystem pool(2);
+  const std::thread::id caller = std::this_thread::get_id();
+  auto busy = [](int us) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(us);
+    while (std::chrono::steady_clock::now() < until) {
+    }
+  };
+  std::atomic<bool> workerSlept{false};
+  for (int attempt = 0; attempt < 300 && !workerSlept.load(); ++attempt)
+    pool.parallelFor(16, 1, [&](int, int) {
+      busy(200);  // the worker takes the job meanwhile
+      if (std::this_thread::get_id() != caller && !workerSlept.exchange(true))
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    });
+  ASSERT_TRUE(workerSlept.load());
+  for (int call = 0; call < 10; ++call) {
+    std::atomic<int> byWorker{0}, bad{0};
+    std::vector<std::atomic<int>> hits(64);
+    pool.parallelFor(64, 4, [&](int b, int e) {
+      busy(50);
+      byWorker += std::this_thread::get_id() != caller;
+      bad += e - b != 4 || b % 4 != 0;
+      for (int i = b; i < e; ++i) hits[static_cast<size_t>(i)].fetch_add(1);
+    });
+    EXPECT_EQ(byWorker.load(), 0) << "call " << call;
+    EXPECT_EQ(bad.load(), 0);
+    for (auto& h : hits) ASSERT_EQ(h.load(), 1);
+  }
+}
+
 TEST(ThreadPoolTaskSystem, DestroysCleanly) {
   // Never used, used once, destroyed right after work, destroyed after an exception.
   for (int k = 0; k < 50; ++k) {
