@@ -78,11 +78,11 @@ struct Scene {
   }
 };
 
-Scene dumbbell() {
+Scene dumbbell(int iterations) {
   Scene s;
-  s.iterations = 30;
+  s.iterations = iterations;
   auto asset = cookBody(paperDumbbell(), CookSettings{.density = 1000, .rings = 1, .particleOrder = ParticleOrder::Slabs}).value();
-  Body body = Body::create(asset, dumbbellPullSettings(30)).value();
+  Body body = Body::create(asset, dumbbellPullSettings(iterations)).value();
   pinDumbbellPull(body);
   body.prepareFracture();
   s.bodies.push_back(std::move(body));
@@ -150,6 +150,30 @@ Pair measure(const std::function<Scene()>& make, TaskSystem& pool, Mode mode, in
   return {summarize(a).median, summarize(b).median};
 }
 
+// One thread: the dumbbell and the boxes stepped alternately (the same machine speed for both), each
+// step's time over its memberships × iterations; returns the median boxes / dumbbell ratio of ns.
+double perMembershipRatio(int dumbbellIterations, int steps, double& dumbbellNs, double& boxesNs) {
+  Scene d = dumbbell(dumbbellIterations), b = boxes();
+  SerialTaskSystem serial;
+  std::vector<double> dn, bn, ratio;
+  const double dw = static_cast<double>(d.memberships()) * d.iterations, bw = static_cast<double>(b.memberships()) * b.iterations;
+  for (int k = 0; k < steps + 2; ++k) {
+    double t0 = nowMs();
+    stepScene(d, serial, Mode::OneByOne);
+    const double td = nowMs() - t0;
+    t0 = nowMs();
+    stepScene(b, serial, Mode::OneByOne);
+    const double tb = nowMs() - t0;
+    if (k < 2) continue;
+    dn.push_back(1e6 * td / dw);
+    bn.push_back(1e6 * tb / bw);
+    ratio.push_back(bn.back() / dn.back());
+  }
+  dumbbellNs = summarize(dn).median;
+  boxesNs = summarize(bn).median;
+  return summarize(ratio).median;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -176,7 +200,7 @@ int main(int argc, char** argv) {
     std::fclose(f);
   }
 
-  const long dumbbellMemberships = dumbbell().memberships();
+  const long dumbbellMemberships = dumbbell(30).memberships();
   const long boxesMemberships = boxes().memberships();
   Csv csv(out + "/threads.csv",
           "issue 28: step medians (ms) on 1 thread and on a 2-thread pool, interleaved step by step, with and without "
@@ -202,7 +226,7 @@ int main(int argc, char** argv) {
       const std::unique_ptr<ThreadPoolTaskSystem> pool = freshPool();
       std::unique_ptr<Competitor> competitor;
       if (row.competitor) competitor = std::make_unique<Competitor>(mainCpu);
-      const Pair p = isDumbbell ? measure(dumbbell, *pool, row.mode, 1, steps)
+      const Pair p = isDumbbell ? measure([] { return dumbbell(30); }, *pool, row.mode, 1, steps)
                                 : measure(boxes, *pool, row.mode, 2, std::max(5, steps / 4));
       competitor.reset();
       const long m = isDumbbell ? dumbbellMemberships : boxesMemberships;
@@ -234,9 +258,13 @@ int main(int argc, char** argv) {
          1 / med(ratio[0]) >= 1.8);
   target("boxes200 across speed-up 1-thread / 2-thread without the competitor", 1 / med(ratio[4]), ">= 1.6",
          1 / med(ratio[4]) >= 1.6);
-  std::vector<double> perMembership;
-  for (int k = 0; k < rounds; ++k) perMembership.push_back(one[4][k] / one[0][k]);
-  target("boxes200 / dumbbell ns per membership-iteration on 1 thread (no competitor)", med(perMembership), "<= 1.3",
-         med(perMembership) <= 1.3);
+  for (int it : {30, 10}) {
+    double dumbbellNs = 0, boxesNs = 0;
+    const double perMembership = perMembershipRatio(it, std::max(10, steps / 2), dumbbellNs, boxesNs);
+    std::printf("1 thread, stepped alternately: dumbbell %d it %.3f ns, boxes200 10 it %.3f ns per membership-iteration\n",
+                it, dumbbellNs, boxesNs);
+    target(fmt("boxes200 / dumbbell %d it ns per membership-iteration on 1 thread (stepped alternately; median)", it).c_str(),
+           perMembership, "<= 1.3", perMembership <= 1.3);
+  }
   return 0;
 }

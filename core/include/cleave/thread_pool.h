@@ -23,6 +23,12 @@ namespace cleave {
 // that takes it late joins at a later loop. A nested parallelFor or parallelRounds from inside a body (on
 // any of this pool's threads) runs serially inline instead of deadlocking; concurrent calls from
 // different outside threads are serialised. The pool must not be destroyed while a call on it is running.
+//
+// Busy machines: barrier waits spin, then yield, then sleep. A thread that has waited at a barrier for a
+// while checks whether the thread it waits for spent that time off any core (descheduled: a game's
+// render or audio thread, another process); if so, the caller runs the next calls alone on its own
+// thread (a spell that doubles at each such loss and shortens when calm), so a second thread never
+// costs much more than it brings. Calls run alone give the same ranges, so the same results.
 class ThreadPoolTaskSystem final : public TaskSystem {
  public:
   explicit ThreadPoolTaskSystem(int threads);
