@@ -3,6 +3,7 @@
 
 #include "cleave/bullet/fracture_body.h"
 #include "cleave/rotation.h"
+#include "particle_contacts.h"
 #include "rigid_mass.h"
 
 namespace cleave::bullet {
@@ -84,6 +85,7 @@ void FractureBody::handOff(const std::vector<int>& particles) {
   b.setUserPointer(this);
   b.setUserIndex(-1);
   b.setUserIndex2(index);
+  markCleaveOwned(b);
   // The particles stay in the core body, carried: followDebris() places them every substep.
   for (int i : particles) {
     particleDebris_[i] = index;

@@ -87,6 +87,7 @@ void FractureBody::addProxy(int g, int r0, int r1) {
   if (!coupling_.sleeping) b.forceActivationState(DISABLE_DEACTIVATION);
   b.setUserPointer(this);
   b.setUserIndex(int(proxies_.size()) - 1);
+  markCleaveOwned(b);
   for (int r = r0; r < r1; ++r) regionProxy_[r] = int(proxies_.size()) - 1;
 }
 
@@ -144,10 +145,74 @@ void FractureBody::findContacts(btScalar dt) {
   query.collisionGroup = coupling_.collisionGroup;
   query.collisionMask = coupling_.collisionMask;
   std::vector<const btCollisionObject*> near;
-  findParticleContacts(*world_, body_, groups_, regions_.groupCount, skip, query, contacts_, &near);
+  contactMovers_.clear();
+  findParticleContacts(*world_, body_, groups_, regions_.groupCount, skip, query, contacts_, contactMovers_, &near);
   for (const btCollisionObject* o : near)
     if (std::find(particleObjects_.begin(), particleObjects_.end(), o) == particleObjects_.end()) ignoreAtProxies(o);
   contactQueryMs_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void FractureBody::pushMovers(btScalar dt) {
+  // Each dynamic body gets the opposite of what its contacts gave the particles, and its pose then moves
+  // as the changed velocities would have moved it over the substep (Bullet integrated it before this
+  // action). The particles' angular momentum changed by Σ (x′ − h·v̄)×j (x′ their new positions, v̄ their
+  // fragment's velocity before the step: the core's positions move with the pushes); the body's changes by
+  // −Σ y×j + h·V×J when pushed at y (V its velocity before): so y = x′ + h·(V − v̄) exchanges it exactly.
+  const std::span<const Vec3> j = body_.contactImpulses();
+  const std::span<const Vec3> x = body_.positions();
+  const double h = double(dt);
+  struct Push {
+    btRigidBody* body;
+    Vec3 linear = Vec3::Zero();   // N·s
+    Vec3 angular = Vec3::Zero();  // N·m·s about its centre of mass
+  };
+  std::vector<Push> pushes;
+  for (std::size_t k = 0; k < contacts_.size(); ++k) {
+    btRigidBody* b = contactMovers_[k];
+    if (!b || j[k].isZero()) continue;
+    auto at = std::find_if(pushes.begin(), pushes.end(), [&](const Push& p) { return p.body == b; });
+    if (at == pushes.end()) at = pushes.insert(pushes.end(), Push{b});
+    const int i = contacts_[k].particle;
+    const Vec3 y = x[i] + h * (toVec3(b->getLinearVelocity()) - groupVelocity_[std::size_t(groups_[i])]);
+    at->linear -= j[k];
+    at->angular += (y - toVec3(b->getCenterOfMassPosition())).cross(-j[k]);
+  }
+  // In double, as btRigidBody::applyImpulse would (its linear and angular factors included).
+  for (const Push& p : pushes) {
+    btRigidBody& b = *p.body;
+    const Vec3 dv = toVec3(b.getLinearFactor()).cwiseProduct(p.linear) * double(b.getInvMass());
+    const Vec3 dw = toVec3(b.getAngularFactor()).cwiseProduct(toMat3(b.getInvInertiaTensorWorld()) * p.angular);
+    b.setLinearVelocity(toBt(toVec3(b.getLinearVelocity()) + dv));
+    b.setAngularVelocity(toBt(toVec3(b.getAngularVelocity()) + dw));
+    const btTransform& t = b.getWorldTransform();
+    const Vec3 turned = dw * h;
+    const Mat3 turn = turned.norm() > 0 ? Mat3(Eigen::AngleAxisd(turned.norm(), turned.normalized())) : Mat3::Identity();
+    const btTransform moved(toBtBasis(turn * toMat3(t.getBasis())), toBt(toVec3(t.getOrigin()) + dv * h));
+    b.setWorldTransform(moved);
+    b.setInterpolationWorldTransform(moved);
+    b.setInterpolationLinearVelocity(b.getLinearVelocity());
+    b.setInterpolationAngularVelocity(b.getAngularVelocity());
+    b.activate();
+  }
+}
+
+void FractureBody::measureGroupVelocities(btScalar dt) {
+  // Each fragment's mean velocity as the core's step will predict it (gravity for one substep included).
+  int groupCount = 0;
+  for (int g : groups_) groupCount = std::max(groupCount, g + 1);
+  std::vector<double> mass(std::size_t(groupCount), 0.0);
+  groupVelocity_.assign(std::size_t(groupCount), Vec3::Zero());
+  const std::span<const Vec3> v = body_.velocities();
+  const std::span<const double> m = body_.masses();
+  const Vec3 fall = body_.settings().gravity * double(dt);
+  for (int i = 0; i < body_.particleCount(); ++i) {
+    if (body_.isHeld(i)) continue;
+    const std::size_t g = std::size_t(groups_[i]);
+    mass[g] += m[i];
+    groupVelocity_[g] += m[i] * (v[i] + fall);
+  }
+  for (std::size_t g = 0; g < mass.size(); ++g)
+    if (mass[g] > 0) groupVelocity_[g] /= mass[g];
 }
 
 void FractureBody::destroyProxies() {
@@ -502,11 +567,14 @@ void FractureBody::updateAction(btCollisionWorld* /*world*/, btScalar dt) {
     }
   }
   if (coupling_.particleContacts) findContacts(dt);
+  if (std::any_of(contactMovers_.begin(), contactMovers_.end(), [](const btRigidBody* b) { return b; }))
+    measureGroupVelocities(dt);
   body_.step(double(dt), contacts_, *tasks_);
   if (body_.isFrozen()) {  // quarantine: the step was undone; nothing of it may reach the world
     quarantine();
     return;
   }
+  pushMovers(dt);
   gravityAhead_ = body_.settings().gravity * double(dt);
   setDebrisVelocities();
   if (!contacts_.empty()) {  // the contacts' impulses join Bullet's in the fracture events

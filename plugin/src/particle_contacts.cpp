@@ -1,6 +1,7 @@
 #include "particle_contacts.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include <BulletCollision/BroadphaseCollision/btBroadphaseInterface.h>
 #include <BulletDynamics/Dynamics/btRigidBody.h>
@@ -12,13 +13,18 @@ namespace cleave::bullet {
 
 namespace {
 
-// The static and kinematic objects with contact response whose broadphase AABB overlaps a box.
+// Bullet's userIndex3 of a cleave body's own rigid bodies (its default is −1).
+constexpr int kCleaveOwnedTag = 0x436c76;
+
+// The objects with contact response whose broadphase AABB overlaps a box: static and kinematic ones, and
+// dynamic rigid bodies that are not a cleave body's own.
 struct Overlaps : btBroadphaseAabbCallback {
   const ContactQuery* query = nullptr;
   std::vector<const btCollisionObject*> found;
   bool process(const btBroadphaseProxy* proxy) override {
     const auto* o = static_cast<const btCollisionObject*>(proxy->m_clientObject);
-    if (!o || !o->isStaticOrKinematicObject() || !o->hasContactResponse()) return true;
+    if (!o || !o->hasContactResponse() || isCleaveOwned(*o)) return true;
+    if (!o->isStaticOrKinematicObject() && !btRigidBody::upcast(o)) return true;  // soft bodies, ghosts
     if (!hasSurfaceQuery(*o->getCollisionShape())) return true;  // left to Bullet and the proxies
     if (!((proxy->m_collisionFilterGroup & query->collisionMask) && (query->collisionGroup & proxy->m_collisionFilterMask)))
       return true;
@@ -27,11 +33,59 @@ struct Overlaps : btBroadphaseAabbCallback {
   }
 };
 
+// A moving body's surface point where a particle's path relative to it, over the step, enters it (in the
+// body's frame at the step's end, which Bullet has already moved it to): from `from` relative to its start
+// pose to `to` relative to its end pose, in samples at most `spacing` apart. So a particle a fast body
+// passed within the step is pushed back in front of it. False if the path stays outside, starts inside
+// or is shorter than `spacing` (then the nearest point at the end serves).
+bool sweptEntry(const btRigidBody& b, const Vec3& from, const Vec3& to, double dt, double spacing, SurfacePoint& out) {
+  const btCollisionShape& shape = *b.getCollisionShape();
+  const btTransform& end = b.getWorldTransform();
+  const Mat3 r1 = toMat3(end.getBasis());
+  const Vec3 turned = toVec3(b.getAngularVelocity()) * dt;  // the turn over the step, undone for its start
+  const Mat3 r0 = turned.norm() > 0 ? Mat3(Eigen::AngleAxisd(-turned.norm(), turned.normalized()) * r1) : r1;
+  const Vec3 c1 = toVec3(end.getOrigin()), c0 = c1 - dt * toVec3(b.getLinearVelocity());
+  const Vec3 q0 = r0.transpose() * (from - c0);
+  const Vec3 q1 = r1.transpose() * (to - c1);
+  const Vec3 d = q1 - q0;
+  const double length = d.norm();
+  if (!(length > spacing)) return false;
+  btVector3 centre;
+  btScalar radius;
+  shape.getBoundingSphere(centre, radius);
+  const Vec3 c = toVec3(centre);
+  const double t = std::clamp((c - q0).dot(d) / (length * length), 0.0, 1.0);
+  if ((q0 + t * d - c).norm() > double(radius) + spacing) return false;  // passes wide of it
+  const int samples = int(std::min(4096.0, std::ceil(length / spacing)));
+  bool outside = false, haveLast = false;
+  SurfacePoint last;
+  for (int k = 0; k <= samples; ++k) {
+    SurfacePoint sp;
+    const bool near = nearestSurfacePoint(shape, q0 + d * (double(k) / samples), spacing, sp);
+    if (near && sp.distance < 0) {
+      if (!outside || !haveLast) return false;  // inside from the start
+      out = last;
+      out.distance = 0;
+      return true;
+    }
+    if (near) last = sp, haveLast = true;
+    outside = outside || near || k == 0;
+  }
+  return false;
+}
+
 }  // namespace
+
+void markCleaveOwned(btCollisionObject& object) { object.setUserIndex3(kCleaveOwnedTag); }
+bool isCleaveOwned(const btCollisionObject& object) { return object.getUserIndex3() == kCleaveOwnedTag; }
 
 void findParticleContacts(btCollisionWorld& world, const Body& body, const std::vector<int>& group, int groupCount,
                           const std::vector<std::uint8_t>& skip, const ContactQuery& query,
-                          std::vector<ParticleContact>& out, std::vector<const btCollisionObject*>* objects) {
+                          std::vector<ParticleContact>& out, std::vector<btRigidBody*>& movers,
+                          std::vector<const btCollisionObject*>* objects) {
+  const std::size_t first = out.size();
+  movers.resize(first);
+  std::vector<std::uint8_t> touching;  // per new contact with a dynamic body: counted for its split
   const auto x = body.positions();
   const auto v = body.velocities();
   const int n = body.particleCount();
@@ -68,17 +122,53 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
       const Mat3 r = toMat3(t.getBasis());
       const Vec3 origin = toVec3(t.getOrigin());
       SurfacePoint s;
-      if (!nearestSurfacePoint(*o->getCollisionShape(), r.transpose() * (x[i] - origin), reach[i], s)) continue;
+      const btRigidBody* moving = btRigidBody::upcast(o);
+      if (moving && (moving->isStaticObject() || !(query.dt > 0))) moving = nullptr;
+      // A moving body: first the path it swept over the step (samples a quarter of its bounding radius apart).
+      btVector3 centre;
+      btScalar radius = 0;
+      if (moving) o->getCollisionShape()->getBoundingSphere(centre, radius);
+      const Vec3 predicted = x[i] + query.dt * (v[i] + query.dt * body.settings().gravity);
+      const bool swept = moving && sweptEntry(*moving, x[i], predicted, query.dt,
+                                              std::max(1e-3, std::min(reach[i], 0.25 * double(radius))), s);
+      if (!swept && !nearestSurfacePoint(*o->getCollisionShape(), r.transpose() * (x[i] - origin), reach[i], s)) continue;
       ParticleContact c;
       c.particle = i;
       c.point = r * s.point + origin;
       c.normal = (r * s.normal).normalized();
       c.friction = query.friction * double(o->getFriction());
       c.rolling = query.rolling;
-      if (const btRigidBody* b = btRigidBody::upcast(o))
-        c.velocity = toVec3(b->getVelocityInLocalPoint(toBt(c.point - toVec3(b->getCenterOfMassPosition()))));
+      btRigidBody* mover = nullptr;
+      if (const btRigidBody* b = btRigidBody::upcast(o)) {
+        const Vec3 arm = c.point - toVec3(b->getCenterOfMassPosition());
+        c.velocity = toVec3(b->getVelocityInLocalPoint(toBt(arm)));
+        if (!b->isStaticOrKinematicObject() && b->getInvMass() > 0) {
+          // 1/M + (r×n)ᵀI⁻¹(r×n): the body's inverse mass along n at the point (Müller et al. 2020, eq. 2).
+          const Vec3 rn = arm.cross(c.normal);
+          c.obstacleInverseMass = double(b->getInvMass()) + rn.dot(toMat3(b->getInvInertiaTensorWorld()) * rn);
+          mover = btRigidBody::upcast(world.getCollisionObjectArray()[o->getWorldArrayIndex()]);
+          c.rolling = 0;  // its torque would have no opposite on the body: momentum would be lost
+          // Counted for the split when it touches or can within the step (its travel, without the margin).
+          touching.push_back(s.distance <= reach[i] - query.margin);
+        }
+      }
+      if (!mover) touching.push_back(0);
       out.push_back(c);
+      movers.push_back(mover);
     }
+  }
+  // Mass splitting: each of a body's touching contacts counts on its share of the body's give.
+  std::vector<std::pair<const btRigidBody*, int>> counts;
+  for (std::size_t k = first; k < out.size(); ++k) {
+    if (!movers[k] || !touching[k - first]) continue;
+    auto it = std::find_if(counts.begin(), counts.end(), [&](const auto& e) { return e.first == movers[k]; });
+    if (it == counts.end()) counts.emplace_back(movers[k], 1);
+    else ++it->second;
+  }
+  for (std::size_t k = first; k < out.size(); ++k) {
+    if (!movers[k]) continue;
+    auto it = std::find_if(counts.begin(), counts.end(), [&](const auto& e) { return e.first == movers[k]; });
+    if (it != counts.end()) out[k].obstacleInverseMass *= double(it->second);
   }
 }
 

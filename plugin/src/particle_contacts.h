@@ -1,4 +1,5 @@
-// Particle contacts against the static and kinematic objects of a Bullet world: Bullet's broadphase
+// Particle contacts against the objects of a Bullet world (static, kinematic and dynamic rigid bodies that
+// are not a cleave body's own): Bullet's broadphase
 // finds the objects overlapping each fragment's bounds, surface_distance.h gives each particle within
 // reach its nearest surface point, and the core enforces them inside its passes (cleave::ParticleContact).
 #pragma once
@@ -6,6 +7,7 @@
 #include <vector>
 
 #include <BulletCollision/CollisionDispatch/btCollisionWorld.h>
+#include <BulletDynamics/Dynamics/btRigidBody.h>
 
 #include "cleave/body.h"
 
@@ -24,9 +26,17 @@ struct ContactQuery {
 // Appends to `out` one contact per particle and object within reach, for particles by ascending index
 // and, per particle, objects by their index in the world (a fixed order, whatever the broadphase's).
 // Particles with skip[i] set (held, debris) get none. `objects` gets every object the broadphase found
-// near a fragment (its bounds grown by reach and watch) whose shape has a surface query.
+// near a fragment (its bounds grown by reach and watch) whose shape has a surface query. `movers` gets,
+// per contact, the dynamic rigid body it is with (nullptr for static and kinematic objects); those
+// contacts carry its effective inverse mass at the point times the number of its contacts that touch or
+// will within the step (mass splitting, at least 1).
 void findParticleContacts(btCollisionWorld& world, const Body& body, const std::vector<int>& group, int groupCount,
                           const std::vector<std::uint8_t>& skip, const ContactQuery& query,
-                          std::vector<ParticleContact>& out, std::vector<const btCollisionObject*>* objects = nullptr);
+                          std::vector<ParticleContact>& out, std::vector<btRigidBody*>& movers,
+                          std::vector<const btCollisionObject*>* objects = nullptr);
+
+// Marks a rigid body as a cleave body's own (a proxy or debris): the particle contacts leave it alone.
+void markCleaveOwned(btCollisionObject& object);
+bool isCleaveOwned(const btCollisionObject& object);
 
 }  // namespace cleave::bullet

@@ -22,11 +22,17 @@ struct ParticleContact {
   // of mass) is cut by up to this × the contact's normal impulse per step, as Bullet's rolling friction
   // does, so that a ball or a rocking body comes to rest. 0: none.
   double rolling = 0;
+  // Two-way contacts (1/kg, ≥ 0): the obstacle's effective inverse mass at the point along the normal,
+  // 1/M + (r×n)ᵀI⁻¹(r×n) for a rigid body. Each push is then shared, the particle taking
+  // (1/m)/(1/m + this) of it and the obstacle's surface giving way by the rest (Müller et al. 2020, XPBD
+  // rigid coupling); the caller applies the opposite of contactImpulses() to the obstacle at the particle.
+  // An obstacle with several contacts should have this times their count (mass splitting). 0: immovable.
+  double obstacleInverseMass = 0;
 };
 
 // Contacts Body::step ignores (and counts in StepStats::contactsIgnored): a particle index out of
 // range, a non-finite or out-of-bounds point or velocity, a normal whose length is not 1 within this,
-// or a negative or non-finite friction or rolling resistance.
+// or a negative or non-finite friction, rolling resistance or obstacle inverse mass.
 constexpr double kContactNormalTolerance = 1e-6;
 
 }  // namespace cleave

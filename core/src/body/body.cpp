@@ -194,7 +194,7 @@ void Body::step(double dt, std::span<const ParticleContact> contacts, TaskSystem
   const std::function<void(int, int, int)> move = [&](int, int bb, int be) {
     const int b = blocks.particleStart[bb], e = blocks.particleStart[be];
     moveTowardGoals(b, e, s.memberships, s.goalFrame, rest, restRef, settings_.stiffness, s.held, s.p);
-    if (touching) projectContacts(b, e, s.contactTable, contacts, dt, origin, s.x, s.held, s.p, s.contactShift);
+    if (touching) projectContacts(b, e, s.contactTable, contacts, dt, origin, s.x, mass, s.held, s.p, s.contactShift);
   };
   // Each iteration: the clusters' goal frames, then the particles toward their goals (one job on a pool),
   // block by block.

@@ -1,5 +1,6 @@
 #include "contacts.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "cleave/body.h"
@@ -12,7 +13,7 @@ bool validContact(const ParticleContact& c, int particleCount) {
   return c.particle >= 0 && c.particle < particleCount && isFiniteWithin(c.point, kMaxCoordinate) &&
          isFiniteWithin(c.velocity, kMaxSpeed) && isFiniteWithin(c.normal, 2.0) &&
          std::abs(c.normal.norm() - 1.0) <= kContactNormalTolerance && finiteBits(c.friction) && c.friction >= 0 &&
-         finiteBits(c.rolling) && c.rolling >= 0;
+         finiteBits(c.rolling) && c.rolling >= 0 && finiteBits(c.obstacleInverseMass) && c.obstacleInverseMass >= 0;
 }
 
 }  // namespace
@@ -37,17 +38,22 @@ void buildContactTable(std::span<const ParticleContact> contacts, int particleCo
 }
 
 void projectContacts(int begin, int end, const ContactTable& table, std::span<const ParticleContact> contacts,
-                     double h, const Vec3& origin, const std::vector<Vec3>& x, const std::vector<std::uint8_t>& held,
-                     std::vector<Vec3>& p, std::vector<Vec3>& shift) {
+                     double h, const Vec3& origin, const std::vector<Vec3>& x, const std::vector<double>& mass,
+                     const std::vector<std::uint8_t>& held, std::vector<Vec3>& p, std::vector<Vec3>& shift) {
   for (int i = begin; i < end; ++i) {
     const int k0 = table.offsets[i], k1 = table.offsets[i + 1];
     if (k0 == k1 || held[i]) continue;
     for (int kk = k0; kk < k1; ++kk) {
       const int k = table.index[kk];
       const ParticleContact& c = contacts[k];
-      const double depth = -c.normal.dot(p[i] + origin - c.point);
+      // A movable obstacle's surface has given way by w·m·D so far (D the particle's normal push): the
+      // pushes' sum m·D is the impulse (×h) it received; the particle takes 1/(1 + m·w) of each push.
+      const double give = c.obstacleInverseMass > 0 ? c.obstacleInverseMass * mass[i] : 0.0;
+      double depth = -c.normal.dot(p[i] + origin - c.point);
+      if (give > 0) depth -= give * c.normal.dot(shift[k]);
+      const double share = give > 0 ? 1.0 / (1.0 + give) : 1.0;
       const Vec3 before = p[i];
-      if (depth > 0) p[i] += depth * c.normal;
+      if (depth > 0) p[i] += (depth * share) * c.normal;
       // Friction over the whole step: the push so far bounds the tangential correction so far.
       const Vec3 pushed = shift[k] + (p[i] - before);
       const double normalPush = c.normal.dot(pushed);
@@ -60,8 +66,9 @@ void projectContacts(int begin, int end, const ContactTable& table, std::span<co
       const Vec3 slip = motion - c.normal.dot(motion) * c.normal;
       const Vec3 free = slip - applied;  // the slip without friction
       const double length = free.norm();
-      const double grip = c.friction * normalPush;
-      const Vec3 kept = length > grip ? Vec3(free * (1.0 - grip / length)) : Vec3::Zero();
+      // The particle's part of the slip (the obstacle takes the rest), at most μ × the push.
+      const double cut = std::min(share * length, c.friction * normalPush);
+      const Vec3 kept = length > cut ? Vec3(free * (1.0 - cut / length)) : Vec3::Zero();
       p[i] += kept - slip;
       shift[k] += p[i] - before;
     }

@@ -22,12 +22,15 @@ struct ContactTable {
 void buildContactTable(std::span<const ParticleContact> contacts, int particleCount, ContactTable& table);
 
 // Per particle i of [begin, end), not held, per contact k of it in order, with p relative to origin o:
-// depth d = −n·(p + o − a); if d > 0: p += d·n. Then, once the contact has pushed this step (D = n·shift > 0),
-// the tangential slip s of the relative motion (p − (x − o)) − h·u over the step, less the friction already
-// applied, is cut to max(0, 1 − μD/|s|)·s (position-based Coulomb friction over the step, Macklin et al.
-// 2014, "Unified particle physics for real-time applications", eq. 24); shift[k] += the change of p.
+// with g = m·w (w the obstacle's inverse mass, 0 if immovable) and D = n·shift[k] the push so far:
+// depth d = −n·(p + o − a) − g·D; if d > 0: p += d/(1 + g)·n (the obstacle gives way by the rest; Müller
+// et al. 2020, "Detailed rigid body simulation with extended position based dynamics", eq. 2–4). Then, once
+// the contact has pushed this step (D > 0), the tangential slip s of the relative motion (p − (x − o)) − h·u
+// over the step, less the friction already applied, is cut by min(|s|/(1 + g), μD) (position-based Coulomb
+// friction over the step, Macklin et al. 2014, "Unified particle physics for real-time applications",
+// eq. 24); shift[k] += the change of p.
 void projectContacts(int begin, int end, const ContactTable& table, std::span<const ParticleContact> contacts,
-                     double h, const Vec3& origin, const std::vector<Vec3>& x, const std::vector<std::uint8_t>& held,
-                     std::vector<Vec3>& p, std::vector<Vec3>& shift);
+                     double h, const Vec3& origin, const std::vector<Vec3>& x, const std::vector<double>& mass,
+                     const std::vector<std::uint8_t>& held, std::vector<Vec3>& p, std::vector<Vec3>& shift);
 
 }  // namespace cleave

@@ -29,15 +29,17 @@ struct BulletCouplingSettings {
   // between unequal masses can gain kinetic energy (Bullet sized the impulse for the whole fragment's
   // mass), and the larger the fraction the deeper a dropped body dips before it rests on the margin;
   // hence off by default.
-  // Contacts with static and kinematic Bullet objects (mass 0) at the particles (off by default for now).
-  // Each substep every particle within reach of such an object (what it can travel in the substep, plus
+  // Contacts with Bullet's rigid bodies at the particles (off by default for now): static, kinematic and
+  // dynamic ones (not other cleave bodies). Each substep every particle within reach of such an object (what it can travel in the substep, plus
   // `margin`) gets a contact with the object's nearest surface point: closed forms for planes, boxes,
   // spheres and capsules, libccd's GJK+EPA for other convex shapes, the nearest child of a compound, the
   // nearest triangle of a triangle mesh or heightfield.
   // The core enforces them inside its shape-matching passes (non-penetration, Coulomb friction with
   // `friction` × the object's; no restitution), so the particles that touch stop at once and the body
-  // deforms, and can break, where it lands. The proxies ignore those objects (setIgnoreCollisionCheck),
-  // so no contact is counted twice; dynamic bodies and other cleave bodies still meet the proxies.
+  // deforms, and can break, where it lands. A dynamic body shares each push by its effective inverse mass
+  // at the point and gets the opposite impulse there (momentum exchanged exactly). The proxies ignore
+  // those objects (setIgnoreCollisionCheck), so no contact is counted twice; other cleave bodies and
+  // their debris still meet the proxies.
   bool particleContacts = false;
   double contactRolling = 0.01;  // m: rolling resistance of those contacts (ParticleContact::rolling)
   double impactLocality = 0;   // 0..1, dimensionless (ignored with proxyPerRegion, whose proxies are local already)

@@ -232,6 +232,8 @@ class FractureBody : public btActionInterface {
   void collectFractureEvents();
 
   void findContacts(btScalar dt);  // contacts_ for the coming step (particleContacts)
+  void pushMovers(btScalar dt);    // the contacts' opposite impulses to the dynamic bodies they touch
+  void measureGroupVelocities(btScalar dt);  // groupVelocity_ before the core's step
   void ignoreAtProxies(const btCollisionObject* object);  // the proxies leave it to the particles
   void quarantine();  // the core froze: proxies become static (or leave the world), the freeze event is set
   Body body_;
@@ -253,6 +255,8 @@ class FractureBody : public btActionInterface {
   bool frozen_ = false;
   bool frozeThisFrame_ = false;
   std::vector<ParticleContact> contacts_;
+  std::vector<btRigidBody*> contactMovers_;  // per contact: the dynamic body it is with, or nullptr
+  std::vector<Vec3> groupVelocity_;          // m/s per fragment: its mean velocity the step starts from
   std::vector<const btCollisionObject*> particleObjects_;  // handled at the particles, ignored by the proxies
   double contactQueryMs_ = 0;
 };

@@ -1,0 +1,116 @@
+// BulletCouplingSettings::particleContacts with dynamic Bullet bodies: each contact's push is shared by the
+// particle's and the body's effective inverse mass at the point, and the body gets the opposite impulse at
+// the particle, so in free space (no gravity) a ball thrown at a cleave body exchanges linear momentum to
+// float rounding and angular momentum about the common centre of mass exactly, and kinetic energy does
+// not grow (issue 23, acceptance 5).
+#include <cmath>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "plugin_test_world.h"
+
+namespace cleave::bullet::test {
+namespace {
+
+constexpr btScalar kSubstep = btScalar(1.0 / 600.0);  // s: a 50 m/s ball moves 8 cm, under its radius
+
+struct Totals {
+  Vec3 linear = Vec3::Zero();   // N·s
+  Vec3 angular = Vec3::Zero();  // N·m·s, about the common centre of mass
+  double kinetic = 0;           // J
+};
+
+Totals totals(const FractureBody& body, const btRigidBody& ball) {
+  const auto x = body.positions();
+  const auto v = body.body().velocities();
+  const auto m = body.body().masses();
+  const double mb = 1.0 / double(ball.getInvMass());
+  const Vec3 xb = toVec3(ball.getCenterOfMassPosition()), vb = toVec3(ball.getLinearVelocity());
+  const Vec3 wb = toVec3(ball.getAngularVelocity());
+  double mass = mb;
+  Vec3 centre = mb * xb;
+  for (int i = 0; i < body.particleCount(); ++i) mass += m[i], centre += m[i] * x[i];
+  centre /= mass;
+  Totals t;
+  t.linear = mb * vb;
+  t.angular = (xb - centre).cross(mb * vb) + toMat3(ball.getInvInertiaTensorWorld()).inverse() * wb;
+  t.kinetic = rigidKineticEnergy(ball);
+  for (int i = 0; i < body.particleCount(); ++i) {
+    t.linear += m[i] * v[i];
+    t.angular += (x[i] - centre).cross(m[i] * v[i]);
+    t.kinetic += 0.5 * m[i] * v[i].squaredNorm();
+  }
+  return t;
+}
+
+struct Hit {
+  double linear = 0;    // |ΔP| / |P|
+  double angular = 0;   // |ΔL| / (|P|·ℓ), ℓ the ball's start distance from the common centre
+  double energy = 0;    // E_after / E_before − 1
+  double ballSpeed = 0; // m/s along the throw, at the end
+  double bodySpeed = 0; // m/s: the body's centre of mass along the throw, at the end
+};
+
+// A 0.4 m cleave box (125 particles, 2 rings, 64 kg) at rest, a ball of radius 0.1 m and `ratio` × its mass
+// thrown along −x at `speed`, `offset` m off the box's centre line (in y), 1 cm from its face.
+Hit throwBall(double ratio, double speed, double offset, int substeps) {
+  TestWorld w(false, btVector3(0, 0, 0));
+  BodySettings settings;
+  settings.gravity = Vec3::Zero();
+  BulletCouplingSettings coupling;
+  coupling.particleContacts = true;
+  coupling.sleeping = false;
+  auto body = makeBody(boxAsset(0.4, 4, 2), btVector3(0, 0, 0), settings, coupling);
+  double bodyMass = 0;
+  for (double m : body->body().masses()) bodyMass += m;
+  btRigidBody* ball = w.addBall(0.1f, btScalar(ratio * bodyMass), btVector3(0.31f, btScalar(offset), 0));
+  ball->setCcdMotionThreshold(0);  // no CCD: the particles meet the ball
+  ball->setLinearVelocity(btVector3(btScalar(-speed), 0, 0));
+  ball->forceActivationState(DISABLE_DEACTIVATION);
+  body->addToWorld(w.world.get());
+  const Totals before = totals(*body, *ball);
+  const Vec3 c0 = toVec3(ball->getCenterOfMassPosition());
+  const double lever = (c0 - (ratio * bodyMass * c0) / ((1 + ratio) * bodyMass)).norm();
+  int touched = 0;
+  for (int s = 0; s < substeps; ++s) {
+    w.world->stepSimulation(kSubstep, 0);
+    for (const Vec3& j : body->body().contactImpulses()) touched += !j.isZero();
+  }
+  EXPECT_GT(touched, 0) << "the ball never touched the box";
+  EXPECT_FALSE(body->isFrozen());
+  const Totals after = totals(*body, *ball);
+  Hit h;
+  h.linear = (after.linear - before.linear).norm() / before.linear.norm();
+  h.angular = (after.angular - before.angular).norm() / (before.linear.norm() * lever);
+  h.energy = after.kinetic / before.kinetic - 1;
+  h.ballSpeed = -double(ball->getLinearVelocity().x());
+  Vec3 p = Vec3::Zero();
+  const auto v = body->body().velocities();
+  const auto m = body->body().masses();
+  for (int i = 0; i < body->particleCount(); ++i) p += m[i] * v[i];
+  h.bodySpeed = -p.x() / bodyMass;
+  return h;
+}
+
+// Acceptance 5's matrix: mass ratios ball:body 1:100 … 100:1, 1, 10 and 50 m/s, central and 0.12 m off-centre.
+TEST(TwoWayContacts, MomentumIsExchangedExactlyAndEnergyDoesNotGrow) {
+  for (const double ratio : {0.01, 0.1, 1.0, 10.0, 100.0})
+    for (const double speed : {1.0, 10.0, 50.0})
+      for (const double offset : {0.0, 0.12}) {
+        SCOPED_TRACE("ratio " + std::to_string(ratio) + ", " + std::to_string(speed) + " m/s, offset " +
+                     std::to_string(offset));
+        // Long enough for the ball to arrive (1 cm away) and to leave or ride along.
+        const Hit h = throwBall(ratio, speed, offset, speed < 5 ? 60 : 30);
+        std::printf("[two-way %g:1 %2.0f m/s off %.2f] dP %.1e, dL %.1e, dE %+.2e, ball %.3f m/s, body %.3f m/s\n",
+                    ratio, speed, offset, h.linear, h.angular, h.energy, h.ballSpeed, h.bodySpeed);
+        EXPECT_LE(h.linear, 1e-5);
+        EXPECT_LE(h.angular, 1e-3);
+        EXPECT_LE(h.energy, 5e-3);
+        EXPECT_GT(h.bodySpeed, 0.05 * speed * ratio / (1 + ratio));  // the box was pushed, not passed through
+        EXPECT_LE(h.ballSpeed, speed * (1 + 1e-6));                   // and the ball slowed
+      }
+}
+
+}  // namespace
+}  // namespace cleave::bullet::test
