@@ -36,8 +36,9 @@ struct Overlaps : btBroadphaseAabbCallback {
 // A moving body's surface point where a particle's path relative to it, over the step, enters it (in the
 // body's frame at the step's end, which Bullet has already moved it to): from `from` relative to its start
 // pose to `to` relative to its end pose, in samples at most `spacing` apart. So a particle a fast body
-// passed within the step is pushed back in front of it. False if the path stays outside, starts inside
-// or is shorter than `spacing` (then the nearest point at the end serves).
+// passed within the step is pushed back in front of it; a path that starts inside keeps the surface point
+// nearest its start. False if the path stays outside or is shorter than `spacing` (then the nearest point
+// at the end serves).
 bool sweptEntry(const btRigidBody& b, const Vec3& from, const Vec3& to, double dt, double spacing, SurfacePoint& out) {
   const btCollisionShape& shape = *b.getCollisionShape();
   const btTransform& end = b.getWorldTransform();
@@ -63,8 +64,8 @@ bool sweptEntry(const btRigidBody& b, const Vec3& from, const Vec3& to, double d
     SurfacePoint sp;
     const bool near = nearestSurfacePoint(shape, q0 + d * (double(k) / samples), spacing, sp);
     if (near && sp.distance < 0) {
-      if (!outside || !haveLast) return false;  // inside from the start
-      out = last;
+      // Inside from the start (it touched at the end of the last step): the side it was on then.
+      out = outside && haveLast ? last : sp;
       out.distance = 0;
       return true;
     }
