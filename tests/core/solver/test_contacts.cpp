@@ -74,6 +74,42 @@ double fastest(const Body& body) {
 // Dropped from 5 cm with a tilt: after 4 s no particle is below the plane, none moves faster than 5 mm/s
 // (at 3 and 5 rings; a 2-ring sphere, softer, still wobbles at 6 mm/s then: nothing damps its elastic modes).
 // Rolling resistance 1 cm (a ball or capsule rolls on forever without it, as a rigid one would).
+// A movable obstacle (ParticleContact::obstacleInverseMass w): each push is shared by the inverse masses, so
+// the particle moves 1/(1 + m·w) of its depth and the obstacle's give w·|j|·h covers the rest exactly (one
+// pass, no goal motion, no gravity, the box falling at 2 m/s onto a plane it reaches within the step).
+TEST(Contacts, MovableObstacleSharesEachPushByTheInverseMasses) {
+  for (const double wm : {0.0, 0.5, 1.0, 10.0}) {  // w·m: the obstacle's inverse mass in units of the particle's
+    SCOPED_TRACE(wm);
+    BodySettings settings;
+    settings.gravity = Vec3::Zero();
+    settings.iterations = 1;
+    settings.stiffness = 0;
+    Body body = Body::create(kShapes[0].make(1), settings, at(Vec3(0, 0.2, 0))).value();
+    for (int i = 0; i < body.particleCount(); ++i) ASSERT_TRUE(body.setVelocity(i, Vec3(0, -2, 0)));
+    std::vector<ParticleContact> contacts = planeContacts(body, Vec3::UnitY(), -0.02, 0.05, 0);
+    std::vector<double> depth;
+    const auto m = body.masses();
+    for (ParticleContact& c : contacts) {
+      c.obstacleInverseMass = wm / m[c.particle];
+      depth.push_back(-(body.positions()[c.particle].y() - 2 * kDt - c.point.y()));  // at the predicted position
+    }
+    ASSERT_FALSE(contacts.empty());
+    body.step(kDt, contacts);
+    int pushed = 0;
+    for (std::size_t k = 0; k < contacts.size(); ++k) {
+      const double moved = body.contactImpulses()[k].y() * kDt / m[contacts[k].particle];
+      if (depth[k] <= 0) {
+        EXPECT_EQ(moved, 0.0);
+        continue;
+      }
+      ++pushed;
+      EXPECT_NEAR(moved, depth[k] / (1 + wm), 1e-12);
+      EXPECT_NEAR(moved + contacts[k].obstacleInverseMass * body.contactImpulses()[k].y() * kDt, depth[k], 1e-12);
+    }
+    EXPECT_GT(pushed, 0);
+  }
+}
+
 TEST(Contacts, DroppedBodiesRestOnThePlaneAndStop) {
   for (const Shape& shape : kShapes)
     for (int rings : {3, 5}) {
