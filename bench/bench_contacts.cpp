@@ -1,0 +1,135 @@
+// The particle contacts' share of a substep (BulletCouplingSettings::particleContacts), in the paper's
+// falling sphere (Fig. 8) and a pile of boxes on the ground; results in docs/coupling.md.
+// usage: cleave-bench-contacts [--frames N] [--verbose]   (N frames of two 1/120 s substeps per scene, 180)
+// Per substep: the whole stepSimulation (Bullet and every cleave body), the detection
+// (FractureBody::contactQueryMs) and the enforcement, timed as Body::step(dt, contacts) − Body::step(dt)
+// on two copies of each body's state after the substep with that substep's contacts (paired, same state,
+// the order alternating).
+#include <algorithm>
+#include <cstdio>
+#include <memory>
+#include <vector>
+
+#include <btBulletDynamicsCommon.h>
+
+#include "cleave/bullet/fracture_body.h"
+#include "cleave/mesh_generators.h"
+#include "cleave/presets.h"
+#include "harness.h"
+
+using namespace cleave;
+using namespace cleave::bullet;
+
+namespace {
+
+int argc_ = 0;
+char** argv_ = nullptr;
+
+struct World {
+  btDefaultCollisionConfiguration config;
+  btCollisionDispatcher dispatcher{&config};
+  btDbvtBroadphase broadphase;
+  btSequentialImpulseConstraintSolver solver;
+  btDiscreteDynamicsWorld world{&dispatcher, &broadphase, &solver, &config};
+  btStaticPlaneShape ground{btVector3(0, 1, 0), 0};
+  std::unique_ptr<btRigidBody> groundBody;
+  std::vector<std::unique_ptr<FractureBody>> bodies;
+  World() {
+    world.setGravity(btVector3(0, -9.81f, 0));
+    groundBody = std::make_unique<btRigidBody>(btRigidBody::btRigidBodyConstructionInfo(0, nullptr, &ground));
+    groundBody->setFriction(0.8f);
+    world.addRigidBody(groundBody.get());
+  }
+  ~World() {
+    for (auto& b : bodies) b->removeFromWorld();
+    world.removeRigidBody(groundBody.get());
+  }
+  FractureBody& add(std::shared_ptr<const BodyAsset> asset, const BodySettings& s, const btVector3& at) {
+    BulletCouplingSettings c;
+    c.particleContacts = true;
+    c.friction = 0.6;
+    btTransform t = btTransform::getIdentity();
+    t.setOrigin(at);
+    bodies.push_back(std::move(FractureBody::create(std::move(asset), s, c, t)).value());
+    bodies.back()->addToWorld(&world);
+    return *bodies.back();
+  }
+};
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v[v.size() / 2];
+}
+
+void run(const char* name, World& w, int frames) {
+  const btScalar dt = btScalar(1.0 / 120.0);
+  std::vector<double> total, detect, enforce;
+  double sumTotal = 0, sumContacts = 0, touchTotal = 0, touchContacts = 0;
+  for (int s = 0; s < 2 * frames; ++s) {
+    const double t0 = bench::nowMs();
+    w.world.stepSimulation(dt, 0);
+    const double step = bench::nowMs() - t0;
+    double d = 0, e = 0;
+    bool touching = false;
+    for (auto& b : w.bodies) {
+      touching = touching || !b->particleContacts().empty();
+      d += b->contactQueryMs();
+      Body with = b->body(), without = b->body();
+      const std::vector<ParticleContact>& contacts = b->particleContacts();
+      double withMs = 0, withoutMs = 0;
+      for (int k = 0; k < 2; ++k) {
+        const double a = bench::nowMs();
+        if ((s + k) % 2 == 0) with.step(double(dt), contacts); else without.step(double(dt));
+        ((s + k) % 2 == 0 ? withMs : withoutMs) = bench::nowMs() - a;
+      }
+      e += withMs - withoutMs;
+    }
+    if (s % 20 == 0 && bench::argFlag(argc_, argv_, "--verbose"))
+      for (auto& b : w.bodies)
+        std::printf("  substep %d: %d particles, %zu contacts, shape matching %.3f ms, asleep %d, frozen %d\n", s,
+                    b->particleCount(), b->particleContacts().size(), b->body().lastStepStats().shapeMatchingMs,
+                    int(b->isGroupSleeping(0)), int(b->isFrozen()));
+    total.push_back(step);
+    detect.push_back(d);
+    enforce.push_back(e);
+    sumTotal += step;
+    sumContacts += d + e;
+    if (touching) touchTotal += step, touchContacts += d + e;
+  }
+  std::printf("%-12s substeps %d: step median %.3f ms; detection median %.3f ms (%.1f %%), enforcement median %.3f ms "
+              "(%.1f %%); contact work over the run %.1f %% of the steps, %.1f %% of the substeps with contacts\n",
+              name, 2 * frames, median(total), median(detect), 100 * median(detect) / median(total), median(enforce),
+              100 * median(enforce) / median(total), 100 * sumContacts / sumTotal,
+              touchTotal > 0 ? 100 * touchContacts / touchTotal : 0.0);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  argc_ = argc;
+  argv_ = argv;
+  const int frames = bench::argInt(argc, argv, "--frames", 180);
+  std::printf("%s\n", bench::machineLine().c_str());
+  {  // Fig. 8: radius 0.5 m, 1,398 particles, 5 rings, balanced preset, thrown down at 8 m/s from 2 cm
+    World w;
+    BodySettings s = presetSettings(Preset::Balanced).body;
+    s.fracture.enabled = true;
+    s.fracture.toughness = 0.05;
+    s.fracture.deformationLimit = 0.3;
+    auto asset = cookBody(makeSphere(0.5, 0.098).value(), CookSettings{.density = 1000, .rings = 5}).value();
+    FractureBody& b = w.add(asset, s, btVector3(0, 0.52f, 0));
+    if (!b.setVelocity(btVector3(0, -8, 0))) return 1;
+    run("sphere drop", w, frames);
+  }
+  {  // a column of eight 0.3 m boxes (64 particles, 1 ring, fracture on) dropped onto the ground
+    World w;
+    BodySettings s = presetSettings(Preset::Fast).body;
+    s.fracture.enabled = true;
+    s.fracture.toughness = 0.4;
+    s.fracture.deformationLimit = 1.0;
+    auto asset = cookBody(makeBox(Vec3::Constant(0.3), 0.1).value(), CookSettings{.density = 800, .rings = 1}).value();
+    for (int k = 0; k < 8; ++k) w.add(asset, s, btVector3(btScalar(0.05 * (k % 3)), btScalar(0.2 + 0.4 * k), 0));
+    run("pile", w, frames);
+  }
+  return 0;
+}
