@@ -52,19 +52,20 @@ struct Hit {
   double bodySpeed = 0; // m/s: the body's centre of mass along the throw, at the end
 };
 
-// A 0.4 m cleave box (125 particles, 2 rings, 64 kg) at rest, a ball of radius 0.1 m and `ratio` × its mass
-// thrown along −x at `speed`, `offset` m off the box's centre line (in y), 1 cm from its face.
-Hit throwBall(double ratio, double speed, double offset, int substeps) {
+// A cleave body at rest at the origin, a ball of radius 0.1 m and `ratio` × its mass thrown along −x at
+// `speed`, `offset` m off the body's centre line (in y), from 1 cm beyond its farthest particle in x.
+Hit throwBall(std::shared_ptr<const BodyAsset> asset, double ratio, double speed, double offset, int substeps) {
   TestWorld w(false, btVector3(0, 0, 0));
   BodySettings settings;
   settings.gravity = Vec3::Zero();
   BulletCouplingSettings coupling;
   coupling.particleContacts = true;
   coupling.sleeping = false;
-  auto body = makeBody(boxAsset(0.4, 4, 2), btVector3(0, 0, 0), settings, coupling);
-  double bodyMass = 0;
+  auto body = makeBody(std::move(asset), btVector3(0, 0, 0), settings, coupling);
+  double bodyMass = 0, face = -1e300;
   for (double m : body->body().masses()) bodyMass += m;
-  btRigidBody* ball = w.addBall(0.1f, btScalar(ratio * bodyMass), btVector3(0.31f, btScalar(offset), 0));
+  for (const Vec3& x : body->positions()) face = std::max(face, x.x());
+  btRigidBody* ball = w.addBall(0.1f, btScalar(ratio * bodyMass), btVector3(btScalar(face + 0.11), btScalar(offset), 0));
   ball->setCcdMotionThreshold(0);  // no CCD: the particles meet the ball
   ball->setLinearVelocity(btVector3(btScalar(-speed), 0, 0));
   ball->forceActivationState(DISABLE_DEACTIVATION);
@@ -93,23 +94,30 @@ Hit throwBall(double ratio, double speed, double offset, int substeps) {
   return h;
 }
 
-// Acceptance 5's matrix: mass ratios ball:body 1:100 … 100:1, 1, 10 and 50 m/s, central and 0.12 m off-centre.
+// Acceptance 5's matrix: mass ratios ball:body 1:100 … 100:1, 1, 10 and 50 m/s, central and 0.12 m off-centre,
+// on a 0.4 m box (125 particles, 2 rings, 64 kg) and a sphere of radius 0.25 m (3 rings).
 TEST(TwoWayContacts, MomentumIsExchangedExactlyAndEnergyDoesNotGrow) {
-  for (const double ratio : {0.01, 0.1, 1.0, 10.0, 100.0})
-    for (const double speed : {1.0, 10.0, 50.0})
-      for (const double offset : {0.0, 0.12}) {
-        SCOPED_TRACE("ratio " + std::to_string(ratio) + ", " + std::to_string(speed) + " m/s, offset " +
-                     std::to_string(offset));
-        // Long enough for the ball to arrive (1 cm away) and to leave or ride along.
-        const Hit h = throwBall(ratio, speed, offset, speed < 5 ? 60 : 30);
-        std::printf("[two-way %g:1 %2.0f m/s off %.2f] dP %.1e, dL %.1e, dE %+.2e, ball %.3f m/s, body %.3f m/s\n",
-                    ratio, speed, offset, h.linear, h.angular, h.energy, h.ballSpeed, h.bodySpeed);
-        EXPECT_LE(h.linear, 1e-5);
-        EXPECT_LE(h.angular, 1e-3);
-        EXPECT_LE(h.energy, 5e-3);
-        EXPECT_GT(h.bodySpeed, 0.05 * speed * ratio / (1 + ratio));  // the box was pushed, not passed through
-        EXPECT_LE(h.ballSpeed, speed * (1 + 1e-6));                   // and the ball slowed
-      }
+  const struct {
+    const char* name;
+    std::shared_ptr<const BodyAsset> asset;
+  } bodies[] = {{"box", boxAsset(0.4, 4, 2)}, {"sphere", sphereAsset(3, 0.25, 0.08)}};
+  for (const auto& b : bodies)
+    for (const double ratio : {0.01, 0.1, 1.0, 10.0, 100.0})
+      for (const double speed : {1.0, 10.0, 50.0})
+        for (const double offset : {0.0, 0.12}) {
+          SCOPED_TRACE(std::string(b.name) + ", ratio " + std::to_string(ratio) + ", " + std::to_string(speed) +
+                       " m/s, offset " + std::to_string(offset));
+          // Long enough for the ball to arrive (1 cm away) and to leave or ride along.
+          const Hit h = throwBall(b.asset, ratio, speed, offset, speed < 5 ? 60 : 30);
+          std::printf("[two-way %s %g:1 %2.0f m/s off %.2f] dP %.1e, dL %.1e, dE %+.2e, "
+                      "ball %.3f m/s, body %.3f m/s\n",
+                      b.name, ratio, speed, offset, h.linear, h.angular, h.energy, h.ballSpeed, h.bodySpeed);
+          EXPECT_LE(h.linear, 1e-5);
+          EXPECT_LE(h.angular, 1e-3);
+          EXPECT_LE(h.energy, 5e-3);
+          EXPECT_GT(h.bodySpeed, 0.05 * speed * ratio / (1 + ratio));  // the body was pushed, not passed through
+          EXPECT_LE(h.ballSpeed, speed * (1 + 1e-6));                   // and the ball slowed
+        }
 }
 
 }  // namespace
