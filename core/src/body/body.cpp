@@ -106,7 +106,7 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
   const std::function<void(int, int, int)> move = [&](int, int bb, int be) {
     const int b = blocks.particleStart[bb], e = blocks.particleStart[be];
     moveTowardGoals(b, e, s.memberships, s.goalFrame, rest, restRef, settings.stiffness, s.held, s.p);
-    if (touching) projectContacts(b, e, s.contactTable, contacts, h, origin, s.x, s.held, s.p, s.contactShift);
+    if (touching) projectContacts(b, e, s.contactTable, contacts, h, origin, s.x, mass, s.held, s.p, s.contactShift);
   };
   // Each iteration: the clusters' goal frames, then the particles toward their goals (one job on a pool),
   // block by block.
