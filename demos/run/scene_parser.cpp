@@ -203,6 +203,9 @@ void readFracture(JsonObject& parent, FractureSettings& f) {
   f.compressiveToughness = number(o, "compressiveToughness", f.compressiveToughness, R::compressiveToughness);
   f.deformationLimit = number(o, "deformationLimit", f.deformationLimit, R::deformationLimit);
   f.maxSplitsPerStep = integer(o, "maxSplitsPerStep", f.maxSplitsPerStep, R::maxSplitsPerStep);
+  f.maxCracksPerStep = integer(o, "maxCracksPerStep", f.maxCracksPerStep, R::maxCracksPerStep);
+  f.maxDivisionPiecesPerStep =
+      integer(o, "maxDivisionPiecesPerStep", f.maxDivisionPiecesPerStep, R::maxDivisionPiecesPerStep);
   f.minClusterSize = integer(o, "minClusterSize", f.minClusterSize, R::minClusterSize);
   f.crackSmoothing = number(o, "crackSmoothing", f.crackSmoothing, R::crackSmoothing);
   f.snapRadius = number(o, "snapRadius", f.snapRadius, R::snapRadius);

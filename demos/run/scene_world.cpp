@@ -37,6 +37,11 @@ void accumulate(StepStats& into, const StepStats& s) {
   into.clustersMatched += s.clustersMatched;
   into.clustersTested += s.clustersTested;
   into.clustersSplit += s.clustersSplit;
+  into.divisionMs += s.divisionMs;
+  into.cracks += s.cracks;
+  into.piecesDivided += s.piecesDivided;
+  into.cracksDeferred += s.cracksDeferred;
+  into.piecesDeferred += s.piecesDeferred;
 }
 
 // Pins every rest-mesh particle inside each of the body's pin boxes through `pin(i, velocity)`; returns

@@ -21,12 +21,17 @@ struct StepStats {
   double shapeMatchingMs = 0;
   double fractureDetectionMs = 0;
   double splittingMs = 0;
+  double divisionMs = 0;              // tetrahedra division of the split clusters' pieces (part of splittingMs)
   double fractureVerticesMs = 0;
   double surfaceRebuildMs = 0;
   double plasticityMs = 0;
   std::int64_t clustersMatched = 0;   // cluster solves done (clusters × iterations)
   std::int64_t clustersTested = 0;    // clusters examined for fracture
   int clustersSplit = 0;              // clusters split this step
+  int cracks = 0;                     // crack planes this step
+  int piecesDivided = 0;              // pieces the cracks divided this step
+  int cracksDeferred = 0;             // clusters past the deformation limit left to later steps by the budget
+  int piecesDeferred = 0;             // of those, left because the step's division budget was used up
   int contactsIgnored = 0;            // contacts of the step refused (see ParticleContact)
 };
 

@@ -23,6 +23,9 @@ struct FractureSettings {
                                     // too and splits along its squash axis (0 = the paper: tension only)
   double deformationLimit = 0.6;  // clusters past σ₁ − 1 > this (dimensionless) break too, even if not the most stretched
   int maxSplitsPerStep = 64;      // budget: at most this many clusters (broken + propagated) split per step
+  int maxCracksPerStep = 64;      // budget: at most this many crack planes per step (the rest wait for later steps)
+  int maxDivisionPiecesPerStep = 1000000000;  // budget: pieces in the cracks' regions per step, the surface work
+                                        // (the first crack always runs; later ones wait once it is spent)
   int minClusterSize = 4;         // particles: smaller clusters after a split are rigid-only (no fracture test)
   double crackSmoothing = 0;      // weight (dimensionless) of nearby fracture-surface normals in the crack normal (0 = paper)
   double snapRadius = 1.0;        // §5 snapping: search radius for existing fracture vertices, × the broken
@@ -74,6 +77,8 @@ inline constexpr SettingRange toughness{0, 1e3, true};
 inline constexpr SettingRange compressiveToughness{0, 1};  // 0 = off
 inline constexpr SettingRange deformationLimit{0, 1e3, true};  // and ≥ toughness
 inline constexpr SettingRange maxSplitsPerStep{1, 1e6};
+inline constexpr SettingRange maxCracksPerStep{1, 1e6};
+inline constexpr SettingRange maxDivisionPiecesPerStep{1, 1e9};
 inline constexpr SettingRange minClusterSize{1, 1e6};
 inline constexpr SettingRange crackSmoothing{0, 1};
 inline constexpr SettingRange snapRadius{0, 10};

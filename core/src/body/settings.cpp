@@ -38,6 +38,10 @@ Result<void> validateSettings(const BodySettings& s) {
   if (!(f.deformationLimit >= f.toughness)) return Error{"fracture.deformationLimit must be ≥ fracture.toughness"};
   if (!R::maxSplitsPerStep.contains(f.maxSplitsPerStep))
     return outOfRange("fracture.maxSplitsPerStep", R::maxSplitsPerStep, f.maxSplitsPerStep);
+  if (!R::maxCracksPerStep.contains(f.maxCracksPerStep))
+    return outOfRange("fracture.maxCracksPerStep", R::maxCracksPerStep, f.maxCracksPerStep);
+  if (!R::maxDivisionPiecesPerStep.contains(f.maxDivisionPiecesPerStep))
+    return outOfRange("fracture.maxDivisionPiecesPerStep", R::maxDivisionPiecesPerStep, f.maxDivisionPiecesPerStep);
   if (!R::minClusterSize.contains(f.minClusterSize))
     return outOfRange("fracture.minClusterSize", R::minClusterSize, f.minClusterSize);
   if (!R::crackSmoothing.contains(f.crackSmoothing))

@@ -155,8 +155,12 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
         // solids split axially under compression (Horii & Nemat-Nasser 1986, Phil. Trans. R. Soc. A 319).
         const double tension = info[j].singularValues[0] - 1;
         const double stretch = compression ? std::max(tension, squashScale * (1 - info[j].singularValues[2])) : tension;
-        if (f.cooling[c]) {
-          if (stretch < fs.toughness) f.cooling[c] = 0;
+        // A cluster that split recently (cooling) or is below the size floor is spared the toughness test,
+        // not the deformation limit: past it, it breaks whatever its history, or it would stretch into a
+        // strand holding a torn body together.
+        const int size = s.clusters->memberOffsets[c + 1] - s.clusters->memberOffsets[c];
+        if (f.cooling[c] || size < fs.minClusterSize) {
+          if (f.cooling[c] && stretch < fs.toughness) f.cooling[c] = 0;
           continue;
         }
         if (stretch > fs.toughness) {
@@ -190,12 +194,25 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   planOf.assign(nc, -1);
   std::vector<SplitPlan> plans;
   std::vector<std::vector<int>> planClusters;
+  // The step's fracture budget: clusters split, crack planes and pieces in the cracks' regions (the
+  // division and topology work). Past-limit clusters left over wait for the next steps (still strained,
+  // they are candidates again), so a shatter spreads over frames; the most strained crack always runs.
   int budget = fs.maxSplitsPerStep;
-  for (size_t ci = 0; ci < candidates.size() && budget > 0; ++ci) {
+  int crackBudget = fs.maxCracksPerStep;
+  long pieceWork = 0;
+  bool piecesSpent = false;
+  std::vector<std::vector<int>>& planSeeds = f.split.planSeeds;
+  std::vector<std::vector<int>>& planSides = f.split.planSides;
+  for (size_t ci = 0; ci < candidates.size(); ++ci) {
     const Candidate& cand = candidates[ci];
     if (ci > 0 && cand.stretch <= fs.deformationLimit) break;
     const int b = cand.cluster;
     if (planOf[b] >= 0) continue;
+    if (budget <= 0 || crackBudget <= 0 || piecesSpent) {
+      ++s.stats.cracksDeferred;
+      s.stats.piecesDeferred += piecesSpent ? 1 : 0;
+      continue;
+    }
     const Vec3 worldNormal = cand.info.worldDirection;
     Vec3 n = (s.rotation[b].transpose() * worldNormal).normalized();  // V⁰ = R⁻¹ u₁ (paper §2.3)
     Vec3 o = s.clusterRest.centre[b];
@@ -258,6 +275,45 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
       }
     }
     if (split.empty()) continue;
+    if (surfaces) {
+      // The crack's region: every tet touching a member of a split cluster, so the patch spans the whole
+      // split region; its pieces are the crack's surface work.
+      if (planSeeds.size() <= plans.size()) {
+        planSeeds.resize(plans.size() + 1);
+        planSides.resize(plans.size() + 1);
+      }
+      std::vector<int>& seedTets = planSeeds[plans.size()];
+      std::vector<int>& sideParticles = planSides[plans.size()];
+      seedTets.clear();
+      sideParticles.clear();
+      for (int c : split) {
+        seedTets.insert(seedTets.end(), s.clusters->tets.begin() + s.clusters->tetOffsets[c],
+                        s.clusters->tets.begin() + s.clusters->tetOffsets[c + 1]);
+        for (int k = s.clusters->memberOffsets[c]; k < s.clusters->memberOffsets[c + 1]; ++k) {
+          const int i = s.clusters->members[k];
+          seedTets.insert(seedTets.end(), asset.mesh.vertexTets.begin() + asset.mesh.vertexTetOffsets[i],
+                          asset.mesh.vertexTets.begin() + asset.mesh.vertexTetOffsets[i + 1]);
+        }
+        sideParticles.insert(sideParticles.end(), s.clusters->members.begin() + s.clusters->memberOffsets[c],
+                             s.clusters->members.begin() + s.clusters->memberOffsets[c + 1]);
+      }
+      std::sort(seedTets.begin(), seedTets.end());
+      seedTets.erase(std::unique(seedTets.begin(), seedTets.end()), seedTets.end());
+      std::sort(sideParticles.begin(), sideParticles.end());
+      sideParticles.erase(std::unique(sideParticles.begin(), sideParticles.end()), sideParticles.end());
+      long work = 0;
+      for (int t : seedTets) work += static_cast<long>(f.geometry.originPieces[t].size());
+      if (!plans.empty() && pieceWork + work > fs.maxDivisionPiecesPerStep) {
+        for (int c : split) planOf[c] = -1;  // this crack waits: its clusters stay whole
+        budget += static_cast<int>(split.size());
+        piecesSpent = true;
+        ++s.stats.cracksDeferred;
+        ++s.stats.piecesDeferred;
+        continue;
+      }
+      pieceWork += work;
+    }
+    --crackBudget;
     plans.push_back({o, n});
     planClusters.push_back(split);
     f.cracks.push_back({o, n, radius});
@@ -355,28 +411,13 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
 
   // Tetrahedra division of the pieces the split clusters own (before the clusters are replaced).
   if (surfaces) {
-    for (size_t pi = 0; pi < plans.size(); ++pi) {
-      std::vector<int> seedTets, sideParticles;
-      // Every tet touching a member of a split cluster, so the patch spans the whole split region.
-      for (int c : planClusters[pi]) {
-        seedTets.insert(seedTets.end(), s.clusters->tets.begin() + s.clusters->tetOffsets[c],
-                        s.clusters->tets.begin() + s.clusters->tetOffsets[c + 1]);
-        for (int k = s.clusters->memberOffsets[c]; k < s.clusters->memberOffsets[c + 1]; ++k) {
-          const int i = s.clusters->members[k];
-          seedTets.insert(seedTets.end(), asset.mesh.vertexTets.begin() + asset.mesh.vertexTetOffsets[i],
-                          asset.mesh.vertexTets.begin() + asset.mesh.vertexTetOffsets[i + 1]);
-        }
-        sideParticles.insert(sideParticles.end(), s.clusters->members.begin() + s.clusters->memberOffsets[c],
-                             s.clusters->members.begin() + s.clusters->memberOffsets[c + 1]);
-      }
-      std::sort(seedTets.begin(), seedTets.end());
-      seedTets.erase(std::unique(seedTets.begin(), seedTets.end()), seedTets.end());
-      std::sort(sideParticles.begin(), sideParticles.end());
-      sideParticles.erase(std::unique(sideParticles.begin(), sideParticles.end()), sideParticles.end());
-      f.geometry.cutByPlane(plans[pi].point, plans[pi].normal, seedTets, sideParticles, rest, snapEpsilon,
-                            kFractureNodeReuse * edge);
-    }
+    const auto t1 = Clock::now();
+    for (size_t pi = 0; pi < plans.size(); ++pi)
+      s.stats.piecesDivided += f.geometry.cutByPlane(plans[pi].point, plans[pi].normal, planSeeds[pi], planSides[pi],
+                                                     rest, snapEpsilon, kFractureNodeReuse * edge);
+    s.stats.divisionMs = msSince(t1);
   }
+  s.stats.cracks = static_cast<int>(plans.size());
 
   // The new table goes into the body's own one in place when nothing else shares it (`next` then holds
   // the previous table, for the carry below); else into a new one (the asset's table stays as it was).

@@ -44,6 +44,7 @@ struct SplitBuffers {
   std::vector<Mat3> rotation;
   std::vector<Vec3> centre;
   std::vector<int> stamp, planOf, carriedFrom;
+  std::vector<std::vector<int>> planSeeds, planSides;  // per crack: its region's tets, the split clusters' particles
 };
 
 // updateSurface's lists that follow from the topology alone and its per-step rotations: a cache of the
