@@ -27,3 +27,11 @@ endforeach()
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   set_source_files_properties(bullet_peers.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
 endif()
+
+# cleave-bench-fracture runs the breaking scenes from their scene files (the scene code of cleave-run).
+if(TARGET cleave_scene)
+  add_executable(cleave-bench-fracture bench_fracture.cpp)
+  target_link_libraries(cleave-bench-fracture PRIVATE cleave_bench_common cleave_scene)
+  target_compile_options(cleave-bench-fracture PRIVATE ${CLEAVE_WARNINGS})
+  target_compile_definitions(cleave-bench-fracture PRIVATE CLEAVE_BENCH_SOURCE="${CMAKE_CURRENT_SOURCE_DIR}")
+endif()
