@@ -89,7 +89,9 @@ PullEnd pull(const TetMesh& mesh, int rings, bool dumbbell) {
   for (const Tri& t : surface.triangles)
     for (int e = 0; e < 3; ++e) {
       const int a = t[e], b = t[(e + 1) % 3];
-      const double rest = (g.nodeRest[g.vertexNode[a]] - g.nodeRest[g.vertexNode[b]]).norm();
+      // Before the first crack the surface is the mesh's own (nodes are particles, no piece nodes yet).
+      const auto& nodes = g.nodeRest.empty() ? mesh.rest : g.nodeRest;
+      const double rest = (nodes[g.vertexNode[a]] - nodes[g.vertexNode[b]]).norm();
       if (rest > 0) r.worstEdgeStretch = std::max(r.worstEdgeStretch, (surface.positions[a] - surface.positions[b]).norm() / rest);
     }
   return r;
