@@ -10,7 +10,8 @@ TEST(ReadmeExample, RunsAsWritten) {
   auto mesh  = cleave::makePaperDumbbell();                       // or readTetMeshFile("x.msh"), tetrahedralizeSurface(...)
   auto asset = cleave::cookBody(mesh.value(), {.density = 1000, .rings = 2});  // kg/m³; cluster size in edge hops
   cleave::BodySettings settings;                                  // defaults and units documented in settings.h
-  settings.iterations = 10;
+  settings.iterations = 2;                                        // passes per solve
+  settings.substeps = 5;                                          // solves of dt/5: stiffer per ms than more passes
   settings.fracture.enabled = true;
   auto body = cleave::Body::create(asset.value(), settings).value();
   body.pin(0);                                                    // pinned / kinematically driven particles
