@@ -48,13 +48,6 @@ std::string rotationName(const Config& c) {
   return c.rotation == RotationMethod::Svd ? "svd" : "warm-newton";
 }
 
-std::shared_ptr<const BodyAsset> asset(const TetMesh& mesh, int rings) {
-  static std::map<std::pair<const TetMesh*, int>, std::shared_ptr<const BodyAsset>> cache;
-  auto& a = cache[{&mesh, rings}];
-  if (!a) a = cookBody(mesh, CookSettings{.density = 1000, .rings = rings}).value();
-  return a;
-}
-
 BodySettings settingsOf(const Config& c) {
   BodySettings s;
   s.iterations = c.iterations;
@@ -68,7 +61,7 @@ BodySettings settingsOf(const Config& c) {
 PeerSetup sagPeerSetup(int iterations) {
   const TetMesh& mesh = paperDumbbell();
   PeerSetup p;
-  p.totalMass = asset(mesh, 1)->totalMass;
+  p.totalMass = cookedAsset(mesh, 1)->totalMass;
   p.iterations = iterations;
   p.role.resize(mesh.vertexCount());
   for (int i = 0; i < mesh.vertexCount(); ++i) p.role[i] = dumbbellRole(mesh.rest[i]) > 0 ? 1 : 0;
@@ -105,7 +98,7 @@ struct SagRun {
 };
 
 SagRun cleaveSag(const Config& c, int steps, TaskSystem& tasks) {
-  Body body = Body::create(asset(paperDumbbell(), c.rings), settingsOf(c)).value();
+  Body body = Body::create(cookedAsset(paperDumbbell(), c.rings), settingsOf(c)).value();
   const auto& rest = body.asset().mesh.rest;
   for (int i = 0; i < body.particleCount(); ++i)
     if (dumbbellRole(rest[i]) > 0) body.pin(i);
@@ -155,20 +148,8 @@ SagRun softBodySag(int iterations, int steps) {
   return r;
 }
 
-// Steady tip sag of the cantilever (m): 1.5 s damped to settle, the mean over the last 0.25 s.
 double cantileverSag(const Config& c, TaskSystem& tasks) {
-  BodySettings s = settingsOf(c);
-  s.linearDamping = 5;  // settles faster; the static fixed point (v = 0) does not depend on it
-  Body body = Body::create(asset(cantileverBox(), c.rings), s).value();
-  clampCantilever(body);
-  const double restY = cantileverTipY(body);
-  const int steps = 90, tail = 15;
-  double sum = 0;
-  for (int k = 0; k < steps; ++k) {
-    body.step(kDt, tasks);
-    if (k >= steps - tail) sum += restY - cantileverTipY(body);
-  }
-  return sum / tail;
+  return cantileverSteadySag(settingsOf(c), c.rings, kDt, tasks);
 }
 
 // The dumbbell pull with fracture and crack surfaces (1.5 s at most): when it first separates (s, −1 if
@@ -180,7 +161,7 @@ struct PullResult {
 PullResult pull(const Config& c, TaskSystem& tasks) {
   BodySettings s = dumbbellPullSettings(c.iterations, c.rotation);
   s.substeps = c.substeps;
-  Body body = Body::create(asset(paperDumbbell(), c.rings), s).value();
+  Body body = Body::create(cookedAsset(paperDumbbell(), c.rings), s).value();
   pinDumbbellPull(body);
   PullResult r;
   for (int k = 0; k < 90 && r.fractureTime < 0; ++k) {
@@ -205,7 +186,7 @@ FractureCadence pullCadence(const Config& c, bool perSubstep, TaskSystem& tasks)
   BodySettings s = dumbbellPullSettings(c.iterations, c.rotation);
   s.substeps = perSubstep ? 1 : c.substeps;
   const int stepsPerFrame = perSubstep ? c.substeps : 1;
-  Body body = Body::create(asset(paperDumbbell(), c.rings), s).value();
+  Body body = Body::create(cookedAsset(paperDumbbell(), c.rings), s).value();
   pinDumbbellPull(body);
   body.prepareFracture();
   std::vector<double> frame, fracture;

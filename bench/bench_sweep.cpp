@@ -51,27 +51,8 @@ BodySettings settingsOf(const Config& c) {
   return s;
 }
 
-std::shared_ptr<const BodyAsset> asset(const TetMesh& mesh, int rings) {
-  static std::map<std::pair<const TetMesh*, int>, std::shared_ptr<const BodyAsset>> cache;
-  auto& a = cache[{&mesh, rings}];
-  if (!a) a = cookBody(mesh, CookSettings{.density = 1000, .rings = rings}).value();
-  return a;
-}
-
-// Steady tip sag of the cantilever (m): 1.5 s with damping to settle, mean over the last 0.25 s.
 double cantileverSag(const Config& c, TaskSystem& tasks) {
-  BodySettings s = settingsOf(c);
-  s.linearDamping = 5;  // settles faster; the static fixed point (v = 0) does not depend on it
-  Body body = Body::create(asset(cantileverBox(), c.rings), s).value();
-  clampCantilever(body);
-  const double restY = cantileverTipY(body);
-  const int steps = static_cast<int>(std::lround(1.5 / c.dt)), tail = static_cast<int>(std::lround(0.25 / c.dt));
-  double sum = 0;
-  for (int k = 0; k < steps; ++k) {
-    body.step(c.dt, tasks);
-    if (k >= steps - tail) sum += restY - cantileverTipY(body);
-  }
-  return sum / tail;
+  return cantileverSteadySag(settingsOf(c), c.rings, c.dt, tasks);
 }
 
 // Drop and bounce, no fracture: positions at every 1/60 s for 1 s, and the largest volume drift.
@@ -80,7 +61,7 @@ struct Trajectory {
   double maxVolumeDrift = 0;
 };
 Trajectory dropTrajectory(const Config& c, TaskSystem& tasks) {
-  Body body = Body::create(asset(dropBar(), c.rings), settingsOf(c), dropStart()).value();
+  Body body = Body::create(cookedAsset(dropBar(), c.rings), settingsOf(c), dropStart()).value();
   Trajectory t;
   const int sub = c.substepsPerFrame();
   for (int f = 0; f < 60; ++f) {
@@ -106,7 +87,7 @@ double rmsDistance(const Trajectory& a, const Trajectory& b) {
 double momentumDrift(const Config& c, TaskSystem& tasks) {
   BodySettings s = settingsOf(c);
   s.gravity.setZero();
-  Body body = Body::create(asset(dropBar(), c.rings), s).value();
+  Body body = Body::create(cookedAsset(dropBar(), c.rings), s).value();
   const Vec3 v(1, 2, 0.5), w(3, 1, 2), com = body.centreOfMass();
   for (int i = 0; i < body.particleCount(); ++i) body.setVelocity(i, v + w.cross(body.positions()[i] - com));
   const Vec3 p0 = body.linearMomentum();
@@ -130,7 +111,7 @@ Pull dumbbellPull(const Config& c, int steps, TaskSystem& tasks, bool stopAtFrac
   const double start = nowMs();
   BodySettings s = dumbbellPullSettings(c.iterations, c.rotation);
   s.substeps = c.substeps;
-  Body body = Body::create(asset(paperDumbbell(), c.rings), s).value();
+  Body body = Body::create(cookedAsset(paperDumbbell(), c.rings), s).value();
   pinDumbbellPull(body);
   Pull pull;
   for (int k = 0; k <= steps; ++k) {

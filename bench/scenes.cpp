@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
+#include <utility>
 
 #include <Eigen/Eigenvalues>
 
@@ -49,6 +51,27 @@ double cantileverTipY(const Body& body) {
       ++n;
     }
   return n ? sum / n : 0;
+}
+
+std::shared_ptr<const BodyAsset> cookedAsset(const TetMesh& mesh, int rings) {
+  static std::map<std::pair<const TetMesh*, int>, std::shared_ptr<const BodyAsset>> cache;
+  auto& a = cache[{&mesh, rings}];
+  if (!a) a = cookBody(mesh, CookSettings{.density = 1000, .rings = rings}).value();
+  return a;
+}
+
+double cantileverSteadySag(BodySettings settings, int rings, double dt, TaskSystem& tasks) {
+  settings.linearDamping = 5;  // settles faster; the static fixed point (v = 0) does not depend on it
+  Body body = Body::create(cookedAsset(cantileverBox(), rings), settings).value();
+  clampCantilever(body);
+  const double restY = cantileverTipY(body);
+  const int steps = static_cast<int>(std::lround(1.5 / dt)), tail = static_cast<int>(std::lround(0.25 / dt));
+  double sum = 0;
+  for (int k = 0; k < steps; ++k) {
+    body.step(dt, tasks);
+    if (k >= steps - tail) sum += restY - cantileverTipY(body);
+  }
+  return sum / tail;
 }
 
 const TetMesh& dropBar() {

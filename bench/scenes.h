@@ -22,10 +22,15 @@ using demo::pinDumbbellPull;
 
 const TetMesh& paperDumbbell();  // built once per process
 
+// A mesh cooked at 1000 kg/m³ with `rings`, once per process per (mesh, rings).
+std::shared_ptr<const BodyAsset> cookedAsset(const TetMesh& mesh, int rings);
+
 // --- Cantilever: a 0.4 × 0.08 × 0.08 m box clamped at x = −0.2, sagging under gravity -----------------
 const TetMesh& cantileverBox();
 void clampCantilever(Body& body);
 double cantileverTipY(const Body& body);  // mean y of the particles at the free end (m)
+// Steady tip sag (m) under `settings` (damped to settle): 1.5 s of steps of dt, the mean over the last 0.25 s.
+double cantileverSteadySag(BodySettings settings, int rings, double dt, TaskSystem& tasks);
 
 // --- Drop and bounce: a 0.6 × 0.1 × 0.1 m bar (12 cells long, so even 5-ring clusters cover only part
 // of it and it can flex), tilted, landing on one end on a floor at y = 0 --------------------------------

@@ -12,28 +12,12 @@
 #include "cleave/mesh_generators.h"
 #include "cleave/step_bodies.h"
 #include "cleave/thread_pool.h"
+#include "competitor.h"
 
 namespace cleave {
 namespace {
 
-// A thread that keeps a core busy from construction to destruction (a game's other work).
-class Competitor {
- public:
-  Competitor()
-      : thread_([this] {
-          volatile double x = 1;
-          while (!stop_.load(std::memory_order_relaxed))
-            for (int i = 0; i < 1000; ++i) x = x * 1.0000001 + 1e-9;
-        }) {}
-  ~Competitor() {
-    stop_.store(true);
-    thread_.join();
-  }
-
- private:
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
-};
+using test::Competitor;
 
 // Small boxes (64 and 125 particles, 1 and 2 rings), a sphere and one body above kStepBodiesLargeBody,
 // stretched and spinning so that every step turns and deforms them, fracture on (weak: they break).

@@ -13,6 +13,7 @@
 #include "cleave/mesh_generators.h"
 #include "cleave/step_bodies.h"
 #include "cleave/thread_pool.h"
+#include "competitor.h"
 #include "job_system/job_queue_task_system.h"
 
 namespace cleave {
@@ -21,23 +22,7 @@ namespace {
 using example::JobQueue;
 using example::JobQueueTaskSystem;
 
-class Competitor {
- public:
-  Competitor()
-      : thread_([this] {
-          volatile double x = 1;
-          while (!stop_.load(std::memory_order_relaxed))
-            for (int i = 0; i < 1000; ++i) x = x * 1.0000001 + 1e-9;
-        }) {}
-  ~Competitor() {
-    stop_.store(true);
-    thread_.join();
-  }
-
- private:
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
-};
+using test::Competitor;
 
 TEST(JobQueueTaskSystem, CoversEveryIndexOnceWithChunkSizeRanges) {
   for (int workers : {0, 1, 3}) {
