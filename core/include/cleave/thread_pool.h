@@ -28,10 +28,12 @@ namespace cleave {
 // while checks whether the thread it waits for spent that time off any core (descheduled: a game's
 // render or audio thread, another process); if so, the caller runs the next calls alone on its own
 // thread (a spell that doubles at each such loss and shortens when calm), so a second thread never
-// costs much more than it brings. Calls run alone give the same ranges, so the same results.
+// costs much more than it brings. Calls run alone give the same ranges, so the same results. A range
+// that blocks (sleeps, waits on I/O) looks the same as a descheduled thread.
 class ThreadPoolTaskSystem final : public TaskSystem {
  public:
-  explicit ThreadPoolTaskSystem(int threads);
+  // runAloneAfterStalls false: the caller never runs calls alone (every call uses the workers it gets).
+  explicit ThreadPoolTaskSystem(int threads, bool runAloneAfterStalls = true);
   ~ThreadPoolTaskSystem() override;
   ThreadPoolTaskSystem(const ThreadPoolTaskSystem&) = delete;
   ThreadPoolTaskSystem& operator=(const ThreadPoolTaskSystem&) = delete;

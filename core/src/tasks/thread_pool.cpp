@@ -84,7 +84,7 @@ struct ThreadPoolTaskSystem::Pool {
   // spell is long enough to pay for it: 64 jobs at first, up to 2048 (a few seconds of a game's steps).
   static constexpr int kMinSerialJobs = 64, kMaxSerialJobs = 2048;
 
-  explicit Pool(int threads);
+  Pool(int threads, bool runAloneAfterStalls);
   ~Pool();
   void parallelFor(int count, int grainSize, const std::function<void(int begin, int end)>& body);
   void parallelRounds(int rounds, const RoundLoop* loops, int loopCount);
@@ -129,6 +129,7 @@ struct ThreadPoolTaskSystem::Pool {
   void workerLoop(int self);
 
   int workerCount_ = 1;
+  const bool runAloneAfterStalls_ = true;
   std::vector<std::thread> threads_;
   std::vector<Mailbox> mailboxes_;       // #threads; [0] holds the caller's segment
   std::vector<unsigned char> callerSeesIn_;  // the caller's: workers known to be in the job in flight
@@ -150,8 +151,9 @@ struct ThreadPoolTaskSystem::Pool {
 };
 
 
-ThreadPoolTaskSystem::Pool::Pool(int threads)
+ThreadPoolTaskSystem::Pool::Pool(int threads, bool runAloneAfterStalls)
     : workerCount_(std::max(1, threads)),
+      runAloneAfterStalls_(runAloneAfterStalls),
       mailboxes_(static_cast<size_t>(workerCount_)),
       callerSeesIn_(static_cast<size_t>(workerCount_), 0),
       tids_(static_cast<size_t>(workerCount_)) {
@@ -422,7 +424,7 @@ void ThreadPoolTaskSystem::Pool::parallelRounds(int rounds, const RoundLoop* loo
   tlsActivePool = this;
   runJob(job, 0, 0);            // returns once every worker in the job has finished its last phase
   tlsActivePool = previous;     // only now: the withdrawn segments' bodies may nest parallelFor too
-  if (stalled_.load(std::memory_order_relaxed)) {
+  if (stalled_.load(std::memory_order_relaxed) && runAloneAfterStalls_) {
     serialSpell_ = std::clamp(2 * serialSpell_, kMinSerialJobs, kMaxSerialJobs);
     serialJobs_ = serialSpell_;
     cleanJobs_ = 0;
@@ -440,7 +442,8 @@ void ThreadPoolTaskSystem::Pool::parallelRounds(int rounds, const RoundLoop* loo
   }
 }
 
-ThreadPoolTaskSystem::ThreadPoolTaskSystem(int threads) : pool_(std::make_unique<Pool>(threads)) {}
+ThreadPoolTaskSystem::ThreadPoolTaskSystem(int threads, bool runAloneAfterStalls)
+    : pool_(std::make_unique<Pool>(threads, runAloneAfterStalls)) {}
 ThreadPoolTaskSystem::~ThreadPoolTaskSystem() = default;
 int ThreadPoolTaskSystem::workerCount() const { return pool_->workerCount_; }
 void ThreadPoolTaskSystem::parallelFor(int count, int grainSize, const std::function<void(int, int)>& body) {

@@ -218,8 +218,8 @@ TEST(ThreadPoolTaskSystem, TheLastHalfOfASegmentStaysWithItsThread) {
 
 // A worker that is off its core while the caller waits for it (here: it sleeps in a range, as a thread
 // whose core another process took) makes the caller run the next calls alone, with the same ranges.
-TEST(ThreadPoolTaskSystem, AfterWaitingOnAThreadOffItsCoreTheCallerRunsAlone) {
-  ThreadPoolTaskSystem pool(2);
+// Returns how many of 10 calls after a worker slept in a range ran with no part on a worker.
+int callsAloneAfterAWorkerSlept(ThreadPoolTaskSystem& pool) {
   const std::thread::id caller = std::this_thread::get_id();
   auto busy = [](int us) {
     const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(us);
@@ -233,7 +233,8 @@ TEST(ThreadPoolTaskSystem, AfterWaitingOnAThreadOffItsCoreTheCallerRunsAlone) {
       if (std::this_thread::get_id() != caller && !workerSlept.exchange(true))
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
     });
-  ASSERT_TRUE(workerSlept.load());
+  EXPECT_TRUE(workerSlept.load());
+  int alone = 0;
   for (int call = 0; call < 10; ++call) {
     std::atomic<int> byWorker{0}, bad{0};
     std::vector<std::atomic<int>> hits(64);
@@ -243,10 +244,21 @@ TEST(ThreadPoolTaskSystem, AfterWaitingOnAThreadOffItsCoreTheCallerRunsAlone) {
       bad += e - b != 4 || b % 4 != 0;
       for (int i = b; i < e; ++i) hits[static_cast<size_t>(i)].fetch_add(1);
     });
-    EXPECT_EQ(byWorker.load(), 0) << "call " << call;
+    alone += byWorker.load() == 0;
     EXPECT_EQ(bad.load(), 0);
-    for (auto& h : hits) ASSERT_EQ(h.load(), 1);
+    for (auto& h : hits) EXPECT_EQ(h.load(), 1);
   }
+  return alone;
+}
+
+TEST(ThreadPoolTaskSystem, AfterWaitingOnAThreadOffItsCoreTheCallerRunsAlone) {
+  ThreadPoolTaskSystem pool(2);
+  EXPECT_EQ(callsAloneAfterAWorkerSlept(pool), 10);
+}
+
+TEST(ThreadPoolTaskSystem, WithoutTheRunAloneRuleTheWorkersStayInUse) {
+  ThreadPoolTaskSystem pool(2, false);
+  EXPECT_LT(callsAloneAfterAWorkerSlept(pool), 10);  // 64 chunks of 50 µs each: the worker takes some
 }
 
 TEST(ThreadPoolTaskSystem, DestroysCleanly) {
@@ -397,7 +409,9 @@ TEST(ThreadPoolTaskSystem, NestedRoundsRunInline) {
 // loop, but only once the first has finished. Every index runs once per round, no loop starts before the
 // one ahead of it has finished, and the worker does join late.
 TEST(ThreadPoolTaskSystem, AWorkerWokenLateJoinsAtALaterLoop) {
-  ThreadPoolTaskSystem pool(2);
+  // Without the run-alone rule: the sleeping range below looks like a descheduled worker, which would make
+  // the caller run the next calls alone (AfterWaitingOnAThreadOffItsCoreTheCallerRunsAlone).
+  ThreadPoolTaskSystem pool(2, false);
   const std::thread::id caller = std::this_thread::get_id();
   int joinedLate = 0;
   for (int call = 0; call < 20; ++call) {
