@@ -190,7 +190,7 @@ TEST(ThreadPoolTaskSystem, ASegmentFarBehindIsTakenOver) {
 // stays with its own thread (and its data in that thread's caches), unless the caller withdrew the job
 // from a worker that had not taken it and ran that whole segment itself.
 TEST(ThreadPoolTaskSystem, TheLastHalfOfASegmentStaysWithItsThread) {
-  ThreadPoolTaskSystem pool(2);
+  ThreadPoolTaskSystem pool(2, false);  // its sleeping ranges must not make the caller run alone
   const std::thread::id caller = std::this_thread::get_id();
   int workerCalls = 0;
   for (int call = 0; call < 300; ++call) {
