@@ -3,12 +3,17 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <random>
 
+#include "body/body_internals.h"
+#include "cleave/body.h"
+#include "cleave/body_asset.h"
 #include "cleave/clusters.h"
 #include "cleave/mesh_generators.h"
 #include "cleave/tet_mesh.h"
 #include "fracture/fracture_geometry.h"
+#include "fracture/fracture_step.h"
 #include "topology_reference.h"
 
 using namespace cleave;
@@ -375,4 +380,68 @@ TEST(FractureGeometry, EveryParticleGroupOwnsPieces) {
   std::vector<int> trianglesOf(groups, 0);
   for (size_t t = 0; t < g.surfaceTriangles.size(); ++t) ++trianglesOf[fragmentGroup[g.surfaceFragment[t]]];
   for (int k = 0; k < groups; ++k) EXPECT_GT(trianglesOf[k], 0) << "particle group " << k << " has no surface";
+}
+
+// Through a real breaking run (bodies pulled apart, clusters splitting), the topology pass that reuses
+// what the last call cached gives, step by step, what a pass deriving everything afresh gives (the copy
+// made before the step, its cache dropped), bit for bit: on two meshes at one and two rings. The first
+// cracking step builds the pieces with no cache on both sides; the later ones compare.
+TEST(FractureGeometry, CachedTopologyEqualsAFreshOneThroughBreakingPulls) {
+  struct Case {
+    const char* name;
+    TetMesh mesh;
+    int rings;
+  };
+  const std::vector<Case> cases = {
+      {"box 1 ring", makeBox(Vec3(2, 1, 1), Eigen::Vector3i(8, 4, 4)).value(), 1},
+      {"box 2 rings", makeBox(Vec3(2, 1, 1), Eigen::Vector3i(12, 6, 6)).value(), 2},
+      {"capsule 1 ring", makeCapsule(0.3, 1.4, 0.15).value(), 1},
+      {"capsule 2 rings", makeCapsule(0.3, 1.4, 0.15).value(), 2},
+  };
+  for (const Case& c : cases) {
+    auto asset = cookBody(c.mesh, CookSettings{.rings = c.rings}).value();
+    BodySettings settings;
+    settings.fracture.enabled = true;
+    settings.fracture.toughness = 0.05;
+    settings.fracture.deformationLimit = 0.2;
+    settings.gravity.setZero();
+    Body warm = Body::create(asset, settings).value();
+    // The ends along the longest axis (the last 10 % of it) move apart at 1 m/s each.
+    Vec3 lo = asset->mesh.rest[0], hi = lo;
+    for (const Vec3& x : asset->mesh.rest) lo = lo.cwiseMin(x), hi = hi.cwiseMax(x);
+    int axis = 0;
+    (hi - lo).maxCoeff(&axis);
+    const double span = hi[axis] - lo[axis];
+    for (int i = 0; i < warm.particleCount(); ++i) {
+      const double t = asset->mesh.rest[i][axis];
+      Vec3 v = Vec3::Zero();
+      v[axis] = 1;
+      if (t > hi[axis] - 0.1 * span) warm.pin(i, v);
+      else if (t < lo[axis] + 0.1 * span) warm.pin(i, -v);
+    }
+    int compared = 0;
+    for (int k = 0; k < 60; ++k) {
+      Body fresh = warm;
+      BodyInternals::state(fresh).fracture.geometry.topologyCache.valid = false;
+      warm.step(1.0 / 60);
+      fresh.step(1.0 / 60);
+      if (warm.lastStepStats().clustersSplit == 0) continue;
+      ++compared;
+      const FractureGeometry& a = BodyInternals::state(warm).fracture.geometry;
+      const FractureGeometry& b = BodyInternals::state(fresh).fracture.geometry;
+      ASSERT_EQ(a.surfaceTriangles, b.surfaceTriangles) << c.name << ", step " << k;
+      ASSERT_EQ(a.surfaceKind, b.surfaceKind) << c.name << ", step " << k;
+      ASSERT_EQ(a.surfaceFragment, b.surfaceFragment) << c.name << ", step " << k;
+      ASSERT_EQ(a.pieceFragment, b.pieceFragment) << c.name << ", step " << k;
+      ASSERT_EQ(a.fragmentCount, b.fragmentCount) << c.name << ", step " << k;
+      ASSERT_EQ(a.cornerVertex, b.cornerVertex) << c.name << ", step " << k;
+      ASSERT_EQ(a.vertexParent, b.vertexParent) << c.name << ", step " << k;
+      ASSERT_EQ(a.anchor, b.anchor) << c.name << ", step " << k;
+      ASSERT_EQ(warm.stateHash(), fresh.stateHash()) << c.name << ", step " << k;
+    }
+    EXPECT_GE(compared, 3) << c.name << ": too few cracking steps to compare";
+    std::printf("[ compared ] %s: %d cracking steps, %zu pieces, %d fragments\n", c.name, compared,
+                BodyInternals::state(warm).fracture.geometry.pieces.size(),
+                BodyInternals::state(warm).fracture.geometry.fragmentCount);
+  }
 }
