@@ -4,14 +4,15 @@
 //           spinning, free fall; fracture detection on, too tough to break)
 //   rows:   per scene and competitor (off, on): the 1-thread and the 2-thread step medians and their
 //           ratio; the boxes stepped one by one (each body's loops over the pool) and in one pass across
-//           the bodies (stepBodies); the per-membership cost of one iteration on one thread
+//           the bodies (stepBodies); the per-membership cost of one iteration on one thread, of the
+//           200 boxes and of the first 20 of them (the same bodies; 20 fit in the caches, 200 do not)
 //
 // The competitor is one CPU-bound thread pinned to every CPU of the process's mask other than the main
 // thread's (a game's render, audio and job threads), started and stopped by this program. The 1-thread
 // and the 2-thread runs are interleaved step by step, so both see the same load; every ratio is of
 // medians taken in the same rounds.
 //
-// usage: cleave-bench-threads --out DIR [--steps N] [--rounds R]
+// usage: cleave-bench-threads --out DIR [--steps N] [--rounds R]   (--rounds 0: the per-membership rows only)
 #include <pthread.h>
 #include <sched.h>
 
@@ -89,8 +90,9 @@ Scene dumbbell(int iterations) {
   return s;
 }
 
-// As cleave-bench-scaling's many-small-bodies scene (default rotation), with fracture detection on.
-Scene boxes() {
+// As cleave-bench-scaling's many-small-bodies scene (default rotation), with fracture detection on;
+// `count` boxes (the first `count` of the 200: the same bodies whatever the count).
+Scene boxes(int count = 200) {
   Scene s;
   s.iterations = 10;
   auto mesh = makeBox(Vec3(0.3, 0.3, 0.3), Eigen::Vector3i(3, 3, 3)).value();
@@ -102,7 +104,7 @@ Scene boxes() {
   settings.fracture.deformationLimit = 20;
   std::mt19937 rng(7);
   std::normal_distribution<double> n(0, 1);
-  for (int b = 0; b < 200; ++b) {
+  for (int b = 0; b < count; ++b) {
     Body body = Body::create(asset, settings).value();
     const Vec3 stretch = Vec3(n(rng), n(rng), n(rng)).normalized(), axis = Vec3(n(rng), n(rng), n(rng)).normalized();
     for (int i = 0; i < body.particleCount(); ++i) {
@@ -150,28 +152,32 @@ Pair measure(const std::function<Scene()>& make, TaskSystem& pool, Mode mode, in
   return {summarize(a).median, summarize(b).median};
 }
 
-// One thread: the dumbbell and the boxes stepped alternately (the same machine speed for both), each
-// step's time over its memberships × iterations; returns the median boxes / dumbbell ratio of ns.
-double perMembershipRatio(int dumbbellIterations, int steps, double& dumbbellNs, double& boxesNs) {
-  Scene d = dumbbell(dumbbellIterations), b = boxes();
+// Per membership-iteration on one thread: the dumbbell, `boxes` and `few` stepped alternately (the
+// same machine speed for all), each step's time over its memberships × iterations.
+struct PerMembership {
+  double dumbbellNs = 0, boxesNs = 0, fewNs = 0;  // medians
+  double ratio = 0, fewRatio = 0;                 // medians of each step's boxes (few) / dumbbell
+};
+PerMembership perMembership(int steps, Scene d, Scene b, Scene few) {
   SerialTaskSystem serial;
-  std::vector<double> dn, bn, ratio;
-  const double dw = static_cast<double>(d.memberships()) * d.iterations, bw = static_cast<double>(b.memberships()) * b.iterations;
+  std::vector<double> dn, bn, fn, ratio, fewRatio;
+  auto work = [](const Scene& s) { return static_cast<double>(s.memberships()) * s.iterations; };
+  auto timed = [&](Scene& s) {
+    const double t0 = nowMs();
+    stepScene(s, serial, Mode::OneByOne);
+    return 1e6 * (nowMs() - t0) / work(s);
+  };
   for (int k = 0; k < steps + 2; ++k) {
-    double t0 = nowMs();
-    stepScene(d, serial, Mode::OneByOne);
-    const double td = nowMs() - t0;
-    t0 = nowMs();
-    stepScene(b, serial, Mode::OneByOne);
-    const double tb = nowMs() - t0;
+    const double td = timed(d), tb = timed(b), tf = timed(few);
     if (k < 2) continue;
-    dn.push_back(1e6 * td / dw);
-    bn.push_back(1e6 * tb / bw);
-    ratio.push_back(bn.back() / dn.back());
+    dn.push_back(td);
+    bn.push_back(tb);
+    fn.push_back(tf);
+    ratio.push_back(tb / td);
+    fewRatio.push_back(tf / td);
   }
-  dumbbellNs = summarize(dn).median;
-  boxesNs = summarize(bn).median;
-  return summarize(ratio).median;
+  auto med = [](const std::vector<double>& v) { return summarize(v).median; };
+  return {med(dn), med(bn), med(fn), med(ratio), med(fewRatio)};
 }
 
 }  // namespace
@@ -227,7 +233,7 @@ int main(int argc, char** argv) {
       std::unique_ptr<Competitor> competitor;
       if (row.competitor) competitor = std::make_unique<Competitor>(mainCpu);
       const Pair p = isDumbbell ? measure([] { return dumbbell(30); }, *pool, row.mode, 1, steps)
-                                : measure(boxes, *pool, row.mode, 2, std::max(5, steps / 4));
+                                : measure([] { return boxes(); }, *pool, row.mode, 2, std::max(5, steps / 4));
       competitor.reset();
       const long m = isDumbbell ? dumbbellMemberships : boxesMemberships;
       const int it = isDumbbell ? 30 : 10;
@@ -250,21 +256,27 @@ int main(int argc, char** argv) {
     summary.row(fmt("%s,%.4f,%s,%s", what, v, goal, met ? "yes" : "no"));
     std::printf("%-70s %.3f (%s: %s)\n", what, v, goal, met ? "met" : "not met");
   };
-  target("dumbbell 2-thread / 1-thread step with the competitor", med(ratio[1]), "<= 1.05", med(ratio[1]) <= 1.05);
-  target("boxes200 one by one 2-thread / 1-thread step with the competitor", med(ratio[3]), "<= 1.05",
-         med(ratio[3]) <= 1.05);
-  target("boxes200 across 2-thread / 1-thread step with the competitor", med(ratio[5]), "<= 1.05", med(ratio[5]) <= 1.05);
-  target("dumbbell speed-up 1-thread / 2-thread without the competitor (T5)", 1 / med(ratio[0]), ">= 1.8",
-         1 / med(ratio[0]) >= 1.8);
-  target("boxes200 across speed-up 1-thread / 2-thread without the competitor", 1 / med(ratio[4]), ">= 1.6",
-         1 / med(ratio[4]) >= 1.6);
+  if (rounds > 0) {
+    target("dumbbell 2-thread / 1-thread step with the competitor", med(ratio[1]), "<= 1.05", med(ratio[1]) <= 1.05);
+    target("boxes200 one by one 2-thread / 1-thread step with the competitor", med(ratio[3]), "<= 1.05",
+           med(ratio[3]) <= 1.05);
+    target("boxes200 across 2-thread / 1-thread step with the competitor", med(ratio[5]), "<= 1.05",
+           med(ratio[5]) <= 1.05);
+    target("dumbbell speed-up 1-thread / 2-thread without the competitor (T5)", 1 / med(ratio[0]), ">= 1.8",
+           1 / med(ratio[0]) >= 1.8);
+    target("boxes200 across speed-up 1-thread / 2-thread without the competitor", 1 / med(ratio[4]), ">= 1.6",
+           1 / med(ratio[4]) >= 1.6);
+  }
   for (int it : {30, 10}) {
-    double dumbbellNs = 0, boxesNs = 0;
-    const double perMembership = perMembershipRatio(it, std::max(10, steps / 2), dumbbellNs, boxesNs);
-    std::printf("1 thread, stepped alternately: dumbbell %d it %.3f ns, boxes200 10 it %.3f ns per membership-iteration\n",
-                it, dumbbellNs, boxesNs);
+    const PerMembership pm = perMembership(std::max(10, steps / 2), dumbbell(it), boxes(), boxes(20));
+    std::printf("1 thread, stepped alternately: dumbbell %d it %.3f ns, boxes200 10 it %.3f ns, boxes20 10 it %.3f ns "
+                "per membership-iteration\n",
+                it, pm.dumbbellNs, pm.boxesNs, pm.fewNs);
     target(fmt("boxes200 / dumbbell %d it ns per membership-iteration on 1 thread (stepped alternately; median)", it).c_str(),
-           perMembership, "<= 1.3", perMembership <= 1.3);
+           pm.ratio, "<= 1.3", pm.ratio <= 1.3);
+    summary.row(fmt("boxes20 / dumbbell %d it ns per membership-iteration on 1 thread (the same boxes; in the caches),%.4f,,",
+                    it, pm.fewRatio));
+    std::printf("%-70s %.3f\n", fmt("boxes20 / dumbbell %d it (the same boxes, in the caches)", it).c_str(), pm.fewRatio);
   }
   return 0;
 }
