@@ -5,7 +5,8 @@
 //   rows:   per scene and competitor (off, on): the 1-thread and the 2-thread step medians and their
 //           ratio; the boxes stepped one by one (each body's loops over the pool) and in one pass across
 //           the bodies (stepBodies); the per-membership cost of one iteration on one thread, of the
-//           200 boxes and of the first 20 of them (the same bodies; 20 fit in the caches, 200 do not)
+//           200 boxes and of the first 20 of them (the same bodies, a tenth of the memory: tells the
+//           cache's share apart from the per-body work)
 //
 // The competitor is one CPU-bound thread pinned to every CPU of the process's mask other than the main
 // thread's (a game's render, audio and job threads), started and stopped by this program. The 1-thread
@@ -274,9 +275,9 @@ int main(int argc, char** argv) {
                 it, pm.dumbbellNs, pm.boxesNs, pm.fewNs);
     target(fmt("boxes200 / dumbbell %d it ns per membership-iteration on 1 thread (stepped alternately; median)", it).c_str(),
            pm.ratio, "<= 1.3", pm.ratio <= 1.3);
-    summary.row(fmt("boxes20 / dumbbell %d it ns per membership-iteration on 1 thread (the same boxes; in the caches),%.4f,,",
+    summary.row(fmt("boxes20 / dumbbell %d it ns per membership-iteration on 1 thread (the same boxes; a tenth of the memory),%.4f,,",
                     it, pm.fewRatio));
-    std::printf("%-70s %.3f\n", fmt("boxes20 / dumbbell %d it (the same boxes, in the caches)", it).c_str(), pm.fewRatio);
+    std::printf("%-70s %.3f\n", fmt("boxes20 / dumbbell %d it (the same boxes, a tenth of the memory)", it).c_str(), pm.fewRatio);
   }
   return 0;
 }
