@@ -90,6 +90,18 @@ inline std::shared_ptr<const BodyAsset> sphereAsset(int rings = 5, double radius
   return cookBody(std::move(mesh).value(), CookSettings{.density = 1000, .rings = rings}).value();
 }
 
+// The ball_wall scene's wall: brittle, 10 warm-quaternion passes, surfaces off (particle groups are counted).
+inline BodySettings brittleWallSettings() {
+  BodySettings s;
+  s.iterations = 10;
+  s.rotationMethod = RotationMethod::WarmQuaternion;
+  s.fracture.enabled = true;
+  s.fracture.surfaces = false;
+  s.fracture.toughness = 0.08;
+  s.fracture.deformationLimit = 0.4;
+  return s;
+}
+
 inline std::unique_ptr<FractureBody> makeBody(std::shared_ptr<const BodyAsset> asset, const btVector3& origin,
                                               const BodySettings& settings = {},
                                               const BulletCouplingSettings& coupling = {}) {

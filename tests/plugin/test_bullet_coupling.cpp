@@ -68,13 +68,7 @@ int wallFragmentsAfterBall(double locality) {
   TestWorld w;
   w.addRigid(w.own(std::make_unique<btStaticPlaneShape>(btVector3(0, 1, 0), 0)), 0, btVector3(0, 0, 0), 0, 0.8f);
   auto asset = cookBody(makeBox(Vec3(2, 1.5, 0.2), 0.1).value(), CookSettings{.density = 500, .rings = 1}).value();
-  BodySettings s;
-  s.iterations = 10;
-  s.rotationMethod = RotationMethod::WarmQuaternion;
-  s.fracture.enabled = true;
-  s.fracture.surfaces = false;  // the count of particle groups is what is under test
-  s.fracture.toughness = 0.08;
-  s.fracture.deformationLimit = 0.4;
+  const BodySettings s = brittleWallSettings();
   BulletCouplingSettings c;
   c.impactLocality = locality;
   c.regionSize = 0.25;

@@ -14,17 +14,6 @@ namespace {
 
 constexpr btScalar kDt = btScalar(1.0 / 60.0);
 
-BodySettings brittle() {  // the ball_wall scene's wall
-  BodySettings s;
-  s.iterations = 10;
-  s.rotationMethod = RotationMethod::WarmQuaternion;
-  s.fracture.enabled = true;
-  s.fracture.surfaces = false;  // the count of particle groups is what is under test
-  s.fracture.toughness = 0.08;
-  s.fracture.deformationLimit = 0.4;
-  return s;
-}
-
 BulletCouplingSettings atParticles() {
   BulletCouplingSettings c;
   c.particleContacts = true;
@@ -48,7 +37,7 @@ struct Smash {
 Smash smash(std::shared_ptr<const BodyAsset> asset, const btVector3& at, const btVector3& ballAt) {
   TestWorld w;
   w.addRigid(w.own(std::make_unique<btStaticPlaneShape>(btVector3(0, 1, 0), 0)), 0, btVector3(0, 0, 0), 0, 0.8f);
-  auto body = makeBody(std::move(asset), at, brittle(), atParticles());
+  auto body = makeBody(std::move(asset), at, brittleWallSettings(), atParticles());
   body->addToWorld(w.world.get());
   btRigidBody* ball = w.addBall(0.25f, 200, ballAt, 0.1f);
   ball->setLinearVelocity(btVector3(0, 0, -25));
@@ -117,7 +106,7 @@ TEST(ParticleImpacts, FastSmallBallWithoutCcdMeetsAWall) {
   for (const double speed : {20.0, 50.0, 100.0}) {
     SCOPED_TRACE(speed);
     TestWorld w(false, btVector3(0, 0, 0));
-    BodySettings s = brittle();
+    BodySettings s = brittleWallSettings();
     s.fracture.enabled = false;
     s.gravity = Vec3::Zero();
     BulletCouplingSettings c = atParticles();
