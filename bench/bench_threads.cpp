@@ -37,12 +37,11 @@ using namespace cleave::bench;
 
 namespace {
 
-// One spinning thread on each allowed CPU except `mainCpu`, from construction to destruction.
+// One spinning thread on each CPU of `allowed` (the process's mask at start: the main thread is pinned by
+// then) except `mainCpu`, from construction to destruction.
 class Competitor {
  public:
-  explicit Competitor(int mainCpu) {
-    cpu_set_t allowed;
-    if (sched_getaffinity(0, sizeof allowed, &allowed) != 0) return;
+  Competitor(const cpu_set_t& allowed, int mainCpu) {
     for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu) {
       if (!CPU_ISSET(cpu, &allowed) || cpu == mainCpu) continue;
       threads_.emplace_back([this, cpu] {
@@ -232,7 +231,13 @@ int main(int argc, char** argv) {
       const bool isDumbbell = std::string(row.scene) == "dumbbell";
       const std::unique_ptr<ThreadPoolTaskSystem> pool = freshPool();
       std::unique_ptr<Competitor> competitor;
-      if (row.competitor) competitor = std::make_unique<Competitor>(mainCpu);
+      if (row.competitor) {
+        competitor = std::make_unique<Competitor>(wholeMask, mainCpu);
+        if (competitor->threads() == 0) {
+          std::fprintf(stderr, "cleave-bench-threads: no CPU besides the main thread's for the competitor\n");
+          return 1;
+        }
+      }
       const Pair p = isDumbbell ? measure([] { return dumbbell(30); }, *pool, row.mode, 1, steps)
                                 : measure([] { return boxes(); }, *pool, row.mode, 2, std::max(5, steps / 4));
       competitor.reset();

@@ -25,11 +25,11 @@ namespace cleave {
 // different outside threads are serialised. The pool must not be destroyed while a call on it is running.
 //
 // Busy machines: barrier waits spin, then yield, then sleep. A thread that has waited at a barrier for a
-// while checks whether the thread it waits for spent that time off any core (descheduled: a game's
-// render or audio thread, another process); if so, the caller runs the next calls alone on its own
-// thread (a spell that doubles at each such loss and shortens when calm), so a second thread never
-// costs much more than it brings. Calls run alone give the same ranges, so the same results. A range
-// that blocks (sleeps, waits on I/O) looks the same as a descheduled thread.
+// while checks whether the thread it waited for spent most of that time queued for a core (descheduled:
+// a game's render or audio thread, another process, had it); if so, the caller runs the next calls alone
+// on its own thread (a spell that doubles at each such loss and shortens when calm), so a second thread
+// never costs much more than it brings. Calls run alone give the same ranges, so the same results. A
+// range that blocks (sleeps, waits on I/O) is not queued and is not a loss.
 class ThreadPoolTaskSystem final : public TaskSystem {
  public:
   // runAloneAfterStalls false: the caller never runs calls alone (every call uses the workers it gets).

@@ -38,9 +38,11 @@ int gateOf(unsigned long state) { return static_cast<int>((state & kFlagAndGateM
 // parallelFor on the same pool must run inline: waiting for the pool from inside it would deadlock.
 thread_local const void* tlsActivePool = nullptr;
 
-// Nanoseconds thread `tid` of this process has spent on a core, from the scheduler's statistics
-// (/proc/self/task/TID/schedstat, first field); -1 where unavailable.
-long onCpuNs(long tid) {
+// Nanoseconds thread `tid` of this process has spent runnable but waiting for a core, from the
+// scheduler's statistics (/proc/self/task/TID/schedstat, second field); -1 where unavailable. The kernel
+// adds a wait when the thread gets a core back, so the figure is exact once the thread has run again;
+// its time on a core (the first field) is brought up to date only at ticks and switches.
+long queuedNs(long tid) {
 #if defined(__linux__)
   if (tid <= 0) return -1;
   char path[64];
@@ -53,7 +55,7 @@ long onCpuNs(long tid) {
   if (n <= 0) return -1;
   text[n] = 0;
   unsigned long long onCpu = 0, queued = 0;
-  return std::sscanf(text, "%llu %llu", &onCpu, &queued) == 2 ? static_cast<long>(onCpu) : -1;
+  return std::sscanf(text, "%llu %llu", &onCpu, &queued) == 2 ? static_cast<long>(queued) : -1;
 #else
   (void)tid;
   return -1;
@@ -75,10 +77,10 @@ void cpuRelax() {
 struct ThreadPoolTaskSystem::Pool {
   using RoundLoop = TaskSystem::RoundLoop;
   static constexpr int kSpinMicroseconds = 100;  // idle workers poll this long before they sleep
-  // A thread waiting this long at a barrier (after spinning) looks at the thread it waits for: if that
-  // thread spent most of the wait off any core (descheduled: another process, or this pool's other
-  // thread, has its core), the caller runs the next jobs alone (serialJobs_), doubling the spell at
-  // each such loss.
+  // After a barrier wait this long (after spinning), a thread looks at the thread it waited for: if that
+  // thread spent most of the wait queued for a core (descheduled: another process, or this pool's other
+  // thread, had it), the caller runs the next jobs alone (serialJobs_), doubling the spell at each such
+  // loss.
   static constexpr int kStallMicroseconds = 100;
   // A loss costs up to a scheduler time slice (milliseconds, a whole step of a mid-sized body), so a
   // spell is long enough to pay for it: 64 jobs at first, up to 2048 (a few seconds of a game's steps).
@@ -244,12 +246,13 @@ void ThreadPoolTaskSystem::Pool::waitForPhase(const Job& job, int k, int self, s
   if (k < 0) return;
   const unsigned long target = job.firstPhase + static_cast<unsigned long>(k) + 1;
   // Spin, then yield the core (a thread descheduled mid-range may be waiting for it), then after 1 ms
-  // sleep; after kStallMicroseconds it checks once whether the thread it waits for is on a core.
+  // sleep. A wait past kStallMicroseconds is a loss if the thread waited for spent most of it queued for
+  // a core, which is known once it has finished (it had to get a core back to finish).
   auto await = [&](int w) {
     const std::atomic<unsigned long>& finished = mailboxes_[static_cast<size_t>(w)].finished;
+    const long tid = tids_[static_cast<size_t>(w)].load(std::memory_order_relaxed);
     std::chrono::steady_clock::time_point since;
-    long ranSince = -1;
-    bool checked = false;
+    long queuedSince = -1;
     for (int spin = 0; finished.load(std::memory_order_acquire) < target; ++spin) {
       if (spin < 4096) {
         cpuRelax();
@@ -257,21 +260,20 @@ void ThreadPoolTaskSystem::Pool::waitForPhase(const Job& job, int k, int self, s
       }
       if (spin == 4096) {
         since = std::chrono::steady_clock::now();
-        if (!checked) ranSince = onCpuNs(tids_[static_cast<size_t>(w)].load(std::memory_order_relaxed));
+        queuedSince = queuedNs(tid);
       }
-      const auto waited = std::chrono::steady_clock::now() - since;
-      if (waited < std::chrono::microseconds(kStallMicroseconds) || (checked && waited < std::chrono::milliseconds(1))) {
+      if (std::chrono::steady_clock::now() - since < std::chrono::milliseconds(1)) {
         std::this_thread::yield();
-        continue;
+      } else {
+        std::this_thread::sleep_for(std::chrono::microseconds(20));
       }
-      if (!checked) {
-        checked = true;
-        const long ran = onCpuNs(tids_[static_cast<size_t>(w)].load(std::memory_order_relaxed));
-        const long waitedNs = std::chrono::duration_cast<std::chrono::nanoseconds>(waited).count();
-        if (ranSince >= 0 && ran >= 0 && 2 * (ran - ranSince) < waitedNs) stalled_.store(true, std::memory_order_relaxed);
-      }
-      std::this_thread::sleep_for(std::chrono::microseconds(20));
     }
+    if (queuedSince < 0) return;
+    const long waitedNs =
+        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - since).count();
+    if (waitedNs < 1000L * kStallMicroseconds) return;
+    const long queued = queuedNs(tid);
+    if (queued >= 0 && 2 * (queued - queuedSince) > waitedNs) stalled_.store(true, std::memory_order_relaxed);
   };
   if (self != 0) await(0);  // first the caller: after it, who is in phase k is settled
   for (int w = 1; w < job.postCount; ++w) {

@@ -10,6 +10,9 @@
 #include <utility>
 #include <vector>
 
+#include <pthread.h>
+#include <sched.h>
+
 #include <gtest/gtest.h>
 
 #include "cleave/tasks.h"
@@ -216,30 +219,65 @@ TEST(ThreadPoolTaskSystem, TheLastHalfOfASegmentStaysWithItsThread) {
   EXPECT_GT(workerCalls, 0);  // the worker did take jobs
 }
 
-// A worker that is off its core while the caller waits for it (here: it sleeps in a range, as a thread
-// whose core another process took) makes the caller run the next calls alone, with the same ranges.
-// Returns how many of 10 calls after a worker slept in a range ran with no part on a worker.
-int callsAloneAfterAWorkerSlept(ThreadPoolTaskSystem& pool) {
-  const std::thread::id caller = std::this_thread::get_id();
-  auto busy = [](int us) {
-    const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(us);
-    while (std::chrono::steady_clock::now() < until) {
-    }
-  };
-  std::atomic<bool> workerSlept{false};
-  for (int attempt = 0; attempt < 300 && !workerSlept.load(); ++attempt)
-    pool.parallelFor(16, 1, [&](int, int) {
-      busy(200);  // the worker takes the job meanwhile
-      if (std::this_thread::get_id() != caller && !workerSlept.exchange(true))
-        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+void busyFor(int us) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(us);
+  while (std::chrono::steady_clock::now() < until) {
+  }
+}
+
+// Busy for `us` microseconds of wall time on the calling thread's core, shared with three spinning
+// threads pinned there: the thread spends most of that time queued for its core, as when another
+// process takes it.
+void busyOnACrowdedCore(int us) {
+  cpu_set_t own, one;
+  pthread_getaffinity_np(pthread_self(), sizeof own, &own);
+  CPU_ZERO(&one);
+  CPU_SET(sched_getcpu(), &one);
+  pthread_setaffinity_np(pthread_self(), sizeof one, &one);
+  std::atomic<bool> stop{false};
+  std::vector<std::thread> crowd;
+  for (int i = 0; i < 3; ++i)
+    crowd.emplace_back([&] {
+      pthread_setaffinity_np(pthread_self(), sizeof one, &one);
+      while (!stop.load(std::memory_order_relaxed)) {
+      }
     });
-  EXPECT_TRUE(workerSlept.load());
+  busyFor(us);
+  stop.store(true);
+  for (std::thread& t : crowd) t.join();
+  pthread_setaffinity_np(pthread_self(), sizeof own, &own);
+}
+
+int cpusOfThisProcess() {
+  cpu_set_t mask;
+  return sched_getaffinity(0, sizeof mask, &mask) == 0 ? CPU_COUNT(&mask) : 1;
+}
+
+// A worker that loses its core while the caller waits for it (`crowded`: it is queued behind other
+// threads, as when another process takes its core) or blocks (it sleeps in a range) once; returns how
+// many of the next 10 calls ran with no part on a worker. Every call covers its ranges exactly once,
+// with the pool's ranges.
+enum class WorkerPause { Crowded, Sleeps };
+int callsAloneAfter(ThreadPoolTaskSystem& pool, WorkerPause pause) {
+  const std::thread::id caller = std::this_thread::get_id();
+  std::atomic<bool> paused{false};
+  for (int attempt = 0; attempt < 300 && !paused.load(); ++attempt)
+    pool.parallelFor(16, 1, [&](int, int) {
+      busyFor(200);  // the worker takes the job meanwhile
+      if (std::this_thread::get_id() == caller || paused.exchange(true)) return;
+      if (pause == WorkerPause::Crowded) {
+        busyOnACrowdedCore(5000);
+      } else {
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+    });
+  EXPECT_TRUE(paused.load());
   int alone = 0;
   for (int call = 0; call < 10; ++call) {
     std::atomic<int> byWorker{0}, bad{0};
     std::vector<std::atomic<int>> hits(64);
     pool.parallelFor(64, 4, [&](int b, int e) {
-      busy(50);
+      busyFor(50);
       byWorker += std::this_thread::get_id() != caller;
       bad += e - b != 4 || b % 4 != 0;
       for (int i = b; i < e; ++i) hits[static_cast<size_t>(i)].fetch_add(1);
@@ -252,13 +290,20 @@ int callsAloneAfterAWorkerSlept(ThreadPoolTaskSystem& pool) {
 }
 
 TEST(ThreadPoolTaskSystem, AfterWaitingOnAThreadOffItsCoreTheCallerRunsAlone) {
+  if (cpusOfThisProcess() < 2) GTEST_SKIP() << "needs two CPUs";
   ThreadPoolTaskSystem pool(2);
-  EXPECT_EQ(callsAloneAfterAWorkerSlept(pool), 10);
+  EXPECT_EQ(callsAloneAfter(pool, WorkerPause::Crowded), 10);
+}
+
+TEST(ThreadPoolTaskSystem, ARangeThatSleepsIsNotALostCore) {
+  ThreadPoolTaskSystem pool(2);
+  EXPECT_LT(callsAloneAfter(pool, WorkerPause::Sleeps), 10);  // 64 chunks of 50 µs each: the worker takes some
 }
 
 TEST(ThreadPoolTaskSystem, WithoutTheRunAloneRuleTheWorkersStayInUse) {
+  if (cpusOfThisProcess() < 2) GTEST_SKIP() << "needs two CPUs";
   ThreadPoolTaskSystem pool(2, false);
-  EXPECT_LT(callsAloneAfterAWorkerSlept(pool), 10);  // 64 chunks of 50 µs each: the worker takes some
+  EXPECT_LT(callsAloneAfter(pool, WorkerPause::Crowded), 10);
 }
 
 TEST(ThreadPoolTaskSystem, DestroysCleanly) {
