@@ -73,7 +73,7 @@ void FractureBody::handOff(const std::vector<int>& particles) {
   info.m_rollingFriction = btScalar(coupling_.rollingFriction);
   info.m_linearSleepingThreshold = btScalar(coupling_.linearSleepingThreshold);
   info.m_angularSleepingThreshold = btScalar(coupling_.angularSleepingThreshold);
-  d.body = std::make_unique<btRigidBody>(info);
+  d.body = std::make_unique<OwnedRigidBody>(info);
   btRigidBody& b = *d.body;
   b.setLinearVelocity(toBt(vel));
   b.setAngularVelocity(toBt(omega));
@@ -85,7 +85,6 @@ void FractureBody::handOff(const std::vector<int>& particles) {
   b.setUserPointer(this);
   b.setUserIndex(-1);
   b.setUserIndex2(index);
-  markCleaveOwned(b);
   // The particles stay in the core body, carried: followDebris() places them every substep.
   for (int i : particles) {
     particleDebris_[i] = index;

@@ -77,7 +77,7 @@ void FractureBody::addProxy(int g, int r0, int r1) {
   info.m_friction = btScalar(coupling_.friction);
   info.m_restitution = btScalar(coupling_.restitution);
   info.m_rollingFriction = btScalar(coupling_.rollingFriction);
-  p.body = std::make_unique<btRigidBody>(info);
+  p.body = std::make_unique<OwnedRigidBody>(info);
   btRigidBody& b = *p.body;
   // No world gravity and no gyroscopic term: only Bullet's solver may change the velocities we write.
   b.setFlags(BT_DISABLE_WORLD_GRAVITY);
@@ -91,7 +91,6 @@ void FractureBody::addProxy(int g, int r0, int r1) {
   if (!coupling_.sleeping) b.forceActivationState(DISABLE_DEACTIVATION);
   b.setUserPointer(this);
   b.setUserIndex(int(proxies_.size()) - 1);
-  markCleaveOwned(b);
   for (int r = r0; r < r1; ++r) regionProxy_[r] = int(proxies_.size()) - 1;
 }
 

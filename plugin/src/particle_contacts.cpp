@@ -13,9 +13,6 @@ namespace cleave::bullet {
 
 namespace {
 
-// Bullet's userIndex3 of a cleave body's own rigid bodies (its default is −1).
-constexpr int kCleaveOwnedTag = 0x436c76;
-
 // The objects with contact response whose broadphase AABB overlaps a box: static and kinematic ones, and
 // dynamic rigid bodies that are not a cleave body's own.
 struct Overlaps : btBroadphaseAabbCallback {
@@ -77,8 +74,7 @@ bool sweptEntry(const btRigidBody& b, const Vec3& from, const Vec3& to, double d
 
 }  // namespace
 
-void markCleaveOwned(btCollisionObject& object) { object.setUserIndex3(kCleaveOwnedTag); }
-bool isCleaveOwned(const btCollisionObject& object) { return object.getUserIndex3() == kCleaveOwnedTag; }
+bool isCleaveOwned(const btCollisionObject& object) { return dynamic_cast<const OwnedRigidBody*>(&object) != nullptr; }
 
 void findParticleContacts(btCollisionWorld& world, const Body& body, const std::vector<int>& group, int groupCount,
                           const std::vector<std::uint8_t>& skip, const ContactQuery& query,

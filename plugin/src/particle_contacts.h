@@ -35,8 +35,12 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
                           std::vector<ParticleContact>& out, std::vector<btRigidBody*>& movers,
                           std::vector<const btCollisionObject*>* objects = nullptr);
 
-// Marks a rigid body as a cleave body's own (a proxy or debris): the particle contacts leave it alone.
-void markCleaveOwned(btCollisionObject& object);
+// A cleave body's own rigid body (a fragment's proxy or debris): the particle contacts leave it alone.
+// Told apart by its type, so whatever a user stores in its user fields cannot change that.
+class OwnedRigidBody final : public btRigidBody {
+ public:
+  using btRigidBody::btRigidBody;
+};
 bool isCleaveOwned(const btCollisionObject& object);
 
 }  // namespace cleave::bullet

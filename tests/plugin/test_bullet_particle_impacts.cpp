@@ -97,6 +97,36 @@ TEST(ParticleImpacts, BulletBoxRestsOnACleaveBody) {
   }
 }
 
+// A host tagging every body of its world (here the cleave body's own proxies, through all three of
+// Bullet's user indices, with values a game might use) changes nothing: the particle contacts still tell
+// a cleave body's proxies from the bodies they meet, so a box resting on the ground stays at rest (no
+// particle below the margin + 1 mm, every particle slower than 5 mm/s after 2 s). 1 and 2 rings.
+TEST(ParticleImpacts, UserIndicesOnTheProxiesChangeNothing) {
+  for (const int rings : {1, 2}) {
+    SCOPED_TRACE(rings);
+    TestWorld w;
+    w.addRigid(w.own(std::make_unique<btStaticPlaneShape>(btVector3(0, 1, 0), 0)), 0, btVector3(0, 0, 0), 0, 0.8f);
+    BulletCouplingSettings c = atParticles();
+    c.sleeping = false;
+    auto body = makeBody(boxAsset(0.4, 4, rings), btVector3(0, 0.2f, 0), BodySettings{}, c);
+    body->addToWorld(w.world.get());
+    for (int p = 0; p < body->proxyCount(); ++p) {
+      body->proxy(p)->setUserIndex(0);
+      body->proxy(p)->setUserIndex2(0);
+      body->proxy(p)->setUserIndex3(0);
+    }
+    for (int frame = 0; frame < 120; ++frame) w.world->stepSimulation(kDt, 1, kDt);
+    double fastest = 0;
+    for (const Vec3& v : body->body().velocities()) fastest = std::max(fastest, v.norm());
+    std::printf("[user indices %d rings] lowest particle %.2e m, fastest %.2e m/s, %d fragment(s)\n", rings,
+                lowestY(*body), fastest, body->particleGroupCount());
+    EXPECT_FALSE(body->isFrozen());
+    EXPECT_GE(lowestY(*body), -(c.margin + 1e-3));
+    EXPECT_LT(fastest, 5e-3);
+    EXPECT_EQ(body->proxyCount(), 1);
+  }
+}
+
 // A ball of 0.1 m diameter and 4 kg at 20, 50 and 100 m/s (0.33 to 1.7 m per 1/60 s substep, 7 to 33
 // diameters), no CCD set on it, into a floating 1 × 1 × 0.2 m cleave wall (100 kg, particles 5 cm apart), no
 // gravity: each particle's path relative to the ball over the substep is swept, so the ball meets the wall
