@@ -1,6 +1,7 @@
 // The particle contacts' share of a substep (BulletCouplingSettings::particleContacts), in the paper's
 // falling sphere (Fig. 8) and a pile of boxes on the ground; results in docs/coupling.md.
-// usage: cleave-bench-contacts [--frames N] [--verbose]   (N frames of two 1/120 s substeps per scene, 180)
+// usage: cleave-bench-contacts [--frames N] [--rounds R] [--out DIR] [--verbose]   (N frames of two 1/120 s
+// substeps per scene, 180; R rounds of both scenes, 1; DIR/contacts.csv gets one row per round and scene)
 // Per substep: the whole stepSimulation (Bullet and every cleave body), the detection
 // (FractureBody::contactQueryMs) and the enforcement, timed as Body::step(dt, contacts) − Body::step(dt)
 // on two copies of each body's state after the substep with that substep's contacts (paired, same state,
@@ -61,6 +62,9 @@ double median(std::vector<double> v) {
   return v.empty() ? 0 : v[v.size() / 2];
 }
 
+std::unique_ptr<bench::Csv> csv;
+int round_ = 1;
+
 void run(const char* name, World& w, int frames) {
   const btScalar dt = btScalar(1.0 / 120.0);
   std::vector<double> total, detect, enforce;
@@ -101,6 +105,36 @@ void run(const char* name, World& w, int frames) {
               name, 2 * frames, median(total), median(detect), 100 * median(detect) / median(total), median(enforce),
               100 * median(enforce) / median(total), 100 * sumContacts / sumTotal,
               touchTotal > 0 ? 100 * touchContacts / touchTotal : 0.0);
+  if (csv)
+    csv->row(bench::fmt("%d,%s,%d,%.4f,%.4f,%.4f,%.2f,%.2f", round_, name, 2 * frames, median(total), median(detect),
+                        median(enforce), 100 * sumContacts / sumTotal,
+                        touchTotal > 0 ? 100 * touchContacts / touchTotal : 0.0));
+}
+
+// Fig. 8: radius 0.5 m, 1,398 particles, 5 rings, balanced preset, thrown down at 8 m/s from 2 cm.
+bool sphereDrop(int frames) {
+  World w;
+  BodySettings s = presetSettings(Preset::Balanced).body;
+  s.fracture.enabled = true;
+  s.fracture.toughness = 0.05;
+  s.fracture.deformationLimit = 0.3;
+  auto asset = cookBody(makeSphere(0.5, 0.098).value(), CookSettings{.density = 1000, .rings = 5}).value();
+  FractureBody& b = w.add(asset, s, btVector3(0, 0.52f, 0));
+  if (!b.setVelocity(btVector3(0, -8, 0))) return false;
+  run("sphere drop", w, frames);
+  return true;
+}
+
+// A column of eight 0.3 m boxes (64 particles, 1 ring, fracture on) dropped onto the ground.
+void pile(int frames) {
+  World w;
+  BodySettings s = presetSettings(Preset::Fast).body;
+  s.fracture.enabled = true;
+  s.fracture.toughness = 0.4;
+  s.fracture.deformationLimit = 1.0;
+  auto asset = cookBody(makeBox(Vec3::Constant(0.3), 0.1).value(), CookSettings{.density = 800, .rings = 1}).value();
+  for (int k = 0; k < 8; ++k) w.add(asset, s, btVector3(btScalar(0.05 * (k % 3)), btScalar(0.2 + 0.4 * k), 0));
+  run("pile", w, frames);
 }
 
 }  // namespace
@@ -109,27 +143,21 @@ int main(int argc, char** argv) {
   argc_ = argc;
   argv_ = argv;
   const int frames = bench::argInt(argc, argv, "--frames", 180);
+  const int rounds = bench::argInt(argc, argv, "--rounds", 1);
+  const std::string out = bench::argString(argc, argv, "--out", "");
   std::printf("%s\n", bench::machineLine().c_str());
-  {  // Fig. 8: radius 0.5 m, 1,398 particles, 5 rings, balanced preset, thrown down at 8 m/s from 2 cm
-    World w;
-    BodySettings s = presetSettings(Preset::Balanced).body;
-    s.fracture.enabled = true;
-    s.fracture.toughness = 0.05;
-    s.fracture.deformationLimit = 0.3;
-    auto asset = cookBody(makeSphere(0.5, 0.098).value(), CookSettings{.density = 1000, .rings = 5}).value();
-    FractureBody& b = w.add(asset, s, btVector3(0, 0.52f, 0));
-    if (!b.setVelocity(btVector3(0, -8, 0))) return 1;
-    run("sphere drop", w, frames);
+  if (!out.empty()) {
+    csv = std::make_unique<bench::Csv>(
+        out + "/contacts.csv",
+        "issue 23: particle contacts' share of a substep (particleContacts on); medians over the substeps (ms); "
+        "enforcement = Body::step(dt, contacts) - Body::step(dt) on paired copies; shares of the summed step time",
+        "round,scene,substeps,step_median_ms,detection_median_ms,enforcement_median_ms,contact_share_pct,"
+        "contact_share_touching_pct");
+    if (!csv->ok()) return 1;
   }
-  {  // a column of eight 0.3 m boxes (64 particles, 1 ring, fracture on) dropped onto the ground
-    World w;
-    BodySettings s = presetSettings(Preset::Fast).body;
-    s.fracture.enabled = true;
-    s.fracture.toughness = 0.4;
-    s.fracture.deformationLimit = 1.0;
-    auto asset = cookBody(makeBox(Vec3::Constant(0.3), 0.1).value(), CookSettings{.density = 800, .rings = 1}).value();
-    for (int k = 0; k < 8; ++k) w.add(asset, s, btVector3(btScalar(0.05 * (k % 3)), btScalar(0.2 + 0.4 * k), 0));
-    run("pile", w, frames);
+  for (round_ = 1; round_ <= rounds; ++round_) {
+    if (!sphereDrop(frames)) return 1;
+    pile(frames);
   }
   return 0;
 }

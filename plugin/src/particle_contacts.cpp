@@ -72,6 +72,48 @@ bool sweptEntry(const btRigidBody& b, const Vec3& from, const Vec3& to, double d
   return false;
 }
 
+// m: a shape's bounds are grown by this before a particle is left out by them (surface queries may
+// place the surface a little outside, e.g. 0.1 mm for triangle meshes).
+constexpr double kBoundsSlack = 0.01;
+
+// What the particle loop needs of one object near a fragment, read once per query.
+struct NearObject {
+  const btCollisionObject* object = nullptr;
+  Mat3 r;                               // its rotation and origin
+  Vec3 origin;
+  Vec3 lo, hi;                          // its shape's bounds (m, world), grown by kBoundsSlack
+  const btRigidBody* rigid = nullptr;   // as a rigid body (static, kinematic or dynamic), else null
+  const btRigidBody* moving = nullptr;  // a rigid body that is not static, when the step has a length
+  double radius = 0;                    // m: its shape's bounding radius, when moving
+  btRigidBody* mover = nullptr;         // a dynamic rigid body with mass: gets the contacts' impulses
+  Mat3 inverseInertia;                  // its world inverse inertia, when a mover
+};
+
+NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, double dt) {
+  NearObject no;
+  no.object = &o;
+  const btTransform& t = o.getWorldTransform();
+  no.r = toMat3(t.getBasis());
+  no.origin = toVec3(t.getOrigin());
+  btVector3 lo, hi;
+  o.getCollisionShape()->getAabb(t, lo, hi);
+  no.lo = toVec3(lo) - Vec3::Constant(kBoundsSlack);
+  no.hi = toVec3(hi) + Vec3::Constant(kBoundsSlack);
+  no.rigid = btRigidBody::upcast(&o);
+  if (no.rigid && !no.rigid->isStaticObject() && dt > 0) {
+    no.moving = no.rigid;
+    btVector3 centre;
+    btScalar radius = 0;
+    o.getCollisionShape()->getBoundingSphere(centre, radius);
+    no.radius = double(radius);
+  }
+  if (no.rigid && !no.rigid->isStaticOrKinematicObject() && no.rigid->getInvMass() > 0) {
+    no.mover = btRigidBody::upcast(world.getCollisionObjectArray()[o.getWorldArrayIndex()]);
+    no.inverseInertia = toMat3(no.rigid->getInvInertiaTensorWorld());
+  }
+  return no;
+}
+
 }  // namespace
 
 bool isCleaveOwned(const btCollisionObject& object) { return dynamic_cast<const OwnedRigidBody*>(&object) != nullptr; }
@@ -99,7 +141,7 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
   // Per fragment, the objects in its bounds, then each object's particles of that fragment.
   Overlaps overlaps;
   overlaps.query = &query;
-  std::vector<std::vector<const btCollisionObject*>> near(groupCount);
+  std::vector<std::vector<NearObject>> near(groupCount);
   for (int g = 0; g < groupCount; ++g) {
     if (!(lo[g].x() <= hi[g].x())) continue;
     overlaps.found.clear();
@@ -107,51 +149,45 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
     world.getBroadphase()->aabbTest(toBt(lo[g] - grow), toBt(hi[g] + grow), overlaps);
     std::sort(overlaps.found.begin(), overlaps.found.end(),
               [](const btCollisionObject* a, const btCollisionObject* b) { return a->getWorldArrayIndex() < b->getWorldArrayIndex(); });
-    near[g] = overlaps.found;
+    for (const btCollisionObject* o : overlaps.found) near[g].push_back(nearObject(world, *o, query.dt));
     if (objects)
       for (const btCollisionObject* o : overlaps.found)
         if (std::find(objects->begin(), objects->end(), o) == objects->end()) objects->push_back(o);
   }
   for (int i = 0; i < n; ++i) {
     if (skip[i]) continue;
-    for (const btCollisionObject* o : near[group[i]]) {
-      const btTransform& t = o->getWorldTransform();
-      const Mat3 r = toMat3(t.getBasis());
-      const Vec3 origin = toVec3(t.getOrigin());
+    for (const NearObject& no : near[group[i]]) {
+      const btCollisionObject* o = no.object;
+      // A body that does not move is met only within reach of its bounds (which hold its shape).
+      if (!no.moving && ((x[i] + Vec3::Constant(reach[i])).array() < no.lo.array()).any()) continue;
+      if (!no.moving && ((x[i] - Vec3::Constant(reach[i])).array() > no.hi.array()).any()) continue;
       SurfacePoint s;
-      const btRigidBody* moving = btRigidBody::upcast(o);
-      if (moving && (moving->isStaticObject() || !(query.dt > 0))) moving = nullptr;
       // A moving body: first the path it swept over the step (samples a quarter of its bounding radius apart).
-      btVector3 centre;
-      btScalar radius = 0;
-      if (moving) o->getCollisionShape()->getBoundingSphere(centre, radius);
       const Vec3 predicted = x[i] + query.dt * (v[i] + query.dt * body.settings().gravity);
-      const bool swept = moving && sweptEntry(*moving, x[i], predicted, query.dt,
-                                              std::max(1e-3, std::min(reach[i], 0.25 * double(radius))), s);
-      if (!swept && !nearestSurfacePoint(*o->getCollisionShape(), r.transpose() * (x[i] - origin), reach[i], s)) continue;
+      const bool swept = no.moving && sweptEntry(*no.moving, x[i], predicted, query.dt,
+                                                 std::max(1e-3, std::min(reach[i], 0.25 * no.radius)), s);
+      if (!swept && !nearestSurfacePoint(*o->getCollisionShape(), no.r.transpose() * (x[i] - no.origin), reach[i], s)) continue;
       ParticleContact c;
       c.particle = i;
-      c.point = r * s.point + origin;
-      c.normal = (r * s.normal).normalized();
+      c.point = no.r * s.point + no.origin;
+      c.normal = (no.r * s.normal).normalized();
       c.friction = query.friction * double(o->getFriction());
       c.rolling = query.rolling;
-      btRigidBody* mover = nullptr;
-      if (const btRigidBody* b = btRigidBody::upcast(o)) {
+      if (const btRigidBody* b = no.rigid) {
         const Vec3 arm = c.point - toVec3(b->getCenterOfMassPosition());
         c.velocity = toVec3(b->getVelocityInLocalPoint(toBt(arm)));
-        if (!b->isStaticOrKinematicObject() && b->getInvMass() > 0) {
+        if (no.mover) {
           // 1/M + (r×n)ᵀI⁻¹(r×n): the body's inverse mass along n at the point (Müller et al. 2020, eq. 2).
           const Vec3 rn = arm.cross(c.normal);
-          c.obstacleInverseMass = double(b->getInvMass()) + rn.dot(toMat3(b->getInvInertiaTensorWorld()) * rn);
-          mover = btRigidBody::upcast(world.getCollisionObjectArray()[o->getWorldArrayIndex()]);
+          c.obstacleInverseMass = double(b->getInvMass()) + rn.dot(no.inverseInertia * rn);
           c.rolling = 0;  // its torque would have no opposite on the body: momentum would be lost
           // Counted for the split when it touches or can within the step (its travel, without the margin).
           touching.push_back(s.distance <= reach[i] - query.margin);
         }
       }
-      if (!mover) touching.push_back(0);
+      if (!no.mover) touching.push_back(0);
       out.push_back(c);
-      movers.push_back(mover);
+      movers.push_back(no.mover);
     }
   }
   // Mass splitting: each of a body's touching contacts counts on its share of the body's give.
