@@ -217,7 +217,7 @@ int main(int argc, char** argv) {
           "(core-only floor clamp); volume_drift = max |sum tet volumes / rest - 1| during the drop; momentum_drift "
           "= |P(1 s) - P(0)| / |P(0)| in free flight; fracture_time_s: first separation of the pull; roughness = RMS "
           "distance of fracture-surface vertices from their fragment's best-fit plane / bar radius (at separation)",
-          "axis,iterations,rings,dt,rotation,threads,timed_steps,step_ms,step_p10_ms,step_p90_ms,frame_ms,cantilever_sag_m,"
+          "axis,iterations,substeps,rings,dt,rotation,threads,timed_steps,step_ms,step_p10_ms,step_p90_ms,frame_ms,cantilever_sag_m,"
           "sag_error,trajectory_rms_m,volume_drift,momentum_drift,fracture_time_s,fracture_time_error_s,roughness,"
           "fragments");
   std::vector<Row> rows;
@@ -247,8 +247,8 @@ int main(int argc, char** argv) {
     r.roughness = pull.roughness;
     r.fragments = pull.fragments;
     rows.push_back(r);
-    csv.row(fmt("%s,%d,%d,%.6f,%s,%d,%d,%.4f,%.4f,%.4f,%.4f,%.6g,%.4g,%.4g,%.4g,%.3g,%.4g,%.4g,%.4g,%d", c.axis.c_str(),
-                c.iterations, c.rings, c.dt, rotationName(c.rotation), c.threads, r.timedSteps, r.stepMs, r.stepP10, r.stepP90,
+    csv.row(fmt("%s,%d,%d,%d,%.6f,%s,%d,%d,%.4f,%.4f,%.4f,%.4f,%.6g,%.4g,%.4g,%.4g,%.3g,%.4g,%.4g,%.4g,%d", c.axis.c_str(),
+                c.iterations, c.substeps, c.rings, c.dt, rotationName(c.rotation), c.threads, r.timedSteps, r.stepMs, r.stepP10, r.stepP90,
                 r.frameMs, r.sag, r.sagError, r.trajectoryError, r.volumeDrift, r.momentum, r.fractureTime,
                 r.fractureTimeError, r.roughness, r.fragments));
     std::printf("%-8s %2d it %d-ring dt 1/%d %-15s %d thr: %7.2f ms/frame  sag err %.3g  traj %.3g m  vol %.3g  "
@@ -290,16 +290,16 @@ int main(int argc, char** argv) {
               "of this run); source front: what the Pareto rule picks from this run (1 thread, pull separates). error = "
               "mean of sag_error and trajectory_rms_m each divided by its largest eligible value; frame_ms on the paper "
               "dumbbell pull",
-              "preset,source,iterations,rings,dt,rotation,frame_ms,sag_error,trajectory_rms_m,volume_drift,momentum_drift,"
+              "preset,source,iterations,substeps,rings,dt,rotation,frame_ms,sag_error,trajectory_rms_m,volume_drift,momentum_drift,"
               "fracture_time_s,roughness,combined_error,on_front");
   auto presetRow = [&](const char* name, const char* source, const Row* r) {
     const bool onFront = std::find(front.begin(), front.end(), r) != front.end();
-    presets.row(fmt("%s,%s,%d,%d,%.6f,%s,%.4f,%.4g,%.4g,%.4g,%.3g,%.4g,%.4g,%.4g,%s", name, source, r->c.iterations,
-                    r->c.rings, r->c.dt, rotationName(r->c.rotation), r->frameMs, r->sagError, r->trajectoryError,
+    presets.row(fmt("%s,%s,%d,%d,%d,%.6f,%s,%.4f,%.4g,%.4g,%.4g,%.3g,%.4g,%.4g,%.4g,%s", name, source, r->c.iterations,
+                    r->c.substeps, r->c.rings, r->c.dt, rotationName(r->c.rotation), r->frameMs, r->sagError, r->trajectoryError,
                     r->volumeDrift, r->momentum, r->fractureTime, r->roughness, errorOf(r), onFront ? "yes" : "no"));
-    std::printf("preset %-8s (%s): %d it, %d-ring, dt 1/%d, %s: %.2f ms/frame, sag error %.3g, trajectory %.3g m, "
+    std::printf("preset %-8s (%s): %d it x %d substeps, %d-ring, dt 1/%d, %s: %.2f ms/frame, sag error %.3g, trajectory %.3g m, "
                 "error %.3g%s\n",
-                name, source, r->c.iterations, r->c.rings, r->c.substepsPerFrame() * 60, rotationName(r->c.rotation),
+                name, source, r->c.iterations, r->c.substeps, r->c.rings, r->c.substepsPerFrame() * 60, rotationName(r->c.rotation),
                 r->frameMs, r->sagError, r->trajectoryError, errorOf(r), onFront ? ", on the front" : ", off the front");
   };
   for (Preset preset : kPresets) {
@@ -311,9 +311,9 @@ int main(int argc, char** argv) {
       }
   }
   Csv frontCsv(out + "/pareto_front.csv", "the non-dominated configurations of sweep.csv (cost, combined error)",
-               "iterations,rings,dt,rotation,frame_ms,sag_error,trajectory_rms_m,combined_error");
+               "iterations,substeps,rings,dt,rotation,frame_ms,sag_error,trajectory_rms_m,combined_error");
   for (const Row* f : front)
-    frontCsv.row(fmt("%d,%d,%.6f,%s,%.4f,%.4g,%.4g,%.4g", f->c.iterations, f->c.rings, f->c.dt,
+    frontCsv.row(fmt("%d,%d,%d,%.6f,%s,%.4f,%.4g,%.4g,%.4g", f->c.iterations, f->c.substeps, f->c.rings, f->c.dt,
                      rotationName(f->c.rotation), f->frameMs, f->sagError, f->trajectoryError, errorOf(f)));
   if (!front.empty()) {
     const Row* fast = front.front();

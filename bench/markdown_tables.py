@@ -28,7 +28,7 @@ for path in sorted(glob.glob(os.path.join(os.path.dirname(__file__), "..", "demo
             if "preset" in body:
                 scenes.setdefault(body["preset"], []).append(os.path.basename(path))
 print()
-print("| preset | iterations | rings | dt | rotation | cost (ms per 60 Hz frame, dumbbell pull) | tip-sag error / length "
+print("| preset | passes × substeps | rings | dt | rotation | cost (ms per 60 Hz frame, dumbbell pull) | tip-sag error / length "
       "| drop RMS error (m) | time to fracture (s) | crack roughness / bar radius | on this run's front | used by |")
 print("|---|---|---|---|---|---|---|---|---|---|---|---|")
 for r in read("presets.csv"):
@@ -36,7 +36,7 @@ for r in read("presets.csv"):
         continue
     dt = f"1/{round(1 / float(r['dt']))}"
     used = ", ".join(f"`{s}`" for s in sorted(set(scenes.get(r["preset"], [])))) or "none"
-    print(f"| {r['preset']} | {r['iterations']} | {r['rings']} | {dt} | {r['rotation']} | {float(r['frame_ms']):.2f} "
+    print(f"| {r['preset']} | {r['iterations']} × {r.get('substeps', '1')} | {r['rings']} | {dt} | {r['rotation']} | {float(r['frame_ms']):.2f} "
           f"| {float(r['sag_error']):.3g} | {float(r['trajectory_rms_m']):.3g} | {r['fracture_time_s']} "
           f"| {float(r['roughness']):.3g} | {r['on_front']} | {used} |")
 picks = [r for r in read("presets.csv") if r["source"] == "front"]

@@ -34,7 +34,8 @@ for ax, (key, label) in zip(axes.flat, measures):
             ax.annotate(str(it), (err, cost), fontsize=7, xytext=(3, 3), textcoords="offset points")
     others = [r for r in rows if r["axis"] != "grid" and float(r[key]) >= 0]
     for r in others:
-        tag = {"dt": f"dt 1/{round(1 / float(r['dt']))}", "rotation": "svd", "threads": "2 thr"}[r["axis"]]
+        tag = {"dt": f"dt 1/{round(1 / float(r['dt']))}", "rotation": "svd", "threads": "2 thr",
+               "preset": f"x{r.get('substeps', '1')} sub (preset)"}[r["axis"]]
         ax.plot(float(r[key]), float(r["frame_ms"]), "kx")
         ax.annotate(f"{r['iterations']}it {r['rings']}r {tag}", (float(r[key]), float(r["frame_ms"])), fontsize=6,
                     xytext=(3, -8), textcoords="offset points", color="0.3")
