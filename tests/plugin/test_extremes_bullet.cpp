@@ -9,6 +9,9 @@
 // mass exact (Σ particle masses = asset total; proxies' masses add up to it), particle groups dense and
 // equal to the plugin's fragment count, proxies cover every fragment, every fragment surface closed.
 //
+// Every cell runs with the default coupling (proxies) and, prefixed "particles_", with the contacts at the
+// particles (BulletCouplingSettings::particleContacts), but for the per-region fracture cells.
+//
 // Scenes: "space" — no gravity, the body floats, the ball comes from the side at the given speed;
 // "ground" — gravity 9.81, the body rests on a static box, the ball falls on it from just above with
 // the given downward speed. The body is the 1 m box of 4×4×4 particles (1000 kg); the ball's radius is
@@ -54,6 +57,7 @@ struct BulletCell {
   double speed = 0;      // m/s
   bool fracture = false;
   bool perRegion = false;
+  bool particles = false;  // BulletCouplingSettings::particleContacts: the ball and the ground meet the particles
   int steps = 90;
   int solverIterations = 10;    // the world's (Bullet's default: 10)
   const char* limit = nullptr;  // non-null: a documented limit (docs/limits.md), skipped with this reason
@@ -94,6 +98,7 @@ void runBulletCell(const BulletCell& cell) {
   }
   BulletCouplingSettings coupling;
   coupling.proxyPerRegion = cell.perRegion;
+  coupling.particleContacts = cell.particles;
   coupling.regionSize = 0.5;
   coupling.minRegionParticles = 4;
   const btVector3 bodyAt = cell.ground ? btVector3(0, 0.5f + float(coupling.margin), 0) : btVector3(0, 0, 0);
@@ -199,17 +204,35 @@ std::vector<BulletCell> impactCells() {
   return cells;
 }
 
+// The same cells with the contacts at the particles (issue 23, acceptance 8), except the per-region ones
+// (a mode that coupling replaces). L6 holds there: the ball's momentum reaches the ground through the
+// particles' contacts, not through Bullet's solve of a 1e3 kg proxy.
+std::vector<BulletCell> particleCells() {
+  std::vector<BulletCell> cells;
+  for (BulletCell c : impactCells()) {
+    if (c.perRegion) continue;
+    c.name = "particles_" + c.name;
+    c.particles = true;
+    c.limit = nullptr;
+    cells.push_back(c);
+  }
+  return cells;
+}
+
 std::string cellName(const ::testing::TestParamInfo<BulletCell>& info) { return info.param.name; }
 
 INSTANTIATE_TEST_SUITE_P(Impact, BulletExtremes, ::testing::ValuesIn(impactCells()), cellName);
+INSTANTIATE_TEST_SUITE_P(Particles, BulletExtremes, ::testing::ValuesIn(particleCells()), cellName);
 
-// docs/testing.md: "142 cells tried, 141 hold, 1 is a documented limit" — 69 of them here (the other 73
-// in tests/core/body/test_extremes.cpp), of which exactly one, L6, is a documented limit.
+// docs/testing.md: "205 cells tried, 204 hold, 1 is a documented limit" — 69 + 63 of them here (the other
+// 73 in tests/core/body/test_extremes.cpp), of which exactly one, L6 with proxies, is a documented limit.
 TEST(BulletExtremesMatrix, CellCountsAreTheDocumentedOnes) {
   std::size_t limits = 0;
-  const auto cells = impactCells();
+  auto cells = impactCells();
+  const auto particles = particleCells();
+  cells.insert(cells.end(), particles.begin(), particles.end());
   for (const BulletCell& c : cells) limits += c.limit != nullptr;
-  EXPECT_EQ(cells.size(), 69u);
+  EXPECT_EQ(cells.size(), 132u);
   EXPECT_EQ(limits, 1u);
 }
 

@@ -632,8 +632,8 @@ INSTANTIATE_TEST_SUITE_P(Scale, Extremes, ::testing::ValuesIn(scaleCells()), cel
 INSTANTIATE_TEST_SUITE_P(Shape, Extremes, ::testing::ValuesIn(shapeCells()), cellName);
 INSTANTIATE_TEST_SUITE_P(Shatter, Extremes, ::testing::ValuesIn(shatterCells()), cellName);
 
-// docs/testing.md: "142 cells tried, 141 hold, 1 is a documented limit" — 73 of them here, none a limit
-// (the 69 others and the one limit, L6, are in tests/plugin/test_extremes_bullet.cpp).
+// docs/testing.md: "205 cells tried, 204 hold, 1 is a documented limit" — 73 of them here, none a limit
+// (the 132 others and the one limit, L6, are in tests/plugin/test_extremes_bullet.cpp).
 TEST(ExtremesMatrix, CoreCellCountsAreTheDocumentedOnes) {
   std::size_t cells = 0, limits = 0;
   for (const auto& group : {timeStepCells(), solverCells(), scaleCells(), shapeCells(), shatterCells()})
