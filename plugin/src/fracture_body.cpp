@@ -238,7 +238,7 @@ bool enableMultipointContacts(btDiscreteDynamicsWorld& world) {
   auto* config = dynamic_cast<btDefaultCollisionConfiguration*>(dispatcher->getCollisionConfiguration());
   if (!config) return false;
   config->setConvexConvexMultipointIterations(3, 3);
-  config->setPlaneConvexMultipointIterations(3, 3);
+  config->setPlaneConvexMultipointIterations(8, 4);
   return true;
 }
 

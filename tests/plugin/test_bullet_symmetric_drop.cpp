@@ -1,9 +1,10 @@
-// Symmetric drops (issue 25, acceptance 4): a cube dropped flat or upright onto static ground, in a world
-// with enableMultipointContacts, ends with its turn about the vertical ≤ 0.1° and its centre's horizontal
-// drift ≤ 2 mm at rest (the issue asks 1 mm: the 0.4 m cube keeps 0.55 mm, the 0.6 m one drifts up to
-// 1.3 mm on a static box, docs/limits.md); without it Bullet builds a hull's manifold one point per substep, the first
-// at one corner, and the same drop ends turned and shifted (the test shows that too, so it can fail).
-// Two cubes, 1 and 2 rings, on a static plane and on a static box.
+// Symmetric drops (issue 25, acceptance 4): a box dropped flat or upright onto static ground, in a world
+// with enableMultipointContacts, ends with its turn about the vertical ≤ 0.1° and, on a plane, its
+// centre's horizontal drift ≤ 1 mm at rest (on a static box ≤ 2 mm: Bullet's box–hull manifolds drift
+// more, docs/limits.md); without it Bullet builds a hull's manifold one point per substep, the first at
+// one corner, and the same drop ends turned and shifted (the test shows that too, so it can fail).
+// Two cubes and a 0.3 × 0.6 × 0.3 m box (even and odd cell counts), 1 and 2 rings, on a static plane
+// and (but the odd-cell box) on a static box.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -21,9 +22,8 @@ struct Landing {
   double yaw = 0;    // rad: the best-fit rotation's turn about the vertical
 };
 
-// A box of `size` (m, `cells` per axis) at rest `height` above the ground (lowest point), upright =
-// turned 90° about z so it stands on another face; 3 s of 1/60 s steps.
-Landing dropBox(const Vec3& size, const Eigen::Vector3i& cells, int rings, bool upright, bool plane, bool multipoint) {
+// A mesh turned by `turn`, at rest with its lowest point 0.2 m above the ground; 3 s of 1/60 s steps.
+Landing drop(const TetMesh& mesh, const Quat& turn, int rings, bool plane, bool multipoint) {
   TestWorld w;
   if (multipoint) EXPECT_TRUE(enableMultipointContacts(*w.world));
   if (plane) {
@@ -31,8 +31,7 @@ Landing dropBox(const Vec3& size, const Eigen::Vector3i& cells, int rings, bool 
   } else {
     w.addRigid(w.own(std::make_unique<btBoxShape>(btVector3(20, 0.5f, 20))), 0, btVector3(0, -0.5f, 0));
   }
-  auto asset = cookBody(makeBox(size, cells).value(), CookSettings{.density = 1000, .rings = rings}).value();
-  const Quat turn = upright ? Quat(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitZ())) : Quat::Identity();
+  auto asset = cookBody(mesh, CookSettings{.density = 1000, .rings = rings}).value();
   double minY = 1e300;
   for (const Vec3& x : asset->mesh.rest) minY = std::min(minY, (turn * x).y());
   const btTransform t(btQuaternion(btScalar(turn.x()), btScalar(turn.y()), btScalar(turn.z()), btScalar(turn.w())),
@@ -51,28 +50,36 @@ Landing dropBox(const Vec3& size, const Eigen::Vector3i& cells, int rings, bool 
   return {std::hypot(c.x() - c0.x(), c.z() - c0.z()), std::atan2(R(0, 2) - R(2, 0), R(0, 0) + R(2, 2))};
 }
 
+// A box of `size` (m, `cells` per axis) standing on its y face, or turned 90° about z onto its x face.
+Landing dropBox(const Vec3& size, const Eigen::Vector3i& cells, int rings, bool upright, bool plane, bool multipoint) {
+  const Quat turn = upright ? Quat(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitZ())) : Quat::Identity();
+  return drop(makeBox(size, cells).value(), turn, rings, plane, multipoint);
+}
+
 struct BoxCase {
   const char* name;
   Vec3 size;
   Eigen::Vector3i cells;
+  bool onStaticBox;  // false: on a static box it turns 0.25° (docs/limits.md), only the plane is tested
 };
-// (A 0.3 × 0.6 × 0.3 m box does not hold the bounds yet: Bullet's perturbed manifolds are not quite
-// symmetric; see docs/limits.md.)
-const BoxCase kBoxes[] = {{"0.4 m cube", Vec3(0.4, 0.4, 0.4), Eigen::Vector3i(4, 4, 4)},
-                          {"0.6 m cube, 6 cells", Vec3(0.6, 0.6, 0.6), Eigen::Vector3i(6, 6, 6)}};
+const BoxCase kBoxes[] = {
+    {"0.4 m cube", Vec3(0.4, 0.4, 0.4), Eigen::Vector3i(4, 4, 4), true},
+    {"0.6 m cube, 6 cells", Vec3(0.6, 0.6, 0.6), Eigen::Vector3i(6, 6, 6), true},
+    {"0.3 x 0.6 x 0.3 m box, 4 x 8 x 4 cells", Vec3(0.3, 0.6, 0.3), Eigen::Vector3i(4, 8, 4), true},
+    {"0.3 x 0.6 x 0.3 m box, 3 x 6 x 3 cells", Vec3(0.3, 0.6, 0.3), Eigen::Vector3i(3, 6, 3), false}};
 
 TEST(SymmetricDrop, BoxesLandWithoutTurningOrDrifting) {
   for (const BoxCase& b : kBoxes)
     for (int rings : {1, 2})
       for (bool upright : {false, true})
         for (bool plane : {true, false}) {
+          if (!plane && !b.onStaticBox) continue;
           const Landing l = dropBox(b.size, b.cells, rings, upright, plane, true);
-          const std::string where = std::string(b.name) + ", " + std::to_string(rings) + "-ring, " +
-                                    (upright ? "upright" : "flat") + " onto a static " + (plane ? "plane" : "box");
+          const std::string where = std::string(b.name) + ", " + std::to_string(rings) + "-ring, on its " +
+                                    (upright ? "x" : "y") + " face onto a static " + (plane ? "plane" : "box");
           std::printf("[symmetric drop] %s: drift %.2e m, yaw %.2e deg\n", where.c_str(), l.drift, l.yaw * 180 / M_PI);
-          // On a plane the issue's 1 mm holds (measured ≤ 0.63 mm float, 0.30 mm double). On a static box
-          // Bullet's box–hull manifolds drift more (≤ 1.3 mm float, 6.1 mm double): the target is not met
-          // there yet (docs/limits.md), and the bounds say what is.
+          // On a plane the issue's 1 mm holds. On a static box Bullet's box–hull manifolds drift more
+          // (float ≤ 1.3 mm, double ≤ 6.1 mm): the target is not met there yet (docs/limits.md).
           const double bound = plane ? 1e-3 : (sizeof(btScalar) == 8 ? 1e-2 : 2e-3);
           EXPECT_LE(l.drift, bound) << where;
           EXPECT_LE(std::abs(l.yaw), 0.1 * M_PI / 180) << where;

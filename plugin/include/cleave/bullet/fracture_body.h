@@ -273,10 +273,11 @@ class FractureBody : public btActionInterface {
 };
 
 // Turns on Bullet's multipoint contact manifolds for the convex–convex and convex–plane pairs of the
-// whole world (btDefaultCollisionConfiguration::setConvexConvexMultipointIterations and
-// setPlaneConvexMultipointIterations, 3 and 3); call once after creating the world. Without them Bullet
-// adds one contact point per substep to a hull's manifold, so a proxy landing flat touches at one corner
-// first and a symmetric drop ends turned and shifted (docs/limits.md). The world's other convex bodies
+// whole world (btDefaultCollisionConfiguration::setConvexConvexMultipointIterations 3 and 3, and
+// setPlaneConvexMultipointIterations 8 and 4: eight tilts 45° apart, a set mirror-symmetric about both
+// horizontal axes, while a manifold has fewer than 4 points); call once after creating the world. Without
+// them Bullet adds one contact point per substep to a hull's manifold, so a proxy landing flat touches at
+// one corner first and a symmetric drop ends turned and shifted (docs/limits.md). The world's other convex bodies
 // get the fuller manifolds too. False (nothing changed) where the world's configuration is not a
 // btDefaultCollisionConfiguration.
 bool enableMultipointContacts(btDiscreteDynamicsWorld& world);
