@@ -138,6 +138,12 @@ void iterate(const V (&a)[9][H], V (&q)[4][H], M (&active)[H], int iterations) {
       // Newton's error after a step of θ is O(θ²): below kNewtonStop the lane is exact to rounding.
       if constexpr (Newton) active[h] = active[h] & ~(newtonStep[h] & (M)(theta2[h] < kNewtonStop * kNewtonStop));
     }
+    // Every lane stopped on this step: the next pass would only find that out (same bits, one pass less).
+    if constexpr (Newton) {
+      M stillActive{};
+      for (int h = 0; h < H; ++h) stillActive |= active[h];
+      if (!anyLane(stillActive)) break;
+    }
   }
 }
 
