@@ -123,19 +123,22 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
     if (s.held[i])
       for (int e = s.memberships.offsets[i]; e < s.memberships.offsets[i + 1]; ++e) f.gripped[s.memberships.cluster[e]] = 1;
   tasks.parallelFor(nc, kDetectionGrain, [&](int begin, int end) {
-    constexpr int kBlock = 16;  // SVDs are batched to hold the FP environment once per block
+    // Blocks of one batch of cluster sums (clusterDeformationsBySums); their SVDs hold the FP environment once.
+    constexpr int kBlock = kRotationBatch;
     for (int c0 = begin; c0 < end; c0 += kBlock) {
-      Mat3 F[kBlock];
+      Mat3 F[kBlock], deformation[kBlock];
+      bool massive[kBlock];
       int which[kBlock];
       int m = 0;
-      for (int c = c0; c < std::min(end, c0 + kBlock); ++c) {
+      const int n = std::min(end - c0, kBlock);
+      clusterDeformationsBySums(c0, n, *s.clusters, s.clusterRest, f.relative, deformation, massive);
+      for (int c = c0; c < c0 + n; ++c) {
         f.tested[c] = f.candidate[c] = 0;
         const int k0 = s.clusters->memberOffsets[c], k1 = s.clusters->memberOffsets[c + 1];
         if (k1 - k0 < fs.minClusterSize || !(s.clusterRest.mass[c] > 0)) continue;
         if (f.gripped[c]) continue;
         f.tested[c] = 1;
-        Mat3 fc;
-        clusterDeformationBySums(c, *s.clusters, s.clusterRest, f.relative, fc);
+        const Mat3& fc = deformation[c - c0];
         const Mat3 ftf = fc.transpose() * fc;
         const bool tensionOutOfReach = ftf.cwiseAbs().rowwise().sum().maxCoeff() < below;
         const bool compressionOutOfReach =

@@ -135,12 +135,19 @@ void rotateOffsets(int begin, int end, const std::vector<int>& group, const Grou
 
 void advanceWarmStarts(int begin, int end, const Clusters& clusters, const std::vector<int>& group,
                        const GroupMotion& motion, std::vector<Quat>& warm) {
+  // The group's quaternion is rebuilt only where the group changes (as in transportVelocities).
+  int last = -1;
+  Quat turn = Quat::Identity();
   for (int c = begin; c < end; ++c) {
     const int k0 = clusters.memberOffsets[c];
     if (k0 == clusters.memberOffsets[c + 1]) continue;
     const int g = group[clusters.members[k0]];
     if (motion.held[g]) continue;
-    warm[c] = (Quat(motion.rotation[g]) * warm[c]).normalized();
+    if (g != last) {
+      turn = Quat(motion.rotation[g]);
+      last = g;
+    }
+    warm[c] = (turn * warm[c]).normalized();
   }
 }
 

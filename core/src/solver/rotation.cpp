@@ -44,6 +44,7 @@ Mat3 normalised(const Mat3& A, double scale) { return A / scale; }
 // result is still right), which would trip a host's or the tests' FP traps; the SVDs run held.
 template <class In, class Out, class F>
 void forEachHeld(int count, const In* in, Out* out, F f) {
+  if (count <= 0) return;  // fracture detection's blocks mostly have no cluster near its limit
   std::fenv_t env;
   feholdexcept(&env);
   for (int k = 0; k < count; ++k) out[k] = f(in[k]);

@@ -94,8 +94,8 @@ void clusterSumsSse2(int k0, int k1, const int* members, const WeightedOffset* o
   clusterSumsFor(k0, k1, members, offset, p, invMass, centre, apq, stride, prefetchEnd);
 }
 
-// matchClusters' batch fill: for lane l < n, cluster c0 + l's centre and Apq (clusterSums, with its
-// prefetchEnd) straight into lane l of a (entry e in a[e][l]), used[l] = true; a zero matrix in the
+// matchClusters' batch fill: for lane l < n, cluster c0 + l's centre (into centre[l]) and Apq (clusterSums,
+// with its prefetchEnd) straight into lane l of a (entry e in a[e][l]), used[l] = true; a zero matrix in the
 // other lanes and for massless clusters (their centre as clusterMatrix gives it). clusterSums inlined
 // for all the lanes, compiled twice (AVX and SSE2) with the same operations.
 [[gnu::always_inline]] inline void fillLanes(int c0, int n, int prefetchEnd, const int* memberOffsets,
@@ -108,11 +108,11 @@ void clusterSumsSse2(int k0, int k1, const int* members, const WeightedOffset* o
     if (l < n) {
       const int k0 = memberOffsets[c], k1 = memberOffsets[c + 1];
       if (mass[c] > 0) {
-        clusterSumsFor(k0, k1, members, offset, p, 1.0 / mass[c], centre[c], &a[0][l], kRotationBatch, prefetchEnd);
+        clusterSumsFor(k0, k1, members, offset, p, 1.0 / mass[c], centre[l], &a[0][l], kRotationBatch, prefetchEnd);
         used[l] = true;
         continue;
       }
-      centre[c] = k1 > k0 ? p[members[k0]] : Vec3::Zero();
+      centre[l] = k1 > k0 ? p[members[k0]] : Vec3::Zero();
     }
     for (int e = 0; e < 9; ++e) a[e][l] = 0.0;
   }
@@ -342,11 +342,11 @@ void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRe
     // Apq of each lane (clusterMatrix's sums; F = Apq·Aqq⁻¹ from them as clusterMatrix does).
 #ifdef CLEAVE_AVX_KERNELS
     if (avx) {
-      fillLanesAvx(c0, n, prefetchEnd, memberOffsets, members, offset, mass, p.data(), centre.data(), lanes.a, used);
+      fillLanesAvx(c0, n, prefetchEnd, memberOffsets, members, offset, mass, p.data(), centre.data() + c0, lanes.a, used);
     } else
 #endif
     {
-      fillLanesSse2(c0, n, prefetchEnd, memberOffsets, members, offset, mass, p.data(), centre.data(), lanes.a, used);
+      fillLanesSse2(c0, n, prefetchEnd, memberOffsets, members, offset, mass, p.data(), centre.data() + c0, lanes.a, used);
     }
     if (source != RotationSource::Apq)
       for (int l = 0; l < n; ++l) {
@@ -424,6 +424,34 @@ bool clusterDeformationBySums(int c, const Clusters& clusters, const ClusterRest
                               Mat3& f) {
   Vec3 centre;
   return clusterMatrix(c, clusters, rest, p, RotationSource::DeformationGradient, useAvx(), centre, f.data(), 1);
+}
+
+void clusterDeformationsBySums(int c0, int n, const Clusters& clusters, const ClusterRest& rest,
+                               const std::vector<Vec3>& p, Mat3* f, bool* used) {
+  // fillLanes' sums (the same as clusterMatrix's, inlined for all the lanes), then clusterMatrix's product.
+  alignas(64) double a[9][kRotationBatch];
+  bool lane[kRotationBatch];
+  Vec3 centre[kRotationBatch];
+  const int* memberOffsets = clusters.memberOffsets.data();
+  const int* members = clusters.members.data();
+  const WeightedOffset* offset = rest.weightedOffset.data();
+  const double* mass = rest.mass.data();
+  const int prefetchEnd = prefetchEndFor(clusters);
+#ifdef CLEAVE_AVX_KERNELS
+  if (useAvx()) {
+    fillLanesAvx(c0, n, prefetchEnd, memberOffsets, members, offset, mass, p.data(), centre, a, lane);
+  } else
+#endif
+  {
+    fillLanesSse2(c0, n, prefetchEnd, memberOffsets, members, offset, mass, p.data(), centre, a, lane);
+  }
+  for (int l = 0; l < n; ++l) {
+    used[l] = lane[l];
+    if (!lane[l]) continue;
+    Mat3 apq;
+    for (int e = 0; e < 9; ++e) apq.data()[e] = a[e][l];
+    f[l] = apq * rest.aqqInverse[c0 + l];
+  }
 }
 
 void updateVelocities(int begin, int end, double h, double damping, double maxSpeed, const Vec3& origin,

@@ -80,6 +80,12 @@ Mat3 clusterDeformation(const Clusters& clusters, const ClusterRest& rest, const
 bool clusterDeformationBySums(int c, const Clusters& clusters, const ClusterRest& rest, const std::vector<Vec3>& p,
                               Mat3& f);
 
+// clusterDeformationBySums for the clusters [c0, c0 + n), n ≤ kRotationBatch, bit for bit, in one batch
+// (matchClusters' lanes): F of cluster c0 + l into f[l] and used[l] = true, or used[l] = false (f[l] not
+// written) for a massless cluster.
+void clusterDeformationsBySums(int c0, int n, const Clusters& clusters, const ClusterRest& rest,
+                               const std::vector<Vec3>& p, Mat3* f, bool* used);
+
 // With p relative to origin o: v = (p − (x − o))/h · exp(−d·h), clamped to maxSpeed; x = p + o.
 void updateVelocities(int begin, int end, double h, double damping, double maxSpeed, const Vec3& origin,
                       std::vector<Vec3>& x, const std::vector<Vec3>& p, std::vector<Vec3>& v);
