@@ -2,10 +2,13 @@
 // mass), stiffens with iterations and rings, snapshots continue bit-identically, threads don't matter.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <optional>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "body/body_internals.h"
 #include "cleave/body.h"
@@ -364,6 +367,56 @@ TEST(Body, DeformationBySumsMatchesTheTwoPassDeformation) {
   // Positions ~2e3 m carry an ulp of 2e-13 m over clusters ~0.5 m wide: F to ~1e-12.
   EXPECT_LT(worst, 1e-10);
   EXPECT_GT(worst, 0);  // the two forms round differently: the comparison is not of one computation with itself
+}
+
+// Fracture detection's batches (clusterDeformationsBySums) give each cluster's F bit for bit as the
+// single-cluster call, on a box (1 and 2 rings), a sphere and the paper dumbbell, for any batch start and
+// length, AVX and SSE2; a massless cluster is reported unused and its slot left as it was.
+TEST(Body, DeformationBatchesAreTheSingleClusterDeformation) {
+  const std::vector<std::pair<const char*, TetMesh>> meshes = {
+      {"box", makeBox(Vec3(0.8, 0.6, 0.4), Eigen::Vector3i(8, 6, 4)).value()},
+      {"sphere", makeSphere(0.3, 0.07).value()},
+      {"dumbbell", makePaperDumbbell().value()}};
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (const auto& [name, mesh] : meshes)
+    for (int rings : {1, 2}) {
+      auto asset = cookBody(mesh, CookSettings{.density = 700, .rings = rings}).value();
+      Body body = Body::create(asset, {}, someTransform()).value();
+      const BodyState& s = BodyInternals::state(body);
+      ClusterRest rest = s.clusterRest;
+      const int nc = s.clusters->count();
+      ASSERT_GT(nc, 2 * kRotationBatch) << name;
+      rest.mass[nc / 2] = 0;  // massless: unused
+      Mat3 shear = Mat3::Identity();
+      shear(0, 2) = 0.4 * u(rng);
+      shear(1, 0) = 0.3 * u(rng);
+      std::vector<Vec3> relative(s.x.size());
+      for (size_t i = 0; i < s.x.size(); ++i) relative[i] = shear * (s.x[i] - s.x[0]) + 0.02 * Vec3(u(rng), u(rng), u(rng));
+      for (bool sse2Only : {false, true}) {
+        std::optional<Sse2KernelsOnThisThread> sse2;
+        if (sse2Only) sse2.emplace();
+        for (int c0 = 0; c0 < nc; c0 += kRotationBatch - 3) {  // starts off the batch grid, a short tail
+          const int n = std::min(kRotationBatch, nc - c0);
+          Mat3 f[kRotationBatch];
+          bool used[kRotationBatch];
+          for (Mat3& m : f) m.setConstant(7.0);
+          clusterDeformationsBySums(c0, n, *s.clusters, rest, relative, f, used);
+          for (int l = 0; l < n; ++l) {
+            Mat3 single;
+            const bool massive = clusterDeformationBySums(c0 + l, *s.clusters, rest, relative, single);
+            ASSERT_EQ(used[l], massive) << name << " cluster " << c0 + l;
+            if (!massive) {
+              EXPECT_TRUE(f[l].isConstant(7.0)) << name;
+              continue;
+            }
+            ASSERT_EQ(std::memcmp(f[l].data(), single.data(), sizeof(Mat3)), 0)
+                << name << " rings " << rings << " cluster " << c0 + l << (sse2Only ? " (SSE2)" : "");
+            ASSERT_GT(f[l].cwiseAbs().maxCoeff(), 0.5);
+          }
+        }
+      }
+    }
 }
 
 // The SVD stays the reference: the warm-started quaternion path must reproduce a simulation with SVD
