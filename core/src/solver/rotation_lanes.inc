@@ -163,11 +163,8 @@ void solveLanes(RotationLanes& lanes, int iterations) {
     // underflows and normalising would divide by zero); one Newton step for 1/√|q|² where |q|² is
     // within 1e-8 of 1; q.normalized() (below) otherwise.
     V s[4];
-    M sBits{};
-    for (int e = 0; e < 4; ++e) {
-      s[e] = load(lanes.q[e] + h * W);
-      sBits = maxBits(sBits, (M)s[e] & kAbs);
-    }
+    for (int e = 0; e < 4; ++e) s[e] = load(lanes.q[e] + h * W);
+    const M sBits = maxBits(maxBits((M)s[0] & kAbs, (M)s[1] & kAbs), maxBits((M)s[2] & kAbs, (M)s[3] & kAbs));
     const M usable = (sBits < (long long)kInfBits) & (sBits > (long long)kStartFloorBits);
     for (int e = 0; e < 4; ++e) s[e] = pick(usable, s[e], V{} + (e == 0 ? 1.0 : 0.0));
     // |q|² in Eigen's squaredNorm order for the coefficients (x, y, z, w): (x² + z²) + (y² + w²).
@@ -180,12 +177,15 @@ void solveLanes(RotationLanes& lanes, int iterations) {
     // scale = max|a_ij|; active where A is finite and non-zero (inactive lanes hold the identity).
     // One division instead of nine where 1/scale is finite (scale ≥ 2⁻¹⁰⁰⁰); entries then lie in
     // [-1, 1] up to an ulp, which changes nothing (only the relative ε depends on the scale).
+    // (A tree of maxima, not a chain: the max of integers is exact in any order, and the tree is shorter.)
     V m[9];
-    M aBits{};
+    M b[9];
     for (int e = 0; e < 9; ++e) {
       m[e] = load(lanes.a[e] + h * W);
-      aBits = maxBits(aBits, (M)m[e] & kAbs);
+      b[e] = (M)m[e] & kAbs;
     }
+    const M aBits = maxBits(maxBits(maxBits(b[0], b[1]), maxBits(b[2], b[3])),
+                            maxBits(maxBits(maxBits(b[4], b[5]), maxBits(b[6], b[7])), b[8]));
     act[h] = (aBits < (long long)kInfBits) & (aBits != 0);
     tiny[h] = act[h] & (aBits < (long long)kTinyScaleBits);
     anyTiny |= tiny[h];
