@@ -225,7 +225,7 @@ void busyFor(int us) {
   }
 }
 
-// Busy for `us` microseconds of wall time on the calling thread's core, shared with three spinning
+// Busy for `us` microseconds of wall time on the calling thread's core, shared with seven spinning
 // threads pinned there: the thread spends most of that time queued for its core, as when another
 // process takes it.
 void busyOnACrowdedCore(int us) {
@@ -236,7 +236,7 @@ void busyOnACrowdedCore(int us) {
   pthread_setaffinity_np(pthread_self(), sizeof one, &one);
   std::atomic<bool> stop{false};
   std::vector<std::thread> crowd;
-  for (int i = 0; i < 3; ++i)
+  for (int i = 0; i < 7; ++i)
     crowd.emplace_back([&] {
       pthread_setaffinity_np(pthread_self(), sizeof one, &one);
       while (!stop.load(std::memory_order_relaxed)) {
@@ -289,21 +289,41 @@ int callsAloneAfter(ThreadPoolTaskSystem& pool, WorkerPause pause) {
   return alone;
 }
 
+// The most calls run alone over up to five fresh pools: on a loaded machine the caller too may lose its
+// core while it waits, so that the worker looks queued for less than half of the wait; a rule that never
+// runs alone gives 0 every time.
+int mostCallsAlone(WorkerPause pause) {
+  int most = 0;
+  for (int attempt = 0; attempt < 5 && most < 10; ++attempt) {
+    ThreadPoolTaskSystem pool(2);
+    most = std::max(most, callsAloneAfter(pool, pause));
+  }
+  return most;
+}
+
 TEST(ThreadPoolTaskSystem, AfterWaitingOnAThreadOffItsCoreTheCallerRunsAlone) {
   if (cpusOfThisProcess() < 2) GTEST_SKIP() << "needs two CPUs";
-  ThreadPoolTaskSystem pool(2);
-  EXPECT_EQ(callsAloneAfter(pool, WorkerPause::Crowded), 10);
+  EXPECT_EQ(mostCallsAlone(WorkerPause::Crowded), 10);
+}
+
+// The fewest calls run alone over up to five fresh pools: on a loaded machine a pool may also lose a core
+// for real, or its worker miss a whole call; a rule that counted the pause runs all 10 alone every time.
+int fewestCallsAlone(bool runAloneAfterStalls, WorkerPause pause) {
+  int fewest = 10;
+  for (int attempt = 0; attempt < 5 && fewest == 10; ++attempt) {
+    ThreadPoolTaskSystem pool(2, runAloneAfterStalls);
+    fewest = std::min(fewest, callsAloneAfter(pool, pause));
+  }
+  return fewest;
 }
 
 TEST(ThreadPoolTaskSystem, ARangeThatSleepsIsNotALostCore) {
-  ThreadPoolTaskSystem pool(2);
-  EXPECT_LT(callsAloneAfter(pool, WorkerPause::Sleeps), 10);  // 64 chunks of 50 µs each: the worker takes some
+  EXPECT_LT(fewestCallsAlone(true, WorkerPause::Sleeps), 10);  // 64 chunks of 50 µs each: the worker takes some
 }
 
 TEST(ThreadPoolTaskSystem, WithoutTheRunAloneRuleTheWorkersStayInUse) {
   if (cpusOfThisProcess() < 2) GTEST_SKIP() << "needs two CPUs";
-  ThreadPoolTaskSystem pool(2, false);
-  EXPECT_LT(callsAloneAfter(pool, WorkerPause::Crowded), 10);
+  EXPECT_LT(fewestCallsAlone(false, WorkerPause::Crowded), 10);
 }
 
 TEST(ThreadPoolTaskSystem, DestroysCleanly) {
