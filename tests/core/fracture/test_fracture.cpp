@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 
 #include "body/body_internals.h"
+#include "crack_plane.h"
 #include "dumbbell_pull_setup.h"
 #include "pulled_bar.h"
 #include "cleave/body.h"
@@ -425,40 +426,19 @@ PullResult pullDumbbell(int rings, int iterations, TaskSystem& tasks = serialTas
   for (int k = 0; k < 5; ++k) body.step(1.0 / 60, tasks);
   body.particleGroupIds(&r.groups);
   const BodySurface& surface = body.surface();
-  const FractureGeometry& g = BodyInternals::state(body).fracture.geometry;
   r.fragments = surface.fragmentCount;
   std::vector<std::vector<Tri>> perFragment(surface.fragmentCount);
   for (size_t t = 0; t < surface.triangles.size(); ++t) perFragment[surface.triangleFragment[t]].push_back(surface.triangles[t]);
   for (const auto& tris : perFragment) r.closed = r.closed && isClosedManifold(tris);
-  // The crack: fracture-face vertices of the top fragment whose node also has a copy in another fragment.
+  // The crack: of the top fragment (crack_plane.h).
   const int topParticle = static_cast<int>(
       std::max_element(mesh.rest.begin(), mesh.rest.end(), [](const Vec3& a, const Vec3& b) { return a.y() < b.y(); }) -
       mesh.rest.begin());
-  int top = -1;
-  for (size_t v = 0; v < surface.positions.size() && top < 0; ++v)
-    if (g.vertexNode[v] == topParticle) top = surface.vertexFragment[v];
-  std::vector<int> fragmentsOfNode(g.nodeRest.size(), 0);
-  for (size_t v = 0; v < surface.positions.size(); ++v)
-    if (surface.vertexFragment[v] >= 0) fragmentsOfNode[g.vertexNode[v]] |= surface.vertexFragment[v] == top ? 1 : 2;
-  std::vector<std::uint8_t> crackVertex(surface.positions.size(), 0);
-  for (size_t t = 0; t < surface.triangles.size(); ++t)
-    if (surface.faceKind[t] == SurfaceFaceKind::Fracture && surface.triangleFragment[t] == top)
-      for (int v : surface.triangles[t]) crackVertex[v] = fragmentsOfNode[g.vertexNode[v]] == 3;
-  std::vector<Vec3> points;
-  for (size_t v = 0; v < crackVertex.size(); ++v)
-    if (crackVertex[v]) points.push_back(g.nodeRest[g.vertexNode[v]]);
-  if (points.size() >= 3) {
-    Vec3 c = Vec3::Zero();
-    for (const Vec3& p : points) c += p / static_cast<double>(points.size());
-    Mat3 cov = Mat3::Zero();
-    for (const Vec3& p : points) cov += (p - c) * (p - c).transpose();
-    const Eigen::SelfAdjointEigenSolver<Mat3> eig(cov);
-    const Vec3 n = eig.eigenvectors().col(0);  // smallest spread: the best-fit plane's normal
-    double sq = 0;
-    for (const Vec3& p : points) sq += std::pow((p - c).dot(n), 2);
-    r.crackY = c.y();
-    r.crackTilt = std::abs(n.y());
-    r.roughness = std::sqrt(sq / static_cast<double>(points.size())) / DumbbellShape{}.barRadius;
+  const FittedPlane plane = fitCrackPlane(crackRestPoints(body, topParticle));
+  if (plane.fitted) {
+    r.crackY = plane.centre.y();
+    r.crackTilt = std::abs(plane.normal.y());
+    r.roughness = plane.rms / DumbbellShape{}.barRadius;
   }
   r.hash = body.stateHash();
   return r;

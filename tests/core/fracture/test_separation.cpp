@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include "body/body_internals.h"
+#include "crack_plane.h"
 #include "cleave/body.h"
 #include "cleave/mesh_generators.h"
 #include "cleave/mesh_io.h"
@@ -89,30 +90,7 @@ struct PullEnd {
 // fragment's crack-face vertices whose node also lies on another fragment, over the dumbbell's bar radius
 // (the measure of test_fracture.cpp's paper-configuration test, taken at the end of the pull).
 double crackRoughness(const Body& body, int heldParticle) {
-  const BodySurface& surface = body.surface();
-  const FractureGeometry& g = BodyInternals::state(body).fracture.geometry;
-  int top = -1;
-  for (size_t v = 0; v < surface.positions.size() && top < 0; ++v)
-    if (g.vertexNode[v] == heldParticle) top = surface.vertexFragment[v];
-  std::vector<int> fragmentsOfNode(g.nodeRest.size(), 0);
-  for (size_t v = 0; v < surface.positions.size(); ++v)
-    if (surface.vertexFragment[v] >= 0) fragmentsOfNode[g.vertexNode[v]] |= surface.vertexFragment[v] == top ? 1 : 2;
-  std::vector<std::uint8_t> crackVertex(surface.positions.size(), 0);
-  for (size_t t = 0; t < surface.triangles.size(); ++t)
-    if (surface.faceKind[t] == SurfaceFaceKind::Fracture && surface.triangleFragment[t] == top)
-      for (int v : surface.triangles[t]) crackVertex[v] = fragmentsOfNode[g.vertexNode[v]] == 3;
-  std::vector<Vec3> points;
-  for (size_t v = 0; v < crackVertex.size(); ++v)
-    if (crackVertex[v]) points.push_back(g.nodeRest[g.vertexNode[v]]);
-  if (points.size() < 3) return 0;
-  Vec3 c = Vec3::Zero();
-  for (const Vec3& p : points) c += p / static_cast<double>(points.size());
-  Mat3 cov = Mat3::Zero();
-  for (const Vec3& p : points) cov += (p - c) * (p - c).transpose();
-  const Vec3 n = Eigen::SelfAdjointEigenSolver<Mat3>(cov).eigenvectors().col(0);  // least spread: the plane's normal
-  double sq = 0;
-  for (const Vec3& p : points) sq += std::pow((p - c).dot(n), 2);
-  return std::sqrt(sq / static_cast<double>(points.size())) / DumbbellShape{}.barRadius;
+  return fitCrackPlane(crackRestPoints(body, heldParticle)).rms / DumbbellShape{}.barRadius;
 }
 
 // Holds the top 15 % of the body's height still and pulls the bottom 15 % down at 0.5 m/s (the
