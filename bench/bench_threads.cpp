@@ -51,7 +51,7 @@ class Competitor {
         pthread_setaffinity_np(pthread_self(), sizeof one, &one);
         volatile double x = 1;
         while (!stop_.load(std::memory_order_relaxed))
-          for (int i = 0; i < 10000; ++i) x = x * 1.0000001 + 1e-9;
+          for (int i = 0; i < 10000; ++i) x = x * 0.9999999 + 1e-9;  // tends to 0.01: never overflows
       });
     }
   }

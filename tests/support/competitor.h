@@ -13,7 +13,7 @@ class Competitor {
       : thread_([this] {
           volatile double x = 1;
           while (!stop_.load(std::memory_order_relaxed))
-            for (int i = 0; i < 1000; ++i) x = x * 1.0000001 + 1e-9;
+            for (int i = 0; i < 1000; ++i) x = x * 0.9999999 + 1e-9;  // tends to 0.01: never overflows
         }) {}
   ~Competitor() {
     stop_.store(true);
