@@ -111,13 +111,19 @@ void run(const char* name, World& w, int frames) {
                         touchTotal > 0 ? 100 * touchContacts / touchTotal : 0.0));
 }
 
+// A preset's body settings with fracture on at the given toughness and deformation limit.
+BodySettings breakable(Preset preset, double toughness, double deformationLimit) {
+  BodySettings s = presetSettings(preset).body;
+  s.fracture.enabled = true;
+  s.fracture.toughness = toughness;
+  s.fracture.deformationLimit = deformationLimit;
+  return s;
+}
+
 // Fig. 8: radius 0.5 m, 1,398 particles, 5 rings, balanced preset, thrown down at 8 m/s from 2 cm.
 bool sphereDrop(int frames) {
   World w;
-  BodySettings s = presetSettings(Preset::Balanced).body;
-  s.fracture.enabled = true;
-  s.fracture.toughness = 0.05;
-  s.fracture.deformationLimit = 0.3;
+  const BodySettings s = breakable(Preset::Balanced, 0.05, 0.3);
   auto asset = cookBody(makeSphere(0.5, 0.098).value(), CookSettings{.density = 1000, .rings = 5}).value();
   FractureBody& b = w.add(asset, s, btVector3(0, 0.52f, 0));
   if (!b.setVelocity(btVector3(0, -8, 0))) return false;
@@ -128,10 +134,7 @@ bool sphereDrop(int frames) {
 // A column of eight 0.3 m boxes (64 particles, 1 ring, fracture on) dropped onto the ground.
 void pile(int frames) {
   World w;
-  BodySettings s = presetSettings(Preset::Fast).body;
-  s.fracture.enabled = true;
-  s.fracture.toughness = 0.4;
-  s.fracture.deformationLimit = 1.0;
+  const BodySettings s = breakable(Preset::Fast, 0.4, 1.0);
   auto asset = cookBody(makeBox(Vec3::Constant(0.3), 0.1).value(), CookSettings{.density = 800, .rings = 1}).value();
   for (int k = 0; k < 8; ++k) w.add(asset, s, btVector3(btScalar(0.05 * (k % 3)), btScalar(0.2 + 0.4 * k), 0));
   run("pile", w, frames);
