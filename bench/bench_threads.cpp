@@ -213,8 +213,10 @@ int main(int argc, char** argv) {
           "a CPU-bound competitor thread pinned to every other CPU; dumbbell = pull 1-ring 30 it (T5), boxes200 = 200 "
           "boxes of 64 particles 10 it stretched and spinning in free fall (fracture detection on, no breaking); "
           "mode one_by_one = each body's loops over the pool, across = stepBodies (one pass across the bodies); "
-          "ns_per_membership_iteration = 1-thread step / (memberships x iterations)",
-          "round,scene,mode,competitor,memberships,one_thread_ms,two_thread_ms,two_over_one,ns_per_membership_iteration");
+          "ns_per_membership_iteration = 1-thread step / (memberships x iterations); cpu_round_trip_ns = a cache line's "
+          "round trip between the two CPUs, measured at the start of the round (T5 moves with it on a VM)",
+          "round,scene,mode,competitor,memberships,one_thread_ms,two_thread_ms,two_over_one,ns_per_membership_iteration,"
+          "cpu_round_trip_ns");
   struct Row {
     const char* scene;
     Mode mode;
@@ -224,8 +226,9 @@ int main(int argc, char** argv) {
                       {"boxes200", Mode::OneByOne, false}, {"boxes200", Mode::OneByOne, true},
                       {"boxes200", Mode::Across, false},   {"boxes200", Mode::Across, true}};
   constexpr int kRows = sizeof rows / sizeof rows[0];
-  std::vector<double> ratio[kRows], one[kRows], two[kRows];
-  for (int round = 1; round <= rounds; ++round)
+  std::vector<double> ratio[kRows], one[kRows], two[kRows], roundTrips;
+  for (int round = 1; round <= rounds; ++round) {
+    roundTrips.push_back(crossCpuRoundTripNs());
     for (int r = 0; r < kRows; ++r) {
       const Row& row = rows[r];
       const bool isDumbbell = std::string(row.scene) == "dumbbell";
@@ -245,15 +248,17 @@ int main(int argc, char** argv) {
       const int it = isDumbbell ? 30 : 10;
       const double ns = 1e6 * p.oneMs / (static_cast<double>(m) * it);
       const char* mode = row.mode == Mode::Across ? "across" : "one_by_one";
-      csv.row(fmt("%d,%s,%s,%s,%ld,%.4f,%.4f,%.4f,%.3f", round, row.scene, mode, row.competitor ? "on" : "off", m, p.oneMs,
-                  p.twoMs, p.ratio(), ns));
+      csv.row(fmt("%d,%s,%s,%s,%ld,%.4f,%.4f,%.4f,%.3f,%.0f", round, row.scene, mode, row.competitor ? "on" : "off", m,
+                  p.oneMs, p.twoMs, p.ratio(), ns, roundTrips.back()));
       std::printf("round %d %-8s %-10s competitor %-3s: 1 thread %8.3f ms, 2 threads %8.3f ms, 2/1 %.3f, %.3f ns per "
-                  "membership-iteration\n",
-                  round, row.scene, mode, row.competitor ? "on" : "off", p.oneMs, p.twoMs, p.ratio(), ns);
+                  "membership-iteration, round trip %.0f ns\n",
+                  round, row.scene, mode, row.competitor ? "on" : "off", p.oneMs, p.twoMs, p.ratio(), ns,
+                  roundTrips.back());
       std::fflush(stdout);
       ratio[r].push_back(p.ratio());
       one[r].push_back(ns);
     }
+  }
   Csv summary(out + "/threads_summary.csv",
               "issue 28 acceptance: medians over the rounds of each round's ratio (threads.csv)",
               "measure,value,target,met");
@@ -272,6 +277,8 @@ int main(int argc, char** argv) {
            1 / med(ratio[0]) >= 1.8);
     target("boxes200 across speed-up 1-thread / 2-thread without the competitor", 1 / med(ratio[4]), ">= 1.6",
            1 / med(ratio[4]) >= 1.6);
+    summary.row(fmt("cache-line round trip between the CPUs (ns; median over the rounds),%.0f,,", med(roundTrips)));
+    std::printf("%-70s %.0f ns\n", "cache-line round trip between the CPUs (median over the rounds)", med(roundTrips));
   }
   for (int it : {30, 10}) {
     const PerMembership pm = perMembership(std::max(10, steps / 2), dumbbell(it), boxes(), boxes(20));
