@@ -161,10 +161,12 @@ void FractureGeometry::reserveGrowth(double headroom) {
   grow(c.emitted, nf);
   grow(c.edgeShared, 3 * nf);
   grow(c.pinched, nf);
+  grow(c.raw.kind, nf);
+  grow(c.raw.anchor, np);
   TopologyScratch& t = scratch;
   for (auto* v : {&t.closed, &t.pinched, &t.emitted}) grow(*v, nf);
   grow(t.edgeShared, 3 * nf);
-  for (auto* v : {&t.hasParticle, &t.rootHasParticle, &t.pieceMark}) grow(*v, np);
+  for (auto* v : {&t.hasParticle, &t.rootHasParticle, &t.pieceMark, &t.pieceStale}) grow(*v, np);
   for (auto* v : {&t.candidatePair, &t.slots, &t.rootVertex}) grow(*v, nf);
   grow(t.faceMark, nf);
   for (auto* v : {&t.joined, &t.adopt, &t.fragments, &t.rootFragment, &t.previousFragment, &t.piecePosition}) grow(*v, np);
@@ -247,6 +249,8 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
           if (nq == a || nq == b || nq == c || nodeDist(nq) >= 0) continue;
           faceTag[p][off] = kFaceFracture;
           faceTag[q][k] = kFaceFracture;
+          topologyCache.changedPieces.push_back(p);  // their pairs are classified again
+          topologyCache.changedPieces.push_back(q);
           ++retagged;
         }
       }
@@ -476,6 +480,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   TopologyCache& cache = topologyCache;
   // Pieces are only ever divided in place or appended (cutByPlane), and every piece so changed is listed.
   bool warm = cache.valid && cache.faces.size() <= static_cast<size_t>(np) * 4;
+  if (!warm) cache.raw.valid = false;
   auto keyOf = [&](int p, int f) {
     return sortedTriple(pieces[p][kTetFace[f][0]], pieces[p][kTetFace[f][1]], pieces[p][kTetFace[f][2]]);
   };
@@ -504,7 +509,8 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   long pinchedCount = 0;
   bool any = false;
   for (int pass = 0;; ++pass) {
-    classifyFacePairs(faces, faceNeighbour, faceTag, memberships, particleGroup, hasParticle, anchor, pairs, scratch);
+    classifyFacePairs(faces, faceNeighbour, faceTag, memberships, particleGroup, hasParticle, anchor, pairs, scratch,
+                      &cache.raw, cache.changedPieces);
 
 
     // An open crack face whose vertices are all still held together elsewhere would pinch the surface

@@ -37,6 +37,21 @@ struct FacePairs {
   std::vector<size_t> single;                    // faces without a neighbour (the body's boundary)
 };
 
+// The raw kind of each face pair (glued, open, open between groups: before the slit rule), kept
+// between topology passes. It depends only on the pair's faces, its pieces' anchors and those anchors'
+// clusters and groups, so a pass classifies again only the pairs touching a piece that was cut or
+// retagged, re-anchored, or anchored to a particle whose clusters or group changed. Exact: the pairs
+// it keeps are the ones a full classification would give.
+struct RawPairCache {
+  bool valid = false;
+  std::vector<std::uint8_t> kind;     // at the lower face of each pair: kRawGlued, kRawOpen or kRawApart
+  std::vector<int> anchor;            // per piece: its anchor when its pairs were classified
+  std::vector<int> memberOffsets, memberClusters;  // the memberships then
+  std::vector<int> group;             // the particle groups then
+  bool grouped = false;               // whether groups were given
+};
+constexpr std::uint8_t kRawGlued = 1, kRawOpen = 2, kRawApart = 3;
+
 // Working storage of cutByPlane and the topology pass, kept between calls so that a fracture step does not allocate
 // (and first-touch) its per-face and per-piece arrays afresh: every fresh page costs a page fault when first
 // written, a reused one none. Holds no state: every array is overwritten before it is read.
@@ -49,6 +64,7 @@ struct TopologyScratch {
   std::vector<double> parentDistance;
   std::vector<std::uint32_t> faceMark;  // faceMark[i] == faceMarkStamp: face i already listed
   std::vector<std::uint8_t> nodeMark;   // node already listed as changed
+  std::vector<std::uint8_t> pieceStale, particleChanged;  // classifyFacePairs': what its cache cannot answer
   std::uint32_t faceMarkStamp = 0;
   // cutByPlane's
   std::vector<double> nodeDistance;
@@ -86,7 +102,8 @@ struct FractureGeometry {
     std::vector<std::uint8_t> edgeShared;     // 3·face + edge: directed edge also on another surface face
     std::vector<std::uint8_t> pinched;        // face emitted with an edge shared (see edgeShared)
     long pinchedCount = 0;                    // faces pinched
-    std::vector<int> changedPieces, changedNodes;  // by cutByPlane since the last call
+    std::vector<int> changedPieces, changedNodes;  // by cutByPlane since the last call (cut or retagged)
+    RawPairCache raw;                         // classifyFacePairs' raw pair kinds
   };
   TopologyCache topologyCache;
   TopologyScratch scratch;

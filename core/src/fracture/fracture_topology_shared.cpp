@@ -12,13 +12,43 @@ namespace cleave::fracture_detail {
 void classifyFacePairs(const std::vector<FaceRecord>& faces, const std::vector<std::array<int, 4>>& faceNeighbour,
                        const std::vector<std::array<std::uint8_t, 4>>& faceTag, const ParticleMemberships& memberships,
                        const std::vector<int>* particleGroup, const std::vector<std::uint8_t>& hasParticle,
-                       std::vector<int>& anchor, FacePairs& pairs, TopologyScratch& scratch) {
+                       std::vector<int>& anchor, FacePairs& pairs, TopologyScratch& scratch,
+                       RawPairCache* raw, const std::vector<int>& changedPieces) {
   const int np = static_cast<int>(anchor.size());
+  const size_t particles = memberships.offsets.empty() ? 0 : memberships.offsets.size() - 1;
+  // What the cached kinds cannot answer: particles whose clusters or group changed since they were
+  // classified, and (per round) pieces cut, retagged or re-anchored since.
+  std::vector<std::uint8_t>& particleChanged = scratch.particleChanged;
+  std::vector<std::uint8_t>& stale = scratch.pieceStale;
+  bool reuse = raw && raw->valid && raw->grouped == (particleGroup != nullptr) &&
+               raw->memberOffsets.size() == memberships.offsets.size() && raw->kind.size() <= faces.size();
+  if (reuse) {
+    particleChanged.assign(particles, 0);
+    const auto& now = memberships.cluster;
+    const auto& then = raw->memberClusters;
+    for (size_t i = 0; i < particles; ++i)
+      particleChanged[i] = !std::equal(now.begin() + memberships.offsets[i], now.begin() + memberships.offsets[i + 1],
+                                       then.begin() + raw->memberOffsets[i], then.begin() + raw->memberOffsets[i + 1]) ||
+                           (particleGroup && (*particleGroup)[i] != raw->group[i]);
+  }
   for (int round = 0; round < 8; ++round) {
     pairs.glued.clear();
     pairs.open.clear();
     pairs.openApart.clear();
     pairs.single.clear();
+    if (raw) {
+      if (reuse) {
+        stale.resize(static_cast<size_t>(np));
+        const size_t known = raw->anchor.size();
+        for (size_t p = 0; p < static_cast<size_t>(np); ++p)
+          stale[p] = p >= known || anchor[p] != raw->anchor[p] || particleChanged[anchor[p]];
+        if (round == 0)
+          for (int p : changedPieces) stale[p] = 1;
+      } else {
+        stale.assign(static_cast<size_t>(np), 1);
+      }
+      raw->kind.resize(faces.size(), 0);
+    }
     for (size_t a = 0; a < faces.size(); ++a) {
       const int nb = faceNeighbour[a / 4][a % 4];
       if (nb < 0) {
@@ -29,14 +59,38 @@ void classifyFacePairs(const std::vector<FaceRecord>& faces, const std::vector<s
       if (b < a) continue;  // each pair once, from its lower face
       // Face i is face i % 4 of piece i / 4 (faces[i] says the same; not read, to spare a random load).
       const size_t pa = a / 4, pb = b / 4;
-      // A crack face opens once the particles its pieces follow share no cluster; any face opens
-      // between pieces following different particle groups, so fragments follow the groups.
-      const int aa = anchor[pa], ab = anchor[pb];
-      const bool crack = faceTag[pa][a % 4] == kFaceFracture && faceTag[pb][b % 4] == kFaceFracture;
-      const bool apart = particleGroup && (*particleGroup)[aa] != (*particleGroup)[ab];
-      const bool open = apart || (crack && !shareCluster(memberships, aa, ab));
-      (open ? pairs.open : pairs.glued).emplace_back(a, b);
-      if (open) pairs.openApart.push_back(apart);
+      std::uint8_t kind;
+      if (raw && !stale[pa] && !stale[pb]) {
+        kind = raw->kind[a];
+      } else {
+        // A crack face opens once the particles its pieces follow share no cluster; any face opens
+        // between pieces following different particle groups, so fragments follow the groups.
+        const int aa = anchor[pa], ab = anchor[pb];
+        const bool crack = faceTag[pa][a % 4] == kFaceFracture && faceTag[pb][b % 4] == kFaceFracture;
+        const bool apart = particleGroup && (*particleGroup)[aa] != (*particleGroup)[ab];
+        kind = apart ? kRawApart : crack && !shareCluster(memberships, aa, ab) ? kRawOpen : kRawGlued;
+        if (raw) raw->kind[a] = kind;
+      }
+      if (kind == kRawGlued) {
+        pairs.glued.emplace_back(a, b);
+      } else {
+        pairs.open.emplace_back(a, b);
+        pairs.openApart.push_back(kind == kRawApart);
+      }
+    }
+    if (raw) {
+      // Every pair touching a stale piece was classified afresh: the cache now answers for all of them.
+      raw->anchor.assign(anchor.begin(), anchor.end());
+      if (!reuse || round == 0) {
+        raw->memberOffsets = memberships.offsets;
+        raw->memberClusters = memberships.cluster;
+        if (particleGroup) raw->group = *particleGroup;
+        else raw->group.clear();
+        raw->grouped = particleGroup != nullptr;
+        raw->valid = true;
+        particleChanged.assign(particles, 0);
+        reuse = true;
+      }
     }
     // Within one particle group a crack opens only as a slit: a crack face that would cut pieces off
     // from the rest of their group stays closed (Kruskal order over the faces: deterministic).

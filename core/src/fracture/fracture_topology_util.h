@@ -82,10 +82,13 @@ inline Tri faceVertices(const FractureGeometry& g, const FaceRecord& f) {
 // any particle corner (slivers between cracks) to the neighbour across their first open face, and
 // classifies again (at most 8 rounds; each only merges such orphans). Within one particle group a crack
 // opens only as a slit (Kruskal order over the faces, deterministic). Updates `anchor` in place.
+// With `raw`, the raw pair kinds are taken from it where still valid and it is brought up to date;
+// `changedPieces` lists the pieces whose faces or neighbours changed since it was (cutByPlane's list).
 void classifyFacePairs(const std::vector<FaceRecord>& faces, const std::vector<std::array<int, 4>>& faceNeighbour,
                        const std::vector<std::array<std::uint8_t, 4>>& faceTag, const ParticleMemberships& memberships,
                        const std::vector<int>* particleGroup, const std::vector<std::uint8_t>& hasParticle,
-                       std::vector<int>& anchor, FacePairs& pairs, TopologyScratch& scratch);
+                       std::vector<int>& anchor, FacePairs& pairs, TopologyScratch& scratch,
+                       RawPairCache* raw = nullptr, const std::vector<int>& changedPieces = {});
 
 // Gives every particle group pieces (docs/limits.md L1). A piece whose particle corners lie in several
 // groups (an uncut tet when surfaces are off; a piece no crack divided between two particles that never

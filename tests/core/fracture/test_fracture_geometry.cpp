@@ -11,7 +11,10 @@
 #include "cleave/body_asset.h"
 #include "cleave/clusters.h"
 #include "cleave/mesh_generators.h"
+#include "cleave/mesh_io.h"
+#include "cleave/surface_mesh.h"
 #include "cleave/tet_mesh.h"
+#include "cleave/tetrahedralize.h"
 #include "fracture/fracture_geometry.h"
 #include "fracture/fracture_step.h"
 #include "topology_reference.h"
@@ -311,11 +314,24 @@ TEST(FractureGeometry, CracksSnappedThroughFractureVerticesReuseThem) {
   std::mt19937 rng(21);
   std::uniform_real_distribution<double> n(-1, 1);
   Vec3 point(0.01, 0.02, -0.03);
+  // The same cracks on a copy whose surface is rebuilt after each: cracks through reused nodes retag
+  // faces of pieces they do not divide, and the cached pass must see those too (against a cold one).
+  FractureGeometry warm = g;
+  const ParticleMemberships open = memberships(mesh.vertexCount(), false);
   for (int crack = 0; crack < 12; ++crack) {
     Vec3 normal(n(rng), n(rng), n(rng));
     normal.normalize();
     g.cutByPlane(point, normal, tets, all, mesh.rest, snap, kFractureNodeReuse * 0.25);
+    warm.cutByPlane(point, normal, tets, all, mesh.rest, snap, kFractureNodeReuse * 0.25);
     for (int i = 0; i < mesh.vertexCount(); ++i) side[i] = 2 * side[i] + ((mesh.rest[i] - point).dot(normal) > -snap ? 1 : 0);
+    FractureGeometry cold = warm;
+    cold.topologyCache.valid = false;
+    warm.rebuildTopology(open, mesh.rest);
+    cold.rebuildTopology(open, mesh.rest);
+    ASSERT_EQ(warm.surfaceTriangles, cold.surfaceTriangles) << "crack " << crack;
+    ASSERT_EQ(warm.surfaceKind, cold.surfaceKind) << "crack " << crack;
+    ASSERT_EQ(warm.pieceFragment, cold.pieceFragment) << "crack " << crack;
+    ASSERT_EQ(warm.anchor, cold.anchor) << "crack " << crack;
     // The next crack passes through the fracture vertex nearest a random point, as §5.1 snaps it.
     const Vec3 target(0.4 * n(rng), 0.4 * n(rng), 0.4 * n(rng));
     int next = -1;
@@ -382,21 +398,42 @@ TEST(FractureGeometry, EveryParticleGroupOwnsPieces) {
   for (int k = 0; k < groups; ++k) EXPECT_GT(trianglesOf[k], 0) << "particle group " << k << " has no surface";
 }
 
+namespace {
+
+// The Stanford bunny (demos/assets), 0.5 m tall, tetrahedralised to about 600 vertices: an irregular
+// mesh beside the generated ones.
+Result<TetMesh> smallBunny() {
+  Result<TriangleSurface> s = readObj(std::string(CLEAVE_ASSETS) + "/bunny.obj");
+  if (!s) return Error{s.error()};
+  double lo = 1e300, hi = -1e300;
+  for (const Vec3& v : s->vertices) lo = std::min(lo, v.y()), hi = std::max(hi, v.y());
+  for (Vec3& v : s->vertices) v *= 0.5 / (hi - lo);
+  TetrahedralizeOptions options;
+  options.targetVertexCount = 600;
+  return tetrahedralizeSurface(*s, options);
+}
+
+}  // namespace
+
 // Through a real breaking run (bodies pulled apart, clusters splitting), the topology pass that reuses
 // what the last call cached gives, step by step, what a pass deriving everything afresh gives (the copy
-// made before the step, its cache dropped), bit for bit: on two meshes at one and two rings. The first
+// made before the step, its cache dropped), bit for bit: on three meshes at one and two rings. The first
 // cracking step builds the pieces with no cache on both sides; the later ones compare.
 TEST(FractureGeometry, CachedTopologyEqualsAFreshOneThroughBreakingPulls) {
   struct Case {
     const char* name;
     TetMesh mesh;
     int rings;
+    int steps = 60;
   };
   const std::vector<Case> cases = {
       {"box 1 ring", makeBox(Vec3(2, 1, 1), Eigen::Vector3i(8, 4, 4)).value(), 1},
       {"box 2 rings", makeBox(Vec3(2, 1, 1), Eigen::Vector3i(12, 6, 6)).value(), 2},
       {"capsule 1 ring", makeCapsule(0.3, 1.4, 0.15).value(), 1},
       {"capsule 2 rings", makeCapsule(0.3, 1.4, 0.15).value(), 2},
+      // The 1-ring bunny shreds (200k pieces by step 60): its first 15 steps suffice.
+      {"bunny 1 ring", smallBunny().value(), 1, 15},
+      {"bunny 2 rings", smallBunny().value(), 2, 30},
   };
   for (const Case& c : cases) {
     auto asset = cookBody(c.mesh, CookSettings{.rings = c.rings}).value();
@@ -420,7 +457,7 @@ TEST(FractureGeometry, CachedTopologyEqualsAFreshOneThroughBreakingPulls) {
       else if (t < lo[axis] + 0.1 * span) warm.pin(i, -v);
     }
     int compared = 0;
-    for (int k = 0; k < 60; ++k) {
+    for (int k = 0; k < c.steps; ++k) {
       Body fresh = warm;
       BodyInternals::state(fresh).fracture.geometry.topologyCache.valid = false;
       warm.step(1.0 / 60);
