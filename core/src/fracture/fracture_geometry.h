@@ -47,6 +47,7 @@ struct RawPairCache {
   std::vector<std::uint8_t> kind;     // at the lower face of each pair: kRawGlued, kRawOpen or kRawApart
   std::vector<int> anchor;            // per piece: its anchor when its pairs were classified
   std::vector<int> memberOffsets, memberClusters;  // the memberships then
+  std::vector<int> clusterOffsets, clusterParticles;  // and each cluster's particles (ascending)
   std::vector<int> group;             // the particle groups then
   bool grouped = false;               // whether groups were given
 };
@@ -65,6 +66,7 @@ struct TopologyScratch {
   std::vector<std::uint32_t> faceMark;  // faceMark[i] == faceMarkStamp: face i already listed
   std::vector<std::uint8_t> nodeMark;   // node already listed as changed
   std::vector<std::uint8_t> pieceStale, particleChanged;  // classifyFacePairs': what its cache cannot answer
+  std::vector<int> clusterOffsets, clusterParticles, clusterThen;  // and the clusters now, each's match then
   std::uint32_t faceMarkStamp = 0;
   // cutByPlane's
   std::vector<double> nodeDistance;

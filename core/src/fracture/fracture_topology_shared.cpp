@@ -9,6 +9,61 @@
 
 namespace cleave::fracture_detail {
 
+namespace {
+
+// Each cluster's particles (ascending) from the memberships, as offsets and a flat list.
+void clusterParticles(const ParticleMemberships& m, std::vector<int>& offsets, std::vector<int>& particles) {
+  int clusters = 0;
+  for (int c : m.cluster) clusters = std::max(clusters, c + 1);
+  offsets.assign(static_cast<size_t>(clusters) + 1, 0);
+  for (int c : m.cluster) ++offsets[c + 1];
+  for (int c = 0; c < clusters; ++c) offsets[c + 1] += offsets[c];
+  particles.resize(m.cluster.size());
+  std::vector<int> fill(offsets.begin(), offsets.end() - 1);
+  for (size_t i = 0; i + 1 < m.offsets.size(); ++i)
+    for (int e = m.offsets[i]; e < m.offsets[i + 1]; ++e) particles[fill[m.cluster[e]]++] = static_cast<int>(i);
+}
+
+// Marks the particles whose clusters, each taken as its set of particles, differ from those the cache
+// saw. A split renumbers the clusters after it (its children replace their parent in place), so clusters
+// are matched by content, walking both tables in order: only clusters of the same particles match, and
+// one left unmatched counts as new (which only marks more particles).
+void markChangedParticles(const ParticleMemberships& m, const std::vector<int>* particleGroup, const RawPairCache& raw,
+                          TopologyScratch& scratch) {
+  std::vector<int>& offsets = scratch.clusterOffsets;
+  std::vector<int>& members = scratch.clusterParticles;
+  clusterParticles(m, offsets, members);
+  const int clusters = static_cast<int>(offsets.size()) - 1, clustersThen = static_cast<int>(raw.clusterOffsets.size()) - 1;
+  auto same = [&](int now, int then) {
+    return std::equal(members.begin() + offsets[now], members.begin() + offsets[now + 1],
+                      raw.clusterParticles.begin() + raw.clusterOffsets[then],
+                      raw.clusterParticles.begin() + raw.clusterOffsets[then + 1]);
+  };
+  auto within = [&](int now, int then) {
+    return std::includes(raw.clusterParticles.begin() + raw.clusterOffsets[then],
+                         raw.clusterParticles.begin() + raw.clusterOffsets[then + 1], members.begin() + offsets[now],
+                         members.begin() + offsets[now + 1]);
+  };
+  std::vector<int>& then = scratch.clusterThen;  // cluster now → the cluster it was, −1: new
+  then.assign(static_cast<size_t>(clusters), -1);
+  for (int c = 0, t = 0; c < clusters && t < clustersThen;) {
+    if (same(c, t)) then[c++] = t++;
+    else if (within(c, t)) ++c;  // a child of cluster t
+    else ++t;                    // cluster t split (its children came before) or is gone
+  }
+  const size_t particles = m.offsets.size() - 1;
+  scratch.particleChanged.assign(particles, 0);
+  for (size_t i = 0; i < particles; ++i) {
+    bool changed = particleGroup && (*particleGroup)[i] != raw.group[i];
+    const int e0 = m.offsets[i], e1 = m.offsets[i + 1], f0 = raw.memberOffsets[i], f1 = raw.memberOffsets[i + 1];
+    changed |= e1 - e0 != f1 - f0;
+    for (int k = 0; !changed && k < e1 - e0; ++k) changed = then[m.cluster[e0 + k]] != raw.memberClusters[f0 + k];
+    scratch.particleChanged[i] = changed;
+  }
+}
+
+}  // namespace
+
 void classifyFacePairs(const std::vector<FaceRecord>& faces, const std::vector<std::array<int, 4>>& faceNeighbour,
                        const std::vector<std::array<std::uint8_t, 4>>& faceTag, const ParticleMemberships& memberships,
                        const std::vector<int>* particleGroup, const std::vector<std::uint8_t>& hasParticle,
@@ -22,15 +77,7 @@ void classifyFacePairs(const std::vector<FaceRecord>& faces, const std::vector<s
   std::vector<std::uint8_t>& stale = scratch.pieceStale;
   bool reuse = raw && raw->valid && raw->grouped == (particleGroup != nullptr) &&
                raw->memberOffsets.size() == memberships.offsets.size() && raw->kind.size() <= faces.size();
-  if (reuse) {
-    particleChanged.assign(particles, 0);
-    const auto& now = memberships.cluster;
-    const auto& then = raw->memberClusters;
-    for (size_t i = 0; i < particles; ++i)
-      particleChanged[i] = !std::equal(now.begin() + memberships.offsets[i], now.begin() + memberships.offsets[i + 1],
-                                       then.begin() + raw->memberOffsets[i], then.begin() + raw->memberOffsets[i + 1]) ||
-                           (particleGroup && (*particleGroup)[i] != raw->group[i]);
-  }
+  if (reuse) markChangedParticles(memberships, particleGroup, *raw, scratch);
   for (int round = 0; round < 8; ++round) {
     pairs.glued.clear();
     pairs.open.clear();
@@ -84,6 +131,12 @@ void classifyFacePairs(const std::vector<FaceRecord>& faces, const std::vector<s
       if (!reuse || round == 0) {
         raw->memberOffsets = memberships.offsets;
         raw->memberClusters = memberships.cluster;
+        if (reuse) {
+          raw->clusterOffsets.swap(scratch.clusterOffsets);
+          raw->clusterParticles.swap(scratch.clusterParticles);
+        } else {
+          clusterParticles(memberships, raw->clusterOffsets, raw->clusterParticles);
+        }
         if (particleGroup) raw->group = *particleGroup;
         else raw->group.clear();
         raw->grouped = particleGroup != nullptr;
