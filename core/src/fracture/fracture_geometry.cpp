@@ -163,6 +163,7 @@ void FractureGeometry::reserveGrowth(double headroom) {
   grow(c.pinched, nf);
   grow(c.raw.kind, nf);
   grow(c.raw.anchor, np);
+  grow(c.hasParticle, np);
   TopologyScratch& t = scratch;
   for (auto* v : {&t.closed, &t.pinched, &t.emitted}) grow(*v, nf);
   grow(t.edgeShared, 3 * nf);
@@ -495,8 +496,16 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   const std::vector<FaceRecord>& faces = cache.faces;
 
   FacePairs& pairs = scratch.pairs;
-  std::vector<std::uint8_t>& hasParticle = scratch.hasParticle;
-  piecesHoldingParticles(*this, hasParticle);
+  std::vector<std::uint8_t>& hasParticle = cache.hasParticle;  // re-derived for the pieces cut since
+  if (warm) {
+    hasParticle.resize(static_cast<size_t>(np), 0);
+    for (int p : cache.changedPieces) {
+      hasParticle[p] = 0;
+      for (int n : pieces[p]) hasParticle[p] |= n < particleCount;
+    }
+  } else {
+    piecesHoldingParticles(*this, hasParticle);
+  }
   // Passes: classify and emit; where a face between two particle groups still pinches the surface
   // (a piece of one group wedged between pieces of another around an edge), a particle-free piece
   // there joins the group across that face, and the pass repeats. Pieces with particle corners
@@ -761,7 +770,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     if (!any || pass >= 16) break;
     if (!adoptPinchedParticleFreePieces(pairs, pinched, hasParticle, anchor)) break;
   }
-  labelFragments(*this, pairs, heldClosed);
+  labelFragments(*this, pairs, heldClosed, &scratch.joined);
   emitSurfaceFaces(*this, faces, emittedFlag);
 }
 

@@ -106,6 +106,7 @@ struct FractureGeometry {
     long pinchedCount = 0;                    // faces pinched
     std::vector<int> changedPieces, changedNodes;  // by cutByPlane since the last call (cut or retagged)
     RawPairCache raw;                         // classifyFacePairs' raw pair kinds
+    std::vector<std::uint8_t> hasParticle;    // per piece: 1 if a corner is a particle
   };
   TopologyCache topologyCache;
   TopologyScratch scratch;

@@ -321,10 +321,14 @@ bool adoptPinchedParticleFreePieces(const FacePairs& pairs,
 }
 
 void labelFragments(FractureGeometry& g, const FacePairs& pairs,
-                    const std::vector<std::uint8_t>& heldClosed) {
+                    const std::vector<std::uint8_t>& heldClosed, const std::vector<int>* joinedByGlued) {
   const int np = static_cast<int>(g.pieces.size());
-  Dsu frag(g.scratch.fragments, static_cast<size_t>(np));
-  for (const auto& [a, b] : pairs.glued) frag.unite(static_cast<int>(a / 4), static_cast<int>(b / 4));
+  // A lower-root union-find names each component by its lowest piece whatever the order of the
+  // unions, so starting from the slit rule's (the same glued pairs) gives the same roots.
+  Dsu frag(g.scratch.fragments, joinedByGlued ? 0 : static_cast<size_t>(np));
+  if (joinedByGlued) frag.parent = *joinedByGlued;
+  else
+    for (const auto& [a, b] : pairs.glued) frag.unite(static_cast<int>(a / 4), static_cast<int>(b / 4));
   for (size_t k = 0; k < pairs.open.size(); ++k)
     if (heldClosed[k]) frag.unite(static_cast<int>(pairs.open[k].first / 4), static_cast<int>(pairs.open[k].second / 4));
 

@@ -120,7 +120,9 @@ void emitSurfaceFaces(FractureGeometry& g, const std::vector<FaceRecord>& faces,
 // fragment keeps the id its pieces had (g.pieceFragment on entry; a split fragment keeps it on the part
 // holding its lowest piece); new fragments take vacant ids, then new ones; the first call numbers by
 // lowest piece. Ids are 0 .. fragmentCount − 1 (after a merge the highest ids fill the vacancies).
+// `joinedByGlued`, if given, is a lower-root union-find parent array over the pieces already joined
+// through pairs.glued (classifyFacePairs' last one), so those unions are not made again.
 void labelFragments(FractureGeometry& g, const FacePairs& pairs,
-                    const std::vector<std::uint8_t>& heldClosed);
+                    const std::vector<std::uint8_t>& heldClosed, const std::vector<int>* joinedByGlued = nullptr);
 
 }  // namespace cleave::fracture_detail
