@@ -161,10 +161,13 @@ void FractureGeometry::reserveGrowth(double headroom) {
   grow(c.emitted, nf);
   grow(c.edgeShared, 3 * nf);
   grow(c.pinched, nf);
+  grow(c.raw.kind, nf);
+  grow(c.raw.anchor, np);
+  grow(c.hasParticle, np);
   TopologyScratch& t = scratch;
   for (auto* v : {&t.closed, &t.pinched, &t.emitted}) grow(*v, nf);
   grow(t.edgeShared, 3 * nf);
-  for (auto* v : {&t.hasParticle, &t.rootHasParticle, &t.pieceMark}) grow(*v, np);
+  for (auto* v : {&t.hasParticle, &t.rootHasParticle, &t.pieceMark, &t.pieceStale}) grow(*v, np);
   for (auto* v : {&t.candidatePair, &t.slots, &t.rootVertex}) grow(*v, nf);
   grow(t.faceMark, nf);
   for (auto* v : {&t.joined, &t.adopt, &t.fragments, &t.rootFragment, &t.previousFragment, &t.piecePosition}) grow(*v, np);
@@ -247,6 +250,8 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
           if (nq == a || nq == b || nq == c || nodeDist(nq) >= 0) continue;
           faceTag[p][off] = kFaceFracture;
           faceTag[q][k] = kFaceFracture;
+          topologyCache.changedPieces.push_back(p);  // their pairs are classified again
+          topologyCache.changedPieces.push_back(q);
           ++retagged;
         }
       }
@@ -476,6 +481,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   TopologyCache& cache = topologyCache;
   // Pieces are only ever divided in place or appended (cutByPlane), and every piece so changed is listed.
   bool warm = cache.valid && cache.faces.size() <= static_cast<size_t>(np) * 4;
+  if (!warm) cache.raw.valid = false;
   auto keyOf = [&](int p, int f) {
     return sortedTriple(pieces[p][kTetFace[f][0]], pieces[p][kTetFace[f][1]], pieces[p][kTetFace[f][2]]);
   };
@@ -490,8 +496,16 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   const std::vector<FaceRecord>& faces = cache.faces;
 
   FacePairs& pairs = scratch.pairs;
-  std::vector<std::uint8_t>& hasParticle = scratch.hasParticle;
-  piecesHoldingParticles(*this, hasParticle);
+  std::vector<std::uint8_t>& hasParticle = cache.hasParticle;  // re-derived for the pieces cut since
+  if (warm) {
+    hasParticle.resize(static_cast<size_t>(np), 0);
+    for (int p : cache.changedPieces) {
+      hasParticle[p] = 0;
+      for (int n : pieces[p]) hasParticle[p] |= n < particleCount;
+    }
+  } else {
+    piecesHoldingParticles(*this, hasParticle);
+  }
   // Passes: classify and emit; where a face between two particle groups still pinches the surface
   // (a piece of one group wedged between pieces of another around an edge), a particle-free piece
   // there joins the group across that face, and the pass repeats. Pieces with particle corners
@@ -504,7 +518,8 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   long pinchedCount = 0;
   bool any = false;
   for (int pass = 0;; ++pass) {
-    classifyFacePairs(faces, faceNeighbour, faceTag, memberships, particleGroup, hasParticle, anchor, pairs, scratch);
+    classifyFacePairs(faces, faceNeighbour, faceTag, memberships, particleGroup, hasParticle, anchor, pairs, scratch,
+                      &cache.raw, cache.changedPieces);
 
 
     // An open crack face whose vertices are all still held together elsewhere would pinch the surface
@@ -755,7 +770,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     if (!any || pass >= 16) break;
     if (!adoptPinchedParticleFreePieces(pairs, pinched, hasParticle, anchor)) break;
   }
-  labelFragments(*this, pairs, heldClosed);
+  labelFragments(*this, pairs, heldClosed, &scratch.joined);
   emitSurfaceFaces(*this, faces, emittedFlag);
 }
 

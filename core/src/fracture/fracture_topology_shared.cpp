@@ -9,16 +9,93 @@
 
 namespace cleave::fracture_detail {
 
+namespace {
+
+// Each cluster's particles (ascending) from the memberships, as offsets and a flat list.
+void clusterParticles(const ParticleMemberships& m, std::vector<int>& offsets, std::vector<int>& particles) {
+  int clusters = 0;
+  for (int c : m.cluster) clusters = std::max(clusters, c + 1);
+  offsets.assign(static_cast<size_t>(clusters) + 1, 0);
+  for (int c : m.cluster) ++offsets[c + 1];
+  for (int c = 0; c < clusters; ++c) offsets[c + 1] += offsets[c];
+  particles.resize(m.cluster.size());
+  std::vector<int> fill(offsets.begin(), offsets.end() - 1);
+  for (size_t i = 0; i + 1 < m.offsets.size(); ++i)
+    for (int e = m.offsets[i]; e < m.offsets[i + 1]; ++e) particles[fill[m.cluster[e]]++] = static_cast<int>(i);
+}
+
+// Marks the particles whose clusters, each taken as its set of particles, differ from those the cache
+// saw. A split renumbers the clusters after it (its children replace their parent in place), so clusters
+// are matched by content, walking both tables in order: only clusters of the same particles match, and
+// one left unmatched counts as new (which only marks more particles).
+void markChangedParticles(const ParticleMemberships& m, const std::vector<int>* particleGroup, const RawPairCache& raw,
+                          TopologyScratch& scratch) {
+  std::vector<int>& offsets = scratch.clusterOffsets;
+  std::vector<int>& members = scratch.clusterParticles;
+  clusterParticles(m, offsets, members);
+  const int clusters = static_cast<int>(offsets.size()) - 1, clustersThen = static_cast<int>(raw.clusterOffsets.size()) - 1;
+  auto same = [&](int now, int then) {
+    return std::equal(members.begin() + offsets[now], members.begin() + offsets[now + 1],
+                      raw.clusterParticles.begin() + raw.clusterOffsets[then],
+                      raw.clusterParticles.begin() + raw.clusterOffsets[then + 1]);
+  };
+  auto within = [&](int now, int then) {
+    return std::includes(raw.clusterParticles.begin() + raw.clusterOffsets[then],
+                         raw.clusterParticles.begin() + raw.clusterOffsets[then + 1], members.begin() + offsets[now],
+                         members.begin() + offsets[now + 1]);
+  };
+  std::vector<int>& then = scratch.clusterThen;  // cluster now → the cluster it was, −1: new
+  then.assign(static_cast<size_t>(clusters), -1);
+  for (int c = 0, t = 0; c < clusters && t < clustersThen;) {
+    if (same(c, t)) then[c++] = t++;
+    else if (within(c, t)) ++c;  // a child of cluster t
+    else ++t;                    // cluster t split (its children came before) or is gone
+  }
+  const size_t particles = m.offsets.size() - 1;
+  scratch.particleChanged.assign(particles, 0);
+  for (size_t i = 0; i < particles; ++i) {
+    bool changed = particleGroup && (*particleGroup)[i] != raw.group[i];
+    const int e0 = m.offsets[i], e1 = m.offsets[i + 1], f0 = raw.memberOffsets[i], f1 = raw.memberOffsets[i + 1];
+    changed |= e1 - e0 != f1 - f0;
+    for (int k = 0; !changed && k < e1 - e0; ++k) changed = then[m.cluster[e0 + k]] != raw.memberClusters[f0 + k];
+    scratch.particleChanged[i] = changed;
+  }
+}
+
+}  // namespace
+
 void classifyFacePairs(const std::vector<FaceRecord>& faces, const std::vector<std::array<int, 4>>& faceNeighbour,
                        const std::vector<std::array<std::uint8_t, 4>>& faceTag, const ParticleMemberships& memberships,
                        const std::vector<int>* particleGroup, const std::vector<std::uint8_t>& hasParticle,
-                       std::vector<int>& anchor, FacePairs& pairs, TopologyScratch& scratch) {
+                       std::vector<int>& anchor, FacePairs& pairs, TopologyScratch& scratch,
+                       RawPairCache* raw, const std::vector<int>& changedPieces) {
   const int np = static_cast<int>(anchor.size());
+  const size_t particles = memberships.offsets.empty() ? 0 : memberships.offsets.size() - 1;
+  // What the cached kinds cannot answer: particles whose clusters or group changed since they were
+  // classified, and (per round) pieces cut, retagged or re-anchored since.
+  std::vector<std::uint8_t>& particleChanged = scratch.particleChanged;
+  std::vector<std::uint8_t>& stale = scratch.pieceStale;
+  bool reuse = raw && raw->valid && raw->grouped == (particleGroup != nullptr) &&
+               raw->memberOffsets.size() == memberships.offsets.size() && raw->kind.size() <= faces.size();
+  if (reuse) markChangedParticles(memberships, particleGroup, *raw, scratch);
   for (int round = 0; round < 8; ++round) {
     pairs.glued.clear();
     pairs.open.clear();
     pairs.openApart.clear();
     pairs.single.clear();
+    if (raw) {
+      if (reuse) {
+        stale.resize(static_cast<size_t>(np));
+        const size_t known = raw->anchor.size();
+        for (size_t p = 0; p < static_cast<size_t>(np); ++p)
+          stale[p] = p >= known || anchor[p] != raw->anchor[p] || particleChanged[anchor[p]];
+        if (round == 0)
+          for (int p : changedPieces) stale[p] = 1;
+      } else {
+        stale.assign(static_cast<size_t>(np), 1);
+      }
+      raw->kind.resize(faces.size(), 0);
+    }
     for (size_t a = 0; a < faces.size(); ++a) {
       const int nb = faceNeighbour[a / 4][a % 4];
       if (nb < 0) {
@@ -29,14 +106,44 @@ void classifyFacePairs(const std::vector<FaceRecord>& faces, const std::vector<s
       if (b < a) continue;  // each pair once, from its lower face
       // Face i is face i % 4 of piece i / 4 (faces[i] says the same; not read, to spare a random load).
       const size_t pa = a / 4, pb = b / 4;
-      // A crack face opens once the particles its pieces follow share no cluster; any face opens
-      // between pieces following different particle groups, so fragments follow the groups.
-      const int aa = anchor[pa], ab = anchor[pb];
-      const bool crack = faceTag[pa][a % 4] == kFaceFracture && faceTag[pb][b % 4] == kFaceFracture;
-      const bool apart = particleGroup && (*particleGroup)[aa] != (*particleGroup)[ab];
-      const bool open = apart || (crack && !shareCluster(memberships, aa, ab));
-      (open ? pairs.open : pairs.glued).emplace_back(a, b);
-      if (open) pairs.openApart.push_back(apart);
+      std::uint8_t kind;
+      if (raw && !stale[pa] && !stale[pb]) {
+        kind = raw->kind[a];
+      } else {
+        // A crack face opens once the particles its pieces follow share no cluster; any face opens
+        // between pieces following different particle groups, so fragments follow the groups.
+        const int aa = anchor[pa], ab = anchor[pb];
+        const bool crack = faceTag[pa][a % 4] == kFaceFracture && faceTag[pb][b % 4] == kFaceFracture;
+        const bool apart = particleGroup && (*particleGroup)[aa] != (*particleGroup)[ab];
+        kind = apart ? kRawApart : crack && !shareCluster(memberships, aa, ab) ? kRawOpen : kRawGlued;
+        if (raw) raw->kind[a] = kind;
+      }
+      if (kind == kRawGlued) {
+        pairs.glued.emplace_back(a, b);
+      } else {
+        pairs.open.emplace_back(a, b);
+        pairs.openApart.push_back(kind == kRawApart);
+      }
+    }
+    if (raw) {
+      // Every pair touching a stale piece was classified afresh: the cache now answers for all of them.
+      raw->anchor.assign(anchor.begin(), anchor.end());
+      if (!reuse || round == 0) {
+        raw->memberOffsets = memberships.offsets;
+        raw->memberClusters = memberships.cluster;
+        if (reuse) {
+          raw->clusterOffsets.swap(scratch.clusterOffsets);
+          raw->clusterParticles.swap(scratch.clusterParticles);
+        } else {
+          clusterParticles(memberships, raw->clusterOffsets, raw->clusterParticles);
+        }
+        if (particleGroup) raw->group = *particleGroup;
+        else raw->group.clear();
+        raw->grouped = particleGroup != nullptr;
+        raw->valid = true;
+        particleChanged.assign(particles, 0);
+        reuse = true;
+      }
     }
     // Within one particle group a crack opens only as a slit: a crack face that would cut pieces off
     // from the rest of their group stays closed (Kruskal order over the faces: deterministic).
@@ -214,10 +321,14 @@ bool adoptPinchedParticleFreePieces(const FacePairs& pairs,
 }
 
 void labelFragments(FractureGeometry& g, const FacePairs& pairs,
-                    const std::vector<std::uint8_t>& heldClosed) {
+                    const std::vector<std::uint8_t>& heldClosed, const std::vector<int>* joinedByGlued) {
   const int np = static_cast<int>(g.pieces.size());
-  Dsu frag(g.scratch.fragments, static_cast<size_t>(np));
-  for (const auto& [a, b] : pairs.glued) frag.unite(static_cast<int>(a / 4), static_cast<int>(b / 4));
+  // A lower-root union-find names each component by its lowest piece whatever the order of the
+  // unions, so starting from the slit rule's (the same glued pairs) gives the same roots.
+  Dsu frag(g.scratch.fragments, joinedByGlued ? 0 : static_cast<size_t>(np));
+  if (joinedByGlued) frag.parent = *joinedByGlued;
+  else
+    for (const auto& [a, b] : pairs.glued) frag.unite(static_cast<int>(a / 4), static_cast<int>(b / 4));
   for (size_t k = 0; k < pairs.open.size(); ++k)
     if (heldClosed[k]) frag.unite(static_cast<int>(pairs.open[k].first / 4), static_cast<int>(pairs.open[k].second / 4));
 

@@ -82,10 +82,13 @@ inline Tri faceVertices(const FractureGeometry& g, const FaceRecord& f) {
 // any particle corner (slivers between cracks) to the neighbour across their first open face, and
 // classifies again (at most 8 rounds; each only merges such orphans). Within one particle group a crack
 // opens only as a slit (Kruskal order over the faces, deterministic). Updates `anchor` in place.
+// With `raw`, the raw pair kinds are taken from it where still valid and it is brought up to date;
+// `changedPieces` lists the pieces whose faces or neighbours changed since it was (cutByPlane's list).
 void classifyFacePairs(const std::vector<FaceRecord>& faces, const std::vector<std::array<int, 4>>& faceNeighbour,
                        const std::vector<std::array<std::uint8_t, 4>>& faceTag, const ParticleMemberships& memberships,
                        const std::vector<int>* particleGroup, const std::vector<std::uint8_t>& hasParticle,
-                       std::vector<int>& anchor, FacePairs& pairs, TopologyScratch& scratch);
+                       std::vector<int>& anchor, FacePairs& pairs, TopologyScratch& scratch,
+                       RawPairCache* raw = nullptr, const std::vector<int>& changedPieces = {});
 
 // Gives every particle group pieces (docs/limits.md L1). A piece whose particle corners lie in several
 // groups (an uncut tet when surfaces are off; a piece no crack divided between two particles that never
@@ -117,7 +120,9 @@ void emitSurfaceFaces(FractureGeometry& g, const std::vector<FaceRecord>& faces,
 // fragment keeps the id its pieces had (g.pieceFragment on entry; a split fragment keeps it on the part
 // holding its lowest piece); new fragments take vacant ids, then new ones; the first call numbers by
 // lowest piece. Ids are 0 .. fragmentCount − 1 (after a merge the highest ids fill the vacancies).
+// `joinedByGlued`, if given, is a lower-root union-find parent array over the pieces already joined
+// through pairs.glued (classifyFacePairs' last one), so those unions are not made again.
 void labelFragments(FractureGeometry& g, const FacePairs& pairs,
-                    const std::vector<std::uint8_t>& heldClosed);
+                    const std::vector<std::uint8_t>& heldClosed, const std::vector<int>* joinedByGlued = nullptr);
 
 }  // namespace cleave::fracture_detail
