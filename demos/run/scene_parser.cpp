@@ -206,6 +206,7 @@ void readFracture(JsonObject& parent, FractureSettings& f) {
   f.maxCracksPerStep = integer(o, "maxCracksPerStep", f.maxCracksPerStep, R::maxCracksPerStep);
   f.maxDivisionPiecesPerStep =
       integer(o, "maxDivisionPiecesPerStep", f.maxDivisionPiecesPerStep, R::maxDivisionPiecesPerStep);
+  f.crackSpread = integer(o, "crackSpread", f.crackSpread, R::crackSpread);
   f.minClusterSize = integer(o, "minClusterSize", f.minClusterSize, R::minClusterSize);
   f.crackSmoothing = number(o, "crackSmoothing", f.crackSmoothing, R::crackSmoothing);
   f.snapRadius = number(o, "snapRadius", f.snapRadius, R::snapRadius);
@@ -247,6 +248,7 @@ BodySettings readSettings(JsonObject& parent, const Vec3& gravity, const BodySet
                      : method == "warmQuaternion" ? RotationMethod::WarmQuaternion
                                                   : RotationMethod::WarmNewton;
   s.quaternionIterations = integer(o, "quaternionIterations", s.quaternionIterations, R::quaternionIterations);
+  s.linearGoals = number(o, "linearGoals", s.linearGoals, R::linearGoals);
   s.gravity = o.vec3("gravity", s.gravity, R::gravityComponent.hi);
   s.linearDamping = number(o, "linearDamping", s.linearDamping, R::linearDamping);
   s.maxSpeed = number(o, "maxSpeed", s.maxSpeed, R::maxSpeed);

@@ -26,6 +26,8 @@ struct FractureSettings {
   int maxCracksPerStep = 64;      // budget: at most this many crack planes per step (the rest wait for later steps)
   int maxDivisionPiecesPerStep = 1000000000;  // budget: pieces in the cracks' regions per step, the surface work
                                         // (the first crack always runs; later ones wait once it is spent)
+  int crackSpread = 0;            // overlaps: a crack also splits clusters straddling its plane this many overlaps
+                                  // beyond the broken cluster's own (0 = the paper: the clusters overlapping it)
   int minClusterSize = 4;         // particles: smaller clusters after a split are rigid-only (no fracture test)
   double crackSmoothing = 0;      // weight (dimensionless) of nearby fracture-surface normals in the crack normal (0 = paper)
   double snapRadius = 1.0;        // §5 snapping: search radius for existing fracture vertices, × the broken
@@ -50,6 +52,8 @@ struct BodySettings {
   RotationSource rotationSource = RotationSource::Apq;
   RotationMethod rotationMethod = RotationMethod::WarmNewton;  // exact; Svd is the slow reference
   int quaternionIterations = 3;  // iterations per pass of RotationMethod::WarmQuaternion (only)
+  double linearGoals = 0;        // β ∈ [0, 1]: goals (β·F/∛det F + (1 − β)·R)q + c, Müller 2005's linear mode
+                                 // with volume kept, so a squash bulges sideways (0 = rigid goals, the paper)
   Vec3 gravity = Vec3(0, -9.81, 0);            // m/s², Y up as in Bullet's demos
   double linearDamping = 0;                    // 1/s: velocities decay as exp(−linearDamping·dt) each step
   double maxSpeed = 1e4;                       // m/s: particle speeds are clamped to this (a safety net)
@@ -72,6 +76,7 @@ inline constexpr SettingRange iterations{1, 10000};
 inline constexpr SettingRange substeps{1, 1000};
 inline constexpr SettingRange stiffness{0, 1};
 inline constexpr SettingRange quaternionIterations{1, 100};
+inline constexpr SettingRange linearGoals{0, 1};
 inline constexpr SettingRange gravityComponent{-1e4, 1e4};  // m/s²
 inline constexpr SettingRange linearDamping{0, 1e4};       // 1/s
 inline constexpr SettingRange maxSpeed{1e-6, 1e9};         // m/s
@@ -81,6 +86,7 @@ inline constexpr SettingRange deformationLimit{0, 1e3, true};  // and ≥ toughn
 inline constexpr SettingRange maxSplitsPerStep{1, 1e6};
 inline constexpr SettingRange maxCracksPerStep{1, 1e6};
 inline constexpr SettingRange maxDivisionPiecesPerStep{1, 1e9};
+inline constexpr SettingRange crackSpread{0, 1e6};
 inline constexpr SettingRange minClusterSize{1, 1e6};
 inline constexpr SettingRange crackSmoothing{0, 1};
 inline constexpr SettingRange snapRadius{0, 10};

@@ -6,6 +6,7 @@
 #include <functional>
 
 #include "body_state.h"
+#include "solver/linear_goals.h"
 #include "solver/plasticity.h"
 #include "solver/shape_matching.h"
 
@@ -98,6 +99,8 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
     const bool last = it + 1 == settings.iterations;
     matchClusters(b, e, *s.clusters, s.clusterRest, restRef, s.p, settings.rotationSource, settings.rotationMethod,
                   settings.quaternionIterations, s.warmRotation, last ? &s.rotation : nullptr, s.centre, s.goalFrame);
+    if (settings.linearGoals > 0)
+      blendLinearGoals(b, e, *s.clusters, s.clusterRest, restRef, s.p, s.centre, settings.linearGoals, s.goalFrame);
     if (last)
       for (int c = b; c < e; ++c) s.centre[c] += origin;  // back to world space (the goal pass uses the frames)
   };

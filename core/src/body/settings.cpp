@@ -25,6 +25,7 @@ Result<void> validateSettings(const BodySettings& s) {
   if (!R::stiffness.contains(s.stiffness)) return outOfRange("stiffness", R::stiffness, s.stiffness);
   if (!R::quaternionIterations.contains(s.quaternionIterations))
     return outOfRange("quaternionIterations", R::quaternionIterations, s.quaternionIterations);
+  if (!R::linearGoals.contains(s.linearGoals)) return outOfRange("linearGoals", R::linearGoals, s.linearGoals);
   for (int k = 0; k < 3; ++k)
     if (!R::gravityComponent.contains(s.gravity[k]))
       return outOfRange("gravity (each component)", R::gravityComponent, s.gravity[k], "m/s²");
@@ -43,6 +44,7 @@ Result<void> validateSettings(const BodySettings& s) {
     return outOfRange("fracture.maxCracksPerStep", R::maxCracksPerStep, f.maxCracksPerStep);
   if (!R::maxDivisionPiecesPerStep.contains(f.maxDivisionPiecesPerStep))
     return outOfRange("fracture.maxDivisionPiecesPerStep", R::maxDivisionPiecesPerStep, f.maxDivisionPiecesPerStep);
+  if (!R::crackSpread.contains(f.crackSpread)) return outOfRange("fracture.crackSpread", R::crackSpread, f.crackSpread);
   if (!R::minClusterSize.contains(f.minClusterSize))
     return outOfRange("fracture.minClusterSize", R::minClusterSize, f.minClusterSize);
   if (!R::crackSmoothing.contains(f.crackSmoothing))

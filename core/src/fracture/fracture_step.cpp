@@ -277,6 +277,32 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
         --budget;
       }
     }
+    // crackSpread: the crack goes on through the clusters that straddle its plane and overlap one it split,
+    // that many overlaps further (breadth first, ascending within each hop).
+    for (int hop = 0, from = 0; hop < fs.crackSpread && from < static_cast<int>(split.size()) && budget > 0; ++hop) {
+      const int to = static_cast<int>(split.size());
+      std::vector<int> next;
+      for (int j = from; j < to; ++j)
+        for (int k = s.clusters->memberOffsets[split[j]]; k < s.clusters->memberOffsets[split[j] + 1]; ++k) {
+          const int i = s.clusters->members[k];
+          for (int e = s.memberships.offsets[i]; e < s.memberships.offsets[i + 1]; ++e)
+            if (planOf[s.memberships.cluster[e]] < 0) next.push_back(s.memberships.cluster[e]);
+        }
+      std::sort(next.begin(), next.end());
+      next.erase(std::unique(next.begin(), next.end()), next.end());
+      for (int c : next) {
+        if (budget <= 0) break;
+        bool pos = false, neg = false;
+        for (int k = s.clusters->memberOffsets[c]; k < s.clusters->memberOffsets[c + 1]; ++k)
+          ((rest[s.clusters->members[k]] - o).dot(n) > -snapEpsilon ? pos : neg) = true;
+        if (pos && neg) {
+          planOf[c] = plan;
+          split.push_back(c);
+          --budget;
+        }
+      }
+      from = to;
+    }
     if (split.empty()) continue;
     if (surfaces) {
       // The crack's region: every tet touching a member of a split cluster, so the patch spans the whole
