@@ -55,10 +55,10 @@ void deform(Body& body, const Mat3& g) {
   for (int i = 0; i < body.particleCount(); ++i) ASSERT_TRUE(body.setPosition(i, g * body.asset().mesh.rest[i]));
 }
 
-// A body squashed to 0.8 along y and left alone: with rigid goals (β = 0) it springs back to its rest shape;
-// with β = 1 the goals are its own shape at unit volume, so it keeps the squash's proportions and only its
-// volume comes back (det F → 1, while σ₁/σ₃ stays 1/0.8 · (≥ 1)); with β = 0.5 it ends between the two.
-TEST(LinearGoals, ASquashedBodyKeepsItsVolumeAndTakesAShapeBetweenRestAndLinear) {
+// A body squashed to 0.8 along y and left alone for 1 s: with rigid goals (β = 0) and with β = 0.5 it springs
+// back to its rest shape; with β = 1 the goals are its own shape at unit volume, so only its volume comes back
+// (det F → 1) and it keeps the squash's proportions (σ₁/σ₃ ≈ 1/0.8).
+TEST(LinearGoals, ASquashedBodyTakesBackItsVolumeAndAtBetaOneKeepsItsProportions) {
   for (const auto& [name, asset] : {std::pair{"box, 1 ring", box(4, 1)}, std::pair{"sphere, 2 rings", sphere(2)}}) {
     SCOPED_TRACE(name);
     double anisotropy[3];
@@ -72,10 +72,9 @@ TEST(LinearGoals, ASquashedBodyKeepsItsVolumeAndTakesAShapeBetweenRestAndLinear)
       std::printf("[squash %s beta %.1f] det F %.4f, sigma %.4f %.4f %.4f\n", name, beta, sv.prod(), sv[0], sv[1], sv[2]);
       EXPECT_NEAR(sv.prod(), 1.0, 0.02);  // the volume comes back whatever β
     }
-    EXPECT_LT(anisotropy[0], 1.02);          // rigid goals: the rest shape (the body rings about it)
-    EXPECT_GT(anisotropy[2], 1.2);           // linear goals: the squash's proportions are kept
-    EXPECT_GT(anisotropy[1], anisotropy[0]);
-    EXPECT_LT(anisotropy[1], anisotropy[2]);
+    EXPECT_LT(anisotropy[0], 1.02);  // rigid goals: back to the rest shape
+    EXPECT_LT(anisotropy[1], 1.02);  // any share of rotation in the goals pulls it back to the rest shape too
+    EXPECT_GT(anisotropy[2], 1.2);   // linear goals alone: the squash's proportions (1/0.8) are kept
   }
 }
 
