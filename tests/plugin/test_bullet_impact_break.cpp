@@ -96,7 +96,16 @@ struct Landing {
   double tension = 0, squash = 0;  // largest σ₁ − 1 and 1 − σ₃ of any cluster over the run
   double deepest = 0;              // m: the lowest particle over the run
   double seconds = 0;              // wall time of the run's steps
+  double energyRise = -1;          // largest (KE + PE) after a substep from the first contact on / before it, − 1
 };
+
+// Kinetic plus gravitational energy of the particles (J; ground at y = 0).
+double energy(const FractureBody& fb) {
+  const Body& body = fb.body();
+  double pe = 0;
+  for (int i = 0; i < body.particleCount(); ++i) pe += body.asset().mass[i] * 9.81 * fb.positions()[i].y();
+  return body.kineticEnergy() + pe;
+}
 
 BodySettings bodySettings(const Throw& t) {
   BodySettings settings = presetSettings(Preset::Balanced).body;
@@ -133,11 +142,16 @@ Landing land(std::shared_ptr<const BodyAsset> asset, const Throw& t) {
   Landing r;
   r.clusters0 = body->body().clusters().count();
   const auto start = std::chrono::steady_clock::now();
+  double e0 = 0;
   for (int substep = 0; substep < 2 * t.frames; ++substep) {
+    const double before = energy(*body);
     w.world->stepSimulation(kDt / 2, 0);
-    if (r.firstContactSubstep < 0)
+    if (r.firstContactSubstep < 0) {
       for (const Vec3& j : body->body().contactImpulses())
         if (!j.isZero()) r.firstContactSubstep = substep;
+      if (r.firstContactSubstep >= 0) e0 = before;
+    }
+    if (r.firstContactSubstep >= 0) r.energyRise = std::max(r.energyRise, energy(*body) / e0 - 1);
     clusterStrains(*body, r.tension, r.squash);
     r.deepest = std::min(r.deepest, lowestY(*body));
     if (r.firstEventSubstep < 0 && !body->fractureEvents().empty()) r.firstEventSubstep = substep;
@@ -170,7 +184,8 @@ Throw brittle(double speed) {
 // The paper's Fig. 8: a sphere of 1,398 particles in 5-ring clusters thrown at the ground at 8 m/s breaks
 // into at least 3 fragments within 3 frames of its first contact; at 2 m/s it does not crack. Each part is
 // needed: with rigid goals (linearGoals 0) the squash holds no tension and nothing cracks, and with the crack
-// stopping at the broken cluster's overlaps (crackSpread 0) it cracks but stays in fewer pieces.
+// stopping at the broken cluster's overlaps (crackSpread 0) it cracks but stays in fewer pieces. No landing
+// gains energy (kinetic + gravitational, after any substep from the first contact on, over 3 and 30 frames).
 TEST(ImpactBreak, PaperSphereShattersAtEightMetresASecondNotAtTwo) {
   const auto sphere = sphereAsset();
   ASSERT_NEAR(sphere->mesh.vertexCount(), 1400, 100);
@@ -181,11 +196,17 @@ TEST(ImpactBreak, PaperSphereShattersAtEightMetresASecondNotAtTwo) {
   local.crackSpread = 0;
   const Landing rigidGoals = land(sphere, rigid);
   const Landing stopped = land(sphere, local);
+  Throw longer = brittle(8);
+  longer.frames = 30;
+  const Landing pieces = land(sphere, longer);
+  std::printf("[paper sphere 8 m/s, 30 frames] events %d, fragments %d, energy rise %.2e\n", pieces.events,
+              pieces.fragments, pieces.energyRise);
   for (const auto& [name, r] : {std::pair{"8 m/s", hard}, std::pair{"2 m/s", soft},
                                 std::pair{"8 m/s, rigid goals", rigidGoals}, std::pair{"8 m/s, crackSpread 0", stopped}})
     std::printf("[paper sphere %s] first contact substep %d, first crack %d, events %d, fragments after 3 frames %d, "
-                "deepest %.2e m\n",
-                name, r.firstContactSubstep, r.firstEventSubstep, r.events, r.fragmentsAfter3Frames, r.deepest);
+                "deepest %.2e m, energy rise %.2e\n",
+                name, r.firstContactSubstep, r.firstEventSubstep, r.events, r.fragmentsAfter3Frames, r.deepest,
+                r.energyRise);
   ASSERT_GE(hard.firstContactSubstep, 0);
   EXPECT_GE(hard.firstEventSubstep, hard.firstContactSubstep);
   EXPECT_LE(hard.firstEventSubstep, hard.firstContactSubstep + 5);  // 3 frames of two substeps
@@ -193,7 +214,10 @@ TEST(ImpactBreak, PaperSphereShattersAtEightMetresASecondNotAtTwo) {
   EXPECT_EQ(soft.events, 0);
   EXPECT_EQ(rigidGoals.events, 0);
   EXPECT_LT(stopped.fragmentsAfter3Frames, 3);
-  for (const Landing& r : {hard, soft, rigidGoals, stopped}) EXPECT_GE(r.deepest, -0.011);
+  for (const Landing& r : {hard, soft, rigidGoals, stopped, pieces}) {
+    EXPECT_GE(r.deepest, -0.011);
+    EXPECT_LE(r.energyRise, 0.005);  // the landing and the break gain no energy (KE + PE)
+  }
 }
 
 // The same law on other bodies: the sphere in 4-ring clusters and the 0.6 m box (toughness 0.05) break into
@@ -206,9 +230,10 @@ TEST(ImpactBreak, OtherBodiesBreakHardNotSoft) {
     Throw hard = brittle(8), soft = brittle(2);
     if (bunny) hard.toughness = soft.toughness = 0.25, hard.deformationLimit = soft.deformationLimit = 0.6;
     const Landing h = land(c.asset(), hard), s = land(c.asset(), soft);
-    std::printf("[%s] 8 m/s: first contact substep %d, first crack %d, events %d, fragments after 3 frames %d; "
-                "2 m/s: events %d\n",
-                c.name, h.firstContactSubstep, h.firstEventSubstep, h.events, h.fragmentsAfter3Frames, s.events);
+    std::printf("[%s] 8 m/s: first contact substep %d, first crack %d, events %d, fragments after 3 frames %d, energy "
+                "rise %.2e; 2 m/s: events %d, energy rise %.2e\n",
+                c.name, h.firstContactSubstep, h.firstEventSubstep, h.events, h.fragmentsAfter3Frames, h.energyRise,
+                s.events, s.energyRise);
     ASSERT_GE(h.firstContactSubstep, 0);
     EXPECT_GE(h.firstEventSubstep, h.firstContactSubstep);
     EXPECT_LE(h.firstEventSubstep, h.firstContactSubstep + 5);
@@ -216,6 +241,8 @@ TEST(ImpactBreak, OtherBodiesBreakHardNotSoft) {
     EXPECT_EQ(s.events, 0);
     EXPECT_GE(h.deepest, -0.011);
     EXPECT_GE(s.deepest, -0.011);
+    EXPECT_LE(h.energyRise, 0.005);
+    EXPECT_LE(s.energyRise, 0.005);
   }
 }
 
