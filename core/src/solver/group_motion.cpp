@@ -10,6 +10,10 @@ namespace {
 
 // Inertia eigenvalues below this fraction of the largest count as zero (no spin about that axis).
 constexpr double kInertiaRelativeThreshold = 1e-12;
+// inertiaInverse takes the adjugate where the least eigenvalue is surely above this fraction of the
+// largest: far above the rounding of the cofactors (~1e-16) and above kInertiaRelativeThreshold, so
+// the adjugate inverts what the pseudo-inverse would and rounding cannot fake a spin axis.
+constexpr double kAdjugateRelativeThreshold = 1e-6;
 // The largest turn a step predicts (rad): a faster spin is turned this far and moves on straight lines
 // beyond it, as no spin the step resolves turns further (and a wildly deforming fragment's I⁻¹L,
 // which is no rigid spin, cannot turn its prediction around).
@@ -17,10 +21,6 @@ constexpr double kMaxTurn = 0.5;
 // The energy projection stops once ½ u·I⁻¹u is this close to its target, relative (rounding).
 constexpr double kEnergyTolerance = 1e-15;
 constexpr int kProjectionSteps = 4;
-
-Mat3 inertiaInverse(const Mat3& second) {
-  return pseudoInverseSymmetric(second.trace() * Mat3::Identity() - second, kInertiaRelativeThreshold);
-}
 
 Mat3 cross(const Vec3& w) {
   Mat3 k;
@@ -38,23 +38,39 @@ void sumGroups(const std::vector<int>& group, int groupCount, const std::vector<
   out.velocity.assign(groupCount, Vec3::Zero());
   out.angular.assign(groupCount, Vec3::Zero());
   out.second.assign(groupCount, Mat3::Zero());
+  // A run of one group's particles (a group's particles are mostly contiguous) sums into locals,
+  // loaded at its start and stored at its end: the same adds in the same order, kept in registers.
   const int n = static_cast<int>(group.size());
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < n;) {
     const int g = group[i];
-    out.mass[g] += mass[i];
-    out.centre[g] += mass[i] * r(i);
-    out.velocity[g] += mass[i] * u(i);
+    double m = out.mass[g];
+    Vec3 centre = out.centre[g], velocity = out.velocity[g];
+    for (; i < n && group[i] == g; ++i) {
+      m += mass[i];
+      centre += mass[i] * r(i);
+      velocity += mass[i] * u(i);
+    }
+    out.mass[g] = m;
+    out.centre[g] = centre;
+    out.velocity[g] = velocity;
   }
   for (int g = 0; g < groupCount; ++g) {
     const double inv = out.mass[g] > 0 ? 1.0 / out.mass[g] : 0.0;
     out.centre[g] *= inv;
     out.velocity[g] *= inv;
   }
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < n;) {
     const int g = group[i];
-    const Vec3 d = r(i) - out.centre[g];
-    out.angular[g] += mass[i] * d.cross(u(i) - out.velocity[g]);
-    out.second[g].noalias() += mass[i] * d * d.transpose();
+    const Vec3 centre = out.centre[g], velocity = out.velocity[g];
+    Vec3 angular = out.angular[g];
+    Mat3 second = out.second[g];
+    for (; i < n && group[i] == g; ++i) {
+      const Vec3 d = r(i) - centre;
+      angular += mass[i] * d.cross(u(i) - velocity);
+      second.noalias() += mass[i] * d * d.transpose();
+    }
+    out.angular[g] = angular;
+    out.second[g] = second;
   }
 }
 
@@ -94,6 +110,26 @@ Mat3 freeRotation(const Vec3& l, const Mat3& iInv, const Vec3& omega, double h) 
 
 }  // namespace
 
+Mat3 inertiaInverse(const Mat3& second) {
+  const Mat3 inertia = second.trace() * Mat3::Identity() - second;
+  // Entries within 1e±90 keep every product of three in range (no overflow, no loss to underflow).
+  const double scale = inertia.cwiseAbs().maxCoeff();
+  if (!(scale >= 1e-90 && scale <= 1e90)) return pseudoInverseSymmetric(inertia, kInertiaRelativeThreshold);
+  // Cofactors of the symmetric I (Cramer's rule: I⁻¹ = adj(I) / det I).
+  const double a = inertia(0, 0), b = inertia(1, 1), c = inertia(2, 2);
+  const double d = inertia(0, 1), e = inertia(1, 2), f = inertia(0, 2);
+  const double c00 = b * c - e * e, c11 = a * c - f * f, c22 = a * b - d * d;
+  const double c01 = f * e - d * c, c02 = d * e - f * b, c12 = d * f - a * e;
+  const double det = a * c00 + d * c01 + f * c02;
+  // λmin ≥ det / (λ1λ2 + λ1λ3 + λ2λ3) = det / (c00 + c11 + c22) and λmax ≤ trace: a sure bound.
+  if (!(det > kAdjugateRelativeThreshold * inertia.trace() * (c00 + c11 + c22)))
+    return pseudoInverseSymmetric(inertia, kInertiaRelativeThreshold);
+  const double inv = 1.0 / det;
+  Mat3 r;
+  r << c00 * inv, c01 * inv, c02 * inv, c01 * inv, c11 * inv, c12 * inv, c02 * inv, c12 * inv, c22 * inv;
+  return r;
+}
+
 void measureGroupMotion(const std::vector<int>& group, int groupCount, const std::vector<double>& mass,
                         const std::vector<std::uint8_t>& heldParticle, const Vec3& origin, const std::vector<Vec3>& x,
                         const std::vector<Vec3>& p, double h, GroupMotion& motion) {
@@ -125,11 +161,19 @@ void measureGroupMotion(const std::vector<int>& group, int groupCount, const std
 
 void rotateOffsets(int begin, int end, const std::vector<int>& group, const GroupMotion& motion, double h,
                    const Vec3& origin, const std::vector<Vec3>& x, std::vector<Vec3>& p) {
-  for (int i = begin; i < end; ++i) {
+  // The group's motion is read once per run of its particles (p could alias it otherwise).
+  for (int i = begin; i < end;) {
     const int g = group[i];
-    if (motion.held[g]) continue;
-    const Vec3 d = (x[i] - origin) - motion.predicted.centre[g];
-    p[i] += (motion.rotation[g] * d - d) - h * motion.spin[g].cross(d);
+    if (motion.held[g]) {
+      ++i;
+      continue;
+    }
+    const Mat3 r = motion.rotation[g];
+    const Vec3 c = motion.predicted.centre[g], spin = motion.spin[g];
+    for (; i < end && group[i] == g; ++i) {
+      const Vec3 d = (x[i] - origin) - c;
+      p[i] += (r * d - d) - h * spin.cross(d);
+    }
   }
 }
 
@@ -210,13 +254,19 @@ void restoreMomenta(const std::vector<int>& group, int groupCount, const std::ve
     after.angular[g] = inertiaInverse(after.second[g]) * (target - after.angular[g]);
   }
   const int n = static_cast<int>(group.size());
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < n;) {
     const int g = group[i];
-    if (motion.held[g]) continue;
-    Vec3 vi = v[i] + after.velocity[g] + after.angular[g].cross((x[i] - origin) - after.centre[g]);
-    const double speed2 = vi.squaredNorm();
-    if (speed2 > maxSpeed * maxSpeed) vi *= maxSpeed / std::sqrt(speed2);
-    v[i] = vi;
+    if (motion.held[g]) {
+      ++i;
+      continue;
+    }
+    const Vec3 dv = after.velocity[g], dw = after.angular[g], c = after.centre[g];  // once per run (v could alias them)
+    for (; i < n && group[i] == g; ++i) {
+      Vec3 vi = v[i] + dv + dw.cross((x[i] - origin) - c);
+      const double speed2 = vi.squaredNorm();
+      if (speed2 > maxSpeed * maxSpeed) vi *= maxSpeed / std::sqrt(speed2);
+      v[i] = vi;
+    }
   }
 }
 
