@@ -84,17 +84,10 @@ void prepareSplitBuffers(BodyState& s, double headroom) {
   s.centre.reserve(nc);
 }
 
-void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& settings, TaskSystem& tasks) {
-  const FractureSettings& fs = settings.fracture;
+void measureDeformations(BodyState& s, TaskSystem& tasks) {
   FractureState& f = s.fracture;
-  f.events.clear();
-  const int nc = s.clusters->count();
-  f.cooling.resize(nc, 0);
-
-  // Detection: principal stretch of F = Apq·Aqq⁻¹ of every cluster at the end-of-step positions, taken
-  // relative to the body's reference particle (as Body::step takes its sums).
-  auto t0 = Clock::now();
   const int particles = static_cast<int>(s.x.size());
+  const int nc = s.clusters->count();
   f.relative.resize(particles);
   if (particles > 0) {
     const Vec3 origin = s.x[s.referenceParticle];
@@ -102,6 +95,28 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
       for (int i = b; i < e; ++i) f.relative[i] = s.x[i] - origin;
     });
   }
+  f.deformation.resize(nc);
+  tasks.parallelFor(nc, kDetectionGrain, [&](int begin, int end) {
+    bool massive[kRotationBatch];
+    for (int c0 = begin; c0 < end; c0 += kRotationBatch)
+      clusterDeformationsBySums(c0, std::min(end - c0, kRotationBatch), *s.clusters, s.clusterRest, f.relative,
+                                f.deformation.data() + c0, massive);
+  });
+}
+
+void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& settings, TaskSystem& tasks,
+                    bool deformationsFromLastPass) {
+  const FractureSettings& fs = settings.fracture;
+  FractureState& f = s.fracture;
+  f.events.clear();
+  const int nc = s.clusters->count();
+  f.cooling.resize(nc, 0);
+
+  // Detection: principal stretch of F = Apq·Aqq⁻¹ of every cluster, as the step's last cluster pass
+  // left it or, without one, at the positions x (measureDeformations).
+  auto t0 = Clock::now();
+  const int particles = static_cast<int>(s.x.size());
+  if (!deformationsFromLastPass) measureDeformations(s, tasks);
   f.probes.resize(nc);
   f.tested.resize(nc);
   f.candidate.resize(nc);
@@ -123,26 +138,28 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
     if (s.held[i])
       for (int e = s.memberships.offsets[i]; e < s.memberships.offsets[i + 1]; ++e) f.gripped[s.memberships.cluster[e]] = 1;
   tasks.parallelFor(nc, kDetectionGrain, [&](int begin, int end) {
-    // Blocks of one batch of cluster sums (clusterDeformationsBySums); their SVDs hold the FP environment once.
+    // Blocks of one batch; their SVDs hold the FP environment once.
     constexpr int kBlock = kRotationBatch;
     for (int c0 = begin; c0 < end; c0 += kBlock) {
-      Mat3 F[kBlock], deformation[kBlock];
-      bool massive[kBlock];
+      Mat3 F[kBlock];
       int which[kBlock];
       int m = 0;
       const int n = std::min(end - c0, kBlock);
-      clusterDeformationsBySums(c0, n, *s.clusters, s.clusterRest, f.relative, deformation, massive);
       for (int c = c0; c < c0 + n; ++c) {
         f.tested[c] = f.candidate[c] = 0;
         const int k0 = s.clusters->memberOffsets[c], k1 = s.clusters->memberOffsets[c + 1];
         if (k1 - k0 < fs.minClusterSize || !(s.clusterRest.mass[c] > 0)) continue;
         if (f.gripped[c]) continue;
         f.tested[c] = 1;
-        const Mat3& fc = deformation[c - c0];
-        const Mat3 ftf = fc.transpose() * fc;
-        const bool tensionOutOfReach = ftf.cwiseAbs().rowwise().sum().maxCoeff() < below;
+        const Mat3& fc = f.deformation[c];
+        // FᵀF's six entries (dot products of F's columns) and its rows' sums of |entries|.
+        const Vec3 a = fc.col(0), b = fc.col(1), d = fc.col(2);
+        const double g00 = a.dot(a), g11 = b.dot(b), g22 = d.dot(d);
+        const double g01 = std::abs(a.dot(b)), g02 = std::abs(a.dot(d)), g12 = std::abs(b.dot(d));
+        const double row0 = g00 + g01 + g02, row1 = g01 + g11 + g12, row2 = g02 + g12 + g22;
+        const bool tensionOutOfReach = std::max(row0, std::max(row1, row2)) < below;
         const bool compressionOutOfReach =
-            !compression || (2 * ftf.diagonal() - ftf.cwiseAbs().rowwise().sum()).minCoeff() > above;
+            !compression || std::min(g00 - g01 - g02, std::min(g11 - g01 - g12, g22 - g02 - g12)) > above;
         if (tensionOutOfReach && compressionOutOfReach) {
           if (f.cooling[c]) f.cooling[c] = 0;  // strain < toughness
           continue;
