@@ -47,13 +47,6 @@ bool anyParticle(TaskSystem& tasks, const WorkBlocks& blocks, const Pred& pred) 
   return found.load();
 }
 
-// Whether fracture detection reads F from the step's last cluster pass (Body::step has it kept) rather
-// than from sums of its own at the end positions: not in ductile mode, where plasticity changes the
-// rest shapes after that pass.
-bool detectsFromLastPass(const BodySettings& settings) {
-  return settings.fracture.enabled && !settings.plasticity.enabled;
-}
-
 // One substep of h seconds: predict, `iterations` shape-matching passes with the contacts inside, the
 // velocity update, the groups' momenta restored, plasticity. False when the state turned non-finite or
 // out of bounds (the caller freezes the body).
@@ -99,17 +92,12 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
   s.goalFrame.resize(nc);
   const auto& rest = asset.mesh.rest;
   const Vec3 restRef = n > 0 ? rest[s.referenceParticle] : Vec3::Zero();
-  // The step's last cluster pass keeps each cluster's F for fracture detection: the deformation the
-  // solve ends with, but for the last goal pass (detection then needs no pass of its own).
-  const bool keepDeformation = lastSubstep && detectsFromLastPass(settings);
-  if (keepDeformation) s.fracture.deformation.resize(nc);
   // Built once per substep, not per iteration (a std::function of a large closure allocates).
   const std::function<void(int, int, int)> match = [&](int it, int bb, int be) {
     const int b = blocks.clusterStart[bb], e = blocks.clusterStart[be];
     const bool last = it + 1 == settings.iterations;
     matchClusters(b, e, *s.clusters, s.clusterRest, restRef, s.p, settings.rotationSource, settings.rotationMethod,
-                  settings.quaternionIterations, s.warmRotation, last ? &s.rotation : nullptr, s.centre, s.goalFrame,
-                  last && keepDeformation ? &s.fracture.deformation : nullptr);
+                  settings.quaternionIterations, s.warmRotation, last ? &s.rotation : nullptr, s.centre, s.goalFrame);
     if (last)
       for (int c = b; c < e; ++c) s.centre[c] += origin;  // back to world space (the goal pass uses the frames)
   };
@@ -267,7 +255,7 @@ void Body::step(double dt, std::span<const ParticleContact> contacts, TaskSystem
 
   s.fracture.events.clear();
   if (settings_.fracture.enabled) {
-    detectAndSplit(s, *asset_, settings_, tasks, detectsFromLastPass(settings_));
+    detectAndSplit(s, *asset_, settings_, tasks);
     if (settings_.fracture.surfaces) {
       const auto t1 = Clock::now();
       updateSurface(s, *asset_, tasks);

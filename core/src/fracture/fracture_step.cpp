@@ -84,10 +84,17 @@ void prepareSplitBuffers(BodyState& s, double headroom) {
   s.centre.reserve(nc);
 }
 
-void measureDeformations(BodyState& s, TaskSystem& tasks) {
+void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& settings, TaskSystem& tasks) {
+  const FractureSettings& fs = settings.fracture;
   FractureState& f = s.fracture;
-  const int particles = static_cast<int>(s.x.size());
+  f.events.clear();
   const int nc = s.clusters->count();
+  f.cooling.resize(nc, 0);
+
+  // Detection: principal stretch of F = Apq·Aqq⁻¹ of every cluster at the end-of-step positions, taken
+  // relative to the body's reference particle (as Body::step takes its sums).
+  auto t0 = Clock::now();
+  const int particles = static_cast<int>(s.x.size());
   f.relative.resize(particles);
   if (particles > 0) {
     const Vec3 origin = s.x[s.referenceParticle];
@@ -95,28 +102,6 @@ void measureDeformations(BodyState& s, TaskSystem& tasks) {
       for (int i = b; i < e; ++i) f.relative[i] = s.x[i] - origin;
     });
   }
-  f.deformation.resize(nc);
-  tasks.parallelFor(nc, kDetectionGrain, [&](int begin, int end) {
-    bool massive[kRotationBatch];
-    for (int c0 = begin; c0 < end; c0 += kRotationBatch)
-      clusterDeformationsBySums(c0, std::min(end - c0, kRotationBatch), *s.clusters, s.clusterRest, f.relative,
-                                f.deformation.data() + c0, massive);
-  });
-}
-
-void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& settings, TaskSystem& tasks,
-                    bool deformationsFromLastPass) {
-  const FractureSettings& fs = settings.fracture;
-  FractureState& f = s.fracture;
-  f.events.clear();
-  const int nc = s.clusters->count();
-  f.cooling.resize(nc, 0);
-
-  // Detection: principal stretch of F = Apq·Aqq⁻¹ of every cluster, as the step's last cluster pass
-  // left it or, without one, at the positions x (measureDeformations).
-  auto t0 = Clock::now();
-  const int particles = static_cast<int>(s.x.size());
-  if (!deformationsFromLastPass) measureDeformations(s, tasks);
   f.probes.resize(nc);
   f.tested.resize(nc);
   f.candidate.resize(nc);
@@ -138,20 +123,22 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
     if (s.held[i])
       for (int e = s.memberships.offsets[i]; e < s.memberships.offsets[i + 1]; ++e) f.gripped[s.memberships.cluster[e]] = 1;
   tasks.parallelFor(nc, kDetectionGrain, [&](int begin, int end) {
-    // Blocks of one batch; their SVDs hold the FP environment once.
+    // Blocks of one batch of cluster sums (clusterDeformationsBySums); their SVDs hold the FP environment once.
     constexpr int kBlock = kRotationBatch;
     for (int c0 = begin; c0 < end; c0 += kBlock) {
-      Mat3 F[kBlock];
+      Mat3 F[kBlock], deformation[kBlock];
+      bool massive[kBlock];
       int which[kBlock];
       int m = 0;
       const int n = std::min(end - c0, kBlock);
+      clusterDeformationsBySums(c0, n, *s.clusters, s.clusterRest, f.relative, deformation, massive);
       for (int c = c0; c < c0 + n; ++c) {
         f.tested[c] = f.candidate[c] = 0;
         const int k0 = s.clusters->memberOffsets[c], k1 = s.clusters->memberOffsets[c + 1];
         if (k1 - k0 < fs.minClusterSize || !(s.clusterRest.mass[c] > 0)) continue;
         if (f.gripped[c]) continue;
         f.tested[c] = 1;
-        const Mat3& fc = f.deformation[c];
+        const Mat3& fc = deformation[c - c0];
         // FᵀF's six entries (dot products of F's columns) and its rows' sums of |entries|.
         const Vec3 a = fc.col(0), b = fc.col(1), d = fc.col(2);
         const double g00 = a.dot(a), g11 = b.dot(b), g22 = d.dot(d);

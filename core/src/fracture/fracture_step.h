@@ -71,23 +71,16 @@ struct FractureState {
   std::vector<std::uint8_t> tested;     // #C, detection scratch: big enough, massive, not gripped
   std::vector<std::uint8_t> candidate;  // #C, detection scratch: tested, not cooling, strain > toughness
   std::vector<std::uint8_t> gripped;  // #C, detection scratch: holds a pinned particle
-  std::vector<Vec3> relative;         // #P, measureDeformations' scratch: positions relative to the reference particle
-  std::vector<Mat3> deformation;      // #C, detection's input: F = Apq·Aqq⁻¹ of each massive cluster
+  std::vector<Vec3> relative;         // #P, detection scratch: positions relative to the reference particle
   SplitBuffers split;
 };
 
 // Tests every cluster, splits the most stretched one (and all past the deformation limit) with the
 // clusters overlapping it, and divides the pieces they own. Updates the state's clusters.
 // Detection runs on `tasks` (clusters are independent; the candidates are then ordered serially, so
-// the result does not depend on the thread count); splitting is serial. It reads F from
-// fracture.deformation where deformationsFromLastPass (Body::step's last cluster pass filled it), else
-// measures it at the positions x first.
+// the result does not depend on the thread count); splitting is serial.
 void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
-                    TaskSystem& tasks = serialTaskSystem(), bool deformationsFromLastPass = false);
-
-// fracture.deformation at the positions x, taken relative to the body's reference particle (as
-// Body::step takes its sums): clusterDeformationsBySums of every cluster.
-void measureDeformations(BodyState& s, TaskSystem& tasks);
+                    TaskSystem& tasks = serialTaskSystem());
 
 // Makes sure the piece geometry exists and its topology matches the clusters.
 void ensureGeometry(BodyState& s, const BodyAsset& asset);

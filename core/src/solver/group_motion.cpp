@@ -10,10 +10,6 @@ namespace {
 
 // Inertia eigenvalues below this fraction of the largest count as zero (no spin about that axis).
 constexpr double kInertiaRelativeThreshold = 1e-12;
-// inertiaInverse takes the adjugate where the least eigenvalue is surely above this fraction of the
-// largest: far above the rounding of the cofactors (~1e-16) and above kInertiaRelativeThreshold, so
-// the adjugate inverts what the pseudo-inverse would and rounding cannot fake a spin axis.
-constexpr double kAdjugateRelativeThreshold = 1e-6;
 // The largest turn a step predicts (rad): a faster spin is turned this far and moves on straight lines
 // beyond it, as no spin the step resolves turns further (and a wildly deforming fragment's I⁻¹L,
 // which is no rigid spin, cannot turn its prediction around).
@@ -21,6 +17,10 @@ constexpr double kMaxTurn = 0.5;
 // The energy projection stops once ½ u·I⁻¹u is this close to its target, relative (rounding).
 constexpr double kEnergyTolerance = 1e-15;
 constexpr int kProjectionSteps = 4;
+
+Mat3 inertiaInverse(const Mat3& second) {
+  return pseudoInverseSymmetric(second.trace() * Mat3::Identity() - second, kInertiaRelativeThreshold);
+}
 
 Mat3 cross(const Vec3& w) {
   Mat3 k;
@@ -109,26 +109,6 @@ Mat3 freeRotation(const Vec3& l, const Mat3& iInv, const Vec3& omega, double h) 
 }
 
 }  // namespace
-
-Mat3 inertiaInverse(const Mat3& second) {
-  const Mat3 inertia = second.trace() * Mat3::Identity() - second;
-  // Entries within 1e±90 keep every product of three in range (no overflow, no loss to underflow).
-  const double scale = inertia.cwiseAbs().maxCoeff();
-  if (!(scale >= 1e-90 && scale <= 1e90)) return pseudoInverseSymmetric(inertia, kInertiaRelativeThreshold);
-  // Cofactors of the symmetric I (Cramer's rule: I⁻¹ = adj(I) / det I).
-  const double a = inertia(0, 0), b = inertia(1, 1), c = inertia(2, 2);
-  const double d = inertia(0, 1), e = inertia(1, 2), f = inertia(0, 2);
-  const double c00 = b * c - e * e, c11 = a * c - f * f, c22 = a * b - d * d;
-  const double c01 = f * e - d * c, c02 = d * e - f * b, c12 = d * f - a * e;
-  const double det = a * c00 + d * c01 + f * c02;
-  // λmin ≥ det / (λ1λ2 + λ1λ3 + λ2λ3) = det / (c00 + c11 + c22) and λmax ≤ trace: a sure bound.
-  if (!(det > kAdjugateRelativeThreshold * inertia.trace() * (c00 + c11 + c22)))
-    return pseudoInverseSymmetric(inertia, kInertiaRelativeThreshold);
-  const double inv = 1.0 / det;
-  Mat3 r;
-  r << c00 * inv, c01 * inv, c02 * inv, c01 * inv, c11 * inv, c12 * inv, c02 * inv, c12 * inv, c22 * inv;
-  return r;
-}
 
 void measureGroupMotion(const std::vector<int>& group, int groupCount, const std::vector<double>& mass,
                         const std::vector<std::uint8_t>& heldParticle, const Vec3& origin, const std::vector<Vec3>& x,

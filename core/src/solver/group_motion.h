@@ -61,12 +61,6 @@ struct GroupMotion {
   std::vector<double> rollingBudget;  // N·m·s
 };
 
-// A group's inverse inertia from its second moment S (GroupSums::second): the pseudo-inverse of
-// I = tr(S)·1 − S, eigenvalues below 1e-12 of the largest taken as zero (no spin about that axis).
-// Where I is far from singular (least eigenvalue surely above 1e-6 of the largest) by its adjugate
-// over its determinant, the same matrix to rounding, without an eigen-solver.
-Mat3 inertiaInverse(const Mat3& second);
-
 // Fills `motion` from positions x − o and predicted velocities (p − (x − o))/h (step 1 above).
 void measureGroupMotion(const std::vector<int>& group, int groupCount, const std::vector<double>& mass,
                         const std::vector<std::uint8_t>& heldParticle, const Vec3& origin, const std::vector<Vec3>& x,

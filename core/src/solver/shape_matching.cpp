@@ -313,13 +313,12 @@ bool prefetchesOffsets(const Clusters& clusters) {
 void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRest& rest, const Vec3& restRef,
                    const std::vector<Vec3>& p, RotationSource source, RotationMethod method,
                    int quaternionIterations, std::vector<Quat>& warm, std::vector<Mat3>* rotation,
-                   std::vector<Vec3>& centre, std::vector<GoalFrame>& frame, std::vector<Mat3>* deformation) {
+                   std::vector<Vec3>& centre, std::vector<GoalFrame>& frame) {
   const bool avx = useAvx();
   if (method == RotationMethod::Svd) {
     for (int c = begin; c < end; ++c) {
       Mat3 a;
       const bool used = clusterMatrix(c, clusters, rest, p, source, avx, centre[c], a.data(), 1);
-      if (used && deformation) (*deformation)[c] = source == RotationSource::Apq ? Mat3(a * rest.aqqInverse[c]) : a;
       const Mat3 r = used ? extractRotation(a, method, warm[c], quaternionIterations) : Mat3::Identity();
       if (rotation) (*rotation)[c] = r;
       goalFrame(c, rest, restRef, r, centre[c], frame[c]);
@@ -349,15 +348,13 @@ void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRe
     {
       fillLanesSse2(c0, n, prefetchEnd, memberOffsets, members, offset, mass, p.data(), centre.data() + c0, lanes.a, used);
     }
-    if (source != RotationSource::Apq || deformation)
+    if (source != RotationSource::Apq)
       for (int l = 0; l < n; ++l) {
         if (!used[l]) continue;
         Mat3 apq;
         for (int e = 0; e < 9; ++e) apq.data()[e] = lanes.a[e][l];
         const Mat3 m = apq * rest.aqqInverse[c0 + l];
-        if (deformation) (*deformation)[c0 + l] = m;
-        if (source != RotationSource::Apq)
-          for (int e = 0; e < 9; ++e) lanes.a[e][l] = m.data()[e];
+        for (int e = 0; e < 9; ++e) lanes.a[e][l] = m.data()[e];
       }
     for (int l = 0; l < L; ++l) lanes.setStart(l, used[l] ? warm[c0 + l] : Quat::Identity());
     if (method == RotationMethod::WarmNewton) {

@@ -34,13 +34,11 @@ struct alignas(32) GoalFrame {
 // Müller 2005 eq. 7–8; F = Apq·Aqq⁻¹ as Jones et al. 2016. Writes centre, warm start and goal frame
 // of c (the frame exactly as makeGoalFrames makes it from the rotation and centre, with r⁰ =
 // restRef) and, if rotation is not null, its rotation (Body::step asks for it in the last iteration
-// only: the frames carry what the goal pass needs). If deformation is not null, F = Apq·Aqq⁻¹ of each
-// massive cluster too, as clusterDeformationBySums gives it at p (massless clusters: not written).
+// only: the frames carry what the goal pass needs).
 void matchClusters(int begin, int end, const Clusters& clusters, const ClusterRest& rest, const Vec3& restRef,
                    const std::vector<Vec3>& p, RotationSource source, RotationMethod method,
                    int quaternionIterations, std::vector<Quat>& warm, std::vector<Mat3>* rotation,
-                   std::vector<Vec3>& centre, std::vector<GoalFrame>& frame,
-                   std::vector<Mat3>* deformation = nullptr);
+                   std::vector<Vec3>& centre, std::vector<GoalFrame>& frame);
 
 // Whether the cluster sums (matchClusters, clusterDeformationBySums) prefetch this table's rest offsets
 // ahead of the loop: where the offsets take at least kPrefetchFromBytes (shape_matching.cpp), too much
