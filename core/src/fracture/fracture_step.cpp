@@ -139,10 +139,14 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
         if (f.gripped[c]) continue;
         f.tested[c] = 1;
         const Mat3& fc = deformation[c - c0];
-        const Mat3 ftf = fc.transpose() * fc;
-        const bool tensionOutOfReach = ftf.cwiseAbs().rowwise().sum().maxCoeff() < below;
+        // FᵀF's six entries (dot products of F's columns) and its rows' sums of |entries|.
+        const Vec3 a = fc.col(0), b = fc.col(1), d = fc.col(2);
+        const double g00 = a.dot(a), g11 = b.dot(b), g22 = d.dot(d);
+        const double g01 = std::abs(a.dot(b)), g02 = std::abs(a.dot(d)), g12 = std::abs(b.dot(d));
+        const double row0 = g00 + g01 + g02, row1 = g01 + g11 + g12, row2 = g02 + g12 + g22;
+        const bool tensionOutOfReach = std::max(row0, std::max(row1, row2)) < below;
         const bool compressionOutOfReach =
-            !compression || (2 * ftf.diagonal() - ftf.cwiseAbs().rowwise().sum()).minCoeff() > above;
+            !compression || std::min(g00 - g01 - g02, std::min(g11 - g01 - g12, g22 - g02 - g12)) > above;
         if (tensionOutOfReach && compressionOutOfReach) {
           if (f.cooling[c]) f.cooling[c] = 0;  // strain < toughness
           continue;

@@ -38,23 +38,39 @@ void sumGroups(const std::vector<int>& group, int groupCount, const std::vector<
   out.velocity.assign(groupCount, Vec3::Zero());
   out.angular.assign(groupCount, Vec3::Zero());
   out.second.assign(groupCount, Mat3::Zero());
+  // A run of one group's particles (a group's particles are mostly contiguous) sums into locals,
+  // loaded at its start and stored at its end: the same adds in the same order, kept in registers.
   const int n = static_cast<int>(group.size());
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < n;) {
     const int g = group[i];
-    out.mass[g] += mass[i];
-    out.centre[g] += mass[i] * r(i);
-    out.velocity[g] += mass[i] * u(i);
+    double m = out.mass[g];
+    Vec3 centre = out.centre[g], velocity = out.velocity[g];
+    for (; i < n && group[i] == g; ++i) {
+      m += mass[i];
+      centre += mass[i] * r(i);
+      velocity += mass[i] * u(i);
+    }
+    out.mass[g] = m;
+    out.centre[g] = centre;
+    out.velocity[g] = velocity;
   }
   for (int g = 0; g < groupCount; ++g) {
     const double inv = out.mass[g] > 0 ? 1.0 / out.mass[g] : 0.0;
     out.centre[g] *= inv;
     out.velocity[g] *= inv;
   }
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < n;) {
     const int g = group[i];
-    const Vec3 d = r(i) - out.centre[g];
-    out.angular[g] += mass[i] * d.cross(u(i) - out.velocity[g]);
-    out.second[g].noalias() += mass[i] * d * d.transpose();
+    const Vec3 centre = out.centre[g], velocity = out.velocity[g];
+    Vec3 angular = out.angular[g];
+    Mat3 second = out.second[g];
+    for (; i < n && group[i] == g; ++i) {
+      const Vec3 d = r(i) - centre;
+      angular += mass[i] * d.cross(u(i) - velocity);
+      second.noalias() += mass[i] * d * d.transpose();
+    }
+    out.angular[g] = angular;
+    out.second[g] = second;
   }
 }
 
@@ -125,11 +141,19 @@ void measureGroupMotion(const std::vector<int>& group, int groupCount, const std
 
 void rotateOffsets(int begin, int end, const std::vector<int>& group, const GroupMotion& motion, double h,
                    const Vec3& origin, const std::vector<Vec3>& x, std::vector<Vec3>& p) {
-  for (int i = begin; i < end; ++i) {
+  // The group's motion is read once per run of its particles (p could alias it otherwise).
+  for (int i = begin; i < end;) {
     const int g = group[i];
-    if (motion.held[g]) continue;
-    const Vec3 d = (x[i] - origin) - motion.predicted.centre[g];
-    p[i] += (motion.rotation[g] * d - d) - h * motion.spin[g].cross(d);
+    if (motion.held[g]) {
+      ++i;
+      continue;
+    }
+    const Mat3 r = motion.rotation[g];
+    const Vec3 c = motion.predicted.centre[g], spin = motion.spin[g];
+    for (; i < end && group[i] == g; ++i) {
+      const Vec3 d = (x[i] - origin) - c;
+      p[i] += (r * d - d) - h * spin.cross(d);
+    }
   }
 }
 
@@ -210,13 +234,19 @@ void restoreMomenta(const std::vector<int>& group, int groupCount, const std::ve
     after.angular[g] = inertiaInverse(after.second[g]) * (target - after.angular[g]);
   }
   const int n = static_cast<int>(group.size());
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < n;) {
     const int g = group[i];
-    if (motion.held[g]) continue;
-    Vec3 vi = v[i] + after.velocity[g] + after.angular[g].cross((x[i] - origin) - after.centre[g]);
-    const double speed2 = vi.squaredNorm();
-    if (speed2 > maxSpeed * maxSpeed) vi *= maxSpeed / std::sqrt(speed2);
-    v[i] = vi;
+    if (motion.held[g]) {
+      ++i;
+      continue;
+    }
+    const Vec3 dv = after.velocity[g], dw = after.angular[g], c = after.centre[g];  // once per run (v could alias them)
+    for (; i < n && group[i] == g; ++i) {
+      Vec3 vi = v[i] + dv + dw.cross((x[i] - origin) - c);
+      const double speed2 = vi.squaredNorm();
+      if (speed2 > maxSpeed * maxSpeed) vi *= maxSpeed / std::sqrt(speed2);
+      v[i] = vi;
+    }
   }
 }
 
