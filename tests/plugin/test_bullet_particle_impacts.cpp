@@ -27,6 +27,15 @@ double lowestY(const FractureBody& body) {
   return y;
 }
 
+// A static ground plane (friction 0.8) and on it a cleave box of `size` (m, `cells` per side), particle
+// contacts on, sleeping off; not yet added to the world.
+std::unique_ptr<FractureBody> boxOnGround(TestWorld& w, double size, int cells, int rings) {
+  w.addRigid(w.own(std::make_unique<btStaticPlaneShape>(btVector3(0, 1, 0), 0)), 0, btVector3(0, 0, 0), 0, 0.8f);
+  BulletCouplingSettings c = atParticles();
+  c.sleeping = false;
+  return makeBody(boxAsset(size, cells, rings), btVector3(0, btScalar(size / 2), 0), BodySettings{}, c);
+}
+
 struct Smash {
   int fragments = 1;
   double ballSpeed = 0;  // m/s along the throw at the end
@@ -67,10 +76,8 @@ TEST(ParticleImpacts, BulletBoxRestsOnACleaveBody) {
   for (const int rings : {2, 3}) {
     SCOPED_TRACE(rings);
     TestWorld w;
-    w.addRigid(w.own(std::make_unique<btStaticPlaneShape>(btVector3(0, 1, 0), 0)), 0, btVector3(0, 0, 0), 0, 0.8f);
-    BulletCouplingSettings c = atParticles();
-    c.sleeping = false;
-    auto body = makeBody(boxAsset(0.6, 6, rings), btVector3(0, 0.3f, 0), BodySettings{}, c);
+    auto body = boxOnGround(w, 0.6, 6, rings);
+    const BulletCouplingSettings& c = body->couplingSettings();
     btRigidBody* crate = w.addRigid(w.own(std::make_unique<btBoxShape>(btVector3(0.2f, 0.2f, 0.2f))), 100,
                                     btVector3(0, 0.805f, 0));
     crate->forceActivationState(DISABLE_DEACTIVATION);
@@ -105,10 +112,8 @@ TEST(ParticleImpacts, UserIndicesOnTheProxiesChangeNothing) {
   for (const int rings : {1, 2}) {
     SCOPED_TRACE(rings);
     TestWorld w;
-    w.addRigid(w.own(std::make_unique<btStaticPlaneShape>(btVector3(0, 1, 0), 0)), 0, btVector3(0, 0, 0), 0, 0.8f);
-    BulletCouplingSettings c = atParticles();
-    c.sleeping = false;
-    auto body = makeBody(boxAsset(0.4, 4, rings), btVector3(0, 0.2f, 0), BodySettings{}, c);
+    auto body = boxOnGround(w, 0.4, 4, rings);
+    const BulletCouplingSettings& c = body->couplingSettings();
     body->addToWorld(w.world.get());
     for (int p = 0; p < body->proxyCount(); ++p) {
       body->proxy(p)->setUserIndex(0);
