@@ -12,25 +12,13 @@
 
 #include "cleave/presets.h"
 #include "cleave/tetrahedralize.h"
+#include "bunny_asset.h"
 #include "plugin_test_world.h"
 
 namespace cleave::bullet::test {
 namespace {
 
 constexpr btScalar kDt = btScalar(1.0 / 60.0);
-
-std::shared_ptr<const BodyAsset> bunnyAsset() {
-  static std::shared_ptr<const BodyAsset> asset = [] {
-    TriangleSurface s = readObj(std::string(CLEAVE_ASSETS) + "/bunny.obj").value();
-    double lo = 1e300, hi = -1e300;
-    for (const Vec3& v : s.vertices) lo = std::min(lo, v.y()), hi = std::max(hi, v.y());
-    for (Vec3& v : s.vertices) v *= 0.48 / (hi - lo);  // 0.48 m tall, as in the bunny_ears scene
-    TetrahedralizeOptions options;
-    options.targetVertexCount = 900;
-    return cookBody(tetrahedralizeSurface(s, options).value(), CookSettings{.density = 1000, .rings = 2}).value();
-  }();
-  return asset;
-}
 
 struct Case {
   const char* name;

@@ -270,8 +270,8 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
     affected.erase(std::unique(affected.begin(), affected.end()), affected.end());
     std::vector<int> split;
     const int plan = static_cast<int>(plans.size());
-    for (int c : affected) {
-      if (planOf[c] >= 0 || budget <= 0) continue;
+    // Cluster c joins this crack if its members lie on both sides of the plane.
+    auto splitIfStraddling = [&](int c) {
       bool pos = false, neg = false;
       for (int k = s.clusters->memberOffsets[c]; k < s.clusters->memberOffsets[c + 1]; ++k)
         ((rest[s.clusters->members[k]] - o).dot(n) > -snapEpsilon ? pos : neg) = true;
@@ -280,6 +280,10 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
         split.push_back(c);
         --budget;
       }
+    };
+    for (int c : affected) {
+      if (planOf[c] >= 0 || budget <= 0) continue;
+      splitIfStraddling(c);
     }
     // crackSpread: the crack goes on through the clusters that straddle its plane and overlap one it split,
     // that many overlaps further (breadth first, ascending within each hop).
@@ -296,14 +300,7 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
       next.erase(std::unique(next.begin(), next.end()), next.end());
       for (int c : next) {
         if (budget <= 0) break;
-        bool pos = false, neg = false;
-        for (int k = s.clusters->memberOffsets[c]; k < s.clusters->memberOffsets[c + 1]; ++k)
-          ((rest[s.clusters->members[k]] - o).dot(n) > -snapEpsilon ? pos : neg) = true;
-        if (pos && neg) {
-          planOf[c] = plan;
-          split.push_back(c);
-          --budget;
-        }
+        splitIfStraddling(c);
       }
       from = to;
     }
