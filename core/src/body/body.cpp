@@ -33,21 +33,6 @@ void forParticleBlocks(TaskSystem& tasks, const WorkBlocks& blocks, const F& bod
                     [&](int b, int e) { body(blocks.particleStart[b], blocks.particleStart[e]); });
 }
 
-// True when pred(i) holds for some particle; each range of the task system tests its own particles
-// (and stops at its first hit), so no thread reads another's.
-template <class Pred>
-bool anyParticle(TaskSystem& tasks, const WorkBlocks& blocks, const Pred& pred) {
-  std::atomic<bool> found{false};
-  forParticleBlocks(tasks, blocks, [&](int b, int e) {
-    for (int i = b; i < e; ++i)
-      if (pred(i)) {
-        found.store(true, std::memory_order_relaxed);
-        return;
-      }
-  });
-  return found.load();
-}
-
 // One substep of h seconds: predict, `iterations` shape-matching passes with the contacts inside, the
 // velocity update, the groups' momenta restored, plasticity. False when the state turned non-finite or
 // out of bounds (the caller freezes the body).
@@ -86,7 +71,6 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
   GroupMotion& motion = s.groupMotion;
   measureGroupMotion(s.group, s.groupCount, mass, s.held, origin, s.x, s.p, h, motion);
   forParticleBlocks(tasks, blocks, [&](int b, int e) { rotateOffsets(b, e, s.group, motion, h, origin, s.x, s.p); });
-  advanceWarmStarts(0, nc, *s.clusters, s.group, motion, s.warmRotation);
   s.stats.predictMs += msSince(t0);
 
   t0 = Clock::now();
@@ -94,9 +78,12 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
   const auto& rest = asset.mesh.rest;
   const Vec3 restRef = n > 0 ? rest[s.referenceParticle] : Vec3::Zero();
   // Built once per substep, not per iteration (a std::function of a large closure allocates).
+  // The warm starts turn in the first pass and the quarantine check of the prediction runs in the last,
+  // each on the thread whose blocks they are: no pass of their own, and no thread writes another's data.
   const std::function<void(int, int, int)> match = [&](int it, int bb, int be) {
     const int b = blocks.clusterStart[bb], e = blocks.clusterStart[be];
     const bool last = it + 1 == settings.iterations;
+    if (it == 0) advanceWarmStarts(b, e, *s.clusters, s.group, motion, s.warmRotation);
     matchClusters(b, e, *s.clusters, s.clusterRest, restRef, s.p, settings.rotationSource, settings.rotationMethod,
                   settings.quaternionIterations, s.warmRotation, last ? &s.rotation : nullptr, s.centre, s.goalFrame);
     if (settings.linearGoals > 0)
@@ -106,10 +93,17 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
   };
   s.contactShift.assign(contacts.size(), Vec3::Zero());
   const bool touching = !s.contactTable.index.empty();
-  const std::function<void(int, int, int)> move = [&](int, int bb, int be) {
+  std::atomic<bool> nonFinite{false};
+  const std::function<void(int, int, int)> move = [&](int it, int bb, int be) {
     const int b = blocks.particleStart[bb], e = blocks.particleStart[be];
     moveTowardGoals(b, e, s.memberships, s.goalFrame, rest, restRef, settings.stiffness, s.held, s.p);
     if (touching) projectContacts(b, e, s.contactTable, contacts, h, origin, s.x, mass, s.held, s.p, s.contactShift);
+    if (it + 1 == settings.iterations)
+      for (int i = b; i < e; ++i)
+        if (!isFinite(s.p[i])) {
+          nonFinite.store(true, std::memory_order_relaxed);
+          break;
+        }
   };
   // Each iteration: the clusters' goal frames, then the particles toward their goals (one job on a pool),
   // block by block.
@@ -118,7 +112,7 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
   s.stats.clustersMatched += static_cast<std::int64_t>(nc) * settings.iterations;
 
   // Quarantine: a non-finite prediction leaves the last good state in place and freezes the body.
-  if (anyParticle(tasks, blocks, [&](int i) { return !isFinite(s.p[i]); })) return false;
+  if (nonFinite.load()) return false;
   const double decay = settings.linearDamping > 0 ? std::exp(-settings.linearDamping * h) : 1.0;
   forParticleBlocks(tasks, blocks, [&](int b, int e) {
     updateVelocities(b, e, h, settings.linearDamping, settings.maxSpeed, origin, s.x, s.p, s.v);
@@ -140,8 +134,9 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
     s.pushRolling.push_back(contacts[k].rolling * std::max(0.0, contacts[k].normal.dot(impulse)));
   }
   // What the passes took from each free group's momenta, back as a rigid motion (the contacts' impulses kept).
-  restoreMomenta(s.group, s.groupCount, mass, decay, settings.maxSpeed, origin, s.x, s.v, s.pushParticle, s.pushImpulse,
-                 s.pushRolling, motion);
+  measureMomentaLoss(s.group, s.groupCount, mass, decay, origin, s.x, s.v, s.pushParticle, s.pushImpulse, s.pushRolling,
+                     motion);
+  forParticleBlocks(tasks, blocks, [&](int b, int e) { restoreMomenta(b, e, s.group, motion, settings.maxSpeed, origin, s.x, s.v); });
   s.stats.shapeMatchingMs += msSince(t0);
 
   if (settings.plasticity.enabled) {

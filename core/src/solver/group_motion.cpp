@@ -195,10 +195,10 @@ void transportVelocities(int begin, int end, const std::vector<int>& group, cons
   }
 }
 
-void restoreMomenta(const std::vector<int>& group, int groupCount, const std::vector<double>& mass, double decay,
-                    double maxSpeed, const Vec3& origin, const std::vector<Vec3>& x, std::vector<Vec3>& v,
-                    std::span<const int> impulseParticle, std::span<const Vec3> impulse, std::span<const double> rolling,
-                    GroupMotion& motion) {
+void measureMomentaLoss(const std::vector<int>& group, int groupCount, const std::vector<double>& mass, double decay,
+                        const Vec3& origin, const std::vector<Vec3>& x, const std::vector<Vec3>& v,
+                        std::span<const int> impulseParticle, std::span<const Vec3> impulse,
+                        std::span<const double> rolling, GroupMotion& motion) {
   const GroupSums& before = motion.predicted;
   GroupSums& after = motion.after;
   sumGroups(
@@ -233,15 +233,19 @@ void restoreMomenta(const std::vector<int>& group, int groupCount, const std::ve
     }
     after.angular[g] = inertiaInverse(after.second[g]) * (target - after.angular[g]);
   }
-  const int n = static_cast<int>(group.size());
-  for (int i = 0; i < n;) {
+}
+
+void restoreMomenta(int begin, int end, const std::vector<int>& group, const GroupMotion& motion, double maxSpeed,
+                    const Vec3& origin, const std::vector<Vec3>& x, std::vector<Vec3>& v) {
+  const GroupSums& after = motion.after;
+  for (int i = begin; i < end;) {
     const int g = group[i];
     if (motion.held[g]) {
       ++i;
       continue;
     }
     const Vec3 dv = after.velocity[g], dw = after.angular[g], c = after.centre[g];  // once per run (v could alias them)
-    for (; i < n && group[i] == g; ++i) {
+    for (; i < end && group[i] == g; ++i) {
       Vec3 vi = v[i] + dv + dw.cross((x[i] - origin) - c);
       const double speed2 = vi.squaredNorm();
       if (speed2 > maxSpeed * maxSpeed) vi *= maxSpeed / std::sqrt(speed2);

@@ -19,7 +19,7 @@
 //  4. give back what the passes took: v += Δω × (x − c), I·Δω = e^(−d·h)·L − L′, with L′, c and I the
 //     group's after the update, which changes neither the group's linear momentum nor its relative
 //     motion; and the rounding the passes left in its linear momentum, as a uniform Δv̄
-//     (restoreMomenta).
+//     (measureMomentaLoss, restoreMomenta).
 // Pins, forces, gravity, damping, velocities set before the step and contacts in the passes change the momenta as they
 // should: the predicted motion includes them, and the restoration only returns the passes' loss.
 // Every sum over particles runs in particle order on one thread (the per-particle passes are
@@ -49,13 +49,13 @@ struct GroupSums {
 
 struct GroupMotion {
   GroupSums predicted;  // of the predicted motion
-  GroupSums after;      // after the velocity update (restoreMomenta's scratch)
+  GroupSums after;      // after the velocity update (measureMomentaLoss's scratch; then what it gives back)
   // The rigid turn over the step: held (a held particle: no rigid treatment), ω and R (zero and
   // identity where held or not spinning).
   std::vector<std::uint8_t> held;
   std::vector<Vec3> spin;  // rad/s
   std::vector<Mat3> rotation;
-  // restoreMomenta's scratch: the contacts' impulse and its moment about c′ per group.
+  // measureMomentaLoss's scratch: the contacts' impulse and its moment about c′ per group.
   std::vector<Vec3> contactLinear;   // N·s
   std::vector<Vec3> contactAngular;  // N·m·s
   std::vector<double> rollingBudget;  // N·m·s
@@ -79,17 +79,22 @@ void advanceWarmStarts(int begin, int end, const Clusters& clusters, const std::
 void transportVelocities(int begin, int end, const std::vector<int>& group, const GroupMotion& motion, double h,
                          double decay, const Vec3& origin, const std::vector<Vec3>& x, std::vector<Vec3>& v);
 
-// Step 4 for every group not held: v += Δv̄ + Δω × (x − o − c), Δv̄ = decay·(v̄ + J/M) − v̄′,
-// I·Δω = decay·(L + Σ r × j) − L′ (primes: the sums at (x, v)); speeds clamped to maxSpeed again. J = Σ j
-// are the impulses the contacts gave the group's particles in the passes (impulse[k] on particle
-// impulseParticle[k], N·s, summed in that order; r its final offset from c′), which the passes' loss must
-// not take back; then |decay·(L + Σ r × j)| is cut by up to Σ rolling[k] (N·m·s, the contacts' rolling
-// resistance times their normal impulse), along it.
+// Step 4, what to give back to every group not held: Δv̄ = decay·(v̄ + J/M) − v̄′ and
+// I·Δω = decay·(L + Σ r × j) − L′ (primes: the sums at (x, v)), into motion.after's velocity and angular, and
+// its centre c. J = Σ j are the impulses the contacts gave the group's particles in the passes (impulse[k]
+// on particle impulseParticle[k], N·s, summed in that order; r its final offset from c′), which the passes'
+// loss must not take back; then |decay·(L + Σ r × j)| is cut by up to Σ rolling[k] (N·m·s, the contacts'
+// rolling resistance times their normal impulse), along it.
 // A group whose inertia is singular about an axis (one particle, or collinear ones) gets no spin about
 // it (pseudo-inverse).
-void restoreMomenta(const std::vector<int>& group, int groupCount, const std::vector<double>& mass, double decay,
-                    double maxSpeed, const Vec3& origin, const std::vector<Vec3>& x, std::vector<Vec3>& v,
-                    std::span<const int> impulseParticle, std::span<const Vec3> impulse, std::span<const double> rolling,
-                    GroupMotion& motion);
+void measureMomentaLoss(const std::vector<int>& group, int groupCount, const std::vector<double>& mass, double decay,
+                        const Vec3& origin, const std::vector<Vec3>& x, const std::vector<Vec3>& v,
+                        std::span<const int> impulseParticle, std::span<const Vec3> impulse,
+                        std::span<const double> rolling, GroupMotion& motion);
+
+// Particles [begin, end) of groups not held, after measureMomentaLoss: v += Δv̄ + Δω × (x − o − c), speeds
+// clamped to maxSpeed again (per particle: any split of the range gives the same bits).
+void restoreMomenta(int begin, int end, const std::vector<int>& group, const GroupMotion& motion, double maxSpeed,
+                    const Vec3& origin, const std::vector<Vec3>& x, std::vector<Vec3>& v);
 
 }  // namespace cleave

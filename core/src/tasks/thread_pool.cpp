@@ -145,6 +145,10 @@ struct ThreadPoolTaskSystem::Pool {
   alignas(64) std::atomic<bool> stalled_{false};  // a thread of the job in flight waited on a descheduled one
   std::mutex mutex_;                     // with wake_: sleeping workers
   std::condition_variable wake_;
+  // Whether a notify is on its way to the sleeping workers (under mutex_; a worker clears it before it
+  // waits): jobs posted while a woken worker is not yet up do not notify again (a notify is a system call
+  // on the caller's path, and a worker takes longer to wake than several short jobs last; docs/threads.md).
+  bool wakeSent_ = false;
   std::mutex errorMutex_;  // with error_: the first exception of the job in flight
   std::exception_ptr error_;
   alignas(64) std::atomic<bool> failed_{false};  // a body of the job in flight has thrown
@@ -340,16 +344,21 @@ void ThreadPoolTaskSystem::Pool::workerLoop(int self) {
 #endif
   Mailbox& box = mailboxes_[static_cast<size_t>(self)];
   for (;;) {
-    // Poll the mailbox for a posted job for a while, then sleep until one is posted.
+    // Poll the mailbox for a posted job for a while, then sleep until one is posted. Woken, it polls
+    // again even if that job is gone (the caller ran it while it woke): the next one is near.
     unsigned long state = box.state.load(std::memory_order_acquire);
-    const auto spinUntil = std::chrono::steady_clock::now() + std::chrono::microseconds(kSpinMicroseconds);
+    auto spinUntil = std::chrono::steady_clock::now() + std::chrono::microseconds(kSpinMicroseconds);
     for (int k = 0; (state & kFlagMask) != kPosted && !stop_.load(std::memory_order_relaxed); ++k) {
       cpuRelax();
       if ((k & 255) == 255 && std::chrono::steady_clock::now() > spinUntil) {
-        std::unique_lock<std::mutex> lock(mutex_);
-        sleepers_.fetch_add(1);  // seq_cst: before re-reading the mailbox (see parallelRounds)
-        wake_.wait(lock, [&] { return stop_.load() || (box.state.load() & kFlagMask) == kPosted; });
-        sleepers_.fetch_sub(1);
+        {
+          std::unique_lock<std::mutex> lock(mutex_);
+          sleepers_.fetch_add(1);  // seq_cst: before re-reading the mailbox (see parallelRounds)
+          wakeSent_ = false;       // a notify sent before this worker waits would not wake it
+          if (!stop_.load() && (box.state.load() & kFlagMask) != kPosted) wake_.wait(lock);
+          sleepers_.fetch_sub(1);
+        }
+        spinUntil = std::chrono::steady_clock::now() + std::chrono::microseconds(kSpinMicroseconds);
       }
       state = box.state.load(std::memory_order_acquire);
     }
@@ -418,8 +427,12 @@ void ThreadPoolTaskSystem::Pool::parallelRounds(int rounds, const RoundLoop* loo
   // the mutex orders the notify after its wait.
   for (int w = 1; w < job.postCount; ++w) mailboxes_[static_cast<size_t>(w)].state.store(job.number | gateBits(0) | kPosted);
   if (sleepers_.load() > 0) {
-    { const std::lock_guard<std::mutex> lock(mutex_); }
-    wake_.notify_all();
+    bool notify = false;
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      notify = !std::exchange(wakeSent_, true);
+    }
+    if (notify) wake_.notify_all();
   }
 
   const void* const previous = tlsActivePool;  // the caller may be another pool's worker
