@@ -42,6 +42,7 @@
 
 #include "body/body_internals.h"
 #include "cleave/body.h"
+#include "cleave/thread_pool.h"
 #include "cleave/mesh_generators.h"
 #include "cleave/tet_mesh.h"
 
@@ -576,6 +577,21 @@ TEST(Quarantine, NaNVelocityInStateFreezesTheBody) {
   TrapsOff off;
   b.step(1.0 / 60);
   expectQuarantined(b, before, steps);
+}
+
+// A state within bounds whose passes go non-finite (here a cluster's rest centre, as memory corruption
+// would leave it) is caught after the last pass, on one thread and on a pool: the step is refused whole.
+TEST(Quarantine, NaNFromThePassesFreezesTheBodyOnAnyThreadCount) {
+  ThreadPoolTaskSystem pool(2);
+  for (TaskSystem* tasks : {static_cast<TaskSystem*>(&serialTaskSystem()), static_cast<TaskSystem*>(&pool)}) {
+    Body b = quarantineBody();
+    const std::vector<Vec3> before(b.positions().begin(), b.positions().end());
+    const std::int64_t steps = b.stepCount();
+    BodyInternals::state(b).clusterRest.centre[1].x() = std::numeric_limits<double>::quiet_NaN();
+    TrapsOff off;
+    b.step(1.0 / 60, *tasks);
+    expectQuarantined(b, before, steps);
+  }
 }
 
 TEST(Quarantine, InfiniteForceInStateFreezesTheBody) {

@@ -166,6 +166,35 @@ TEST(ThreadPoolTaskSystem, UsesSeveralThreads) {
   EXPECT_LE(ids.size(), 4u);
 }
 
+// Workers asleep (idle past their spin) are woken for each job, again and again: every chunk of a job
+// whose chunks wait for each other to start runs on its own thread. (A pool that skipped a needed
+// notify would leave them asleep: the caller would run every chunk after the wait's time-out.)
+TEST(ThreadPoolTaskSystem, SleepingWorkersAreWokenForEveryJob) {
+  for (int threads : {2, 4}) {
+    ThreadPoolTaskSystem pool(threads, false);
+    int together = 0;
+    constexpr int kJobs = 20;
+    for (int job = 0; job < kJobs; ++job) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(3));  // far past the workers' spin: they sleep
+      std::atomic<int> started{0};
+      std::mutex m;
+      std::vector<std::thread::id> ids;
+      pool.parallelFor(threads, 1, [&](int, int) {
+        {
+          const std::lock_guard<std::mutex> lock(m);
+          ids.push_back(std::this_thread::get_id());
+        }
+        started.fetch_add(1);
+        const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(500);
+        while (started.load() < threads && std::chrono::steady_clock::now() < until) std::this_thread::yield();
+      });
+      std::sort(ids.begin(), ids.end());
+      together += std::unique(ids.begin(), ids.end()) - ids.begin() == threads;
+    }
+    EXPECT_GE(together, kJobs / 2) << threads << " threads: jobs whose chunks each had a thread";
+  }
+}
+
 // A thread far behind (here: its first chunk sleeps) is taken over from: the caller runs more than
 // its own half of the chunks, and every chunk still runs once. (With each chunk taking 0.2 ms, the
 // worker has taken the job long before the caller is done with its segment.)
