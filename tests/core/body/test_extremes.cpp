@@ -581,16 +581,33 @@ TEST(Quarantine, NaNVelocityInStateFreezesTheBody) {
 
 // A state within bounds whose passes go non-finite (here a cluster's rest centre, as memory corruption
 // would leave it) is caught after the last pass, on one thread and on a pool: the step is refused whole.
+// The bar is one particle block (it steps alone); the box (729 particles) and the sphere have several, so
+// on the pool the bad cluster is the caller's (first) or a worker's (last).
 TEST(Quarantine, NaNFromThePassesFreezesTheBodyOnAnyThreadCount) {
   ThreadPoolTaskSystem pool(2);
-  for (TaskSystem* tasks : {static_cast<TaskSystem*>(&serialTaskSystem()), static_cast<TaskSystem*>(&pool)}) {
-    Body b = quarantineBody();
-    const std::vector<Vec3> before(b.positions().begin(), b.positions().end());
-    const std::int64_t steps = b.stepCount();
-    BodyInternals::state(b).clusterRest.centre[1].x() = std::numeric_limits<double>::quiet_NaN();
-    TrapsOff off;
-    b.step(1.0 / 60, *tasks);
-    expectQuarantined(b, before, steps);
+  std::vector<TetMesh> meshes;
+  meshes.push_back(makeMesh(MeshKind::Bar, 1.0).value());
+  meshes.push_back(makeBox(Vec3(0.8, 0.8, 0.8), Eigen::Vector3i(8, 8, 8)).value());
+  meshes.push_back(makeSphere(0.5, 0.1).value());
+  for (const TetMesh& mesh : meshes) {
+    auto asset = cookBody(TetMesh(mesh), CookSettings{.density = 1000, .rings = 1}).value();
+    for (TaskSystem* tasks : {static_cast<TaskSystem*>(&serialTaskSystem()), static_cast<TaskSystem*>(&pool)})
+      for (const bool lastCluster : {false, true}) {
+        Body b = Body::create(asset, BodySettings{}).value();
+        for (int k = 0; k < 3; ++k) b.step(1.0 / 60, *tasks);
+        const std::vector<Vec3> before(b.positions().begin(), b.positions().end());
+        const std::int64_t steps = b.stepCount();
+        const int c = lastCluster ? b.clusters().count() - 1 : 1;
+        BodyInternals::state(b).clusterRest.centre[c].x() = std::numeric_limits<double>::quiet_NaN();
+        BodySettings one;
+        one.iterations = 1;  // the NaN reaches only the cluster's members, not every block
+        ASSERT_TRUE(b.setSettings(one));
+        TrapsOff off;
+        b.step(1.0 / 60, *tasks);
+        SCOPED_TRACE(std::to_string(b.particleCount()) + " particles, cluster " + std::to_string(c) + ", " +
+                     std::to_string(tasks->workerCount()) + " threads");
+        expectQuarantined(b, before, steps);
+      }
   }
 }
 
