@@ -10,7 +10,8 @@
 // bodies that stepped; "bullet" is the whole step minus the core phases. Ratios are against the scene's
 // own median step, measured in the same run.
 //
-// usage: cleave-bench-fracture --out DIR [--frames N] [--only NAME]   (N caps each scene's frames)
+// usage: cleave-bench-fracture --out DIR [--frames N] [--only NAME] [--set KEY=JSON]
+// (N caps each scene's frames; --set adds one scene override, as cleave-run's, to every scene run)
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
@@ -51,6 +52,7 @@ int main(int argc, char** argv) {
   const std::string out = argString(argc, argv, "--out", "bench/results/local");
   const int frameCap = argInt(argc, argv, "--frames", 0);
   const std::string only = argString(argc, argv, "--only", "");
+  const std::string extra = argString(argc, argv, "--set", "");  // one more scene override, e.g. for a peer run
   std::printf("main thread pinned to CPU %d\n", pinCallingThread());
   const std::string scenes = std::string(CLEAVE_BENCH_SOURCE) + "/../demos/scenes/";
   const std::string own = std::string(CLEAVE_BENCH_SOURCE) + "/scenes/";
@@ -79,7 +81,9 @@ int main(int argc, char** argv) {
   SerialTaskSystem serial;
   for (const SceneCase& sc : cases) {
     if (!only.empty() && only != sc.name) continue;
-    auto scene = run::loadScene(sc.file, sc.overrides);
+    std::vector<std::string> overrides = sc.overrides;
+    if (!extra.empty()) overrides.push_back(extra);
+    auto scene = run::loadScene(sc.file, overrides);
     if (!scene) {
       std::fprintf(stderr, "%s: %s\n", sc.name, scene.error().c_str());
       return 2;
@@ -97,11 +101,13 @@ int main(int argc, char** argv) {
     std::vector<double> ms;
     run::WorldStepStats worst;
     int worstStep = -1, budgetSteps = 0, over = 0, events = 0;
+    long keptWhole = 0;
     const int steps = scene->frames * scene->substeps;
     for (int k = 0; k < steps; ++k) {
       const run::WorldStepStats& st = w.step();
       ms.push_back(st.stepMs);
       events += st.fractureEvents;
+      keptWhole += st.core.piecesKeptWhole;
       budgetSteps += (st.core.cracksDeferred > 0 || st.core.piecesDeferred > 0) ? 1 : 0;
       over += st.stepMs > 1000.0 / 60 ? 1 : 0;
       if (worstStep < 0 || st.stepMs > worst.stepMs) {
@@ -110,6 +116,8 @@ int main(int argc, char** argv) {
       }
     }
     const long peakKiB = peakRssKiB();
+    size_t triangles = 0;
+    for (int b = 0; b < w.bodyCount(); ++b) triangles += w.body(b).surface().triangles.size();
     const Summary s = summarize(ms);
     const StepStats& c = worst.core;
     const double bullet = std::max(0.0, worst.stepMs - corePhasesMs(c));
@@ -119,10 +127,11 @@ int main(int argc, char** argv) {
                 c.predictMs, c.shapeMatchingMs, c.cracks, c.clustersSplit, c.piecesDivided, budgetSteps, over, events,
                 w.lastStats().fragments, static_cast<double>(peakKiB) / 1024));
     std::printf("%-20s %5d particles %4d steps: median %.2f ms, worst %.2f ms at step %d (detect %.2f split %.2f "
-                "[divide %.2f] vertices %.2f topology %.2f bullet %.2f), %d over 16.7 ms, %d fragments, peak %.0f MiB\n",
+                "[divide %.2f] vertices %.2f topology %.2f bullet %.2f), %d over 16.7 ms, %d fragments, peak %.0f MiB, "
+                "%zu surface triangles, %ld pieces kept whole\n",
                 sc.name, particles, steps, s.median, s.max, worstStep, c.fractureDetectionMs, c.splittingMs,
                 c.divisionMs, c.fractureVerticesMs, c.surfaceRebuildMs, bullet, over, w.lastStats().fragments,
-                static_cast<double>(peakKiB) / 1024);
+                static_cast<double>(peakKiB) / 1024, triangles, keptWhole);
     std::fflush(stdout);
   }
   return 0;

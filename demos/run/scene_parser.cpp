@@ -210,6 +210,7 @@ void readFracture(JsonObject& parent, FractureSettings& f) {
   f.minClusterSize = integer(o, "minClusterSize", f.minClusterSize, R::minClusterSize);
   f.crackSmoothing = number(o, "crackSmoothing", f.crackSmoothing, R::crackSmoothing);
   f.snapRadius = number(o, "snapRadius", f.snapRadius, R::snapRadius);
+  f.maxPiecesPerTet = integer(o, "maxPiecesPerTet", f.maxPiecesPerTet, R::maxPiecesPerTet);
   o.finish();
 }
 

@@ -42,6 +42,7 @@ void accumulate(StepStats& into, const StepStats& s) {
   into.piecesDivided += s.piecesDivided;
   into.cracksDeferred += s.cracksDeferred;
   into.piecesDeferred += s.piecesDeferred;
+  into.piecesKeptWhole += s.piecesKeptWhole;
 }
 
 // Pins every rest-mesh particle inside each of the body's pin boxes through `pin(i, velocity)`; returns

@@ -32,6 +32,7 @@ struct StepStats {
   int piecesDivided = 0;              // pieces the cracks divided this step
   int cracksDeferred = 0;             // clusters past the deformation limit left to later steps by the budget
   int piecesDeferred = 0;             // of those, left because the step's division budget was used up
+  int piecesKeptWhole = 0;            // crossed pieces not divided: their tet held the bound on pieces per tet
   int contactsIgnored = 0;            // contacts of the step refused (see ParticleContact)
 };
 

@@ -50,6 +50,8 @@ Result<void> validateSettings(const BodySettings& s) {
   if (!R::crackSmoothing.contains(f.crackSmoothing))
     return outOfRange("fracture.crackSmoothing", R::crackSmoothing, f.crackSmoothing);
   if (!R::snapRadius.contains(f.snapRadius)) return outOfRange("fracture.snapRadius", R::snapRadius, f.snapRadius);
+  if (!R::maxPiecesPerTet.contains(f.maxPiecesPerTet))
+    return outOfRange("fracture.maxPiecesPerTet", R::maxPiecesPerTet, f.maxPiecesPerTet);
   const PlasticitySettings& pl = s.plasticity;
   if (!R::yield.contains(pl.yield)) return outOfRange("plasticity.yield", R::yield, pl.yield);
   if (!R::flowRate.contains(pl.flowRate)) return outOfRange("plasticity.flowRate", R::flowRate, pl.flowRate, "1/s");

@@ -186,7 +186,8 @@ double FractureGeometry::pieceRestVolume(int p) const {
 
 int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const std::vector<int>& seedTets,
                                  const std::vector<int>& sideParticles, const std::vector<Vec3>& particleRest,
-                                 double snapDistance, double reuseDistance) {
+                                 double snapDistance, double reuseDistance, int piecesPerTet, int* keptWholeOut) {
+  int keptWhole = 0;
   const double onPlane = std::max(snapDistance, reuseDistance);
   // Signed distance. A particle within snapDistance of the plane counts as on its + side (simulation
   // of simplicity; cluster splitting sorts particles by the same rule). A fracture node (massless)
@@ -228,6 +229,47 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
   // Pieces to divide: the seeds' pieces crossing the plane. Pieces outside the seeds that share a
   // cut edge are closed off (conforming refinement, no crack), so a crack stays a local patch.
   std::vector<int> queue, whole;
+  if (piecesPerTet > 0) {
+    // Pieces per tet bounded: a crossed piece whose tet already holds piecesPerTet pieces is not cut
+    // again. The crack passes through its fracture nodes instead (§5.2's reuse, widened): the nodes of
+    // its side without particles (the one nearer the plane if both qualify) are put on the plane. A
+    // node's distance is shared by every piece holding it, so faces stay conforming; putting a node on
+    // the plane never makes another piece cross it. Particles keep their side (the clusters' split).
+    for (int t : seedTets)
+      for (int p : originPieces[t]) {
+        if (originPieces[t].size() < static_cast<size_t>(piecesPerTet) || !straddles(p)) continue;
+        double far[2] = {0, 0};  // per side (+, −): the largest distance of its nodes
+        bool particle[2] = {false, false};
+        for (int n : pieces[p]) {
+          const double dn = nodeDist(n);
+          if (dn == 0) continue;
+          const int side = dn > 0 ? 0 : 1;
+          far[side] = std::max(far[side], std::abs(dn));
+          particle[side] |= n < particleCount;
+        }
+        if (particle[0] && particle[1]) continue;  // a first cut of an original edge: divided
+        const int side = particle[0] ? 1 : particle[1] ? 0 : (far[0] < far[1] ? 0 : 1);  // the side put on it
+        for (int n : pieces[p])
+          if (d[n] != 0 && (d[n] > 0) == (side == 0)) d[n] = 0;
+        ++keptWhole;
+        // A piece without particles follows, as a divided one would, a particle on the side it stays on.
+        if (!particle[0] && !particle[1] && (dist(particleRest[anchor[p]]) > 0) != (side == 1)) {
+          const Tet& nodes = pieces[p];
+          const Vec3 centroid = (nodeRest[nodes[0]] + nodeRest[nodes[1]] + nodeRest[nodes[2]] + nodeRest[nodes[3]]) / 4;
+          int best = -1;
+          double bestD = std::numeric_limits<double>::infinity();
+          for (int q : sideParticles)
+            if ((dist(particleRest[q]) > 0) == (side == 1)) {
+              const double dq = (particleRest[q] - centroid).squaredNorm();
+              if (dq < bestD) bestD = dq, best = q;
+            }
+          if (best >= 0) {
+            anchor[p] = best;
+            topologyCache.changedPieces.push_back(p);
+          }
+        }
+      }
+  }
   for (int t : seedTets)
     for (int p : originPieces[t]) (straddles(p) ? queue : whole).push_back(p);
   // A face of three reused nodes lies on the plane: between pieces on its two sides it is a crack face.
@@ -257,6 +299,7 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
       }
     }
   }
+  if (keptWholeOut) *keptWholeOut = keptWhole;
   if (queue.empty()) {
     if (retagged > 0) ++cutCount;
     return 0;

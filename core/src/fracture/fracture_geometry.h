@@ -133,10 +133,13 @@ struct FractureGeometry {
   // Particles within snapDistance of the plane count as on its + side; fracture nodes within
   // max(snapDistance, reuseDistance) lie on it and are reused (§5.2), and faces of three such nodes
   // between pieces on the two sides become crack faces.
+  // With piecesPerTet > 0, a crossed piece whose original tet already holds that many pieces is not
+  // cut: the nodes of its side without particles (the nearer side if both have none) are put on the
+  // plane, so the crack runs through them (FractureSettings::maxPiecesPerTet); *keptWhole counts them.
   // Returns the number of pieces divided.
   int cutByPlane(const Vec3& point, const Vec3& normal, const std::vector<int>& seedTets,
                  const std::vector<int>& sideParticles, const std::vector<Vec3>& particleRest,
-                 double snapDistance, double reuseDistance = 0);
+                 double snapDistance, double reuseDistance = 0, int piecesPerTet = 0, int* keptWhole = nullptr);
 
   // Recomputes open faces, surface vertices, fragments and surface triangles (classification and
   // fragments over every piece; surface vertices and faces re-derived only around pieces, nodes and

@@ -258,7 +258,14 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
               }
             }
           }
-      if (bestNode >= 0) o = g.nodeRest[bestNode];
+      // A snap that leaves every member of the broken cluster on one side of the plane would not break
+      // it, and the cluster would stay stretched and a candidate, step after step: it keeps its centre.
+      if (bestNode >= 0) {
+        bool pos = false, neg = false;
+        for (int k = s.clusters->memberOffsets[b]; k < s.clusters->memberOffsets[b + 1]; ++k)
+          ((rest[s.clusters->members[k]] - g.nodeRest[bestNode]).dot(n) > -snapEpsilon ? pos : neg) = true;
+        if (pos && neg) o = g.nodeRest[bestNode];
+      }
     }
     // The broken cluster and its overlapping clusters, each split only if both sides keep members.
     std::vector<int> affected;
@@ -442,9 +449,12 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   // Tetrahedra division of the pieces the split clusters own (before the clusters are replaced).
   if (surfaces) {
     const auto t1 = Clock::now();
-    for (size_t pi = 0; pi < plans.size(); ++pi)
+    for (size_t pi = 0; pi < plans.size(); ++pi) {
+      int kept = 0;
       s.stats.piecesDivided += f.geometry.cutByPlane(plans[pi].point, plans[pi].normal, planSeeds[pi], planSides[pi],
-                                                     rest, snapEpsilon, kFractureNodeReuse * edge);
+                                                     rest, snapEpsilon, kFractureNodeReuse * edge, fs.maxPiecesPerTet, &kept);
+      s.stats.piecesKeptWhole += kept;
+    }
     s.stats.divisionMs = msSince(t1);
   }
   s.stats.cracks = static_cast<int>(plans.size());

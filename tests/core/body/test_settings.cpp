@@ -39,6 +39,8 @@ std::vector<Field> fields() {
        [](BodySettings& s, double v) { s.fracture.maxCracksPerStep = int(v); }, true},
       {"fracture.maxDivisionPiecesPerStep", R::maxDivisionPiecesPerStep,
        [](BodySettings& s, double v) { s.fracture.maxDivisionPiecesPerStep = int(v); }, true},
+      {"fracture.maxPiecesPerTet", R::maxPiecesPerTet,
+       [](BodySettings& s, double v) { s.fracture.maxPiecesPerTet = int(v); }, true},
       {"fracture.minClusterSize", R::minClusterSize, [](BodySettings& s, double v) { s.fracture.minClusterSize = int(v); },
        true},
       {"fracture.compressiveToughness", R::compressiveToughness,

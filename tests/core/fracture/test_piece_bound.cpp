@@ -1,0 +1,252 @@
+// The bound on pieces per tet (FractureSettings::maxPiecesPerTet): where a mesh tet already holds that
+// many pieces, a crack divides only pieces with particles on both sides of its plane and runs through the
+// others' fracture nodes. Cracks crossing one region again and again then stop multiplying its pieces,
+// while volume, closed fragment surfaces, anchors and the incremental topology (against the from-scratch
+// reference) hold as without the bound; and breaking bodies keep separating with far fewer pieces.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <cstdio>
+#include <random>
+#include <string>
+
+#include "body/body_internals.h"
+#include "cleave/body.h"
+#include "cleave/body_asset.h"
+#include "cleave/mesh_generators.h"
+#include "cleave/mesh_io.h"
+#include "cleave/surface_mesh.h"
+#include "cleave/tet_mesh.h"
+#include "cleave/tetrahedralize.h"
+#include "dumbbell_pull_setup.h"
+#include "fracture/fracture_geometry.h"
+#include "topology_reference.h"
+
+using namespace cleave;
+
+namespace {
+
+const int kBound = FractureSettings{}.maxPiecesPerTet;
+
+// Every particle its own cluster: every crack face opens.
+ParticleMemberships apart(int n) {
+  ParticleMemberships m;
+  m.offsets.resize(n + 1);
+  m.membership.resize(n);
+  m.cluster.resize(n);
+  for (int i = 0; i <= n; ++i) m.offsets[i] = i;
+  for (int i = 0; i < n; ++i) m.membership[i] = m.cluster[i] = i;
+  return m;
+}
+
+// The Stanford bunny (demos/assets), 0.5 m tall, tetrahedralised to about 600 vertices.
+TetMesh smallBunny() {
+  TriangleSurface s = readObj(std::string(CLEAVE_ASSETS) + "/bunny.obj").value();
+  double lo = 1e300, hi = -1e300;
+  for (const Vec3& v : s.vertices) lo = std::min(lo, v.y()), hi = std::max(hi, v.y());
+  for (Vec3& v : s.vertices) v *= 0.5 / (hi - lo);
+  TetrahedralizeOptions options;
+  options.targetVertexCount = 600;
+  return tetrahedralizeSurface(s, options).value();
+}
+
+struct Cracked {
+  FractureGeometry g;
+  int divided = 0, keptWhole = 0;
+  size_t piecesAtHalf = 0;
+  int mostPiecesInATet = 0;
+  std::vector<int> sides;  // per particle: its pattern of sides of every plane, numbered (a particle group)
+};
+
+// `cracks` random planes through points near the mesh's centre (within 15 % of its size), each dividing
+// the tets whose centroid lies within 30 % of the size of its point, with the body's snap and reuse
+// distances; `bound` pieces per tet (0: none).
+Cracked crack(const TetMesh& mesh, int cracks, int bound, unsigned seed) {
+  Cracked r;
+  r.g.initialise(mesh.rest, mesh.tets, mesh.boundaryFaces);
+  Vec3 lo = mesh.rest[0], hi = lo;
+  for (const Vec3& x : mesh.rest) lo = lo.cwiseMin(x), hi = hi.cwiseMax(x);
+  const Vec3 centre = (lo + hi) / 2;
+  const double size = (hi - lo).maxCoeff(), edge = meanEdgeLength(mesh);
+  std::vector<int> all(mesh.vertexCount());
+  for (int i = 0; i < mesh.vertexCount(); ++i) all[i] = i;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<std::uint64_t> pattern;
+  const double snap = 1e-7 * edge;
+  for (int c = 0; c < cracks; ++c) {
+    const Vec3 point = centre + 0.15 * size * Vec3(u(rng), u(rng), u(rng));
+    Vec3 normal(u(rng), u(rng), u(rng));
+    if (normal.norm() < 1e-3) normal = Vec3(1, 0, 0);
+    normal.normalize();
+    std::vector<int> seeds;
+    for (int t = 0; t < mesh.tetCount(); ++t) {
+      Vec3 m = Vec3::Zero();
+      for (int k : mesh.tets[t]) m += mesh.rest[k] / 4;
+      if ((m - point).norm() < 0.3 * size) seeds.push_back(t);
+    }
+    int kept = 0;
+    r.divided += r.g.cutByPlane(point, normal, seeds, all, mesh.rest, snap, kFractureNodeReuse * edge, bound, &kept);
+    r.keptWhole += kept;
+    if (c + 1 == cracks / 2) r.piecesAtHalf = r.g.pieces.size();
+    pattern.resize(mesh.vertexCount(), 0);
+    for (int i = 0; i < mesh.vertexCount(); ++i) pattern[i] = 2 * pattern[i] + ((mesh.rest[i] - point).dot(normal) > -snap ? 1 : 0);
+  }
+  std::vector<std::uint64_t> distinct = pattern;
+  std::sort(distinct.begin(), distinct.end());
+  distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
+  for (std::uint64_t x : pattern)
+    r.sides.push_back(static_cast<int>(std::lower_bound(distinct.begin(), distinct.end(), x) - distinct.begin()));
+  for (const auto& p : r.g.originPieces) r.mostPiecesInATet = std::max(r.mostPiecesInATet, static_cast<int>(p.size()));
+  return r;
+}
+
+}  // namespace
+
+// The same 60 cracks through the middle of a box, a lattice sphere and a tetrahedralised bunny, with and
+// without the bound: with it, the second 30 cracks add fewer pieces than the first 30 (the region
+// saturates), the pieces are far fewer, and the geometry is as sound: positive pieces summing to the
+// mesh's volume, every piece holding particles anchored to one of them, closed 2-manifold fragments (the
+// particles grouped by their sides of every plane), and the incremental topology equal to the from-scratch reference.
+TEST(PieceBound, CracksThroughOneRegionStopMultiplyingItsPieces) {
+  struct Case {
+    const char* name;
+    TetMesh mesh;
+  };
+  const std::vector<Case> cases = {
+      {"box", makeBox(Vec3(1, 1, 1), Eigen::Vector3i(6, 6, 6)).value()},
+      {"sphere", makeSphere(0.5, 0.15).value()},
+      {"bunny", smallBunny()},
+  };
+  constexpr int kCracks = 60;
+  for (const Case& c : cases) {
+    const Cracked unbounded = crack(c.mesh, kCracks, 0, 7);
+    Cracked bounded = crack(c.mesh, kCracks, kBound, 7);
+    const FractureGeometry& g = bounded.g;
+    std::printf("[ bound    ] %s (%d tets), %d cracks: %zu pieces (%zu after %d), at most %d in a tet, %d kept whole; "
+                "unbounded %zu (%zu), at most %d in a tet\n",
+                c.name, c.mesh.tetCount(), kCracks, g.pieces.size(), bounded.piecesAtHalf, kCracks / 2,
+                bounded.mostPiecesInATet, bounded.keptWhole, unbounded.g.pieces.size(), unbounded.piecesAtHalf,
+                unbounded.mostPiecesInATet);
+    EXPECT_EQ(unbounded.keptWhole, 0) << c.name;
+    EXPECT_GT(bounded.keptWhole, 0) << c.name;
+    EXPECT_LT(g.pieces.size() - bounded.piecesAtHalf, bounded.piecesAtHalf) << c.name << ": the region did not saturate";
+    EXPECT_LT(3 * g.pieces.size(), unbounded.g.pieces.size()) << c.name;
+    EXPECT_LT(3 * bounded.mostPiecesInATet, unbounded.mostPiecesInATet) << c.name;
+
+    const double volume0 = totalRestVolume(c.mesh);
+    double volume = 0;
+    for (int p = 0; p < static_cast<int>(g.pieces.size()); ++p) {
+      const double v = g.pieceRestVolume(p);
+      ASSERT_GT(v, 0) << c.name << " piece " << p;
+      volume += v;
+      bool holds = false, anchoredToOwn = false;
+      for (int n : g.pieces[p])
+        if (n < g.particleCount) holds = true, anchoredToOwn |= n == g.anchor[p];
+      EXPECT_TRUE(!holds || anchoredToOwn) << c.name << " piece " << p;
+    }
+    EXPECT_NEAR(volume, volume0, 1e-10 * volume0) << c.name;
+    const ParticleMemberships m = apart(c.mesh.vertexCount());
+    FractureGeometry reference = g;
+    rebuildTopologyFromScratch(reference, m, c.mesh.rest, &bounded.sides);  // grouped by sides of every plane
+    bounded.g.rebuildTopology(m, c.mesh.rest, &bounded.sides);
+    EXPECT_EQ(g.surfaceTriangles, reference.surfaceTriangles) << c.name;
+    EXPECT_EQ(g.pieceFragment, reference.pieceFragment) << c.name;
+    EXPECT_EQ(g.cornerVertex, reference.cornerVertex) << c.name;
+    EXPECT_EQ(g.anchor, reference.anchor) << c.name;
+    EXPECT_GT(g.fragmentCount, 1) << c.name;
+    std::vector<std::vector<Tri>> perFragment(g.fragmentCount);
+    for (size_t t = 0; t < g.surfaceTriangles.size(); ++t) perFragment[g.surfaceFragment[t]].push_back(g.surfaceTriangles[t]);
+    for (int f = 0; f < g.fragmentCount; ++f) EXPECT_TRUE(isClosedManifold(perFragment[f])) << c.name << " fragment " << f;
+    EXPECT_TRUE(std::count(g.surfaceKind.begin(), g.surfaceKind.end(), SurfaceFaceKind::Fracture) > 0) << c.name;
+  }
+}
+
+// The rule itself: once every tet a crack crosses holds the bound, the crack divides exactly the pieces
+// with particle corners strictly on both sides of its plane (each such cut is the first of a mesh edge).
+TEST(PieceBound, ASaturatedRegionDividesOnlyPiecesWithParticlesOnBothSides) {
+  const TetMesh mesh = makeBox(Vec3(1, 1, 1), Eigen::Vector3i(4, 4, 4)).value();
+  Cracked r = crack(mesh, 80, kBound, 11);
+  FractureGeometry& g = r.g;
+  const double edge = meanEdgeLength(mesh), snap = 1e-7 * edge;
+  std::vector<int> all(mesh.vertexCount());
+  for (int i = 0; i < mesh.vertexCount(); ++i) all[i] = i;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int checked = 0;
+  for (int c = 0; c < 40; ++c) {
+    const Vec3 point = 0.1 * Vec3(u(rng), u(rng), u(rng));
+    Vec3 normal(u(rng), u(rng), u(rng));
+    normal.normalize();
+    std::vector<int> seeds;  // the saturated tets near the point
+    for (int t = 0; t < mesh.tetCount(); ++t) {
+      Vec3 m = Vec3::Zero();
+      for (int k : mesh.tets[t]) m += mesh.rest[k] / 4;
+      if ((m - point).norm() < 0.25 && static_cast<int>(g.originPieces[t].size()) >= kBound) seeds.push_back(t);
+    }
+    int bothSides = 0;
+    for (int t : seeds)
+      for (int p : g.originPieces[t]) {
+        bool pos = false, neg = false;
+        for (int n : g.pieces[p])
+          if (n < g.particleCount) {
+            const double d = (mesh.rest[n] - point).dot(normal);
+            (d > -snap ? pos : neg) = true;
+          }
+        bothSides += pos && neg;
+      }
+    int kept = 0;
+    EXPECT_EQ(g.cutByPlane(point, normal, seeds, all, mesh.rest, snap, kFractureNodeReuse * edge, kBound, &kept), bothSides)
+        << "crack " << c;
+    checked += kept > 0;
+  }
+  EXPECT_GT(checked, 20);
+}
+
+// A breaking body: the 1-ring 5-iteration dumbbell pull (the shredding one) ends
+// with far fewer pieces under the default bound than without it, count the pieces kept whole, keep closed
+// fragment surfaces, and come apart into at least two large particle groups.
+TEST(PieceBound, PullsSeparateWithFarFewerPieces) {
+  struct Result {
+    size_t pieces = 0;
+    long keptWhole = 0;
+    int majorGroups = 0;
+  };
+  auto pullDumbbell = [](int bound) {
+    const TetMesh mesh = makePaperDumbbell().value();
+    auto asset = cookBody(mesh, CookSettings{.density = 1000, .rings = 1}).value();
+    BodySettings settings = demo::dumbbellPullSettings(5);
+    settings.fracture.maxPiecesPerTet = bound;
+    Body body = Body::create(asset, settings).value();
+    for (int i = 0; i < body.particleCount(); ++i) {
+      const int role = demo::dumbbellRole(mesh.rest[i]);
+      if (role > 0) body.pin(i);
+      if (role < 0) body.pin(i, Vec3(0, -demo::kPullSpeed, 0));
+    }
+    Result r;
+    for (int k = 0; k < 90; ++k) {
+      body.step(1.0 / 60);
+      r.keptWhole += body.lastStepStats().piecesKeptWhole;
+    }
+    int groups = 0;
+    const std::vector<int> group = body.particleGroupIds(&groups);
+    std::vector<int> size(groups, 0);
+    for (int id : group) ++size[id];
+    for (int n : size) r.majorGroups += 100 * n >= body.particleCount();
+    const BodySurface& s = body.surface();
+    std::vector<std::vector<Tri>> perFragment(s.fragmentCount);
+    for (size_t t = 0; t < s.triangles.size(); ++t) perFragment[s.triangleFragment[t]].push_back(s.triangles[t]);
+    for (int f = 0; f < s.fragmentCount; ++f) EXPECT_TRUE(isClosedManifold(perFragment[f])) << "fragment " << f;
+    r.pieces = BodyInternals::state(body).fracture.geometry.pieces.size();
+    return r;
+  };
+  const Result bounded = pullDumbbell(kBound), unbounded = pullDumbbell(0);
+  std::printf("[ pull     ] dumbbell 1-ring 5 it: %zu pieces, %ld kept whole, %d large groups; unbounded %zu pieces, "
+              "%d large groups\n", bounded.pieces, bounded.keptWhole, bounded.majorGroups, unbounded.pieces,
+              unbounded.majorGroups);
+  EXPECT_GT(bounded.keptWhole, 0);
+  EXPECT_EQ(unbounded.keptWhole, 0);
+  EXPECT_LT(2 * bounded.pieces, unbounded.pieces);
+  EXPECT_GE(bounded.majorGroups, 2);
+}
