@@ -186,8 +186,8 @@ double FractureGeometry::pieceRestVolume(int p) const {
 
 int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const std::vector<int>& seedTets,
                                  const std::vector<int>& sideParticles, const std::vector<Vec3>& particleRest,
-                                 double snapDistance, double reuseDistance, int piecesPerTet, int* keptWholeOut) {
-  int keptWhole = 0;
+                                 double snapDistance, double reuseDistance, int piecesPerTet, std::vector<int>* keptWhole) {
+  if (keptWhole) keptWhole->clear();
   const double onPlane = std::max(snapDistance, reuseDistance);
   // Signed distance. A particle within snapDistance of the plane counts as on its + side (simulation
   // of simplicity; cluster splitting sorts particles by the same rule). A fracture node (massless)
@@ -251,7 +251,7 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
         const int side = particle[0] ? 1 : particle[1] ? 0 : (far[0] < far[1] ? 0 : 1);  // the side put on it
         for (int n : pieces[p])
           if (d[n] != 0 && (d[n] > 0) == (side == 0)) d[n] = 0;
-        ++keptWhole;
+        if (keptWhole) keptWhole->push_back(p);
         // A piece without particles follows, as a divided one would, a particle on the side it stays on.
         if (!particle[0] && !particle[1] && (dist(particleRest[anchor[p]]) > 0) != (side == 1)) {
           const Tet& nodes = pieces[p];
@@ -299,7 +299,6 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
       }
     }
   }
-  if (keptWholeOut) *keptWholeOut = keptWhole;
   if (queue.empty()) {
     if (retagged > 0) ++cutCount;
     return 0;

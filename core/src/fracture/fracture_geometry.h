@@ -135,11 +135,12 @@ struct FractureGeometry {
   // between pieces on the two sides become crack faces.
   // With piecesPerTet > 0, a crossed piece whose original tet already holds that many pieces is not
   // cut: the nodes of its side without particles (the nearer side if both have none) are put on the
-  // plane, so the crack runs through them (FractureSettings::maxPiecesPerTet); *keptWhole counts them.
+  // plane, so the crack runs through them (FractureSettings::maxPiecesPerTet); *keptWhole lists them.
   // Returns the number of pieces divided.
   int cutByPlane(const Vec3& point, const Vec3& normal, const std::vector<int>& seedTets,
                  const std::vector<int>& sideParticles, const std::vector<Vec3>& particleRest,
-                 double snapDistance, double reuseDistance = 0, int piecesPerTet = 0, int* keptWhole = nullptr);
+                 double snapDistance, double reuseDistance = 0, int piecesPerTet = 0,
+                 std::vector<int>* keptWhole = nullptr);
 
   // Recomputes open faces, surface vertices, fragments and surface triangles (classification and
   // fragments over every piece; surface vertices and faces re-derived only around pieces, nodes and

@@ -449,11 +449,11 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   // Tetrahedra division of the pieces the split clusters own (before the clusters are replaced).
   if (surfaces) {
     const auto t1 = Clock::now();
+    std::vector<int> kept;
     for (size_t pi = 0; pi < plans.size(); ++pi) {
-      int kept = 0;
       s.stats.piecesDivided += f.geometry.cutByPlane(plans[pi].point, plans[pi].normal, planSeeds[pi], planSides[pi],
                                                      rest, snapEpsilon, kFractureNodeReuse * edge, fs.maxPiecesPerTet, &kept);
-      s.stats.piecesKeptWhole += kept;
+      s.stats.piecesKeptWhole += static_cast<int>(kept.size());
     }
     s.stats.divisionMs = msSince(t1);
   }

@@ -86,9 +86,9 @@ Cracked crack(const TetMesh& mesh, int cracks, int bound, unsigned seed) {
       for (int k : mesh.tets[t]) m += mesh.rest[k] / 4;
       if ((m - point).norm() < 0.3 * size) seeds.push_back(t);
     }
-    int kept = 0;
+    std::vector<int> kept;
     r.divided += r.g.cutByPlane(point, normal, seeds, all, mesh.rest, snap, kFractureNodeReuse * edge, bound, &kept);
-    r.keptWhole += kept;
+    r.keptWhole += static_cast<int>(kept.size());
     if (c + 1 == cracks / 2) r.piecesAtHalf = r.g.pieces.size();
     pattern.resize(mesh.vertexCount(), 0);
     for (int i = 0; i < mesh.vertexCount(); ++i) pattern[i] = 2 * pattern[i] + ((mesh.rest[i] - point).dot(normal) > -snap ? 1 : 0);
@@ -106,9 +106,10 @@ Cracked crack(const TetMesh& mesh, int cracks, int bound, unsigned seed) {
 
 // The same 60 cracks through the middle of a box, a lattice sphere and a tetrahedralised bunny, with and
 // without the bound: with it, the second 30 cracks add fewer pieces than the first 30 (the region
-// saturates), the pieces are far fewer, and the geometry is as sound: positive pieces summing to the
-// mesh's volume, every piece holding particles anchored to one of them, closed 2-manifold fragments (the
-// particles grouped by their sides of every plane), and the incremental topology equal to the from-scratch reference.
+// saturates), the pieces are far fewer, and the geometry is sound: positive pieces summing to the mesh's
+// volume, every piece holding particles anchored to one of them, closed 2-manifold fragments (particles
+// grouped by their sides of every plane) and the incremental topology equal to the from-scratch one.
+// (Without the bound some of these fragments are not closed: docs/limits.md.)
 TEST(PieceBound, CracksThroughOneRegionStopMultiplyingItsPieces) {
   struct Case {
     const char* name;
@@ -164,7 +165,8 @@ TEST(PieceBound, CracksThroughOneRegionStopMultiplyingItsPieces) {
 }
 
 // The rule itself: once every tet a crack crosses holds the bound, the crack divides exactly the pieces
-// with particle corners strictly on both sides of its plane (each such cut is the first of a mesh edge).
+// with particle corners strictly on both sides of its plane (each such cut is the first of a mesh edge),
+// and the pieces it keeps whole without particles follow a particle on the side they stay on.
 TEST(PieceBound, ASaturatedRegionDividesOnlyPiecesWithParticlesOnBothSides) {
   const TetMesh mesh = makeBox(Vec3(1, 1, 1), Eigen::Vector3i(4, 4, 4)).value();
   Cracked r = crack(mesh, 80, kBound, 11);
@@ -174,7 +176,7 @@ TEST(PieceBound, ASaturatedRegionDividesOnlyPiecesWithParticlesOnBothSides) {
   for (int i = 0; i < mesh.vertexCount(); ++i) all[i] = i;
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(-1, 1);
-  int checked = 0;
+  int checked = 0, particleFree = 0;
   for (int c = 0; c < 40; ++c) {
     const Vec3 point = 0.1 * Vec3(u(rng), u(rng), u(rng));
     Vec3 normal(u(rng), u(rng), u(rng));
@@ -196,12 +198,31 @@ TEST(PieceBound, ASaturatedRegionDividesOnlyPiecesWithParticlesOnBothSides) {
           }
         bothSides += pos && neg;
       }
-    int kept = 0;
+    std::vector<int> kept;
     EXPECT_EQ(g.cutByPlane(point, normal, seeds, all, mesh.rest, snap, kFractureNodeReuse * edge, kBound, &kept), bothSides)
         << "crack " << c;
-    checked += kept > 0;
+    checked += !kept.empty();
+    // A kept piece without particles stays on the side of its node farthest from the plane (the nearer
+    // side is put on it) and follows a particle on that side, as a divided piece would. (Checked where no
+    // piece kept before it in the same cut, listed in that order, shares a node: those put nodes on it.)
+    std::vector<int> touched;
+    for (int p : kept) {
+      const bool shares = std::any_of(g.pieces[p].begin(), g.pieces[p].end(),
+                                      [&](int n) { return std::find(touched.begin(), touched.end(), n) != touched.end(); });
+      touched.insert(touched.end(), g.pieces[p].begin(), g.pieces[p].end());
+      if (shares || std::any_of(g.pieces[p].begin(), g.pieces[p].end(), [&](int n) { return n < g.particleCount; })) continue;
+      double farthest = 0;
+      for (int n : g.pieces[p]) {
+        const double d = (g.nodeRest[n] - point).dot(normal);
+        if (std::abs(d) > std::abs(farthest)) farthest = d;
+      }
+      const double anchorSide = (mesh.rest[g.anchor[p]] - point).dot(normal) > -snap ? 1 : -1;
+      EXPECT_GT(anchorSide * farthest, 0) << "crack " << c << ", piece " << p;
+      ++particleFree;
+    }
   }
   EXPECT_GT(checked, 20);
+  EXPECT_GT(particleFree, 20);
 }
 
 // A breaking body: the 1-ring 5-iteration dumbbell pull (the shredding one) ends
