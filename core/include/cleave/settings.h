@@ -32,8 +32,8 @@ struct FractureSettings {
   double crackSmoothing = 0;      // weight (dimensionless) of nearby fracture-surface normals in the crack normal (0 = paper)
   double snapRadius = 1.0;        // §5 snapping: search radius for existing fracture vertices, × the broken
                                   // cluster's rest radius (1 = anywhere in the cluster; 0 = no snapping)
-  int maxPiecesPerTet = 12;       // pieces of one mesh tet past which cracks there run through its fracture vertices
-                                  // instead of dividing further (0 = no bound: every crossed piece is divided)
+  int maxPiecesPerTet = 0;        // > 0: pieces of one mesh tet past which cracks there run through its fracture
+                                  // vertices instead of dividing further (0 = no bound: every crossed piece is divided)
 };
 
 // Ductile mode (Jones et al. 2016 §5): a cluster stretched past `yield` slowly takes its current

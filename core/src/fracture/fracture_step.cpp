@@ -258,14 +258,7 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
               }
             }
           }
-      // A snap that leaves every member of the broken cluster on one side of the plane would not break
-      // it, and the cluster would stay stretched and a candidate, step after step: it keeps its centre.
-      if (bestNode >= 0) {
-        bool pos = false, neg = false;
-        for (int k = s.clusters->memberOffsets[b]; k < s.clusters->memberOffsets[b + 1]; ++k)
-          ((rest[s.clusters->members[k]] - g.nodeRest[bestNode]).dot(n) > -snapEpsilon ? pos : neg) = true;
-        if (pos && neg) o = g.nodeRest[bestNode];
-      }
+      if (bestNode >= 0) o = g.nodeRest[bestNode];
     }
     // The broken cluster and its overlapping clusters, each split only if both sides keep members.
     std::vector<int> affected;

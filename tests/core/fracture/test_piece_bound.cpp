@@ -27,7 +27,7 @@ using namespace cleave;
 
 namespace {
 
-const int kBound = FractureSettings{}.maxPiecesPerTet;
+constexpr int kBound = 12;  // the bound docs/performance.md measured (maxPiecesPerTet; off by default)
 
 // Every particle its own cluster: every crack face opens.
 ParticleMemberships apart(int n) {
@@ -226,7 +226,7 @@ TEST(PieceBound, ASaturatedRegionDividesOnlyPiecesWithParticlesOnBothSides) {
 }
 
 // A breaking body: the 1-ring 5-iteration dumbbell pull (the shredding one) ends
-// with far fewer pieces under the default bound than without it, count the pieces kept whole, keep closed
+// with far fewer pieces under the bound than without it, count the pieces kept whole, keep closed
 // fragment surfaces, and come apart into at least two large particle groups.
 TEST(PieceBound, PullsSeparateWithFarFewerPieces) {
   struct Result {
