@@ -225,23 +225,29 @@ TEST(PieceBound, ASaturatedRegionDividesOnlyPiecesWithParticlesOnBothSides) {
   EXPECT_GT(particleFree, 20);
 }
 
-// A breaking body: the 1-ring 5-iteration dumbbell pull (the shredding one) ends
-// with far fewer pieces under the bound than without it, count the pieces kept whole, keep closed
-// fragment surfaces, and come apart into at least two large particle groups.
+// Breaking bodies: the 1-ring 5-iteration dumbbell pull (the shredding one), and a capsule held at its top
+// 15 % and pulled at its bottom 15 % at 2 rings, end with far fewer pieces under the bound than without
+// it, count the pieces kept whole and keep closed fragment surfaces (the unbounded capsule does not:
+// printed, docs/limits.md); the dumbbell comes apart into at least two large particle groups. (Which of
+// the other pulls separate changes with the bound: docs/performance.md.)
 TEST(PieceBound, PullsSeparateWithFarFewerPieces) {
   struct Result {
     size_t pieces = 0;
     long keptWhole = 0;
     int majorGroups = 0;
+    bool closed = true;  // every fragment surface closed and 2-manifold
   };
-  auto pullDumbbell = [](int bound) {
-    const TetMesh mesh = makePaperDumbbell().value();
-    auto asset = cookBody(mesh, CookSettings{.density = 1000, .rings = 1}).value();
-    BodySettings settings = demo::dumbbellPullSettings(5);
+  auto pull = [](const TetMesh& mesh, int rings, int iterations, bool dumbbell, int bound) {
+    auto asset = cookBody(mesh, CookSettings{.density = 1000, .rings = rings}).value();
+    BodySettings settings = demo::dumbbellPullSettings(iterations);
     settings.fracture.maxPiecesPerTet = bound;
     Body body = Body::create(asset, settings).value();
+    double lo = 1e300, hi = -1e300;
+    for (const Vec3& x : mesh.rest) lo = std::min(lo, x.y()), hi = std::max(hi, x.y());
+    const double band = 0.15 * (hi - lo);
     for (int i = 0; i < body.particleCount(); ++i) {
-      const int role = demo::dumbbellRole(mesh.rest[i]);
+      const double y = mesh.rest[i].y();
+      const int role = dumbbell ? demo::dumbbellRole(mesh.rest[i]) : (y > hi - band ? 1 : y < lo + band ? -1 : 0);
       if (role > 0) body.pin(i);
       if (role < 0) body.pin(i, Vec3(0, -demo::kPullSpeed, 0));
     }
@@ -258,16 +264,32 @@ TEST(PieceBound, PullsSeparateWithFarFewerPieces) {
     const BodySurface& s = body.surface();
     std::vector<std::vector<Tri>> perFragment(s.fragmentCount);
     for (size_t t = 0; t < s.triangles.size(); ++t) perFragment[s.triangleFragment[t]].push_back(s.triangles[t]);
-    for (int f = 0; f < s.fragmentCount; ++f) EXPECT_TRUE(isClosedManifold(perFragment[f])) << "fragment " << f;
+    for (const auto& tris : perFragment) r.closed = r.closed && isClosedManifold(tris);
     r.pieces = BodyInternals::state(body).fracture.geometry.pieces.size();
     return r;
   };
-  const Result bounded = pullDumbbell(kBound), unbounded = pullDumbbell(0);
-  std::printf("[ pull     ] dumbbell 1-ring 5 it: %zu pieces, %ld kept whole, %d large groups; unbounded %zu pieces, "
-              "%d large groups\n", bounded.pieces, bounded.keptWhole, bounded.majorGroups, unbounded.pieces,
-              unbounded.majorGroups);
-  EXPECT_GT(bounded.keptWhole, 0);
-  EXPECT_EQ(unbounded.keptWhole, 0);
-  EXPECT_LT(2 * bounded.pieces, unbounded.pieces);
-  EXPECT_GE(bounded.majorGroups, 2);
+  struct Case {
+    const char* name;
+    TetMesh mesh;
+    int rings, iterations;
+    bool dumbbell;
+  };
+  const std::vector<Case> cases = {
+      {"dumbbell 1-ring 5 it", makePaperDumbbell().value(), 1, 5, true},
+      {"capsule 2-ring 30 it", makeCapsule(0.07, 0.4, kPaperDumbbellCellSize).value(), 2, 30, false},
+  };
+  for (const Case& c : cases) {
+    const Result bounded = pull(c.mesh, c.rings, c.iterations, c.dumbbell, kBound);
+    const Result unbounded = pull(c.mesh, c.rings, c.iterations, c.dumbbell, 0);
+    std::printf("[ pull     ] %s: %zu pieces, %ld kept whole, %d large groups, %s; unbounded %zu pieces, %d large groups, %s\n",
+                c.name, bounded.pieces, bounded.keptWhole, bounded.majorGroups, bounded.closed ? "closed" : "NOT closed",
+                unbounded.pieces, unbounded.majorGroups, unbounded.closed ? "closed" : "NOT closed");
+    EXPECT_TRUE(bounded.closed) << c.name;
+    EXPECT_GT(bounded.keptWhole, 0) << c.name;
+    EXPECT_EQ(unbounded.keptWhole, 0) << c.name;
+    EXPECT_LT(2 * bounded.pieces, unbounded.pieces) << c.name;
+    if (c.dumbbell) {
+      EXPECT_GE(bounded.majorGroups, 2) << c.name;
+    }
+  }
 }
