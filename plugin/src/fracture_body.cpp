@@ -10,6 +10,7 @@
 #include <LinearMath/btTransformUtil.h>
 
 #include "cleave/rotation.h"
+#include "hull_plane_contacts.h"
 #include "particle_contacts.h"
 #include "rigid_mass.h"
 
@@ -239,7 +240,7 @@ bool enableMultipointContacts(btDiscreteDynamicsWorld& world) {
   if (!config) return false;
   config->setConvexConvexMultipointIterations(3, 3);
   config->setPlaneConvexMultipointIterations(8, 4);
-  return true;
+  return registerHullPlaneContacts(*dispatcher);
 }
 
 void FractureBody::addToWorld(btDiscreteDynamicsWorld* world) {

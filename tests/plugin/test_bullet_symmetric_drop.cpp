@@ -4,13 +4,20 @@
 // more, docs/limits.md); without it Bullet builds a hull's manifold one point per substep, the first at
 // one corner, and the same drop ends turned and shifted (the test shows that too, so it can fail).
 // Two cubes and a 0.3 × 0.6 × 0.3 m box (even and odd cell counts), 1 and 2 rings, on a static plane
-// and (the cubes) on a static box.
+// and (the cubes) on a static box. gmsh spheres and capsules (two sizes each), either pole down, 1 and 2
+// rings, on a static plane: their proxy hulls land on one vertex.
 #include <gtest/gtest.h>
+
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <string>
 
+#include "cleave/mesh_io.h"
 #include "cleave/rotation.h"
 #include "plugin_test_world.h"
 
@@ -84,6 +91,59 @@ TEST(SymmetricDrop, BoxesLandWithoutTurningOrDrifting) {
           EXPECT_LE(l.drift, bound) << where;
           EXPECT_LE(std::abs(l.yaw), 0.1 * M_PI / 180) << where;
         }
+}
+
+// A mesh made by the real gmsh from `geo` (OpenCASCADE geometry) at `cell` m, or an error when gmsh is
+// missing or fails.
+Result<TetMesh> gmshMesh(const std::string& geo, double cell) {
+  if (std::system("command -v gmsh > /dev/null 2>&1") != 0) return Error{"gmsh is not installed"};
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("cleave_test_symmetric_drop_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::ofstream((dir / "shape.geo").string()) << "SetFactory(\"OpenCASCADE\");\n" << geo << "Mesh.CharacteristicLengthMax = "
+                                                 << cell << ";\nMesh.CharacteristicLengthMin = " << cell << ";\n";
+  const std::string cmd = "cd '" + dir.string() + "' && gmsh -3 -format msh41 -o shape.msh shape.geo > gmsh.log 2>&1";
+  Result<TetMesh> mesh = std::system(cmd.c_str()) == 0 ? readTetMeshFile((dir / "shape.msh").string())
+                                                       : Result<TetMesh>(Error{"gmsh failed, see " + dir.string()});
+  if (mesh) fs::remove_all(dir);
+  return mesh;
+}
+
+// OpenCASCADE puts a mesh vertex at each pole of a sphere about z, so these meshes rest on one vertex
+// with either pole down (a capsule along z standing on either end). They are not mirror-symmetric: the
+// lumped centre of mass is a little off the pole's vertical, which the default rolling friction holds.
+struct RoundCase {
+  const char* name;
+  std::string geo;
+  double cell;  // m
+};
+const RoundCase kRounds[] = {
+    {"sphere r 0.25 m, 0.05 m cells", "Sphere(1) = {0, 0, 0, 0.25};\n", 0.05},
+    {"sphere r 0.3 m, 0.05 m cells", "Sphere(1) = {0, 0, 0, 0.3};\n", 0.05},
+    {"capsule r 0.05 m, 0.3 m cylinder, 0.025 m cells",
+     "Cylinder(1) = {0, 0, -0.15, 0, 0, 0.3, 0.05};\nSphere(2) = {0, 0, -0.15, 0.05};\nSphere(3) = {0, 0, 0.15, 0.05};\n"
+     "BooleanUnion{ Volume{1}; Delete; }{ Volume{2, 3}; Delete; }\n",
+     0.025},
+    {"capsule r 0.1 m, 0.3 m cylinder, 0.04 m cells",
+     "Cylinder(1) = {0, 0, -0.15, 0, 0, 0.3, 0.1};\nSphere(2) = {0, 0, -0.15, 0.1};\nSphere(3) = {0, 0, 0.15, 0.1};\n"
+     "BooleanUnion{ Volume{1}; Delete; }{ Volume{2, 3}; Delete; }\n",
+     0.04}};
+
+TEST(SymmetricDrop, GmshSpheresAndCapsulesLandOnAPoleWithoutRollingOrTurning) {
+  for (const RoundCase& r : kRounds) {
+    const Result<TetMesh> mesh = gmshMesh(r.geo, r.cell);
+    if (!mesh && mesh.error() == "gmsh is not installed") GTEST_SKIP() << "gmsh is not installed (scripts/setup installs it)";
+    ASSERT_TRUE(mesh) << r.name << ": " << mesh.error();
+    for (int rings : {1, 2})
+      for (double turn : {M_PI / 2, -M_PI / 2}) {  // either pole down
+        const Landing l = drop(mesh.value(), Quat(Eigen::AngleAxisd(turn, Vec3::UnitX())), rings, true, true);
+        const std::string where = std::string(r.name) + ", " + std::to_string(rings) + "-ring, " +
+                                  (turn > 0 ? "one pole" : "the other pole") + " down";
+        std::printf("[symmetric drop] %s: drift %.2e m, yaw %.2e deg\n", where.c_str(), l.drift, l.yaw * 180 / M_PI);
+        EXPECT_LE(l.drift, 1e-3) << where;
+        EXPECT_LE(std::abs(l.yaw), 0.1 * M_PI / 180) << where;
+      }
+  }
 }
 
 // Why the world needs it: with Bullet's default one-point-per-substep manifolds the same drop turns.

@@ -47,7 +47,11 @@ struct BulletCouplingSettings {
   double margin = 0.01;      // m: collision margin of the proxy hulls (Bullet's default 0.04 floats bodies)
   double friction = 0.5;     // dimensionless, Bullet's combined friction = product of the two bodies'
   double restitution = 0.0;  // dimensionless, Bullet's combined restitution = product of the two bodies'
-  double rollingFriction = 0.0;  // dimensionless
+  // Bullet's rolling friction, a length (m): the combined value (this × the other body's friction) times
+  // the normal impulse bounds the rolling impulse, and Bullet caps it at the combined value itself. The
+  // default holds a sphere's or a lying capsule's proxy hull on the vertex it lands on (a rigid polyhedron
+  // tips off one vertex under float rounding) and barely slows a rolling ball (docs/limits.md).
+  double rollingFriction = 0.001;  // m
 
   // Collision filter of the proxies (Bullet's group/mask bits; the defaults collide with everything).
   int collisionGroup = 1;   // btBroadphaseProxy::DefaultFilter

@@ -274,12 +274,15 @@ class FractureBody : public btActionInterface {
 
 // Turns on Bullet's multipoint contact manifolds for the convex–convex and convex–plane pairs of the
 // whole world (btDefaultCollisionConfiguration::setConvexConvexMultipointIterations 3 and 3, and
-// setPlaneConvexMultipointIterations 8 and 4: eight tilts 45° apart, a set mirror-symmetric about both
-// horizontal axes, while a manifold has fewer than 4 points); call once after creating the world. Without
-// them Bullet adds one contact point per substep to a hull's manifold, so a proxy landing flat touches at
-// one corner first and a symmetric drop ends turned and shifted (docs/limits.md). The world's other convex bodies
-// get the fuller manifolds too. False (nothing changed) where the world's configuration is not a
-// btDefaultCollisionConfiguration.
+// setPlaneConvexMultipointIterations 8 and 4), and for convex hulls on static planes (the proxies) its own
+// manifold: the lowest vertex and the lowest along eight tilts 45° apart (a set mirror-symmetric about both
+// horizontal axes), each reported straight below the vertex, where Bullet's tilted queries put the point
+// up to margin·sin(tilt) aside and a hull on one vertex (a sphere's pole) kept only the last, lopsided one.
+// Call once after creating the world. Without it Bullet adds one contact point per substep to a hull's
+// manifold, so a proxy landing flat touches at one corner first and a symmetric drop ends turned and
+// shifted (docs/limits.md). The world's other convex bodies get the fuller manifolds too. False where the
+// world's configuration is not a btDefaultCollisionConfiguration (nothing changed) or its algorithm pool
+// is too small for the hull–plane algorithm (Bullet's multipoint settings only).
 bool enableMultipointContacts(btDiscreteDynamicsWorld& world);
 
 }  // namespace cleave::bullet
