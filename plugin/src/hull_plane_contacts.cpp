@@ -67,17 +67,15 @@ class HullPlaneAlgorithm : public btActivatingCollisionAlgorithm {
       out->addContactPoint(planeT.getBasis() * n, planeT * (p - height * n), distance);
     };
     report(lowest(-n));
-    {
-      // Bullet's tilt for its perturbed queries: the contact breaking threshold over the angular motion
-      // disc, at most π/8 (btConvexPlaneCollisionAlgorithm).
-      const btScalar angle = std::min(btScalar(0.125) * SIMD_PI, gContactBreakingThreshold / hull->getAngularMotionDisc());
-      btVector3 u, v;
-      btPlaneSpace1(n, u, v);
-      for (int t = 0; t < kTilts; ++t) {
-        const btScalar azimuth = btScalar(t) * SIMD_2_PI / btScalar(kTilts);
-        const btVector3 side = u * btCos(azimuth) + v * btSin(azimuth);
-        report(lowest(-n * btCos(angle) + side * btSin(angle)));
-      }
+    // Bullet's tilt for its perturbed queries: the contact breaking threshold over the angular motion disc,
+    // at most π/8 (btConvexPlaneCollisionAlgorithm).
+    const btScalar angle = std::min(btScalar(0.125) * SIMD_PI, gContactBreakingThreshold / hull->getAngularMotionDisc());
+    btVector3 u, v;
+    btPlaneSpace1(n, u, v);
+    for (int t = 0; t < kTilts; ++t) {
+      const btScalar azimuth = btScalar(t) * SIMD_2_PI / btScalar(kTilts);
+      const btVector3 side = u * btCos(azimuth) + v * btSin(azimuth);
+      report(lowest(-n * btCos(angle) + side * btSin(angle)));
     }
     if (manifold_->getNumContacts()) out->refreshContactPoints();
   }
