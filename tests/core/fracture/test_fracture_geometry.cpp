@@ -7,6 +7,7 @@
 #include <random>
 
 #include "body/body_internals.h"
+#include "bunny_mesh.h"
 #include "cleave/body.h"
 #include "cleave/body_asset.h"
 #include "cleave/clusters.h"
@@ -400,18 +401,8 @@ TEST(FractureGeometry, EveryParticleGroupOwnsPieces) {
 
 namespace {
 
-// The Stanford bunny (demos/assets), 0.5 m tall, tetrahedralised to about 600 vertices: an irregular
-// mesh beside the generated ones.
-Result<TetMesh> smallBunny() {
-  Result<TriangleSurface> s = readObj(std::string(CLEAVE_ASSETS) + "/bunny.obj");
-  if (!s) return Error{s.error()};
-  double lo = 1e300, hi = -1e300;
-  for (const Vec3& v : s->vertices) lo = std::min(lo, v.y()), hi = std::max(hi, v.y());
-  for (Vec3& v : s->vertices) v *= 0.5 / (hi - lo);
-  TetrahedralizeOptions options;
-  options.targetVertexCount = 600;
-  return tetrahedralizeSurface(*s, options);
-}
+// The bunny, 0.5 m tall, about 600 vertices: an irregular mesh beside the generated ones.
+Result<TetMesh> smallBunny() { return tetrahedralisedBunny(0.5, 600); }
 
 }  // namespace
 

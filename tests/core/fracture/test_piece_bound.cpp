@@ -12,6 +12,7 @@
 #include <string>
 
 #include "body/body_internals.h"
+#include "bunny_mesh.h"
 #include "cleave/body.h"
 #include "cleave/body_asset.h"
 #include "cleave/mesh_generators.h"
@@ -40,16 +41,8 @@ ParticleMemberships apart(int n) {
   return m;
 }
 
-// The Stanford bunny (demos/assets), 0.5 m tall, tetrahedralised to about 600 vertices.
-TetMesh smallBunny() {
-  TriangleSurface s = readObj(std::string(CLEAVE_ASSETS) + "/bunny.obj").value();
-  double lo = 1e300, hi = -1e300;
-  for (const Vec3& v : s.vertices) lo = std::min(lo, v.y()), hi = std::max(hi, v.y());
-  for (Vec3& v : s.vertices) v *= 0.5 / (hi - lo);
-  TetrahedralizeOptions options;
-  options.targetVertexCount = 600;
-  return tetrahedralizeSurface(s, options).value();
-}
+// The bunny, 0.5 m tall, about 600 vertices.
+TetMesh smallBunny() { return tetrahedralisedBunny(0.5, 600).value(); }
 
 struct Cracked {
   FractureGeometry g;

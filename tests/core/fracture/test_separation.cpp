@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include "body/body_internals.h"
+#include "bunny_mesh.h"
 #include "crack_plane.h"
 #include "cleave/body.h"
 #include "cleave/mesh_generators.h"
@@ -52,18 +53,9 @@ Result<TetMesh> gmshTorus() {
   return mesh;
 }
 
-// The Stanford bunny (demos/assets), 0.48 m tall as in the bunny_ears scene, tetrahedralised to about 900
-// vertices (a pull of the 4.9k-vertex bunny takes too long for the suite).
-Result<TetMesh> bunny() {
-  Result<TriangleSurface> s = readObj(std::string(CLEAVE_ASSETS) + "/bunny.obj");
-  if (!s) return Error{s.error()};
-  double lo = 1e300, hi = -1e300;
-  for (const Vec3& v : s->vertices) lo = std::min(lo, v.y()), hi = std::max(hi, v.y());
-  for (Vec3& v : s->vertices) v *= 0.48 / (hi - lo);
-  TetrahedralizeOptions options;
-  options.targetVertexCount = 900;
-  return tetrahedralizeSurface(*s, options);
-}
+// The bunny, 0.48 m tall as in the bunny_ears scene, about 900 vertices (a pull of the 4.9k-vertex bunny
+// takes too long for the suite).
+Result<TetMesh> bunny() { return tetrahedralisedBunny(0.48, 900); }
 
 const TetMesh& cached(const std::string& name) {
   static const Result<TetMesh> torus = gmshTorus();
