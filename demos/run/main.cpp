@@ -214,6 +214,7 @@ int runScene(const Options& opt) {
       if (!world.bodySleeping(b)) asleepThroughout[std::size_t(b)] = 0;
     }
   };
+  std::int64_t firstOpenStep = -1, openSurfaceSteps = 0;  // steps whose topology pass left a fragment open
   for (int frame = 1; frame <= scene.frames && stoppedBy == 0; ++frame) {
     int fragments = 0;
     for (int s = 0; s < scene.substeps; ++s) {
@@ -222,6 +223,8 @@ int runScene(const Options& opt) {
       totalMs += st.stepMs;
       events += st.fractureEvents;
       debris = st.debris;
+      if (st.core.pinchedFacesLeft > 0 && firstOpenStep < 0) firstOpenStep = step;
+      openSurfaceSteps += st.core.pinchedFacesLeft > 0 ? 1 : 0;
       fragments = st.fragments;
       if (stats) stats->row(step, frame, world.time(), st);
       if (st.frozenBodies > 0 || st.sleepingBodies > 0 || step == 1) watchBodies(step);
@@ -240,6 +243,10 @@ int runScene(const Options& opt) {
            std::to_string(step) + " steps) and never moved: its speeds stay under coupling.linearSleepingThreshold "
            "(m/s) or it is too large for Bullet's broadphase; \"coupling\": {\"sleeping\": false} keeps it awake "
            "(stats.csv sleeping_bodies)");
+  if (openSurfaceSteps > 0)
+    warn("the surface topology pass left a fragment's surface open (a non-manifold crack edge) in " +
+         std::to_string(openSurfaceSteps) + " of the steps that rebuilt it, the first at step " +
+         std::to_string(firstOpenStep) + ": a known defect (docs/limits.md); surface outputs after it may not be closed");
   progress.finish();
   for (const std::string& p : world.eventProblems()) std::fprintf(stderr, "cleave-run: warning: %s\n", p.c_str());
   if (frameOutputs) frameOutputs->finish();

@@ -43,6 +43,7 @@ void accumulate(StepStats& into, const StepStats& s) {
   into.cracksDeferred += s.cracksDeferred;
   into.piecesDeferred += s.piecesDeferred;
   into.piecesKeptWhole += s.piecesKeptWhole;
+  into.pinchedFacesLeft += s.pinchedFacesLeft;
 }
 
 // Pins every rest-mesh particle inside each of the body's pin boxes through `pin(i, velocity)`; returns

@@ -78,7 +78,7 @@ void rebuildTopologyFromScratch(FractureGeometry& g, const ParticleMemberships& 
           pinched[directed[i].second] = pinched[directed[i - 1].second] = 1;
           any = true;
         }
-      if (!any || round > 64) break;
+      if (!any || round > kMaxPinchRounds) break;
       bool changed = false;
       for (size_t k = 0; k < pairs.open.size(); ++k)
         if (!heldClosed[k] && !pairs.openApart[k] && (pinched[pairs.open[k].first] || pinched[pairs.open[k].second])) {
@@ -87,7 +87,7 @@ void rebuildTopologyFromScratch(FractureGeometry& g, const ParticleMemberships& 
         }
       if (!changed) break;
     }
-    if (!any || pass >= 16) break;
+    if (!any || pass >= kMaxPinchPasses) break;
     if (!adoptPinchedParticleFreePieces(pairs, pinched, hasParticle, g.anchor)) break;
   }
   labelFragments(g, pairs, heldClosed);

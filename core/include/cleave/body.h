@@ -33,6 +33,8 @@ struct StepStats {
   int cracksDeferred = 0;             // clusters past the deformation limit left to later steps by the budget
   int piecesDeferred = 0;             // of those, left because the step's division budget was used up
   int piecesKeptWhole = 0;            // crossed pieces not divided: their tet held the bound on pieces per tet
+  int pinchedFacesLeft = 0;           // surface faces left pinched by this step's topology pass: some fragment's
+                                      // surface is not closed (a known defect, docs/limits.md); 0 normally
   int contactsIgnored = 0;            // contacts of the step refused (see ParticleContact)
 };
 

@@ -797,7 +797,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
         updateAround(touchedNodes);
       }
       any = pinchedCount > 0;
-      if (!any || round > 64) break;
+      if (!any || round > kMaxPinchRounds) break;
       newlyHeld.clear();
       for (size_t k = 0; k < pairs.open.size(); ++k)
         if (!heldClosed[k] && !pairs.openApart[k] && (pinched[pairs.open[k].first] || pinched[pairs.open[k].second])) {
@@ -809,9 +809,10 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     }
     // Surface vertices: one per class of corner slots, numbered by their first slot.
     numberSurfaceVertices(*this, slots, particleRest);
-    if (!any || pass >= 16) break;
+    if (!any || pass >= kMaxPinchPasses) break;
     if (!adoptPinchedParticleFreePieces(pairs, pinched, hasParticle, anchor)) break;
   }
+  pinchedFacesLeft = any ? static_cast<int>(pinchedCount) : 0;
   labelFragments(*this, pairs, heldClosed, &scratch.joined);
   emitSurfaceFaces(*this, faces, emittedFlag);
 }

@@ -121,6 +121,9 @@ struct FractureGeometry {
   std::vector<Tri> surfaceTriangles;          // in surface-vertex ids
   std::vector<SurfaceFaceKind> surfaceKind;
   std::vector<int> surfaceFragment;
+  // Surface faces still pinched when the pinch rounds stopped (a surface edge shared by more than two of
+  // a fragment's faces, so that fragment's surface is not closed); 0 when every fragment is closed.
+  int pinchedFacesLeft = 0;
 
   void initialise(const std::vector<Vec3>& rest, const std::vector<Tet>& tets, const std::vector<Tri>& boundary);
 

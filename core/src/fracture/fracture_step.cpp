@@ -483,6 +483,7 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
     f.geometryReady = true;
     f.surfaceStep = -1;
     s.stats.surfaceRebuildMs = msSince(t0);
+    s.stats.pinchedFacesLeft = f.geometry.pinchedFacesLeft;
   } else {
     f.geometryReady = false;
   }

@@ -14,6 +14,12 @@
 
 namespace cleave::fracture_detail {
 
+// Caps of the pinch handling: rounds of holding pinched crack faces closed within one pass, and passes of
+// adopting pinched particle-free pieces. Where they stop with pinches left, the topology counts them
+// (FractureGeometry::pinchedFacesLeft, StepStats::pinchedFacesLeft).
+constexpr int kMaxPinchRounds = 64;
+constexpr int kMaxPinchPasses = 16;
+
 inline std::array<int, 3> sortedTriple(int a, int b, int c) {
   std::array<int, 3> k{a, b, c};
   std::sort(k.begin(), k.end());

@@ -286,3 +286,27 @@ TEST(PieceBound, PullsSeparateWithFarFewerPieces) {
     }
   }
 }
+
+// Where the pinch rounds leave a surface edge shared by more than two faces of a fragment (a defect of
+// the unbounded division, docs/limits.md), the topology says so: pinchedFacesLeft is positive exactly
+// when some fragment's surface is not a closed 2-manifold. 30 random cracks through a box, a lattice
+// sphere and the bunny, unbounded (at this head the box and the sphere reach the defect, the bunny does not).
+TEST(PieceBound, PinchedFacesLeftReportsExactlyTheOpenFragments) {
+  const std::vector<std::pair<const char*, TetMesh>> cases = {
+      {"box", makeBox(Vec3(1, 1, 1), Eigen::Vector3i(6, 6, 6)).value()},
+      {"sphere", makeSphere(0.5, 0.15).value()},
+      {"bunny", smallBunny()},
+  };
+  for (const auto& [name, mesh] : cases) {
+    Cracked r = crack(mesh, 30, 0, 7);
+    FractureGeometry& g = r.g;
+    g.rebuildTopology(apart(mesh.vertexCount()), mesh.rest, &r.sides);
+    std::vector<std::vector<Tri>> perFragment(g.fragmentCount);
+    for (size_t t = 0; t < g.surfaceTriangles.size(); ++t) perFragment[g.surfaceFragment[t]].push_back(g.surfaceTriangles[t]);
+    int openFragments = 0;
+    for (const std::vector<Tri>& f : perFragment) openFragments += isClosedManifold(f) ? 0 : 1;
+    std::printf("[ pinches  ] %s, 30 cracks: %d of %d fragments open, %d pinched faces left\n", name, openFragments,
+                g.fragmentCount, g.pinchedFacesLeft);
+    EXPECT_EQ(openFragments > 0, g.pinchedFacesLeft > 0) << name;
+  }
+}
