@@ -42,7 +42,7 @@ struct StepStats {
 constexpr double kMaxCoordinate = 1e12;  // m
 constexpr double kMaxSpeed = 1e9;        // m/s
 constexpr double kMaxForce = 1e20;       // N
-constexpr double kMinTimeStep = 1e-9;    // s; Body::step ignores smaller (or non-finite) steps
+constexpr double kMinTimeStep = 1e-9;    // s; Body::step refuses smaller (or non-finite) steps
 constexpr double kMaxTimeStep = 1.0;     // s; and larger ones
 
 struct BodyState;  // internal (core/src/body/body_state.h)
@@ -58,13 +58,14 @@ class Body {
   Body& operator=(const Body&);
   ~Body();
 
-  // Advances by dt seconds (kMinTimeStep ≤ dt ≤ kMaxTimeStep; other values are ignored).
-  // Never throws for numeric reasons: if the state turns non-finite the step is undone and the
-  // body is frozen (see isFrozen()).
-  void step(double dt, TaskSystem& tasks = serialTaskSystem());
+  // Advances by dt seconds. Returns an error naming the problem, with the state unchanged, for a dt
+  // outside [kMinTimeStep, kMaxTimeStep] or not finite, and for a frozen body. Never throws for numeric
+  // reasons: if the state turns non-finite the step is undone, the body is frozen (see isFrozen())
+  // and the error says so.
+  Result<void> step(double dt, TaskSystem& tasks = serialTaskSystem());
   // The same with contacts, enforced after every shape-matching pass (see ParticleContact): the
   // particles touching them stop at once while the rest of the body catches up through its clusters.
-  void step(double dt, std::span<const ParticleContact> contacts, TaskSystem& tasks = serialTaskSystem());
+  Result<void> step(double dt, std::span<const ParticleContact> contacts, TaskSystem& tasks = serialTaskSystem());
   // The impulse each contact of the last step gave its particle (N·s, world; zero for one that never
   // pushed or was ignored), in the order given: an obstacle takes the opposite.
   std::span<const Vec3> contactImpulses() const;

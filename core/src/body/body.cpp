@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <sstream>
+#include <string>
 
 #include "body_state.h"
 #include "solver/linear_goals.h"
@@ -221,19 +223,34 @@ Result<void> Body::setSettings(const BodySettings& settings) {
   return {};
 }
 
-void Body::step(double dt, TaskSystem& tasks) { step(dt, std::span<const ParticleContact>(), tasks); }
+namespace {
+
+// "time step −0.0166667 s is outside [1e-09, 1] s": the refusal of a step's dt.
+Error badTimeStep(double dt) {
+  std::ostringstream out;
+  out << "Body::step: time step " << dt << " s is outside [" << kMinTimeStep << ", " << kMaxTimeStep
+      << "] s; the step was not taken";
+  return Error{out.str()};
+}
+
+}  // namespace
+
+Result<void> Body::step(double dt, TaskSystem& tasks) { return step(dt, std::span<const ParticleContact>(), tasks); }
 
 std::span<const Vec3> Body::contactImpulses() const { return state_->contactImpulse; }
 
-void Body::step(double dt, std::span<const ParticleContact> contacts, TaskSystem& taskSystem) {
+Result<void> Body::step(double dt, std::span<const ParticleContact> contacts, TaskSystem& taskSystem) {
   BodyState& s = *state_;
   // A body of one particle block runs its loops alone: its loops are a few microseconds, less than
   // the threads' barrier between them (200 boxes of 64 particles: 2 threads were 2.4x slower than 1).
   TaskSystem& tasks = s.workBlocks.particleBlocks() < 2 ? serialTaskSystem() : taskSystem;
   s.stats = StepStats{};
   s.contactImpulse.assign(contacts.size(), Vec3::Zero());
-  // dt outside [kMinTimeStep, kMaxTimeStep] is ignored: a subnormal dt would overflow (p − x)/dt.
-  if (s.frozen || !(std::isfinite(dt) && dt >= kMinTimeStep && dt <= kMaxTimeStep)) return;
+  // dt outside [kMinTimeStep, kMaxTimeStep] is refused: a subnormal dt would overflow (p − x)/dt.
+  if (!(std::isfinite(dt) && dt >= kMinTimeStep && dt <= kMaxTimeStep)) return badTimeStep(dt);
+  if (s.frozen)
+    return Error{"Body::step: the body is frozen (its state turned non-finite or out of bounds at step " +
+                 std::to_string(s.stepCount + 1) + "); the step was not taken"};
   if (!contacts.empty()) {
     buildContactTable(contacts, particleCount(), s.contactTable);
     s.stats.contactsIgnored = s.contactTable.ignored;
@@ -247,7 +264,8 @@ void Body::step(double dt, std::span<const ParticleContact> contacts, TaskSystem
   for (int k = 0; k < substeps; ++k)
     if (!advance(s, *asset_, settings_, h, k + 1 == substeps, contacts, tasks)) {
       freeze();
-      return;
+      return Error{"Body::step: the state turned non-finite or out of bounds at step " +
+                   std::to_string(s.stepCount + 1) + "; the step was undone and the body frozen"};
     }
   ++s.stepCount;
 
@@ -260,6 +278,7 @@ void Body::step(double dt, std::span<const ParticleContact> contacts, TaskSystem
       s.stats.fractureVerticesMs = msSince(t1);
     }
   }
+  return {};
 }
 
 void Body::freeze() {

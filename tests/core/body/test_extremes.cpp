@@ -530,8 +530,10 @@ void expectQuarantined(Body& b, const std::vector<Vec3>& before, std::int64_t st
   }
   EXPECT_EQ(b.kineticEnergy(), 0.0);
   EXPECT_EQ(b.linearMomentum(), Vec3::Zero());
-  // Frozen stays frozen: later steps do nothing, the surface stays finite.
-  b.step(1.0 / 60);
+  // Frozen stays frozen: later steps are refused by name, the surface stays finite.
+  const Result<void> again = b.step(1.0 / 60);
+  ASSERT_FALSE(again.ok());
+  EXPECT_NE(again.error().find("frozen"), std::string::npos) << again.error();
   EXPECT_EQ(b.stepCount(), stepsBefore);
   for (int i = 0; i < b.particleCount(); ++i) EXPECT_EQ(b.positions()[i], before[i]) << "particle " << i;
   for (const Vec3& x : b.surface().positions) EXPECT_TRUE(isFinite(x));
@@ -545,7 +547,9 @@ TEST(Quarantine, HugeVelocityInStateFreezesTheBody) {
   const std::int64_t steps = b.stepCount();
   BodyInternals::state(b).v[7] = Vec3(1e300, -1e300, 1e300);
   TrapsOff off;
-  b.step(1.0 / 60);
+  const Result<void> r = b.step(1.0 / 60);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("body frozen"), std::string::npos) << r.error();
   expectQuarantined(b, before, steps);
 }
 
@@ -633,9 +637,10 @@ TEST(Quarantine, SettersRejectWhatWouldPoisonTheState) {
   EXPECT_FALSE(b.isFrozen());
 }
 
-// A subnormal time step would overflow (p − x)/dt in the velocity update; step() ignores every dt
-// outside [kMinTimeStep, kMaxTimeStep] (and non-finite ones): nothing moves, the body does not freeze.
-TEST(Quarantine, TimeStepsOutOfRangeAreIgnored) {
+// A subnormal time step would overflow (p − x)/dt in the velocity update; step() refuses every dt
+// outside [kMinTimeStep, kMaxTimeStep] (and non-finite ones) with an error naming it: nothing moves,
+// the body does not freeze.
+TEST(Quarantine, TimeStepsOutOfRangeAreRefusedByName) {
   Body b = quarantineBody();
   const std::vector<Vec3> x(b.positions().begin(), b.positions().end());
   const std::vector<Vec3> v(b.velocities().begin(), b.velocities().end());
@@ -643,7 +648,10 @@ TEST(Quarantine, TimeStepsOutOfRangeAreIgnored) {
   TrapsOff off;
   for (double dt : {1e-320, kMinTimeStep / 2, 0.0, -1.0 / 60, 2 * kMaxTimeStep, std::numeric_limits<double>::infinity(),
                     std::numeric_limits<double>::quiet_NaN()}) {
-    b.step(dt);
+    const Result<void> r = b.step(dt);
+    ASSERT_FALSE(r.ok()) << "dt = " << dt;
+    EXPECT_NE(r.error().find("time step"), std::string::npos) << r.error();
+    EXPECT_NE(r.error().find("not taken"), std::string::npos) << r.error();
     EXPECT_EQ(b.stepCount(), steps) << "dt = " << dt;
     EXPECT_FALSE(b.isFrozen()) << "dt = " << dt;
     for (int i = 0; i < b.particleCount(); ++i) {
@@ -652,8 +660,8 @@ TEST(Quarantine, TimeStepsOutOfRangeAreIgnored) {
     }
   }
   // The ends of the range are steps.
-  b.step(kMinTimeStep);
-  b.step(kMaxTimeStep);
+  EXPECT_TRUE(b.step(kMinTimeStep).ok());
+  EXPECT_TRUE(b.step(kMaxTimeStep).ok());
   EXPECT_EQ(b.stepCount(), steps + 2);
   EXPECT_FALSE(b.isFrozen());
   for (const Vec3& vi : b.velocities()) EXPECT_TRUE(isFinite(vi));
