@@ -49,33 +49,37 @@ class HullPlaneAlgorithm : public btActivatingCollisionAlgorithm {
     const int count = hull->getNumPoints();
     const btVector3* points = hull->getUnscaledPoints();
     const btVector3& scale = hull->getLocalScaling();
-    auto lowest = [&](const btVector3& down) {  // the vertex furthest along `down`, in the plane's frame
-      int best = -1;
-      btScalar bestDot = 0;
-      for (int k = 0; k < count; ++k) {
-        const btScalar d = down.dot(hullInPlane(points[k] * scale));
-        if (best < 0 || d > bestDot) best = k, bestDot = d;
-      }
-      return best;
-    };
-    auto report = [&](int k) {
-      if (k < 0) return;
-      const btVector3 p = hullInPlane(points[k] * scale);
-      const btScalar height = n.dot(p) - plane->getPlaneConstant();
-      const btScalar distance = height - margin;  // the margin-rounded vertex touches straight below it
-      if (distance >= reach) return;
-      out->addContactPoint(planeT.getBasis() * n, planeT * (p - height * n), distance);
-    };
-    report(lowest(-n));
-    // Bullet's tilt for its perturbed queries: the contact breaking threshold over the angular motion disc,
-    // at most π/8 (btConvexPlaneCollisionAlgorithm).
+    // The directions whose furthest vertex touches: straight down, then Bullet's tilt for its perturbed
+    // queries (the contact breaking threshold over the angular motion disc, at most π/8;
+    // btConvexPlaneCollisionAlgorithm) at kTilts azimuths.
+    btVector3 downs[1 + kTilts];
+    downs[0] = -n;
     const btScalar angle = std::min(btScalar(0.125) * SIMD_PI, gContactBreakingThreshold / hull->getAngularMotionDisc());
     btVector3 u, v;
     btPlaneSpace1(n, u, v);
     for (int t = 0; t < kTilts; ++t) {
       const btScalar azimuth = btScalar(t) * SIMD_2_PI / btScalar(kTilts);
       const btVector3 side = u * btCos(azimuth) + v * btSin(azimuth);
-      report(lowest(-n * btCos(angle) + side * btSin(angle)));
+      downs[1 + t] = -n * btCos(angle) + side * btSin(angle);
+    }
+    // One pass over the vertices: each direction's furthest, the first of equals.
+    int lowest[1 + kTilts];
+    btScalar lowestDot[1 + kTilts];
+    std::fill(lowest, lowest + 1 + kTilts, -1);
+    for (int k = 0; k < count; ++k) {
+      const btVector3 p = hullInPlane(points[k] * scale);
+      for (int d = 0; d < 1 + kTilts; ++d) {
+        const btScalar dot = downs[d].dot(p);
+        if (lowest[d] < 0 || dot > lowestDot[d]) lowest[d] = k, lowestDot[d] = dot;
+      }
+    }
+    for (int d = 0; d < 1 + kTilts; ++d) {
+      if (lowest[d] < 0) continue;
+      const btVector3 p = hullInPlane(points[lowest[d]] * scale);
+      const btScalar height = n.dot(p) - plane->getPlaneConstant();
+      const btScalar distance = height - margin;  // the margin-rounded vertex touches straight below it
+      if (distance >= reach) continue;
+      out->addContactPoint(planeT.getBasis() * n, planeT * (p - height * n), distance);
     }
     if (manifold_->getNumContacts()) out->refreshContactPoints();
   }
