@@ -17,6 +17,8 @@ Result<void> validateCouplingSettings(const BulletCouplingSettings& s) {
       {"regionSize", R::regionSize, s.regionSize},
       {"minRegionParticles", R::minRegionParticles, double(s.minRegionParticles)},
       {"contactRolling", R::contactRolling, s.contactRolling},
+      {"contactTravel", R::contactTravel, s.contactTravel},
+      {"maxContactSubsteps", R::maxContactSubsteps, double(s.maxContactSubsteps)},
       {"impactLocality", R::impactLocality, s.impactLocality},
       {"impactRadius", R::impactRadius, s.impactRadius},
       {"margin", R::margin, s.margin},

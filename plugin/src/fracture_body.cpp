@@ -10,6 +10,7 @@
 #include <LinearMath/btTransformUtil.h>
 
 #include "cleave/rotation.h"
+#include "face_contacts.h"
 #include "hull_plane_contacts.h"
 #include "particle_contacts.h"
 #include "rigid_mass.h"
@@ -151,8 +152,14 @@ void FractureBody::findContacts(btScalar dt) {
   std::vector<const btCollisionObject*> near;
   contactMovers_.clear();
   findParticleContacts(*world_, body_, groups_, regions_.groupCount, skip, query, contacts_, contactMovers_, &near);
-  for (const btCollisionObject* o : near)
+  nearMovers_.clear();
+  for (const btCollisionObject* o : near) {
     if (std::find(particleObjects_.begin(), particleObjects_.end(), o) == particleObjects_.end()) ignoreAtProxies(o);
+    const btRigidBody* b = btRigidBody::upcast(o);
+    if (b && !b->isStaticOrKinematicObject() && b->getInvMass() > 0)
+      nearMovers_.push_back(btRigidBody::upcast(world_->getCollisionObjectArray()[o->getWorldArrayIndex()]));
+  }
+  appendFaceContacts(body_, groups_, skip, nearMovers_, query, contacts_, contactMovers_);
   contactQueryMs_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
@@ -551,6 +558,11 @@ void FractureBody::quarantine() {
 void FractureBody::updateAction(btCollisionWorld* /*world*/, btScalar dt) {
   if (group_) return;  // the group steps it
   if (!beforeCoreStep(dt)) return;
+  contactSubsteps_ = contactSubstepsNeeded(dt);
+  if (contactSubsteps_ > 1) {
+    stepInContactSubsteps(dt, contactSubsteps_);
+    return;
+  }
   body_.step(double(dt), contacts_, *tasks_);
   afterCoreStep(dt);
 }

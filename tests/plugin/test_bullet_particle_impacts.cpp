@@ -3,14 +3,22 @@
 // body (acceptance 4), and a small fast ball without CCD does not pass a 0.2 m wall unless it breaks it
 // (acceptance 6).
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 
 #include "cleave/mesh_generators.h"
+#include "cleave/mesh_io.h"
 #include "plugin_test_world.h"
 
 namespace cleave::bullet::test {
 namespace {
+
+namespace fs = std::filesystem;
 
 constexpr btScalar kDt = btScalar(1.0 / 60.0);
 
@@ -132,41 +140,105 @@ TEST(ParticleImpacts, UserIndicesOnTheProxiesChangeNothing) {
   }
 }
 
-// A ball of 0.1 m diameter and 4 kg at 20, 50 and 100 m/s (0.33 to 1.7 m per 1/60 s substep, 7 to 33
-// diameters), no CCD set on it, into a floating 1 × 1 × 0.2 m cleave wall (100 kg, particles 5 cm apart), no
-// gravity: each particle's path relative to the ball over the substep is swept, so the ball meets the wall
-// in the substep it crosses it, loses speed to it and momentum is exchanged exactly. Whether it then stays in
-// front is printed, not required: it does not (issue 23's acceptance 6 does not hold yet; docs/coupling.md).
-TEST(ParticleImpacts, FastSmallBallWithoutCcdMeetsAWall) {
-  for (const double speed : {20.0, 50.0, 100.0}) {
-    SCOPED_TRACE(speed);
-    TestWorld w(false, btVector3(0, 0, 0));
-    BodySettings s = brittleWallSettings();
-    s.fracture.enabled = false;
-    s.gravity = Vec3::Zero();
-    BulletCouplingSettings c = atParticles();
-    c.sleeping = false;
-    auto wall = makeBody(cookBody(makeBox(Vec3(1, 1, 0.2), 0.05).value(), CookSettings{.density = 500, .rings = 1}).value(),
-                         btVector3(0, 0, 0), s, c);
-    wall->addToWorld(w.world.get());
-    btRigidBody* ball = w.addRigid(w.own(std::make_unique<btSphereShape>(0.05f)), 4, btVector3(0.02f, 0.01f, 1.5f));
-    ball->setLinearVelocity(btVector3(0, 0, btScalar(-speed)));
-    ball->forceActivationState(DISABLE_DEACTIVATION);
-    const double p0 = -4 * speed;
-    bool passed = false;
-    for (int k = 0; k < 30; ++k) {
-      w.world->stepSimulation(kDt, 1, kDt);
-      double back = 1e300;  // the wall's far side now (the hit pushes it along)
-      for (const Vec3& x : wall->positions()) back = std::min(back, x.z());
-      passed = passed || double(ball->getCenterOfMassPosition().z()) < back;
+// A 1 × 1 × 0.2 m slab meshed by the real tetgen (`-pq1.4a0.0005`: edges 0.115 m long on average, up to
+// 0.23 m, wider than the ball below); an error when tetgen is missing or fails.
+Result<TetMesh> tetgenSlab() {
+  if (std::system("command -v tetgen > /dev/null 2>&1") != 0) return Error{"tetgen is not installed"};
+  const fs::path dir = fs::temp_directory_path() / ("cleave_test_tunnel_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::ofstream out((dir / "slab.poly").string());
+  out << "8 3 0 0\n";
+  for (int k = 0; k < 8; ++k)
+    out << k + 1 << ' ' << ((k & 1) ? 0.5 : -0.5) << ' ' << ((k & 2) ? 0.5 : -0.5) << ' ' << ((k & 4) ? 0.1 : -0.1) << '\n';
+  out << "6 0\n1\n4 1 2 4 3\n1\n4 5 6 8 7\n1\n4 1 2 6 5\n1\n4 3 4 8 7\n1\n4 1 3 7 5\n1\n4 2 4 8 6\n0\n0\n";
+  out.close();
+  const std::string cmd = "cd '" + dir.string() + "' && tetgen -pq1.4a0.0005 slab.poly > tetgen.log 2>&1";
+  Result<TetMesh> mesh = std::system(cmd.c_str()) == 0 ? readTetGen((dir / "slab.1").string())
+                                                       : Result<TetMesh>(Error{"tetgen failed, see " + dir.string()});
+  if (mesh) fs::remove_all(dir);
+  return mesh;
+}
+
+enum class Throw { Stays, BreaksThrough, Passes };
+const char* name(Throw t) { return t == Throw::Stays ? "stays" : t == Throw::BreaksThrough ? "breaks through" : "passes"; }
+
+struct ThrowResult {
+  Throw outcome = Throw::Stays;
+  double speed = 0;  // m/s along the throw at the end (negative: it bounced back)
+  int fragments = 1;
+  double momentumError = 0;  // |ΔP|/|P|
+};
+
+// A 4 kg ball of 0.1 m diameter thrown at `speed` with no CCD (from z = 1.5 m, 2 cm off the axis) at a
+// floating wall at the origin, no gravity, 30 frames of 60 Hz, one Bullet substep a frame. The ball passed
+// if its centre got behind the wall's far side (the lowest particle z) at the end of a frame.
+ThrowResult throwAtWall(std::shared_ptr<const BodyAsset> asset, double speed, bool brittle) {
+  TestWorld w(false, btVector3(0, 0, 0));
+  BodySettings s = brittleWallSettings();
+  s.fracture.enabled = brittle;
+  s.gravity = Vec3::Zero();
+  BulletCouplingSettings c = atParticles();
+  c.sleeping = false;
+  if (std::getenv("TUNNEL_TRAVEL")) c.contactTravel = std::atof(std::getenv("TUNNEL_TRAVEL"));
+  auto wall = makeBody(std::move(asset), btVector3(0, 0, 0), s, c);
+  wall->addToWorld(w.world.get());
+  btRigidBody* ball = w.addRigid(w.own(std::make_unique<btSphereShape>(0.05f)), 4, btVector3(0.02f, 0.01f, 1.5f));
+  ball->setLinearVelocity(btVector3(0, 0, btScalar(-speed)));
+  ball->forceActivationState(DISABLE_DEACTIVATION);
+  const double p0 = -4 * speed;
+  bool passed = false;
+  for (int k = 0; k < 30; ++k) {
+    { static const int n = std::getenv("TUNNEL_N") ? std::atoi(std::getenv("TUNNEL_N")) : 1; w.world->stepSimulation(kDt, n, kDt / btScalar(n)); }
+    double back = 1e300;  // the wall's far side now (the hit pushes it along)
+    for (const Vec3& x : wall->positions()) back = std::min(back, x.z());
+    passed = passed || double(ball->getCenterOfMassPosition().z()) < back;
+    if (std::getenv("TUNNEL_DEBUG")) {
+      int faces = 0;
+      for (const auto& pc : wall->particleContacts()) faces += pc.face >= 0;
+      double front = -1e300;
+      for (const Vec3& x : wall->positions()) front = std::max(front, x.z());
+      std::printf("  frame %d: z %.3f v %.2f front %.3f back %.3f subs %d contacts %zu face entries %d\n", k,
+                  double(ball->getCenterOfMassPosition().z()), double(ball->getLinearVelocity().z()), front, back,
+                  wall->contactSubstepCount(), wall->particleContacts().size(), faces);
     }
-    const double ballP = 4 * double(ball->getLinearVelocity().z()), wallP = wall->body().linearMomentum().z();
-    std::printf("[tunnel %3.0f m/s] ball %s the wall, %.2f m/s after; wall %.3f m/s; momentum error %.1e\n", speed,
-                passed ? "passed" : "stayed in front of", ballP / 4, wallP / wall->body().totalMass(),
-                std::abs(ballP + wallP - p0) / std::abs(p0));
-    EXPECT_FALSE(wall->isFrozen());
-    EXPECT_GT(ballP, 0.75 * p0);  // it lost at least a quarter of its momentum to the wall (unswept: 10 %)
-    EXPECT_LE(std::abs(ballP + wallP - p0), 1e-5 * std::abs(p0));
+  }
+  EXPECT_FALSE(wall->isFrozen());
+  ThrowResult r;
+  r.fragments = wall->particleGroupCount();
+  r.outcome = !passed ? Throw::Stays : r.fragments > 1 ? Throw::BreaksThrough : Throw::Passes;
+  const double ballP = 4 * double(ball->getLinearVelocity().z()), wallP = wall->body().linearMomentum().z();
+  r.speed = -ballP / 4;
+  r.momentumError = std::abs(ballP + wallP - p0) / std::abs(p0);
+  return r;
+}
+
+// Issue 23's acceptance 6: that ball at 20, 50 and 100 m/s (0.33 to 1.7 m per substep, 7 to 33 diameters)
+// into floating 1 × 1 × 0.2 m walls of 100 kg: the lattice with particles 5 cm apart at 1 and 2 rings and
+// the tetgen slab at 1 ring, each unbreakable and brittle (the ball_wall wall's settings). It never passes
+// a whole wall (it stays in front or breaks through; which is printed), and momentum is exchanged exactly.
+TEST(ParticleImpacts, FastSmallBallWithoutCcdDoesNotPassAWall) {
+  const Result<TetMesh> slab = tetgenSlab();
+  ASSERT_TRUE(slab.ok()) << slab.error();
+  const TetMesh lattice = makeBox(Vec3(1, 1, 0.2), 0.05).value();
+  struct Wall {
+    const char* name;
+    const TetMesh* mesh;
+    int rings;
+  } walls[] = {{"lattice 1 ring", &lattice, 1}, {"lattice 2 rings", &lattice, 2}, {"tetgen slab", &*slab, 1}};
+  for (const Wall& wall : walls) {
+    auto asset = cookBody(*wall.mesh, CookSettings{.density = 500, .rings = wall.rings});
+    ASSERT_TRUE(asset.ok()) << asset.error();
+    std::shared_ptr<const BodyAsset> shared = std::move(asset).value();
+    for (const bool brittle : {false, true})
+      for (const double speed : {20.0, 50.0, 100.0}) {
+        SCOPED_TRACE(std::string(wall.name) + (brittle ? " brittle " : " unbreakable ") + std::to_string(speed));
+        const ThrowResult r = throwAtWall(shared, speed, brittle);
+        std::printf("[tunnel] %-15s %-11s %3.0f m/s: %s (%d fragments), ball %.2f m/s after, momentum error %.1e\n",
+                    wall.name, brittle ? "brittle" : "unbreakable", speed, name(r.outcome), r.fragments, r.speed,
+                    r.momentumError);
+        EXPECT_NE(r.outcome, Throw::Passes);
+        EXPECT_LT(r.momentumError, 1e-5);
+      }
   }
 }
 

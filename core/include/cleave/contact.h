@@ -28,11 +28,20 @@ struct ParticleContact {
   // rigid coupling); the caller applies the opposite of contactImpulses() to the obstacle at the particle.
   // An obstacle with several contacts should have this times their count (mass splitting). 0: immovable.
   double obstacleInverseMass = 0;
+  // A surface triangle's contact, for an obstacle that fits between particles: three consecutive contacts
+  // with the same face ≥ 0, one per particle of the triangle, each with its barycentric weight (the three
+  // sum to 1) and the same point, normal and obstacleInverseMass. The triangle's point Σ weight·x must stay
+  // out, the push shared by the three particles by weight/mass; no friction, no rolling. -1: a contact of
+  // its particle alone.
+  int face = -1;
+  double weight = 1;  // dimensionless, in [0, 1]
 };
 
 // Contacts Body::step ignores (and counts in StepStats::contactsIgnored): a particle index out of
 // range, a non-finite or out-of-bounds point or velocity, a normal whose length is not 1 within this,
-// or a negative or non-finite friction, rolling resistance or obstacle inverse mass.
+// or a negative or non-finite friction, rolling resistance or obstacle inverse mass; a face's three
+// contacts when one of them is refused, they are not consecutive with distinct particles, or their
+// weights are not in [0, 1] summing to 1 within this.
 constexpr double kContactNormalTolerance = 1e-6;
 
 }  // namespace cleave

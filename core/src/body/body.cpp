@@ -105,10 +105,15 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
           break;
         }
   };
+  // A face contact moves three particles of any blocks: after the blocks' pass, in one range.
+  const std::function<void(int, int, int)> faces = [&](int, int, int) {
+    projectFaceContacts(s.contactTable, contacts, origin, mass, s.held, s.p, s.contactShift);
+  };
   // Each iteration: the clusters' goal frames, then the particles toward their goals (one job on a pool),
-  // block by block.
-  const TaskSystem::RoundLoop iteration[] = {{blocks.clusterBlocks(), 1, &match}, {blocks.particleBlocks(), 1, &move}};
-  tasks.parallelRounds(settings.iterations, iteration, 2);
+  // block by block, then the face contacts.
+  const TaskSystem::RoundLoop iteration[] = {
+      {blocks.clusterBlocks(), 1, &match}, {blocks.particleBlocks(), 1, &move}, {1, 1, &faces}};
+  tasks.parallelRounds(settings.iterations, iteration, s.contactTable.faces.empty() ? 2 : 3);
   s.stats.clustersMatched += static_cast<std::int64_t>(nc) * settings.iterations;
 
   // Quarantine: a non-finite prediction leaves the last good state in place and freezes the body.
@@ -133,6 +138,16 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
     s.pushImpulse.push_back(impulse);
     s.pushRolling.push_back(contacts[k].rolling * std::max(0.0, contacts[k].normal.dot(impulse)));
   }
+  for (const int f : s.contactTable.faces)
+    for (int k = f; k < f + 3; ++k) {
+      if (s.contactShift[k].isZero()) continue;
+      const int i = contacts[k].particle;
+      const Vec3 impulse = s.contactShift[k] * (mass[i] / h);
+      s.contactImpulse[k] += impulse;
+      s.pushParticle.push_back(i);
+      s.pushImpulse.push_back(impulse);
+      s.pushRolling.push_back(0.0);  // a face contact has no rolling resistance
+    }
   // What the passes took from each free group's momenta, back as a rigid motion (the contacts' impulses kept).
   measureMomentaLoss(s.group, s.groupCount, mass, decay, origin, s.x, s.v, s.pushParticle, s.pushImpulse, s.pushRolling,
                      motion);
@@ -239,6 +254,7 @@ void Body::step(double dt, std::span<const ParticleContact> contacts, TaskSystem
     s.stats.contactsIgnored = s.contactTable.ignored;
   } else {
     s.contactTable.index.clear();
+    s.contactTable.faces.clear();
   }
   // N substeps of h = dt/N, each a whole solve (Macklin et al. 2019, "Small steps in physics simulation"):
   // a substep's prediction strays h²·g from the last solved shape, so its passes start N² times closer.

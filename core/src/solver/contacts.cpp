@@ -16,25 +16,57 @@ bool validContact(const ParticleContact& c, int particleCount) {
          finiteBits(c.rolling) && c.rolling >= 0 && finiteBits(c.obstacleInverseMass) && c.obstacleInverseMass >= 0;
 }
 
+// Contacts k, k+1, k+2 form a valid face: the same face, each valid, distinct particles, weights in [0, 1]
+// summing to 1.
+bool validFace(std::span<const ParticleContact> contacts, int k, int particleCount) {
+  if (k + 2 >= static_cast<int>(contacts.size())) return false;
+  const ParticleContact& a = contacts[k];
+  double sum = 0;
+  for (int j = 0; j < 3; ++j) {
+    const ParticleContact& c = contacts[k + j];
+    if (c.face != a.face || !validContact(c, particleCount) || !finiteBits(c.weight) || c.weight < 0 || c.weight > 1)
+      return false;
+    sum += c.weight;
+  }
+  return a.particle != contacts[k + 1].particle && a.particle != contacts[k + 2].particle &&
+         contacts[k + 1].particle != contacts[k + 2].particle && std::abs(sum - 1.0) <= kContactNormalTolerance;
+}
+
 }  // namespace
 
 void buildContactTable(std::span<const ParticleContact> contacts, int particleCount, ContactTable& table) {
   table.offsets.assign(particleCount + 1, 0);
   table.index.clear();
   table.ignored = 0;
+  table.faces.clear();
   const int n = static_cast<int>(contacts.size());
-  for (int k = 0; k < n; ++k) {
+  std::vector<std::uint8_t> single(n, 0);
+  for (int k = 0; k < n;) {
+    if (contacts[k].face >= 0) {  // a face's three, or as many as share its id, refused
+      if (validFace(contacts, k, particleCount)) {
+        table.faces.push_back(k);
+        k += 3;
+        continue;
+      }
+      int e = k + 1;
+      while (e < n && contacts[e].face == contacts[k].face) ++e;
+      table.ignored += e - k;
+      k = e;
+      continue;
+    }
     if (validContact(contacts[k], particleCount)) {
+      single[k] = 1;
       ++table.offsets[contacts[k].particle + 1];
     } else {
       ++table.ignored;
     }
+    ++k;
   }
   for (int i = 0; i < particleCount; ++i) table.offsets[i + 1] += table.offsets[i];
   table.index.resize(table.offsets[particleCount]);
   std::vector<int> next(table.offsets.begin(), table.offsets.end() - 1);
   for (int k = 0; k < n; ++k)
-    if (validContact(contacts[k], particleCount)) table.index[next[contacts[k].particle]++] = k;
+    if (single[k]) table.index[next[contacts[k].particle]++] = k;
 }
 
 void projectContacts(int begin, int end, const ContactTable& table, std::span<const ParticleContact> contacts,
@@ -71,6 +103,32 @@ void projectContacts(int begin, int end, const ContactTable& table, std::span<co
       const Vec3 kept = length > cut ? Vec3(free * (1.0 - cut / length)) : Vec3::Zero();
       p[i] += kept - slip;
       shift[k] += p[i] - before;
+    }
+  }
+}
+
+void projectFaceContacts(const ContactTable& table, std::span<const ParticleContact> contacts, const Vec3& origin,
+                         const std::vector<double>& mass, const std::vector<std::uint8_t>& held, std::vector<Vec3>& p,
+                         std::vector<Vec3>& shift) {
+  for (const int k : table.faces) {
+    const ParticleContact& c = contacts[k];
+    Vec3 point = Vec3::Zero();
+    double given = 0, inverse = c.obstacleInverseMass;
+    for (int j = 0; j < 3; ++j) {
+      const ParticleContact& cj = contacts[k + j];
+      point += cj.weight * p[cj.particle];
+      given += mass[cj.particle] * c.normal.dot(shift[k + j]);
+      if (!held[cj.particle]) inverse += cj.weight * cj.weight / mass[cj.particle];
+    }
+    const double depth = -c.normal.dot(point + origin - c.point) - c.obstacleInverseMass * given;
+    if (!(depth > 0) || !(inverse > 0)) continue;
+    const double lambda = depth / inverse;
+    for (int j = 0; j < 3; ++j) {
+      const ParticleContact& cj = contacts[k + j];
+      if (held[cj.particle]) continue;
+      const Vec3 push = (cj.weight / mass[cj.particle] * lambda) * c.normal;
+      p[cj.particle] += push;
+      shift[k + j] += push;
     }
   }
 }

@@ -14,7 +14,8 @@ namespace cleave {
 // indices into the input, in input order (a stable counting sort, serial).
 struct ContactTable {
   std::vector<int> offsets;  // #V + 1
-  std::vector<int> index;    // #valid contacts
+  std::vector<int> index;    // #valid contacts of one particle
+  std::vector<int> faces;    // the first of each valid face's three contacts, in input order
   int ignored = 0;           // contacts refused (see kContactNormalTolerance)
 };
 
@@ -32,5 +33,14 @@ void buildContactTable(std::span<const ParticleContact> contacts, int particleCo
 void projectContacts(int begin, int end, const ContactTable& table, std::span<const ParticleContact> contacts,
                      double h, const Vec3& origin, const std::vector<Vec3>& x, const std::vector<double>& mass,
                      const std::vector<std::uint8_t>& held, std::vector<Vec3>& p, std::vector<Vec3>& shift);
+
+// Per face f of the table in order (serial: a face moves three particles), its contacts k, k+1, k+2 with
+// particles i_j and weights b_j, w the obstacle's inverse mass and D = Σ m_j·n·shift[k+j] (the impulse × h
+// so far): C = −n·(Σ b_j(p_j + o) − a) − w·D; if C > 0, λ = C / (Σ b_j²/m_j + w) and p_j += (b_j/m_j)·λ·n
+// for the particles not held (Müller et al. 2020, eq. 2–4, the point's generalized inverse mass Σ b_j²/m_j);
+// shift[k+j] += the change of p_j.
+void projectFaceContacts(const ContactTable& table, std::span<const ParticleContact> contacts, const Vec3& origin,
+                         const std::vector<double>& mass, const std::vector<std::uint8_t>& held, std::vector<Vec3>& p,
+                         std::vector<Vec3>& shift);
 
 }  // namespace cleave

@@ -42,6 +42,13 @@ struct BulletCouplingSettings {
   // their debris still meet the proxies.
   bool particleContacts = false;
   double contactRolling = 0.01;  // m: rolling resistance of those contacts (ParticleContact::rolling)
+  // Fast dynamic bodies at the particles: while a dynamic Bullet body near a fragment can move more than
+  // contactTravel relative to the particles within one Bullet substep, that substep of this body is split
+  // into as many contact substeps (at most maxContactSubsteps), each finding the contacts again, stepping
+  // the core and pushing the body, which moves on over it; so a fast small ball meets the wall's particles
+  // a fraction of their spacing at a time. < 0: half the body's mean rest edge length. 0: off.
+  double contactTravel = -1;    // m
+  int maxContactSubsteps = 64;  // contact substeps per Bullet substep, ≥ 1
   double impactLocality = 0;   // 0..1, dimensionless (ignored with proxyPerRegion, whose proxies are local already)
   double impactRadius = 0.25;  // m
   double margin = 0.01;      // m: collision margin of the proxy hulls (Bullet's default 0.04 floats bodies)
@@ -84,6 +91,8 @@ namespace coupling_range {
 inline constexpr SettingRange regionSize{-1e6, 1e6};         // m (≤ 0: one proxy per fragment)
 inline constexpr SettingRange minRegionParticles{1, 1e6};
 inline constexpr SettingRange contactRolling{0, 1};            // m
+inline constexpr SettingRange contactTravel{-1e6, 1e6};        // m (< 0: automatic, 0: off)
+inline constexpr SettingRange maxContactSubsteps{1, 4096};
 inline constexpr SettingRange impactLocality{0, 1};
 inline constexpr SettingRange impactRadius{0, 1e6, true};     // m
 inline constexpr SettingRange margin{0, 1};                   // m

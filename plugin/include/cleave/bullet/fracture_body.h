@@ -154,6 +154,9 @@ class FractureBody : public btActionInterface {
   // them (ms; broadphase and narrow phase, the core's enforcement is in its step).
   const std::vector<ParticleContact>& particleContacts() const { return contacts_; }
   double contactQueryMs() const { return contactQueryMs_; }
+  // The contact substeps the last Bullet substep took (BulletCouplingSettings::contactTravel; 1 when no fast
+  // dynamic body was near).
+  int contactSubstepCount() const { return contactSubsteps_; }
 
   // Fracture events of the substeps since the last clearFractureEvents(), in deterministic order
   // (substep, then the core's order: most stretched first). Call clearFractureEvents() once per frame;
@@ -245,6 +248,8 @@ class FractureBody : public btActionInterface {
   void pushMovers(btScalar dt);    // the contacts' opposite impulses to the dynamic bodies they touch
   void measureGroupVelocities(btScalar dt);  // groupVelocity_ before the core's step
   void ignoreAtProxies(const btCollisionObject* object);  // the proxies leave it to the particles
+  int contactSubstepsNeeded(btScalar dt) const;  // contact_substeps.cpp
+  void stepInContactSubsteps(btScalar dt, int count);
   void quarantine();  // the core froze: proxies become static (or leave the world), the freeze event is set
   Body body_;
   BulletCouplingSettings coupling_;
@@ -270,6 +275,8 @@ class FractureBody : public btActionInterface {
   std::vector<Vec3> groupVelocity_;          // m/s per fragment: its mean velocity the step starts from
   std::vector<const btCollisionObject*> particleObjects_;  // handled at the particles, ignored by the proxies
   double contactQueryMs_ = 0;
+  std::vector<btRigidBody*> nearMovers_;  // dynamic bodies the last contact query found near a fragment
+  int contactSubsteps_ = 1;
 };
 
 // Turns on Bullet's multipoint contact manifolds for the convex–convex and convex–plane pairs of the

@@ -1,0 +1,80 @@
+// FractureBody contact substeps: a Bullet substep split while a fast dynamic body is near the particles
+// (BulletCouplingSettings::contactTravel, see there and docs/coupling.md).
+#include <algorithm>
+#include <cmath>
+
+#include "cleave/bullet/fracture_body.h"
+
+namespace cleave::bullet {
+
+namespace {
+
+// m: half the mean length of the mesh's edges at rest (the automatic contactTravel).
+double halfMeanEdge(const TetMesh& mesh) {
+  double sum = 0;
+  for (const Edge& e : mesh.edges) sum += (mesh.rest[e[0]] - mesh.rest[e[1]]).norm();
+  return mesh.edges.empty() ? 0.0 : 0.5 * sum / double(mesh.edges.size());
+}
+
+Mat3 turnBy(const Vec3& angle) {
+  return angle.norm() > 0 ? Mat3(Eigen::AngleAxisd(angle.norm(), angle.normalized())) : Mat3::Identity();
+}
+
+}  // namespace
+
+int FractureBody::contactSubstepsNeeded(btScalar dt) const {
+  if (!coupling_.particleContacts || coupling_.contactTravel == 0 || nearMovers_.empty()) return 1;
+  const double travel = coupling_.contactTravel > 0 ? coupling_.contactTravel : halfMeanEdge(body_.asset().mesh);
+  if (!(travel > 0)) return 1;
+  // The fastest particle and the fastest point of each near body bound their relative travel.
+  double particles = 0;
+  for (const Vec3& v : body_.velocities()) particles = std::max(particles, v.norm());
+  double fastest = 0;
+  for (const btRigidBody* b : nearMovers_) {
+    btVector3 centre;
+    btScalar radius = 0;
+    b->getCollisionShape()->getBoundingSphere(centre, radius);
+    const double speed = double(b->getLinearVelocity().length()) +
+                         double(b->getAngularVelocity().length()) * (double(radius) + double(centre.length()));
+    fastest = std::max(fastest, speed);
+  }
+  const double substeps = std::ceil((fastest + particles) * double(dt) / travel);
+  return int(std::clamp(substeps, 1.0, double(coupling_.maxContactSubsteps)));
+}
+
+void FractureBody::stepInContactSubsteps(btScalar dt, int count) {
+  const double h = double(dt) / count;
+  // Bullet has moved the near bodies over the whole substep: back to where they started (as the contact
+  // sweep takes it: the end pose less the substep's motion), then on over each contact substep with the
+  // velocities the contacts leave them.
+  for (btRigidBody* b : nearMovers_) {
+    const btTransform& t = b->getWorldTransform();
+    const Mat3 r = turnBy(-toVec3(b->getAngularVelocity()) * double(dt)) * toMat3(t.getBasis());
+    b->setWorldTransform(btTransform(toBtBasis(r), toBt(toVec3(t.getOrigin()) - double(dt) * toVec3(b->getLinearVelocity()))));
+  }
+  const std::vector<btRigidBody*> movers = nearMovers_;
+  double queryMs = contactQueryMs_;
+  for (int k = 0; k < count && !frozen_; ++k) {
+    for (btRigidBody* b : movers) {
+      const btTransform& t = b->getWorldTransform();
+      const Mat3 r = turnBy(toVec3(b->getAngularVelocity()) * h) * toMat3(t.getBasis());
+      const btTransform moved(toBtBasis(r), toBt(toVec3(t.getOrigin()) + h * toVec3(b->getLinearVelocity())));
+      b->setWorldTransform(moved);
+      b->setInterpolationWorldTransform(moved);
+    }
+    findContacts(btScalar(h));
+    queryMs += contactQueryMs_;
+    if (std::any_of(contactMovers_.begin(), contactMovers_.end(), [](const btRigidBody* b) { return b; }))
+      measureGroupVelocities(btScalar(h));
+    body_.step(h, contacts_, *tasks_);
+    afterCoreStep(btScalar(h));
+  }
+  contactQueryMs_ = queryMs;  // the whole Bullet substep's
+  if (frozen_) return;
+  // The proxies carry the next Bullet substep's gravity, as after an unsplit substep.
+  gravityAhead_ = body_.settings().gravity * double(dt);
+  for (int k = 0; k < int(proxies_.size()); ++k)
+    if (!groupSleeping_[proxies_[k].group]) writeProxy(k);
+}
+
+}  // namespace cleave::bullet

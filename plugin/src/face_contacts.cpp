@@ -1,0 +1,129 @@
+#include "face_contacts.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <BulletCollision/CollisionShapes/btConvexShape.h>
+
+#include "cleave/bullet/precision.h"
+#include "surface_distance.h"
+
+namespace cleave::bullet {
+
+namespace {
+
+// Barycentric weights of the point of triangle abc closest to p (Ericson, Real-Time Collision Detection
+// §5.1.5, by Voronoi regions).
+Vec3 closestWeights(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return {1, 0, 0};
+  const Vec3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return {0, 1, 0};
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+    const double t = d1 / (d1 - d3);
+    return {1 - t, t, 0};
+  }
+  const Vec3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return {0, 0, 1};
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+    const double t = d2 / (d2 - d6);
+    return {1 - t, 0, t};
+  }
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+    const double t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+    return {0, 1 - t, t};
+  }
+  const double denom = 1 / (va + vb + vc);
+  return {1 - (vb + vc) * denom, vb * denom, vc * denom};
+}
+
+// A triangle's point this close to a particle (in weight) is that particle's (its own contact serves).
+constexpr double kAtVertex = 1e-3;
+
+}  // namespace
+
+void appendFaceContacts(const Body& body, const std::vector<int>& group, const std::vector<std::uint8_t>& skip,
+                        const std::vector<btRigidBody*>& near, const ContactQuery& query,
+                        std::vector<ParticleContact>& out, std::vector<btRigidBody*>& movers) {
+  const auto x = body.positions();
+  const auto v = body.velocities();
+  const double fall = body.settings().gravity.norm() * query.dt;
+  const std::vector<Tri>& faces = body.asset().mesh.boundaryFaces;
+  int face = 0;
+  for (const ParticleContact& c : out) face = std::max(face, c.face + 1);
+  for (btRigidBody* b : near) {
+    const btCollisionShape& shape = *b->getCollisionShape();
+    if (!shape.isConvex()) continue;  // compounds and meshes: their particle contacts only
+    const btConvexShape& convex = static_cast<const btConvexShape&>(shape);
+    const std::size_t first = out.size();
+    int others = 0;  // the body's contacts so far
+    for (std::size_t k = 0; k < first; ++k) others += movers[k] == b;
+    const btTransform& t = b->getWorldTransform();
+    const Mat3 r = toMat3(t.getBasis());
+    const Vec3 origin = toVec3(t.getOrigin()), velocity = toVec3(b->getLinearVelocity());
+    const Vec3 com = toVec3(b->getCenterOfMassPosition());
+    const Mat3 inverseInertia = toMat3(b->getInvInertiaTensorWorld());
+    btVector3 localCentre;
+    btScalar radius = 0;
+    shape.getBoundingSphere(localCentre, radius);
+    const Vec3 centre = r * toVec3(localCentre) + origin;
+    const Vec3 start = centre - query.dt * velocity;  // where the centre was at the step's start
+    const double travel = velocity.norm() * query.dt;
+    int count = 0;
+    for (const Tri& f : faces) {
+      const int i0 = f[0], i1 = f[1], i2 = f[2];
+      if (skip[i0] || skip[i1] || skip[i2] || group[i0] != group[i1] || group[i0] != group[i2]) continue;
+      double reach = 0;
+      for (const int i : f) reach = std::max(reach, (v[i].norm() + fall) * query.dt);
+      reach += query.margin + travel;
+      const Vec3 lo = x[i0].cwiseMin(x[i1]).cwiseMin(x[i2]), hi = x[i0].cwiseMax(x[i1]).cwiseMax(x[i2]);
+      const double wide = double(radius) + reach;
+      if (((centre.array() + wide) < lo.array()).any() || ((centre.array() - wide) > hi.array()).any()) continue;
+      const Vec3 normal = (x[i1] - x[i0]).cross(x[i2] - x[i0]);  // outward (the boundary's orientation)
+      if (!(normal.squaredNorm() > 0)) continue;
+      const Vec3 nf = normal.normalized();
+      const Vec3 w = closestWeights(centre, x[i0], x[i1], x[i2]);
+      if (w.maxCoeff() > 1 - kAtVertex) continue;  // at a particle: its own contact serves
+      const Vec3 q = w[0] * x[i0] + w[1] * x[i1] + w[2] * x[i2];
+      if (!(nf.dot(start - q) > 0)) continue;  // it started behind the triangle's plane: the other side's
+      SurfacePoint s;
+      if (!nearestSurfacePoint(shape, r.transpose() * (q - origin), reach, s)) continue;
+      Vec3 point, n;
+      if (s.distance >= 0) {
+        point = r * s.point + origin;
+        n = (r * s.normal).normalized();
+        if (!(n.dot(nf) < 0)) continue;  // the body's surface there does not face the triangle
+      } else {  // the triangle's point is inside the body: its front toward the triangle holds it
+        n = -nf;
+        point = r * toVec3(convex.localGetSupportingVertex(toBt(r.transpose() * n))) + origin;
+      }
+      const Vec3 arm = point - com;
+      const Vec3 rn = arm.cross(n);
+      ParticleContact c;
+      c.point = point;
+      c.normal = n;
+      c.velocity = toVec3(b->getVelocityInLocalPoint(toBt(arm)));
+      c.friction = 0;
+      c.rolling = 0;
+      // 1/M + (r×n)ᵀI⁻¹(r×n): the body's inverse mass along n at the point (Müller et al. 2020, eq. 2).
+      c.obstacleInverseMass = double(b->getInvMass()) + rn.dot(inverseInertia * rn);
+      c.face = face++;
+      for (int j = 0; j < 3; ++j) {
+        c.particle = f[std::size_t(j)];
+        c.weight = w[j];
+        out.push_back(c);
+        movers.push_back(b);
+      }
+      ++count;
+    }
+    for (std::size_t k = first; k < out.size(); ++k) out[k].obstacleInverseMass *= double(std::max(1, others + count));
+  }
+}
+
+}  // namespace cleave::bullet
