@@ -26,19 +26,21 @@ int FractureBody::contactSubstepsNeeded(btScalar dt) const {
   if (!coupling_.particleContacts || coupling_.contactTravel == 0 || nearMovers_.empty()) return 1;
   const double travel = coupling_.contactTravel > 0 ? coupling_.contactTravel : halfMeanEdge(body_.asset().mesh);
   if (!(travel > 0)) return 1;
-  // The fastest particle and the fastest point of each near body bound their relative travel.
-  double particles = 0;
-  for (const Vec3& v : body_.velocities()) particles = std::max(particles, v.norm());
-  double fastest = 0;
+  // Per near body: its fastest point relative to the particle moving most against it, over the travel
+  // allowed, which is also at most half the body's bounding radius (so it cannot sink past a triangle).
+  const std::span<const Vec3> v = body_.velocities();
+  double substeps = 1;
   for (const btRigidBody* b : nearMovers_) {
     btVector3 centre;
     btScalar radius = 0;
     b->getCollisionShape()->getBoundingSphere(centre, radius);
-    const double speed = double(b->getLinearVelocity().length()) +
-                         double(b->getAngularVelocity().length()) * (double(radius) + double(centre.length()));
-    fastest = std::max(fastest, speed);
+    const Vec3 linear = toVec3(b->getLinearVelocity());
+    double relative = 0;
+    for (int i = 0; i < body_.particleCount(); ++i) relative = std::max(relative, (linear - v[i]).squaredNorm());
+    const double spin = double(b->getAngularVelocity().length()) * (double(radius) + double(centre.length()));
+    const double allowed = std::min(travel, 0.5 * double(radius));
+    if (allowed > 0) substeps = std::max(substeps, std::ceil((std::sqrt(relative) + spin) * double(dt) / allowed));
   }
-  const double substeps = std::ceil((fastest + particles) * double(dt) / travel);
   return int(std::clamp(substeps, 1.0, double(coupling_.maxContactSubsteps)));
 }
 

@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include <BulletCollision/CollisionShapes/btConvexShape.h>
-
 #include "cleave/bullet/precision.h"
 #include "surface_distance.h"
 
@@ -60,7 +58,6 @@ void appendFaceContacts(const Body& body, const std::vector<int>& group, const s
   for (btRigidBody* b : near) {
     const btCollisionShape& shape = *b->getCollisionShape();
     if (!shape.isConvex()) continue;  // compounds and meshes: their particle contacts only
-    const btConvexShape& convex = static_cast<const btConvexShape&>(shape);
     const std::size_t first = out.size();
     int others = 0;  // the body's contacts so far
     for (std::size_t k = 0; k < first; ++k) others += movers[k] == b;
@@ -94,14 +91,16 @@ void appendFaceContacts(const Body& body, const std::vector<int>& group, const s
       if (!(nf.dot(start - q) > 0)) continue;  // it started behind the triangle's plane: the other side's
       SurfacePoint s;
       if (!nearestSurfacePoint(shape, r.transpose() * (q - origin), reach, s)) continue;
+      // Outside: its nearest surface point and normal there, which must face the triangle. Inside: out along
+      // the triangle's normal by the depth (its nearest way out may run along the triangle and open it).
       Vec3 point, n;
       if (s.distance >= 0) {
         point = r * s.point + origin;
         n = (r * s.normal).normalized();
-        if (!(n.dot(nf) < 0)) continue;  // the body's surface there does not face the triangle
-      } else {  // the triangle's point is inside the body: its front toward the triangle holds it
+        if (!(n.dot(nf) < 0)) continue;
+      } else {
         n = -nf;
-        point = r * toVec3(convex.localGetSupportingVertex(toBt(r.transpose() * n))) + origin;
+        point = q - s.distance * n;
       }
       const Vec3 arm = point - com;
       const Vec3 rn = arm.cross(n);

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 
 #include <BulletCollision/CollisionDispatch/btCollisionDispatcher.h>
 #include <BulletCollision/CollisionDispatch/btDefaultCollisionConfiguration.h>
@@ -159,7 +160,7 @@ void FractureBody::findContacts(btScalar dt) {
     if (b && !b->isStaticOrKinematicObject() && b->getInvMass() > 0)
       nearMovers_.push_back(btRigidBody::upcast(world_->getCollisionObjectArray()[o->getWorldArrayIndex()]));
   }
-  appendFaceContacts(body_, groups_, skip, nearMovers_, query, contacts_, contactMovers_);
+  if (!std::getenv("CLEAVE_NOFACE")) appendFaceContacts(body_, groups_, skip, nearMovers_, query, contacts_, contactMovers_);
   contactQueryMs_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
@@ -558,7 +559,7 @@ void FractureBody::quarantine() {
 void FractureBody::updateAction(btCollisionWorld* /*world*/, btScalar dt) {
   if (group_) return;  // the group steps it
   if (!beforeCoreStep(dt)) return;
-  contactSubsteps_ = contactSubstepsNeeded(dt);
+  contactSubsteps_ = std::getenv("CLEAVE_NOSUB") ? 1 : contactSubstepsNeeded(dt);
   if (contactSubsteps_ > 1) {
     stepInContactSubsteps(dt, contactSubsteps_);
     return;
