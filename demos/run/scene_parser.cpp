@@ -271,6 +271,8 @@ bullet::BulletCouplingSettings readCoupling(JsonObject& parent) {
   c.proxyPerRegion = o.boolean("proxyPerRegion", c.proxyPerRegion);
   c.particleContacts = o.boolean("particleContacts", c.particleContacts);
   c.contactRolling = number(o, "contactRolling", c.contactRolling, C::contactRolling);
+  c.contactTravel = number(o, "contactTravel", c.contactTravel, C::contactTravel);
+  c.maxContactSubsteps = integer(o, "maxContactSubsteps", c.maxContactSubsteps, C::maxContactSubsteps);
   c.impactLocality = number(o, "impactLocality", c.impactLocality, C::impactLocality);
   c.impactRadius = number(o, "impactRadius", c.impactRadius, C::impactRadius);
   c.debrisMaxParticles = integer(o, "debrisMaxParticles", c.debrisMaxParticles, C::debrisMaxParticles);

@@ -9,13 +9,6 @@ namespace cleave::bullet {
 
 namespace {
 
-// m: half the mean length of the mesh's edges at rest (the automatic contactTravel).
-double halfMeanEdge(const TetMesh& mesh) {
-  double sum = 0;
-  for (const Edge& e : mesh.edges) sum += (mesh.rest[e[0]] - mesh.rest[e[1]]).norm();
-  return mesh.edges.empty() ? 0.0 : 0.5 * sum / double(mesh.edges.size());
-}
-
 Mat3 turnBy(const Vec3& angle) {
   return angle.norm() > 0 ? Mat3(Eigen::AngleAxisd(angle.norm(), angle.normalized())) : Mat3::Identity();
 }
@@ -23,23 +16,20 @@ Mat3 turnBy(const Vec3& angle) {
 }  // namespace
 
 int FractureBody::contactSubstepsNeeded(btScalar dt) const {
-  if (!coupling_.particleContacts || coupling_.contactTravel == 0 || nearMovers_.empty()) return 1;
-  const double travel = coupling_.contactTravel > 0 ? coupling_.contactTravel : halfMeanEdge(body_.asset().mesh);
-  if (!(travel > 0)) return 1;
-  // Per near body: its fastest point relative to the particle moving most against it, over the travel
-  // allowed, which is also at most half the body's bounding radius (so it cannot sink past a triangle).
-  const std::span<const Vec3> v = body_.velocities();
+  if (!coupling_.particleContacts || !(coupling_.contactTravel > 0) || nearMovers_.empty()) return 1;
+  // Per near body: its fastest point relative to the cleave body's centre of mass, over the travel allowed
+  // (so it cannot sink past a triangle within one contact substep). The particles' spread about their
+  // mean is left out: that is what the contacts resolve.
+  const Vec3 mean = body_.totalMass() > 0 ? Vec3(body_.linearMomentum() / body_.totalMass()) : Vec3::Zero();
   double substeps = 1;
   for (const btRigidBody* b : nearMovers_) {
     btVector3 centre;
     btScalar radius = 0;
     b->getCollisionShape()->getBoundingSphere(centre, radius);
-    const Vec3 linear = toVec3(b->getLinearVelocity());
-    double relative = 0;
-    for (int i = 0; i < body_.particleCount(); ++i) relative = std::max(relative, (linear - v[i]).squaredNorm());
     const double spin = double(b->getAngularVelocity().length()) * (double(radius) + double(centre.length()));
-    const double allowed = std::min(travel, 0.5 * double(radius));
-    if (allowed > 0) substeps = std::max(substeps, std::ceil((std::sqrt(relative) + spin) * double(dt) / allowed));
+    const double speed = (toVec3(b->getLinearVelocity()) - mean).norm() + spin;
+    const double allowed = coupling_.contactTravel * double(radius);
+    if (allowed > 0) substeps = std::max(substeps, std::ceil(speed * double(dt) / allowed));
   }
   return int(std::clamp(substeps, 1.0, double(coupling_.maxContactSubsteps)));
 }

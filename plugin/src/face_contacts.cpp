@@ -55,6 +55,11 @@ void appendFaceContacts(const Body& body, const std::vector<int>& group, const s
   const std::vector<Tri>& faces = body.asset().mesh.boundaryFaces;
   int face = 0;
   for (const ParticleContact& c : out) face = std::max(face, c.face + 1);
+  // Particles against a static or kinematic object: a face contact there would squeeze them between it and
+  // the body (conflicting pushes that add energy), so the body meets them at the particles only.
+  std::vector<std::uint8_t> held(x.size());
+  for (std::size_t k = 0; k < out.size(); ++k)
+    if (!movers[k]) held[std::size_t(out[k].particle)] = 1;
   for (btRigidBody* b : near) {
     const btCollisionShape& shape = *b->getCollisionShape();
     if (!shape.isConvex()) continue;  // compounds and meshes: their particle contacts only
@@ -76,6 +81,7 @@ void appendFaceContacts(const Body& body, const std::vector<int>& group, const s
     for (const Tri& f : faces) {
       const int i0 = f[0], i1 = f[1], i2 = f[2];
       if (skip[i0] || skip[i1] || skip[i2] || group[i0] != group[i1] || group[i0] != group[i2]) continue;
+      if (held[i0] || held[i1] || held[i2]) continue;
       double reach = 0;
       for (const int i : f) reach = std::max(reach, (v[i].norm() + fall) * query.dt);
       reach += query.margin + travel;

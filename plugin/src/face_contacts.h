@@ -12,8 +12,8 @@
 namespace cleave::bullet {
 
 // Appends to `out` (and the body to `movers`) one face contact per surface triangle of the body's rest
-// boundary whose three particles are in one fragment, none skipped and none with a contact in `out` with
-// that body, when a convex body of `near` is within reach of the triangle's point nearest the body's
+// boundary whose three particles are in one fragment, none skipped and none with a contact in `out` with a
+// static or kinematic object (it would squeeze them against it), when a convex body of `near` is within reach of the triangle's point nearest the body's
 // centre and started the step on its outer side: the body's nearest surface point to that point and the
 // normal there (inside it: its support point toward the triangle, the normal against the triangle's).
 // Bodies in the given order, triangles in the mesh's; each body's inverse mass on its face contacts is

@@ -73,10 +73,11 @@ Hit throwBall(std::shared_ptr<const BodyAsset> asset, double ratio, double speed
   const Totals before = totals(*body, *ball);
   const Vec3 c0 = toVec3(ball->getCenterOfMassPosition());
   const double lever = (c0 - (ratio * bodyMass * c0) / ((1 + ratio) * bodyMass)).norm();
-  int touched = 0;
+  int touched = 0;  // substeps in which the particles pushed the ball (in free space nothing else does)
   for (int s = 0; s < substeps; ++s) {
+    const btVector3 before = ball->getLinearVelocity();
     w.world->stepSimulation(kSubstep, 0);
-    for (const Vec3& j : body->body().contactImpulses()) touched += !j.isZero();
+    touched += ball->getLinearVelocity() != before;
   }
   EXPECT_GT(touched, 0) << "the ball never touched the box";
   EXPECT_FALSE(body->isFrozen());

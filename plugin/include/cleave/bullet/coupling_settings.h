@@ -42,12 +42,12 @@ struct BulletCouplingSettings {
   // their debris still meet the proxies.
   bool particleContacts = false;
   double contactRolling = 0.01;  // m: rolling resistance of those contacts (ParticleContact::rolling)
-  // Fast dynamic bodies at the particles: while a dynamic Bullet body near a fragment can move more than
-  // contactTravel relative to the particles within one Bullet substep, that substep of this body is split
-  // into as many contact substeps (at most maxContactSubsteps), each finding the contacts again, stepping
-  // the core and pushing the body, which moves on over it; so a fast small ball meets the wall's particles
-  // a fraction of their spacing at a time. < 0: half the body's mean rest edge length. 0: off.
-  double contactTravel = -1;    // m
+  // Fast dynamic bodies at the particles: while a dynamic Bullet body near a fragment moves more than
+  // contactTravel × its bounding radius relative to the cleave body's centre of mass within one Bullet
+  // substep, that substep of this body is split into as many contact substeps (at most
+  // maxContactSubsteps), each finding the contacts again, stepping the core and pushing the body, which
+  // moves on over it; so a fast small ball meets the surface a fraction of its size at a time. 0: off.
+  double contactTravel = 0.5;   // dimensionless: a fraction of the moving body's bounding radius
   int maxContactSubsteps = 64;  // contact substeps per Bullet substep, ≥ 1
   double impactLocality = 0;   // 0..1, dimensionless (ignored with proxyPerRegion, whose proxies are local already)
   double impactRadius = 0.25;  // m
@@ -91,7 +91,7 @@ namespace coupling_range {
 inline constexpr SettingRange regionSize{-1e6, 1e6};         // m (≤ 0: one proxy per fragment)
 inline constexpr SettingRange minRegionParticles{1, 1e6};
 inline constexpr SettingRange contactRolling{0, 1};            // m
-inline constexpr SettingRange contactTravel{-1e6, 1e6};        // m (< 0: automatic, 0: off)
+inline constexpr SettingRange contactTravel{0, 1e3};            // (0: off)
 inline constexpr SettingRange maxContactSubsteps{1, 4096};
 inline constexpr SettingRange impactLocality{0, 1};
 inline constexpr SettingRange impactRadius{0, 1e6, true};     // m
