@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 
 #include <BulletCollision/CollisionDispatch/btCollisionDispatcher.h>
 #include <BulletCollision/CollisionDispatch/btDefaultCollisionConfiguration.h>
@@ -160,7 +159,7 @@ void FractureBody::findContacts(btScalar dt) {
     if (b && !b->isStaticOrKinematicObject() && b->getInvMass() > 0)
       nearMovers_.push_back(btRigidBody::upcast(world_->getCollisionObjectArray()[o->getWorldArrayIndex()]));
   }
-  if (!std::getenv("CLEAVE_NOFACE")) appendFaceContacts(body_, groups_, skip, nearMovers_, query, contacts_, contactMovers_);
+  appendFaceContacts(body_, groups_, skip, nearMovers_, query, contacts_, contactMovers_);
   contactQueryMs_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
@@ -559,7 +558,7 @@ void FractureBody::quarantine() {
 void FractureBody::updateAction(btCollisionWorld* /*world*/, btScalar dt) {
   if (group_) return;  // the group steps it
   if (!beforeCoreStep(dt)) return;
-  contactSubsteps_ = std::getenv("CLEAVE_NOSUB") ? 1 : contactSubstepsNeeded(dt);
+  contactSubsteps_ = contactSubstepsNeeded(dt);
   if (contactSubsteps_ > 1) {
     stepInContactSubsteps(dt, contactSubsteps_);
     return;

@@ -167,6 +167,7 @@ struct ThrowResult {
   double speed = 0;  // m/s along the throw at the end (negative: it bounced back)
   int fragments = 1;
   double momentumError = 0;  // |ΔP|/|P|
+  double energy = 0;         // the largest kinetic energy after a frame over the ball's at the start
 };
 
 // A 4 kg ball of 0.1 m diameter thrown at `speed` with no CCD (from z = 1.5 m, 2 cm off the axis) at a
@@ -179,28 +180,20 @@ ThrowResult throwAtWall(std::shared_ptr<const BodyAsset> asset, double speed, bo
   s.gravity = Vec3::Zero();
   BulletCouplingSettings c = atParticles();
   c.sleeping = false;
-  if (std::getenv("TUNNEL_TRAVEL")) c.contactTravel = std::atof(std::getenv("TUNNEL_TRAVEL"));
   auto wall = makeBody(std::move(asset), btVector3(0, 0, 0), s, c);
   wall->addToWorld(w.world.get());
   btRigidBody* ball = w.addRigid(w.own(std::make_unique<btSphereShape>(0.05f)), 4, btVector3(0.02f, 0.01f, 1.5f));
   ball->setLinearVelocity(btVector3(0, 0, btScalar(-speed)));
   ball->forceActivationState(DISABLE_DEACTIVATION);
-  const double p0 = -4 * speed;
+  const double p0 = -4 * speed, e0 = 2 * speed * speed;
   bool passed = false;
+  double energy = 0;  // the largest kinetic energy of ball and wall after a frame, over e0
   for (int k = 0; k < 30; ++k) {
-    { static const int n = std::getenv("TUNNEL_N") ? std::atoi(std::getenv("TUNNEL_N")) : 1; w.world->stepSimulation(kDt, n, kDt / btScalar(n)); }
+    w.world->stepSimulation(kDt, 1, kDt);
     double back = 1e300;  // the wall's far side now (the hit pushes it along)
     for (const Vec3& x : wall->positions()) back = std::min(back, x.z());
     passed = passed || double(ball->getCenterOfMassPosition().z()) < back;
-    if (std::getenv("TUNNEL_DEBUG")) {
-      int faces = 0;
-      for (const auto& pc : wall->particleContacts()) faces += pc.face >= 0;
-      double front = -1e300;
-      for (const Vec3& x : wall->positions()) front = std::max(front, x.z());
-      std::printf("  frame %d: z %.3f v %.2f front %.3f back %.3f subs %d contacts %zu face entries %d\n", k,
-                  double(ball->getCenterOfMassPosition().z()), double(ball->getLinearVelocity().z()), front, back,
-                  wall->contactSubstepCount(), wall->particleContacts().size(), faces);
-    }
+    energy = std::max(energy, (rigidKineticEnergy(*ball) + wall->body().kineticEnergy()) / e0);
   }
   EXPECT_FALSE(wall->isFrozen());
   ThrowResult r;
@@ -209,16 +202,26 @@ ThrowResult throwAtWall(std::shared_ptr<const BodyAsset> asset, double speed, bo
   const double ballP = 4 * double(ball->getLinearVelocity().z()), wallP = wall->body().linearMomentum().z();
   r.speed = -ballP / 4;
   r.momentumError = std::abs(ballP + wallP - p0) / std::abs(p0);
+  r.energy = energy;
   return r;
 }
 
 // Issue 23's acceptance 6: that ball at 20, 50 and 100 m/s (0.33 to 1.7 m per substep, 7 to 33 diameters)
 // into floating 1 × 1 × 0.2 m walls of 100 kg: the lattice with particles 5 cm apart at 1 and 2 rings and
 // the tetgen slab at 1 ring, each unbreakable and brittle (the ball_wall wall's settings). It never passes
-// a whole wall (it stays in front or breaks through; which is printed), and momentum is exchanged exactly.
+// a whole wall (it stays in front or breaks through; which is printed), momentum is exchanged exactly and
+// the kinetic energy never grows. The contact substeps and the face contacts hold it (with contactTravel
+// 0 it passes in 17 of the 18 cases; docs/coupling.md).
 TEST(ParticleImpacts, FastSmallBallWithoutCcdDoesNotPassAWall) {
   const Result<TetMesh> slab = tetgenSlab();
   ASSERT_TRUE(slab.ok()) << slab.error();
+  double longest = 0, sum = 0;
+  for (const Edge& e : slab->edges) {
+    const double l = (slab->rest[e[0]] - slab->rest[e[1]]).norm();
+    longest = std::max(longest, l), sum += l;
+  }
+  std::printf("[tunnel] tetgen slab: %d particles, edges %.3f m long on average, up to %.3f m\n", slab->vertexCount(),
+              sum / double(slab->edges.size()), longest);
   const TetMesh lattice = makeBox(Vec3(1, 1, 0.2), 0.05).value();
   struct Wall {
     const char* name;
@@ -233,11 +236,13 @@ TEST(ParticleImpacts, FastSmallBallWithoutCcdDoesNotPassAWall) {
       for (const double speed : {20.0, 50.0, 100.0}) {
         SCOPED_TRACE(std::string(wall.name) + (brittle ? " brittle " : " unbreakable ") + std::to_string(speed));
         const ThrowResult r = throwAtWall(shared, speed, brittle);
-        std::printf("[tunnel] %-15s %-11s %3.0f m/s: %s (%d fragments), ball %.2f m/s after, momentum error %.1e\n",
+        std::printf("[tunnel] %-15s %-11s %3.0f m/s: %s (%d fragments), ball %.2f m/s after, momentum error %.1e, "
+                    "kinetic energy at most %.3f of the throw's\n",
                     wall.name, brittle ? "brittle" : "unbreakable", speed, name(r.outcome), r.fragments, r.speed,
-                    r.momentumError);
+                    r.momentumError, r.energy);
         EXPECT_NE(r.outcome, Throw::Passes);
         EXPECT_LT(r.momentumError, 1e-5);
+        EXPECT_LE(r.energy, 1.005);
       }
   }
 }

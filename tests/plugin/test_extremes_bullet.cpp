@@ -135,11 +135,6 @@ void runBulletCell(const BulletCell& cell) {
     const double work = bodyMass * g.dot(body->body().centreOfMass() - bodyCom0) +
                         ballMass * g.dot(toVec3(ball->getWorldTransform().getOrigin()) - ball0);
     const double ke = body->body().kineticEnergy() + rigidKineticEnergy(*ball);
-    if (std::getenv("EXT_DEBUG")) {
-      int faces = 0; for (const auto& pc : body->particleContacts()) faces += pc.face >= 0;
-      double lo = 1e300; for (const Vec3& x : body->positions()) lo = std::min(lo, x.y());
-      std::printf("step %d ball y %.3f vy %.3f body ke %.0f ball ke %.0f work %.0f subs %d contacts %zu faces %d lowest %.3f\n", k, double(ball->getWorldTransform().getOrigin().y()), double(ball->getLinearVelocity().y()), body->body().kineticEnergy(), rigidKineticEnergy(*ball), work, body->contactSubstepCount(), body->particleContacts().size(), faces, lo);
-    }
     if (ke0 + work > floor) ratioMax = std::max(ratioMax, ke / (ke0 + work));
     ASSERT_LE(ke, ke0 + work + kEnergyTolerance * (ke0 + std::abs(work)) + floor)
         << at << ": KE " << ke << " J, initial " << ke0 << " J, gravity work " << work << " J";
