@@ -1,7 +1,9 @@
 // The particle contacts' share of a substep (BulletCouplingSettings::particleContacts), in the paper's
-// falling sphere (Fig. 8) and a pile of boxes on the ground; results in docs/coupling.md.
+// falling sphere (Fig. 8) and a pile of boxes on the ground, and what the contact substeps cost while a fast
+// small ball is near a wall (and that they cost nothing before it is); results in docs/coupling.md.
 // usage: cleave-bench-contacts [--frames N] [--rounds R] [--out DIR] [--verbose]   (N frames of two 1/120 s
-// substeps per scene, 180; R rounds of both scenes, 1; DIR/contacts.csv gets one row per round and scene)
+// substeps per scene, 180; R rounds of the scenes, 1; DIR/contacts.csv gets one row per round and scene,
+// DIR/contacts_fast_ball.csv one per round and ball speed)
 // Per substep: the whole stepSimulation (Bullet and every cleave body), the detection
 // (FractureBody::contactQueryMs) and the enforcement, timed as Body::step(dt, contacts) − Body::step(dt)
 // on two copies of each body's state after the substep with that substep's contacts (paired, same state,
@@ -140,6 +142,62 @@ void pile(int frames) {
   run("pile", w, frames);
 }
 
+std::unique_ptr<bench::Csv> fastCsv;
+
+// The 1 × 1 × 0.2 m lattice wall of 100 kg (particles 5 cm apart, 1 ring, the ball_wall wall's fracture
+// settings, floating, no gravity) and, unless speed is 0, a 4 kg ball of 0.1 m diameter without CCD thrown
+// at it from 1.5 m at `speed`, for 30 frames of two 1/120 s substeps. Per substep the whole stepSimulation;
+// split by whether the wall took contact substeps (the ball near and fast) or not.
+struct FastBall {
+  std::vector<double> near, far;  // ms per substep
+  int substeps = 0;               // contact substeps over the run
+};
+FastBall fastBall(double speed) {
+  World w;
+  w.world.setGravity(btVector3(0, 0, 0));
+  BodySettings s = breakable(Preset::Balanced, 0.08, 0.4);
+  s.iterations = 10;
+  s.gravity = Vec3::Zero();
+  auto asset = cookBody(makeBox(Vec3(1, 1, 0.2), 0.05).value(), CookSettings{.density = 500, .rings = 1}).value();
+  FractureBody& wall = w.add(asset, s, btVector3(0, 2, 0));
+  btSphereShape shape(0.05f);
+  btVector3 inertia;
+  shape.calculateLocalInertia(4, inertia);
+  btRigidBody::btRigidBodyConstructionInfo info(4, nullptr, &shape, inertia);
+  info.m_startWorldTransform.setOrigin(btVector3(0.02f, 2.01f, 1.5f));
+  btRigidBody ball(info);
+  ball.setLinearVelocity(btVector3(0, 0, btScalar(-speed)));
+  ball.forceActivationState(DISABLE_DEACTIVATION);
+  if (speed > 0) w.world.addRigidBody(&ball);
+  FastBall out;
+  const btScalar dt = btScalar(1.0 / 120.0);
+  for (int k = 0; k < 60; ++k) {
+    const double t0 = bench::nowMs();
+    w.world.stepSimulation(dt, 0);
+    const double ms = bench::nowMs() - t0;
+    (wall.contactSubstepCount() > 1 ? out.near : out.far).push_back(ms);
+    if (wall.contactSubstepCount() > 1) out.substeps += wall.contactSubstepCount();
+  }
+  if (speed > 0) w.world.removeRigidBody(&ball);
+  return out;
+}
+
+void fastBalls() {
+  const FastBall alone = fastBall(0);  // the peer: the wall with nothing near
+  for (const double speed : {20.0, 50.0, 100.0}) {
+    const FastBall f = fastBall(speed);
+    const double farMs = median(f.far), nearMs = median(f.near), aloneMs = median(alone.far);
+    std::printf("fast ball %3.0f m/s: %zu substeps with contact substeps (%d in all), step median %.3f ms there; "
+                "%zu substeps without, median %.3f ms; the wall alone %.3f ms (ratio without / alone %.3f, "
+                "near / alone %.1f)\n",
+                speed, f.near.size(), f.substeps, nearMs, f.far.size(), farMs, aloneMs, farMs / aloneMs,
+                nearMs / aloneMs);
+    if (fastCsv)
+      fastCsv->row(bench::fmt("%d,%.0f,%zu,%d,%.4f,%zu,%.4f,%.4f", round_, speed, f.near.size(), f.substeps, nearMs,
+                              f.far.size(), farMs, aloneMs));
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -157,10 +215,18 @@ int main(int argc, char** argv) {
         "round,scene,substeps,step_median_ms,detection_median_ms,enforcement_median_ms,contact_share_pct,"
         "contact_share_touching_pct");
     if (!csv->ok()) return 1;
+    fastCsv = std::make_unique<bench::Csv>(
+        out + "/contacts_fast_ball.csv",
+        "issue 23 acceptance 6: a 4 kg, 0.1 m ball without CCD into a floating 1 x 1 x 0.2 m lattice wall (1 ring), "
+        "30 frames of two 1/120 s substeps; stepSimulation medians (ms) over the substeps with contact substeps "
+        "(near) and without (far), and of the wall alone",
+        "round,speed_mps,near_substeps,contact_substeps,near_median_ms,far_substeps,far_median_ms,alone_median_ms");
+    if (!fastCsv->ok()) return 1;
   }
   for (round_ = 1; round_ <= rounds; ++round_) {
     if (!sphereDrop(frames)) return 1;
     pile(frames);
+    fastBalls();
   }
   return 0;
 }
