@@ -9,8 +9,14 @@ namespace cleave::bullet {
 
 namespace {
 
-Mat3 turnBy(const Vec3& angle) {
-  return angle.norm() > 0 ? Mat3(Eigen::AngleAxisd(angle.norm(), angle.normalized())) : Mat3::Identity();
+// Moves a body by its velocities over `seconds` (negative: back), as Bullet's integration would.
+void moveBy(btRigidBody& b, double seconds) {
+  const Vec3 angle = toVec3(b.getAngularVelocity()) * seconds;
+  const Mat3 turn = angle.norm() > 0 ? Mat3(Eigen::AngleAxisd(angle.norm(), angle.normalized())) : Mat3::Identity();
+  const btTransform& t = b.getWorldTransform();
+  const btTransform moved(toBtBasis(turn * toMat3(t.getBasis())), toBt(toVec3(t.getOrigin()) + seconds * toVec3(b.getLinearVelocity())));
+  b.setWorldTransform(moved);
+  b.setInterpolationWorldTransform(moved);
 }
 
 }  // namespace
@@ -39,21 +45,12 @@ void FractureBody::stepInContactSubsteps(btScalar dt, int count) {
   // Bullet has moved the near bodies over the whole substep: back to where they started (as the contact
   // sweep takes it: the end pose less the substep's motion), then on over each contact substep with the
   // velocities the contacts leave them.
-  for (btRigidBody* b : nearMovers_) {
-    const btTransform& t = b->getWorldTransform();
-    const Mat3 r = turnBy(-toVec3(b->getAngularVelocity()) * double(dt)) * toMat3(t.getBasis());
-    b->setWorldTransform(btTransform(toBtBasis(r), toBt(toVec3(t.getOrigin()) - double(dt) * toVec3(b->getLinearVelocity()))));
-  }
   const std::vector<btRigidBody*> movers = nearMovers_;
+  for (btRigidBody* b : movers) moveBy(*b, -double(dt));
   double queryMs = contactQueryMs_;
-  for (int k = 0; k < count && !frozen_; ++k) {
-    for (btRigidBody* b : movers) {
-      const btTransform& t = b->getWorldTransform();
-      const Mat3 r = turnBy(toVec3(b->getAngularVelocity()) * h) * toMat3(t.getBasis());
-      const btTransform moved(toBtBasis(r), toBt(toVec3(t.getOrigin()) + h * toVec3(b->getLinearVelocity())));
-      b->setWorldTransform(moved);
-      b->setInterpolationWorldTransform(moved);
-    }
+  int k = 0;
+  for (; k < count && !frozen_; ++k) {
+    for (btRigidBody* b : movers) moveBy(*b, h);
     findContacts(btScalar(h));
     queryMs += contactQueryMs_;
     if (std::any_of(contactMovers_.begin(), contactMovers_.end(), [](const btRigidBody* b) { return b; }))
@@ -61,6 +58,7 @@ void FractureBody::stepInContactSubsteps(btScalar dt, int count) {
     body_.step(h, contacts_, *tasks_);
     afterCoreStep(btScalar(h));
   }
+  for (btRigidBody* b : movers) moveBy(*b, (count - k) * h);  // the rest of the substep, if the body froze
   contactQueryMs_ = queryMs;  // the whole Bullet substep's
   if (frozen_) return;
   // The proxies carry the next Bullet substep's gravity, as after an unsplit substep.

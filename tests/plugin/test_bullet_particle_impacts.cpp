@@ -2,6 +2,7 @@
 // a heavy fast ball breaks a wall and a cube (issue 23, acceptance 2), a 100 kg Bullet box rests on a cleave
 // body (acceptance 4), and a small fast ball without CCD does not pass a 0.2 m wall unless it breaks it
 // (acceptance 6).
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -244,6 +245,53 @@ TEST(ParticleImpacts, FastSmallBallWithoutCcdDoesNotPassAWall) {
         EXPECT_LT(r.momentumError, 1e-5);
         EXPECT_LE(r.energy, 1.005);
       }
+  }
+}
+
+// The contact substeps cost nothing until a fast body is near: the ball of the test above thrown at the
+// lattice wall (1 ring) with contactTravel 0.5 and 0 steps bit for bit alike (wall state hash, ball pose)
+// until the first frame the wall takes contact substeps, in which the ball reaches it, and takes
+// ⌈|v|·dt / (0.5 R)⌉ of them (R the ball's bounding radius, 0.087 m: 8 at 20 m/s, 20 at 50, 39 at 100).
+TEST(ParticleImpacts, ContactSubstepsOnlyWhileAFastBodyIsNear) {
+  const auto asset = cookBody(makeBox(Vec3(1, 1, 0.2), 0.05).value(), CookSettings{.density = 500, .rings = 1}).value();
+  for (const double speed : {20.0, 50.0, 100.0}) {
+    SCOPED_TRACE(speed);
+    struct Run {
+      TestWorld w{false, btVector3(0, 0, 0)};
+      std::unique_ptr<FractureBody> wall;
+      btRigidBody* ball = nullptr;
+    } runs[2];
+    for (int r = 0; r < 2; ++r) {
+      BodySettings s = brittleWallSettings();
+      s.gravity = Vec3::Zero();
+      BulletCouplingSettings c = atParticles();
+      c.sleeping = false;
+      c.contactTravel = r == 0 ? 0.5 : 0.0;
+      runs[r].wall = makeBody(asset, btVector3(0, 0, 0), s, c);
+      runs[r].wall->addToWorld(runs[r].w.world.get());
+      runs[r].ball = runs[r].w.addRigid(runs[r].w.own(std::make_unique<btSphereShape>(0.05f)), 4, btVector3(0.02f, 0.01f, 1.5f));
+      runs[r].ball->setLinearVelocity(btVector3(0, 0, btScalar(-speed)));
+      runs[r].ball->forceActivationState(DISABLE_DEACTIVATION);
+    }
+    int first = -1;
+    for (int k = 0; k < 30 && first < 0; ++k) {
+      for (Run& r : runs) r.w.world->stepSimulation(kDt, 1, kDt);
+      EXPECT_EQ(runs[1].wall->contactSubstepCount(), 1);
+      if (runs[0].wall->contactSubstepCount() > 1) {
+        first = k;
+        btVector3 centre;
+        btScalar radius = 0;  // Bullet's bounding sphere: half the bounds' diagonal, √3 × 0.05 m
+        runs[0].ball->getCollisionShape()->getBoundingSphere(centre, radius);
+        const int expected = std::min(64, int(std::ceil(speed * double(kDt) / (0.5 * double(radius)))));
+        EXPECT_EQ(runs[0].wall->contactSubstepCount(), expected);
+        EXPECT_LT(double(runs[0].ball->getCenterOfMassPosition().z()), 0.1 + 0.05 + speed * double(kDt));
+        break;
+      }
+      EXPECT_EQ(runs[0].wall->body().stateHash(), runs[1].wall->body().stateHash()) << "frame " << k;
+      EXPECT_EQ(runs[0].ball->getWorldTransform().getOrigin(), runs[1].ball->getWorldTransform().getOrigin());
+    }
+    std::printf("[contact substeps %3.0f m/s] first taken in frame %d\n", speed, first);
+    EXPECT_GE(first, 0);
   }
 }
 
