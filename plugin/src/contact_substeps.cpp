@@ -14,7 +14,8 @@ void moveBy(btRigidBody& b, double seconds) {
   const Vec3 angle = toVec3(b.getAngularVelocity()) * seconds;
   const Mat3 turn = angle.norm() > 0 ? Mat3(Eigen::AngleAxisd(angle.norm(), angle.normalized())) : Mat3::Identity();
   const btTransform& t = b.getWorldTransform();
-  const btTransform moved(toBtBasis(turn * toMat3(t.getBasis())), toBt(toVec3(t.getOrigin()) + seconds * toVec3(b.getLinearVelocity())));
+  const Vec3 origin = toVec3(t.getOrigin()) + seconds * toVec3(b.getLinearVelocity());
+  const btTransform moved(toBtBasis(turn * toMat3(t.getBasis())), toBt(origin));
   b.setWorldTransform(moved);
   b.setInterpolationWorldTransform(moved);
 }
@@ -63,8 +64,8 @@ void FractureBody::stepInContactSubsteps(btScalar dt, int count) {
   if (frozen_) return;
   // The proxies carry the next Bullet substep's gravity, as after an unsplit substep.
   gravityAhead_ = body_.settings().gravity * double(dt);
-  for (int k = 0; k < int(proxies_.size()); ++k)
-    if (!groupSleeping_[proxies_[k].group]) writeProxy(k);
+  for (int p = 0; p < int(proxies_.size()); ++p)
+    if (!groupSleeping_[proxies_[p].group]) writeProxy(p);
 }
 
 }  // namespace cleave::bullet

@@ -150,7 +150,8 @@ Result<TetMesh> tetgenSlab() {
   std::ofstream out((dir / "slab.poly").string());
   out << "8 3 0 0\n";
   for (int k = 0; k < 8; ++k)
-    out << k + 1 << ' ' << ((k & 1) ? 0.5 : -0.5) << ' ' << ((k & 2) ? 0.5 : -0.5) << ' ' << ((k & 4) ? 0.1 : -0.1) << '\n';
+    out << k + 1 << ' ' << ((k & 1) ? 0.5 : -0.5) << ' ' << ((k & 2) ? 0.5 : -0.5) << ' '
+        << ((k & 4) ? 0.1 : -0.1) << '\n';
   out << "6 0\n1\n4 1 2 4 3\n1\n4 5 6 8 7\n1\n4 1 2 6 5\n1\n4 3 4 8 7\n1\n4 1 3 7 5\n1\n4 2 4 8 6\n0\n0\n";
   out.close();
   const std::string cmd = "cd '" + dir.string() + "' && tetgen -pq1.4a0.0005 slab.poly > tetgen.log 2>&1";
@@ -161,7 +162,9 @@ Result<TetMesh> tetgenSlab() {
 }
 
 enum class Throw { Stays, BreaksThrough, Passes };
-const char* name(Throw t) { return t == Throw::Stays ? "stays" : t == Throw::BreaksThrough ? "breaks through" : "passes"; }
+const char* name(Throw t) {
+  return t == Throw::Stays ? "stays" : t == Throw::BreaksThrough ? "breaks through" : "passes";
+}
 
 struct ThrowResult {
   Throw outcome = Throw::Stays;
@@ -209,10 +212,10 @@ ThrowResult throwAtWall(std::shared_ptr<const BodyAsset> asset, double speed, bo
 
 // Issue 23's acceptance 6: that ball at 20, 50 and 100 m/s (0.33 to 1.7 m per substep, 7 to 33 diameters)
 // into floating 1 × 1 × 0.2 m walls of 100 kg: the lattice with particles 5 cm apart at 1 and 2 rings and
-// the tetgen slab at 1 ring, each unbreakable and brittle (the ball_wall wall's settings). It never passes
-// a whole wall (it stays in front or breaks through; which is printed), momentum is exchanged exactly and
-// the kinetic energy never grows. The contact substeps and the face contacts hold it (with contactTravel
-// 0 it passes in 17 of the 18 cases; docs/coupling.md).
+// the tetgen slab at 1 and 2 rings, each unbreakable and brittle (the ball_wall wall's settings). It never
+// passes a whole wall (it stays in front or breaks through; which is printed), momentum is exchanged exactly
+// and the kinetic energy never grows. The contact substeps and the face contacts hold it (with contactTravel
+// 0 it passes in 17 of the table's 18 cases; docs/coupling.md).
 TEST(ParticleImpacts, FastSmallBallWithoutCcdDoesNotPassAWall) {
   const Result<TetMesh> slab = tetgenSlab();
   ASSERT_TRUE(slab.ok()) << slab.error();
@@ -228,7 +231,8 @@ TEST(ParticleImpacts, FastSmallBallWithoutCcdDoesNotPassAWall) {
     const char* name;
     const TetMesh* mesh;
     int rings;
-  } walls[] = {{"lattice 1 ring", &lattice, 1}, {"lattice 2 rings", &lattice, 2}, {"tetgen slab", &*slab, 1}};
+  } walls[] = {{"lattice 1 ring", &lattice, 1}, {"lattice 2 rings", &lattice, 2}, {"slab 1 ring", &*slab, 1},
+               {"slab 2 rings", &*slab, 2}};
   for (const Wall& wall : walls) {
     auto asset = cookBody(*wall.mesh, CookSettings{.density = 500, .rings = wall.rings});
     ASSERT_TRUE(asset.ok()) << asset.error();
@@ -269,7 +273,8 @@ TEST(ParticleImpacts, ContactSubstepsOnlyWhileAFastBodyIsNear) {
       c.contactTravel = r == 0 ? 0.5 : 0.0;
       runs[r].wall = makeBody(asset, btVector3(0, 0, 0), s, c);
       runs[r].wall->addToWorld(runs[r].w.world.get());
-      runs[r].ball = runs[r].w.addRigid(runs[r].w.own(std::make_unique<btSphereShape>(0.05f)), 4, btVector3(0.02f, 0.01f, 1.5f));
+      btSphereShape* shape = runs[r].w.own(std::make_unique<btSphereShape>(0.05f));
+      runs[r].ball = runs[r].w.addRigid(shape, 4, btVector3(0.02f, 0.01f, 1.5f));
       runs[r].ball->setLinearVelocity(btVector3(0, 0, btScalar(-speed)));
       runs[r].ball->forceActivationState(DISABLE_DEACTIVATION);
     }
