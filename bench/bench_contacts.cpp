@@ -37,6 +37,7 @@ struct World {
   btStaticPlaneShape ground{btVector3(0, 1, 0), 0};
   std::unique_ptr<btRigidBody> groundBody;
   std::vector<std::unique_ptr<FractureBody>> bodies;
+  double contactTravel = 0.5;  // BulletCouplingSettings::contactTravel of the bodies added
   World() {
     world.setGravity(btVector3(0, -9.81f, 0));
     groundBody = std::make_unique<btRigidBody>(btRigidBody::btRigidBodyConstructionInfo(0, nullptr, &ground));
@@ -51,6 +52,7 @@ struct World {
     BulletCouplingSettings c;
     c.particleContacts = true;
     c.friction = 0.6;
+    c.contactTravel = contactTravel;
     btTransform t = btTransform::getIdentity();
     t.setOrigin(at);
     bodies.push_back(std::move(FractureBody::create(std::move(asset), s, c, t)).value());
@@ -146,14 +148,15 @@ std::unique_ptr<bench::Csv> fastCsv;
 
 // The 1 × 1 × 0.2 m lattice wall of 100 kg (particles 5 cm apart, 1 ring, the ball_wall wall's fracture
 // settings, floating, no gravity) and, unless speed is 0, a 4 kg ball of 0.1 m diameter without CCD thrown
-// at it from 1.5 m at `speed`, for 30 frames of two 1/120 s substeps. Per substep the whole stepSimulation;
-// split by whether the wall took contact substeps (the ball near and fast) or not.
+// at it at `speed` from where it takes 30 substeps to arrive, for 45 frames of two 1/120 s substeps: per
+// substep the whole stepSimulation and the contact substeps the wall took.
 struct FastBall {
-  std::vector<double> near, far;  // ms per substep
-  int substeps = 0;               // contact substeps over the run
+  std::vector<double> ms;
+  std::vector<int> substeps;
 };
-FastBall fastBall(double speed) {
+FastBall fastBall(double speed, double contactTravel = 0.5) {
   World w;
+  w.contactTravel = contactTravel;
   w.world.setGravity(btVector3(0, 0, 0));
   BodySettings s = breakable(Preset::Balanced, 0.08, 0.4);
   s.iterations = 10;
@@ -164,37 +167,54 @@ FastBall fastBall(double speed) {
   btVector3 inertia;
   shape.calculateLocalInertia(4, inertia);
   btRigidBody::btRigidBodyConstructionInfo info(4, nullptr, &shape, inertia);
-  info.m_startWorldTransform.setOrigin(btVector3(0.02f, 2.01f, 1.5f));
+  info.m_startWorldTransform.setOrigin(btVector3(0.02f, 2.01f, btScalar(0.15 + speed * 30 / 120.0)));
   btRigidBody ball(info);
   ball.setLinearVelocity(btVector3(0, 0, btScalar(-speed)));
   ball.forceActivationState(DISABLE_DEACTIVATION);
   if (speed > 0) w.world.addRigidBody(&ball);
   FastBall out;
   const btScalar dt = btScalar(1.0 / 120.0);
-  for (int k = 0; k < 60; ++k) {
+  for (int k = 0; k < 90; ++k) {
     const double t0 = bench::nowMs();
     w.world.stepSimulation(dt, 0);
-    const double ms = bench::nowMs() - t0;
-    (wall.contactSubstepCount() > 1 ? out.near : out.far).push_back(ms);
-    if (wall.contactSubstepCount() > 1) out.substeps += wall.contactSubstepCount();
+    out.ms.push_back(bench::nowMs() - t0);
+    out.substeps.push_back(wall.contactSubstepCount());
   }
   if (speed > 0) w.world.removeRigidBody(&ball);
   return out;
 }
 
+// Per speed: the substeps before the ball is first near (the wall alone's same substeps their peer), those
+// with contact substeps, and those after without (the ball near and slow, or gone).
 void fastBalls() {
-  const FastBall alone = fastBall(0);  // the peer: the wall with nothing near
+  const FastBall alone = fastBall(0);
   for (const double speed : {20.0, 50.0, 100.0}) {
-    const FastBall f = fastBall(speed);
-    const double farMs = median(f.far), nearMs = median(f.near), aloneMs = median(alone.far);
-    std::printf("fast ball %3.0f m/s: %zu substeps with contact substeps (%d in all), step median %.3f ms there; "
-                "%zu substeps without, median %.3f ms; the wall alone %.3f ms (ratio without / alone %.3f, "
-                "near / alone %.1f)\n",
-                speed, f.near.size(), f.substeps, nearMs, f.far.size(), farMs, aloneMs, farMs / aloneMs,
-                nearMs / aloneMs);
+    const FastBall f = fastBall(speed), off = fastBall(speed, 0);  // off: no contact substeps (the ball passes)
+    std::vector<double> before, peer, near, nearOff, after;
+    int first = -1, substeps = 0;
+    for (std::size_t k = 0; k < f.ms.size(); ++k) {
+      if (f.substeps[k] > 1 && first < 0) first = int(k);
+      if (first < 0) {
+        before.push_back(f.ms[k]);
+        peer.push_back(alone.ms[k]);
+      } else if (f.substeps[k] > 1) {
+        near.push_back(f.ms[k]);
+        nearOff.push_back(off.ms[k]);
+        substeps += f.substeps[k];
+      } else {
+        after.push_back(f.ms[k]);
+      }
+    }
+    std::printf("fast ball %3.0f m/s: before it is near (%zu substeps) %.3f ms, the wall alone then %.3f ms (ratio %.3f); "
+                "%zu substeps with contact substeps (%d in all) %.3f ms, %.3f ms with contactTravel 0 (ratio %.1f), "
+                "%.1f x the wall alone; %zu after %.3f ms\n",
+                speed, before.size(), median(before), median(peer), median(before) / median(peer), near.size(),
+                substeps, median(near), median(nearOff), median(near) / median(nearOff), median(near) / median(alone.ms),
+                after.size(), median(after));
     if (fastCsv)
-      fastCsv->row(bench::fmt("%d,%.0f,%zu,%d,%.4f,%zu,%.4f,%.4f", round_, speed, f.near.size(), f.substeps, nearMs,
-                              f.far.size(), farMs, aloneMs));
+      fastCsv->row(bench::fmt("%d,%.0f,%zu,%.4f,%.4f,%zu,%d,%.4f,%.4f,%.4f,%zu,%.4f", round_, speed, before.size(),
+                              median(before), median(peer), near.size(), substeps, median(near), median(nearOff),
+                              median(alone.ms), after.size(), median(after)));
   }
 }
 
@@ -218,9 +238,11 @@ int main(int argc, char** argv) {
     fastCsv = std::make_unique<bench::Csv>(
         out + "/contacts_fast_ball.csv",
         "issue 23 acceptance 6: a 4 kg, 0.1 m ball without CCD into a floating 1 x 1 x 0.2 m lattice wall (1 ring), "
-        "30 frames of two 1/120 s substeps; stepSimulation medians (ms) over the substeps with contact substeps "
-        "(near) and without (far), and of the wall alone",
-        "round,speed_mps,near_substeps,contact_substeps,near_median_ms,far_substeps,far_median_ms,alone_median_ms");
+        "45 frames of two 1/120 s substeps, the ball arriving after 30; stepSimulation medians (ms): before the ball is near and the wall alone's "
+        "same substeps, the substeps with contact substeps, the same with contactTravel 0 (no contact substeps: the ball "
+        "passes) and the wall alone's over the run, the substeps after",
+        "round,speed_mps,before_substeps,before_median_ms,alone_before_median_ms,near_substeps,contact_substeps,"
+        "near_median_ms,near_travel0_median_ms,alone_median_ms,after_substeps,after_median_ms");
     if (!fastCsv->ok()) return 1;
   }
   for (round_ = 1; round_ <= rounds; ++round_) {
