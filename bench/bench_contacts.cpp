@@ -1,7 +1,9 @@
 // The particle contacts' share of a substep (BulletCouplingSettings::particleContacts), in the paper's
-// falling sphere (Fig. 8) and a pile of boxes on the ground; results in docs/coupling.md.
+// falling sphere (Fig. 8) and a pile of boxes on the ground, and what the contact substeps cost while a fast
+// small ball is near a wall (and that they cost nothing before it is); results in docs/coupling.md.
 // usage: cleave-bench-contacts [--frames N] [--rounds R] [--out DIR] [--verbose]   (N frames of two 1/120 s
-// substeps per scene, 180; R rounds of both scenes, 1; DIR/contacts.csv gets one row per round and scene)
+// substeps per scene, 180; R rounds of the scenes, 1; DIR/contacts.csv gets one row per round and scene,
+// DIR/contacts_fast_ball.csv one per round and ball speed)
 // Per substep: the whole stepSimulation (Bullet and every cleave body), the detection
 // (FractureBody::contactQueryMs) and the enforcement, timed as Body::step(dt, contacts) − Body::step(dt)
 // on two copies of each body's state after the substep with that substep's contacts (paired, same state,
@@ -35,6 +37,7 @@ struct World {
   btStaticPlaneShape ground{btVector3(0, 1, 0), 0};
   std::unique_ptr<btRigidBody> groundBody;
   std::vector<std::unique_ptr<FractureBody>> bodies;
+  double contactTravel = 0.5;  // BulletCouplingSettings::contactTravel of the bodies added
   World() {
     world.setGravity(btVector3(0, -9.81f, 0));
     groundBody = std::make_unique<btRigidBody>(btRigidBody::btRigidBodyConstructionInfo(0, nullptr, &ground));
@@ -49,6 +52,7 @@ struct World {
     BulletCouplingSettings c;
     c.particleContacts = true;
     c.friction = 0.6;
+    c.contactTravel = contactTravel;
     btTransform t = btTransform::getIdentity();
     t.setOrigin(at);
     bodies.push_back(std::move(FractureBody::create(std::move(asset), s, c, t)).value());
@@ -140,6 +144,80 @@ void pile(int frames) {
   run("pile", w, frames);
 }
 
+std::unique_ptr<bench::Csv> fastCsv;
+
+// The 1 × 1 × 0.2 m lattice wall of 100 kg (particles 5 cm apart, 1 ring, the ball_wall wall's fracture
+// settings, floating, no gravity) and, unless speed is 0, a 4 kg ball of 0.1 m diameter without CCD thrown
+// at it at `speed` from where it takes 30 substeps to arrive, for 45 frames of two 1/120 s substeps: per
+// substep the whole stepSimulation and the contact substeps the wall took.
+struct FastBall {
+  std::vector<double> ms;
+  std::vector<int> substeps;
+};
+FastBall fastBall(double speed, double contactTravel = 0.5) {
+  World w;
+  w.contactTravel = contactTravel;
+  w.world.setGravity(btVector3(0, 0, 0));
+  BodySettings s = breakable(Preset::Balanced, 0.08, 0.4);
+  s.iterations = 10;
+  s.gravity = Vec3::Zero();
+  auto asset = cookBody(makeBox(Vec3(1, 1, 0.2), 0.05).value(), CookSettings{.density = 500, .rings = 1}).value();
+  FractureBody& wall = w.add(asset, s, btVector3(0, 2, 0));
+  btSphereShape shape(0.05f);
+  btVector3 inertia;
+  shape.calculateLocalInertia(4, inertia);
+  btRigidBody::btRigidBodyConstructionInfo info(4, nullptr, &shape, inertia);
+  info.m_startWorldTransform.setOrigin(btVector3(0.02f, 2.01f, btScalar(0.15 + speed * 30 / 120.0)));
+  btRigidBody ball(info);
+  ball.setLinearVelocity(btVector3(0, 0, btScalar(-speed)));
+  ball.forceActivationState(DISABLE_DEACTIVATION);
+  if (speed > 0) w.world.addRigidBody(&ball);
+  FastBall out;
+  const btScalar dt = btScalar(1.0 / 120.0);
+  for (int k = 0; k < 90; ++k) {
+    const double t0 = bench::nowMs();
+    w.world.stepSimulation(dt, 0);
+    out.ms.push_back(bench::nowMs() - t0);
+    out.substeps.push_back(wall.contactSubstepCount());
+  }
+  if (speed > 0) w.world.removeRigidBody(&ball);
+  return out;
+}
+
+// Per speed: the substeps before the ball is first near (the wall alone's same substeps their peer), those
+// with contact substeps, and those after without (the ball near and slow, or gone).
+void fastBalls() {
+  const FastBall alone = fastBall(0);
+  for (const double speed : {20.0, 50.0, 100.0}) {
+    const FastBall f = fastBall(speed), off = fastBall(speed, 0);  // off: no contact substeps (the ball passes)
+    std::vector<double> before, peer, near, nearOff, after;
+    int first = -1, substeps = 0;
+    for (std::size_t k = 0; k < f.ms.size(); ++k) {
+      if (f.substeps[k] > 1 && first < 0) first = int(k);
+      if (first < 0) {
+        before.push_back(f.ms[k]);
+        peer.push_back(alone.ms[k]);
+      } else if (f.substeps[k] > 1) {
+        near.push_back(f.ms[k]);
+        nearOff.push_back(off.ms[k]);
+        substeps += f.substeps[k];
+      } else {
+        after.push_back(f.ms[k]);
+      }
+    }
+    std::printf("fast ball %3.0f m/s: before it is near (%zu substeps) %.3f ms, the wall alone then %.3f ms (ratio %.3f); "
+                "%zu substeps with contact substeps (%d in all) %.3f ms, %.3f ms with contactTravel 0 (ratio %.1f), "
+                "%.1f x the wall alone; %zu after %.3f ms\n",
+                speed, before.size(), median(before), median(peer), median(before) / median(peer), near.size(),
+                substeps, median(near), median(nearOff), median(near) / median(nearOff), median(near) / median(alone.ms),
+                after.size(), median(after));
+    if (fastCsv)
+      fastCsv->row(bench::fmt("%d,%.0f,%zu,%.4f,%.4f,%zu,%d,%.4f,%.4f,%.4f,%zu,%.4f", round_, speed, before.size(),
+                              median(before), median(peer), near.size(), substeps, median(near), median(nearOff),
+                              median(alone.ms), after.size(), median(after)));
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -157,10 +235,20 @@ int main(int argc, char** argv) {
         "round,scene,substeps,step_median_ms,detection_median_ms,enforcement_median_ms,contact_share_pct,"
         "contact_share_touching_pct");
     if (!csv->ok()) return 1;
+    fastCsv = std::make_unique<bench::Csv>(
+        out + "/contacts_fast_ball.csv",
+        "issue 23 acceptance 6: a 4 kg, 0.1 m ball without CCD into a floating 1 x 1 x 0.2 m lattice wall (1 ring), "
+        "45 frames of two 1/120 s substeps, the ball arriving after 30; stepSimulation medians (ms): before the ball is near and the wall alone's "
+        "same substeps, the substeps with contact substeps, the same with contactTravel 0 (no contact substeps: the ball "
+        "passes) and the wall alone's over the run, the substeps after",
+        "round,speed_mps,before_substeps,before_median_ms,alone_before_median_ms,near_substeps,contact_substeps,"
+        "near_median_ms,near_travel0_median_ms,alone_median_ms,after_substeps,after_median_ms");
+    if (!fastCsv->ok()) return 1;
   }
   for (round_ = 1; round_ <= rounds; ++round_) {
     if (!sphereDrop(frames)) return 1;
     pile(frames);
+    fastBalls();
   }
   return 0;
 }

@@ -1,0 +1,71 @@
+// FractureBody contact substeps: a Bullet substep split while a fast dynamic body is near the particles
+// (BulletCouplingSettings::contactTravel, see there and docs/coupling.md).
+#include <algorithm>
+#include <cmath>
+
+#include "cleave/bullet/fracture_body.h"
+
+namespace cleave::bullet {
+
+namespace {
+
+// Moves a body by its velocities over `seconds` (negative: back), as Bullet's integration would.
+void moveBy(btRigidBody& b, double seconds) {
+  const Vec3 angle = toVec3(b.getAngularVelocity()) * seconds;
+  const Mat3 turn = angle.norm() > 0 ? Mat3(Eigen::AngleAxisd(angle.norm(), angle.normalized())) : Mat3::Identity();
+  const btTransform& t = b.getWorldTransform();
+  const Vec3 origin = toVec3(t.getOrigin()) + seconds * toVec3(b.getLinearVelocity());
+  const btTransform moved(toBtBasis(turn * toMat3(t.getBasis())), toBt(origin));
+  b.setWorldTransform(moved);
+  b.setInterpolationWorldTransform(moved);
+}
+
+}  // namespace
+
+int FractureBody::contactSubstepsNeeded(btScalar dt) const {
+  if (!coupling_.particleContacts || !(coupling_.contactTravel > 0) || nearMovers_.empty()) return 1;
+  // Per near body: its fastest point relative to the cleave body's centre of mass, over the travel allowed
+  // (so it cannot sink past a triangle within one contact substep). The particles' spread about their
+  // mean is left out: that is what the contacts resolve.
+  const Vec3 mean = body_.totalMass() > 0 ? Vec3(body_.linearMomentum() / body_.totalMass()) : Vec3::Zero();
+  double substeps = 1;
+  for (const btRigidBody* b : nearMovers_) {
+    btVector3 centre;
+    btScalar radius = 0;
+    b->getCollisionShape()->getBoundingSphere(centre, radius);
+    const double spin = double(b->getAngularVelocity().length()) * (double(radius) + double(centre.length()));
+    const double speed = (toVec3(b->getLinearVelocity()) - mean).norm() + spin;
+    const double allowed = coupling_.contactTravel * double(radius);
+    if (allowed > 0) substeps = std::max(substeps, std::ceil(speed * double(dt) / allowed));
+  }
+  return int(std::clamp(substeps, 1.0, double(coupling_.maxContactSubsteps)));
+}
+
+void FractureBody::stepInContactSubsteps(btScalar dt, int count) {
+  const double h = double(dt) / count;
+  // Bullet has moved the near bodies over the whole substep: back to where they started (as the contact
+  // sweep takes it: the end pose less the substep's motion), then on over each contact substep with the
+  // velocities the contacts leave them.
+  const std::vector<btRigidBody*> movers = nearMovers_;
+  for (btRigidBody* b : movers) moveBy(*b, -double(dt));
+  double queryMs = contactQueryMs_;
+  int k = 0;
+  for (; k < count && !frozen_; ++k) {
+    for (btRigidBody* b : movers) moveBy(*b, h);
+    findContacts(btScalar(h));
+    queryMs += contactQueryMs_;
+    if (std::any_of(contactMovers_.begin(), contactMovers_.end(), [](const btRigidBody* b) { return b; }))
+      measureGroupVelocities(btScalar(h));
+    body_.step(h, contacts_, *tasks_);
+    afterCoreStep(btScalar(h));
+  }
+  for (btRigidBody* b : movers) moveBy(*b, (count - k) * h);  // the rest of the substep, if the body froze
+  contactQueryMs_ = queryMs;  // the whole Bullet substep's
+  if (frozen_) return;
+  // The proxies carry the next Bullet substep's gravity, as after an unsplit substep.
+  gravityAhead_ = body_.settings().gravity * double(dt);
+  for (int p = 0; p < int(proxies_.size()); ++p)
+    if (!groupSleeping_[proxies_[p].group]) writeProxy(p);
+}
+
+}  // namespace cleave::bullet
