@@ -56,8 +56,9 @@ Result<Lattice> buildLattice(const Eigen::AlignedBox3d& bounds, double h, const 
   const long long corners = (n[0] + 1) * (n[1] + 1) * (n[2] + 1);
   const long long centres = n[0] * n[1] * n[2];
   const int nx = static_cast<int>(n[0]), ny = static_cast<int>(n[1]), nz = static_cast<int>(n[2]);
-  // Centre the lattice on the shape so symmetric shapes get symmetric lattices.
-  const Vec3 origin = bounds.center() - 0.5 * h * Vec3(nx, ny, nz);
+  // Centred on the shape, each position as centre + h·(offset from the middle): the offsets are exact, so a
+  // shape symmetric about its centre's axis planes gets a lattice mirror-symmetric to the bit.
+  const Vec3 middle = bounds.center(), half = 0.5 * Vec3(nx, ny, nz);
   Lattice L;
   L.positions.resize(static_cast<size_t>(corners + centres));
   auto corner = [&](int i, int j, int k) { return i + (nx + 1) * (j + (ny + 1) * k); };
@@ -65,10 +66,11 @@ Result<Lattice> buildLattice(const Eigen::AlignedBox3d& bounds, double h, const 
   auto centre = [&](int i, int j, int k) { return firstCentre + i + nx * (j + ny * k); };
   for (int k = 0; k <= nz; ++k)
     for (int j = 0; j <= ny; ++j)
-      for (int i = 0; i <= nx; ++i) L.positions[corner(i, j, k)] = origin + h * Vec3(i, j, k);
+      for (int i = 0; i <= nx; ++i) L.positions[corner(i, j, k)] = middle + h * (Vec3(i, j, k) - half);
   for (int k = 0; k < nz; ++k)
     for (int j = 0; j < ny; ++j)
-      for (int i = 0; i < nx; ++i) L.positions[centre(i, j, k)] = origin + h * Vec3(i + 0.5, j + 0.5, k + 0.5);
+      for (int i = 0; i < nx; ++i)
+        L.positions[centre(i, j, k)] = middle + h * (Vec3(i + 0.5, j + 0.5, k + 0.5) - half);
   // Each pair of face-adjacent cube centres and the four corners of their shared square give four tets.
   const int dims[3] = {nx, ny, nz};
   L.tets.reserve(static_cast<size_t>(centres) * 12);
@@ -389,17 +391,34 @@ Result<TetMesh> snapAndBuild(const ShapeQuery& shape, LatticeSelection selection
     for (int t = 0; t < nt; ++t)
       for (int v : tets[t]) around[fill[v]++] = t;
   }
-  auto moveKeepsQuality = [&](int v, const Vec3& to) {
-    for (int i = offsets[v]; i < offsets[v + 1]; ++i) {
-      const Tet& t = tets[around[i]];
-      Vec3 p[4];
-      for (int k = 0; k < 4; ++k) p[k] = t[k] == v ? to : x[t[k]];
-      if (!(relativeVolume(p[0], p[1], p[2], p[3]) >= minSnapQuality)) return false;
+  auto quality = [&](const Tet& t) { return relativeVolume(x[t[0]], x[t[1]], x[t[2]], x[t[3]]); };
+  auto localMinQuality = [&](int v) {
+    double q = INFINITY;
+    for (int i = offsets[v]; i < offsets[v + 1]; ++i) q = std::min(q, quality(tets[around[i]]));
+    return q;
+  };
+  // Jacobi moves, so the result does not depend on vertex order (a symmetric shape stays symmetric):
+  // every vertex in `movers` goes at once to position(v, level[v]); while some fail `keeps(v)` with all the
+  // others moved, those step one level down (the last level is where they started). Returns the movers
+  // that moved, with their final levels in `level`.
+  std::vector<Vec3> start;
+  auto moveTogether = [&](std::vector<int>& movers, std::vector<int>& level, int stay, auto&& position,
+                          auto&& keeps) {
+    for (int v : movers) start[v] = x[v];
+    for (;;) {
+      for (int v : movers) x[v] = level[v] < stay ? position(v, level[v]) : start[v];
+      std::vector<int> failing;
+      for (int v : movers)
+        if (level[v] < stay && !keeps(v)) failing.push_back(v);
+      if (failing.empty()) break;
+      for (int v : failing) ++level[v];
     }
-    return true;
+    movers.erase(std::remove_if(movers.begin(), movers.end(), [&](int v) { return level[v] >= stay; }),
+                 movers.end());
   };
   std::vector<Vec3> target(nv);
   std::vector<char> done(nv, 1);
+  start.resize(nv);
   int boundaryCount = 0;
   for (int v = 0; v < nv; ++v)
     if (onBoundary[v]) {
@@ -407,40 +426,45 @@ Result<TetMesh> snapAndBuild(const ShapeQuery& shape, LatticeSelection selection
       done[v] = 0;
       ++boundaryCount;
     }
-  // Snap sweeps: a vertex blocked in one sweep may be freed once its neighbours have moved.
+  // Snap sweeps: each not yet snapped boundary vertex moves the largest fraction of the way to its
+  // surface point that keeps every incident tet's 6V/l³ >= minSnapQuality; a vertex blocked in one sweep may
+  // be freed once its neighbours have moved.
   const double fractions[] = {1.0, 0.5, 0.25};
+  auto snapStep = [&](int v, const Vec3& from, int l) {
+    return l == 0 ? target[v] : Vec3(from + fractions[l] * (target[v] - from));
+  };
+  std::vector<int> level(nv, 0);
+  auto keepsSnapQuality = [&](int v) {
+    for (int i = offsets[v]; i < offsets[v + 1]; ++i)
+      if (!(quality(tets[around[i]]) >= minSnapQuality)) return false;
+    return true;
+  };
   auto snapSweeps = [&] {
     for (int sweep = 0; sweep < 4; ++sweep) {
-      bool moved = false;
+      // First each vertex on its own (the neighbours where they are), then all of them together.
+      std::vector<int> movers;
       for (int v = 0; v < nv; ++v) {
         if (done[v]) continue;
-        const Vec3 step = target[v] - x[v];
-        for (double f : fractions) {
-          const Vec3 to = x[v] + f * step;
-          if (moveKeepsQuality(v, to)) {
-            x[v] = to;
-            moved = true;
-            if (f == 1.0) done[v] = 1;
-            break;
-          }
+        const Vec3 at = x[v];
+        level[v] = 0;
+        for (; level[v] < 3; ++level[v]) {
+          x[v] = snapStep(v, at, level[v]);
+          if (keepsSnapQuality(v)) break;
         }
+        x[v] = at;
+        if (level[v] < 3) movers.push_back(v);
       }
-      if (!moved) break;
+      moveTogether(movers, level, 3, [&](int v, int l) { return snapStep(v, start[v], l); }, keepsSnapQuality);
+      for (int v : movers) done[v] = level[v] == 0;
+      if (movers.empty()) break;
     }
-  };
-  auto localMinQuality = [&](int v, const Vec3& at) {
-    double q = INFINITY;
-    for (int i = offsets[v]; i < offsets[v + 1]; ++i) {
-      const Tet& t = tets[around[i]];
-      Vec3 p[4];
-      for (int k = 0; k < 4; ++k) p[k] = t[k] == v ? at : x[t[k]];
-      q = std::min(q, relativeVolume(p[0], p[1], p[2], p[3]));
-    }
-    return q;
   };
   // Smart Laplacian smoothing: move a vertex to its neighbours' mean (snapped boundary vertices: projected back
   // onto the surface) only when that raises the worst incident tet; it frees blocked snaps and lifts quality.
+  std::vector<Vec3> smoothed(nv);
+  std::vector<double> before(nv);
   auto smoothSweep = [&] {
+    std::vector<int> movers;
     for (int v = 0; v < nv; ++v) {
       if (onBoundary[v] && !done[v]) continue;
       Vec3 mean = Vec3::Zero();
@@ -453,9 +477,21 @@ Result<TetMesh> snapAndBuild(const ShapeQuery& shape, LatticeSelection selection
           }
       if (count == 0) continue;
       mean /= count;
-      const Vec3 to = onBoundary[v] ? shape.closest(mean).point : mean;
-      if (localMinQuality(v, to) > localMinQuality(v, x[v])) x[v] = to;
+      smoothed[v] = onBoundary[v] ? shape.closest(mean).point : mean;
+      movers.push_back(v);
     }
+    for (int v : movers) before[v] = localMinQuality(v);
+    // First each move on its own (the neighbours where they are), then all the accepted ones together.
+    std::vector<int> accepted;
+    for (int v : movers) {
+      const Vec3 at = x[v];
+      x[v] = smoothed[v];
+      if (localMinQuality(v) > before[v]) accepted.push_back(v);
+      x[v] = at;
+    }
+    for (int v : accepted) level[v] = 0;
+    moveTogether(accepted, level, 1, [&](int v, int) { return smoothed[v]; },
+                 [&](int v) { return localMinQuality(v) > before[v]; });
   };
   for (int round = 0; round < 4; ++round) {
     snapSweeps();
