@@ -5,7 +5,9 @@
 // one corner, and the same drop ends turned and shifted (the test shows that too, so it can fail).
 // Two cubes and a 0.3 × 0.6 × 0.3 m box (even and odd cell counts), 1 and 2 rings, on a static plane
 // and (the cubes) on a static box. gmsh spheres and capsules (two sizes each), either pole down, 1 and 2
-// rings, on a static plane: their proxy hulls land on one vertex.
+// rings, on a static plane: their proxy hulls land on one vertex. Lattice spheres and capsules
+// (makeSphere, makeCapsule; two sizes each), a pole down or turned 90° (a capsule standing or lying), 1
+// and 2 rings, on a static plane.
 #include <gtest/gtest.h>
 
 #include <unistd.h>
@@ -139,6 +141,35 @@ TEST(SymmetricDrop, GmshSpheresAndCapsulesLandOnAPoleWithoutRollingOrTurning) {
         const Landing l = drop(mesh.value(), Quat(Eigen::AngleAxisd(turn, Vec3::UnitX())), rings, true, true);
         const std::string where = std::string(r.name) + ", " + std::to_string(rings) + "-ring, " +
                                   (turn > 0 ? "one pole" : "the other pole") + " down";
+        std::printf("[symmetric drop] %s: drift %.2e m, yaw %.2e deg\n", where.c_str(), l.drift, l.yaw * 180 / M_PI);
+        EXPECT_LE(l.drift, 1e-3) << where;
+        EXPECT_LE(std::abs(l.yaw), 0.1 * M_PI / 180) << where;
+      }
+  }
+}
+
+// Lattice spheres and capsules (makeSphere, makeCapsule): the mesher's sweeps are order-independent, so
+// these meshes are mirror-symmetric about the axis planes through their centre and a sphere's pole vertex
+// (or a lying capsule's bottom line of vertices) sits straight below its centre of mass.
+struct LatticeRound {
+  const char* name;
+  double radius, cylinder, cell;  // m; cylinder 0: a sphere
+};
+const LatticeRound kLatticeRounds[] = {{"lattice sphere r 0.3 m, 0.1 m cells", 0.3, 0, 0.1},
+                                       {"lattice sphere r 0.25 m, 0.06 m cells", 0.25, 0, 0.06},
+                                       {"lattice capsule r 0.05 m, 0.3 m cylinder, 0.03 m cells", 0.05, 0.3, 0.03},
+                                       {"lattice capsule r 0.1 m, 0.3 m cylinder, 0.05 m cells", 0.1, 0.3, 0.05}};
+
+TEST(SymmetricDrop, LatticeSpheresAndCapsulesLandWithoutRollingOrTurning) {
+  for (const LatticeRound& r : kLatticeRounds) {
+    const Result<TetMesh> mesh = r.cylinder > 0 ? makeCapsule(r.radius, r.cylinder, r.cell) : makeSphere(r.radius, r.cell);
+    ASSERT_TRUE(mesh) << r.name << ": " << mesh.error();
+    for (int rings : {1, 2})
+      for (bool turned : {false, true}) {  // a pole down (a capsule standing), or turned 90° about z (lying)
+        const Quat turn = turned ? Quat(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitZ())) : Quat::Identity();
+        const Landing l = drop(mesh.value(), turn, rings, true, true);
+        const std::string where = std::string(r.name) + ", " + std::to_string(rings) + "-ring, " +
+                                  (turned ? (r.cylinder > 0 ? "lying" : "turned 90 deg") : r.cylinder > 0 ? "standing" : "pole down");
         std::printf("[symmetric drop] %s: drift %.2e m, yaw %.2e deg\n", where.c_str(), l.drift, l.yaw * 180 / M_PI);
         EXPECT_LE(l.drift, 1e-3) << where;
         EXPECT_LE(std::abs(l.yaw), 0.1 * M_PI / 180) << where;
