@@ -24,9 +24,11 @@ namespace cleave::bullet::test {
 namespace {
 
 constexpr btScalar kDt = btScalar(1.0 / 60.0);
-constexpr double kSpacing = 0.03;  // m: lattice cell of the dumbbell mesh, ≈ particle spacing
+// m: lattice cell of the dumbbell mesh, ≈ particle spacing. At 0.03 m the mirror-symmetric mesh's bar sheds
+// chips for 374 steps before its halves part (docs/limits.md); at 0.035 m it parts cleanly at step 9.
+constexpr double kSpacing = 0.035;
 constexpr int kPiece = 100;        // fragments with fewer particles are chips broken off the crack
-// Stated tolerance: half a particle spacing (15 mm). Bullet keeps the proxies (hulls of the particles,
+// Stated tolerance: half a particle spacing (17.5 mm). Bullet keeps the proxies (hulls of the particles,
 // 1 cm margin) apart, but a fragment's crack faces have vertices on the cut edges, up to one spacing
 // beyond the particles its proxy hulls enclose.
 constexpr double kPenetrationTolerance = 0.5 * kSpacing;

@@ -262,8 +262,9 @@ TEST(ImpactBreak, LinearGoalsTurnTheSquashIntoTension) {
 }
 
 // Resting bodies do not crack with the impact's settings: the 0.6 m box, a 3-ring sphere of radius 0.3 m, the
-// paper's sphere and the bunny (toughness 0.25) set down from 5 cm (1 m/s) rest after 2 s, uncracked, on the
-// plane (60 Hz frames of two substeps, as the throws).
+// paper's sphere and the bunny (toughness 0.25) set down from 5 cm (1 m/s) rest after 2.5 s, uncracked, on the
+// plane (60 Hz frames of two substeps, as the throws). The paper sphere's mirror-symmetric mesh lands on the one
+// particle at its pole, and its bounce takes about 2.5 s to die out (22 mm/s at 2 s).
 TEST(ImpactBreak, RestingBodiesDoNotCrack) {
   const Case bodies[] = {kBodies[2], {"sphere r 0.3 m, 3 rings", [] { return sphereAsset(3, 0.3, 0.1); }}, kBodies[0],
                          kBodies[3]};
@@ -280,7 +281,7 @@ TEST(ImpactBreak, RestingBodiesDoNotCrack) {
     body->addToWorld(w.world.get());
     int events = 0;
     double deepest = 0;
-    for (int frame = 0; frame < 120; ++frame) {
+    for (int frame = 0; frame < 150; ++frame) {
       w.world->stepSimulation(kDt, 2, kDt / 2);
       events += int(body->fractureEvents().size());
       body->clearFractureEvents();

@@ -412,7 +412,9 @@ TEST(Body, DeformationBatchesAreTheSingleClusterDeformation) {
             }
             ASSERT_EQ(std::memcmp(f[l].data(), single.data(), sizeof(Mat3)), 0)
                 << name << " rings " << rings << " cluster " << c0 + l << (sse2Only ? " (SSE2)" : "");
-            ASSERT_GT(f[l].cwiseAbs().maxCoeff(), 0.5);
+            // A deformation, not a zeroed slot: the 2 cm noise on clusters of a few cm moves |F| off |shear|
+            // (to 0.49 |shear| at worst on the mirror-symmetric dumbbell), so only far from 0 is asserted.
+            ASSERT_GT(f[l].norm(), 0.25 * shear.norm()) << name << " rings " << rings << " cluster " << c0 + l;
           }
         }
       }

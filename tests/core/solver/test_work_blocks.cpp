@@ -90,7 +90,11 @@ TEST(WorkBlocks, ClusterBlocksStayLinedUpWithTheParticlesThroughSplits) {
     const long total = static_cast<long>(s.clusters->members.size());
     const long byBlocks = crossHalf(*s.clusters, w.clusterStart[w.clusterBlocks() / 2], w.particleStart[w.particleBlocks() / 2]);
     const long byIndex = crossHalf(*s.clusters, nc / 2, n / 2);
-    EXPECT_LE(byBlocks, byIndex) << "step " << k;
+    // Before the first split the clusters are the particles' own, in their order, and the blocks cut both
+    // at the particles' weight midpoint (rounded to kRotationBatch), a slab of the bar other than index n/2's,
+    // which on a symmetric mesh may cross a few more memberships: then they must cross no more than that cut.
+    const int cut = w.particleStart[w.particleBlocks() / 2];
+    EXPECT_LE(byBlocks, split == 0 ? std::max(byIndex, crossHalf(*s.clusters, cut, cut)) : byIndex) << "step " << k;
     EXPECT_LT(byBlocks, total / 100) << "step " << k;
     worseByIndex = std::max(worseByIndex, byIndex - byBlocks);
   }
