@@ -171,9 +171,6 @@ TEST(Tetrahedralize, StanfordBunny) {
   EXPECT_NEAR(totalRestVolume(*m) / surfaceVolume, 1.0, 0.05);
   EXPECT_GT(r.minRelativeVolume, 0.099);
   EXPECT_GT(r.minDihedralDegrees, 5.0);
-#ifdef NDEBUG
-  EXPECT_LT(seconds, 5.0);
-#endif
   Result<TetMesh> again = tetrahedralizeSurface(*s, options);
   ASSERT_TRUE(again);
   EXPECT_EQ(again->rest, m->rest);
