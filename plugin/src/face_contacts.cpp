@@ -5,41 +5,11 @@
 
 #include "cleave/bullet/precision.h"
 #include "surface_distance.h"
+#include "triangle_closest_point.h"
 
 namespace cleave::bullet {
 
 namespace {
-
-// Barycentric weights of the point of triangle abc closest to p (Ericson, Real-Time Collision Detection
-// §5.1.5, by Voronoi regions).
-Vec3 closestWeights(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
-  const Vec3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return {1, 0, 0};
-  const Vec3 bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return {0, 1, 0};
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
-    const double t = d1 / (d1 - d3);
-    return {1 - t, t, 0};
-  }
-  const Vec3 cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return {0, 0, 1};
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
-    const double t = d2 / (d2 - d6);
-    return {1 - t, 0, t};
-  }
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-    const double t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-    return {0, 1 - t, t};
-  }
-  const double denom = 1 / (va + vb + vc);
-  return {1 - (vb + vc) * denom, vb * denom, vc * denom};
-}
 
 // A triangle's point this close to a particle (in weight) is that particle's (its own contact serves).
 constexpr double kAtVertex = 1e-3;
@@ -91,7 +61,7 @@ void appendFaceContacts(const Body& body, const std::vector<int>& group, const s
       const Vec3 normal = (x[i1] - x[i0]).cross(x[i2] - x[i0]);  // outward (the boundary's orientation)
       if (!(normal.squaredNorm() > 0)) continue;
       const Vec3 nf = normal.normalized();
-      const Vec3 w = closestWeights(centre, x[i0], x[i1], x[i2]);
+      const Vec3 w = closestTriangleWeights(centre, x[i0], x[i1], x[i2]);
       if (w.maxCoeff() > 1 - kAtVertex) continue;  // at a particle: its own contact serves
       const Vec3 q = w[0] * x[i0] + w[1] * x[i1] + w[2] * x[i2];
       if (!(nf.dot(start - q) > 0)) continue;  // it started behind the triangle's plane: the other side's

@@ -15,6 +15,7 @@
 #include <ccd/ccd.h>
 
 #include "cleave/bullet/precision.h"
+#include "triangle_closest_point.h"
 
 namespace cleave::bullet {
 
@@ -121,25 +122,10 @@ bool convex(const btConvexShape& s, const Vec3& x, double reach, SurfacePoint& o
   return true;
 }
 
-// Closest point of triangle abc to p (Ericson, Real-Time Collision Detection §5.1.5, by Voronoi regions).
+// Closest point of triangle abc to p.
 Vec3 closestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
-  const Vec3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return a;
-  const Vec3 bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + d1 / (d1 - d3) * ab;
-  const Vec3 cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + d2 / (d2 - d6) * ac;
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
-  const double denom = 1 / (va + vb + vc);
-  return a + ab * (vb * denom) + ac * (vc * denom);
+  const Vec3 w = closestTriangleWeights(p, a, b, c);
+  return w.x() * a + w.y() * b + w.z() * c;
 }
 
 // The nearest of the triangles Bullet's own tree gives for the box around x.
