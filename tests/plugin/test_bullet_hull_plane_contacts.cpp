@@ -1,7 +1,9 @@
 // The hull–plane manifolds of enableMultipointContacts (plugin/src/hull_plane_contacts.cpp): every point
 // lies straight below a hull vertex, so a hull resting on one vertex is supported under that vertex and
 // one lying on a face at that face's corners, also inside a compound (the proxies' shape), both argument
-// orders of the pair, and a shallow tilt or turn about the vertical.
+// orders of the pair, and a shallow tilt or turn about the vertical. A hull lying on a face whose corners
+// hold its centre of mass's foot off their centre gets that foot as its first point, then the corners;
+// not when it spins about the vertical, nor when the foot lies outside the face.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -20,7 +22,8 @@ struct Probe {
 
 // A hull of `vertices` (m, margin 1 cm) posed by `pose` over the plane y = 0, in a compound or alone,
 // added before or after the plane (Bullet's pair order follows): one collision pass.
-Probe touch(const std::vector<btVector3>& vertices, const btTransform& pose, bool compound, bool planeFirst) {
+Probe touch(const std::vector<btVector3>& vertices, const btTransform& pose, bool compound, bool planeFirst,
+            const btVector3& spin = btVector3(0, 0, 0)) {
   TestWorld w;
   EXPECT_TRUE(enableMultipointContacts(*w.world));
   auto* hull = w.own(std::make_unique<btConvexHullShape>());
@@ -37,6 +40,7 @@ Probe touch(const std::vector<btVector3>& vertices, const btTransform& pose, boo
   if (planeFirst) addPlane();
   btRigidBody* body = w.addRigid(shape, 1, btVector3(0, 0, 0));
   body->setWorldTransform(pose);
+  body->setAngularVelocity(spin);
   if (!planeFirst) addPlane();
   w.world->performDiscreteCollisionDetection();
   Probe p;
@@ -86,6 +90,36 @@ TEST(HullPlaneContacts, EveryPointLiesStraightBelowAHullVertex) {
           for (const btVector3& x : face.points) EXPECT_LE(nearest(x, face.below), 1e-6) << where;
           for (const btVector3& c : face.below) EXPECT_LE(nearest(c, face.points), 1e-6) << where;
         }
+}
+
+// A wedge whose bottom triangle (y = −0.1 m) holds the body's origin 4–9 cm from its corners, off its
+// centroid; `shift` moves the vertices sideways against the origin (the centre of mass).
+std::vector<btVector3> wedge(btScalar shift) {
+  return {{-0.2f + shift, -0.1f, -0.1f}, {0.25f + shift, -0.1f, -0.15f}, {0.0f + shift, -0.1f, 0.3f}, {0.0f + shift, 0.2f, 0.0f}};
+}
+
+TEST(HullPlaneContacts, AFaceHoldingTheCentreOfMassIsHeldAtItsFoot) {
+  for (bool compound : {false, true})
+    for (bool planeFirst : {false, true})
+      for (double yaw : {0.0, 0.3}) {
+        const std::string where = std::string(compound ? "compound" : "hull") + (planeFirst ? ", plane first" : "") +
+                                  ", yaw " + std::to_string(yaw);
+        const btQuaternion turn(btVector3(0, 1, 0), btScalar(yaw));
+        const btVector3 origin(0.05f, 0.1f + 0.009f, -0.02f);  // the bottom face 1 mm into the margin
+        const Probe rest = touch(wedge(0), btTransform(turn, origin), compound, planeFirst);
+        ASSERT_EQ(rest.points.size(), 4u) << where;
+        EXPECT_LE((rest.points[0] - btVector3(origin.x(), 0, origin.z())).length(), 1e-6) << where;  // the foot first
+        for (int k = 1; k < 4; ++k) EXPECT_LE(nearest(rest.points[k], rest.below), 1e-6) << where;
+        for (const btVector3& c : rest.below) EXPECT_LE(nearest(c, rest.points), 1e-6) << where;
+        // Spinning about the vertical (faster than the angular sleeping threshold): the corners only.
+        const Probe spinning = touch(wedge(0), btTransform(turn, origin), compound, planeFirst, btVector3(0, 2, 0));
+        ASSERT_EQ(spinning.points.size(), 3u) << where;
+        for (const btVector3& x : spinning.points) EXPECT_LE(nearest(x, spinning.below), 1e-6) << where;
+        // The foot outside the face (the wedge shifted 0.3 m under its centre of mass): the corners only.
+        const Probe off = touch(wedge(0.3f), btTransform(turn, origin), compound, planeFirst);
+        ASSERT_EQ(off.points.size(), 3u) << where;
+        for (const btVector3& x : off.points) EXPECT_LE(nearest(x, off.below), 1e-6) << where;
+      }
 }
 
 }  // namespace

@@ -7,17 +7,22 @@
 // and (the cubes) on a static box. gmsh spheres and capsules (two sizes each), either pole down, 1 and 2
 // rings, on a static plane: their proxy hulls land on one vertex. Lattice spheres and capsules
 // (makeSphere, makeCapsule; two sizes each), a pole down or turned 90° (a capsule standing or lying), 1
-// and 2 rings, on a static plane.
+// and 2 rings, on a static plane. gmsh capsules (three sizes) and spheres (two coarsenesses) dropped onto
+// the hull face nearest their centre of mass, 1 and 2 rings: they land on that face and stay on it.
 #include <gtest/gtest.h>
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
+
+#include <LinearMath/btConvexHullComputer.h>
 
 #include "cleave/mesh_io.h"
 #include "cleave/rotation.h"
@@ -29,6 +34,7 @@ namespace {
 struct Landing {
   double drift = 0;  // m: the centre of mass's horizontal displacement
   double yaw = 0;    // rad: the best-fit rotation's turn about the vertical
+  double tilt = 0;   // rad: the best-fit rotation's tilt of the vertical (a roll onto another face)
 };
 
 // A mesh turned by `turn`, at rest with its lowest point 0.2 m above the ground; 3 s of 1/60 s steps.
@@ -56,7 +62,8 @@ Landing drop(const TetMesh& mesh, const Quat& turn, int rings, bool plane, bool 
   for (int i = 0; i < body->particleCount(); ++i)
     apq += m[i] * (x[i] - c) * (turn * asset->mesh.rest[i] + Vec3(0, 0.2 - minY, 0) - c0).transpose();
   const Mat3 R = rotationBySvd(apq);
-  return {std::hypot(c.x() - c0.x(), c.z() - c0.z()), std::atan2(R(0, 2) - R(2, 0), R(0, 0) + R(2, 2))};
+  return {std::hypot(c.x() - c0.x(), c.z() - c0.z()), std::atan2(R(0, 2) - R(2, 0), R(0, 0) + R(2, 2)),
+          std::acos(std::clamp(R(1, 1), -1.0, 1.0))};
 }
 
 // A box of `size` (m, `cells` per axis) standing on its y face, or turned 90° about z onto its x face.
@@ -145,6 +152,72 @@ TEST(SymmetricDrop, GmshSpheresAndCapsulesLandOnAPoleWithoutRollingOrTurning) {
         EXPECT_LE(l.drift, 1e-3) << where;
         EXPECT_LE(std::abs(l.yaw), 0.1 * M_PI / 180) << where;
       }
+  }
+}
+
+// The turn that lays a mesh on the face of its particles' convex hull nearest their (lumped) centre of
+// mass: a convex polyhedron's nearest face always holds the foot of its centre of mass inside it, so it
+// rests there (docs/limits.md).
+Quat onNearestFace(const TetMesh& mesh) {
+  const auto asset = cookBody(mesh, CookSettings{.density = 1000}).value();
+  const std::vector<Vec3>& x = asset->mesh.rest;
+  Vec3 c = Vec3::Zero();
+  double m = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) c += asset->mass[i] * x[i], m += asset->mass[i];
+  c /= m;
+  std::vector<double> coords;
+  for (const Vec3& p : x) coords.insert(coords.end(), {p.x(), p.y(), p.z()});
+  btConvexHullComputer hull;
+  hull.compute(coords.data(), int(3 * sizeof(double)), int(x.size()), 0, 0);
+  double nearest = 1e300;
+  Vec3 normal = -Vec3::UnitY();
+  for (int f = 0; f < hull.faces.size(); ++f) {
+    std::vector<Vec3> corners;
+    const btConvexHullComputer::Edge* e = &hull.edges[hull.faces[f]];
+    const btConvexHullComputer::Edge* first = e;
+    do {
+      corners.push_back(x[std::size_t(hull.original_vertex_index[e->getSourceVertex()])]);
+      e = e->getNextEdgeOfFace();
+    } while (e != first);
+    Vec3 n = Vec3::Zero();  // Newell's normal, outward for the hull's counter-clockwise faces
+    for (std::size_t k = 0; k < corners.size(); ++k) n += corners[k].cross(corners[(k + 1) % corners.size()]);
+    n.normalize();
+    const double distance = n.dot(corners[0] - c);
+    if (distance >= nearest) continue;
+    nearest = distance;
+    normal = n;
+  }
+  return Quat::FromTwoVectors(normal, -Vec3::UnitY());
+}
+
+// gmsh capsules (the two above and one more) and spheres of two coarsenesses, on their nearest face: a
+// lying capsule's or a sphere's proxy hull lands on a narrow face, where Bullet's solver alone shares
+// the weight unevenly between the corners (a torque every substep) and its four-point cache can drop the
+// corner the rest needs; the hull–plane algorithm holds them at their centre of mass's foot.
+const RoundCase kFaceRests[] = {
+    kRounds[2], kRounds[3],
+    {"capsule r 0.07 m, 0.2 m cylinder, 0.03 m cells",
+     "Cylinder(1) = {0, 0, -0.1, 0, 0, 0.2, 0.07};\nSphere(2) = {0, 0, -0.1, 0.07};\nSphere(3) = {0, 0, 0.1, 0.07};\n"
+     "BooleanUnion{ Volume{1}; Delete; }{ Volume{2, 3}; Delete; }\n",
+     0.03},
+    {"sphere r 0.3 m, 0.075 m cells", "Sphere(1) = {0, 0, 0, 0.3};\n", 0.075},
+    kRounds[1]};
+
+TEST(SymmetricDrop, GmshCapsulesAndSpheresLandOnTheirNearestFaceAndStay) {
+  for (const RoundCase& r : kFaceRests) {
+    const Result<TetMesh> mesh = gmshMesh(r.geo, r.cell);
+    if (!mesh && mesh.error() == "gmsh is not installed") GTEST_SKIP() << "gmsh is not installed (scripts/setup installs it)";
+    ASSERT_TRUE(mesh) << r.name << ": " << mesh.error();
+    const Quat turn = onNearestFace(mesh.value());
+    for (int rings : {1, 2}) {
+      const Landing l = drop(mesh.value(), turn, rings, true, true);
+      const std::string where = std::string(r.name) + ", " + std::to_string(rings) + "-ring, on its nearest face";
+      std::printf("[symmetric drop] %s: drift %.2e m, yaw %.2e deg, tilt %.2e deg\n", where.c_str(), l.drift,
+                  l.yaw * 180 / M_PI, l.tilt * 180 / M_PI);
+      EXPECT_LE(l.drift, 1e-3) << where;
+      EXPECT_LE(std::abs(l.yaw), 0.1 * M_PI / 180) << where;
+      EXPECT_LE(l.tilt, 0.1 * M_PI / 180) << where;  // still on that face
+    }
   }
 }
 
