@@ -9,6 +9,7 @@
 #include <BulletCollision/CollisionDispatch/btCollisionCreateFunc.h>
 #include <BulletCollision/CollisionDispatch/btCollisionObjectWrapper.h>
 #include <BulletCollision/CollisionDispatch/btManifoldResult.h>
+#include <BulletCollision/CollisionShapes/btBoxShape.h>
 #include <BulletCollision/CollisionShapes/btConvexHullShape.h>
 #include <BulletCollision/CollisionShapes/btStaticPlaneShape.h>
 #include <BulletCollision/NarrowPhaseCollision/btPersistentManifold.h>
@@ -89,18 +90,50 @@ class HullPlaneAlgorithm : public btActivatingCollisionAlgorithm {
       manifold_ = m_dispatcher->getNewManifold(hull->getCollisionObject(), plane->getCollisionObject());
   }
   ~HullPlaneAlgorithm() override {
+    if (fallback_) {
+      fallback_->~btCollisionAlgorithm();
+      m_dispatcher->freeCollisionAlgorithm(fallback_);
+    }
     if (manifold_) m_dispatcher->releaseManifold(manifold_);
   }
 
-  void processCollision(const btCollisionObjectWrapper* a, const btCollisionObjectWrapper* b, const btDispatcherInfo&,
+  void processCollision(const btCollisionObjectWrapper* a, const btCollisionObjectWrapper* b, const btDispatcherInfo& info,
                         btManifoldResult* out) override {
     if (!manifold_) return;
     const btCollisionObjectWrapper* hullWrap = swapped_ ? b : a;
-    const btCollisionObjectWrapper* planeWrap = swapped_ ? a : b;
+    const btCollisionObjectWrapper* otherWrap = swapped_ ? a : b;
     const auto* hull = static_cast<const btConvexHullShape*>(hullWrap->getCollisionShape());
-    const auto* plane = static_cast<const btStaticPlaneShape*>(planeWrap->getCollisionShape());
-    const btVector3& n = plane->getPlaneNormal();
-    const btTransform& planeT = planeWrap->getWorldTransform();
+    if (otherWrap->getCollisionShape()->getShapeType() == STATIC_PLANE_PROXYTYPE) {
+      const auto* plane = static_cast<const btStaticPlaneShape*>(otherWrap->getCollisionShape());
+      onPlane(hullWrap, hull, otherWrap->getWorldTransform(), plane->getPlaneNormal(), plane->getPlaneConstant(), out);
+      return;
+    }
+    // A box: the hull on one of its faces is the hull on that face's plane; anything else (an edge, a
+    // corner, a hull reaching over the face's rim) is Bullet's own convex–convex algorithm's.
+    const auto* box = static_cast<const btBoxShape*>(otherWrap->getCollisionShape());
+    const btTransform& boxT = otherWrap->getWorldTransform();
+    btVector3 n;
+    btScalar constant;
+    if (onBoxFace(hullWrap, hull, boxT, box->getHalfExtentsWithMargin(), n, constant)) {
+      clearFallback();
+      onPlane(hullWrap, hull, boxT, n, constant, out);
+      return;
+    }
+    manifold_->clearManifold();
+    if (!fallback_) {
+      auto* dispatcher = static_cast<btCollisionDispatcher*>(m_dispatcher);
+      btCollisionAlgorithmConstructionInfo ci(m_dispatcher, 0);
+      fallback_ = dispatcher->getCollisionConfiguration()
+                      ->getCollisionAlgorithmCreateFunc(a->getCollisionShape()->getShapeType(),
+                                                        b->getCollisionShape()->getShapeType())
+                      ->CreateCollisionAlgorithm(ci, a, b);
+    }
+    fallback_->processCollision(a, b, info, out);
+  }
+
+  // The hull's contacts with the plane n·x = constant of the frame `planeT` (x in that frame).
+  void onPlane(const btCollisionObjectWrapper* hullWrap, const btConvexHullShape* hull, const btTransform& planeT,
+               const btVector3& n, btScalar constant, btManifoldResult* out) {
     const btTransform hullInPlane = planeT.inverse() * hullWrap->getWorldTransform();
     const btScalar margin = hull->getMargin();
     const btScalar reach = manifold_->getContactBreakingThreshold();
@@ -132,7 +165,7 @@ class HullPlaneAlgorithm : public btActivatingCollisionAlgorithm {
         if (lowest[d] < 0 || dot > lowestDot[d]) lowest[d] = k, lowestDot[d] = dot;
       }
     }
-    const Plane ground{n, plane->getPlaneConstant(), margin, planeT};
+    const Plane ground{n, constant, margin, planeT};
     if (!restOnFace(hullWrap, points, count, scale, hullInPlane, ground, out)) {
       for (int d = 0; d < 1 + kTilts; ++d)
         if (lowest[d] >= 0) addVertex(hullInPlane(points[lowest[d]] * scale), ground, reach, out);
@@ -246,13 +279,55 @@ class HullPlaneAlgorithm : public btActivatingCollisionAlgorithm {
     return true;
   }
 
-  btScalar calculateTimeOfImpact(btCollisionObject*, btCollisionObject*, const btDispatcherInfo&,
-                                 btManifoldResult*) override {
-    return 1;  // no time of impact against a plane, as Bullet's convex–plane algorithm
+  // The face of the box (half extents h, frame boxT) the hull rests on or comes down onto: the face the
+  // hull's vertices reach least deeply below, with the hull's centre outside it and every vertex within
+  // the contact breaking threshold of its plane over the face itself. Its outward normal and n·x there.
+  bool onBoxFace(const btCollisionObjectWrapper* hullWrap, const btConvexHullShape* hull, const btTransform& boxT,
+                 const btVector3& h, btVector3& n, btScalar& constant) const {
+    const btTransform hullInBox = boxT.inverse() * hullWrap->getWorldTransform();
+    const int count = hull->getNumPoints();
+    const btVector3* points = hull->getUnscaledPoints();
+    const btVector3& scale = hull->getLocalScaling();
+    int axis = -1;
+    btScalar sign = 1, best = -BT_LARGE_FLOAT;
+    for (int f = 0; f < 6; ++f) {
+      const int a = f / 2;
+      const btScalar s = f % 2 ? btScalar(-1) : btScalar(1);
+      btScalar low = BT_LARGE_FLOAT;
+      for (int k = 0; k < count; ++k) low = std::min(low, s * hullInBox(points[k] * scale)[a] - h[a]);
+      if (low > best) best = low, axis = a, sign = s;
+    }
+    if (axis < 0 || sign * hullInBox.getOrigin()[axis] <= h[axis]) return false;
+    const btScalar reach = manifold_->getContactBreakingThreshold() + hull->getMargin();
+    for (int k = 0; k < count; ++k) {
+      const btVector3 p = hullInBox(points[k] * scale);
+      if (sign * p[axis] - h[axis] >= reach) continue;
+      for (int b = 0; b < 3; ++b)
+        if (b != axis && btFabs(p[b]) > h[b]) return false;  // over the rim
+    }
+    n = btVector3(0, 0, 0);
+    n[axis] = sign;
+    constant = h[axis];
+    return true;
+  }
+
+  // Empties Bullet's own algorithm's manifolds while the hull rests on a face.
+  void clearFallback() {
+    if (!fallback_) return;
+    btManifoldArray manifolds;
+    fallback_->getAllContactManifolds(manifolds);
+    for (int k = 0; k < manifolds.size(); ++k) manifolds[k]->clearManifold();
+  }
+
+  btScalar calculateTimeOfImpact(btCollisionObject* a, btCollisionObject* b, const btDispatcherInfo& info,
+                                 btManifoldResult* out) override {
+    // No time of impact against a plane, as Bullet's convex–plane algorithm; against a box, Bullet's own.
+    return fallback_ ? fallback_->calculateTimeOfImpact(a, b, info, out) : btScalar(1);
   }
 
   void getAllContactManifolds(btManifoldArray& manifolds) override {
     if (manifold_) manifolds.push_back(manifold_);
+    if (fallback_) fallback_->getAllContactManifolds(manifolds);
   }
 
   struct CreateFunc : btCollisionAlgorithmCreateFunc {
@@ -266,6 +341,7 @@ class HullPlaneAlgorithm : public btActivatingCollisionAlgorithm {
 
  private:
   btPersistentManifold* manifold_ = nullptr;
+  btCollisionAlgorithm* fallback_ = nullptr;  // Bullet's own, for a hull on a box's edge or corner
   bool swapped_;
 };
 
@@ -279,6 +355,8 @@ bool registerHullPlaneContacts(btCollisionDispatcher& dispatcher) {
   swapped.m_swapped = true;
   dispatcher.registerCollisionCreateFunc(CONVEX_HULL_SHAPE_PROXYTYPE, STATIC_PLANE_PROXYTYPE, &direct);
   dispatcher.registerCollisionCreateFunc(STATIC_PLANE_PROXYTYPE, CONVEX_HULL_SHAPE_PROXYTYPE, &swapped);
+  dispatcher.registerCollisionCreateFunc(CONVEX_HULL_SHAPE_PROXYTYPE, BOX_SHAPE_PROXYTYPE, &direct);
+  dispatcher.registerCollisionCreateFunc(BOX_SHAPE_PROXYTYPE, CONVEX_HULL_SHAPE_PROXYTYPE, &swapped);
   return true;
 }
 

@@ -1,14 +1,14 @@
 // Symmetric drops (issue 25, acceptance 4): a box dropped flat or upright onto static ground, in a world
-// with enableMultipointContacts, ends with its turn about the vertical ≤ 0.1° and, on a plane, its
-// centre's horizontal drift ≤ 1 mm at rest (on a static box ≤ 2 mm: Bullet's box–hull manifolds drift
-// more, docs/limits.md); without it Bullet builds a hull's manifold one point per substep, the first at
-// one corner, and the same drop ends turned and shifted (the test shows that too, so it can fail).
-// Two cubes and a 0.3 × 0.6 × 0.3 m box (even and odd cell counts), 1 and 2 rings, on a static plane
-// and (the cubes) on a static box. gmsh spheres and capsules (two sizes each), either pole down, 1 and 2
+// with enableMultipointContacts, ends with its turn about the vertical ≤ 0.1° and its centre's
+// horizontal drift ≤ 1 mm at rest; without it Bullet builds a hull's manifold one point per substep, the
+// first at one corner, and the same drop ends turned and shifted (the test shows that too, so it can
+// fail). Two cubes and a 0.3 × 0.6 × 0.3 m box (even and odd cell counts), 1 and 2 rings, on a static
+// plane and on a static box (whose faces the hull–plane algorithm takes as planes). gmsh spheres and capsules (two sizes each), either pole down, 1 and 2
 // rings, on a static plane: their proxy hulls land on one vertex. Lattice spheres and capsules
 // (makeSphere, makeCapsule; two sizes each), a pole down or turned 90° (a capsule standing or lying), 1
 // and 2 rings, on a static plane. gmsh capsules (three sizes) and spheres (two coarsenesses) dropped onto
-// the hull face nearest their centre of mass, 1 and 2 rings: they land on that face and stay on it.
+// the hull face nearest their centre of mass, 1 and 2 rings, on a static plane and on a static box: they
+// land on that face and stay on it.
 #include <gtest/gtest.h>
 
 #include <unistd.h>
@@ -76,28 +76,23 @@ struct BoxCase {
   const char* name;
   Vec3 size;
   Eigen::Vector3i cells;
-  bool onStaticBox;  // false: on a static box it turns up to 0.55° (docs/limits.md), only the plane is tested
 };
 const BoxCase kBoxes[] = {
-    {"0.4 m cube", Vec3(0.4, 0.4, 0.4), Eigen::Vector3i(4, 4, 4), true},
-    {"0.6 m cube, 6 cells", Vec3(0.6, 0.6, 0.6), Eigen::Vector3i(6, 6, 6), true},
-    {"0.3 x 0.6 x 0.3 m box, 4 x 8 x 4 cells", Vec3(0.3, 0.6, 0.3), Eigen::Vector3i(4, 8, 4), false},
-    {"0.3 x 0.6 x 0.3 m box, 3 x 6 x 3 cells", Vec3(0.3, 0.6, 0.3), Eigen::Vector3i(3, 6, 3), false}};
+    {"0.4 m cube", Vec3(0.4, 0.4, 0.4), Eigen::Vector3i(4, 4, 4)},
+    {"0.6 m cube, 6 cells", Vec3(0.6, 0.6, 0.6), Eigen::Vector3i(6, 6, 6)},
+    {"0.3 x 0.6 x 0.3 m box, 4 x 8 x 4 cells", Vec3(0.3, 0.6, 0.3), Eigen::Vector3i(4, 8, 4)},
+    {"0.3 x 0.6 x 0.3 m box, 3 x 6 x 3 cells", Vec3(0.3, 0.6, 0.3), Eigen::Vector3i(3, 6, 3)}};
 
 TEST(SymmetricDrop, BoxesLandWithoutTurningOrDrifting) {
   for (const BoxCase& b : kBoxes)
     for (int rings : {1, 2})
       for (bool upright : {false, true})
         for (bool plane : {true, false}) {
-          if (!plane && !b.onStaticBox) continue;
           const Landing l = dropBox(b.size, b.cells, rings, upright, plane, true);
           const std::string where = std::string(b.name) + ", " + std::to_string(rings) + "-ring, on its " +
                                     (upright ? "x" : "y") + " face onto a static " + (plane ? "plane" : "box");
           std::printf("[symmetric drop] %s: drift %.2e m, yaw %.2e deg\n", where.c_str(), l.drift, l.yaw * 180 / M_PI);
-          // On a plane the issue's 1 mm holds. On a static box Bullet's box–hull manifolds drift more
-          // (float ≤ 1.3 mm, double ≤ 6.1 mm): the target is not met there yet (docs/limits.md).
-          const double bound = plane ? 1e-3 : (sizeof(btScalar) == 8 ? 1e-2 : 2e-3);
-          EXPECT_LE(l.drift, bound) << where;
+          EXPECT_LE(l.drift, 1e-3) << where;
           EXPECT_LE(std::abs(l.yaw), 0.1 * M_PI / 180) << where;
         }
 }
@@ -209,15 +204,17 @@ TEST(SymmetricDrop, GmshCapsulesAndSpheresLandOnTheirNearestFaceAndStay) {
     if (!mesh && mesh.error() == "gmsh is not installed") GTEST_SKIP() << "gmsh is not installed (scripts/setup installs it)";
     ASSERT_TRUE(mesh) << r.name << ": " << mesh.error();
     const Quat turn = onNearestFace(mesh.value());
-    for (int rings : {1, 2}) {
-      const Landing l = drop(mesh.value(), turn, rings, true, true);
-      const std::string where = std::string(r.name) + ", " + std::to_string(rings) + "-ring, on its nearest face";
-      std::printf("[symmetric drop] %s: drift %.2e m, yaw %.2e deg, tilt %.2e deg\n", where.c_str(), l.drift,
-                  l.yaw * 180 / M_PI, l.tilt * 180 / M_PI);
-      EXPECT_LE(l.drift, 1e-3) << where;
-      EXPECT_LE(std::abs(l.yaw), 0.1 * M_PI / 180) << where;
-      EXPECT_LE(l.tilt, 0.1 * M_PI / 180) << where;  // still on that face
-    }
+    for (int rings : {1, 2})
+      for (bool plane : {true, false}) {
+        const Landing l = drop(mesh.value(), turn, rings, plane, true);
+        const std::string where = std::string(r.name) + ", " + std::to_string(rings) + "-ring, on its nearest face onto a " +
+                                  (plane ? "static plane" : "static box");
+        std::printf("[symmetric drop] %s: drift %.2e m, yaw %.2e deg, tilt %.2e deg\n", where.c_str(), l.drift,
+                    l.yaw * 180 / M_PI, l.tilt * 180 / M_PI);
+        EXPECT_LE(l.drift, 1e-3) << where;
+        EXPECT_LE(std::abs(l.yaw), 0.1 * M_PI / 180) << where;
+        EXPECT_LE(l.tilt, 0.1 * M_PI / 180) << where;  // still on that face
+      }
   }
 }
 
