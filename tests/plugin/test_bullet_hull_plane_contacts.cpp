@@ -3,7 +3,8 @@
 // one lying on a face at that face's corners, also inside a compound (the proxies' shape), both argument
 // orders of the pair, and a shallow tilt or turn about the vertical. A hull lying on a face whose corners
 // hold its centre of mass's foot off their centre gets that foot as its first point, then the corners;
-// not when it spins about the vertical, nor when the foot lies outside the face.
+// not when it spins about the vertical, nor when the foot lies outside the face. On a static box's top
+// face the same points; a hull over the box's rim gets Bullet's own hull–box manifold.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -23,7 +24,7 @@ struct Probe {
 // A hull of `vertices` (m, margin 1 cm) posed by `pose` over the plane y = 0, in a compound or alone,
 // added before or after the plane (Bullet's pair order follows): one collision pass.
 Probe touch(const std::vector<btVector3>& vertices, const btTransform& pose, bool compound, bool planeFirst,
-            const btVector3& spin = btVector3(0, 0, 0)) {
+            const btVector3& spin = btVector3(0, 0, 0), bool box = false) {
   TestWorld w;
   EXPECT_TRUE(enableMultipointContacts(*w.world));
   auto* hull = w.own(std::make_unique<btConvexHullShape>());
@@ -36,7 +37,13 @@ Probe touch(const std::vector<btVector3>& vertices, const btTransform& pose, boo
     c->addChildShape(btTransform::getIdentity(), hull);
     shape = c;
   }
-  auto addPlane = [&] { w.addRigid(w.own(std::make_unique<btStaticPlaneShape>(btVector3(0, 1, 0), 0)), 0, btVector3(0, 0, 0)); };
+  auto addPlane = [&] {
+    if (box) {  // a static box whose top face is the plane y = 0 for |x|, |z| ≤ 0.5 m
+      w.addRigid(w.own(std::make_unique<btBoxShape>(btVector3(0.5f, 0.5f, 0.5f))), 0, btVector3(0, -0.5f, 0));
+    } else {
+      w.addRigid(w.own(std::make_unique<btStaticPlaneShape>(btVector3(0, 1, 0), 0)), 0, btVector3(0, 0, 0));
+    }
+  };
   if (planeFirst) addPlane();
   btRigidBody* body = w.addRigid(shape, 1, btVector3(0, 0, 0));
   body->setWorldTransform(pose);
@@ -120,6 +127,32 @@ TEST(HullPlaneContacts, AFaceHoldingTheCentreOfMassIsHeldAtItsFoot) {
         ASSERT_EQ(off.points.size(), 3u) << where;
         for (const btVector3& x : off.points) EXPECT_LE(nearest(x, off.below), 1e-6) << where;
       }
+}
+
+TEST(HullPlaneContacts, OnABoxsFaceTheFacesPlaneOverItsRimBulletsOwn) {
+  for (bool compound : {false, true})
+    for (bool boxFirst : {false, true}) {
+      const std::string where = std::string(compound ? "compound" : "hull") + (boxFirst ? ", box first" : "");
+      const btVector3 origin(0.05f, 0.1f + 0.009f, -0.02f);
+      const Probe rest = touch(wedge(0), btTransform(btQuaternion::getIdentity(), origin), compound, boxFirst,
+                               btVector3(0, 0, 0), true);
+      ASSERT_EQ(rest.points.size(), 4u) << where;
+      EXPECT_LE((rest.points[0] - btVector3(origin.x(), 0, origin.z())).length(), 1e-6) << where;
+      for (int k = 1; k < 4; ++k) EXPECT_LE(nearest(rest.points[k], rest.below), 1e-6) << where;
+      const Probe face = touch(kCube, btTransform(btQuaternion::getIdentity(), btVector3(0.05f, 0.2f + 0.009f, -0.02f)),
+                               compound, boxFirst, btVector3(0, 0, 0), true);
+      ASSERT_EQ(face.points.size(), 4u) << where;
+      for (const btVector3& c : face.below) EXPECT_LE(nearest(c, face.points), 1e-6) << where;
+      // The cube reaching 0.1 m over the box's rim at x = 0.5 m: Bullet's manifold, every point on the
+      // box's top face (none under the overhanging corners), at least one of them.
+      const Probe over = touch(kCube, btTransform(btQuaternion::getIdentity(), btVector3(0.4f, 0.2f + 0.009f, 0)), compound,
+                               boxFirst, btVector3(0, 0, 0), true);
+      ASSERT_GE(over.points.size(), 1u) << where;
+      for (const btVector3& x : over.points) {
+        EXPECT_LE(x.x(), 0.5f + 1e-4f) << where;
+        EXPECT_LE(std::abs(double(x.y())), 0.011) << where;  // on the face, within the hull's margin
+      }
+    }
 }
 
 }  // namespace
