@@ -7,8 +7,8 @@
 // rings, on a static plane: their proxy hulls land on one vertex. Lattice spheres and capsules
 // (makeSphere, makeCapsule; two sizes each), a pole down or turned 90° (a capsule standing or lying), 1
 // and 2 rings, on a static plane. gmsh capsules (three sizes) and spheres (two coarsenesses) dropped onto
-// the hull face nearest their centre of mass, 1 and 2 rings, on a static plane and on a static box: they
-// land on that face and stay on it.
+// the hull face nearest their centre of mass, 1 and 2 rings, on a static plane and on a static box, and
+// so the bunny: they land on that face and stay on it.
 #include <gtest/gtest.h>
 
 #include <unistd.h>
@@ -24,6 +24,7 @@
 
 #include <LinearMath/btConvexHullComputer.h>
 
+#include "bunny_mesh.h"
 #include "cleave/mesh_io.h"
 #include "cleave/rotation.h"
 #include "plugin_test_world.h"
@@ -198,24 +199,36 @@ const RoundCase kFaceRests[] = {
     {"sphere r 0.3 m, 0.075 m cells", "Sphere(1) = {0, 0, 0, 0.3};\n", 0.075},
     kRounds[1]};
 
+// Dropped onto its nearest face on a static plane and a static box, 1 and 2 rings: it stays on that face.
+void landsOnItsNearestFace(const char* name, const TetMesh& mesh) {
+  const Quat turn = onNearestFace(mesh);
+  for (int rings : {1, 2})
+    for (bool plane : {true, false}) {
+      const Landing l = drop(mesh, turn, rings, plane, true);
+      const std::string where = std::string(name) + ", " + std::to_string(rings) + "-ring, on its nearest face onto a " +
+                                (plane ? "static plane" : "static box");
+      std::printf("[symmetric drop] %s: drift %.2e m, yaw %.2e deg, tilt %.2e deg\n", where.c_str(), l.drift,
+                  l.yaw * 180 / M_PI, l.tilt * 180 / M_PI);
+      EXPECT_LE(l.drift, 1e-3) << where;
+      EXPECT_LE(std::abs(l.yaw), 0.1 * M_PI / 180) << where;
+      EXPECT_LE(l.tilt, 0.1 * M_PI / 180) << where;  // still on that face
+    }
+}
+
 TEST(SymmetricDrop, GmshCapsulesAndSpheresLandOnTheirNearestFaceAndStay) {
   for (const RoundCase& r : kFaceRests) {
     const Result<TetMesh> mesh = gmshMesh(r.geo, r.cell);
     if (!mesh && mesh.error() == "gmsh is not installed") GTEST_SKIP() << "gmsh is not installed (scripts/setup installs it)";
     ASSERT_TRUE(mesh) << r.name << ": " << mesh.error();
-    const Quat turn = onNearestFace(mesh.value());
-    for (int rings : {1, 2})
-      for (bool plane : {true, false}) {
-        const Landing l = drop(mesh.value(), turn, rings, plane, true);
-        const std::string where = std::string(r.name) + ", " + std::to_string(rings) + "-ring, on its nearest face onto a " +
-                                  (plane ? "static plane" : "static box");
-        std::printf("[symmetric drop] %s: drift %.2e m, yaw %.2e deg, tilt %.2e deg\n", where.c_str(), l.drift,
-                    l.yaw * 180 / M_PI, l.tilt * 180 / M_PI);
-        EXPECT_LE(l.drift, 1e-3) << where;
-        EXPECT_LE(std::abs(l.yaw), 0.1 * M_PI / 180) << where;
-        EXPECT_LE(l.tilt, 0.1 * M_PI / 180) << where;  // still on that face
-      }
+    landsOnItsNearestFace(r.name, mesh.value());
   }
+}
+
+// The bunny (the bunny_ears scene's, 0.48 m tall, ~900 vertices): no symmetry at all.
+TEST(SymmetricDrop, TheBunnyLandsOnItsNearestFaceAndStays) {
+  const Result<TetMesh> mesh = tetrahedralisedBunny(0.48, 900);
+  ASSERT_TRUE(mesh) << mesh.error();
+  landsOnItsNearestFace("bunny 0.48 m, ~900 vertices", mesh.value());
 }
 
 // Lattice spheres and capsules (makeSphere, makeCapsule): the mesher's sweeps are order-independent, so
