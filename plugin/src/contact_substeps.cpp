@@ -23,7 +23,10 @@ void moveBy(btRigidBody& b, double seconds) {
 }  // namespace
 
 int FractureBody::contactSubstepsNeeded(btScalar dt) const {
-  if (!coupling_.particleContacts || !(coupling_.contactTravel > 0) || nearMovers_.empty()) return 1;
+  // The core refuses a step over kMaxTimeStep: a longer Bullet substep (a variable-step world, a hitch
+  // with maxSubSteps 0) is split rather than dropped, whatever the contact settings.
+  const double coreLimited = std::max(1.0, std::ceil(double(dt) / kMaxTimeStep));
+  if (!coupling_.particleContacts || !(coupling_.contactTravel > 0) || nearMovers_.empty()) return int(coreLimited);
   // Per near body: its fastest point relative to the cleave body's centre of mass, over the travel allowed
   // (so it cannot sink past a triangle within one contact substep). The particles' spread about their
   // mean is left out: that is what the contacts resolve.
@@ -38,7 +41,7 @@ int FractureBody::contactSubstepsNeeded(btScalar dt) const {
     const double allowed = coupling_.contactTravel * double(radius);
     if (allowed > 0) substeps = std::max(substeps, std::ceil(speed * double(dt) / allowed));
   }
-  return int(std::clamp(substeps, 1.0, double(coupling_.maxContactSubsteps)));
+  return int(std::max(coreLimited, std::clamp(substeps, 1.0, double(coupling_.maxContactSubsteps))));
 }
 
 void FractureBody::stepInContactSubsteps(btScalar dt, int count) {
@@ -52,7 +55,7 @@ void FractureBody::stepInContactSubsteps(btScalar dt, int count) {
   int k = 0;
   for (; k < count && !frozen_; ++k) {
     for (btRigidBody* b : movers) moveBy(*b, h);
-    findContacts(btScalar(h));
+    if (coupling_.particleContacts) findContacts(btScalar(h));
     queryMs += contactQueryMs_;
     if (std::any_of(contactMovers_.begin(), contactMovers_.end(), [](const btRigidBody* b) { return b; }))
       measureGroupVelocities(btScalar(h));

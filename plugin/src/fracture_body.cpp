@@ -557,18 +557,20 @@ void FractureBody::quarantine() {
 
 void FractureBody::updateAction(btCollisionWorld* /*world*/, btScalar dt) {
   if (group_) return;  // the group steps it
-  if (!beforeCoreStep(dt)) return;
-  contactSubsteps_ = contactSubstepsNeeded(dt);
-  if (contactSubsteps_ > 1) {
-    stepInContactSubsteps(dt, contactSubsteps_);
-    return;
-  }
+  if (!beforeCoreStep(dt) || stepInSubstepsIfNeeded(dt)) return;
   body_.step(double(dt), contacts_, *tasks_);
   afterCoreStep(dt);
 }
 
+bool FractureBody::stepInSubstepsIfNeeded(btScalar dt) {
+  contactSubsteps_ = contactSubstepsNeeded(dt);
+  if (contactSubsteps_ <= 1) return false;
+  stepInContactSubsteps(dt, contactSubsteps_);
+  return true;
+}
+
 bool FractureBody::beforeCoreStep(btScalar dt) {
-  if (!world_ || !(dt > 0) || frozen_) return false;
+  if (!world_ || !(double(dt) >= kMinTimeStep) || frozen_) return false;  // the core's smallest step
   if (body_.isFrozen()) {  // frozen outside a step of ours (e.g. a restored frozen state)
     quarantine();
     return false;

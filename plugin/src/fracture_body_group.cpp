@@ -37,7 +37,9 @@ void FractureBodyGroup::updateAction(btCollisionWorld* world, btScalar dt) {
   std::vector<FractureBody*> stepping;
   std::vector<BodyStep> steps;
   for (FractureBody* b : members_) {
-    if (b->world() != world || !b->beforeCoreStep(dt)) continue;
+    // A member that needs contact substeps (a fast body near, or a substep over the core's longest)
+    // takes them now, alone; the others step in one pass.
+    if (b->world() != world || !b->beforeCoreStep(dt) || b->stepInSubstepsIfNeeded(dt)) continue;
     stepping.push_back(b);
     steps.push_back({&b->body_, b->contacts_});
   }

@@ -23,7 +23,8 @@ struct GroupRun {
 };
 
 // The plugin tests' pulled dumbbell (it breaks) on a floor, and beside it seven bodies (boxes of 1 and 2
-// rings, a sphere) stacked so they land on the floor and on each other; 150 substeps at 60 Hz.
+// rings, a sphere) stacked so they land on the floor and on each other; 60 substeps at 60 Hz (the
+// dumbbell splits from step 28 on, five proxy rebuilds by step 60).
 GroupRun run(TaskSystem* groupTasks) {
   TestWorld w;
   const PulledDumbbell scene(0.025);
@@ -43,7 +44,7 @@ GroupRun run(TaskSystem* groupTasks) {
     for (auto& b : bodies) group->add(*b);
     group->addToWorld(w.world.get());
   }
-  for (int k = 0; k < 150; ++k) w.world->stepSimulation(1.0f / 60, 1, 1.0f / 60);
+  for (int k = 0; k < 60; ++k) w.world->stepSimulation(1.0f / 60, 1, 1.0f / 60);
   GroupRun r;
   for (const auto& b : bodies) {
     std::vector<const btRigidBody*> rigids;

@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "cleave/bullet/fracture_body_group.h"
 #include "plugin_test_world.h"
 
 namespace cleave::bullet::test {
@@ -123,6 +124,37 @@ TEST(RangeEnds, PastTheLargestStepABoxSinks) {
   const double factor = sizeof(btScalar) == 8 ? 8 : 2;
   const double dt = factor * maxCouplingStep(Vec3(0, -9.81, 0), kCoupling);
   EXPECT_LT(drop("box", 1, BodySettings{}, dt, 9.81).restLowest, -0.05);
+}
+
+// A Bullet substep longer than the core's longest step (kMaxTimeStep: a variable-step world given a
+// 2.5 s hitch with maxSubSteps 0) is split into core steps, not dropped: a body in free fall gains
+// g·t, and its proxy stays on its particles, alone or in a group, with either coupling.
+TEST(RangeEnds, ABulletSubstepOverTheCoresLongestIsSplitNotDropped) {
+  const double seconds = 2.5, g = 9.81;
+  for (bool particles : {false, true})
+    for (bool grouped : {false, true}) {
+      TestWorld w(false, btVector3(0, btScalar(-g), 0));
+      BulletCouplingSettings coupling;
+      coupling.particleContacts = particles;
+      BodySettings settings;
+      settings.gravity = Vec3(0, -g, 0);
+      auto body = std::move(FractureBody::create(shapeAsset("box", 1), settings, coupling, btTransform::getIdentity())).value();
+      body->addToWorld(w.world.get());
+      FractureBodyGroup group;
+      if (grouped) {
+        group.add(*body);
+        group.addToWorld(w.world.get());
+      }
+      w.world->stepSimulation(btScalar(seconds), 0);
+      const Body& core = body->body();
+      const double vy = core.linearMomentum().y() / core.totalMass();
+      const char* label = particles ? "particle contacts" : "proxies";
+      const double worldG = double(btScalar(g));  // the body takes the world's (float) gravity
+      EXPECT_NEAR(vy, -worldG * seconds, 1e-9 * g * seconds) << label << (grouped ? ", grouped" : "");
+      const btVector3 proxy = body->proxy(0)->getCenterOfMassPosition();
+      EXPECT_LT((toVec3(proxy) - core.centreOfMass()).norm(), 1e-4) << label << (grouped ? ", grouped" : "");
+      if (grouped) group.removeFromWorld();
+    }
 }
 
 }  // namespace

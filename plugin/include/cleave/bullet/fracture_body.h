@@ -156,7 +156,7 @@ class FractureBody : public btActionInterface {
   const std::vector<ParticleContact>& particleContacts() const { return contacts_; }
   double contactQueryMs() const { return contactQueryMs_; }
   // The contact substeps the last Bullet substep took (BulletCouplingSettings::contactTravel; 1 when no fast
-  // dynamic body was near).
+  // dynamic body was near). A substep over kMaxTimeStep is split too, with either coupling.
   int contactSubstepCount() const { return contactSubsteps_; }
 
   // Fracture events of the substeps since the last clearFractureEvents(), in deterministic order
@@ -250,6 +250,7 @@ class FractureBody : public btActionInterface {
   void measureGroupVelocities(btScalar dt);  // groupVelocity_ before the core's step
   void ignoreAtProxies(const btCollisionObject* object);  // the proxies leave it to the particles
   int contactSubstepsNeeded(btScalar dt) const;  // contact_substeps.cpp
+  bool stepInSubstepsIfNeeded(btScalar dt);      // after beforeCoreStep; true when it stepped the substep
   void stepInContactSubsteps(btScalar dt, int count);
   void quarantine();  // the core froze: proxies become static (or leave the world), the freeze event is set
   Body body_;
