@@ -10,12 +10,17 @@ target_link_libraries(cleave_core_test_support PUBLIC cleave::core)
 target_include_directories(cleave_core_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support ${PROJECT_SOURCE_DIR}/core/src)
 target_compile_options(cleave_core_test_support PRIVATE ${CLEAVE_WARNINGS})
 
+# The entry point every test executable shares, compiled once.
+add_library(cleave_test_main OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/support/test_main.cpp)
+target_link_libraries(cleave_test_main PUBLIC GTest::gtest)
+target_compile_options(cleave_test_main PRIVATE ${CLEAVE_WARNINGS})
+
 # tests/core/<subsystem>/ mirrors core/src/<subsystem>/.
 file(GLOB_RECURSE CLEAVE_CORE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/test_*.cpp)
 foreach(src ${CLEAVE_CORE_TESTS})
   get_filename_component(name ${src} NAME_WE)
-  add_executable(${name} ${src} ${CMAKE_CURRENT_SOURCE_DIR}/support/test_main.cpp)
-  target_link_libraries(${name} PRIVATE cleave_core_test_support GTest::gtest)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE cleave_core_test_support cleave_test_main GTest::gtest)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/demos)
   target_compile_definitions(${name} PRIVATE CLEAVE_TEST_DATA="${CLEAVE_TEST_DATA}" CLEAVE_ASSETS="${CLEAVE_ASSETS}")
   target_compile_options(${name} PRIVATE ${CLEAVE_WARNINGS})
@@ -26,8 +31,8 @@ if(TARGET cleave_bullet)
   file(GLOB CLEAVE_PLUGIN_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/plugin/test_*.cpp)
   foreach(src ${CLEAVE_PLUGIN_TESTS})
     get_filename_component(name ${src} NAME_WE)
-    add_executable(${name} ${src} ${CMAKE_CURRENT_SOURCE_DIR}/support/test_main.cpp)
-    target_link_libraries(${name} PRIVATE cleave::bullet cleaveBullet::SoftBody GTest::gtest)  # btSoftRigidDynamicsWorld
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE cleave::bullet cleaveBullet::SoftBody cleave_test_main GTest::gtest)  # btSoftRigidDynamicsWorld
     target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support ${PROJECT_SOURCE_DIR}/core/src)
     target_compile_definitions(${name} PRIVATE CLEAVE_TEST_DATA="${CLEAVE_TEST_DATA}" CLEAVE_ASSETS="${CLEAVE_ASSETS}")
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS plugin)
@@ -39,8 +44,8 @@ endif()
 
 # cleave-run's trace format (demos/run/trace.cpp needs only the core): read from memory, refusals, the
 # trace fuzzer's seeds and crash files.
-add_executable(test_trace demos/test_trace.cpp ${PROJECT_SOURCE_DIR}/demos/run/trace.cpp support/test_main.cpp)
-target_link_libraries(test_trace PRIVATE cleave::core GTest::gtest)
+add_executable(test_trace demos/test_trace.cpp ${PROJECT_SOURCE_DIR}/demos/run/trace.cpp)
+target_link_libraries(test_trace PRIVATE cleave::core cleave_test_main GTest::gtest)
 target_include_directories(test_trace PRIVATE ${PROJECT_SOURCE_DIR}/demos/run)
 target_compile_definitions(test_trace PRIVATE CLEAVE_TEST_DATA="${CLEAVE_TEST_DATA}"
   CLEAVE_REGRESSION_DIR="${CMAKE_CURRENT_SOURCE_DIR}/regression")

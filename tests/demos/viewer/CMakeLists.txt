@@ -1,9 +1,8 @@
 # cleave-view's tests: its pure parts as GoogleTest programs (input scripts, the orbit camera), and the
 # viewer itself under a virtual X server (Debian's xvfb-run, llvmpipe OpenGL) driven by input scripts.
 foreach(name input_script orbit_camera)
-  add_executable(test_${name} test_${name}.cpp ${PROJECT_SOURCE_DIR}/demos/view/${name}.cpp
-    ${PROJECT_SOURCE_DIR}/tests/support/test_main.cpp)
-  target_link_libraries(test_${name} PRIVATE cleave_scene GTest::gtest)
+  add_executable(test_${name} test_${name}.cpp ${PROJECT_SOURCE_DIR}/demos/view/${name}.cpp)
+  target_link_libraries(test_${name} PRIVATE cleave_scene cleave_test_main GTest::gtest)
   target_include_directories(test_${name} PRIVATE ${PROJECT_SOURCE_DIR}/demos/view)
   target_compile_options(test_${name} PRIVATE ${CLEAVE_WARNINGS})
   gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS demos)
