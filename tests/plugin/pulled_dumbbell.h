@@ -1,4 +1,4 @@
-// The plugin tests' fracture scene: a 2-ring dumbbell standing on a Bullet floor, its lower ball pinned
+// The plugin tests' fracture scene: a dumbbell (2 rings unless told) standing on a Bullet floor, its lower ball pinned
 // and its upper ball pulled up at 0.5 m/s until the bar breaks (test_bullet_fragments, test_bullet_debris).
 #pragma once
 
@@ -15,9 +15,9 @@ struct PulledDumbbell {
   BodySettings settings;
   BulletCouplingSettings coupling;
 
-  // spacing: m, the lattice cell of the mesh (≈ particle spacing).
-  explicit PulledDumbbell(double spacing) {
-    asset = cookBody(makeDumbbell(shape, spacing).value(), CookSettings{.density = 1000, .rings = 2}).value();
+  // spacing: m, the lattice cell of the mesh (≈ particle spacing); rings: the clusters' size in edge hops.
+  explicit PulledDumbbell(double spacing, int rings = 2) {
+    asset = cookBody(makeDumbbell(shape, spacing).value(), CookSettings{.density = 1000, .rings = rings}).value();
     settings.iterations = 10;
     settings.rotationMethod = RotationMethod::WarmQuaternion;
     settings.fracture.enabled = true;

@@ -1,7 +1,7 @@
 // Debris: fragments with at most BulletCouplingSettings::debrisMaxParticles particles become plain
 // Bullet rigid bodies.
 //
-// Scene (as tests/plugin/test_bullet_fragments.cpp): a dumbbell stands on a static plane; its lower ball
+// Scene (as tests/plugin/test_bullet_fragments.cpp, with 1-ring clusters): a dumbbell stands on a static plane; its lower ball
 // is held and its upper ball pulled up (plugin pins) until the bar breaks into two pieces and a few
 // chips off the crack; then the pins are released and everything settles for 6 s. With the threshold
 // just below the pieces' size every chip is handed off.
@@ -68,7 +68,9 @@ double totalMassError(const FractureBody& body) {
 DebrisRun breakDumbbell(int debrisMaxParticles, bool settle = true) {
   DebrisRun r;
   TestWorld w;
-  PulledDumbbell scene(0.03);
+  // 1-ring clusters: the 2-ring bar parts cleanly in two (no chips) since past-limit clusters break
+  // whatever their history; the 1-ring one sheds chips off its crack.
+  PulledDumbbell scene(0.03, 1);
   scene.coupling.debrisMaxParticles = debrisMaxParticles;
   auto body = scene.addTo(w);
   const int objectsWithoutBody = 1;
@@ -201,9 +203,7 @@ DebrisRun breakDumbbell(int debrisMaxParticles, bool settle = true) {
 
 TEST(Debris, ChipsBecomeRigidBodiesThatConserveMassAndMomentumAndRestOnTheFloor) {
   const DebrisRun r = breakDumbbell(kPiece - 1);
-  // The chips are the subject, not the bar's last strand: on the mirror-symmetric 0.03 m mesh the bar
-  // sheds its chips within the 240 steps but its two halves part only at step 374 (docs/limits.md), so
-  // the run may release an unbroken bar.
+  // The chips are the subject, not the bar's last strand (the run may release an unbroken bar).
   ASSERT_GT(r.debris, 0) << "no chip was handed off";
   EXPECT_EQ(r.handOffs, r.debris);  // each hand-off reported once
   EXPECT_EQ(r.debrisWithWorldGravity, r.debris);

@@ -21,14 +21,15 @@ struct FractureSettings {
   double toughness = 0.2;         // a cluster is a candidate when σ₁ − 1 exceeds this (dimensionless strain)
   double compressiveToughness = 0;  // > 0: a cluster squashed past 1 − σ₃ > this (dimensionless) is a candidate
                                     // too and splits along its squash axis (0 = the paper: tension only)
-  double deformationLimit = 0.6;  // clusters past σ₁ − 1 > this (dimensionless) break too, even if not the most stretched
+  double deformationLimit = 0.6;  // clusters past σ₁ − 1 > this (dimensionless) break too, even if not the most
+                                  // stretched, and whatever their history (cooling, below minClusterSize)
   int maxSplitsPerStep = 64;      // budget: at most this many clusters (broken + propagated) split per step
   int maxCracksPerStep = 64;      // budget: at most this many crack planes per step (the rest wait for later steps)
   int maxDivisionPiecesPerStep = 1000000000;  // budget: pieces in the cracks' regions per step, the surface work
                                         // (the first crack always runs; later ones wait once it is spent)
   int crackSpread = 0;            // overlaps: a crack also splits clusters straddling its plane this many overlaps
                                   // beyond the broken cluster's own (0 = the paper: the clusters overlapping it)
-  int minClusterSize = 4;         // particles: smaller clusters after a split are rigid-only (no fracture test)
+  int minClusterSize = 4;         // particles: smaller clusters after a split break only past deformationLimit
   double crackSmoothing = 0;      // weight (dimensionless) of nearby fracture-surface normals in the crack normal (0 = paper)
   double snapRadius = 1.0;        // §5 snapping: search radius for existing fracture vertices, × the broken
                                   // cluster's rest radius (1 = anywhere in the cluster; 0 = no snapping)

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include <Eigen/Eigenvalues>
+
 #include "body/body_state.h"
 #include "cleave/rotation.h"
 #include "solver/rotation_batch.h"
@@ -26,6 +28,28 @@ constexpr int kRelativeGrain = 128;
 // ~0.15 µs), and surface vertices per range of its positions (~3 ns each).
 constexpr int kSurfaceSlotGrain = 16;
 constexpr int kSurfaceVertexGrain = 1024;
+
+// Directions where Aqq's eigenvalue is below this × its largest carry no stretch measure: members
+// (nearly) on a plane or a line fix F only along their span (a split leaves such clusters).
+constexpr double kSpanEigenRatio = 0.01;
+
+// F on the cluster's span: F·P, P the projector on Aqq's eigenvectors of eigenvalue ≥ kSpanEigenRatio ×
+// the largest (from Aqq⁻¹'s, whose kept eigenvalues are the inverses). False (F as it is) when every
+// direction is spanned.
+bool onClusterSpan(const Mat3& aqqInverse, const Mat3& F, Mat3& spanned) {
+  const Eigen::SelfAdjointEigenSolver<Mat3> es(aqqInverse);
+  const Vec3 mu = es.eigenvalues();  // 1/λ, or 0 where the pseudo-inverse dropped λ (to rounding: ≪ 1e-13 × the largest)
+  const double dropped = 1e-13 * mu.cwiseAbs().maxCoeff();
+  double lo = std::numeric_limits<double>::infinity(), hi = 0;
+  for (int k = 0; k < 3; ++k)
+    if (mu[k] > dropped) lo = std::min(lo, mu[k]), hi = std::max(hi, mu[k]);
+  if (!(hi * kSpanEigenRatio > lo)) return false;  // every direction Aqq⁻¹ keeps is spanned
+  Mat3 p = Mat3::Zero();
+  for (int k = 0; k < 3; ++k)
+    if (mu[k] > dropped && mu[k] * kSpanEigenRatio <= lo) p += es.eigenvectors().col(k) * es.eigenvectors().col(k).transpose();
+  spanned = F * p;
+  return true;
+}
 
 struct Candidate {
   double stretch;
@@ -135,9 +159,10 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
       for (int c = c0; c < c0 + n; ++c) {
         f.tested[c] = f.candidate[c] = 0;
         const int k0 = s.clusters->memberOffsets[c], k1 = s.clusters->memberOffsets[c + 1];
-        if (k1 - k0 < fs.minClusterSize || !(s.clusterRest.mass[c] > 0)) continue;
+        // One particle cannot stretch; a cluster below the size floor is tested against the limit only.
+        if (k1 - k0 < 2 || !(s.clusterRest.mass[c] > 0)) continue;
         if (f.gripped[c]) continue;
-        f.tested[c] = 1;
+        f.tested[c] = k1 - k0 >= fs.minClusterSize;
         const Mat3& fc = deformation[c - c0];
         // FᵀF's six entries (dot products of F's columns) and its rows' sums of |entries|.
         const Vec3 a = fc.col(0), b = fc.col(1), d = fc.col(2);
@@ -158,6 +183,11 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
       principalStretches(m, F, info);
       for (int j = 0; j < m; ++j) {
         const int c = which[j];
+        // Members (nearly) on a plane or a line leave F undetermined across it: measured on the span only.
+        if (info[j].singularValues[0] - 1 > fs.toughness) {
+          Mat3 spanned;
+          if (onClusterSpan(s.clusterRest.aqqInverse[c], F[j], spanned)) principalStretches(1, &spanned, &info[j]);
+        }
         // A squash splits the cluster on a plane holding its squash axis u₃ (the normal u₁ is ⟂ u₃), as brittle
         // solids split axially under compression (Horii & Nemat-Nasser 1986, Phil. Trans. R. Soc. A 319).
         const double tension = info[j].singularValues[0] - 1;
@@ -168,7 +198,7 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
         const int size = s.clusters->memberOffsets[c + 1] - s.clusters->memberOffsets[c];
         if (f.cooling[c] || size < fs.minClusterSize) {
           if (f.cooling[c] && stretch < fs.toughness) f.cooling[c] = 0;
-          continue;
+          if (!(stretch > fs.deformationLimit)) continue;
         }
         if (stretch > fs.toughness) {
           f.candidate[c] = 1;
@@ -226,6 +256,26 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
     double radius = 0;
     for (int k = s.clusters->memberOffsets[b]; k < s.clusters->memberOffsets[b + 1]; ++k)
       radius = std::max(radius, s.clusterRest.weightedOffset[k].offset().norm());
+    // Whether the plane through `point` along `normal` leaves members of the broken cluster on both sides.
+    auto splitsBroken = [&](const Vec3& point, const Vec3& normal) {
+      bool pos = false, neg = false;
+      for (int k = s.clusters->memberOffsets[b]; k < s.clusters->memberOffsets[b + 1]; ++k)
+        ((rest[s.clusters->members[k]] - point).dot(normal) > -snapEpsilon ? pos : neg) = true;
+      return pos && neg;
+    };
+    // A cluster that broke before, or one below the size floor, is here past the limit: it bridges a
+    // crack and breaks along the nearest one (nearest plane, then its disc), as its own u₁ follows its few
+    // members, not the pull. It keeps u₁ if that plane through its centre would not split it.
+    if (f.cooling[b] || s.clusters->memberOffsets[b + 1] - s.clusters->memberOffsets[b] < fs.minClusterSize) {
+      double nearest = std::numeric_limits<double>::infinity();
+      Vec3 along = n;
+      for (const CrackPlane& cp : f.cracks) {
+        const Vec3 d = o - cp.restPoint;
+        const double gap = std::abs(d.dot(cp.restNormal)) + std::max(0.0, d.norm() - cp.radius - radius);
+        if (gap < nearest) nearest = gap, along = cp.restNormal.dot(n) >= 0 ? cp.restNormal : Vec3(-cp.restNormal);
+      }
+      if (splitsBroken(o, along)) n = along;
+    }
     // §6: blend with the normals of nearby cracks (weight 0 = the paper).
     if (fs.crackSmoothing > 0) {
       Vec3 acc = Vec3::Zero();
@@ -258,7 +308,9 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
               }
             }
           }
-      if (bestNode >= 0) o = g.nodeRest[bestNode];
+      // A snapped plane that leaves every member on one side would not split the broken cluster (it would
+      // stay stretched): the plane then keeps the cluster's centre.
+      if (bestNode >= 0 && splitsBroken(g.nodeRest[bestNode], n)) o = g.nodeRest[bestNode];
     }
     // The broken cluster and its overlapping clusters, each split only if both sides keep members.
     std::vector<int> affected;

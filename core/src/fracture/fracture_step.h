@@ -59,7 +59,7 @@ struct SurfaceScratch {
 };
 
 struct FractureState {
-  std::vector<std::uint8_t> cooling;  // #C: split recently; may not split again until its strain < toughness
+  std::vector<std::uint8_t> cooling;  // #C: split recently; breaks again only past the deformation limit until its strain < toughness
   std::vector<FractureEvent> events;  // of the last step
   std::vector<CrackPlane> cracks;     // every crack so far (for normal smoothing)
   bool geometryReady = false;         // surface fields current (pieces built too, unless none cut yet)

@@ -1,11 +1,12 @@
 // Pulls separate on other meshes (issue 24): each body held at its top and pulled at its bottom like the
 // paper's dumbbell (0.5 m/s, 30 iterations, toughness 0.2, limit 0.6) separates within the 1.5 s pull: its
-// held and pulled ends end in different particle groups (a chip flying off does not count). That holds
-// for all but the 1-ring bunny and the 1-ring capsule, which are printed only. The issue's other half, no
-// surface edge longer than 3x its rest length at the end, holds for the 2-ring torus and dumbbell and is
-// kept for them; the others exceed it at partial cracks that gape inside one group (docs/limits.md). And
-// the paper's Fig. 7 trend over the whole pull: the 1-ring 5-iteration pull has the roughest crack of the
-// three dumbbell pulls (it does not yet end in two fragments: printed).
+// held and pulled ends end in different particle groups (a chip flying off does not count), every
+// fragment's surface is closed and the pieces' rest volumes add up to the mesh's. That holds for a gmsh
+// torus, the bunny, a capsule and the paper dumbbell at 1 and 2 rings. The issue's other half, no surface
+// edge longer than 3x its rest length at the end, holds for the 2-ring torus and dumbbell and is kept for
+// them; the others exceed it at partial cracks that gape inside one group (docs/limits.md). And the
+// paper's Fig. 7 trend over the whole pull: the 1-ring 5-iteration pull has the roughest crack of the
+// three dumbbell pulls (it does not yet end in two particle groups: printed).
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
@@ -73,6 +74,8 @@ struct PullEnd {
   int debris = 0;           // particles in chips
   double separatedAt = -1;  // s, first time the held and the pulled ends are in different groups
   double worstEdgeStretch = 0;
+  bool closed = true;        // every fragment's surface a closed 2-manifold at the end
+  double volumeError = 0;    // |Σ pieces' rest volumes − the mesh's| / the mesh's
   double roughness = 0;     // of the crack between the held end's fragment and the others (see crackRoughness)
   int particles = 0;
   size_t pieces = 0;
@@ -123,20 +126,26 @@ PullEnd pull(const TetMesh& mesh, int rings, bool dumbbell, int iterations = 30)
       const double rest = (nodes[g.vertexNode[a]] - nodes[g.vertexNode[b]]).norm();
       if (rest > 0) r.worstEdgeStretch = std::max(r.worstEdgeStretch, (surface.positions[a] - surface.positions[b]).norm() / rest);
     }
+  std::vector<std::vector<Tri>> perFragment(surface.fragmentCount);
+  for (size_t t = 0; t < surface.triangles.size(); ++t) perFragment[surface.triangleFragment[t]].push_back(surface.triangles[t]);
+  for (const auto& tris : perFragment) r.closed = r.closed && isClosedManifold(tris);
+  double volume = 0;
+  for (int p = 0; p < static_cast<int>(g.pieces.size()); ++p) volume += g.pieceRestVolume(p);
+  r.volumeError = std::abs(volume - totalRestVolume(mesh)) / totalRestVolume(mesh);
   if (dumbbell) r.roughness = crackRoughness(body, held);
   return r;
 }
 
 void print(const char* what, const PullEnd& r) {
   std::printf("[ pull     ] %s (%d particles): separated at %.3f s, %d groups (%d of them chips, %d particles), "
-              "worst surface edge %.2fx rest, %zu pieces\n",
-              what, r.particles, r.separatedAt, r.groups, r.groups - r.major, r.debris, r.worstEdgeStretch, r.pieces);
+              "worst surface edge %.2fx rest, %zu pieces, %s, volume off by %.1e\n",
+              what, r.particles, r.separatedAt, r.groups, r.groups - r.major, r.debris, r.worstEdgeStretch, r.pieces,
+              r.closed ? "fragments closed" : "NOT all fragments closed", r.volumeError);
 }
 
 struct Case {
   const char* mesh;
   int rings;
-  bool separates;   // the ends come apart within the pull (see the top of the file)
   bool strandFree;  // the 3x edge bound holds
 };
 
@@ -146,20 +155,19 @@ TEST_P(PullSeparates, HeldAndPulledEndsApartWithinThePull) {
   const Case c = GetParam();
   const PullEnd r = pull(cached(c.mesh), c.rings, std::string(c.mesh) == "dumbbell");
   print((std::string(c.mesh) + " " + std::to_string(c.rings) + "-ring").c_str(), r);
-  if (c.separates) {
-    EXPECT_GT(r.separatedAt, 0);
-    EXPECT_GE(r.major, 2);
-  }
+  EXPECT_GT(r.separatedAt, 0);
+  EXPECT_GE(r.major, 2);
+  EXPECT_TRUE(r.closed);
+  EXPECT_LT(r.volumeError, 1e-9);
   if (c.strandFree) {
     EXPECT_LE(r.worstEdgeStretch, kMaxEdgeStretch);
   }
 }
 
 INSTANTIATE_TEST_SUITE_P(Meshes, PullSeparates,
-                         ::testing::Values(Case{"torus", 1, true, false}, Case{"torus", 2, true, true}, Case{"bunny", 1, false, false},
-                                           Case{"bunny", 2, true, false}, Case{"capsule", 1, false, false},
-                                           Case{"capsule", 2, true, false}, Case{"dumbbell", 1, true, false},
-                                           Case{"dumbbell", 2, true, true}),
+                         ::testing::Values(Case{"torus", 1, false}, Case{"torus", 2, true}, Case{"bunny", 1, false},
+                                           Case{"bunny", 2, false}, Case{"capsule", 1, false}, Case{"capsule", 2, false},
+                                           Case{"dumbbell", 1, false}, Case{"dumbbell", 2, true}),
                          [](const ::testing::TestParamInfo<Case>& p) { return std::string(p.param.mesh) + std::to_string(p.param.rings) + "ring"; });
 
 // Paper Fig. 7 over the whole 1.5 s pull: the 1-ring 5-iteration pull separates and its crack is the
