@@ -28,6 +28,7 @@
 #include "cleave/mesh_io.h"
 #include "cleave/surface_mesh.h"
 #include "cleave/tetrahedralize.h"
+#include "cleave/thread_pool.h"
 #include "dumbbell_pull_setup.h"
 #include "fracture/fracture_step.h"
 
@@ -79,6 +80,7 @@ struct PullEnd {
   double roughness = 0;     // of the crack between the held end's fragment and the others (see crackRoughness)
   int particles = 0;
   size_t pieces = 0;
+  std::uint64_t hash = 0;  // Body::stateHash at the end
 };
 
 // The crack's roughness: RMS distance, from their best-fit plane, of the rest positions of the held end's
@@ -90,7 +92,7 @@ double crackRoughness(const Body& body, int heldParticle) {
 
 // Holds the top 15 % of the body's height still and pulls the bottom 15 % down at 0.5 m/s (the
 // dumbbell's own ±0.27 m bands for the dumbbell), for 1.5 s at 60 Hz.
-PullEnd pull(const TetMesh& mesh, int rings, bool dumbbell, int iterations = 30) {
+PullEnd pull(const TetMesh& mesh, int rings, bool dumbbell, int iterations = 30, TaskSystem& tasks = serialTaskSystem()) {
   auto asset = cookBody(mesh, CookSettings{.density = 1000, .rings = rings}).value();
   Body body = Body::create(asset, demo::dumbbellPullSettings(iterations)).value();
   double lo = 1e300, hi = -1e300;
@@ -107,7 +109,7 @@ PullEnd pull(const TetMesh& mesh, int rings, bool dumbbell, int iterations = 30)
   r.particles = body.particleCount();
   const int steps = static_cast<int>(kPullSeconds * 60 + 0.5);
   for (int k = 1; k <= steps; ++k) {
-    body.step(1.0 / 60);
+    body.step(1.0 / 60, tasks);
     const std::vector<int> group = body.particleGroupIds();
     if (group[held] != group[pulled] && r.separatedAt < 0) r.separatedAt = k / 60.0;
   }
@@ -133,6 +135,7 @@ PullEnd pull(const TetMesh& mesh, int rings, bool dumbbell, int iterations = 30)
   for (int p = 0; p < static_cast<int>(g.pieces.size()); ++p) volume += g.pieceRestVolume(p);
   r.volumeError = std::abs(volume - totalRestVolume(mesh)) / totalRestVolume(mesh);
   if (dumbbell) r.roughness = crackRoughness(body, held);
+  r.hash = body.stateHash();
   return r;
 }
 
@@ -169,6 +172,19 @@ INSTANTIATE_TEST_SUITE_P(Meshes, PullSeparates,
                                            Case{"bunny", 2, false}, Case{"capsule", 1, false}, Case{"capsule", 2, false},
                                            Case{"dumbbell", 1, false}, Case{"dumbbell", 2, true}),
                          [](const ::testing::TestParamInfo<Case>& p) { return std::string(p.param.mesh) + std::to_string(p.param.rings) + "ring"; });
+
+// The breaking rule's serial choices (past-limit clusters, their planes) and its parallel detection give
+// the same bits on any thread count: the 1-ring pulls of the bunny and the capsule, which break the most
+// cooling and small clusters.
+TEST(PullSeparates, OneRingPullsAreBitIdenticalOnOneTwoAndFourThreads) {
+  for (const char* name : {"bunny", "capsule"}) {
+    const PullEnd serial = pull(cached(name), 1, false);
+    for (int threads : {1, 2, 4}) {
+      ThreadPoolTaskSystem pool(threads);
+      EXPECT_EQ(pull(cached(name), 1, false, 30, pool).hash, serial.hash) << name << ", " << threads << " threads";
+    }
+  }
+}
 
 // Paper Fig. 7 over the whole 1.5 s pull: the 1-ring 5-iteration pull separates and its crack is the
 // roughest of the three pulls. (Its fragments are printed: it ends in three, a 226-particle piece of the
