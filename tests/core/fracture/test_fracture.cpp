@@ -128,6 +128,50 @@ TEST(Fracture, AClusterHoldingAPinnedParticleIsGrippedAndNotTested) {
   EXPECT_EQ(gripped.clustersSplit, 0);
 }
 
+// Past the deformation limit a cluster breaks whatever its history: after a first split (its children
+// cooling), a uniform stretch past the limit makes every cooling or sub-floor cluster a candidate whose
+// members span the stretch axis (one flat across it has no stretch to measure, and is none). Fails with
+// the old skip of cooling clusters. (The pulls of test_separation.cpp break the sub-floor ones.)
+TEST(Fracture, PastTheLimitCoolingAndSmallClustersAreCandidatesToo) {
+  auto asset = boxAsset(1);
+  BodySettings settings;
+  settings.fracture.enabled = true;
+  settings.fracture.toughness = 0.2;
+  settings.fracture.deformationLimit = 0.6;
+  settings.fracture.maxSplitsPerStep = 1000000;
+  settings.fracture.maxCracksPerStep = 1000000;
+  Body body = Body::create(asset, settings).value();
+  BodyState& s = BodyInternals::state(body);
+  auto stretch = [&](double sx) {
+    for (int i = 0; i < body.particleCount(); ++i) s.x[i] = asset->mesh.rest[i].cwiseProduct(Vec3(sx, 1, 1));
+    detectAndSplit(s, *asset, settings);
+  };
+  stretch(1.3);  // past toughness, not the limit: the most stretched cluster and its overlaps split
+  ASSERT_GT(s.stats.clustersSplit, 0);
+  const Clusters c = *s.clusters;  // a copy: the next split may overwrite the table in place
+  const std::vector<std::uint8_t> cooling = s.fracture.cooling;
+  int protectedSpanning = 0, small = 0, cooled = 0;
+  std::vector<std::uint8_t> spansX(c.count(), 0);
+  for (int k = 0; k < c.count(); ++k) {
+    for (int m = c.memberOffsets[k]; m < c.memberOffsets[k + 1]; ++m)
+      spansX[k] |= std::abs(asset->mesh.rest[c.members[m]].x() - asset->mesh.rest[c.members[c.memberOffsets[k]]].x()) > 1e-9;
+    const int size = c.memberOffsets[k + 1] - c.memberOffsets[k];
+    const bool isProtected = cooling[k] || (size >= 2 && size < settings.fracture.minClusterSize);
+    small += size >= 2 && size < settings.fracture.minClusterSize && spansX[k];
+    cooled += cooling[k] && spansX[k];
+    protectedSpanning += isProtected && spansX[k];
+  }
+  ASSERT_GT(protectedSpanning, 0);
+  std::printf("[ limit    ] %d cooling or small clusters span the stretch axis (%d cooling, %d small)\n", protectedSpanning, cooled, small);
+  stretch(1.9);  // σ₁ − 1 = 0.9 > the limit for every cluster spanning x
+  for (int k = 0; k < static_cast<int>(cooling.size()); ++k) {
+    const int size = c.memberOffsets[k + 1] - c.memberOffsets[k];
+    if ((cooling[k] || size < settings.fracture.minClusterSize) && size >= 2 && spansX[k]) {
+      EXPECT_TRUE(s.fracture.candidate[k]) << "cluster " << k << " (" << size << " members, cooling " << int(cooling[k]) << ")";
+    }
+  }
+}
+
 TEST(Fracture, ACompressedClusterNeverBreaks) {
   EXPECT_EQ(splitsUnderUniformDeformation(Vec3(0.5, 0.6, 0.7), 1e-3), 0);
   EXPECT_EQ(splitsUnderUniformDeformation(Vec3(0.9, 0.9, 0.9), 1e-6), 0);
