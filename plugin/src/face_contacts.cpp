@@ -84,7 +84,7 @@ void appendFaceContacts(const Body& body, const std::vector<int>& group, const s
       c.point = point;
       c.normal = n;
       c.velocity = toVec3(b->getVelocityInLocalPoint(toBt(arm)));
-      c.friction = 0;
+      c.friction = query.friction * double(b->getFriction());
       c.rolling = 0;
       // 1/M + (r×n)ᵀI⁻¹(r×n): the body's inverse mass along n at the point (Müller et al. 2020, eq. 2).
       c.obstacleInverseMass = double(b->getInvMass()) + rn.dot(inverseInertia * rn);

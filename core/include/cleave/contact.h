@@ -31,8 +31,8 @@ struct ParticleContact {
   // A surface triangle's contact, for an obstacle that fits between particles: three consecutive contacts
   // with the same face ≥ 0, one per particle of the triangle, each with its barycentric weight (the three
   // sum to 1) and the same point, normal and obstacleInverseMass. The triangle's point Σ weight·x must stay
-  // out, the push shared by the three particles by weight/mass; no friction, no rolling. -1: a contact of
-  // its particle alone.
+  // out, the push shared by the three particles by weight/mass, with Coulomb friction at that point (the
+  // first's friction and velocity); no rolling. -1: a contact of its particle alone.
   int face = -1;
   double weight = 1;  // dimensionless, in [0, 1]
 };

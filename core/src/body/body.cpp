@@ -109,7 +109,7 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
   };
   // A face contact moves three particles of any blocks: after the blocks' pass, in one range.
   const std::function<void(int, int, int)> faces = [&](int, int, int) {
-    projectFaceContacts(s.contactTable, contacts, origin, mass, s.held, s.p, s.contactShift);
+    projectFaceContacts(s.contactTable, contacts, h, origin, s.x, mass, s.held, s.p, s.contactShift);
   };
   // Each iteration: the clusters' goal frames, then the particles toward their goals (one job on a pool),
   // block by block, then the face contacts.

@@ -107,9 +107,9 @@ void projectContacts(int begin, int end, const ContactTable& table, std::span<co
   }
 }
 
-void projectFaceContacts(const ContactTable& table, std::span<const ParticleContact> contacts, const Vec3& origin,
-                         const std::vector<double>& mass, const std::vector<std::uint8_t>& held, std::vector<Vec3>& p,
-                         std::vector<Vec3>& shift) {
+void projectFaceContacts(const ContactTable& table, std::span<const ParticleContact> contacts, double h,
+                         const Vec3& origin, const std::vector<Vec3>& x, const std::vector<double>& mass,
+                         const std::vector<std::uint8_t>& held, std::vector<Vec3>& p, std::vector<Vec3>& shift) {
   for (const int k : table.faces) {
     const ParticleContact& c = contacts[k];
     Vec3 point = Vec3::Zero();
@@ -120,15 +120,37 @@ void projectFaceContacts(const ContactTable& table, std::span<const ParticleCont
       given += mass[cj.particle] * c.normal.dot(shift[k + j]);
       if (!held[cj.particle]) inverse += cj.weight * cj.weight / mass[cj.particle];
     }
+    if (!(inverse > c.obstacleInverseMass)) continue;  // all three held
     const double depth = -c.normal.dot(point + origin - c.point) - c.obstacleInverseMass * given;
-    if (!(depth > 0) || !(inverse > 0)) continue;
-    const double lambda = depth / inverse;
+    if (depth > 0) {
+      const double lambda = depth / inverse;
+      for (int j = 0; j < 3; ++j) {
+        const ParticleContact& cj = contacts[k + j];
+        if (held[cj.particle]) continue;
+        const Vec3 push = (cj.weight / mass[cj.particle] * lambda) * c.normal;
+        p[cj.particle] += push;
+        shift[k + j] += push;
+        given += mass[cj.particle] * c.normal.dot(push);
+      }
+    }
+    if (!(given > 0) || !(c.friction > 0)) continue;
+    // Friction: the point's slip without the friction applied so far, cut by up to μ × the push so far.
+    Vec3 motion = -h * c.velocity, applied = Vec3::Zero();
+    for (int j = 0; j < 3; ++j) {
+      const ParticleContact& cj = contacts[k + j];
+      motion += cj.weight * (p[cj.particle] - (x[cj.particle] - origin));
+      applied += cj.weight * (shift[k + j] - c.normal.dot(shift[k + j]) * c.normal);
+    }
+    const Vec3 free = (motion - c.normal.dot(motion) * c.normal) - applied;
+    const double length = free.norm();
+    const double cut = length > 0 ? std::min(length / inverse, c.friction * given) / length : 0.0;
     for (int j = 0; j < 3; ++j) {
       const ParticleContact& cj = contacts[k + j];
       if (held[cj.particle]) continue;
-      const Vec3 push = (cj.weight / mass[cj.particle] * lambda) * c.normal;
-      p[cj.particle] += push;
-      shift[k + j] += push;
+      const Vec3 tangential = shift[k + j] - c.normal.dot(shift[k + j]) * c.normal;
+      const Vec3 change = -(cj.weight / mass[cj.particle] * cut) * free - tangential;
+      p[cj.particle] += change;
+      shift[k + j] += change;
     }
   }
 }

@@ -38,9 +38,11 @@ void projectContacts(int begin, int end, const ContactTable& table, std::span<co
 // particles i_j and weights b_j, w the obstacle's inverse mass and D = Σ m_j·n·shift[k+j] (the impulse × h
 // so far): C = −n·(Σ b_j(p_j + o) − a) − w·D; if C > 0, λ = C / (Σ b_j²/m_j + w) and p_j += (b_j/m_j)·λ·n
 // for the particles not held (Müller et al. 2020, eq. 2–4, the point's generalized inverse mass Σ b_j²/m_j);
-// shift[k+j] += the change of p_j.
-void projectFaceContacts(const ContactTable& table, std::span<const ParticleContact> contacts, const Vec3& origin,
-                         const std::vector<double>& mass, const std::vector<std::uint8_t>& held, std::vector<Vec3>& p,
-                         std::vector<Vec3>& shift);
+// shift[k+j] += the change of p_j. Then Coulomb friction at the point with contact k's μ, as projectContacts
+// does for a particle: its slip over the step relative to the surface (velocity × h), less the friction
+// applied so far, is cut by λ_t = min(|slip| / (Σ b_j²/m_j + w), μ·D), shared as (b_j/m_j)·λ_t.
+void projectFaceContacts(const ContactTable& table, std::span<const ParticleContact> contacts, double h,
+                         const Vec3& origin, const std::vector<Vec3>& x, const std::vector<double>& mass,
+                         const std::vector<std::uint8_t>& held, std::vector<Vec3>& p, std::vector<Vec3>& shift);
 
 }  // namespace cleave
