@@ -14,6 +14,7 @@
 #include "hull_plane_contacts.h"
 #include "particle_contacts.h"
 #include "rigid_mass.h"
+#include "rolling_couples.h"
 
 namespace cleave::bullet {
 
@@ -187,6 +188,18 @@ void FractureBody::pushMovers(btScalar dt) {
     const Vec3 y = x[i] + h * (toVec3(b->getLinearVelocity()) - groupVelocity_[std::size_t(groups_[i])]);
     at->linear -= j[k];
     at->angular += (y - toVec3(b->getCenterOfMassPosition())).cross(-j[k]);
+  }
+  // Rolling resistance between each body and the fragments it touches: a couple, −L to the body, +L to
+  // the fragment as a rigid spin (its particles' linear momentum unchanged), so nothing is lost.
+  std::vector<std::pair<btRigidBody*, Vec3>> spins;
+  for (const Push& p : pushes)
+    spins.emplace_back(p.body, toVec3(p.body->getAngularVelocity()) +
+                                   toVec3(p.body->getAngularFactor()).cwiseProduct(toMat3(p.body->getInvInertiaTensorWorld()) * p.angular));
+  for (const RollingCouple& c : rollingCouples(body_, groups_, contacts_, contactMovers_, j, coupling_.contactRolling, spins)) {
+    if (c.impulse.isZero()) continue;
+    std::find_if(pushes.begin(), pushes.end(), [&](const Push& p) { return p.body == c.body; })->angular -= c.impulse;
+    for (int i = 0; i < body_.particleCount(); ++i)
+      if (groups_[std::size_t(i)] == c.group && !body_.isHeld(i)) body_.addVelocity(i, c.spin.cross(x[i] - c.centre));
   }
   // In double, as btRigidBody::applyImpulse would (its linear and angular factors included).
   for (const Push& p : pushes) {

@@ -113,6 +113,84 @@ TEST(ParticleImpacts, BulletBoxRestsOnACleaveBody) {
   }
 }
 
+// A ball dropped onto a cleave body standing on static ground comes to rest on it (issue 23: Bullet bodies
+// resting on a cleave body rest too): over the last second of 5 s its centre moves less than 5 mm, it ends
+// slower than 1 cm/s (the README example's bound for its ball) and over the body, and no particle is inside
+// it by more than the margin + 1 mm. A 20 kg ball of radius 0.15 m dropped from 2 m onto the centre of the
+// README's 0.6 m box of 108 kg, 2 rings (the README drops it 0.1 m off the centre, where it still rolls off:
+// docs/coupling.md); a 50 kg ball of radius 0.1 m dropped from 1.5 m, 0.1 m off the centre of a 0.6 m box
+// of 0.15 m cells (it sits between the particles, on triangles), 1 and 2 rings; a 100 kg ball of radius
+// 0.2 m set 5 cm above a 1 m box of 1000 kg on a static box, 1 and 2 rings. Particle contacts on, sleeping
+// off. Held by the rolling couple between the ball and the fragment (without it the 20 and 100 kg balls
+// still roll at 1.1–14 cm/s) and by the friction of the face contacts (without it the small ball slides off).
+struct BallRest {
+  double lateMotion = 0;  // m: the ball's largest distance from where it was 1 s before the end
+  double speed = 0;       // m/s at the end
+  double offBody = 0;     // m: how far its centre is outside the body's horizontal bounds (0: over it)
+  double deepest = 0;     // m: the deepest particle inside the ball over the last second
+};
+
+BallRest dropBallOnBody(double size, double cell, double density, int rings, bool staticBox, double ballRadius,
+                        double ballMass, const btVector3& ballAt) {
+  TestWorld w;
+  if (staticBox) {
+    w.addRigid(w.own(std::make_unique<btBoxShape>(btVector3(2, 0.5f, 2))), 0, btVector3(0, -0.5f, 0));
+  } else {
+    w.addRigid(w.own(std::make_unique<btStaticPlaneShape>(btVector3(0, 1, 0), 0)), 0, btVector3(0, 0, 0));
+  }
+  BulletCouplingSettings c;
+  c.particleContacts = true;
+  c.sleeping = false;
+  auto asset = cookBody(makeBox(Vec3::Constant(size), cell).value(), CookSettings{.density = density, .rings = rings}).value();
+  auto body = makeBody(asset, btVector3(0, btScalar(size / 2 + 0.02), 0), BodySettings{}, c);
+  body->addToWorld(w.world.get());
+  btVector3 inertia(0, 0, 0);
+  auto* shape = w.own(std::make_unique<btSphereShape>(btScalar(ballRadius)));
+  btRigidBody* ball = w.addRigid(shape, btScalar(ballMass), ballAt);
+  ball->forceActivationState(DISABLE_DEACTIVATION);
+  BallRest r;
+  Vec3 before = Vec3::Zero();
+  for (int frame = 0; frame < 300; ++frame) {
+    w.world->stepSimulation(kDt, 1, kDt);
+    const Vec3 at = toVec3(ball->getCenterOfMassPosition());
+    if (frame == 239) before = at;
+    if (frame < 240) continue;
+    r.lateMotion = std::max(r.lateMotion, (at - before).norm());
+    for (const Vec3& x : body->positions()) r.deepest = std::max(r.deepest, ballRadius - (x - at).norm());
+  }
+  const Vec3 at = toVec3(ball->getCenterOfMassPosition());
+  btVector3 lo, hi;
+  body->aabb(lo, hi);
+  r.speed = double(ball->getLinearVelocity().length());
+  r.offBody = std::max({0.0, double(lo.x()) - at.x(), at.x() - double(hi.x()), double(lo.z()) - at.z(), at.z() - double(hi.z())});
+  return r;
+}
+
+TEST(ParticleImpacts, DroppedBallsComeToRestOnACleaveBody) {
+  struct Case {
+    const char* name;
+    int rings;
+    BallRest r;
+  };
+  const Case cases[] = {
+      {"20 kg ball on a 0.6 m box", 2, dropBallOnBody(0.6, 0.1, 500, 2, false, 0.15, 20, btVector3(0, 2, 0))},
+      {"50 kg ball of 0.1 m on a 0.6 m box of 0.15 m cells", 1,
+       dropBallOnBody(0.6, 0.15, 1000, 1, false, 0.1, 50, btVector3(0.1f, 1.5f, 0))},
+      {"50 kg ball of 0.1 m on a 0.6 m box of 0.15 m cells", 2,
+       dropBallOnBody(0.6, 0.15, 1000, 2, false, 0.1, 50, btVector3(0.1f, 1.5f, 0))},
+      {"100 kg ball on a 1 m box", 1, dropBallOnBody(1.0, 1.0 / 6, 1000, 1, true, 0.2, 100, btVector3(0, 1.27f, 0))},
+      {"100 kg ball on a 1 m box", 2, dropBallOnBody(1.0, 1.0 / 6, 1000, 2, true, 0.2, 100, btVector3(0, 1.27f, 0))}};
+  for (const Case& k : cases) {
+    const BallRest& r = k.r;
+    std::printf("[ball rest] %s, %d ring(s): moved %.2e m in the last second, speed %.2e m/s, %.3f m off the "
+                "body, deepest particle in it %.2e m\n", k.name, k.rings, r.lateMotion, r.speed, r.offBody, r.deepest);
+    EXPECT_LT(r.lateMotion, 5e-3) << k.name << ", " << k.rings << " ring(s)";
+    EXPECT_LT(r.speed, 0.01) << k.name << ", " << k.rings << " ring(s)";
+    EXPECT_EQ(r.offBody, 0) << k.name << ", " << k.rings << " ring(s)";
+    EXPECT_LT(r.deepest, 0.01 + 1e-3) << k.name << ", " << k.rings << " ring(s)";
+  }
+}
+
 // A host tagging every body of its world (here the cleave body's own proxies, through all three of
 // Bullet's user indices, with values a game might use) changes nothing: the particle contacts still tell
 // a cleave body's proxies from the bodies they meet, so a box resting on the ground stays at rest (no

@@ -41,7 +41,9 @@ struct BulletCouplingSettings {
   // those objects (setIgnoreCollisionCheck), so no contact is counted twice; other cleave bodies and
   // their debris still meet the proxies.
   bool particleContacts = false;
-  double contactRolling = 0.01;  // m: rolling resistance of those contacts (ParticleContact::rolling)
+  // m: rolling resistance of those contacts (ParticleContact::rolling) and of the couple between a dynamic
+  // body and each fragment it touches (their relative spin cut by up to this × the normal impulse).
+  double contactRolling = 0.01;
   // Fast dynamic bodies at the particles: while a dynamic Bullet body near a fragment moves more than
   // contactTravel × its bounding radius relative to the cleave body's centre of mass within one Bullet
   // substep, that substep of this body is split into as many contact substeps (at most
