@@ -27,6 +27,8 @@ TEST_P(BallImpact, ConservesMomentumAndNeverGainsEnergy) {
   coupling.restitution = param.restitution;
   coupling.proxyPerRegion = param.perRegion;
   coupling.impactLocality = param.locality;
+  // Per-region proxies and impact locality shape how the proxies meet the ball: the proxy coupling.
+  if (param.perRegion || param.locality > 0) coupling.particleContacts = false;
   auto body = makeBody(boxAsset(), btVector3(0, 0, 0), BodySettings{}, coupling);
   body->addToWorld(w.world.get());
   const double ballMass = param.massRatio * body->body().totalMass();
@@ -70,6 +72,7 @@ int wallFragmentsAfterBall(double locality) {
   auto asset = cookBody(makeBox(Vec3(2, 1.5, 0.2), 0.1).value(), CookSettings{.density = 500, .rings = 1}).value();
   const BodySettings s = brittleWallSettings();
   BulletCouplingSettings c;
+  c.particleContacts = false;  // impactLocality spreads the proxy's contact impulses
   c.impactLocality = locality;
   c.regionSize = 0.25;
   c.friction = 0.8;

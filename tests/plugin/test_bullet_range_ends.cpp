@@ -33,14 +33,13 @@ std::shared_ptr<const BodyAsset> shapeAsset(const std::string& shape, int rings)
 // The body's lowest point starts `height` above the ground (top face y = 0); `seconds` of Bullet
 // steps of dt (one core step each).
 Drop drop(const std::string& shape, int rings, BodySettings settings, double dt, double gravity, double tilt = 0,
-          double height = 0.2, double seconds = 2) {
+          double height = 0.2, double seconds = 2, const BulletCouplingSettings& coupling = {}) {
   TestWorld w(false, btVector3(0, btScalar(-gravity), 0));
   w.addRigid(w.own(std::make_unique<btBoxShape>(btVector3(20, 0.5f, 20))), 0, btVector3(0, -0.5f, 0));
   auto asset = shapeAsset(shape, rings);
   double minY = 1e300;
   for (const Vec3& x : asset->mesh.rest) minY = std::min(minY, x.y());
   settings.gravity = Vec3(0, -gravity, 0);
-  BulletCouplingSettings coupling;
   btTransform t(btQuaternion(btVector3(1, 0, 1).normalized(), btScalar(tilt)), btVector3(0, btScalar(height - minY), 0));
   auto body = std::move(FractureBody::create(asset, settings, coupling, t)).value();
   body->addToWorld(w.world.get());
@@ -120,9 +119,11 @@ TEST(RangeEnds, PastTheEndsIsRefusedByName) {
 // float Bullet the box sinks at twice the largest step; double Bullet still holds it at four times and
 // sinks at eight (the limit is set for float, the precision cleave is built for by default).
 TEST(RangeEnds, PastTheLargestStepABoxSinks) {
+  BulletCouplingSettings proxies;  // the limit is the proxies' (their margin); the particle contacts hold it
+  proxies.particleContacts = false;
   const double factor = sizeof(btScalar) == 8 ? 8 : 2;
-  const double dt = factor * maxCouplingStep(Vec3(0, -9.81, 0), kCoupling);
-  EXPECT_LT(drop("box", 1, BodySettings{}, dt, 9.81).restLowest, -0.05);
+  const double dt = factor * maxCouplingStep(Vec3(0, -9.81, 0), proxies);
+  EXPECT_LT(drop("box", 1, BodySettings{}, dt, 9.81, 0, 0.2, 2, proxies).restLowest, -0.05);
 }
 
 }  // namespace

@@ -1,5 +1,8 @@
 // The body in Bullet worlds: replays, btSoftRigidDynamicsWorld, every static shape type, add/remove.
+#include <algorithm>
 #include <cstdio>
+#include <string>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -97,33 +100,64 @@ double addStaticShape(TestWorld& w, const std::string& name) {
   return 0;
 }
 
-class StaticShapes : public ::testing::TestWithParam<std::string> {};
+// Signed distance (m) from x to the static shape addStaticShape made (negative inside), without Bullet's
+// collision margins: the geometric surface.
+double staticShapeDistance(const std::string& name, const Vec3& x) {
+  const auto boxDistance = [](const Vec3& p, const Vec3& half) {
+    const Vec3 q = p.cwiseAbs() - half;
+    return q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0);
+  };
+  if (name == "box" || name == "hull") return boxDistance(x - Vec3(0, -0.25, 0), Vec3(1, 0.25, 1));
+  if (name == "sphere") return (x - Vec3(0, -3, 0)).norm() - 3;
+  if (name == "capsule") {
+    const Vec3 p = x - Vec3(0, -2.5, 0);
+    return (p - Vec3(0, std::clamp(p.y(), -0.5, 0.5), 0)).norm() - 2;
+  }
+  return x.y();  // plane, and the triangle mesh under the body's footprint
+}
+
+// A 0.6 m box body falls from 0.5 m onto each static shape and rests on it: no particle is ever inside the
+// shape by more than 1 cm, nor by more than 5 mm at rest, the body ends near the shape's top (within the
+// margins) and at rest. With the proxies (one rigid hull, which lands level on the dome of a sphere or
+// capsule) and with the particle contacts (the box lands on one particle there, and tips a little on the
+// dome before it rests: its lowest corner then lies below the top, outside the shape).
+class StaticShapes : public ::testing::TestWithParam<std::tuple<std::string, bool>> {};
 
 TEST_P(StaticShapes, BodyFallsOntoItAndStopsAbove) {
+  const auto& [name, particles] = GetParam();
   TestWorld w;
-  const double top = addStaticShape(w, GetParam());
-  auto body = makeBody(boxAsset(0.6, 4), btVector3(0, 0.8f, 0));
+  const double top = addStaticShape(w, name);
+  BulletCouplingSettings coupling;
+  coupling.particleContacts = particles;
+  auto body = makeBody(boxAsset(0.6, 4), btVector3(0, 0.8f, 0), BodySettings{}, coupling);
   body->addToWorld(w.world.get());
-  double lowest = 1e9;
+  auto deepest = [&] {
+    double d = 0;
+    for (const Vec3& x : body->positions()) d = std::max(d, -staticShapeDistance(name, x));
+    return d;
+  };
+  double deepestFalling = 0;
   for (int step = 0; step < 150; ++step) {
     w.world->stepSimulation(kDt, 4, kDt / 4);  // 240 Hz substeps: the 3 m/s landing moves 1.3 cm per substep
-    btVector3 lo, hi;
-    body->aabb(lo, hi);
-    lowest = std::min(lowest, double(lo.y()));
+    deepestFalling = std::max(deepestFalling, deepest());
   }
   btVector3 lo, hi;
   body->aabb(lo, hi);
-  std::printf("[shape %s] lowest particle y during the fall %.4f, at 2.5 s %.4f, max speed %.2e\n", GetParam().c_str(),
-              lowest, double(lo.y()), maxParticleSpeed(*body));
-  EXPECT_GT(lowest, top - 0.01);
-  EXPECT_GT(double(lo.y()), top - 0.005);
+  std::printf("[shape %s, %s] deepest particle in the shape during the fall %.4f m, at 2.5 s %.4f m; lowest y %.4f, "
+              "max speed %.2e\n", name.c_str(), particles ? "particle contacts" : "proxies", deepestFalling, deepest(),
+              double(lo.y()), maxParticleSpeed(*body));
+  EXPECT_LT(deepestFalling, 0.01);
+  EXPECT_LT(deepest(), 0.005);
   EXPECT_LT(double(lo.y()), top + 0.06);  // hull margin 0.04 (Bullet's default) + proxy margin 0.01
   EXPECT_LT(maxParticleSpeed(*body), 0.05);
 }
 
 INSTANTIATE_TEST_SUITE_P(Types, StaticShapes,
-                         ::testing::Values("plane", "box", "sphere", "capsule", "hull", "trimesh"),
-                         [](const auto& info) { return info.param; });
+                         ::testing::Combine(::testing::Values("plane", "box", "sphere", "capsule", "hull", "trimesh"),
+                                            ::testing::Bool()),
+                         [](const auto& info) {
+                           return std::get<0>(info.param) + (std::get<1>(info.param) ? "_particles" : "_proxies");
+                         });
 
 TEST(Lifecycle, AddRemoveAndDeleteWorldCleanly) {
   auto body = makeBody(boxAsset(0.6, 4), btVector3(0, 0.8f, 0));
