@@ -221,6 +221,11 @@ void fastBalls() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  bench::checkArgs(argc, argv, "the particle contacts' share of a substep in the sphere drop and the pile, and the contact substeps near a fast ball",
+                   {{"--frames", bench::ArgKind::Int, "frames of two 1/120 s substeps per scene (180)"},
+                    {"--rounds", bench::ArgKind::Int, "rounds of the scenes (1)"},
+                    {"--out", bench::ArgKind::Text, "directory for contacts.csv and contacts_fast_ball.csv (none: print only)"},
+                    {"--verbose", bench::ArgKind::Flag, "print every 20th substep"}});
   argc_ = argc;
   argv_ = argv;
   const int frames = bench::argInt(argc, argv, "--frames", 180);

@@ -79,6 +79,9 @@ double median(std::vector<double> v) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  checkArgs(argc, argv, "the same crack through bars of 1x, 2x and 4x the particle count (issue 24, acceptance 3)",
+            {{"--out", ArgKind::Text, "directory for crack_scaling.csv (bench/results/local)"},
+             {"--rounds", ArgKind::Int, "rounds (5)"}});
   const std::string out = argString(argc, argv, "--out", "bench/results/local");
   const int rounds = argInt(argc, argv, "--rounds", 5);
   std::printf("main thread pinned to CPU %d\n", pinCallingThread());

@@ -49,6 +49,11 @@ double corePhasesMs(const StepStats& c) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  checkArgs(argc, argv, "the worst single step of the breaking scenes and its phase split (issue 24, acceptance 1)",
+            {{"--out", ArgKind::Text, "directory for fracture_steps.csv (bench/results/local)"},
+             {"--frames", ArgKind::Int, "cap on each scene's frames (0: the scene's own)"},
+             {"--only", ArgKind::Text, "run only this scene (its name in the CSV's scene column)"},
+             {"--set", ArgKind::Text, "one more scene override KEY=JSON, as cleave-run's, for every scene"}});
   const std::string out = argString(argc, argv, "--out", "bench/results/local");
   const int frameCap = argInt(argc, argv, "--frames", 0);
   const std::string only = argString(argc, argv, "--only", "");
@@ -68,6 +73,12 @@ int main(int argc, char** argv) {
        {"bodies[0].settings.fracture.maxCracksPerStep=4", "bodies[0].settings.fracture.maxDivisionPiecesPerStep=2000"}},
   };
 
+  if (!only.empty() && std::none_of(cases.begin(), cases.end(), [&](const SceneCase& c) { return c.name == only; })) {
+    std::fprintf(stderr, "cleave-bench-fracture: --only %s names no scene; the scenes are:", only.c_str());
+    for (const SceneCase& c : cases) std::fprintf(stderr, " %s", c.name);
+    std::fprintf(stderr, "\n");
+    return 2;
+  }
   Csv csv(out + "/fracture_steps.csv",
           "worst single step per scene (one thread, Bullet steps of timeStep/substeps) and its phase split (ms): "
           "detect = fracture detection, split = cluster splitting (with division), divide = tetrahedra division "

@@ -86,6 +86,9 @@ void sphereDrop(int frames, int rings) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  bench::checkArgs(argc, argv, "what BodySettings::linearGoals costs a step in the paper's falling sphere",
+                   {{"--frames", bench::ArgKind::Int, "frames of two 1/120 s substeps (30)"},
+                    {"--rounds", bench::ArgKind::Int, "rounds (1)"}});
   const int frames = bench::argInt(argc, argv, "--frames", 30);
   const int rounds = bench::argInt(argc, argv, "--rounds", 1);
   std::printf("%s\n", bench::machineLine().c_str());

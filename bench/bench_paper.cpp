@@ -258,6 +258,9 @@ std::string targetRow(const char* id, const char* measure, double value, const c
 }  // namespace
 
 int main(int argc, char** argv) {
+  checkArgs(argc, argv, "the paper's scenes with per-phase times and the Bullet peers (targets T1-T5, T8)",
+            {{"--out", ArgKind::Text, "directory for the CSVs (bench/results/local)"},
+             {"--steps", ArgKind::Int, "timed steps per run after one warm-up step (120)"}});
   const std::string out = argString(argc, argv, "--out", "bench/results/local");
   const int steps = argInt(argc, argv, "--steps", 120);
   ThreadPoolTaskSystem pool(2);  // before pinning: its worker keeps the whole CPU mask (see pinCallingThread)

@@ -168,6 +168,11 @@ double boxesShapeMatchingMs(RotationMethod rotation, int steps) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  checkArgs(argc, argv, "per-particle step time and peak memory at 1k, 10k and 100k particles (T6, T9) and the kernel floor (T7)",
+            {{"--out", ArgKind::Text, "directory for the CSVs (bench/results/local)"},
+             {"--steps", ArgKind::Int, "timed steps per size (100; the 100k box N/5)"},
+             {"--kernels-only", ArgKind::Flag, "T7 alone"},
+             {"--child", ArgKind::Int, "internal: run one size in this process"}});
   const int steps = argInt(argc, argv, "--steps", 100);
   if (argFlag(argc, argv, "--child")) return child(argInt(argc, argv, "--child", 1000), steps);
   std::printf("main thread pinned to CPU %d\n", pinCallingThread());

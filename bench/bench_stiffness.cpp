@@ -226,6 +226,9 @@ struct Row {
 }  // namespace
 
 int main(int argc, char** argv) {
+  checkArgs(argc, argv, "stiffness per millisecond: cost against sag for cleave's settings and btSoftBody",
+            {{"--out", ArgKind::Text, "directory for the CSVs (bench/results/local)"},
+             {"--steps", ArgKind::Int, "steps per run (60)"}});
   const std::string out = argString(argc, argv, "--out", "bench/results/local");
   const int steps = argInt(argc, argv, "--steps", 60);
   SerialTaskSystem serial;

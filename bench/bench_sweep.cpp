@@ -160,6 +160,9 @@ bool sameSettings(const Config& a, const Config& b) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  checkArgs(argc, argv, "the speed-accuracy trade over iterations, rings, time step, rotation and threads",
+            {{"--out", ArgKind::Text, "directory for the CSVs (bench/results/local)"},
+             {"--steps", ArgKind::Int, "steps per configuration (100)"}});
   const std::string out = argString(argc, argv, "--out", "bench/results/local");
   const int steps = argInt(argc, argv, "--steps", 100);
 

@@ -183,6 +183,10 @@ PerMembership perMembership(int steps, Scene d, Scene b, Scene few) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  checkArgs(argc, argv, "threads against a busy machine and many small bodies (issue 28)",
+            {{"--out", ArgKind::Text, "directory for the CSVs (bench/results/local)"},
+             {"--steps", ArgKind::Int, "timed steps per row (60)"},
+             {"--rounds", ArgKind::Int, "rounds (3; 0: the per-membership rows only)"}});
   const std::string out = argString(argc, argv, "--out", "bench/results/local");
   const int steps = argInt(argc, argv, "--steps", 60);
   const int rounds = argInt(argc, argv, "--rounds", 3);

@@ -101,6 +101,45 @@ std::string fmt(const char* format, ...) {
   return out;
 }
 
+void checkArgs(int argc, char** argv, const char* usage, std::initializer_list<ArgOption> options) {
+  auto find = [&](const char* name) -> const ArgOption* {
+    for (const ArgOption& o : options)
+      if (std::strcmp(o.name, name) == 0) return &o;
+    return nullptr;
+  };
+  const char* program = argc > 0 ? argv[0] : "bench";
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0) {
+      std::printf("usage: %s [options]\n%s\n\noptions:\n", program, usage);
+      for (const ArgOption& o : options)
+        std::printf("  %s%s  %s\n", o.name, o.kind == ArgKind::Flag ? "" : o.kind == ArgKind::Int ? " N" : " VALUE",
+                    o.help);
+      std::printf("  --help  this text\n");
+      std::exit(0);
+    }
+    const ArgOption* o = find(argv[i]);
+    if (!o) {
+      std::fprintf(stderr, "%s: unknown option '%s' (--help lists the options)\n", program, argv[i]);
+      std::exit(2);
+    }
+    if (o->kind == ArgKind::Flag) continue;
+    if (i + 1 >= argc) {
+      std::fprintf(stderr, "%s: option %s needs a value\n", program, o->name);
+      std::exit(2);
+    }
+    const char* value = argv[++i];
+    if (o->kind == ArgKind::Int) {
+      char* end = nullptr;
+      errno = 0;
+      const long n = std::strtol(value, &end, 10);
+      if (errno != 0 || end == value || *end != '\0' || n < 0 || n > 1000000000L) {
+        std::fprintf(stderr, "%s: option %s needs a whole number from 0 to 1e9, not '%s'\n", program, o->name, value);
+        std::exit(2);
+      }
+    }
+  }
+}
+
 std::string argString(int argc, char** argv, const char* name, const std::string& fallback) {
   for (int i = 1; i + 1 < argc; ++i)
     if (std::strcmp(argv[i], name) == 0) return argv[i + 1];

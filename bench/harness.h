@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,17 @@ class Csv {
 std::string fmt(const char* format, ...) __attribute__((format(printf, 1, 2)));
 
 // Command-line helpers shared by the bench programs: "--name value".
+// One option a bench program accepts: a bare flag, a whole number or a text value, with a help line.
+enum class ArgKind { Flag, Int, Text };
+struct ArgOption {
+  const char* name;  // "--frames"
+  ArgKind kind;
+  const char* help;  // "frames per scene (default 180)"
+};
+// Checks the whole command line before the program runs anything: --help (or -h) prints `usage` and
+// the options and exits 0; an unknown option, a missing value or a value that is not a whole number
+// where one is read exits with status 2 and a message naming it.
+void checkArgs(int argc, char** argv, const char* usage, std::initializer_list<ArgOption> options);
 std::string argString(int argc, char** argv, const char* name, const std::string& fallback);
 int argInt(int argc, char** argv, const char* name, int fallback);
 bool argFlag(int argc, char** argv, const char* name);

@@ -69,6 +69,9 @@ if(NOT CLEAVE_CORE_PREBUILT)
   add_subdirectory(install)  # cmake --install + find_package(cleave) from an outside project
 endif()
 add_subdirectory(docs)
+if(CLEAVE_BUILD_BENCH)
+  add_subdirectory(bench)  # the bench programs' command lines (--help, refused options)
+endif()
 
 if(TARGET cleave-run)
   add_subdirectory(regression)  # cleave-run: golden traces, scene runs and their outputs, bad scenes
