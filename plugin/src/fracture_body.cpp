@@ -142,7 +142,7 @@ void FractureBody::findContacts(btScalar dt) {
   contacts_.clear();
   const int n = body_.particleCount();
   std::vector<std::uint8_t> skip(n);
-  for (int i = 0; i < n; ++i) skip[i] = body_.isHeld(i) || particleDebris(i) >= 0;
+  for (int i = 0; i < n; ++i) skip[i] = particleDebris(i) >= 0;  // held particles meet dynamic bodies only
   ContactQuery query;
   query.dt = double(dt);
   query.margin = coupling_.margin;

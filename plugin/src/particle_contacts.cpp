@@ -156,8 +156,10 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
   }
   for (int i = 0; i < n; ++i) {
     if (skip[i]) continue;
+    const bool held = body.isHeld(i);  // zero inverse mass: only a dynamic body can give way to it
     for (const NearObject& no : near[group[i]]) {
       const btCollisionObject* o = no.object;
+      if (held && !no.mover) continue;
       // A body that does not move is met only within reach of its bounds (which hold its shape).
       if (!no.moving && ((x[i] + Vec3::Constant(reach[i])).array() < no.lo.array()).any()) continue;
       if (!no.moving && ((x[i] - Vec3::Constant(reach[i])).array() > no.hi.array()).any()) continue;

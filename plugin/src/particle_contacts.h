@@ -25,7 +25,8 @@ struct ContactQuery {
 
 // Appends to `out` one contact per particle and object within reach, for particles by ascending index
 // and, per particle, objects by their index in the world (a fixed order, whatever the broadphase's).
-// Particles with skip[i] set (held, debris) get none. `objects` gets every object the broadphase found
+// Particles with skip[i] set (debris) get none; held ones (pinned, asleep) meet dynamic bodies only,
+// which take all of each push. `objects` gets every object the broadphase found
 // near a fragment (its bounds grown by reach and watch) whose shape has a surface query. `movers` gets,
 // per contact, the dynamic rigid body it is with (nullptr for static and kinematic objects); those
 // contacts carry its effective inverse mass at the point times the number of its contacts that touch or

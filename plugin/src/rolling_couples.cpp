@@ -35,13 +35,18 @@ std::vector<RollingCouple> rollingCouples(const Body& body, const std::vector<in
   for (std::size_t c = 0; c < couples.size(); ++c) {
     RollingCouple& rc = couples[c];
     // The fragment's free particles: mass, centre, inertia and angular momentum about the centre.
+    // A fragment with a held particle is held in place: it takes the couple as a support does, unturned.
     double mass = 0;
+    bool heldFragment = false;
     Vec3 centre = Vec3::Zero();
-    for (int i = 0; i < body.particleCount(); ++i)
-      if (group[std::size_t(i)] == rc.group && !body.isHeld(i)) mass += m[i], centre += m[i] * x[i];
+    for (int i = 0; i < body.particleCount(); ++i) {
+      if (group[std::size_t(i)] != rc.group) continue;
+      if (body.isHeld(i)) heldFragment = true;
+      else mass += m[i], centre += m[i] * x[i];
+    }
     Mat3 fragmentInverse = Mat3::Zero();
     Vec3 fragmentSpin = Vec3::Zero();
-    if (mass > 0) {
+    if (mass > 0 && !heldFragment) {
       centre /= mass;
       Mat3 inertia = Mat3::Zero();
       Vec3 momentum = Vec3::Zero();

@@ -23,7 +23,8 @@ struct RollingCouple {
 // contact. L = (I_b⁻¹ + I_f⁻¹)⁻¹ (ω_b − ω_f) stops the relative spin, cut to at most rolling × the pair's
 // normal impulse (m × N·s), so the kinetic energy never grows; ω_b is `spin(body)` (its angular
 // velocity after the contacts' push) and I_b⁻¹ its world inverse inertia with its angular factor, ω_f =
-// I_f⁻¹ L_f of the fragment's free (not held) particles. No linear impulse arises.
+// I_f⁻¹ L_f of the fragment's free (not held) particles; a fragment with a held particle is a support
+// (I_f⁻¹ = 0, spin 0). No linear impulse arises.
 std::vector<RollingCouple> rollingCouples(const Body& body, const std::vector<int>& group,
                                           std::span<const ParticleContact> contacts,
                                           std::span<btRigidBody* const> movers, std::span<const Vec3> impulses,

@@ -69,12 +69,41 @@ void buildContactTable(std::span<const ParticleContact> contacts, int particleCo
     if (single[k]) table.index[next[contacts[k].particle]++] = k;
 }
 
+namespace {
+
+// A held particle (zero inverse mass) against a movable obstacle: the obstacle gives way by the whole
+// correction. shift[k] holds the push the particle would have had for the same impulse (impulse × h / m),
+// so the impulse is reported as for a free particle; p does not move.
+void projectHeldContact(const ParticleContact& c, double h, double m, const Vec3& origin, const Vec3& x, const Vec3& p,
+                        Vec3& shift) {
+  const double give = c.obstacleInverseMass * m;  // the obstacle's give per unit of shift
+  const double depth = -c.normal.dot(p + origin - c.point) - give * c.normal.dot(shift);
+  if (depth > 0) shift += (depth / give) * c.normal;
+  const double normalPush = c.normal.dot(shift);
+  if (!(normalPush > 0)) return;
+  // Friction: the obstacle alone takes up the slip, by at most μ × the push.
+  const Vec3 motion = (p - (x - origin)) - h * c.velocity;
+  const Vec3 slip = motion - c.normal.dot(motion) * c.normal;
+  const double length = slip.norm();
+  const double cut = std::min(length / give, c.friction * normalPush);
+  shift = normalPush * c.normal - (length > 0 ? Vec3(slip * (cut / length)) : Vec3::Zero());
+}
+
+}  // namespace
+
 void projectContacts(int begin, int end, const ContactTable& table, std::span<const ParticleContact> contacts,
                      double h, const Vec3& origin, const std::vector<Vec3>& x, const std::vector<double>& mass,
                      const std::vector<std::uint8_t>& held, std::vector<Vec3>& p, std::vector<Vec3>& shift) {
   for (int i = begin; i < end; ++i) {
     const int k0 = table.offsets[i], k1 = table.offsets[i + 1];
-    if (k0 == k1 || held[i]) continue;
+    if (k0 == k1) continue;
+    if (held[i]) {
+      for (int kk = k0; kk < k1; ++kk) {
+        const int k = table.index[kk];
+        if (contacts[k].obstacleInverseMass > 0) projectHeldContact(contacts[k], h, mass[i], origin, x[i], p[i], shift[k]);
+      }
+      continue;
+    }
     for (int kk = k0; kk < k1; ++kk) {
       const int k = table.index[kk];
       const ParticleContact& c = contacts[k];
@@ -120,36 +149,37 @@ void projectFaceContacts(const ContactTable& table, std::span<const ParticleCont
       given += mass[cj.particle] * c.normal.dot(shift[k + j]);
       if (!held[cj.particle]) inverse += cj.weight * cj.weight / mass[cj.particle];
     }
-    if (!(inverse > c.obstacleInverseMass)) continue;  // all three held
+    if (!(inverse > 0)) continue;  // all three held against an immovable obstacle
     const double depth = -c.normal.dot(point + origin - c.point) - c.obstacleInverseMass * given;
+    // A held vertex does not move: its part b/m·λ of the push is kept in shift alone (its impulse, which
+    // the obstacle gets the opposite of), so the obstacle takes all of λ.
     if (depth > 0) {
       const double lambda = depth / inverse;
       for (int j = 0; j < 3; ++j) {
         const ParticleContact& cj = contacts[k + j];
-        if (held[cj.particle]) continue;
         const Vec3 push = (cj.weight / mass[cj.particle] * lambda) * c.normal;
-        p[cj.particle] += push;
+        if (!held[cj.particle]) p[cj.particle] += push;
         shift[k + j] += push;
         given += mass[cj.particle] * c.normal.dot(push);
       }
     }
     if (!(given > 0) || !(c.friction > 0)) continue;
-    // Friction: the point's slip without the friction applied so far, cut by up to μ × the push so far.
+    // Friction: the point's slip without the friction applied so far (the moved vertices'), cut by up to
+    // μ × the push so far.
     Vec3 motion = -h * c.velocity, applied = Vec3::Zero();
     for (int j = 0; j < 3; ++j) {
       const ParticleContact& cj = contacts[k + j];
       motion += cj.weight * (p[cj.particle] - (x[cj.particle] - origin));
-      applied += cj.weight * (shift[k + j] - c.normal.dot(shift[k + j]) * c.normal);
+      if (!held[cj.particle]) applied += cj.weight * (shift[k + j] - c.normal.dot(shift[k + j]) * c.normal);
     }
     const Vec3 free = (motion - c.normal.dot(motion) * c.normal) - applied;
     const double length = free.norm();
     const double cut = length > 0 ? std::min(length / inverse, c.friction * given) / length : 0.0;
     for (int j = 0; j < 3; ++j) {
       const ParticleContact& cj = contacts[k + j];
-      if (held[cj.particle]) continue;
       const Vec3 tangential = shift[k + j] - c.normal.dot(shift[k + j]) * c.normal;
       const Vec3 change = -(cj.weight / mass[cj.particle] * cut) * free - tangential;
-      p[cj.particle] += change;
+      if (!held[cj.particle]) p[cj.particle] += change;
       shift[k + j] += change;
     }
   }

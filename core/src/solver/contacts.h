@@ -19,17 +19,21 @@ struct ContactTable {
   int ignored = 0;           // contacts refused (see kContactNormalTolerance)
 };
 
-// Builds `table` from the input; a contact on a held particle is kept (it is skipped in the passes).
+// Builds `table` from the input; a contact on a held particle is kept (see the passes below).
 void buildContactTable(std::span<const ParticleContact> contacts, int particleCount, ContactTable& table);
 
-// Per particle i of [begin, end), not held, per contact k of it in order, with p relative to origin o:
+// Per particle i of [begin, end), per contact k of it in order, with p relative to origin o, for a free
+// particle:
 // with g = m·w (w the obstacle's inverse mass, 0 if immovable) and D = n·shift[k] the push so far:
 // depth d = −n·(p + o − a) − g·D; if d > 0: p += d/(1 + g)·n (the obstacle gives way by the rest; Müller
 // et al. 2020, "Detailed rigid body simulation with extended position based dynamics", eq. 2–4). Then, once
 // the contact has pushed this step (D > 0), the tangential slip s of the relative motion (p − (x − o)) − h·u
 // over the step, less the friction already applied, is cut by min(|s|/(1 + g), μD) (position-based Coulomb
 // friction over the step, Macklin et al. 2014, "Unified particle physics for real-time applications",
-// eq. 24); shift[k] += the change of p.
+// eq. 24); shift[k] += the change of p. A held particle (zero inverse mass) does not move: against a
+// movable obstacle (w > 0) the obstacle gives way by all of it, shift[k] taking the push d/g that the
+// same impulse would give a free particle, and friction min(|s|/g, μD) likewise (the limit 1/m → 0 of the
+// above); against an immovable one nothing is done.
 void projectContacts(int begin, int end, const ContactTable& table, std::span<const ParticleContact> contacts,
                      double h, const Vec3& origin, const std::vector<Vec3>& x, const std::vector<double>& mass,
                      const std::vector<std::uint8_t>& held, std::vector<Vec3>& p, std::vector<Vec3>& shift);
@@ -37,8 +41,9 @@ void projectContacts(int begin, int end, const ContactTable& table, std::span<co
 // Per face f of the table in order (serial: a face moves three particles), its contacts k, k+1, k+2 with
 // particles i_j and weights b_j, w the obstacle's inverse mass and D = Σ m_j·n·shift[k+j] (the impulse × h
 // so far): C = −n·(Σ b_j(p_j + o) − a) − w·D; if C > 0, λ = C / (Σ b_j²/m_j + w) and p_j += (b_j/m_j)·λ·n
-// for the particles not held (Müller et al. 2020, eq. 2–4, the point's generalized inverse mass Σ b_j²/m_j);
-// shift[k+j] += the change of p_j. Then Coulomb friction at the point with contact k's μ, as projectContacts
+// for the particles not held (Müller et al. 2020, eq. 2–4, the point's generalized inverse mass Σ b_j²/m_j,
+// over the free vertices); shift[k+j] += (b_j/m_j)·λ·n for every vertex (a held one's kept in shift only,
+// so the obstacle takes all of λ). Then Coulomb friction at the point with contact k's μ, as projectContacts
 // does for a particle: its slip over the step relative to the surface (velocity × h), less the friction
 // applied so far, is cut by λ_t = min(|slip| / (Σ b_j²/m_j + w), μ·D), shared as (b_j/m_j)·λ_t.
 void projectFaceContacts(const ContactTable& table, std::span<const ParticleContact> contacts, double h,

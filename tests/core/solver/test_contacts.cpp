@@ -110,6 +110,49 @@ TEST(Contacts, MovableObstacleSharesEachPushByTheInverseMasses) {
   }
 }
 
+// A held particle (zero inverse mass; pinned here, the pin moving it along x at 0.5 m/s) against a movable
+// obstacle inside it by d: the particle stays on its pin's path and the obstacle gives way by all of d,
+// w·j_n·h = d; friction against the pin's slip s = 0.5 m/s·h is the obstacle's alone, min(|s|/w, μ·j_n·h)/h.
+// Against an immovable obstacle nothing is pushed. One and ten passes (the push is done in the first).
+TEST(Contacts, HeldParticlesPushAMovableObstacleByAllOfTheirDepth) {
+  for (const int iterations : {1, 10})
+    for (const double friction : {0.0, 0.3, 100.0})
+      for (const double wm : {0.0, 0.5, 10.0}) {  // w·m, as above
+        SCOPED_TRACE(testing::Message() << iterations << " passes, mu " << friction << ", w·m " << wm);
+        BodySettings settings;
+        settings.iterations = iterations;
+        Body body = Body::create(kShapes[0].make(1), settings, at(Vec3(0, 0.2, 0))).value();
+        const auto x0 = std::vector<Vec3>(body.positions().begin(), body.positions().end());
+        const auto m = body.masses();
+        std::vector<ParticleContact> contacts;
+        std::vector<double> depth;
+        for (int i = 0; i < body.particleCount(); ++i) {
+          if (x0[i].y() > lowest(body) + 1e-9) continue;
+          ASSERT_TRUE(body.pin(i, Vec3(0.5, 0, 0)));
+          depth.push_back(0.001 * (1 + double(contacts.size() % 7)));
+          ParticleContact c{i, x0[i] + Vec3(0, depth.back(), 0), Vec3::UnitY(), Vec3::Zero(), friction};
+          c.obstacleInverseMass = wm / m[i];
+          contacts.push_back(c);
+        }
+        ASSERT_GT(contacts.size(), 10u);
+        body.step(kDt, contacts);
+        for (std::size_t k = 0; k < contacts.size(); ++k) {
+          const int i = contacts[k].particle;
+          const Vec3 j = body.contactImpulses()[k];
+          EXPECT_LT((body.positions()[i] - x0[i] - Vec3(0.5 * kDt, 0, 0)).norm(), 1e-12) << "held particle " << i << " moved";
+          if (wm == 0) {
+            EXPECT_TRUE(j.isZero()) << "an immovable obstacle cannot give way to a held particle";
+            continue;
+          }
+          const double w = contacts[k].obstacleInverseMass;
+          EXPECT_NEAR(w * j.y() * kDt, depth[k], 1e-12);  // the obstacle's give covers the depth
+          const double expected = std::min(0.5 * kDt / w, friction * j.y() * kDt) / kDt;
+          EXPECT_NEAR(-j.x(), expected, 1e-9 * std::max(1.0, expected));  // against the pin's slip along x
+          EXPECT_EQ(j.z(), 0.0);
+        }
+      }
+}
+
 TEST(Contacts, DroppedBodiesRestOnThePlaneAndStop) {
   for (const Shape& shape : kShapes)
     for (int rings : {3, 5}) {

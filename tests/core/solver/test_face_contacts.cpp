@@ -89,6 +89,49 @@ TEST(FaceContacts, PointIsHeldOutAndThePushSharedByWeightOverMass) {
   }
 }
 
+// A face with held vertices (pinned, zero inverse mass) against a movable obstacle: the free vertices move
+// by b/m of λ and the held ones do not, and each vertex reports b·λ/h, so the point's move plus the
+// obstacle's give w·λ cover the depth; with all three held the obstacle gives way by all of it. Against an
+// immovable obstacle a face of three held vertices is not pushed.
+TEST(FaceContacts, HeldVerticesLeaveThePushToTheOthersAndTheObstacle) {
+  const Vec3 weights(0.5, 0.3, 0.2);
+  for (const int heldCount : {1, 2, 3})
+    for (const double w : {0.0, 0.01, 0.1}) {
+      SCOPED_TRACE(testing::Message() << heldCount << " held, w " << w);
+      BodySettings settings;
+      settings.gravity = Vec3::Zero();
+      settings.iterations = 1;
+      settings.stiffness = 0;
+      Body body = Body::create(box(1), settings, at(Vec3(0, 0.2, 0))).value();
+      const std::vector<Tri> faces = {bottomFaces(body, 1e-9).front()};
+      for (int j = 0; j < heldCount; ++j) ASSERT_TRUE(body.pin(faces[0][std::size_t(j)]));
+      const double height = body.positions()[faces[0][0]].y() + 0.01;  // 1 cm into the plane
+      const auto contacts = faceContacts(faces, height, weights, w);
+      const auto m = body.masses();
+      std::vector<Vec3> before;
+      for (int i : faces[0]) before.push_back(body.positions()[i]);
+      body.step(kDt, contacts);
+      EXPECT_EQ(body.lastStepStats().contactsIgnored, 0);
+      double inverse = w;
+      for (int j = heldCount; j < 3; ++j) inverse += weights[j] * weights[j] / m[faces[0][j]];
+      if (!(inverse > 0)) {
+        for (const Vec3& j : body.contactImpulses()) EXPECT_TRUE(j.isZero());
+        continue;
+      }
+      const double lambda = 0.01 / inverse;
+      double point = 0;
+      for (int j = 0; j < 3; ++j) {
+        const int i = faces[0][std::size_t(j)];
+        EXPECT_NEAR(body.contactImpulses()[std::size_t(j)].y() * kDt, weights[j] * lambda, 1e-12 * lambda);
+        const double moved = body.positions()[i].y() - before[std::size_t(j)].y();
+        if (j < heldCount) EXPECT_EQ(moved, 0.0) << "held vertex " << i << " moved";
+        else EXPECT_NEAR(moved, weights[j] / m[i] * lambda, 1e-12);
+        point += weights[j] * moved;
+      }
+      EXPECT_NEAR(point + w * lambda, 0.01, 1e-12);
+    }
+}
+
 // A body thrown down on a plane held only at its bottom triangles' centroids: each step's change of linear
 // momentum equals the sum of the impulses the contacts report and gravity's, and no centroid ends below the plane by
 // more than the passes leave (1 mm). 1 and 2 rings.
