@@ -1,5 +1,7 @@
 // Pins through the plugin: a body held at its top hangs in a Bullet world, keeps colliding, and
 // the pin survives Bullet's sleeping.
+#include <cstdio>
+
 #include <gtest/gtest.h>
 
 #include "plugin_test_world.h"
@@ -8,29 +10,43 @@ using namespace cleave;
 using namespace cleave::bullet;
 using namespace cleave::bullet::test;
 
+// With either coupling: at the particles the held top takes the ball's contacts as a support does (the
+// ball gives way by all of each push), at the proxies Bullet meets the body's hull.
 TEST(BulletPins, AHeldBodyHangsAndAFallingBallStillHitsIt) {
-  TestWorld w;
-  BulletCouplingSettings coupling;
-  auto body = makeBody(boxAsset(1.0, 4, 2), btVector3(0, 2, 0), BodySettings{}, coupling);
-  body->addToWorld(w.world.get());
-  const Body& core = body->body();
-  std::vector<int> top;
-  for (int i = 0; i < core.particleCount(); ++i)
-    if (core.asset().mesh.rest[i].y() > 0.49) {
-      body->pin(i);
-      top.push_back(i);
+  for (const bool particles : {true, false}) {
+    SCOPED_TRACE(particles ? "particle contacts" : "proxies");
+    TestWorld w;
+    BulletCouplingSettings coupling;
+    coupling.particleContacts = particles;
+    auto body = makeBody(boxAsset(1.0, 4, 2), btVector3(0, 2, 0), BodySettings{}, coupling);
+    body->addToWorld(w.world.get());
+    const Body& core = body->body();
+    std::vector<int> top;
+    for (int i = 0; i < core.particleCount(); ++i)
+      if (core.asset().mesh.rest[i].y() > 0.49) {
+        body->pin(i);
+        top.push_back(i);
+      }
+    const std::vector<Vec3> held(core.positions().begin(), core.positions().end());
+    const double radius = 0.2;
+    btRigidBody* ball = w.addBall(btScalar(radius), 50, btVector3(0, 4, 0));
+    double lowestBall = 10;
+    for (int k = 0; k < 240; ++k) {
+      w.world->stepSimulation(1.0f / 60, 1, 1.0f / 60);
+      lowestBall = std::min(lowestBall, double(ball->getCenterOfMassPosition().y()));
     }
-  const std::vector<Vec3> held(core.positions().begin(), core.positions().end());
-  btRigidBody* ball = w.addBall(0.2f, 50, btVector3(0, 4, 0));
-  double lowestBall = 10;
-  for (int k = 0; k < 240; ++k) {
-    w.world->stepSimulation(1.0f / 60, 1, 1.0f / 60);
-    lowestBall = std::min(lowestBall, double(ball->getCenterOfMassPosition().y()));
+    for (int i : top) EXPECT_LT((core.positions()[i] - held[i]).norm(), 1e-9) << "pinned particle " << i << " moved";
+    const double ballY = double(ball->getCenterOfMassPosition().y());
+    std::printf("[pins %s] ball lowest %.4f m, at 4 s %.4f m at %.2e m/s (top 2.5 m + radius %.1f m)\n",
+                particles ? "particles" : "proxies", lowestBall, ballY, double(ball->getLinearVelocity().length()), radius);
+    // The body (top at y = 2.5 m) stopped the ball above it: the pinned body still collides (at the proxies
+    // the ball dips 5 cm while it lands, at the particles not at all), and the ball rests one radius above
+    // its top (within the margins and 1 cm).
+    EXPECT_GT(lowestBall, 2.5);
+    EXPECT_NEAR(ballY, 2.5 + radius, 2 * coupling.margin + 0.01);
+    EXPECT_LT(double(ball->getLinearVelocity().length()), 0.01);
+    body->removeFromWorld();
   }
-  for (int i : top) EXPECT_LT((core.positions()[i] - held[i]).norm(), 1e-9) << "pinned particle " << i << " moved";
-  // The body (top at y = 2.5 m) stopped the ball above it: the pinned body still collides.
-  EXPECT_GT(lowestBall, 2.5);
-  body->removeFromWorld();
 }
 
 TEST(BulletPins, UnpinLetsItFall) {
