@@ -8,7 +8,8 @@
 // (makeSphere, makeCapsule; two sizes each), a pole down or turned 90° (a capsule standing or lying), 1
 // and 2 rings, on a static plane. gmsh capsules (three sizes) and spheres (two coarsenesses) dropped onto
 // the hull face nearest their centre of mass, 1 and 2 rings, on a static plane and on a static box, and
-// so the bunny: they land on that face and stay on it.
+// so the bunny: they land on that face and stay on it. All with the proxy coupling (particleContacts off),
+// whose manifolds they test.
 #include <gtest/gtest.h>
 
 #include <unistd.h>
@@ -52,7 +53,11 @@ Landing drop(const TetMesh& mesh, const Quat& turn, int rings, bool plane, bool 
   for (const Vec3& x : asset->mesh.rest) minY = std::min(minY, (turn * x).y());
   const btTransform t(btQuaternion(btScalar(turn.x()), btScalar(turn.y()), btScalar(turn.z()), btScalar(turn.w())),
                       btVector3(0, btScalar(0.2 - minY), 0));
-  auto body = std::move(FractureBody::create(asset, BodySettings{}, BulletCouplingSettings{}, t)).value();
+  // The proxy coupling: these are tests of its hull–plane manifolds. At the particles the lattice bodies that
+  // are mirror-symmetric land without drift, the others do not yet (docs/coupling.md, "Making it the default").
+  BulletCouplingSettings coupling;
+  coupling.particleContacts = false;
+  auto body = std::move(FractureBody::create(asset, BodySettings{}, coupling, t)).value();
   body->addToWorld(w.world.get());
   const Vec3 c0 = body->body().centreOfMass();
   for (int k = 0; k < 180; ++k) w.world->stepSimulation(btScalar(1.0 / 60), 0);

@@ -1,8 +1,9 @@
 // Soak: a cleave body on the ground under repeated ball impacts, for many steps, checking that memory
 // stays flat, nothing goes non-finite, and the per-step time follows the fragment count.
 //
-// Scene: a 1 m box (7³ = 343 particles, fracture on, surfaces off, per-region proxies so impacts
-// deform and break it) resting on a static ground; four balls are thrown at it in turn, one every
+// Scene: a 1 m box (7³ = 343 particles, fracture on, surfaces off, the default particle contacts with the
+// ground and the balls, per-region proxies for its own fragments) resting on a static ground; four balls
+// are thrown at it in turn, one every
 // 30 steps at 8–20 m/s. Every `--lifetime` steps the body is removed and a fresh one created, so the
 // whole lifecycle (create, fracture, proxy rebuilds, destroy) repeats many times.
 //
@@ -11,7 +12,7 @@
 // Time: per quarter, mean CPU ms per step (process CPU time, so other jobs on a shared machine do not
 // count) and mean proxy count; pass when the last quarter's CPU ms per proxy is within 1.5× of the first
 // quarter's (step time grows with proxies/fragments, nothing else).
-// Usage: cleave_soak [--steps N] [--lifetime N] [--leak-check]   (defaults 20000, 2500; CTest: 2000 / 250)
+// Usage: cleave_soak [--steps N] [--lifetime N] [--leak-check]   (defaults 20000, 2500; CTest: 4000 / 250)
 // --leak-check: under ASan, whose quarantine of freed blocks grows RSS by design, only the finiteness
 // checks apply; LeakSanitizer reports leaks at exit.
 #include <ctime>

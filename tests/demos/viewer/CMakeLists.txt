@@ -20,6 +20,9 @@ add_test(NAME viewer_click_shoots_and_breaks_wall
   COMMAND ${CLEAVE_VIEW_CHECK} shot ${CLEAVE_VIEW} ${CLEAVE_RUN} ${CLEAVE_SCENES}/ball_wall.json ${CLEAVE_VIEW_OUT}/shot_wall
     60 320 240 --set rigidBodies[1].velocity=[0,0,0] --set rigidBodies[1].position=[4,0.25,4])
 # The same at another ring size (the wall cooked 2-ring) and on another mesh (a capsule lying on the ground).
+# The capsule takes two core substeps: at one, its 1-ring clusters at 10 passes per 1/120 s step ring while it
+# lies on its line of bottom particles (σ₁ − 1 up to 0.25, 0.05 after 1 s) and it cracks without the click;
+# at two, 0.039 (docs/coupling.md, "Making it the default").
 set(CLEAVE_PARKED_BALL --set rigidBodies[1].velocity=[0,0,0] --set rigidBodies[1].position=[4,0.25,4])
 add_test(NAME viewer_click_shoots_and_breaks_wall_2ring
   COMMAND ${CLEAVE_VIEW_CHECK} shot ${CLEAVE_VIEW} ${CLEAVE_RUN} ${CLEAVE_SCENES}/ball_wall.json ${CLEAVE_VIEW_OUT}/shot_wall2
@@ -28,7 +31,8 @@ add_test(NAME viewer_click_shoots_and_breaks_capsule
   COMMAND ${CLEAVE_VIEW_CHECK} shot ${CLEAVE_VIEW} ${CLEAVE_RUN} ${CLEAVE_SCENES}/ball_wall.json ${CLEAVE_VIEW_OUT}/shot_capsule
     40 320 240 ${CLEAVE_PARKED_BALL}
     "--set" "bodies[0].mesh={\"generator\":\"capsule\",\"radius\":0.3,\"length\":1.2,\"cellSize\":0.1}"
-    --set bodies[0].position=[0,0.31,0] "--set" "bodies[0].rotation={\"axis\":[0,0,1],\"degrees\":90}")
+    --set bodies[0].position=[0,0.31,0] "--set" "bodies[0].rotation={\"axis\":[0,0,1],\"degrees\":90}"
+    --set bodies[0].settings.substeps=2)
 
 # Acceptance 2: sessions recorded in the viewer replay with cleave-run --check, on three scenes (a wall hit
 # by Bullet balls, 1-ring; the bunny, a mesh file; the paper's dumbbell, 2-ring, pinned and stepped
