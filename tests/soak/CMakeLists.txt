@@ -1,12 +1,14 @@
 # Soak program (always built with the plugin): repeated ball impacts on a fracturing body; see soak.cpp.
 # CTest runs a short version; scripts/soak runs the full 20,000 steps. The short run's first quarter (after
-# the one-lifetime warm-up) must hold a few lifetimes for the heap to reach its working size: at 2,000
-# steps it held one and the peaks rose 14.7 → 15.5 → 15.7 → 15.8 MiB (7.4 %), flat from there at 8,000.
+# the one-lifetime warm-up) must hold several lifetimes for the heap to reach its working size, whose peak
+# follows the fragment count: with particle contacts, at 2,000 steps (one lifetime) the peaks rose 14.7 →
+# 15.5 → 15.7 → 15.8 MiB (+7.4 %); at 4,000 +1.7 % (+8.0 % after a small change of the contacts); at 8,000
+# (seven) +0.2 % (+1.8 %).
 if(TARGET cleave_bullet)
   add_executable(cleave_soak soak.cpp)
   target_link_libraries(cleave_soak PRIVATE cleave::bullet cleaveBullet::SoftBody)  # the tests' world (btSoftRigidDynamicsWorld)
   target_include_directories(cleave_soak PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../plugin)
   target_compile_options(cleave_soak PRIVATE ${CLEAVE_WARNINGS})
-  add_test(NAME soak_short COMMAND cleave_soak --steps 4000 --lifetime 250)
+  add_test(NAME soak_short COMMAND cleave_soak --steps 8000 --lifetime 250)
   set_tests_properties(soak_short PROPERTIES LABELS "soak;plugin" TIMEOUT 600)
 endif()
