@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <BulletCollision/CollisionShapes/btConvexShape.h>
+
 #include "cleave/bullet/precision.h"
 #include "surface_distance.h"
 #include "triangle_closest_point.h"
@@ -18,7 +20,9 @@ constexpr double kAtVertex = 1e-3;
 
 void appendFaceContacts(const Body& body, const std::vector<int>& group, const std::vector<std::uint8_t>& skip,
                         const std::vector<btRigidBody*>& near, const ContactQuery& query,
-                        std::vector<ParticleContact>& out, std::vector<btRigidBody*>& movers) {
+                        const std::vector<std::pair<const btRigidBody*, int>>& kept,
+                        std::vector<ParticleContact>& out, std::vector<btRigidBody*>& movers, std::vector<int>& faceOf) {
+  faceOf.clear();
   const auto x = body.positions();
   const auto v = body.velocities();
   const double fall = body.settings().gravity.norm() * query.dt;
@@ -48,7 +52,8 @@ void appendFaceContacts(const Body& body, const std::vector<int>& group, const s
     const Vec3 start = centre - query.dt * velocity;  // where the centre was at the step's start
     const double travel = velocity.norm() * query.dt;
     int count = 0;
-    for (const Tri& f : faces) {
+    for (int fi = 0; fi < int(faces.size()); ++fi) {
+      const Tri& f = faces[std::size_t(fi)];
       const int i0 = f[0], i1 = f[1], i2 = f[2];
       if (skip[i0] || skip[i1] || skip[i2] || group[i0] != group[i1] || group[i0] != group[i2]) continue;
       if (held[i0] || held[i1] || held[i2]) continue;
@@ -64,13 +69,20 @@ void appendFaceContacts(const Body& body, const std::vector<int>& group, const s
       const Vec3 w = closestTriangleWeights(centre, x[i0], x[i1], x[i2]);
       if (w.maxCoeff() > 1 - kAtVertex) continue;  // at a particle: its own contact serves
       const Vec3 q = w[0] * x[i0] + w[1] * x[i1] + w[2] * x[i2];
-      if (!(nf.dot(start - q) > 0)) continue;  // it started behind the triangle's plane: the other side's
+      // It started behind the triangle's plane (the other side's), unless this face pushed it last step.
+      const bool keptSide = std::binary_search(kept.begin(), kept.end(), std::pair<const btRigidBody*, int>(b, fi));
+      if (!(nf.dot(start - q) > 0) && !keptSide) continue;
       SurfacePoint s;
       if (!nearestSurfacePoint(shape, r.transpose() * (q - origin), reach, s)) continue;
       // Outside: its nearest surface point and normal there, which must face the triangle. Inside: out along
       // the triangle's normal by the depth (its nearest way out may run along the triangle and open it).
+      // Passed (a kept face, the centre now behind its plane): held beyond the body's support point along −nf,
+      // so the ball that came from outside stays outside (it no longer slips in between the particles).
       Vec3 point, n;
-      if (s.distance >= 0) {
+      if (keptSide && !(nf.dot(centre - q) > 0)) {
+        n = -nf;
+        point = r * toVec3(static_cast<const btConvexShape&>(shape).localGetSupportingVertex(toBt(r.transpose() * n))) + origin;
+      } else if (s.distance >= 0) {
         point = r * s.point + origin;
         n = (r * s.normal).normalized();
         if (!(n.dot(nf) < 0)) continue;
@@ -89,6 +101,7 @@ void appendFaceContacts(const Body& body, const std::vector<int>& group, const s
       // 1/M + (r×n)ᵀI⁻¹(r×n): the body's inverse mass along n at the point (Müller et al. 2020, eq. 2).
       c.obstacleInverseMass = double(b->getInvMass()) + rn.dot(inverseInertia * rn);
       c.face = face++;
+      faceOf.push_back(fi);
       for (int j = 0; j < 3; ++j) {
         c.particle = f[std::size_t(j)];
         c.weight = w[j];

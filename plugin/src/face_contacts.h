@@ -18,8 +18,13 @@ namespace cleave::bullet {
 // normal there (inside it: its support point toward the triangle, the normal against the triangle's).
 // Bodies in the given order, triangles in the mesh's; each body's inverse mass on its face contacts is
 // times the count of all its contacts (mass splitting, as findParticleContacts).
+// A face in `kept` (body, index in the rest mesh's boundaryFaces; sorted) pushed that body in the last step: it
+// keeps the side the body came from even once the body's centre is behind its plane (then the triangle's point
+// is held beyond the body's support point along the triangle's inward normal). `faceOf` gets, per face contact
+// id (ParticleContact::face), its boundary face.
 void appendFaceContacts(const Body& body, const std::vector<int>& group, const std::vector<std::uint8_t>& skip,
                         const std::vector<btRigidBody*>& near, const ContactQuery& query,
-                        std::vector<ParticleContact>& out, std::vector<btRigidBody*>& movers);
+                        const std::vector<std::pair<const btRigidBody*, int>>& kept,
+                        std::vector<ParticleContact>& out, std::vector<btRigidBody*>& movers, std::vector<int>& faceOf);
 
 }  // namespace cleave::bullet

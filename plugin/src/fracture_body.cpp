@@ -160,11 +160,25 @@ void FractureBody::findContacts(btScalar dt) {
     if (b && !b->isStaticOrKinematicObject() && b->getInvMass() > 0)
       nearMovers_.push_back(btRigidBody::upcast(world_->getCollisionObjectArray()[o->getWorldArrayIndex()]));
   }
-  appendFaceContacts(body_, groups_, skip, nearMovers_, query, contacts_, contactMovers_);
+  appendFaceContacts(body_, groups_, skip, nearMovers_, query, pushedFaces_, contacts_, contactMovers_, contactFace_);
   contactQueryMs_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
+void FractureBody::rememberPushedFaces() {
+  pushedFaces_.clear();
+  const std::span<const Vec3> j = body_.contactImpulses();
+  for (std::size_t k = 0; k < contacts_.size(); ++k) {
+    const ParticleContact& c = contacts_[k];
+    if (c.face < 0 || !contactMovers_[k] || !(c.normal.dot(j[k]) > 0)) continue;
+    const std::pair<const btRigidBody*, int> e(contactMovers_[k], contactFace_[std::size_t(c.face)]);
+    if (pushedFaces_.empty() || pushedFaces_.back() != e) pushedFaces_.push_back(e);
+  }
+  std::sort(pushedFaces_.begin(), pushedFaces_.end());
+  pushedFaces_.erase(std::unique(pushedFaces_.begin(), pushedFaces_.end()), pushedFaces_.end());
+}
+
 void FractureBody::pushMovers(btScalar dt) {
+  rememberPushedFaces();
   // Each dynamic body gets the opposite of what its contacts gave the particles, and its pose then moves
   // as the changed velocities would have moved it over the substep (Bullet integrated it before this
   // action). The particles' angular momentum changed by Σ (x′ − h·v̄)×j (x′ their new positions, v̄ their
@@ -275,6 +289,7 @@ void FractureBody::addToWorld(btDiscreteDynamicsWorld* world) {
 }
 
 void FractureBody::removeFromWorld() {
+  pushedFaces_.clear();
   if (!world_) return;
   for (Proxy& p : proxies_) world_->removeRigidBody(p.body.get());
   for (Debris& d : debris_) world_->removeRigidBody(d.body.get());

@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include "bunny_mesh.h"
 #include "cleave/mesh_generators.h"
 #include "cleave/mesh_io.h"
 #include "plugin_test_world.h"
@@ -189,6 +190,61 @@ TEST(ParticleImpacts, DroppedBallsComeToRestOnACleaveBody) {
     EXPECT_EQ(r.offBody, 0) << k.name << ", " << k.rings << " ring(s)";
     EXPECT_LT(r.deepest, 0.01 + 1e-3) << k.name << ", " << k.rings << " ring(s)";
   }
+}
+
+// A ball (r 0.15 m, no CCD) thrown at a floating soft body (0.1 of its mass at 10 and 20 m/s, 0.3 at 10 m/s),
+// no gravity, 60 frames of one substep: it must neither end inside the body nor pass through it, and the
+// momentum and energy laws hold. Without the face contacts that keep the side the ball came from (a face that
+// pushed it holds it out even once its centre is behind the triangle's plane) the 0.3 throw ended 0.41 m
+// inside the 1-ring box's surface and the 20 m/s one passed through the bunny. At 0.3 and 20 m/s the ball
+// still passes the bunny (docs/coupling.md).
+TEST(ParticleImpacts, ThrownBallsNeitherStayInsideNorPassASoftBody) {
+  const Result<TetMesh> bunny = tetrahedralisedBunny(1.0, 900);
+  ASSERT_TRUE(bunny) << bunny.error();
+  struct Target {
+    const char* name;
+    std::shared_ptr<const BodyAsset> asset;
+  };
+  const Target targets[] = {
+      {"1 m box, 1 ring", boxAsset()},
+      {"1 m box, 2 rings", boxAsset(1.0, 6, 2)},
+      {"sphere r 0.5 m, 3 rings", sphereAsset(3, 0.5, 0.12)},
+      {"bunny 1 m, 2 rings", cookBody(bunny.value(), CookSettings{.density = 1000, .rings = 2}).value()},
+  };
+  for (const Target& t : targets)
+    for (const auto& [ratio, speed] : {std::pair{0.1, 10.0}, std::pair{0.1, 20.0}, std::pair{0.3, 10.0}}) {
+        SCOPED_TRACE(testing::Message() << t.name << ", ball " << ratio << " of its mass at " << speed << " m/s");
+        TestWorld w(false, btVector3(0, 0, 0));
+        auto body = makeBody(t.asset, btVector3(0, 0, 0), BodySettings{}, atParticles());
+        body->addToWorld(w.world.get());
+        const Vec3 com = body->body().centreOfMass();
+        const double radius = 0.15, ballMass = ratio * body->body().totalMass();
+        btRigidBody* ball = w.addBall(btScalar(radius), btScalar(ballMass), toBt(com + Vec3(-1.5, 0.1, 0.05)));
+        ball->setLinearVelocity(btVector3(btScalar(speed), 0, 0));
+        const Vec3 p0 = body->body().linearMomentum() + ballMass * toVec3(ball->getLinearVelocity());
+        const double e0 = body->body().kineticEnergy() + rigidKineticEnergy(*ball);
+        double deepest = -1e9, momentumError = 0, energyMax = e0;
+        for (int k = 0; k < 60; ++k) {
+          w.world->stepSimulation(kDt, 0);
+          const Vec3 c = toVec3(ball->getWorldTransform().getOrigin());
+          deepest = std::max(deepest, radius - signedSurfaceDistance(*body, c));
+          const Vec3 p = body->body().linearMomentum() + ballMass * toVec3(ball->getLinearVelocity());
+          momentumError = std::max(momentumError, (p - p0).norm() / p0.norm());
+          energyMax = std::max(energyMax, body->body().kineticEnergy() + rigidKineticEnergy(*ball));
+        }
+        const Vec3 c = toVec3(ball->getWorldTransform().getOrigin());
+        const double end = radius - signedSurfaceDistance(*body, c);
+        const double ballVx = double(ball->getLinearVelocity().x());
+        const double bodyVx = body->body().linearMomentum().x() / body->body().totalMass();
+        std::printf("[thrown ball] %s, %.1f of its mass at %.0f m/s: deepest %.3f m, at the end %.3f m, ball vx %.2f, "
+                    "body vx %.2f m/s, |dP|/|P| %.1e, KE max/KE0 %.4f\n",
+                    t.name, ratio, speed, deepest, end, ballVx, bodyVx, momentumError, energyMax / e0);
+        EXPECT_LT(end, 0.0) << "the ball ended inside the body's surface";
+        EXPECT_LE(ballVx, bodyVx) << "the ball went through the body";
+        EXPECT_LT(c.x(), body->body().centreOfMass().x()) << "the ball went through the body";
+        EXPECT_LT(momentumError, 1e-5);
+        EXPECT_LT(energyMax, 1.005 * e0);
+      }
 }
 
 // A host tagging every body of its world (here the cleave body's own proxies, through all three of

@@ -247,6 +247,7 @@ class FractureBody : public btActionInterface {
 
   void findContacts(btScalar dt);  // contacts_ for the coming step (particleContacts)
   void pushMovers(btScalar dt);    // the contacts' opposite impulses to the dynamic bodies they touch
+  void rememberPushedFaces();      // pushedFaces_ from the last core step
   void measureGroupVelocities(btScalar dt);  // groupVelocity_ before the core's step
   void ignoreAtProxies(const btCollisionObject* object);  // the proxies leave it to the particles
   int contactSubstepsNeeded(btScalar dt) const;  // contact_substeps.cpp
@@ -278,6 +279,9 @@ class FractureBody : public btActionInterface {
   std::vector<const btCollisionObject*> particleObjects_;  // handled at the particles, ignored by the proxies
   double contactQueryMs_ = 0;
   std::vector<btRigidBody*> nearMovers_;  // dynamic bodies the last contact query found near a fragment
+  // (body, boundary face) of the face contacts that pushed in the last core step: they keep their side.
+  std::vector<std::pair<const btRigidBody*, int>> pushedFaces_;
+  std::vector<int> contactFace_;  // per face contact id (ParticleContact::face): its boundary face
   int contactSubsteps_ = 1;
 };
 
