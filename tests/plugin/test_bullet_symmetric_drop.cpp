@@ -9,6 +9,8 @@
 // and 2 rings, on a static plane. gmsh capsules (three sizes) and spheres (two coarsenesses) dropped onto
 // the hull face nearest their centre of mass, 1 and 2 rings, on a static plane and on a static box, and
 // so the bunny: they land on that face and stay on it.
+// SymmetricDropAtParticles: the same drops with BulletCouplingSettings::particleContacts (issue 23): no
+// drift beyond 1 mm and no creep after 2 s for all; no turn beyond 0.1° for the boxes and lattice bodies.
 #include <gtest/gtest.h>
 
 #include <unistd.h>
@@ -36,10 +38,15 @@ struct Landing {
   double drift = 0;  // m: the centre of mass's horizontal displacement
   double yaw = 0;    // rad: the best-fit rotation's turn about the vertical
   double tilt = 0;   // rad: the best-fit rotation's tilt of the vertical (a roll onto another face)
+  double creep = 0;  // m: the centre of mass's horizontal displacement over the last second
 };
 
+// Which coupling the drops run: the proxies (issue 25's hull–plane manifolds) or contacts at the particles.
+enum class Coupling { Proxies, Particles };
+
 // A mesh turned by `turn`, at rest with its lowest point 0.2 m above the ground; 3 s of 1/60 s steps.
-Landing drop(const TetMesh& mesh, const Quat& turn, int rings, bool plane, bool multipoint) {
+Landing drop(const TetMesh& mesh, const Quat& turn, int rings, bool plane, bool multipoint,
+             Coupling coupling = Coupling::Proxies) {
   TestWorld w;
   if (multipoint) EXPECT_TRUE(enableMultipointContacts(*w.world));
   if (plane) {
@@ -52,10 +59,16 @@ Landing drop(const TetMesh& mesh, const Quat& turn, int rings, bool plane, bool 
   for (const Vec3& x : asset->mesh.rest) minY = std::min(minY, (turn * x).y());
   const btTransform t(btQuaternion(btScalar(turn.x()), btScalar(turn.y()), btScalar(turn.z()), btScalar(turn.w())),
                       btVector3(0, btScalar(0.2 - minY), 0));
-  auto body = std::move(FractureBody::create(asset, BodySettings{}, BulletCouplingSettings{}, t)).value();
+  BulletCouplingSettings settings;
+  settings.particleContacts = coupling == Coupling::Particles;
+  auto body = std::move(FractureBody::create(asset, BodySettings{}, settings, t)).value();
   body->addToWorld(w.world.get());
   const Vec3 c0 = body->body().centreOfMass();
-  for (int k = 0; k < 180; ++k) w.world->stepSimulation(btScalar(1.0 / 60), 0);
+  Vec3 c2 = c0;
+  for (int k = 0; k < 180; ++k) {
+    if (k == 120) c2 = body->body().centreOfMass();  // at 2 s
+    w.world->stepSimulation(btScalar(1.0 / 60), 0);
+  }
   const Vec3 c = body->body().centreOfMass();
   const std::span<const double> m = body->body().masses();
   const std::span<const Vec3> x = body->body().positions();
@@ -64,13 +77,14 @@ Landing drop(const TetMesh& mesh, const Quat& turn, int rings, bool plane, bool 
     apq += m[i] * (x[i] - c) * (turn * asset->mesh.rest[i] + Vec3(0, 0.2 - minY, 0) - c0).transpose();
   const Mat3 R = rotationBySvd(apq);
   return {std::hypot(c.x() - c0.x(), c.z() - c0.z()), std::atan2(R(0, 2) - R(2, 0), R(0, 0) + R(2, 2)),
-          std::acos(std::clamp(R(1, 1), -1.0, 1.0))};
+          std::acos(std::clamp(R(1, 1), -1.0, 1.0)), std::hypot(c.x() - c2.x(), c.z() - c2.z())};
 }
 
 // A box of `size` (m, `cells` per axis) standing on its y face, or turned 90° about z onto its x face.
-Landing dropBox(const Vec3& size, const Eigen::Vector3i& cells, int rings, bool upright, bool plane, bool multipoint) {
+Landing dropBox(const Vec3& size, const Eigen::Vector3i& cells, int rings, bool upright, bool plane, bool multipoint,
+                Coupling coupling = Coupling::Proxies) {
   const Quat turn = upright ? Quat(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitZ())) : Quat::Identity();
-  return drop(makeBox(size, cells).value(), turn, rings, plane, multipoint);
+  return drop(makeBox(size, cells).value(), turn, rings, plane, multipoint, coupling);
 }
 
 struct BoxCase {
@@ -84,19 +98,32 @@ const BoxCase kBoxes[] = {
     {"0.3 x 0.6 x 0.3 m box, 4 x 8 x 4 cells", Vec3(0.3, 0.6, 0.3), Eigen::Vector3i(4, 8, 4)},
     {"0.3 x 0.6 x 0.3 m box, 3 x 6 x 3 cells", Vec3(0.3, 0.6, 0.3), Eigen::Vector3i(3, 6, 3)}};
 
-TEST(SymmetricDrop, BoxesLandWithoutTurningOrDrifting) {
+// The bounds a landing is held to: drift and turn, and at the particles no creep after 2 s either (0.1 mm
+// over the last second). `turn`: false where the particles' landing turns the body (printed, not held yet:
+// the gmsh meshes and the bunny turn 0.1–0.5° on impact, docs/coupling.md).
+void expectStill(const Landing& l, const std::string& where, Coupling coupling, bool turn = true) {
+  std::printf("[symmetric drop] %s%s: drift %.2e m, yaw %.2e deg, tilt %.2e deg, creep %.2e m\n",
+              coupling == Coupling::Particles ? "particles, " : "", where.c_str(), l.drift, l.yaw * 180 / M_PI,
+              l.tilt * 180 / M_PI, l.creep);
+  EXPECT_LE(l.drift, 1e-3) << where;
+  if (turn) EXPECT_LE(std::abs(l.yaw), 0.1 * M_PI / 180) << where;
+  if (coupling == Coupling::Particles) EXPECT_LE(l.creep, 1e-4) << where;
+}
+
+void boxesLandStill(Coupling coupling) {
   for (const BoxCase& b : kBoxes)
     for (int rings : {1, 2})
       for (bool upright : {false, true})
         for (bool plane : {true, false}) {
-          const Landing l = dropBox(b.size, b.cells, rings, upright, plane, true);
+          const Landing l = dropBox(b.size, b.cells, rings, upright, plane, true, coupling);
           const std::string where = std::string(b.name) + ", " + std::to_string(rings) + "-ring, on its " +
                                     (upright ? "x" : "y") + " face onto a static " + (plane ? "plane" : "box");
-          std::printf("[symmetric drop] %s: drift %.2e m, yaw %.2e deg\n", where.c_str(), l.drift, l.yaw * 180 / M_PI);
-          EXPECT_LE(l.drift, 1e-3) << where;
-          EXPECT_LE(std::abs(l.yaw), 0.1 * M_PI / 180) << where;
+          expectStill(l, where, coupling);
         }
 }
+
+TEST(SymmetricDrop, BoxesLandWithoutTurningOrDrifting) { boxesLandStill(Coupling::Proxies); }
+TEST(SymmetricDropAtParticles, BoxesLandWithoutTurningOrDrifting) { boxesLandStill(Coupling::Particles); }
 
 // A mesh made by the real gmsh from `geo` (OpenCASCADE geometry) at `cell` m, or an error when gmsh is
 // missing or fails.
@@ -134,21 +161,27 @@ const RoundCase kRounds[] = {
      "BooleanUnion{ Volume{1}; Delete; }{ Volume{2, 3}; Delete; }\n",
      0.04}};
 
-TEST(SymmetricDrop, GmshSpheresAndCapsulesLandOnAPoleWithoutRollingOrTurning) {
+// At the particles a capsule standing on its pole topples, as a rigid one balanced there would (the
+// proxies' hull–plane contacts hold it at its centre of mass's foot): there, the spheres only.
+void gmshRoundsLandOnAPole(Coupling coupling) {
   for (const RoundCase& r : kRounds) {
+    if (coupling == Coupling::Particles && std::string(r.name).starts_with("capsule")) continue;
     const Result<TetMesh> mesh = gmshMesh(r.geo, r.cell);
     if (!mesh && mesh.error() == "gmsh is not installed") GTEST_SKIP() << "gmsh is not installed (scripts/setup installs it)";
     ASSERT_TRUE(mesh) << r.name << ": " << mesh.error();
     for (int rings : {1, 2})
       for (double turn : {M_PI / 2, -M_PI / 2}) {  // either pole down
-        const Landing l = drop(mesh.value(), Quat(Eigen::AngleAxisd(turn, Vec3::UnitX())), rings, true, true);
+        const Landing l = drop(mesh.value(), Quat(Eigen::AngleAxisd(turn, Vec3::UnitX())), rings, true, true, coupling);
         const std::string where = std::string(r.name) + ", " + std::to_string(rings) + "-ring, " +
                                   (turn > 0 ? "one pole" : "the other pole") + " down";
-        std::printf("[symmetric drop] %s: drift %.2e m, yaw %.2e deg\n", where.c_str(), l.drift, l.yaw * 180 / M_PI);
-        EXPECT_LE(l.drift, 1e-3) << where;
-        EXPECT_LE(std::abs(l.yaw), 0.1 * M_PI / 180) << where;
+        expectStill(l, where, coupling, coupling == Coupling::Proxies);
       }
   }
+}
+
+TEST(SymmetricDrop, GmshSpheresAndCapsulesLandOnAPoleWithoutRollingOrTurning) { gmshRoundsLandOnAPole(Coupling::Proxies); }
+TEST(SymmetricDropAtParticles, GmshSpheresAndCapsulesLandOnAPoleWithoutRollingOrTurning) {
+  gmshRoundsLandOnAPole(Coupling::Particles);
 }
 
 // The turn that lays a mesh on the face of its particles' convex hull nearest their (lumped) centre of
@@ -200,35 +233,43 @@ const RoundCase kFaceRests[] = {
     kRounds[1]};
 
 // Dropped onto its nearest face on a static plane and a static box, 1 and 2 rings: it stays on that face.
-void landsOnItsNearestFace(const char* name, const TetMesh& mesh) {
+void landsOnItsNearestFace(const char* name, const TetMesh& mesh, Coupling coupling) {
   const Quat turn = onNearestFace(mesh);
   for (int rings : {1, 2})
     for (bool plane : {true, false}) {
-      const Landing l = drop(mesh, turn, rings, plane, true);
+      const Landing l = drop(mesh, turn, rings, plane, true, coupling);
       const std::string where = std::string(name) + ", " + std::to_string(rings) + "-ring, on its nearest face onto a " +
                                 (plane ? "static plane" : "static box");
-      std::printf("[symmetric drop] %s: drift %.2e m, yaw %.2e deg, tilt %.2e deg\n", where.c_str(), l.drift,
-                  l.yaw * 180 / M_PI, l.tilt * 180 / M_PI);
-      EXPECT_LE(l.drift, 1e-3) << where;
-      EXPECT_LE(std::abs(l.yaw), 0.1 * M_PI / 180) << where;
-      EXPECT_LE(l.tilt, 0.1 * M_PI / 180) << where;  // still on that face
+      expectStill(l, where, coupling, coupling == Coupling::Proxies);
+      // Still on that face (at the particles the body sags, and its best fit leans with the sag).
+      if (coupling == Coupling::Proxies) EXPECT_LE(l.tilt, 0.1 * M_PI / 180) << where;
     }
 }
 
-TEST(SymmetricDrop, GmshCapsulesAndSpheresLandOnTheirNearestFaceAndStay) {
+void gmshRoundsLandOnTheirNearestFace(Coupling coupling) {
   for (const RoundCase& r : kFaceRests) {
     const Result<TetMesh> mesh = gmshMesh(r.geo, r.cell);
     if (!mesh && mesh.error() == "gmsh is not installed") GTEST_SKIP() << "gmsh is not installed (scripts/setup installs it)";
     ASSERT_TRUE(mesh) << r.name << ": " << mesh.error();
-    landsOnItsNearestFace(r.name, mesh.value());
+    landsOnItsNearestFace(r.name, mesh.value(), coupling);
   }
+}
+
+TEST(SymmetricDrop, GmshCapsulesAndSpheresLandOnTheirNearestFaceAndStay) { gmshRoundsLandOnTheirNearestFace(Coupling::Proxies); }
+TEST(SymmetricDropAtParticles, GmshCapsulesAndSpheresLandOnTheirNearestFaceAndStay) {
+  gmshRoundsLandOnTheirNearestFace(Coupling::Particles);
 }
 
 // The bunny (the bunny_ears scene's, 0.48 m tall, ~900 vertices): no symmetry at all.
 TEST(SymmetricDrop, TheBunnyLandsOnItsNearestFaceAndStays) {
   const Result<TetMesh> mesh = tetrahedralisedBunny(0.48, 900);
   ASSERT_TRUE(mesh) << mesh.error();
-  landsOnItsNearestFace("bunny 0.48 m, ~900 vertices", mesh.value());
+  landsOnItsNearestFace("bunny 0.48 m, ~900 vertices", mesh.value(), Coupling::Proxies);
+}
+TEST(SymmetricDropAtParticles, TheBunnyLandsOnItsNearestFaceAndStays) {
+  const Result<TetMesh> mesh = tetrahedralisedBunny(0.48, 900);
+  ASSERT_TRUE(mesh) << mesh.error();
+  landsOnItsNearestFace("bunny 0.48 m, ~900 vertices", mesh.value(), Coupling::Particles);
 }
 
 // Lattice spheres and capsules (makeSphere, makeCapsule): the mesher's sweeps are order-independent, so
@@ -243,21 +284,24 @@ const LatticeRound kLatticeRounds[] = {{"lattice sphere r 0.3 m, 0.1 m cells", 0
                                        {"lattice capsule r 0.05 m, 0.3 m cylinder, 0.03 m cells", 0.05, 0.3, 0.03},
                                        {"lattice capsule r 0.1 m, 0.3 m cylinder, 0.05 m cells", 0.1, 0.3, 0.05}};
 
-TEST(SymmetricDrop, LatticeSpheresAndCapsulesLandWithoutRollingOrTurning) {
+void latticeRoundsLandStill(Coupling coupling) {
   for (const LatticeRound& r : kLatticeRounds) {
     const Result<TetMesh> mesh = r.cylinder > 0 ? makeCapsule(r.radius, r.cylinder, r.cell) : makeSphere(r.radius, r.cell);
     ASSERT_TRUE(mesh) << r.name << ": " << mesh.error();
     for (int rings : {1, 2})
       for (bool turned : {false, true}) {  // a pole down (a capsule standing), or turned 90° about z (lying)
         const Quat turn = turned ? Quat(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitZ())) : Quat::Identity();
-        const Landing l = drop(mesh.value(), turn, rings, true, true);
+        const Landing l = drop(mesh.value(), turn, rings, true, true, coupling);
         const std::string where = std::string(r.name) + ", " + std::to_string(rings) + "-ring, " +
                                   (turned ? (r.cylinder > 0 ? "lying" : "turned 90 deg") : r.cylinder > 0 ? "standing" : "pole down");
-        std::printf("[symmetric drop] %s: drift %.2e m, yaw %.2e deg\n", where.c_str(), l.drift, l.yaw * 180 / M_PI);
-        EXPECT_LE(l.drift, 1e-3) << where;
-        EXPECT_LE(std::abs(l.yaw), 0.1 * M_PI / 180) << where;
+        expectStill(l, where, coupling);
       }
   }
+}
+
+TEST(SymmetricDrop, LatticeSpheresAndCapsulesLandWithoutRollingOrTurning) { latticeRoundsLandStill(Coupling::Proxies); }
+TEST(SymmetricDropAtParticles, LatticeSpheresAndCapsulesLandWithoutRollingOrTurning) {
+  latticeRoundsLandStill(Coupling::Particles);
 }
 
 // Why the world needs it: with Bullet's default one-point-per-substep manifolds the same drop turns.

@@ -120,8 +120,13 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
 
   // Quarantine: a non-finite prediction leaves the last good state in place and freezes the body.
   if (nonFinite.load()) return false;
+  // The net friction on immovable obstacles against each group's rigid slip only (see balanceFriction).
+  if (touching) balanceFriction(s.contactTable, contacts, h, s.group, mass, motion, s.p, s.contactShift, s.frictionMove);
   const double decay = settings.linearDamping > 0 ? std::exp(-settings.linearDamping * h) : 1.0;
   forParticleBlocks(tasks, blocks, [&](int b, int e) {
+    if (touching)
+      for (int i = b; i < e; ++i)
+        if (const Vec3& d = s.frictionMove[s.group[i]]; !d.isZero()) s.p[i] += d;
     updateVelocities(b, e, h, settings.linearDamping, settings.maxSpeed, origin, s.x, s.p, s.v);
     transportVelocities(b, e, s.group, motion, h, decay, origin, s.x, s.v);
     if (lastSubstep)

@@ -55,6 +55,7 @@ struct BodyState {
   // over the passes (m) and the impulse that is (N·s). Scratch: a step's input, not carried over.
   ContactTable contactTable;
   std::vector<Vec3> contactShift;
+  std::vector<Vec3> frictionMove;  // #G: balanceFriction's translation of each group (m)
   std::vector<Vec3> contactImpulse;
   std::vector<int> pushParticle;   // the contacts that pushed, in particle order: particle, impulse
   std::vector<Vec3> pushImpulse;

@@ -4,6 +4,8 @@
 #include <cmath>
 
 #include "cleave/body.h"
+#include "cleave/rotation.h"
+#include <cstdlib>
 
 namespace cleave {
 
@@ -152,6 +154,97 @@ void projectFaceContacts(const ContactTable& table, std::span<const ParticleCont
       p[cj.particle] += change;
       shift[k + j] += change;
     }
+  }
+}
+
+namespace {
+
+// A group's contacts with immovable obstacles form one flat patch when each normal is within ~10° of their
+// mean (a plane, a box face, the foot of a round body); otherwise (a corner) its friction is kept as solved.
+constexpr double kFrictionPatchCosine = 0.985;
+
+// A contact with an immovable obstacle that pushed this step: its impulse's normal part, else 0.
+double patchPush(const ParticleContact& c, const Vec3& impulse) {
+  return c.obstacleInverseMass > 0 ? 0.0 : std::max(0.0, c.normal.dot(impulse));
+}
+
+struct Patch {
+  double push = 0;               // N·s: Σ normal impulse
+  Vec3 normal = Vec3::Zero();    // Σ normal impulse × normal
+  Vec3 at = Vec3::Zero();        // Σ normal impulse × offset from the group's centre
+  Vec3 velocity = Vec3::Zero();  // Σ normal impulse × obstacle velocity
+  Vec3 other = Vec3::Zero();     // N·s: the group's contact impulses but the patch's friction
+  Vec3 friction = Vec3::Zero();  // N·s: the patch's friction, Σ tangential impulse
+  bool flat = false;
+};
+
+}  // namespace
+
+void balanceFriction(const ContactTable& table, std::span<const ParticleContact> contacts, double h,
+                     const std::vector<int>& group, const std::vector<double>& mass, const GroupMotion& motion,
+                     const std::vector<Vec3>& p, std::vector<Vec3>& shift, std::vector<Vec3>& move) {
+  const int groups = static_cast<int>(motion.held.size());
+  const GroupSums& pre = motion.predicted;
+  move.assign(groups, Vec3::Zero());
+  std::vector<Patch> patch(groups);
+  auto impulse = [&](int k) { return Vec3(shift[k] * (mass[contacts[k].particle] / h)); };
+  // The offset from the group's centre of mass, moved on by its predicted velocity.
+  auto arm = [&](int i) { return Vec3(p[i] - (pre.centre[group[i]] + h * pre.velocity[group[i]])); };
+  for (const int k : table.index) {
+    const ParticleContact& c = contacts[k];
+    Patch& q = patch[group[c.particle]];
+    const Vec3 j = impulse(k);
+    const double jn = patchPush(c, j);
+    if (!(jn > 0)) {
+      q.other += j;
+      continue;
+    }
+    q.push += jn;
+    q.normal += jn * c.normal;
+    q.at += jn * arm(c.particle);
+    q.velocity += jn * c.velocity;
+    q.other += c.normal.dot(j) * c.normal;
+  }
+  for (const int f : table.faces)
+    for (int k = f; k < f + 3; ++k) patch[group[contacts[k].particle]].other += impulse(k);
+  for (Patch& q : patch) q.flat = q.push > 0 && q.normal.norm() >= kFrictionPatchCosine * q.push;
+  for (const int k : table.index) {  // the friction and the normals' spread
+    const ParticleContact& c = contacts[k];
+    Patch& q = patch[group[c.particle]];
+    const Vec3 j = impulse(k);
+    if (!(patchPush(c, j) > 0) || !q.flat) continue;
+    if (c.normal.dot(q.normal.normalized()) < kFrictionPatchCosine) q.flat = false;
+    q.friction += j - c.normal.dot(j) * c.normal;
+  }
+  std::vector<Vec3> delta(groups, Vec3::Zero());
+  for (int g = 0; g < groups; ++g) {
+    const Patch& q = patch[g];
+    const double m = pre.mass[g];
+    if (motion.held[g] || !q.flat || !(m > 0)) continue;
+    const Vec3 n = q.normal.normalized();
+    const Mat3 tangent = Mat3::Identity() - n * n.transpose();
+    const Vec3 r = q.at / q.push;
+    const Mat3 iInv = pseudoInverseSymmetric(pre.second[g].trace() * Mat3::Identity() - pre.second[g], 1e-12);
+    // The rigid slips at the patch's centre: of the translation (with this step's pushes), of the spin.
+    const Vec3 slide = tangent * (pre.velocity[g] + q.other / m - q.velocity / q.push);
+    const Vec3 roll = tangent * (iInv * pre.angular[g]).cross(r);
+    const Vec3 f = tangent * q.friction;
+    const double speed = slide.norm();
+    Vec3 kept = Vec3::Zero();
+    if (speed > 0) {
+      const Vec3 u = slide / speed;
+      const double ahead = std::min(speed, std::max(0.0, -roll.dot(u)));
+      kept = u * std::clamp(f.dot(u), -m * speed, m * ahead);
+    }
+    delta[g] = kept - f;
+    move[g] = (h / m) * delta[g];
+  }
+  for (const int k : table.index) {
+    const ParticleContact& c = contacts[k];
+    const int i = c.particle, g = group[i];
+    const double jn = patchPush(c, impulse(k));
+    if (delta[g].isZero() || !(jn > 0)) continue;
+    shift[k] += (jn / patch[g].push * h / mass[i]) * delta[g];  // Δ shared by normal impulse
   }
 }
 

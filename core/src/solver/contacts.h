@@ -7,6 +7,7 @@
 
 #include "cleave/contact.h"
 #include "cleave/types.h"
+#include "solver/group_motion.h"
 
 namespace cleave {
 
@@ -44,5 +45,20 @@ void projectContacts(int begin, int end, const ContactTable& table, std::span<co
 void projectFaceContacts(const ContactTable& table, std::span<const ParticleContact> contacts, double h,
                          const Vec3& origin, const std::vector<Vec3>& x, const std::vector<double>& mass,
                          const std::vector<std::uint8_t>& held, std::vector<Vec3>& p, std::vector<Vec3>& shift);
+
+// After the passes, per free group: per particle, friction also resists the group's own deformation (a
+// landing's squash, the sag under its weight), which an irregular mesh or clustering leaves uneven, and
+// that net would walk a body at rest. So of the net tangential impulse F of its contacts with immovable
+// obstacles (obstacleInverseMass 0; tangent to their mean normal n̄, r their centre, weighted by normal
+// impulse) it keeps only what its rigid motion warrants (Coulomb's law on the fragment): with M, v̄ and ω
+// its mass, mean velocity and spin brought into the step, J its other contact impulses, ū the obstacles'
+// velocity, s = (I − n̄n̄ᵀ)(v̄ + J/M − ū) and s_ω = (I − n̄n̄ᵀ)(ω × r): F's part along s, from −M|s|
+// (stopping it) to M·min(|s|, −s_ω·ŝ) (as far as the spin rolls the patch back: a rolling ball, a
+// toppling body's pivot). The change Δ goes to those contacts by normal impulse and to the group's
+// positions as the translation move = h·Δ/M, so momentum changes by the recorded impulses. A patch whose
+// normals spread beyond kFrictionPatchCosine (a corner) keeps its friction.
+void balanceFriction(const ContactTable& table, std::span<const ParticleContact> contacts, double h,
+                     const std::vector<int>& group, const std::vector<double>& mass, const GroupMotion& motion,
+                     const std::vector<Vec3>& p, std::vector<Vec3>& shift, std::vector<Vec3>& move);
 
 }  // namespace cleave
