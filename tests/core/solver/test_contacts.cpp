@@ -1,7 +1,7 @@
 // Particle contacts inside the passes (solver/contacts.h through Body::step): a body resting on a
 // contact plane stays above it and stops, contacts change the momentum by exactly the impulses they
-// report, Coulomb friction stops a slide where μg says, and the result depends neither on the contacts'
-// order nor on the threads.
+// report, Coulomb friction stops a slide where μg says, a landed body does not walk, friction adds no
+// kinetic energy, and the result depends neither on the contacts' order nor on the threads.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -206,6 +206,83 @@ TEST(Contacts, FrictionFollowsAMovingSurface) {
   const Vec3 belt(0, 0, 1);
   for (int k = 0; k < 120; ++k) body.step(kDt, planeContacts(body, Vec3::UnitY(), 0, reach(body), 0.8, belt));
   EXPECT_NEAR((body.linearMomentum() / body.totalMass() - belt).norm(), 0, 0.02);
+}
+
+// A landed body stays where it landed: the friction against its own squash and sag (uneven on makeBox's
+// Kuhn tets and on 2-ring clusters, whose seeds follow the particle order) moves no centre of mass.
+// Dropped 0.2 m or set down 1 mm above a plane: after 3 s the centre of mass has moved ≤ 1 mm along it
+// and ≤ 0.1 mm over the last second; set down on a 10° slope (tan 10° < μ), the boxes hold (≤ 0.1 mm over
+// the last second).
+TEST(Contacts, LandedBodiesDoNotWalk) {
+  const struct {
+    const char* name;
+    Result<TetMesh> (*mesh)();
+  } bodies[] = {{"0.4 m makeBox cube", [] { return makeBox(Vec3(0.4, 0.4, 0.4), Eigen::Vector3i(4, 4, 4)); }},
+                {"0.3 x 0.6 x 0.3 m box", [] { return makeBox(Vec3(0.3, 0.6, 0.3), Eigen::Vector3i(3, 6, 3)); }},
+                {"lattice sphere r 0.25 m", [] { return makeSphere(0.25, 0.06); }}};
+  for (const auto& b : bodies)
+    for (int rings : {1, 2})
+      for (double lift : {0.2, 0.001})
+        for (double slope : {0.0, 10.0}) {
+          if (slope > 0 && (lift > 0.1 || b.name[0] == 'l')) continue;  // set down; a sphere would roll
+          SCOPED_TRACE(std::string(b.name) + ", " + std::to_string(rings) + " rings, lift " + std::to_string(lift) +
+                       " m, slope " + std::to_string(slope) + " deg");
+          const auto asset = cook(b.mesh(), rings);
+          const Vec3 n = Eigen::AngleAxisd(slope * M_PI / 180, Vec3::UnitZ()) * Vec3::UnitY();
+          Body body = Body::create(asset, {}, at(Vec3::Zero())).value();
+          double low = 1e300;
+          for (const Vec3& x : body.positions()) low = std::min(low, n.dot(x));
+          body = Body::create(asset, {}, Eigen::Isometry3d(Eigen::AngleAxisd(slope * M_PI / 180, Vec3::UnitZ()) *
+                                                             Eigen::Translation3d((lift - low) * Vec3::UnitY())))
+                     .value();
+          const Vec3 c0 = body.centreOfMass();
+          Vec3 c2 = c0;
+          for (int k = 0; k < 180; ++k) {
+            if (k == 120) c2 = body.centreOfMass();
+            body.step(kDt, planeContacts(body, n, 0, reach(body), 0.5, Vec3::Zero(), 0.01));
+          }
+          const Vec3 c = body.centreOfMass();
+          const auto along = [&](const Vec3& d) { return (d - n.dot(d) * n).norm(); };
+          // On the slope the body leans downhill as it sags (its feet held), then holds.
+          if (slope == 0) {
+            EXPECT_LE(along(c - c0), 1e-3);
+          }
+          EXPECT_LE(along(c - c2), 1e-4);
+        }
+}
+
+// The friction's net never adds kinetic energy: a sphere spun in place, a sphere sliding with backspin and
+// a box sliding, on a plane with friction; the kinetic energy never exceeds the launch's.
+TEST(Contacts, FrictionNeverAddsKineticEnergy) {
+  for (int rings : {1, 2}) {
+    SCOPED_TRACE(rings);
+    const auto sphere = cook(makeSphere(0.3, 0.1), rings);
+    const auto box = cook(makeBox(Vec3(0.4, 0.2, 0.4), 0.1), rings);
+    for (int launch = 0; launch < 3; ++launch) {
+      Body body = Body::create(launch < 2 ? sphere : box, {}, at(Vec3::Zero())).value();
+      body = Body::create(launch < 2 ? sphere : box, {}, at(Vec3(0, -lowest(body), 0))).value();
+      for (int k = 0; k < 30; ++k) body.step(kDt, planeContacts(body, Vec3::UnitY(), 0, reach(body), 0.5));  // settle
+      const Vec3 c = body.centreOfMass();
+      for (int i = 0; i < body.particleCount(); ++i) {
+        const Vec3 d = body.positions()[i] - c;
+        const Vec3 spin = launch == 0 ? Vec3(0, 0, -10) : launch == 1 ? Vec3(0, 0, 10) : Vec3::Zero();
+        body.setVelocity(i, (launch == 0 ? Vec3::Zero() : Vec3(2, 0, 0)) + spin.cross(d));
+      }
+      auto energy = [&] {
+        double e = 0;
+        for (int i = 0; i < body.particleCount(); ++i) e += 0.5 * body.masses()[i] * body.velocities()[i].squaredNorm();
+        return e;
+      };
+      const double e0 = energy();
+      double most = e0;
+      for (int k = 0; k < 120; ++k) {
+        body.step(kDt, planeContacts(body, Vec3::UnitY(), 0, reach(body), 0.5));
+        most = std::max(most, energy());
+      }
+      EXPECT_LE(most, e0) << "launch " << launch;
+      EXPECT_LT(energy(), 0.8 * e0) << "launch " << launch;  // friction did take some
+    }
+  }
 }
 
 TEST(Contacts, OrderOfTheContactsAndThreadCountChangeNoBit) {
