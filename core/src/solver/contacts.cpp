@@ -5,7 +5,6 @@
 
 #include "cleave/body.h"
 #include "cleave/rotation.h"
-#include <cstdlib>
 
 namespace cleave {
 

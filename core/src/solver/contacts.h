@@ -53,10 +53,10 @@ void projectFaceContacts(const ContactTable& table, std::span<const ParticleCont
 // impulse) it keeps only what its rigid motion warrants (Coulomb's law on the fragment): with M, v̄ and ω
 // its mass, mean velocity and spin brought into the step, J its other contact impulses, ū the obstacles'
 // velocity, s = (I − n̄n̄ᵀ)(v̄ + J/M − ū) and s_ω = (I − n̄n̄ᵀ)(ω × r): F's part along s, from −M|s|
-// (stopping it) to M·min(|s|, −s_ω·ŝ) (as far as the spin rolls the patch back: a rolling ball, a
-// toppling body's pivot). The change Δ goes to those contacts by normal impulse and to the group's
-// positions as the translation move = h·Δ/M, so momentum changes by the recorded impulses. A patch whose
-// normals spread beyond kFrictionPatchCosine (a corner) keeps its friction.
+// (stopping it) to M·min(|s|, −s_ω·ŝ) (as far as the spin rolls the patch back: a rolling ball, the
+// pivot of a tipping body once its centre moves). The change Δ goes to those contacts by normal impulse
+// and to the group's positions as the translation move = h·Δ/M, so momentum changes by the recorded
+// impulses. A patch whose normals spread beyond kFrictionPatchCosine (a corner) keeps its friction.
 void balanceFriction(const ContactTable& table, std::span<const ParticleContact> contacts, double h,
                      const std::vector<int>& group, const std::vector<double>& mass, const GroupMotion& motion,
                      const std::vector<Vec3>& p, std::vector<Vec3>& shift, std::vector<Vec3>& move);
