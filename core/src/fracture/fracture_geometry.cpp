@@ -515,6 +515,11 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
 
 void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, const std::vector<Vec3>& particleRest,
                                        const std::vector<int>* particleGroup) {
+  if (topologyPassOverride) {
+    topologyCache.valid = false;  // what it cached no longer matches
+    topologyPassOverride(*this, memberships, particleRest, particleGroup);
+    return;
+  }
   const int np = static_cast<int>(pieces.size());
   // Face i = 4·piece + face; pairs come from the maintained adjacency (no global sort).
   if (faceNeighbour.size() != pieces.size()) rebuildAdjacency(static_cast<int>(originPieces.size()));
@@ -559,7 +564,29 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   std::vector<int>& candidatePair = scratch.candidatePair;  // per face: its open pair, −1 unmatched, −2 not a candidate
   long pinchedCount = 0;
   bool any = false;
-  for (int pass = 0;; ++pass) {
+  // Corner slots joined through closed faces; each round only adds the faces it holds closed
+  // (vertex classes depend on the unions made, not their order). A surface vertex is a class of
+  // slots, named here by its DSU root; vertex ids are numbered once, after the last pass.
+  // Set in each pass: the warm path takes the cached classes, the cold one starts from singletons.
+  Dsu slots(scratch.slots, 0);
+  auto glue = [&](const FaceRecord& fa, const FaceRecord& fb) {
+    for (int n : fa.key) slots.unite(fa.piece * 4 + cornerOf(pieces[fa.piece], n), fb.piece * 4 + cornerOf(pieces[fb.piece], n));
+  };
+  PassCycle& cycle = scratch.passCycle;
+  cycle.start(anchor);
+  pinchPassesSkipped = 0;
+  int pass = 0;
+  for (;; ++pass) {
+    if (pass > 0 && pass < kMaxPinchPasses) {
+      // A pass starting from the anchors pass j started from repeats pass j, and so do the ones after
+      // it, with period pass − j: the last pass the cap allows starts from the anchors of pass m.
+      if (const int j = cycle.repeatOf(anchor); j >= 0) {
+        const int m = j + (kMaxPinchPasses - j) % (pass - j);
+        cycle.replay(anchor, j, m);
+        pinchPassesSkipped = kMaxPinchPasses - pass;
+        pass = kMaxPinchPasses;
+      }
+    }
     classifyFacePairs(faces, faceNeighbour, faceTag, memberships, particleGroup, hasParticle, anchor, pairs, scratch,
                       &cache.raw, cache.changedPieces);
 
@@ -567,14 +594,6 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     // An open crack face whose vertices are all still held together elsewhere would pinch the surface
     // into a non-manifold edge; such faces stay closed until their neighbourhood opens too.
     heldClosed.assign(pairs.open.size(), 0);
-    // Corner slots joined through closed faces; each round only adds the faces it holds closed
-    // (vertex classes depend on the unions made, not their order). A surface vertex is a class of
-    // slots, named here by its DSU root; vertex ids are numbered once, after the rounds.
-    // Sized below: the warm path takes the cached classes, the cold one starts from singletons.
-    Dsu slots(scratch.slots, 0);
-    auto glue = [&](const FaceRecord& fa, const FaceRecord& fb) {
-      for (int n : fa.key) slots.unite(fa.piece * 4 + cornerOf(pieces[fa.piece], n), fb.piece * 4 + cornerOf(pieces[fb.piece], n));
-    };
     // Faces closed by the classification; nodes where that changed since the cached state.
     std::vector<std::uint8_t>& closed = scratch.closed;
     closed.assign(faces.size(), 0);
@@ -807,11 +826,13 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
       for (size_t k : newlyHeld) glue(faces[pairs.open[k].first], faces[pairs.open[k].second]);
       if (newlyHeld.empty()) break;
     }
-    // Surface vertices: one per class of corner slots, numbered by their first slot.
-    numberSurfaceVertices(*this, slots, particleRest);
     if (!any || pass >= kMaxPinchPasses) break;
     if (!adoptPinchedParticleFreePieces(pairs, pinched, hasParticle, anchor)) break;
   }
+  pinchPasses = pass + 1;
+  // Surface vertices: one per class of corner slots of the last pass, numbered by their first slot
+  // (nothing between passes reads them).
+  numberSurfaceVertices(*this, slots, particleRest);
   pinchedFacesLeft = any ? static_cast<int>(pinchedCount) : 0;
   labelFragments(*this, pairs, heldClosed, &scratch.joined);
   emitSurfaceFaces(*this, faces, emittedFlag);

@@ -14,6 +14,7 @@
 
 #include "cleave/clusters.h"
 #include "cleave/fracture.h"
+#include "pass_cycle.h"
 #include "tet_division.h"
 
 namespace cleave {
@@ -68,6 +69,7 @@ struct TopologyScratch {
   std::vector<std::uint8_t> pieceStale, particleChanged;  // classifyFacePairs': what its cache cannot answer
   std::vector<int> clusterOffsets, clusterParticles, clusterThen;  // and the clusters now, each's match then
   std::uint32_t faceMarkStamp = 0;
+  fracture_detail::PassCycle passCycle;  // the pinch passes' anchor states, to find a repeat
   // cutByPlane's
   std::vector<double> nodeDistance;
   std::vector<std::uint8_t> nodeKnown, pieceMark;
@@ -124,6 +126,9 @@ struct FractureGeometry {
   // Surface faces still pinched when the pinch rounds stopped (a surface edge shared by more than two of
   // a fragment's faces, so that fragment's surface is not closed); 0 when every fragment is closed.
   int pinchedFacesLeft = 0;
+  // Pinch passes of the last rebuildTopology as the rules count them, and of those the ones not run:
+  // once a pass starts from the anchors of an earlier one, the passes cycle and the last is run at once.
+  int pinchPasses = 0, pinchPassesSkipped = 0;
 
   void initialise(const std::vector<Vec3>& rest, const std::vector<Tet>& tets, const std::vector<Tri>& boundary);
 
@@ -155,6 +160,12 @@ struct FractureGeometry {
   // (fracture_detail::anchorPiecesInEveryGroup).
   void rebuildTopology(const ParticleMemberships& memberships, const std::vector<Vec3>& particleRest,
                        const std::vector<int>* particleGroup = nullptr);
+
+  // For tests: a pass to run instead of rebuildTopology's own (the from-scratch reference, so that a
+  // copy of a body stepped with it checks a real run step by step). Null in every body.
+  using TopologyPass = void (*)(FractureGeometry&, const ParticleMemberships&, const std::vector<Vec3>&,
+                                const std::vector<int>*);
+  TopologyPass topologyPassOverride = nullptr;
 
   // Rebuilds nodePieces, originPieces and faceNeighbour from pieces and origin (after a snapshot
   // restore; also the from-scratch reference for the incremental updates).

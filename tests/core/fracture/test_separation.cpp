@@ -13,12 +13,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <filesystem>
-#include <fstream>
 #include <stdexcept>
 #include <string>
-#include <unistd.h>
 
 #include "body/body_internals.h"
 #include "bunny_mesh.h"
@@ -30,37 +26,22 @@
 #include "cleave/tetrahedralize.h"
 #include "cleave/thread_pool.h"
 #include "dumbbell_pull_setup.h"
+#include "gmsh_torus.h"
 #include "fracture/fracture_step.h"
 
 using namespace cleave;
-namespace fs = std::filesystem;
 
 namespace {
 
 constexpr double kPullSeconds = 1.5;
 constexpr double kMaxEdgeStretch = 3;  // surface edge length over its rest length, at the end
 
-// A torus (major radius 0.2 m, tube radius 0.07 m) in the xy plane, meshed by the real gmsh at 0.03 m;
-// an error when gmsh is missing or fails.
-Result<TetMesh> gmshTorus() {
-  if (std::system("command -v gmsh > /dev/null 2>&1") != 0) return Error{"gmsh is not installed"};
-  const fs::path dir = fs::temp_directory_path() / ("cleave_test_separation_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  std::ofstream((dir / "torus.geo").string()) << "SetFactory(\"OpenCASCADE\");\nTorus(1) = {0, 0, 0, 0.2, 0.07};\n"
-                                                 "Mesh.CharacteristicLengthMax = 0.03;\nMesh.CharacteristicLengthMin = 0.03;\n";
-  const std::string cmd = "cd '" + dir.string() + "' && gmsh -3 -format msh41 -o torus.msh torus.geo > gmsh.log 2>&1";
-  Result<TetMesh> mesh = std::system(cmd.c_str()) == 0 ? readTetMeshFile((dir / "torus.msh").string())
-                                                       : Result<TetMesh>(Error{"gmsh failed, see " + dir.string()});
-  if (mesh) fs::remove_all(dir);
-  return mesh;
-}
-
 // The bunny, 0.48 m tall as in the bunny_ears scene, about 900 vertices (a pull of the 4.9k-vertex bunny
 // takes too long for the suite).
 Result<TetMesh> bunny() { return tetrahedralisedBunny(0.48, 900); }
 
 const TetMesh& cached(const std::string& name) {
-  static const Result<TetMesh> torus = gmshTorus();
+  static const Result<TetMesh> torus = test::gmshTorus();
   static const Result<TetMesh> bunnyMesh = bunny();
   static const Result<TetMesh> capsule = makeCapsule(0.07, 0.4, kPaperDumbbellCellSize);
   static const Result<TetMesh> dumbbell = makePaperDumbbell();
