@@ -574,6 +574,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   };
   PassCycle& cycle = scratch.passCycle;
   cycle.start(anchor);
+  std::vector<std::pair<int, int>>& adopted = scratch.adopted;  // by the last pass's adoption
   pinchPassesSkipped = 0;
   int pass = 0;
   for (;; ++pass) {
@@ -582,6 +583,13 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
       // it, with period pass − j: the last pass the cap allows starts from the anchors of pass m.
       if (const int j = cycle.repeatOf(anchor); j >= 0) {
         const int m = j + (kMaxPinchPasses - j) % (pass - j);
+        if (m == pass - 1) {
+          // The pass just run: its results stand, with its adoption undone (the last pass adopts none).
+          for (const auto& [p, before] : adopted) anchor[p] = before;
+          pinchPassesSkipped = kMaxPinchPasses + 1 - pass;
+          pass = kMaxPinchPasses;
+          break;
+        }
         cycle.replay(anchor, j, m);
         pinchPassesSkipped = kMaxPinchPasses - pass;
         pass = kMaxPinchPasses;
@@ -827,7 +835,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
       if (newlyHeld.empty()) break;
     }
     if (!any || pass >= kMaxPinchPasses) break;
-    if (!adoptPinchedParticleFreePieces(pairs, pinched, hasParticle, anchor)) break;
+    if (!adoptPinchedParticleFreePieces(pairs, pinched, hasParticle, anchor, &adopted)) break;
   }
   pinchPasses = pass + 1;
   // Surface vertices: one per class of corner slots of the last pass, numbered by their first slot

@@ -70,6 +70,7 @@ struct TopologyScratch {
   std::vector<int> clusterOffsets, clusterParticles, clusterThen;  // and the clusters now, each's match then
   std::uint32_t faceMarkStamp = 0;
   fracture_detail::PassCycle passCycle;  // the pinch passes' anchor states, to find a repeat
+  std::vector<std::pair<int, int>> adopted;  // the last pass's adoption: (piece, its anchor before)
   // cutByPlane's
   std::vector<double> nodeDistance;
   std::vector<std::uint8_t> nodeKnown, pieceMark;
@@ -127,7 +128,8 @@ struct FractureGeometry {
   // a fragment's faces, so that fragment's surface is not closed); 0 when every fragment is closed.
   int pinchedFacesLeft = 0;
   // Pinch passes of the last rebuildTopology as the rules count them, and of those the ones not run:
-  // once a pass starts from the anchors of an earlier one, the passes cycle and the last is run at once.
+  // once a pass starts from the anchors of an earlier one, the passes cycle, and the last one is run at
+  // once (or is the one just run).
   int pinchPasses = 0, pinchPassesSkipped = 0;
 
   void initialise(const std::vector<Vec3>& rest, const std::vector<Tet>& tets, const std::vector<Tri>& boundary);

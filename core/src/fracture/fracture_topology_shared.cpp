@@ -300,10 +300,11 @@ void numberSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Ve
 
 bool adoptPinchedParticleFreePieces(const FacePairs& pairs,
                                     const std::vector<std::uint8_t>& pinched, const std::vector<std::uint8_t>& hasParticle,
-                                    std::vector<int>& anchor) {
+                                    std::vector<int>& anchor, std::vector<std::pair<int, int>>* moved) {
   const int np = static_cast<int>(anchor.size());
   std::vector<int> adopt(np, -1);
-  bool moved = false;
+  if (moved) moved->clear();
+  bool any = false;
   for (size_t k = 0; k < pairs.open.size(); ++k) {
     if (!pairs.openApart[k] || !(pinched[pairs.open[k].first] || pinched[pairs.open[k].second])) continue;
     const int pa = static_cast<int>(pairs.open[k].first / 4), pb = static_cast<int>(pairs.open[k].second / 4);
@@ -313,11 +314,14 @@ bool adoptPinchedParticleFreePieces(const FacePairs& pairs,
     else if (!hasParticle[pb]) from = pb, to = pa;
     if (from < 0 || adopt[from] >= 0) continue;
     adopt[from] = anchor[to];
-    moved = true;
+    any = true;
   }
   for (int p = 0; p < np; ++p)
-    if (adopt[p] >= 0) anchor[p] = adopt[p];
-  return moved;
+    if (adopt[p] >= 0) {
+      if (moved) moved->emplace_back(p, anchor[p]);
+      anchor[p] = adopt[p];
+    }
+  return any;
 }
 
 void labelFragments(FractureGeometry& g, const FacePairs& pairs,

@@ -113,10 +113,11 @@ void anchorPiecesInEveryGroup(const std::vector<Tet>& pieces, int particleCount,
 void numberSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Vec3>& particleRest);
 
 // Where a face between two particle groups pinches the surface, the particle-free piece on it (of two, the
-// higher-numbered) takes the anchor across the face. Returns whether any piece moved.
+// higher-numbered) takes the anchor across the face. Returns whether any piece moved; with `moved`, lists
+// each moved piece and its anchor before.
 bool adoptPinchedParticleFreePieces(const FacePairs& pairs,
                                     const std::vector<std::uint8_t>& pinched, const std::vector<std::uint8_t>& hasParticle,
-                                    std::vector<int>& anchor);
+                                    std::vector<int>& anchor, std::vector<std::pair<int, int>>* moved = nullptr);
 
 // g.surfaceTriangles, surfaceKind, surfaceFragment from the faces flagged in `emitted`, in (piece, face)
 // order; faces exposed by separation (crack faces, or inner faces a crack opened) are fracture faces.
