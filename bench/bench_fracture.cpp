@@ -74,10 +74,12 @@ int main(int argc, char** argv) {
           "(part of split), vertices = surface positions, topology = surface rebuild, bullet = the rest of the "
           "world step; worst_over_median = worst step / the scene's median step; cracks/splits/pieces of the "
           "worst step; deferred = steps where a fracture budget was hit; peak_rss_mib = the scene's peak "
-          "resident set",
+          "resident set; topology_total_ms = the topology phase summed over the scene's steps, pinch_passes_skipped = "
+          "pinch passes of the topology pass not run because they repeat a cycle (summed over the steps)",
           "scene,particles,steps,frames,median_ms,p90_ms,max_ms,worst_step,worst_over_median,detect_ms,split_ms,"
           "divide_ms,vertices_ms,topology_ms,bullet_ms,predict_ms,shape_matching_ms,worst_cracks,worst_splits,"
-          "worst_pieces_divided,budget_steps,steps_over_16_7ms,fracture_events,fragments,peak_rss_mib");
+          "worst_pieces_divided,budget_steps,steps_over_16_7ms,fracture_events,fragments,peak_rss_mib,topology_total_ms,"
+          "pinch_passes_skipped");
   SerialTaskSystem serial;
   for (const SceneCase& sc : cases) {
     if (!only.empty() && only != sc.name) continue;
@@ -101,13 +103,16 @@ int main(int argc, char** argv) {
     std::vector<double> ms;
     run::WorldStepStats worst;
     int worstStep = -1, budgetSteps = 0, over = 0, events = 0;
-    long keptWhole = 0;
+    long keptWhole = 0, passesSkipped = 0;
+    double topologyTotal = 0;
     const int steps = scene->frames * scene->substeps;
     for (int k = 0; k < steps; ++k) {
       const run::WorldStepStats& st = w.step();
       ms.push_back(st.stepMs);
       events += st.fractureEvents;
       keptWhole += st.core.piecesKeptWhole;
+      topologyTotal += st.core.surfaceRebuildMs;
+      passesSkipped += st.core.pinchPassesSkipped;
       budgetSteps += (st.core.cracksDeferred > 0 || st.core.piecesDeferred > 0) ? 1 : 0;
       over += st.stepMs > 1000.0 / 60 ? 1 : 0;
       if (worstStep < 0 || st.stepMs > worst.stepMs) {
@@ -121,17 +126,17 @@ int main(int argc, char** argv) {
     const Summary s = summarize(ms);
     const StepStats& c = worst.core;
     const double bullet = std::max(0.0, worst.stepMs - corePhasesMs(c));
-    csv.row(fmt("%s,%d,%d,%d,%.4f,%.4f,%.4f,%d,%.2f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%d,%d,%d,%d,%d,%d,%.1f",
+    csv.row(fmt("%s,%d,%d,%d,%.4f,%.4f,%.4f,%d,%.2f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%d,%d,%d,%d,%d,%d,%.1f,%.1f,%ld",
                 sc.name, particles, steps, scene->frames, s.median, s.p90, s.max, worstStep, s.max / s.median,
                 c.fractureDetectionMs, c.splittingMs, c.divisionMs, c.fractureVerticesMs, c.surfaceRebuildMs, bullet,
                 c.predictMs, c.shapeMatchingMs, c.cracks, c.clustersSplit, c.piecesDivided, budgetSteps, over, events,
-                w.lastStats().fragments, static_cast<double>(peakKiB) / 1024));
+                w.lastStats().fragments, static_cast<double>(peakKiB) / 1024, topologyTotal, passesSkipped));
     std::printf("%-20s %5d particles %4d steps: median %.2f ms, worst %.2f ms at step %d (detect %.2f split %.2f "
                 "[divide %.2f] vertices %.2f topology %.2f bullet %.2f), %d over 16.7 ms, %d fragments, peak %.0f MiB, "
-                "%zu surface triangles, %ld pieces kept whole\n",
+                "%zu surface triangles, %ld pieces kept whole, topology %.0f ms in all, %ld pinch passes skipped\n",
                 sc.name, particles, steps, s.median, s.max, worstStep, c.fractureDetectionMs, c.splittingMs,
                 c.divisionMs, c.fractureVerticesMs, c.surfaceRebuildMs, bullet, over, w.lastStats().fragments,
-                static_cast<double>(peakKiB) / 1024, triangles, keptWhole);
+                static_cast<double>(peakKiB) / 1024, triangles, keptWhole, topologyTotal, passesSkipped);
     std::fflush(stdout);
   }
   return 0;

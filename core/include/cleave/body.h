@@ -35,6 +35,7 @@ struct StepStats {
   int piecesKeptWhole = 0;            // crossed pieces not divided: their tet held the bound on pieces per tet
   int pinchedFacesLeft = 0;           // surface faces left pinched by this step's topology pass: some fragment's
                                       // surface is not closed (a known defect, docs/limits.md); 0 normally
+  int pinchPassesSkipped = 0;         // pinch passes of the topology pass not run: they repeated a cycle
   int contactsIgnored = 0;            // contacts of the step refused (see ParticleContact)
 };
 

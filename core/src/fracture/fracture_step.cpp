@@ -536,6 +536,7 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
     f.surfaceStep = -1;
     s.stats.surfaceRebuildMs = msSince(t0);
     s.stats.pinchedFacesLeft = f.geometry.pinchedFacesLeft;
+    s.stats.pinchPassesSkipped = f.geometry.pinchPassesSkipped;
   } else {
     f.geometryReady = false;
   }
