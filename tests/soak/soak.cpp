@@ -1,11 +1,11 @@
 // Soak: a cleave body on the ground under repeated ball impacts, for many steps, checking that memory
 // stays flat, nothing goes non-finite, and the per-step time follows the fragment count.
 //
-// Scene: a 1 m box (7³ = 343 particles, fracture on, surfaces off, the default particle contacts with the
-// ground and the balls, per-region proxies for its own fragments) resting on a static ground; four balls
-// are thrown at it in turn, one every
-// 30 steps at 8–20 m/s. Every `--lifetime` steps the body is removed and a fresh one created, so the
-// whole lifecycle (create, fracture, proxy rebuilds, destroy) repeats many times.
+// Scene: a 1 m box (7³ = 343 particles, fracture on, surfaces off, per-region proxies; the ground and the
+// balls meet its particles instead when the default coupling has particleContacts on) resting on a static
+// ground; four balls are thrown at it in turn, one every 30 steps at 8–20 m/s. Every `--lifetime` steps
+// the body is removed and a fresh one created, so the whole lifecycle (create, fracture, proxy rebuilds,
+// destroy) repeats many times.
 //
 // Memory: VmRSS from /proc/self/status every 20 steps; pass when the peak of the last quarter is within
 // 5 % of the peak of the first quarter (after a warm-up of one body lifetime).
