@@ -137,8 +137,32 @@ void FractureBody::ignoreAtProxies(const btCollisionObject* object) {
   }
 }
 
+void FractureBody::forgetObjectsGone() {
+  if (particleObjects_.empty()) return;
+  // Pointers are only compared, never followed: an object the user deleted is still named here.
+  std::vector<const btCollisionObject*> listed(particleObjects_);
+  std::sort(listed.begin(), listed.end());
+  std::vector<std::uint8_t> present(listed.size(), 0);
+  const btCollisionObjectArray& objects = world_->getCollisionObjectArray();
+  for (int i = 0; i < objects.size(); ++i) {
+    const auto at = std::lower_bound(listed.begin(), listed.end(), static_cast<const btCollisionObject*>(objects[i]));
+    if (at != listed.end() && *at == objects[i]) present[std::size_t(at - listed.begin())] = 1;
+  }
+  const auto gone = [&](const btCollisionObject* o) {
+    return !present[std::size_t(std::lower_bound(listed.begin(), listed.end(), o) - listed.begin())];
+  };
+  for (const btCollisionObject* o : particleObjects_)
+    if (gone(o))
+      for (Proxy& p : proxies_) p.body->setIgnoreCollisionCheck(o, false);
+  particleObjects_.erase(std::remove_if(particleObjects_.begin(), particleObjects_.end(), gone), particleObjects_.end());
+}
+
 void FractureBody::findContacts(btScalar dt) {
   const auto t0 = std::chrono::steady_clock::now();
+  // Objects removed from the world since the last query: a long game that spawns and deletes bodies would
+  // otherwise grow both lists (Bullet searches the ignore list for every pair test), and a new object at a
+  // freed address would be ignored by the proxies.
+  forgetObjectsGone();
   contacts_.clear();
   const int n = body_.particleCount();
   std::vector<std::uint8_t> skip(n);

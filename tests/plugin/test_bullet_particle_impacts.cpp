@@ -167,6 +167,33 @@ BallRest dropBallOnBody(double size, double cell, double density, int rings, boo
   return r;
 }
 
+// Balls dropped one after another onto a box, each removed from the world and deleted after 10 frames: the
+// proxies forget them (Bullet searches a proxy's ignore list for every pair test, and a new object at a freed
+// address must not be ignored), while every ball still lands on the particles.
+TEST(ParticleImpacts, RemovedObjectsLeaveTheProxiesIgnoreLists) {
+  TestWorld w;
+  auto body = boxOnGround(w, 0.6, 4, 1);
+  body->addToWorld(w.world.get());
+  w.world->stepSimulation(kDt, 1, kDt);  // the ground is found: the proxies ignore it
+  ASSERT_EQ(body->proxyCount(), 1);
+  const int atStart = body->proxy(0)->getNumObjectsWithoutCollision();
+  EXPECT_EQ(atStart, 1);
+  for (int k = 0; k < 30; ++k) {
+    btRigidBody* ball = w.addBall(0.1f, 2, btVector3(btScalar(0.1 * (k % 3 - 1)), 0.75f, 0));
+    double lowest = 1e300;
+    for (int f = 0; f < 10; ++f) {
+      w.world->stepSimulation(kDt, 1, kDt);
+      lowest = std::min(lowest, double(ball->getCenterOfMassPosition().y()));
+    }
+    EXPECT_GT(lowest, 0.6 + 0.1 - 0.03) << "ball " << k << " sank into the box";
+    w.world->removeRigidBody(ball);
+    w.bodies.erase(std::find_if(w.bodies.begin(), w.bodies.end(), [&](const auto& b) { return b.get() == ball; }));
+  }
+  w.world->stepSimulation(kDt, 1, kDt);
+  ASSERT_EQ(body->proxyCount(), 1);
+  EXPECT_EQ(body->proxy(0)->getNumObjectsWithoutCollision(), atStart);
+}
+
 TEST(ParticleImpacts, DroppedBallsComeToRestOnACleaveBody) {
   struct Case {
     const char* name;

@@ -250,6 +250,7 @@ class FractureBody : public btActionInterface {
   void rememberPushedFaces();      // pushedFaces_ from the last core step
   void measureGroupVelocities(btScalar dt);  // groupVelocity_ before the core's step
   void ignoreAtProxies(const btCollisionObject* object);  // the proxies leave it to the particles
+  void forgetObjectsGone();  // particleObjects_ no longer in the world leave it and the proxies' ignore lists
   int contactSubstepsNeeded(btScalar dt) const;  // contact_substeps.cpp
   bool stepInSubstepsIfNeeded(btScalar dt);      // after beforeCoreStep; true when it stepped the substep
   void stepInContactSubsteps(btScalar dt, int count);
