@@ -2,6 +2,7 @@
 #include "cleave/bullet/fracture_body_group.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 
@@ -36,8 +37,12 @@ Result<std::unique_ptr<FractureBody>> FractureBody::create(std::shared_ptr<const
   return std::unique_ptr<FractureBody>(new FractureBody(std::move(body).value(), coupling));
 }
 
+namespace {
+std::atomic<std::uint64_t> nextSerial{1};
+}  // namespace
+
 FractureBody::FractureBody(Body body, const BulletCouplingSettings& coupling)
-    : body_(std::move(body)), coupling_(coupling) {
+    : body_(std::move(body)), coupling_(coupling), serial_(nextSerial.fetch_add(1)) {
   int groupCount = 0;
   groups_ = particleGroups(body_.clusters(), body_.particleCount(), &groupCount);
   handOffDebris();  // a body whose asset has small disconnected pieces starts with them as debris
@@ -80,7 +85,7 @@ void FractureBody::addProxy(int g, int r0, int r1) {
   info.m_friction = btScalar(coupling_.friction);
   info.m_restitution = btScalar(coupling_.restitution);
   info.m_rollingFriction = btScalar(coupling_.rollingFriction);
-  p.body = std::make_unique<OwnedRigidBody>(info);
+  p.body = std::make_unique<OwnedRigidBody>(info, serial_, true);
   btRigidBody& b = *p.body;
   // No world gravity and no gyroscopic term: only Bullet's solver may change the velocities we write.
   b.setFlags(BT_DISABLE_WORLD_GRAVITY);
@@ -174,6 +179,7 @@ void FractureBody::findContacts(btScalar dt) {
   query.rolling = coupling_.contactRolling;
   query.collisionGroup = coupling_.collisionGroup;
   query.collisionMask = coupling_.collisionMask;
+  query.self = serial_;
   std::vector<const btCollisionObject*> near;
   contactMovers_.clear();
   findParticleContacts(*world_, body_, groups_, regions_.groupCount, skip, query, contacts_, contactMovers_, &near);
@@ -325,6 +331,9 @@ void FractureBody::readProxy(int g, btScalar dt) {
   Proxy& p = proxies_[g];
   const btRigidBody& b = *p.body;
   proxyImpulse_[g] = 0;
+  p.readTransform = b.getWorldTransform();
+  p.readLinear = b.getLinearVelocity();
+  p.readAngular = b.getAngularVelocity();
   if (!b.isActive()) return;  // Bullet neither solved nor integrated it this substep
   const btVector3 lin = b.getLinearVelocity(), ang = b.getAngularVelocity();
   const btVector3 dLin = lin - p.writtenLinear, dAng = ang - p.writtenAngular;
@@ -484,6 +493,9 @@ void FractureBody::writeProxy(int g) {
   p.writtenTransform = t;
   p.writtenLinear = lin;
   p.writtenAngular = ang;
+  p.readTransform = t;  // contact substeps write between their core steps: later pushes start from here
+  p.readLinear = lin;
+  p.readAngular = ang;
 }
 
 bool FractureBody::refreshSleeping() {
@@ -654,6 +666,7 @@ void FractureBody::afterCoreStep(btScalar dt) {
     quarantine();
     return;
   }
+  for (int k = 0; k < int(proxies_.size()); ++k) takeLatePush(k);
   pushMovers(dt);
   gravityAhead_ = body_.settings().gravity * double(dt);
   setDebrisVelocities();
@@ -671,6 +684,28 @@ void FractureBody::afterCoreStep(btScalar dt) {
   if (body_.lastStepStats().clustersSplit > 0) refreshGroupsAfterFracture();
   for (int k = 0; k < int(proxies_.size()); ++k)
     if (!groupSleeping_[proxies_[k].group]) writeProxy(k);
+}
+
+void FractureBody::takeLatePush(int g) {
+  Proxy& p = proxies_[g];
+  if (groupSleeping_[p.group]) return;  // not written this substep: readProxy takes the push next
+  const btRigidBody& b = *p.body;
+  const btVector3 dLin = b.getLinearVelocity() - p.readLinear, dAng = b.getAngularVelocity() - p.readAngular;
+  const btTransform& now = b.getWorldTransform();
+  if (dLin.isZero() && dAng.isZero() && now == p.readTransform) return;
+  const Vec3 dv = toVec3(dLin), dw = toVec3(dAng);
+  const Vec3 centre = toVec3(p.readTransform.getOrigin());
+  const Vec3 shift = toVec3(now.getOrigin() - p.readTransform.getOrigin());
+  const Mat3 turn = rotationBySvd(toMat3(now.getBasis() * p.readTransform.getBasis().transpose()));
+  const std::span<const Vec3> x = body_.positions();
+  const int i0 = regions_.particleOffsets[p.regionBegin], i1 = regions_.particleOffsets[p.regionEnd];
+  for (int k = i0; k < i1; ++k) {
+    const int i = regions_.particles[k];
+    if (body_.isHeld(i)) continue;
+    body_.addVelocity(i, dv + dw.cross(x[i] - centre));
+    body_.setPosition(i, centre + shift + turn * (x[i] - centre));
+  }
+  proxyImpulse_[g] += p.mass * dv.norm();
 }
 
 }  // namespace cleave::bullet

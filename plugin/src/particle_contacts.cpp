@@ -14,13 +14,13 @@ namespace cleave::bullet {
 namespace {
 
 // The objects with contact response whose broadphase AABB overlaps a box: static and kinematic ones, and
-// dynamic rigid bodies that are not a cleave body's own.
+// dynamic rigid bodies the body meets at its particles (meetsAtParticles).
 struct Overlaps : btBroadphaseAabbCallback {
   const ContactQuery* query = nullptr;
   std::vector<const btCollisionObject*> found;
   bool process(const btBroadphaseProxy* proxy) override {
     const auto* o = static_cast<const btCollisionObject*>(proxy->m_clientObject);
-    if (!o || !o->hasContactResponse() || isCleaveOwned(*o)) return true;
+    if (!o || !o->hasContactResponse() || !meetsAtParticles(*o, query->self)) return true;
     if (!o->isStaticOrKinematicObject() && !btRigidBody::upcast(o)) return true;  // soft bodies, ghosts
     if (!hasSurfaceQuery(*o->getCollisionShape())) return true;  // left to Bullet and the proxies
     if (!((proxy->m_collisionFilterGroup & query->collisionMask) && (query->collisionGroup & proxy->m_collisionFilterMask)))
@@ -116,7 +116,12 @@ NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, doubl
 
 }  // namespace
 
-bool isCleaveOwned(const btCollisionObject& object) { return dynamic_cast<const OwnedRigidBody*>(&object) != nullptr; }
+bool meetsAtParticles(const btCollisionObject& object, std::uint64_t self) {
+  const auto* owned = dynamic_cast<const OwnedRigidBody*>(&object);
+  if (!owned) return true;
+  if (owned->ownerSerial == self) return false;
+  return !owned->isProxy || self < owned->ownerSerial;
+}
 
 void findParticleContacts(btCollisionWorld& world, const Body& body, const std::vector<int>& group, int groupCount,
                           const std::vector<std::uint8_t>& skip, const ContactQuery& query,

@@ -1,9 +1,10 @@
 // Particle contacts against the objects of a Bullet world (static, kinematic and dynamic rigid bodies that
-// are not a cleave body's own): Bullet's broadphase
+// are not the body's own, other cleave bodies' proxies and debris among them): Bullet's broadphase
 // finds the objects overlapping each fragment's bounds, surface_distance.h gives each particle within
 // reach its nearest surface point, and the core enforces them inside its passes (cleave::ParticleContact).
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include <BulletCollision/CollisionDispatch/btCollisionWorld.h>
@@ -21,6 +22,7 @@ struct ContactQuery {
   int collisionGroup = 1;     // the body's filter; an object collides when both group/mask tests pass
   int collisionMask = -1;
   double watch = 0.1;         // m: the fragments' bounds grow by this too when asking the broadphase
+  std::uint64_t self = 0;     // the querying body's serial (OwnedRigidBody::ownerSerial)
 };
 
 // Appends to `out` one contact per particle and object within reach, for particles by ascending index
@@ -36,12 +38,18 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
                           std::vector<ParticleContact>& out, std::vector<btRigidBody*>& movers,
                           std::vector<const btCollisionObject*>* objects = nullptr);
 
-// A cleave body's own rigid body (a fragment's proxy or debris): the particle contacts leave it alone.
-// Told apart by its type, so whatever a user stores in its user fields cannot change that.
+// A cleave body's own rigid body (a fragment's proxy or debris), told apart by its type, so whatever a
+// user stores in its user fields cannot change that. A body's particles never meet its own; they meet
+// another body's debris, and another body's proxy when theirs is the smaller serial (each pair of cleave
+// bodies is met once: one side's particles against the other's proxies, which Bullet then leaves alone).
 class OwnedRigidBody final : public btRigidBody {
  public:
-  using btRigidBody::btRigidBody;
+  OwnedRigidBody(const btRigidBodyConstructionInfo& info, std::uint64_t owner, bool proxy)
+      : btRigidBody(info), ownerSerial(owner), isProxy(proxy) {}
+  const std::uint64_t ownerSerial;  // FractureBody::serial() of the body that owns it
+  const bool isProxy;               // a fragment's proxy (else debris)
 };
-bool isCleaveOwned(const btCollisionObject& object);
+// Whether a body of serial `self` meets `object` at its particles, as far as cleave ownership goes.
+bool meetsAtParticles(const btCollisionObject& object, std::uint64_t self);
 
 }  // namespace cleave::bullet

@@ -30,16 +30,18 @@ struct BulletCouplingSettings {
   // mass), and the larger the fraction the deeper a dropped body dips before it rests on the margin;
   // hence off by default.
   // Contacts with Bullet's rigid bodies at the particles (off by default for now): static, kinematic and
-  // dynamic ones (not other cleave bodies). Each substep every particle within reach of such an object (what it can travel in the substep, plus
+  // dynamic ones, other cleave bodies' debris, and other cleave bodies' proxies when this body was created
+  // before them (so each pair of cleave bodies meets once). Each substep every particle within reach of such an object (what it can travel in the substep, plus
   // `margin`) gets a contact with the object's nearest surface point: closed forms for planes, boxes,
   // spheres and capsules, libccd's GJK+EPA for other convex shapes, the nearest child of a compound, the
   // nearest triangle of a triangle mesh or heightfield.
   // The core enforces them inside its shape-matching passes (non-penetration, Coulomb friction with
   // `friction` × the object's; no restitution), so the particles that touch stop at once and the body
   // deforms, and can break, where it lands. A dynamic body shares each push by its effective inverse mass
-  // at the point and gets the opposite impulse there (momentum exchanged exactly). The proxies ignore
-  // those objects (setIgnoreCollisionCheck), so no contact is counted twice; other cleave bodies and
-  // their debris still meet the proxies.
+  // at the point and gets the opposite impulse there (momentum exchanged exactly); a cleave body's proxy
+  // passes its push to that body's particles, rigidly. The proxies ignore those objects
+  // (setIgnoreCollisionCheck), so no contact is counted twice. Fragments of one body meet through their
+  // proxies.
   bool particleContacts = false;
   // m: rolling resistance of those contacts (ParticleContact::rolling) and of the couple between a dynamic
   // body and each fragment it touches (their relative spin cut by up to this × the normal impulse).

@@ -210,6 +210,10 @@ class FractureBody : public btActionInterface {
     btTransform writtenTransform;   // what was written, to tell Bullet's changes from ours
     btVector3 writtenLinear{0, 0, 0};   // m/s, as written
     btVector3 writtenAngular{0, 0, 0};  // rad/s, as written
+    // As read before the core step: another cleave body's particles may push the proxy before it is
+    // written again (FractureBodyGroup), and that push must reach the particles.
+    btTransform readTransform = btTransform::getIdentity();
+    btVector3 readLinear{0, 0, 0}, readAngular{0, 0, 0};
     bool outOfWorld = false;        // quarantined with a non-finite transform: never added to a world
   };
 
@@ -240,6 +244,7 @@ class FractureBody : public btActionInterface {
   void readProxy(int index, btScalar dt);
   void writeProxy(int index);
   void spreadLocally(int index, const Vec3& dv, const Vec3& dw);  // impactLocality > 0
+  void takeLatePush(int index);  // a push on proxy `index` since readProxy reaches its particles
   bool refreshSleeping();  // holds or releases fragments as Bullet sleeps or wakes them; false when all sleep
   void refreshGroupsAfterFracture();
   // The single place fracture events are produced: fills events_ from the core's last step.
@@ -257,6 +262,9 @@ class FractureBody : public btActionInterface {
   void quarantine();  // the core froze: proxies become static (or leave the world), the freeze event is set
   Body body_;
   BulletCouplingSettings coupling_;
+  // Creation order (process-wide): of two cleave bodies with particle contacts, the one created first
+  // meets the other's proxies at its particles.
+  const std::uint64_t serial_;
   TaskSystem* tasks_ = &serialTaskSystem();
   FractureBodyGroup* group_ = nullptr;
   btDiscreteDynamicsWorld* world_ = nullptr;
