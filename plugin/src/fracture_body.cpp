@@ -283,10 +283,18 @@ void FractureBody::measureGroupVelocities(btScalar dt) {
     if (mass[g] > 0) groupVelocity_[g] /= mass[g];
 }
 
-void FractureBody::destroyProxies() {
-  if (world_)
-    for (Proxy& p : proxies_) world_->removeRigidBody(p.body.get());
-  proxies_.clear();  // each Proxy deletes its body before its shape
+void FractureBody::retireProxies() {
+  for (Proxy& p : proxies_) {
+    if (world_) world_->removeRigidBody(p.body.get());
+    const int i0 = regions_.particleOffsets[p.regionBegin], i1 = regions_.particleOffsets[p.regionEnd];
+    retired_.push_back({std::move(p), std::vector<int>(regions_.particles.begin() + i0, regions_.particles.begin() + i1)});
+  }
+  proxies_.clear();
+}
+
+void FractureBody::takeRetiredPushes() {
+  for (RetiredProxy& r : retired_) takePush(r.proxy, r.particles);
+  retired_.clear();  // each Proxy deletes its body before its shape
 }
 
 void FractureBody::addProxiesToWorld() {
@@ -561,7 +569,7 @@ void FractureBody::refreshGroupsAfterFracture() {
   std::vector<int> groups = particleGroups(body_.clusters(), body_.particleCount(), &groupCount);
   if (groups == groups_) return;
   for (int i = 0; i < body_.particleCount(); ++i) body_.setHeld(i, Body::Hold::Asleep, false);  // a break wakes all
-  destroyProxies();
+  retireProxies();
   groups_ = std::move(groups);
   handOffDebris();
   buildProxies();
@@ -639,6 +647,7 @@ bool FractureBody::beforeCoreStep(btScalar dt) {
     quarantine();
     return false;
   }
+  takeRetiredPushes();
   for (int g = 0; g < int(proxies_.size()); ++g) readProxy(g, dt);
   const bool awake = refreshSleeping();
   const bool debrisMoving = followDebris();  // before the step, so the step's surface has them in place
@@ -689,23 +698,29 @@ void FractureBody::afterCoreStep(btScalar dt) {
 void FractureBody::takeLatePush(int g) {
   Proxy& p = proxies_[g];
   if (groupSleeping_[p.group]) return;  // not written this substep: readProxy takes the push next
+  const int i0 = regions_.particleOffsets[p.regionBegin], i1 = regions_.particleOffsets[p.regionEnd];
+  proxyImpulse_[g] += takePush(p, std::span<const int>(regions_.particles.data() + i0, std::size_t(i1 - i0)));
+}
+
+double FractureBody::takePush(Proxy& p, std::span<const int> particles) {
   const btRigidBody& b = *p.body;
   const btVector3 dLin = b.getLinearVelocity() - p.readLinear, dAng = b.getAngularVelocity() - p.readAngular;
-  const btTransform& now = b.getWorldTransform();
-  if (dLin.isZero() && dAng.isZero() && now == p.readTransform) return;
+  const btTransform now = b.getWorldTransform();
+  if (dLin.isZero() && dAng.isZero() && now == p.readTransform) return 0;
   const Vec3 dv = toVec3(dLin), dw = toVec3(dAng);
   const Vec3 centre = toVec3(p.readTransform.getOrigin());
   const Vec3 shift = toVec3(now.getOrigin() - p.readTransform.getOrigin());
   const Mat3 turn = rotationBySvd(toMat3(now.getBasis() * p.readTransform.getBasis().transpose()));
   const std::span<const Vec3> x = body_.positions();
-  const int i0 = regions_.particleOffsets[p.regionBegin], i1 = regions_.particleOffsets[p.regionEnd];
-  for (int k = i0; k < i1; ++k) {
-    const int i = regions_.particles[k];
+  for (const int i : particles) {
     if (body_.isHeld(i)) continue;
     body_.addVelocity(i, dv + dw.cross(x[i] - centre));
     body_.setPosition(i, centre + shift + turn * (x[i] - centre));
   }
-  proxyImpulse_[g] += p.mass * dv.norm();
+  p.readTransform = now;  // taken: a later push is measured from here
+  p.readLinear = b.getLinearVelocity();
+  p.readAngular = b.getAngularVelocity();
+  return p.mass * dv.norm();
 }
 
 }  // namespace cleave::bullet

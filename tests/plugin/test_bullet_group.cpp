@@ -1,6 +1,9 @@
 // FractureBodyGroup: a world's FractureBodies stepped together (their core steps in one parallel pass)
 // give the same world, bit for bit, as each body's own action, for 1, 2 and 4 threads, while one body
-// is pulled apart and the others land on the floor and on each other.
+// is pulled apart and the others land on the floor and on each other. With particle contacts the bodies
+// meet each other at the particles, and a push reaches a member of a group after its core step, where it
+// reaches a body in its own action before (docs/coupling.md): then the group's world is the same for 1, 2
+// and 4 threads, while fractures replace the proxies the other members push.
 #include <algorithm>
 #include <cstdint>
 #include <memory>
@@ -25,9 +28,12 @@ struct GroupRun {
 // The plugin tests' pulled dumbbell (it breaks) on a floor, and beside it seven bodies (boxes of 1 and 2
 // rings, a sphere) stacked so they land on the floor and on each other; 60 substeps at 60 Hz (the
 // dumbbell splits from step 28 on, five proxy rebuilds by step 60).
-GroupRun run(TaskSystem* groupTasks) {
+GroupRun run(TaskSystem* groupTasks, bool particleContacts = false) {
   TestWorld w;
-  const PulledDumbbell scene(0.025);
+  PulledDumbbell scene(0.025);
+  scene.coupling.particleContacts = particleContacts;
+  BulletCouplingSettings coupling;
+  coupling.particleContacts = particleContacts;
   std::vector<std::unique_ptr<FractureBody>> bodies;
   bodies.push_back(scene.addTo(w));  // adds the floor too
   BodySettings s;
@@ -35,7 +41,7 @@ GroupRun run(TaskSystem* groupTasks) {
   const auto box1 = boxAsset(0.3, 3, 1), box2 = boxAsset(0.3, 3, 2), sphere = sphereAsset(1, 0.15, 0.06);
   for (int b = 0; b < 7; ++b) {
     const auto& asset = b % 3 == 0 ? box2 : b % 3 == 2 ? sphere : box1;
-    bodies.push_back(makeBody(asset, btVector3(0.6f + 0.1f * float(b % 2), 0.3f + 0.4f * float(b), 0.05f * float(b % 3)), s));
+    bodies.push_back(makeBody(asset, btVector3(0.6f + 0.1f * float(b % 2), 0.3f + 0.4f * float(b), 0.05f * float(b % 3)), s, coupling));
     bodies.back()->addToWorld(w.world.get());
   }
   std::unique_ptr<FractureBodyGroup> group;
@@ -73,6 +79,21 @@ TEST(FractureBodyGroup, EqualsEachBodysOwnActionForOneTwoAndFourThreads) {
     EXPECT_EQ(grouped.proxies, alone.proxies);
     EXPECT_EQ(grouped.debris, alone.debris);
   }
+}
+
+TEST(FractureBodyGroup, WithParticleContactsIsTheSameForOneTwoAndFourThreads) {
+  ThreadPoolTaskSystem one(1);
+  const GroupRun reference = run(&one, true);
+  EXPECT_GT(reference.rebuilds, 0);
+  EXPECT_LT(reference.lowestFaller, 0.05);
+  for (int threads : {2, 4})
+    for (int repeat = 0; repeat < 2; ++repeat) {
+      ThreadPoolTaskSystem pool(threads);
+      const GroupRun grouped = run(&pool, true);
+      EXPECT_EQ(grouped.hash, reference.hash) << threads << " threads";
+      EXPECT_EQ(grouped.proxies, reference.proxies);
+      EXPECT_EQ(grouped.debris, reference.debris);
+    }
 }
 
 TEST(FractureBodyGroup, MembersLeaveAndJoinCleanly) {

@@ -3,6 +3,7 @@
 // and the nearest point lies at the signed distance along the normal.
 #include <cstdio>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -52,6 +53,32 @@ TEST(SurfaceDistance, BoxClosedFormAgreesWithLibccd) {
     hull.addPoint(btVector3(c & 1 ? 0.4f : -0.4f, c & 2 ? 0.2f : -0.2f, c & 4 ? 0.3f : -0.3f));
   hull.setMargin(0);
   expectAgree("box", box, hull, 0.6);
+}
+
+// A proxy-like hull (a cleave body's lattice points, the margin Bullet's default) asked at its own points and
+// at points on its edges and faces, with floating-point traps on (the tests' main): libccd's simplex can
+// degenerate there and divide by zero; the query must still answer, at the surface, with a unit normal.
+TEST(SurfaceDistance, PointsOnAHullsVerticesEdgesAndFaces) {
+  btConvexHullShape hull;
+  std::vector<Vec3> points;
+  for (int i = 0; i <= 4; ++i)
+    for (int j = 0; j <= 4; ++j)
+      for (int k = 0; k <= 4; ++k) {
+        const Vec3 x = Vec3(i, j, k) * 0.1 - Vec3::Constant(0.2);
+        hull.addPoint(btVector3(btScalar(x.x()), btScalar(x.y()), btScalar(x.z())));
+        if (i % 4 == 0 || j % 4 == 0 || k % 4 == 0) points.push_back(x);  // on the surface
+      }
+  hull.setMargin(0.01f);
+  int answered = 0;
+  for (const Vec3& x : points) {
+    SurfacePoint s;
+    if (!nearestSurfacePoint(hull, x, 0.05, s)) continue;
+    ++answered;
+    EXPECT_NEAR(s.distance, -0.01, 2e-3) << x.transpose();  // the margin's depth
+    EXPECT_NEAR(s.normal.norm(), 1.0, 1e-9) << x.transpose();
+  }
+  std::printf("[hull points] %d of %zu surface points answered\n", answered, points.size());
+  EXPECT_GE(answered, int(points.size()) * 9 / 10);
 }
 
 TEST(SurfaceDistance, SphereAndCapsuleClosedFormsAgreeWithLibccd) {

@@ -238,13 +238,16 @@ class FractureBody : public btActionInterface {
   void setDebrisVelocities();  // after the core step: debris particles report their body's point velocities
   bool isDebrisGroup(int group) const;
   void buildProxies();    // from groups_ (regions_, shapes, bodies, ignore pairs); not in a world
-  void destroyProxies();  // leaves the world first
+  void retireProxies();   // leaves the world; kept in retired_ until the next beforeCoreStep
   void addProxiesToWorld();
   void addProxy(int group, int regionBegin, int regionEnd);
   void readProxy(int index, btScalar dt);
   void writeProxy(int index);
   void spreadLocally(int index, const Vec3& dv, const Vec3& dw);  // impactLocality > 0
   void takeLatePush(int index);  // a push on proxy `index` since readProxy reaches its particles
+  // The push on `proxy` since its last read moves `particles` with it (velocity and pose); N·s taken.
+  double takePush(Proxy& proxy, std::span<const int> particles);
+  void takeRetiredPushes();  // pushes on retired proxies go to the particles they covered; then deleted
   bool refreshSleeping();  // holds or releases fragments as Bullet sleeps or wakes them; false when all sleep
   void refreshGroupsAfterFracture();
   // The single place fracture events are produced: fills events_ from the core's last step.
@@ -271,6 +274,13 @@ class FractureBody : public btActionInterface {
   std::vector<int> groups_;  // particle group per particle
   ProxyRegions regions_;
   std::vector<Proxy> proxies_;
+  // Proxies a fracture replaced in the last substep, out of the world, with the particles each covered:
+  // another body that found one before the fracture may still push it in that substep.
+  struct RetiredProxy {
+    Proxy proxy;
+    std::vector<int> particles;
+  };
+  std::vector<RetiredProxy> retired_;
   std::vector<std::uint8_t> groupSleeping_;  // #groups: pinned because Bullet deactivated its proxies
   std::vector<double> proxyImpulse_;  // #proxies N·s: |impulse| read from each proxy this substep
   std::vector<int> regionProxy_;      // #R proxy of each region
