@@ -210,6 +210,10 @@ class FractureBody : public btActionInterface {
     btTransform writtenTransform;   // what was written, to tell Bullet's changes from ours
     btVector3 writtenLinear{0, 0, 0};   // m/s, as written
     btVector3 writtenAngular{0, 0, 0};  // rad/s, as written
+    // As read before the core step: another cleave body's particles may push the proxy before it is
+    // written again (FractureBodyGroup), and that push must reach the particles.
+    btTransform readTransform = btTransform::getIdentity();
+    btVector3 readLinear{0, 0, 0}, readAngular{0, 0, 0};
     bool outOfWorld = false;        // quarantined with a non-finite transform: never added to a world
   };
 
@@ -234,12 +238,16 @@ class FractureBody : public btActionInterface {
   void setDebrisVelocities();  // after the core step: debris particles report their body's point velocities
   bool isDebrisGroup(int group) const;
   void buildProxies();    // from groups_ (regions_, shapes, bodies, ignore pairs); not in a world
-  void destroyProxies();  // leaves the world first
+  void retireProxies();   // leaves the world; kept in retired_ until the next beforeCoreStep
   void addProxiesToWorld();
   void addProxy(int group, int regionBegin, int regionEnd);
   void readProxy(int index, btScalar dt);
   void writeProxy(int index);
   void spreadLocally(int index, const Vec3& dv, const Vec3& dw);  // impactLocality > 0
+  void takeLatePush(int index);  // a push on proxy `index` since readProxy reaches its particles
+  // The push on `proxy` since its last read moves `particles` with it (velocity and pose); N·s taken.
+  double takePush(Proxy& proxy, std::span<const int> particles);
+  void takeRetiredPushes();  // pushes on retired proxies go to the particles they covered; then deleted
   bool refreshSleeping();  // holds or releases fragments as Bullet sleeps or wakes them; false when all sleep
   void refreshGroupsAfterFracture();
   // The single place fracture events are produced: fills events_ from the core's last step.
@@ -257,12 +265,22 @@ class FractureBody : public btActionInterface {
   void quarantine();  // the core froze: proxies become static (or leave the world), the freeze event is set
   Body body_;
   BulletCouplingSettings coupling_;
+  // Creation order (process-wide): of two cleave bodies with particle contacts, the one created first
+  // meets the other's proxies at its particles.
+  const std::uint64_t serial_;
   TaskSystem* tasks_ = &serialTaskSystem();
   FractureBodyGroup* group_ = nullptr;
   btDiscreteDynamicsWorld* world_ = nullptr;
   std::vector<int> groups_;  // particle group per particle
   ProxyRegions regions_;
   std::vector<Proxy> proxies_;
+  // Proxies a fracture replaced in the last substep, out of the world, with the particles each covered:
+  // another body that found one before the fracture may still push it in that substep.
+  struct RetiredProxy {
+    Proxy proxy;
+    std::vector<int> particles;
+  };
+  std::vector<RetiredProxy> retired_;
   std::vector<std::uint8_t> groupSleeping_;  // #groups: pinned because Bullet deactivated its proxies
   std::vector<double> proxyImpulse_;  // #proxies N·s: |impulse| read from each proxy this substep
   std::vector<int> regionProxy_;      // #R proxy of each region
