@@ -12,7 +12,7 @@
 // Time: per quarter, mean CPU ms per step (process CPU time, so other jobs on a shared machine do not
 // count) and mean proxy count; pass when the last quarter's CPU ms per proxy is within 1.5× of the first
 // quarter's (step time grows with proxies/fragments, nothing else).
-// Usage: cleave_soak [--steps N] [--lifetime N] [--leak-check]   (defaults 20000, 2500; CTest: 8000 / 250)
+// Usage: cleave_soak [--steps N] [--lifetime N] [--leak-check]   (defaults 20000, 2500; CTest: 12000 / 250)
 // --leak-check: under ASan, whose quarantine of freed blocks grows RSS by design, only the finiteness
 // checks apply; LeakSanitizer reports leaks at exit.
 #include <ctime>

@@ -1,7 +1,8 @@
 // Tet mesh generators: a regular box, and lattice-meshed sphere, capsule and dumbbell (positions in m).
 //
-// The box is exact: a grid of cubes, each split into 6 tets around its main diagonal (Freudenthal/Kuhn
-// split), the same diagonal direction in every cube so neighbouring faces match. The curved shapes are
+// The box is exact: a grid of cubes, each split into 6 tets around a main diagonal (Freudenthal/Kuhn
+// split), mirrored from cube to cube so neighbouring faces match and the grid is mirror-symmetric about
+// every plane of corners (its masses and clusters lean no way). The curved shapes are
 // meshed from their exact signed-distance functions by the BCC lattice mesher of tetrahedralize.h
 // (cellSize = BCC cube edge, ≈ 2 vertices per cellSize³ of volume). Every result is built by buildTetMesh:
 // all tets positive, boundary closed and manifold, deterministic.

@@ -65,7 +65,10 @@ Result<TetMesh> boxMesh(const Vec3& size, const Eigen::Vector3i& n) {
   for (int k = 0; k <= n.z(); ++k)
     for (int j = 0; j <= n.y(); ++j)
       for (int i = 0; i <= n.x(); ++i) vertices.emplace_back(coord(0, i), coord(1, j), coord(2, k));
-  // Kuhn split: one tet per axis order (a, b, c), along the path 000 → e_a → e_a+e_b → 111.
+  // Kuhn split: one tet per axis order (a, b, c), along the path 000 → e_a → e_a+e_b → 111, mirrored along
+  // each axis in which the cube's index is odd, so the grid is mirror-symmetric about every vertex plane.
+  // With one diagonal for all cubes its masses and 1-ring clusters lean along it and a slab standing on
+  // its edge topples (docs/coupling.md, "A standing wall").
   const int perms[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
   std::vector<Tet> tets;
   tets.reserve(static_cast<size_t>(n.x()) * n.y() * n.z() * 6);
@@ -73,15 +76,21 @@ Result<TetMesh> boxMesh(const Vec3& size, const Eigen::Vector3i& n) {
     for (int j = 0; j < n.y(); ++j)
       for (int i = 0; i < n.x(); ++i)
         for (const auto& perm : perms) {
-          int g[3] = {i, j, k};
+          const int cube[3] = {i, j, k};
+          int g[3] = {0, 0, 0};  // the path's corner in the cube, 0 or 1 per axis
+          auto corner = [&] {
+            int q[3];
+            for (int a = 0; a < 3; ++a) q[a] = cube[a] + (cube[a] % 2 == 1 ? 1 - g[a] : g[a]);
+            return id(q[0], q[1], q[2]);
+          };
           Tet t;
-          t[0] = id(g[0], g[1], g[2]);
-          g[perm[0]] += 1;
-          t[1] = id(g[0], g[1], g[2]);
-          g[perm[1]] += 1;
-          t[2] = id(g[0], g[1], g[2]);
-          g[perm[2]] += 1;
-          t[3] = id(g[0], g[1], g[2]);
+          t[0] = corner();
+          g[perm[0]] = 1;
+          t[1] = corner();
+          g[perm[1]] = 1;
+          t[2] = corner();
+          g[perm[2]] = 1;
+          t[3] = corner();
           if (signedTetVolume(vertices[t[0]], vertices[t[1]], vertices[t[2]], vertices[t[3]]) < 0)
             std::swap(t[2], t[3]);
           tets.push_back(t);

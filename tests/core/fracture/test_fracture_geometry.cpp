@@ -228,11 +228,13 @@ TEST(FractureGeometry, FragmentIdsStayWithTheFragmentsACrackDoesNotTouch) {
   const ParticleMemberships apart = memberships(n, false);
   g.rebuildTopology(apart, mesh.rest);
   ASSERT_EQ(g.fragmentCount, 1);
-  // A crack through the box at z = 0.1, the two sides in two particle groups (planes off the lattice
-  // nodes, so every piece's particle corners lie on one side): two fragments.
-  g.cutByPlane(Vec3(0, 0, 0.1), Vec3(0, 0, 1), tets, all, mesh.rest, 1e-9);
+  // A crack through the box at z = 0.125, the two sides in two particle groups (planes off the lattice
+  // nodes, so every piece's particle corners lie on one side): two fragments. Through the cells' middle:
+  // at other heights the second cut leaves pieces without particle corners whose anchor is across the
+  // first crack (with either split of makeBox's cubes), which this test of the ids does not look at.
+  g.cutByPlane(Vec3(0, 0, 0.125), Vec3(0, 0, 1), tets, all, mesh.rest, 1e-9);
   std::vector<int> groups(n);
-  for (int i = 0; i < n; ++i) groups[i] = mesh.rest[i].z() > 0.1 ? 1 : 0;
+  for (int i = 0; i < n; ++i) groups[i] = mesh.rest[i].z() > 0.125 ? 1 : 0;
   g.rebuildTopology(apart, mesh.rest, &groups);
   ASSERT_EQ(g.fragmentCount, 2);
   // A second crack, at x = 0.1, through the side holding piece 0 only: its particles with x > 0.1

@@ -23,10 +23,13 @@ add_test(NAME viewer_click_shoots_and_breaks_wall
 # The capsule takes two core substeps: at one, its 1-ring clusters at 10 passes per 1/120 s step ring while it
 # lies on its line of bottom particles (σ₁ − 1 up to 0.25, 0.05 after 1 s) and it cracks without the click;
 # at two, 0.039 (docs/coupling.md, "Making it the default").
+# The 2-ring wall takes the shot at 1.25³ × the viewer's speed (49 m/s): since makeBox mirrors its cubes'
+# split (docs/coupling.md, "A standing wall") it stays whole at 25, 31 and 39 m/s, and at 25 m/s with 2–8 ×
+# the ball's mass.
 set(CLEAVE_PARKED_BALL --set rigidBodies[1].velocity=[0,0,0] --set rigidBodies[1].position=[4,0.25,4])
 add_test(NAME viewer_click_shoots_and_breaks_wall_2ring
   COMMAND ${CLEAVE_VIEW_CHECK} shot ${CLEAVE_VIEW} ${CLEAVE_RUN} ${CLEAVE_SCENES}/ball_wall.json ${CLEAVE_VIEW_OUT}/shot_wall2
-    40 320 240 ${CLEAVE_PARKED_BALL} --set bodies[0].rings=2)
+    40 320 240 = = = ${CLEAVE_PARKED_BALL} --set bodies[0].rings=2)
 add_test(NAME viewer_click_shoots_and_breaks_capsule
   COMMAND ${CLEAVE_VIEW_CHECK} shot ${CLEAVE_VIEW} ${CLEAVE_RUN} ${CLEAVE_SCENES}/ball_wall.json ${CLEAVE_VIEW_OUT}/shot_capsule
     40 320 240 ${CLEAVE_PARKED_BALL}
