@@ -37,7 +37,7 @@ void rebuildTopologyFromScratch(FractureGeometry& g, const ParticleMemberships& 
   std::vector<size_t> emitted;
   bool any = false;
   for (int pass = 0;; ++pass) {
-    classifyFacePairs(faces, g.faceNeighbour, g.faceTag, memberships, particleGroup, hasParticle, g.anchor, pairs, own);
+    classifyFacePairs(faces.size(), g.faceNeighbour, g.faceTag, memberships, particleGroup, hasParticle, g.anchor, pairs, own);
 
 
     // An open crack face whose vertices are all still held together elsewhere would pinch the surface
@@ -94,7 +94,7 @@ void rebuildTopologyFromScratch(FractureGeometry& g, const ParticleMemberships& 
 
   std::vector<std::uint8_t> emittedFlag(faces.size(), 0);
   for (size_t i : emitted) emittedFlag[i] = 1;
-  emitSurfaceFaces(g, faces, emittedFlag);
+  emitSurfaceFaces(g, emittedFlag);
 }
 
 }  // namespace cleave

@@ -155,7 +155,6 @@ void FractureGeometry::reserveGrowth(double headroom) {
   grow(surfaceKind, room(surfaceKind.size()));
   grow(surfaceFragment, room(surfaceFragment.size()));
   TopologyCache& c = topologyCache;
-  grow(c.faces, nf);
   grow(c.closed, nf);
   grow(c.slotClass, nf);
   grow(c.emitted, nf);
@@ -527,20 +526,16 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   if (particleGroup) fracture_detail::anchorPiecesInEveryGroup(pieces, particleCount, *particleGroup, anchor);
   TopologyCache& cache = topologyCache;
   // Pieces are only ever divided in place or appended (cutByPlane), and every piece so changed is listed.
-  bool warm = cache.valid && cache.faces.size() <= static_cast<size_t>(np) * 4;
+  bool warm = cache.valid && cache.pieceCount <= np;
   if (!warm) cache.raw.valid = false;
-  auto keyOf = [&](int p, int f) {
-    return sortedTriple(pieces[p][kTetFace[f][0]], pieces[p][kTetFace[f][1]], pieces[p][kTetFace[f][2]]);
+  cache.pieceCount = np;
+  // Face i is face i % 4 of piece i / 4; its node triple is derived where needed (a per-face copy of
+  // it cost 20 bytes a face, and its growth, copy and first touch alone took 8–19 ms in some calls).
+  const size_t nf = static_cast<size_t>(np) * 4;
+  auto faceKey = [&](size_t i) {
+    const Tet& t = pieces[i / 4];
+    return sortedTriple(t[kTetFace[i % 4][0]], t[kTetFace[i % 4][1]], t[kTetFace[i % 4][2]]);
   };
-  cache.faces.resize(static_cast<size_t>(np) * 4);
-  if (warm) {
-    for (int p : cache.changedPieces)
-      for (int f = 0; f < 4; ++f) cache.faces[4 * static_cast<size_t>(p) + f] = {keyOf(p, f), p, f};
-  } else {
-    for (int p = 0; p < np; ++p)
-      for (int f = 0; f < 4; ++f) cache.faces[4 * static_cast<size_t>(p) + f] = {keyOf(p, f), p, f};
-  }
-  const std::vector<FaceRecord>& faces = cache.faces;
 
   FacePairs& pairs = scratch.pairs;
   std::vector<std::uint8_t>& hasParticle = cache.hasParticle;  // re-derived for the pieces cut since
@@ -569,8 +564,9 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   // slots, named here by its DSU root; vertex ids are numbered once, after the last pass.
   // Set in each pass: the warm path takes the cached classes, the cold one starts from singletons.
   Dsu slots(scratch.slots, 0);
-  auto glue = [&](const FaceRecord& fa, const FaceRecord& fb) {
-    for (int n : fa.key) slots.unite(fa.piece * 4 + cornerOf(pieces[fa.piece], n), fb.piece * 4 + cornerOf(pieces[fb.piece], n));
+  auto glue = [&](size_t a, size_t b) {
+    const int pa = static_cast<int>(a / 4), pb = static_cast<int>(b / 4);
+    for (int n : faceKey(a)) slots.unite(pa * 4 + cornerOf(pieces[pa], n), pb * 4 + cornerOf(pieces[pb], n));
   };
   PassCycle& cycle = scratch.passCycle;
   cycle.start(anchor);
@@ -595,7 +591,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
         pass = kMaxPinchPasses;
       }
     }
-    classifyFacePairs(faces, faceNeighbour, faceTag, memberships, particleGroup, hasParticle, anchor, pairs, scratch,
+    classifyFacePairs(nf, faceNeighbour, faceTag, memberships, particleGroup, hasParticle, anchor, pairs, scratch,
                       &cache.raw, cache.changedPieces);
 
 
@@ -604,7 +600,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     heldClosed.assign(pairs.open.size(), 0);
     // Faces closed by the classification; nodes where that changed since the cached state.
     std::vector<std::uint8_t>& closed = scratch.closed;
-    closed.assign(faces.size(), 0);
+    closed.assign(nf, 0);
     for (const auto& [a, b] : pairs.glued) closed[a] = closed[b] = 1;
     std::vector<int> changedNodes;
     if (warm) {
@@ -619,14 +615,14 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
         }
       };
       for (int n : cache.changedNodes) list(n);
-      cache.closed.resize(faces.size(), 0);
-      for (size_t i = 0; i < faces.size(); ++i)
+      cache.closed.resize(nf, 0);
+      for (size_t i = 0; i < nf; ++i)
         if (closed[i] != cache.closed[i])
-          for (int n : faces[i].key) list(n);
+          for (int n : faceKey(i)) list(n);
       std::sort(changedNodes.begin(), changedNodes.end());
       // A slot's class holds the slots of the same node joined through closed faces around that node:
       // re-derived at the changed nodes only, each class named by its lowest slot.
-      cache.slotClass.resize(faces.size(), 0);
+      cache.slotClass.resize(nf, 0);
       std::vector<int> localParent;
       std::vector<int>& piecePosition = scratch.piecePosition;  // piece → its index around the node at hand
       piecePosition.resize(static_cast<size_t>(np));
@@ -656,23 +652,23 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
       }
       slots.parent = cache.slotClass;
     } else {
-      slots.reset(faces.size());
-      for (const auto& [a, b] : pairs.glued) glue(faces[a], faces[b]);
-      cache.slotClass.resize(faces.size());
-      for (size_t i = 0; i < faces.size(); ++i) cache.slotClass[i] = slots.find(static_cast<int>(i));  // the lowest slot
+      slots.reset(nf);
+      for (const auto& [a, b] : pairs.glued) glue(a, b);
+      cache.slotClass.resize(nf);
+      for (size_t i = 0; i < nf; ++i) cache.slotClass[i] = slots.find(static_cast<int>(i));  // the lowest slot
     }
     cache.closed.swap(closed);  // closed is not read again this pass (scratch: assigned before use)
     cache.changedPieces.clear();
     cache.changedNodes.clear();
     // Surface-face candidates: unmatched faces (always emitted) and both faces of each open pair.
-    candidatePair.assign(faces.size(), -2);
+    candidatePair.assign(nf, -2);
     for (size_t i : pairs.single) candidatePair[i] = -1;
     for (size_t k = 0; k < pairs.open.size(); ++k)
       candidatePair[pairs.open[k].first] = candidatePair[pairs.open[k].second] = static_cast<int>(k);
-    auto slotOf = [](const FaceRecord& f, int j) { return f.piece * 4 + kTetFace[f.face][j]; };
     auto rootVerts = [&](size_t i) {
-      const FaceRecord& f = faces[i];
-      return Tri{slots.find(slotOf(f, 0)), slots.find(slotOf(f, 1)), slots.find(slotOf(f, 2))};
+      const int base = static_cast<int>(i / 4) * 4;
+      const auto& corner = kTetFace[i % 4];
+      return Tri{slots.find(base + corner[0]), slots.find(base + corner[1]), slots.find(base + corner[2])};
     };
     // Both faces of an open pair are emitted unless held closed or every vertex is still shared (the
     // two faces coincide and cancel).
@@ -704,7 +700,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
       // Each face once (a mark per face instead of a sort: what follows does not depend on the order).
       touchedFaces.clear();
       std::vector<std::uint32_t>& mark = scratch.faceMark;
-      mark.resize(faces.size(), 0);
+      mark.resize(nf, 0);
       if (++scratch.faceMarkStamp == 0) {  // wrapped: start the marks afresh
         std::fill(mark.begin(), mark.end(), 0);
         scratch.faceMarkStamp = 1;
@@ -738,9 +734,10 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
       for (size_t j = 0; j < touchedFaces.size(); ++j) {
         const size_t i = touchedFaces[j];
         if (!wasEmitted[j] && !emittedFlag[i]) continue;
-        const FaceRecord& f = faces[i];
+        const Tet& t = pieces[i / 4];
+        const auto& corner = kTetFace[i % 4];
         for (int k = 0; k < 3; ++k) {
-          const int u = pieces[f.piece][kTetFace[f.face][k]], w = pieces[f.piece][kTetFace[f.face][(k + 1) % 3]];
+          const int u = t[corner[k]], w = t[corner[(k + 1) % 3]];
           touchedEdges.emplace_back(std::min(u, w), std::max(u, w));
         }
       }
@@ -786,28 +783,28 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
           emittedFlag.swap(cache.emitted);
           edgeShared.swap(cache.edgeShared);
           pinched.swap(cache.pinched);
-          emittedFlag.resize(faces.size(), 0);
-          edgeShared.resize(faces.size() * 3, 0);
-          pinched.resize(faces.size(), 0);
+          emittedFlag.resize(nf, 0);
+          edgeShared.resize(nf * 3, 0);
+          pinched.resize(nf, 0);
           pinchedCount = cache.pinchedCount;
           updateAround(changedNodes);
         } else {
-          emittedFlag.assign(faces.size(), 0);
+          emittedFlag.assign(nf, 0);
           for (size_t i : pairs.single) emittedFlag[i] = 1;
           for (size_t k = 0; k < pairs.open.size(); ++k) evaluatePair(k);
           directed.clear();
-          for (size_t i = 0; i < faces.size(); ++i)
+          for (size_t i = 0; i < nf; ++i)
             if (emittedFlag[i]) {
               const Tri t = rootVerts(i);
               for (int k = 0; k < 3; ++k) directed.push_back({{t[k], t[(k + 1) % 3]}, 3 * i + k});
             }
           std::sort(directed.begin(), directed.end());
-          edgeShared.assign(faces.size() * 3, 0);
+          edgeShared.assign(nf * 3, 0);
           for (size_t i = 1; i < directed.size(); ++i)
             if (directed[i].first == directed[i - 1].first) edgeShared[directed[i].second] = edgeShared[directed[i - 1].second] = 1;
-          pinched.assign(faces.size(), 0);
+          pinched.assign(nf, 0);
           pinchedCount = 0;
-          for (size_t i = 0; i < faces.size(); ++i) setPinched(i);
+          for (size_t i = 0; i < nf; ++i) setPinched(i);
         }
         cache.emitted = emittedFlag;
         cache.edgeShared = edgeShared;
@@ -818,7 +815,8 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
       } else {
         // Only slots at the nodes of the faces just held closed changed class.
         touchedNodes.clear();
-        for (size_t k : newlyHeld) touchedNodes.insert(touchedNodes.end(), faces[pairs.open[k].first].key.begin(), faces[pairs.open[k].first].key.end());
+        for (size_t k : newlyHeld)
+          for (int corner : kTetFace[pairs.open[k].first % 4]) touchedNodes.push_back(pieces[pairs.open[k].first / 4][corner]);
         std::sort(touchedNodes.begin(), touchedNodes.end());
         touchedNodes.erase(std::unique(touchedNodes.begin(), touchedNodes.end()), touchedNodes.end());
         updateAround(touchedNodes);
@@ -831,7 +829,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
           heldClosed[k] = 1;  // pieces of different groups never glue again
           newlyHeld.push_back(k);
         }
-      for (size_t k : newlyHeld) glue(faces[pairs.open[k].first], faces[pairs.open[k].second]);
+      for (size_t k : newlyHeld) glue(pairs.open[k].first, pairs.open[k].second);
       if (newlyHeld.empty()) break;
     }
     if (!any || pass >= kMaxPinchPasses) break;
@@ -843,7 +841,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   numberSurfaceVertices(*this, slots, particleRest);
   pinchedFacesLeft = any ? static_cast<int>(pinchedCount) : 0;
   labelFragments(*this, pairs, heldClosed, &scratch.joined);
-  emitSurfaceFaces(*this, faces, emittedFlag);
+  emitSurfaceFaces(*this, emittedFlag);
 }
 
 }  // namespace cleave

@@ -100,7 +100,7 @@ struct FractureGeometry {
   // faces whose closed/open state changed are found by comparison. Not valid = derive everything.
   struct TopologyCache {
     bool valid = false;
-    std::vector<FaceRecord> faces;            // face 4·piece + face: its sorted node triple, piece, face
+    int pieceCount = 0;                       // pieces at the last call (faces 4·piece + face)
     std::vector<std::uint8_t> closed;         // face closed by its classification
     std::vector<int> slotClass;               // corner slot 4·piece + corner → lowest slot joined to it
     std::vector<std::uint8_t> emitted;        // face on the surface

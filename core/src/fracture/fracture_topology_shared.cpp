@@ -64,7 +64,7 @@ void markChangedParticles(const ParticleMemberships& m, const std::vector<int>* 
 
 }  // namespace
 
-void classifyFacePairs(const std::vector<FaceRecord>& faces, const std::vector<std::array<int, 4>>& faceNeighbour,
+void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& faceNeighbour,
                        const std::vector<std::array<std::uint8_t, 4>>& faceTag, const ParticleMemberships& memberships,
                        const std::vector<int>* particleGroup, const std::vector<std::uint8_t>& hasParticle,
                        std::vector<int>& anchor, FacePairs& pairs, TopologyScratch& scratch,
@@ -76,7 +76,7 @@ void classifyFacePairs(const std::vector<FaceRecord>& faces, const std::vector<s
   std::vector<std::uint8_t>& particleChanged = scratch.particleChanged;
   std::vector<std::uint8_t>& stale = scratch.pieceStale;
   bool reuse = raw && raw->valid && raw->grouped == (particleGroup != nullptr) &&
-               raw->memberOffsets.size() == memberships.offsets.size() && raw->kind.size() <= faces.size();
+               raw->memberOffsets.size() == memberships.offsets.size() && raw->kind.size() <= faceCount;
   if (reuse) markChangedParticles(memberships, particleGroup, *raw, scratch);
   for (int round = 0; round < 8; ++round) {
     pairs.glued.clear();
@@ -94,9 +94,9 @@ void classifyFacePairs(const std::vector<FaceRecord>& faces, const std::vector<s
       } else {
         stale.assign(static_cast<size_t>(np), 1);
       }
-      raw->kind.resize(faces.size(), 0);
+      raw->kind.resize(faceCount, 0);
     }
-    for (size_t a = 0; a < faces.size(); ++a) {
+    for (size_t a = 0; a < faceCount; ++a) {
       const int nb = faceNeighbour[a / 4][a % 4];
       if (nb < 0) {
         pairs.single.push_back(a);
@@ -389,13 +389,13 @@ void labelFragments(FractureGeometry& g, const FacePairs& pairs,
   for (int p = 0; p < np; ++p) g.pieceFragment[p] = rootFragment[frag.find(p)];
 }
 
-void emitSurfaceFaces(FractureGeometry& g, const std::vector<FaceRecord>& faces, const std::vector<std::uint8_t>& emitted) {
+void emitSurfaceFaces(FractureGeometry& g, const std::vector<std::uint8_t>& emitted) {
   g.surfaceTriangles.clear();
   g.surfaceKind.clear();
   g.surfaceFragment.clear();
-  for (size_t i = 0; i < faces.size(); ++i) {  // faces are in (piece, face) order
+  for (size_t i = 0; i < emitted.size(); ++i) {  // faces are in (piece, face) order
     if (!emitted[i]) continue;
-    const FaceRecord& f = faces[i];
+    const FaceRecord f{{}, static_cast<int>(i / 4), static_cast<int>(i % 4)};
     g.surfaceTriangles.push_back(faceVertices(g, f));
     g.surfaceKind.push_back(g.faceTag[f.piece][f.face] == kFaceExterior ? SurfaceFaceKind::Exterior : SurfaceFaceKind::Fracture);
     g.surfaceFragment.push_back(g.pieceFragment[f.piece]);

@@ -84,13 +84,13 @@ inline Tri faceVertices(const FractureGeometry& g, const FaceRecord& f) {
   return Tri{c[kTetFace[f.face][0]], c[kTetFace[f.face][1]], c[kTetFace[f.face][2]]};
 }
 
-// Classifies every face pair, then re-anchors groups of pieces that the openings would leave without
+// Classifies every face pair (faces 0 .. faceCount − 1, face i being face i % 4 of piece i / 4), then re-anchors groups of pieces that the openings would leave without
 // any particle corner (slivers between cracks) to the neighbour across their first open face, and
 // classifies again (at most 8 rounds; each only merges such orphans). Within one particle group a crack
 // opens only as a slit (Kruskal order over the faces, deterministic). Updates `anchor` in place.
 // With `raw`, the raw pair kinds are taken from it where still valid and it is brought up to date;
 // `changedPieces` lists the pieces whose faces or neighbours changed since it was (cutByPlane's list).
-void classifyFacePairs(const std::vector<FaceRecord>& faces, const std::vector<std::array<int, 4>>& faceNeighbour,
+void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& faceNeighbour,
                        const std::vector<std::array<std::uint8_t, 4>>& faceTag, const ParticleMemberships& memberships,
                        const std::vector<int>* particleGroup, const std::vector<std::uint8_t>& hasParticle,
                        std::vector<int>& anchor, FacePairs& pairs, TopologyScratch& scratch,
@@ -119,9 +119,9 @@ bool adoptPinchedParticleFreePieces(const FacePairs& pairs,
                                     const std::vector<std::uint8_t>& pinched, const std::vector<std::uint8_t>& hasParticle,
                                     std::vector<int>& anchor, std::vector<std::pair<int, int>>* moved = nullptr);
 
-// g.surfaceTriangles, surfaceKind, surfaceFragment from the faces flagged in `emitted`, in (piece, face)
-// order; faces exposed by separation (crack faces, or inner faces a crack opened) are fracture faces.
-void emitSurfaceFaces(FractureGeometry& g, const std::vector<FaceRecord>& faces, const std::vector<std::uint8_t>& emitted);
+// g.surfaceTriangles, surfaceKind, surfaceFragment from the faces flagged in `emitted` (face i: face i % 4
+// of piece i / 4), in (piece, face) order; faces exposed by separation (crack faces, or inner faces a crack opened) are fracture faces.
+void emitSurfaceFaces(FractureGeometry& g, const std::vector<std::uint8_t>& emitted);
 
 // g.pieceFragment / g.fragmentCount: pieces joined by closed or held-closed faces. Ids are stable: a
 // fragment keeps the id its pieces had (g.pieceFragment on entry; a split fragment keeps it on the part
