@@ -568,6 +568,21 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     const int pa = static_cast<int>(a / 4), pb = static_cast<int>(b / 4);
     for (int n : faceKey(a)) slots.unite(pa * 4 + cornerOf(pieces[pa], n), pb * 4 + cornerOf(pieces[pb], n));
   };
+  // Swaps the working pass outputs with scratch.previousPass.
+  auto rotatePassOutputs = [&] {
+    TopologyScratch::PassOutputs& o = scratch.previousPass;
+    std::swap(pairs.glued, o.pairs.glued);
+    std::swap(pairs.open, o.pairs.open);
+    std::swap(pairs.openApart, o.pairs.openApart);
+    std::swap(pairs.single, o.pairs.single);
+    scratch.joined.swap(o.joined);
+    scratch.slots.swap(o.slots);
+    heldClosed.swap(o.heldClosed);
+    emittedFlag.swap(o.emitted);
+    scratch.adopted.swap(o.adopted);
+    std::swap(pinchedCount, o.pinchedCount);
+    std::swap(any, o.pinchedLeft);
+  };
   PassCycle& cycle = scratch.passCycle;
   cycle.start(anchor);
   std::vector<std::pair<int, int>>& adopted = scratch.adopted;  // by the last pass's adoption
@@ -579,8 +594,14 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
       // it, with period pass − j: the last pass the cap allows starts from the anchors of pass m.
       if (const int j = cycle.repeatOf(anchor); j >= 0) {
         const int m = j + (kMaxPinchPasses - j) % (pass - j);
-        if (m == pass - 1) {
-          // The pass just run: its results stand, with its adoption undone (the last pass adopts none).
+        if (m == pass - 1 || (m == pass - 2 && pass >= 2)) {
+          // The last pass repeats one already run (the one just run, or in a cycle of period 2 the
+          // one before it): its outputs stand, with the anchors it left before adopting (the last pass
+          // adopts none). The pass just run swapped its outputs out after adopting; the one before
+          // has them in the working arrays, and its anchors are those the pass just run started from
+          // with its own adoption undone.
+          if (m == pass - 1) rotatePassOutputs();
+          else cycle.replay(anchor, j, pass - 1);
           for (const auto& [p, before] : adopted) anchor[p] = before;
           pinchPassesSkipped = kMaxPinchPasses + 1 - pass;
           pass = kMaxPinchPasses;
@@ -834,6 +855,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     }
     if (!any || pass >= kMaxPinchPasses) break;
     if (!adoptPinchedParticleFreePieces(pairs, pinched, hasParticle, anchor, &adopted)) break;
+    rotatePassOutputs();  // the next pass writes into the arrays of the pass before this one
   }
   pinchPasses = pass + 1;
   // Surface vertices: one per class of corner slots of the last pass, numbered by their first slot

@@ -70,7 +70,18 @@ struct TopologyScratch {
   std::vector<int> clusterOffsets, clusterParticles, clusterThen;  // and the clusters now, each's match then
   std::uint32_t faceMarkStamp = 0;
   fracture_detail::PassCycle passCycle;  // the pinch passes' anchor states, to find a repeat
-  std::vector<std::pair<int, int>> adopted;  // the last pass's adoption: (piece, its anchor before)
+  // What a pinch pass leaves for the steps after the passes. Swapped with the working arrays at the end
+  // of every pass that adopts (no copy), so it holds the last pass's and they the one before.
+  struct PassOutputs {
+    FacePairs pairs;
+    std::vector<int> joined, slots;                   // the slit rule's union-find, the slot classes
+    std::vector<std::uint8_t> heldClosed, emitted;
+    std::vector<std::pair<int, int>> adopted;         // its adoption: (piece, its anchor before)
+    long pinchedCount = 0;
+    bool pinchedLeft = false;
+  };
+  PassOutputs previousPass;
+  std::vector<std::pair<int, int>> adopted;  // a pass's adoption: (piece, its anchor before)
   // cutByPlane's
   std::vector<double> nodeDistance;
   std::vector<std::uint8_t> nodeKnown, pieceMark;
