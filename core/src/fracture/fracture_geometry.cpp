@@ -529,8 +529,8 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   bool warm = cache.valid && cache.pieceCount <= np;
   if (!warm) cache.raw.valid = false;
   cache.pieceCount = np;
-  // Face i is face i % 4 of piece i / 4; its node triple is derived where needed (a per-face copy of
-  // it cost 20 bytes a face, and its growth, copy and first touch alone took 8–19 ms in some calls).
+  // Face i is face i % 4 of piece i / 4; its node triple is derived where needed (a per-face copy
+  // of it cost more in growth and first-touch page faults than deriving it does).
   const size_t nf = static_cast<size_t>(np) * 4;
   auto faceKey = [&](size_t i) {
     const Tet& t = pieces[i / 4];

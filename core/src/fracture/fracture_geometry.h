@@ -70,8 +70,8 @@ struct TopologyScratch {
   std::vector<int> clusterOffsets, clusterParticles, clusterThen;  // and the clusters now, each's match then
   std::uint32_t faceMarkStamp = 0;
   fracture_detail::PassCycle passCycle;  // the pinch passes' anchor states, to find a repeat
-  // What a pinch pass leaves for the steps after the passes. Swapped with the working arrays at the end
-  // of every pass that adopts (no copy), so it holds the last pass's and they the one before.
+  // What a pinch pass leaves for the steps after the passes. Swapped with the working arrays after every
+  // pass that adopts (no copy): it then holds that pass's outputs, and they the pass's before it.
   struct PassOutputs {
     FacePairs pairs;
     std::vector<int> joined, slots;                   // the slit rule's union-find, the slot classes
@@ -105,7 +105,7 @@ struct FractureGeometry {
   std::vector<std::array<int, 4>> faceNeighbour;
   int cutCount = 0;                           // planes applied
 
-  // What rebuildTopology keeps between calls so that the next call re-derives the faces' keys, the
+  // What rebuildTopology keeps between calls so that the next call re-derives the raw pair kinds, the
   // surface vertices and the surface faces only around what changed (before the pinch rounds: the
   // rounds start from the same state each call). cutByPlane records the pieces and nodes it changes;
   // faces whose closed/open state changed are found by comparison. Not valid = derive everything.
