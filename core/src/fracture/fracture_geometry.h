@@ -70,7 +70,18 @@ struct TopologyScratch {
   std::vector<int> clusterOffsets, clusterParticles, clusterThen;  // and the clusters now, each's match then
   std::uint32_t faceMarkStamp = 0;
   fracture_detail::PassCycle passCycle;  // the pinch passes' anchor states, to find a repeat
-  std::vector<std::pair<int, int>> adopted;  // the last pass's adoption: (piece, its anchor before)
+  // What a pinch pass leaves for the steps after the passes. Swapped with the working arrays after every
+  // pass that adopts (no copy): it then holds that pass's outputs, and they the pass's before it.
+  struct PassOutputs {
+    FacePairs pairs;
+    std::vector<int> joined, slots;                   // the slit rule's union-find, the slot classes
+    std::vector<std::uint8_t> heldClosed, emitted;
+    std::vector<std::pair<int, int>> adopted;         // its adoption: (piece, its anchor before)
+    long pinchedCount = 0;
+    bool pinchedLeft = false;
+  };
+  PassOutputs previousPass;
+  std::vector<std::pair<int, int>> adopted;  // a pass's adoption: (piece, its anchor before)
   // cutByPlane's
   std::vector<double> nodeDistance;
   std::vector<std::uint8_t> nodeKnown, pieceMark;
@@ -94,13 +105,13 @@ struct FractureGeometry {
   std::vector<std::array<int, 4>> faceNeighbour;
   int cutCount = 0;                           // planes applied
 
-  // What rebuildTopology keeps between calls so that the next call re-derives the faces' keys, the
+  // What rebuildTopology keeps between calls so that the next call re-derives the raw pair kinds, the
   // surface vertices and the surface faces only around what changed (before the pinch rounds: the
   // rounds start from the same state each call). cutByPlane records the pieces and nodes it changes;
   // faces whose closed/open state changed are found by comparison. Not valid = derive everything.
   struct TopologyCache {
     bool valid = false;
-    std::vector<FaceRecord> faces;            // face 4·piece + face: its sorted node triple, piece, face
+    int pieceCount = 0;                       // pieces at the last call (faces 4·piece + face)
     std::vector<std::uint8_t> closed;         // face closed by its classification
     std::vector<int> slotClass;               // corner slot 4·piece + corner → lowest slot joined to it
     std::vector<std::uint8_t> emitted;        // face on the surface
