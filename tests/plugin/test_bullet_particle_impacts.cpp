@@ -16,6 +16,7 @@
 #include "cleave/mesh_generators.h"
 #include "cleave/mesh_io.h"
 #include "plugin_test_world.h"
+#include "tetgen_box.h"
 
 namespace cleave::bullet::test {
 namespace {
@@ -304,23 +305,7 @@ TEST(ParticleImpacts, UserIndicesOnTheProxiesChangeNothing) {
 
 // A 1 × 1 × 0.2 m slab meshed by the real tetgen (`-pq1.4a0.0005`: edges 0.115 m long on average, up to
 // 0.23 m, wider than the ball below); an error when tetgen is missing or fails.
-Result<TetMesh> tetgenSlab() {
-  if (std::system("command -v tetgen > /dev/null 2>&1") != 0) return Error{"tetgen is not installed"};
-  const fs::path dir = fs::temp_directory_path() / ("cleave_test_tunnel_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  std::ofstream out((dir / "slab.poly").string());
-  out << "8 3 0 0\n";
-  for (int k = 0; k < 8; ++k)
-    out << k + 1 << ' ' << ((k & 1) ? 0.5 : -0.5) << ' ' << ((k & 2) ? 0.5 : -0.5) << ' '
-        << ((k & 4) ? 0.1 : -0.1) << '\n';
-  out << "6 0\n1\n4 1 2 4 3\n1\n4 5 6 8 7\n1\n4 1 2 6 5\n1\n4 3 4 8 7\n1\n4 1 3 7 5\n1\n4 2 4 8 6\n0\n0\n";
-  out.close();
-  const std::string cmd = "cd '" + dir.string() + "' && tetgen -pq1.4a0.0005 slab.poly > tetgen.log 2>&1";
-  Result<TetMesh> mesh = std::system(cmd.c_str()) == 0 ? readTetGen((dir / "slab.1").string())
-                                                       : Result<TetMesh>(Error{"tetgen failed, see " + dir.string()});
-  if (mesh) fs::remove_all(dir);
-  return mesh;
-}
+Result<TetMesh> tetgenSlab() { return cleave::test::tetgenBox(Vec3(1, 1, 0.2), 0.0005, "tunnel"); }
 
 enum class Throw { Stays, BreaksThrough, Passes };
 const char* name(Throw t) {
