@@ -273,6 +273,7 @@ bullet::BulletCouplingSettings readCoupling(JsonObject& parent) {
   c.contactRolling = number(o, "contactRolling", c.contactRolling, C::contactRolling);
   c.contactTravel = number(o, "contactTravel", c.contactTravel, C::contactTravel);
   c.maxContactSubsteps = integer(o, "maxContactSubsteps", c.maxContactSubsteps, C::maxContactSubsteps);
+  c.contactLock = number(o, "contactLock", c.contactLock, C::contactLock);
   c.impactLocality = number(o, "impactLocality", c.impactLocality, C::impactLocality);
   c.impactRadius = number(o, "impactRadius", c.impactRadius, C::impactRadius);
   c.debrisMaxParticles = integer(o, "debrisMaxParticles", c.debrisMaxParticles, C::debrisMaxParticles);

@@ -55,7 +55,10 @@ void FractureBody::stepInContactSubsteps(btScalar dt, int count) {
   int k = 0;
   for (; k < count && !frozen_; ++k) {
     for (btRigidBody* b : movers) moveBy(*b, h);
-    if (coupling_.particleContacts) findContacts(btScalar(h));
+    if (coupling_.particleContacts) {
+      findContacts(btScalar(h));
+      lockCompression(btScalar(h));
+    }
     queryMs += contactQueryMs_;
     if (std::any_of(contactMovers_.begin(), contactMovers_.end(), [](const btRigidBody* b) { return b; }))
       measureGroupVelocities(btScalar(h));

@@ -19,6 +19,7 @@ Result<void> validateCouplingSettings(const BulletCouplingSettings& s) {
       {"contactRolling", R::contactRolling, s.contactRolling},
       {"contactTravel", R::contactTravel, s.contactTravel},
       {"maxContactSubsteps", R::maxContactSubsteps, double(s.maxContactSubsteps)},
+      {"contactLock", R::contactLock, s.contactLock},
       {"impactLocality", R::impactLocality, s.impactLocality},
       {"impactRadius", R::impactRadius, s.impactRadius},
       {"margin", R::margin, s.margin},

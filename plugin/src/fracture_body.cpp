@@ -10,6 +10,7 @@
 #include <LinearMath/btTransformUtil.h>
 
 #include "cleave/rotation.h"
+#include "compression_lock.h"
 #include "face_contacts.h"
 #include "hull_plane_contacts.h"
 #include "particle_contacts.h"
@@ -256,6 +257,43 @@ void FractureBody::pushMovers(btScalar dt) {
     b.setInterpolationAngularVelocity(b.getAngularVelocity());
     b.activate();
   }
+}
+
+bool FractureBody::lockCompression(btScalar dt) {
+  std::vector<Vec3> change;
+  const std::vector<CompressionLock> locks =
+      compressionLocks(body_, groups_, contacts_, contactMovers_, coupling_.contactLock, double(dt), change);
+  bool changed = !locks.empty();
+  for (int i = 0; i < body_.particleCount(); ++i)
+    if (!change[std::size_t(i)].isZero()) {
+      body_.addVelocity(i, change[std::size_t(i)]);
+      changed = true;
+    }
+  if (!changed) return false;
+  const double h = double(dt);
+  const std::span<const Vec3> x = body_.positions();
+  for (const CompressionLock& l : locks) {
+    // The body: its velocities changed, its pose moved as the changed velocities move it over the step (Bullet has
+    // integrated it already), as pushMovers does.
+    btRigidBody& b = *l.body;
+    const Vec3 dv = l.bodyLinear, dw = l.bodyAngular;
+    b.setLinearVelocity(toBt(toVec3(b.getLinearVelocity()) + dv));
+    b.setAngularVelocity(toBt(toVec3(b.getAngularVelocity()) + dw));
+    const btTransform& t = b.getWorldTransform();
+    const Vec3 turned = dw * h;
+    const Mat3 turn = turned.norm() > 0 ? Mat3(Eigen::AngleAxisd(turned.norm(), turned.normalized())) : Mat3::Identity();
+    const btTransform moved(toBtBasis(turn * toMat3(t.getBasis())), toBt(toVec3(t.getOrigin()) + dv * h));
+    b.setWorldTransform(moved);
+    b.setInterpolationWorldTransform(moved);
+    b.setInterpolationLinearVelocity(b.getLinearVelocity());
+    b.setInterpolationAngularVelocity(b.getAngularVelocity());
+    b.activate();
+    // The fragment: the opposite impulse, as a rigid velocity change of its particles.
+    for (int i = 0; i < body_.particleCount(); ++i)
+      if (groups_[std::size_t(i)] == l.group && !body_.isHeld(i)) body_.addVelocity(i, l.linear + l.spin.cross(x[i] - l.centre));
+  }
+  findContacts(dt);
+  return true;
 }
 
 void FractureBody::measureGroupVelocities(btScalar dt) {
@@ -643,7 +681,10 @@ bool FractureBody::beforeCoreStep(btScalar dt) {
       body_.setSettings(s);
     }
   }
-  if (coupling_.particleContacts) findContacts(dt);
+  if (coupling_.particleContacts) {
+    findContacts(dt);
+    lockCompression(dt);
+  }
   if (std::any_of(contactMovers_.begin(), contactMovers_.end(), [](const btRigidBody* b) { return b; }))
     measureGroupVelocities(dt);
   return true;

@@ -51,6 +51,14 @@ struct BulletCouplingSettings {
   // moves on over it; so a fast small ball meets the surface a fraction of its size at a time. 0: off.
   double contactTravel = 0.5;   // dimensionless: a fraction of the moving body's bounding radius
   int maxContactSubsteps = 64;  // contact substeps per Bullet substep, ≥ 1
+  // Heavy dynamic bodies at the particles: once a dynamic Bullet body has dented a fragment by this
+  // fraction of its own depth along the contacts' mean normal (measured against the fragment's best rigid
+  // fit to its rest shape) and still closes on it, it stops moving relative to the fragment's rigid motion
+  // at the contact, and the dented particles stop moving on into the fragment: inelastic impulses, momentum
+  // exchanged exactly, kinetic energy never gained (a locking material; compression_lock.h). Without it a
+  // ball as heavy as a soft body pushes its front through it (the body's passes cannot carry the ball's
+  // momentum away fast enough). 0: off.
+  double contactLock = 0.25;  // dimensionless: a fraction of the moving body's depth
   double impactLocality = 0;   // 0..1, dimensionless (ignored with proxyPerRegion, whose proxies are local already)
   double impactRadius = 0.25;  // m
   double margin = 0.01;      // m: collision margin of the proxy hulls (Bullet's default 0.04 floats bodies)
@@ -95,6 +103,7 @@ inline constexpr SettingRange minRegionParticles{1, 1e6};
 inline constexpr SettingRange contactRolling{0, 1};            // m
 inline constexpr SettingRange contactTravel{0, 1e3};            // (0: off)
 inline constexpr SettingRange maxContactSubsteps{1, 4096};
+inline constexpr SettingRange contactLock{0, 1e3};               // (0: off)
 inline constexpr SettingRange impactLocality{0, 1};
 inline constexpr SettingRange impactRadius{0, 1e6, true};     // m
 inline constexpr SettingRange margin{0, 1};                   // m

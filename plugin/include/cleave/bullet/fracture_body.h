@@ -248,6 +248,9 @@ class FractureBody : public btActionInterface {
   void findContacts(btScalar dt);  // contacts_ for the coming step (particleContacts)
   void pushMovers(btScalar dt);    // the contacts' opposite impulses to the dynamic bodies they touch
   void rememberPushedFaces();      // pushedFaces_ from the last core step
+  // Before a core step: the compression locks of the contacts found (compression_lock.h) to the bodies and
+  // fragments, then the contacts found again (the bodies moved); false when none acted.
+  bool lockCompression(btScalar dt);
   void measureGroupVelocities(btScalar dt);  // groupVelocity_ before the core's step
   void ignoreAtProxies(const btCollisionObject* object);  // the proxies leave it to the particles
   void forgetObjectsGone();  // particleObjects_ no longer in the world leave it and the proxies' ignore lists
