@@ -39,7 +39,25 @@ Result<std::unique_ptr<FractureBody>> FractureBody::create(std::shared_ptr<const
 }
 
 namespace {
+
 std::atomic<std::uint64_t> nextSerial{1};
+
+// A dynamic body's velocities change by (dv, dw) after Bullet integrated its substep of h: its pose moves
+// as the changed velocities would have moved it.
+void changeVelocity(btRigidBody& b, const Vec3& dv, const Vec3& dw, double h) {
+  b.setLinearVelocity(toBt(toVec3(b.getLinearVelocity()) + dv));
+  b.setAngularVelocity(toBt(toVec3(b.getAngularVelocity()) + dw));
+  const btTransform& t = b.getWorldTransform();
+  const Vec3 turned = dw * h;
+  const Mat3 turn = turned.norm() > 0 ? Mat3(Eigen::AngleAxisd(turned.norm(), turned.normalized())) : Mat3::Identity();
+  const btTransform moved(toBtBasis(turn * toMat3(t.getBasis())), toBt(toVec3(t.getOrigin()) + dv * h));
+  b.setWorldTransform(moved);
+  b.setInterpolationWorldTransform(moved);
+  b.setInterpolationLinearVelocity(b.getLinearVelocity());
+  b.setInterpolationAngularVelocity(b.getAngularVelocity());
+  b.activate();
+}
+
 }  // namespace
 
 FractureBody::FractureBody(Body body, const BulletCouplingSettings& coupling)
@@ -251,17 +269,7 @@ void FractureBody::pushMovers(btScalar dt) {
     btRigidBody& b = *p.body;
     const Vec3 dv = toVec3(b.getLinearFactor()).cwiseProduct(p.linear) * double(b.getInvMass());
     const Vec3 dw = toVec3(b.getAngularFactor()).cwiseProduct(toMat3(b.getInvInertiaTensorWorld()) * p.angular);
-    b.setLinearVelocity(toBt(toVec3(b.getLinearVelocity()) + dv));
-    b.setAngularVelocity(toBt(toVec3(b.getAngularVelocity()) + dw));
-    const btTransform& t = b.getWorldTransform();
-    const Vec3 turned = dw * h;
-    const Mat3 turn = turned.norm() > 0 ? Mat3(Eigen::AngleAxisd(turned.norm(), turned.normalized())) : Mat3::Identity();
-    const btTransform moved(toBtBasis(turn * toMat3(t.getBasis())), toBt(toVec3(t.getOrigin()) + dv * h));
-    b.setWorldTransform(moved);
-    b.setInterpolationWorldTransform(moved);
-    b.setInterpolationLinearVelocity(b.getLinearVelocity());
-    b.setInterpolationAngularVelocity(b.getAngularVelocity());
-    b.activate();
+    changeVelocity(b, dv, dw, h);
   }
 }
 
@@ -279,21 +287,7 @@ bool FractureBody::lockCompression(btScalar dt) {
   const double h = double(dt);
   const std::span<const Vec3> x = body_.positions();
   for (const CompressionLock& l : locks) {
-    // The body: its velocities changed, its pose moved as the changed velocities move it over the step (Bullet has
-    // integrated it already), as pushMovers does.
-    btRigidBody& b = *l.body;
-    const Vec3 dv = l.bodyLinear, dw = l.bodyAngular;
-    b.setLinearVelocity(toBt(toVec3(b.getLinearVelocity()) + dv));
-    b.setAngularVelocity(toBt(toVec3(b.getAngularVelocity()) + dw));
-    const btTransform& t = b.getWorldTransform();
-    const Vec3 turned = dw * h;
-    const Mat3 turn = turned.norm() > 0 ? Mat3(Eigen::AngleAxisd(turned.norm(), turned.normalized())) : Mat3::Identity();
-    const btTransform moved(toBtBasis(turn * toMat3(t.getBasis())), toBt(toVec3(t.getOrigin()) + dv * h));
-    b.setWorldTransform(moved);
-    b.setInterpolationWorldTransform(moved);
-    b.setInterpolationLinearVelocity(b.getLinearVelocity());
-    b.setInterpolationAngularVelocity(b.getAngularVelocity());
-    b.activate();
+    changeVelocity(*l.body, l.bodyLinear, l.bodyAngular, h);  // the body, as pushMovers does
     // The fragment: the opposite impulse, as a rigid velocity change of its particles.
     for (int i = 0; i < body_.particleCount(); ++i)
       if (groups_[std::size_t(i)] == l.group && !body_.isHeld(i)) body_.addVelocity(i, l.linear + l.spin.cross(x[i] - l.centre));

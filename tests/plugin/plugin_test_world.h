@@ -102,6 +102,21 @@ inline BodySettings brittleWallSettings() {
   return s;
 }
 
+// Free space: no gravity (the momentum tests).
+inline BodySettings weightless() {
+  BodySettings s;
+  s.gravity = Vec3::Zero();
+  return s;
+}
+
+// Particle contacts on, sleeping off.
+inline BulletCouplingSettings awakeAtParticles() {
+  BulletCouplingSettings c;
+  c.particleContacts = true;
+  c.sleeping = false;
+  return c;
+}
+
 inline std::unique_ptr<FractureBody> makeBody(std::shared_ptr<const BodyAsset> asset, const btVector3& origin,
                                               const BodySettings& settings = {},
                                               const BulletCouplingSettings& coupling = {}) {

@@ -64,11 +64,8 @@ void throwAt(const Throw& t, double speed, double offset, bool grouped) {
   SCOPED_TRACE(std::string(t.name) + ", " + std::to_string(speed) + " m/s, offset " + std::to_string(offset) +
                (grouped ? ", grouped" : ", own actions"));
   TestWorld w(false, btVector3(0, 0, 0));
-  BodySettings settings;
-  settings.gravity = Vec3::Zero();
-  BulletCouplingSettings coupling;
-  coupling.particleContacts = true;
-  coupling.sleeping = false;
+  const BodySettings settings = weightless();
+  const BulletCouplingSettings coupling = awakeAtParticles();
   auto target = makeBody(t.target, btVector3(0, 0, 0), settings, coupling);
   double face = -1e300, back = 1e300;
   for (const Vec3& x : target->positions()) face = std::max(face, x.x());

@@ -56,11 +56,8 @@ struct Hit {
 // `speed`, `offset` m off the body's centre line (in y), from 1 cm beyond its farthest particle in x.
 Hit throwBall(std::shared_ptr<const BodyAsset> asset, double ratio, double speed, double offset, int substeps) {
   TestWorld w(false, btVector3(0, 0, 0));
-  BodySettings settings;
-  settings.gravity = Vec3::Zero();
-  BulletCouplingSettings coupling;
-  coupling.particleContacts = true;
-  coupling.sleeping = false;
+  const BodySettings settings = weightless();
+  const BulletCouplingSettings coupling = awakeAtParticles();
   auto body = makeBody(std::move(asset), btVector3(0, 0, 0), settings, coupling);
   double bodyMass = 0, face = -1e300;
   for (double m : body->body().masses()) bodyMass += m;
