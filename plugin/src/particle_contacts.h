@@ -46,7 +46,7 @@ class OwnedRigidBody final : public btRigidBody {
  public:
   OwnedRigidBody(const btRigidBodyConstructionInfo& info, std::uint64_t owner, bool proxy)
       : btRigidBody(info), ownerSerial(owner), isProxy(proxy) {}
-  const std::uint64_t ownerSerial;  // FractureBody::serial() of the body that owns it
+  const std::uint64_t ownerSerial;  // the creation serial of the FractureBody that owns it
   const bool isProxy;               // a fragment's proxy (else debris)
 };
 // Whether a body of serial `self` meets `object` at its particles, as far as cleave ownership goes.
