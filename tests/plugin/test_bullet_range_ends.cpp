@@ -117,12 +117,13 @@ TEST(RangeEnds, PastTheEndsIsRefusedByName) {
 }
 
 // Why the step is limited: past it a resting box sinks into the ground. The limit keeps a margin: with
-// float Bullet the box sinks at twice the largest step; double Bullet still holds it at four times and
-// sinks at eight (the limit is set for float, the precision cleave is built for by default).
+// float Bullet the box sinks at twice the largest step; double Bullet still holds it at eight times (7 mm
+// in, since makeBox mirrors its split) and sinks at ten (the limit is set for float, the precision cleave
+// is built for by default).
 TEST(RangeEnds, PastTheLargestStepABoxSinks) {
   BulletCouplingSettings proxies;  // the limit is the proxies' (their margin); the particle contacts hold it
   proxies.particleContacts = false;
-  const double factor = sizeof(btScalar) == 8 ? 8 : 2;
+  const double factor = sizeof(btScalar) == 8 ? 10 : 2;
   const double dt = factor * maxCouplingStep(Vec3(0, -9.81, 0), proxies);
   EXPECT_LT(drop("box", 1, BodySettings{}, dt, 9.81, 0, 0.2, 2, proxies).restLowest, -0.05);
 }
