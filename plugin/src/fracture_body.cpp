@@ -274,6 +274,10 @@ void FractureBody::pushMovers(btScalar dt) {
 }
 
 bool FractureBody::lockCompression(btScalar dt) {
+  // Nothing to lock without a dynamic body in contact (spares the per-particle scratch every substep).
+  if (!(coupling_.contactLock > 0) ||
+      std::none_of(contactMovers_.begin(), contactMovers_.end(), [](const btRigidBody* b) { return b != nullptr; }))
+    return false;
   std::vector<Vec3> change;
   const std::vector<CompressionLock> locks =
       compressionLocks(body_, groups_, contacts_, contactMovers_, coupling_.contactLock, double(dt), change);
