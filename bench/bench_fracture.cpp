@@ -85,12 +85,12 @@ int main(int argc, char** argv) {
           "(part of split), vertices = surface positions, topology = surface rebuild, bullet = the rest of the "
           "world step; worst_over_median = worst step / the scene's median step; cracks/splits/pieces of the "
           "worst step; deferred = steps where a fracture budget was hit; peak_rss_mib = the scene's peak "
-          "resident set; topology_total_ms = the topology phase summed over the scene's steps, pinch_passes_skipped = "
-          "pinch passes of the topology pass not run because they repeat a cycle (summed over the steps)",
+          "resident set; topology_total_ms = the topology phase summed over the scene's steps, pinch_vertices_split = "
+          "surface vertices split per sheet at pinched edges (summed over the steps)",
           "scene,particles,steps,frames,median_ms,p90_ms,max_ms,worst_step,worst_over_median,detect_ms,split_ms,"
           "divide_ms,vertices_ms,topology_ms,bullet_ms,predict_ms,shape_matching_ms,worst_cracks,worst_splits,"
           "worst_pieces_divided,budget_steps,steps_over_16_7ms,fracture_events,fragments,peak_rss_mib,topology_total_ms,"
-          "pinch_passes_skipped");
+          "pinch_vertices_split");
   SerialTaskSystem serial;
   for (const SceneCase& sc : cases) {
     if (!only.empty() && only != sc.name) continue;
@@ -114,7 +114,7 @@ int main(int argc, char** argv) {
     std::vector<double> ms;
     run::WorldStepStats worst;
     int worstStep = -1, budgetSteps = 0, over = 0, events = 0;
-    long keptWhole = 0, passesSkipped = 0;
+    long keptWhole = 0, verticesSplit = 0;
     double topologyTotal = 0;
     const int steps = scene->frames * scene->substeps;
     for (int k = 0; k < steps; ++k) {
@@ -123,7 +123,7 @@ int main(int argc, char** argv) {
       events += st.fractureEvents;
       keptWhole += st.core.piecesKeptWhole;
       topologyTotal += st.core.surfaceRebuildMs;
-      passesSkipped += st.core.pinchPassesSkipped;
+      verticesSplit += st.core.pinchVerticesSplit;
       budgetSteps += (st.core.cracksDeferred > 0 || st.core.piecesDeferred > 0) ? 1 : 0;
       over += st.stepMs > 1000.0 / 60 ? 1 : 0;
       if (worstStep < 0 || st.stepMs > worst.stepMs) {
@@ -141,13 +141,13 @@ int main(int argc, char** argv) {
                 sc.name, particles, steps, scene->frames, s.median, s.p90, s.max, worstStep, s.max / s.median,
                 c.fractureDetectionMs, c.splittingMs, c.divisionMs, c.fractureVerticesMs, c.surfaceRebuildMs, bullet,
                 c.predictMs, c.shapeMatchingMs, c.cracks, c.clustersSplit, c.piecesDivided, budgetSteps, over, events,
-                w.lastStats().fragments, static_cast<double>(peakKiB) / 1024, topologyTotal, passesSkipped));
+                w.lastStats().fragments, static_cast<double>(peakKiB) / 1024, topologyTotal, verticesSplit));
     std::printf("%-20s %5d particles %4d steps: median %.2f ms, worst %.2f ms at step %d (detect %.2f split %.2f "
                 "[divide %.2f] vertices %.2f topology %.2f bullet %.2f), %d over 16.7 ms, %d fragments, peak %.0f MiB, "
-                "%zu surface triangles, %ld pieces kept whole, topology %.0f ms in all, %ld pinch passes skipped\n",
+                "%zu surface triangles, %ld pieces kept whole, topology %.0f ms in all, %ld vertices split at pinches\n",
                 sc.name, particles, steps, s.median, s.max, worstStep, c.fractureDetectionMs, c.splittingMs,
                 c.divisionMs, c.fractureVerticesMs, c.surfaceRebuildMs, bullet, over, w.lastStats().fragments,
-                static_cast<double>(peakKiB) / 1024, triangles, keptWhole, topologyTotal, passesSkipped);
+                static_cast<double>(peakKiB) / 1024, triangles, keptWhole, topologyTotal, verticesSplit);
     std::fflush(stdout);
   }
   return 0;

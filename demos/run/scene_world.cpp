@@ -44,7 +44,7 @@ void accumulate(StepStats& into, const StepStats& s) {
   into.piecesDeferred += s.piecesDeferred;
   into.piecesKeptWhole += s.piecesKeptWhole;
   into.pinchedFacesLeft += s.pinchedFacesLeft;
-  into.pinchPassesSkipped += s.pinchPassesSkipped;
+  into.pinchVerticesSplit += s.pinchVerticesSplit;
 }
 
 // Pins every rest-mesh particle inside each of the body's pin boxes through `pin(i, velocity)`; returns

@@ -33,9 +33,9 @@ struct StepStats {
   int cracksDeferred = 0;             // clusters past the deformation limit left to later steps by the budget
   int piecesDeferred = 0;             // of those, left because the step's division budget was used up
   int piecesKeptWhole = 0;            // crossed pieces not divided: their tet held the bound on pieces per tet
-  int pinchedFacesLeft = 0;           // surface faces left pinched by this step's topology pass: some fragment's
-                                      // surface is not closed (a known defect, docs/limits.md); 0 normally
-  int pinchPassesSkipped = 0;         // pinch passes of the topology pass not run: they repeated a cycle
+  int pinchedFacesLeft = 0;           // surface faces left sharing a surface edge by this step's topology pass:
+                                      // some fragment's surface is not closed; 0 (checked by tests)
+  int pinchVerticesSplit = 0;         // surface vertices added where faces between groups pinched an edge
   int contactsIgnored = 0;            // contacts of the step refused (see ParticleContact)
 };
 

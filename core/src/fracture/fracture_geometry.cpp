@@ -7,6 +7,7 @@
 
 #include "cleave/tet_mesh.h"
 #include "fracture_topology_util.h"
+#include "pinch_split.h"
 
 namespace cleave {
 
@@ -548,10 +549,9 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   } else {
     piecesHoldingParticles(*this, hasParticle);
   }
-  // Passes: classify and emit; where a face between two particle groups still pinches the surface
-  // (a piece of one group wedged between pieces of another around an edge), a particle-free piece
-  // there joins the group across that face, and the pass repeats. Pieces with particle corners
-  // never change group.
+  // Classify and emit; where a crack face inside a group pinches the surface, hold it closed (rounds);
+  // a pinch on faces between groups (a piece of one group wedged between pieces of another around an
+  // edge) is split per sheet after the numbering.
   std::vector<std::uint8_t>& pinched = scratch.pinched;
   std::vector<std::uint8_t>& heldClosed = scratch.heldClosed;
   std::vector<std::uint8_t>& emittedFlag = scratch.emitted;  // swapped with the cache's
@@ -561,307 +561,262 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   bool any = false;
   // Corner slots joined through closed faces; each round only adds the faces it holds closed
   // (vertex classes depend on the unions made, not their order). A surface vertex is a class of
-  // slots, named here by its DSU root; vertex ids are numbered once, after the last pass.
-  // Set in each pass: the warm path takes the cached classes, the cold one starts from singletons.
+  // slots, named here by its DSU root; vertex ids are numbered once, after the rounds.
+  // The warm path takes the cached classes, the cold one starts from singletons.
   Dsu slots(scratch.slots, 0);
   auto glue = [&](size_t a, size_t b) {
     const int pa = static_cast<int>(a / 4), pb = static_cast<int>(b / 4);
     for (int n : faceKey(a)) slots.unite(pa * 4 + cornerOf(pieces[pa], n), pb * 4 + cornerOf(pieces[pb], n));
   };
-  // Swaps the working pass outputs with scratch.previousPass.
-  auto rotatePassOutputs = [&] {
-    TopologyScratch::PassOutputs& o = scratch.previousPass;
-    std::swap(pairs.glued, o.pairs.glued);
-    std::swap(pairs.open, o.pairs.open);
-    std::swap(pairs.openApart, o.pairs.openApart);
-    std::swap(pairs.single, o.pairs.single);
-    scratch.joined.swap(o.joined);
-    scratch.slots.swap(o.slots);
-    heldClosed.swap(o.heldClosed);
-    emittedFlag.swap(o.emitted);
-    scratch.adopted.swap(o.adopted);
-    std::swap(pinchedCount, o.pinchedCount);
-    std::swap(any, o.pinchedLeft);
-  };
-  PassCycle& cycle = scratch.passCycle;
-  cycle.start(anchor);
-  std::vector<std::pair<int, int>>& adopted = scratch.adopted;  // by the last pass's adoption
-  pinchPassesSkipped = 0;
-  int pass = 0;
-  for (;; ++pass) {
-    if (pass > 0 && pass < kMaxPinchPasses) {
-      // A pass starting from the anchors pass j started from repeats pass j, and so do the ones after
-      // it, with period pass − j: the last pass the cap allows starts from the anchors of pass m.
-      if (const int j = cycle.repeatOf(anchor); j >= 0) {
-        const int m = j + (kMaxPinchPasses - j) % (pass - j);
-        if (m == pass - 1 || (m == pass - 2 && pass >= 2)) {
-          // The last pass repeats one already run (the one just run, or in a cycle of period 2 the
-          // one before it): its outputs stand, with the anchors it left before adopting (the last pass
-          // adopts none). The pass just run swapped its outputs out after adopting; the one before
-          // has them in the working arrays, and its anchors are those the pass just run started from
-          // with its own adoption undone.
-          if (m == pass - 1) rotatePassOutputs();
-          else cycle.replay(anchor, j, pass - 1);
-          for (const auto& [p, before] : adopted) anchor[p] = before;
-          pinchPassesSkipped = kMaxPinchPasses + 1 - pass;
-          pass = kMaxPinchPasses;
-          break;
-        }
-        cycle.replay(anchor, j, m);
-        pinchPassesSkipped = kMaxPinchPasses - pass;
-        pass = kMaxPinchPasses;
+  classifyFacePairs(nf, faceNeighbour, faceTag, memberships, particleGroup, hasParticle, anchor, pairs, scratch,
+                    &cache.raw, cache.changedPieces);
+
+  // An open crack face whose vertices are all still held together elsewhere would pinch the surface
+  // into a non-manifold edge; such faces stay closed until their neighbourhood opens too.
+  heldClosed.assign(pairs.open.size(), 0);
+  // Faces closed by the classification; nodes where that changed since the cached state.
+  std::vector<std::uint8_t>& closed = scratch.closed;
+  closed.assign(nf, 0);
+  for (const auto& [a, b] : pairs.glued) closed[a] = closed[b] = 1;
+  std::vector<int> changedNodes;
+  if (warm) {
+    // Distinct by a mark per node, then sorted: the cut lists every node of each piece it replaced
+    // (5k–12k entries for 108–326 nodes in the 1-ring pull; sorting them all took 0.12–0.37 ms a cut).
+    std::vector<std::uint8_t>& listed = scratch.nodeMark;
+    listed.assign(nodeRest.size(), 0);
+    auto list = [&](int n) {
+      if (!listed[n]) {
+        listed[n] = 1;
+        changedNodes.push_back(n);
       }
-    }
-    classifyFacePairs(nf, faceNeighbour, faceTag, memberships, particleGroup, hasParticle, anchor, pairs, scratch,
-                      &cache.raw, cache.changedPieces);
-
-
-    // An open crack face whose vertices are all still held together elsewhere would pinch the surface
-    // into a non-manifold edge; such faces stay closed until their neighbourhood opens too.
-    heldClosed.assign(pairs.open.size(), 0);
-    // Faces closed by the classification; nodes where that changed since the cached state.
-    std::vector<std::uint8_t>& closed = scratch.closed;
-    closed.assign(nf, 0);
-    for (const auto& [a, b] : pairs.glued) closed[a] = closed[b] = 1;
-    std::vector<int> changedNodes;
-    if (warm) {
-      // Distinct by a mark per node, then sorted: the cut lists every node of each piece it replaced
-      // (5k–12k entries for 108–326 nodes in the 1-ring pull; sorting them all took 0.12–0.37 ms a cut).
-      std::vector<std::uint8_t>& listed = scratch.nodeMark;
-      listed.assign(nodeRest.size(), 0);
-      auto list = [&](int n) {
-        if (!listed[n]) {
-          listed[n] = 1;
-          changedNodes.push_back(n);
-        }
+    };
+    for (int n : cache.changedNodes) list(n);
+    cache.closed.resize(nf, 0);
+    for (size_t i = 0; i < nf; ++i)
+      if (closed[i] != cache.closed[i])
+        for (int n : faceKey(i)) list(n);
+    std::sort(changedNodes.begin(), changedNodes.end());
+    // A slot's class holds the slots of the same node joined through closed faces around that node:
+    // re-derived at the changed nodes only, each class named by its lowest slot.
+    cache.slotClass.resize(nf, 0);
+    std::vector<int> localParent;
+    std::vector<int>& piecePosition = scratch.piecePosition;  // piece → its index around the node at hand
+    piecePosition.resize(static_cast<size_t>(np));
+    for (int n : changedNodes) {
+      const std::vector<int>& around = nodePieces[n];  // ascending, so their slots ascend too
+      for (size_t j = 0; j < around.size(); ++j) piecePosition[around[j]] = static_cast<int>(j);
+      localParent.resize(around.size());
+      std::iota(localParent.begin(), localParent.end(), 0);
+      auto findLocal = [&](int i) {
+        while (localParent[i] != i) i = localParent[i] = localParent[localParent[i]];
+        return i;
       };
-      for (int n : cache.changedNodes) list(n);
-      cache.closed.resize(nf, 0);
-      for (size_t i = 0; i < nf; ++i)
-        if (closed[i] != cache.closed[i])
-          for (int n : faceKey(i)) list(n);
-      std::sort(changedNodes.begin(), changedNodes.end());
-      // A slot's class holds the slots of the same node joined through closed faces around that node:
-      // re-derived at the changed nodes only, each class named by its lowest slot.
-      cache.slotClass.resize(nf, 0);
-      std::vector<int> localParent;
-      std::vector<int>& piecePosition = scratch.piecePosition;  // piece → its index around the node at hand
-      piecePosition.resize(static_cast<size_t>(np));
-      for (int n : changedNodes) {
-        const std::vector<int>& around = nodePieces[n];  // ascending, so their slots ascend too
-        for (size_t j = 0; j < around.size(); ++j) piecePosition[around[j]] = static_cast<int>(j);
-        localParent.resize(around.size());
-        std::iota(localParent.begin(), localParent.end(), 0);
-        auto findLocal = [&](int i) {
-          while (localParent[i] != i) i = localParent[i] = localParent[localParent[i]];
-          return i;
-        };
-        for (size_t j = 0; j < around.size(); ++j) {
-          const int q = around[j];
-          for (int g = 0; g < 4; ++g) {
-            if (pieces[q][g] == n || !closed[4 * static_cast<size_t>(q) + g]) continue;
-            const int q2 = faceNeighbour[q][g] / 4;
-            const int j2 = piecePosition[q2];  // q2 holds n too (the face does): it is around n
-            const int ra = findLocal(static_cast<int>(j)), rb = findLocal(j2);
-            if (ra != rb) localParent[std::max(ra, rb)] = std::min(ra, rb);
-          }
-        }
-        for (size_t j = 0; j < around.size(); ++j) {
-          const int r = findLocal(static_cast<int>(j));
-          cache.slotClass[around[j] * 4 + cornerOf(pieces[around[j]], n)] = around[r] * 4 + cornerOf(pieces[around[r]], n);
+      for (size_t j = 0; j < around.size(); ++j) {
+        const int q = around[j];
+        for (int g = 0; g < 4; ++g) {
+          if (pieces[q][g] == n || !closed[4 * static_cast<size_t>(q) + g]) continue;
+          const int q2 = faceNeighbour[q][g] / 4;
+          const int j2 = piecePosition[q2];  // q2 holds n too (the face does): it is around n
+          const int ra = findLocal(static_cast<int>(j)), rb = findLocal(j2);
+          if (ra != rb) localParent[std::max(ra, rb)] = std::min(ra, rb);
         }
       }
-      slots.parent = cache.slotClass;
-    } else {
-      slots.reset(nf);
-      for (const auto& [a, b] : pairs.glued) glue(a, b);
-      cache.slotClass.resize(nf);
-      for (size_t i = 0; i < nf; ++i) cache.slotClass[i] = slots.find(static_cast<int>(i));  // the lowest slot
+      for (size_t j = 0; j < around.size(); ++j) {
+        const int r = findLocal(static_cast<int>(j));
+        cache.slotClass[around[j] * 4 + cornerOf(pieces[around[j]], n)] = around[r] * 4 + cornerOf(pieces[around[r]], n);
+      }
     }
-    cache.closed.swap(closed);  // closed is not read again this pass (scratch: assigned before use)
-    cache.changedPieces.clear();
-    cache.changedNodes.clear();
-    // Surface-face candidates: unmatched faces (always emitted) and both faces of each open pair.
-    candidatePair.assign(nf, -2);
-    for (size_t i : pairs.single) candidatePair[i] = -1;
-    for (size_t k = 0; k < pairs.open.size(); ++k)
-      candidatePair[pairs.open[k].first] = candidatePair[pairs.open[k].second] = static_cast<int>(k);
-    auto rootVerts = [&](size_t i) {
-      const int base = static_cast<int>(i / 4) * 4;
-      const auto& corner = kTetFace[i % 4];
-      return Tri{slots.find(base + corner[0]), slots.find(base + corner[1]), slots.find(base + corner[2])};
-    };
-    // Both faces of an open pair are emitted unless held closed or every vertex is still shared (the
-    // two faces coincide and cancel).
-    auto evaluatePair = [&](size_t k) {
-      std::uint8_t on = 0;
-      if (!heldClosed[k]) {
-        Tri ta = rootVerts(pairs.open[k].first), tb = rootVerts(pairs.open[k].second);
-        std::sort(ta.begin(), ta.end());
-        std::sort(tb.begin(), tb.end());
-        on = ta != tb;
-      }
-      emittedFlag[pairs.open[k].first] = emittedFlag[pairs.open[k].second] = on;
-    };
-    // A face is pinched when one of its directed edges (in surface vertices) is also an edge of another
-    // emitted face: edgeShared[3i + k] for edge k of face i, pinched[i] their union.
-    auto setPinched = [&](size_t i) {
-      const std::uint8_t v = emittedFlag[i] && (edgeShared[3 * i] | edgeShared[3 * i + 1] | edgeShared[3 * i + 2]);
-      pinchedCount += static_cast<long>(v) - static_cast<long>(pinched[i]);
-      pinched[i] = v;
-    };
-    std::vector<std::pair<std::pair<int, int>, size_t>> directed;
-    std::vector<int> touchedNodes, edgePieces;
-    std::vector<size_t> touchedFaces, newlyHeld;
-    std::vector<std::uint8_t>& wasEmitted = scratch.wasEmitted;
-    std::vector<std::pair<int, int>> touchedEdges;
-    // Re-derives the surface faces and surface edges at these nodes (ascending, distinct) after their
-    // slots changed class: every face holding one of them, and every surface edge of those faces.
-    auto updateAround = [&](const std::vector<int>& nodes) {
-      // Each face once (a mark per face instead of a sort: what follows does not depend on the order).
-      touchedFaces.clear();
-      std::vector<std::uint32_t>& mark = scratch.faceMark;
-      mark.resize(nf, 0);
-      if (++scratch.faceMarkStamp == 0) {  // wrapped: start the marks afresh
-        std::fill(mark.begin(), mark.end(), 0);
-        scratch.faceMarkStamp = 1;
-      }
-      const std::uint32_t stamp = scratch.faceMarkStamp;
-      for (int n : nodes)
-        for (int q : nodePieces[n])
-          for (int g = 0; g < 4; ++g) {  // face g of q holds n unless n is its opposite corner
-            const size_t i = 4 * static_cast<size_t>(q) + g;
-            if (pieces[q][g] != n && mark[i] != stamp) {
-              mark[i] = stamp;
-              touchedFaces.push_back(i);
-            }
+    slots.parent = cache.slotClass;
+  } else {
+    slots.reset(nf);
+    for (const auto& [a, b] : pairs.glued) glue(a, b);
+    cache.slotClass.resize(nf);
+    for (size_t i = 0; i < nf; ++i) cache.slotClass[i] = slots.find(static_cast<int>(i));  // the lowest slot
+  }
+  cache.closed.swap(closed);  // closed is not read again this pass (scratch: assigned before use)
+  cache.changedPieces.clear();
+  cache.changedNodes.clear();
+  // Surface-face candidates: unmatched faces (always emitted) and both faces of each open pair.
+  candidatePair.assign(nf, -2);
+  for (size_t i : pairs.single) candidatePair[i] = -1;
+  for (size_t k = 0; k < pairs.open.size(); ++k)
+    candidatePair[pairs.open[k].first] = candidatePair[pairs.open[k].second] = static_cast<int>(k);
+  auto rootVerts = [&](size_t i) {
+    const int base = static_cast<int>(i / 4) * 4;
+    const auto& corner = kTetFace[i % 4];
+    return Tri{slots.find(base + corner[0]), slots.find(base + corner[1]), slots.find(base + corner[2])};
+  };
+  // Both faces of an open pair are emitted unless held closed or every vertex is still shared (the
+  // two faces coincide and cancel).
+  auto evaluatePair = [&](size_t k) {
+    std::uint8_t on = 0;
+    if (!heldClosed[k]) {
+      Tri ta = rootVerts(pairs.open[k].first), tb = rootVerts(pairs.open[k].second);
+      std::sort(ta.begin(), ta.end());
+      std::sort(tb.begin(), tb.end());
+      on = ta != tb;
+    }
+    emittedFlag[pairs.open[k].first] = emittedFlag[pairs.open[k].second] = on;
+  };
+  // A face is pinched when one of its directed edges (in surface vertices) is also an edge of another
+  // emitted face: edgeShared[3i + k] for edge k of face i, pinched[i] their union.
+  auto setPinched = [&](size_t i) {
+    const std::uint8_t v = emittedFlag[i] && (edgeShared[3 * i] | edgeShared[3 * i + 1] | edgeShared[3 * i + 2]);
+    pinchedCount += static_cast<long>(v) - static_cast<long>(pinched[i]);
+    pinched[i] = v;
+  };
+  std::vector<std::pair<std::pair<int, int>, size_t>> directed;
+  std::vector<int> touchedNodes, edgePieces;
+  std::vector<size_t> touchedFaces, newlyHeld;
+  std::vector<std::uint8_t>& wasEmitted = scratch.wasEmitted;
+  std::vector<std::pair<int, int>> touchedEdges;
+  // Re-derives the surface faces and surface edges at these nodes (ascending, distinct) after their
+  // slots changed class: every face holding one of them, and every surface edge of those faces.
+  auto updateAround = [&](const std::vector<int>& nodes) {
+    // Each face once (a mark per face instead of a sort: what follows does not depend on the order).
+    touchedFaces.clear();
+    std::vector<std::uint32_t>& mark = scratch.faceMark;
+    mark.resize(nf, 0);
+    if (++scratch.faceMarkStamp == 0) {  // wrapped: start the marks afresh
+      std::fill(mark.begin(), mark.end(), 0);
+      scratch.faceMarkStamp = 1;
+    }
+    const std::uint32_t stamp = scratch.faceMarkStamp;
+    for (int n : nodes)
+      for (int q : nodePieces[n])
+        for (int g = 0; g < 4; ++g) {  // face g of q holds n unless n is its opposite corner
+          const size_t i = 4 * static_cast<size_t>(q) + g;
+          if (pieces[q][g] != n && mark[i] != stamp) {
+            mark[i] = stamp;
+            touchedFaces.push_back(i);
           }
-      touchedEdges.clear();
-      // Only the edges of faces emitted before or after matter: a directed edge is shared only between
-      // emitted faces, and edgeShared is set only on emitted faces (so a face emitted neither before nor
-      // after holds no set entry and makes none elsewhere).
-      wasEmitted.resize(touchedFaces.size());
-      for (size_t j = 0; j < touchedFaces.size(); ++j) wasEmitted[j] = emittedFlag[touchedFaces[j]];
-      for (size_t i : touchedFaces) {
-        const int k = candidatePair[i];
-        if (k < 0) {
-          emittedFlag[i] = k == -1;
-          continue;
         }
-        // A pair sets both its faces: evaluated once, at its first face or, if that is not touched, here.
-        const size_t first = pairs.open[static_cast<size_t>(k)].first;
-        if (i == first || mark[first] != stamp) evaluatePair(static_cast<size_t>(k));
+    touchedEdges.clear();
+    // Only the edges of faces emitted before or after matter: a directed edge is shared only between
+    // emitted faces, and edgeShared is set only on emitted faces (so a face emitted neither before nor
+    // after holds no set entry and makes none elsewhere).
+    wasEmitted.resize(touchedFaces.size());
+    for (size_t j = 0; j < touchedFaces.size(); ++j) wasEmitted[j] = emittedFlag[touchedFaces[j]];
+    for (size_t i : touchedFaces) {
+      const int k = candidatePair[i];
+      if (k < 0) {
+        emittedFlag[i] = k == -1;
+        continue;
       }
-      for (size_t j = 0; j < touchedFaces.size(); ++j) {
-        const size_t i = touchedFaces[j];
-        if (!wasEmitted[j] && !emittedFlag[i]) continue;
-        const Tet& t = pieces[i / 4];
-        const auto& corner = kTetFace[i % 4];
-        for (int k = 0; k < 3; ++k) {
-          const int u = t[corner[k]], w = t[corner[(k + 1) % 3]];
-          touchedEdges.emplace_back(std::min(u, w), std::max(u, w));
+      // A pair sets both its faces: evaluated once, at its first face or, if that is not touched, here.
+      const size_t first = pairs.open[static_cast<size_t>(k)].first;
+      if (i == first || mark[first] != stamp) evaluatePair(static_cast<size_t>(k));
+    }
+    for (size_t j = 0; j < touchedFaces.size(); ++j) {
+      const size_t i = touchedFaces[j];
+      if (!wasEmitted[j] && !emittedFlag[i]) continue;
+      const Tet& t = pieces[i / 4];
+      const auto& corner = kTetFace[i % 4];
+      for (int k = 0; k < 3; ++k) {
+        const int u = t[corner[k]], w = t[corner[(k + 1) % 3]];
+        touchedEdges.emplace_back(std::min(u, w), std::max(u, w));
+      }
+    }
+    std::sort(touchedEdges.begin(), touchedEdges.end());
+    touchedEdges.erase(std::unique(touchedEdges.begin(), touchedEdges.end()), touchedEdges.end());
+    for (const auto& [u, w] : touchedEdges) {
+      // The pieces holding both ends: those around the end with fewer pieces that hold the other.
+      const bool uFewer = nodePieces[u].size() <= nodePieces[w].size();
+      const int other = uFewer ? w : u;
+      edgePieces.clear();
+      for (int q : nodePieces[uFewer ? u : w])
+        if (holdsNode(pieces[q], other)) edgePieces.push_back(q);
+      directed.clear();
+      for (int q : edgePieces)
+        for (int g = 0; g < 4; ++g) {
+          if (pieces[q][g] == u || pieces[q][g] == w) continue;  // face g holds both ends
+          const size_t i = 4 * static_cast<size_t>(q) + g;
+          int k = 0;  // the face's edge (u, w) in its own corner order
+          while (true) {
+            const int x = pieces[q][kTetFace[g][k]], y = pieces[q][kTetFace[g][(k + 1) % 3]];
+            if ((x == u && y == w) || (x == w && y == u)) break;
+            ++k;
+          }
+          edgeShared[3 * i + k] = 0;
+          if (emittedFlag[i])
+            directed.push_back({{slots.find(q * 4 + kTetFace[g][k]), slots.find(q * 4 + kTetFace[g][(k + 1) % 3])}, 3 * i + k});
         }
-      }
-      std::sort(touchedEdges.begin(), touchedEdges.end());
-      touchedEdges.erase(std::unique(touchedEdges.begin(), touchedEdges.end()), touchedEdges.end());
-      for (const auto& [u, w] : touchedEdges) {
-        // The pieces holding both ends: those around the end with fewer pieces that hold the other.
-        const bool uFewer = nodePieces[u].size() <= nodePieces[w].size();
-        const int other = uFewer ? w : u;
-        edgePieces.clear();
-        for (int q : nodePieces[uFewer ? u : w])
-          if (holdsNode(pieces[q], other)) edgePieces.push_back(q);
+      std::sort(directed.begin(), directed.end());
+      for (size_t j = 1; j < directed.size(); ++j)
+        if (directed[j].first == directed[j - 1].first) edgeShared[directed[j].second] = edgeShared[directed[j - 1].second] = 1;
+      for (int q : edgePieces)
+        for (int g = 0; g < 4; ++g)
+          if (pieces[q][g] != u && pieces[q][g] != w) setPinched(4 * static_cast<size_t>(q) + g);
+    }
+    for (size_t i : touchedFaces) setPinched(i);
+  };
+  for (int round = 0;; ++round) {
+    if (round == 0) {
+      if (warm) {
+        // The cached state before the rounds, re-derived where the classes or the faces changed.
+        // The pinched flags and their count too: updateAround re-derives them at every face whose
+        // emitted flag or edges it re-derives (new faces start unemitted, unshared and unpinched).
+        emittedFlag.swap(cache.emitted);
+        edgeShared.swap(cache.edgeShared);
+        pinched.swap(cache.pinched);
+        emittedFlag.resize(nf, 0);
+        edgeShared.resize(nf * 3, 0);
+        pinched.resize(nf, 0);
+        pinchedCount = cache.pinchedCount;
+        updateAround(changedNodes);
+      } else {
+        emittedFlag.assign(nf, 0);
+        for (size_t i : pairs.single) emittedFlag[i] = 1;
+        for (size_t k = 0; k < pairs.open.size(); ++k) evaluatePair(k);
         directed.clear();
-        for (int q : edgePieces)
-          for (int g = 0; g < 4; ++g) {
-            if (pieces[q][g] == u || pieces[q][g] == w) continue;  // face g holds both ends
-            const size_t i = 4 * static_cast<size_t>(q) + g;
-            int k = 0;  // the face's edge (u, w) in its own corner order
-            while (true) {
-              const int x = pieces[q][kTetFace[g][k]], y = pieces[q][kTetFace[g][(k + 1) % 3]];
-              if ((x == u && y == w) || (x == w && y == u)) break;
-              ++k;
-            }
-            edgeShared[3 * i + k] = 0;
-            if (emittedFlag[i])
-              directed.push_back({{slots.find(q * 4 + kTetFace[g][k]), slots.find(q * 4 + kTetFace[g][(k + 1) % 3])}, 3 * i + k});
+        for (size_t i = 0; i < nf; ++i)
+          if (emittedFlag[i]) {
+            const Tri t = rootVerts(i);
+            for (int k = 0; k < 3; ++k) directed.push_back({{t[k], t[(k + 1) % 3]}, 3 * i + k});
           }
         std::sort(directed.begin(), directed.end());
-        for (size_t j = 1; j < directed.size(); ++j)
-          if (directed[j].first == directed[j - 1].first) edgeShared[directed[j].second] = edgeShared[directed[j - 1].second] = 1;
-        for (int q : edgePieces)
-          for (int g = 0; g < 4; ++g)
-            if (pieces[q][g] != u && pieces[q][g] != w) setPinched(4 * static_cast<size_t>(q) + g);
+        edgeShared.assign(nf * 3, 0);
+        for (size_t i = 1; i < directed.size(); ++i)
+          if (directed[i].first == directed[i - 1].first) edgeShared[directed[i].second] = edgeShared[directed[i - 1].second] = 1;
+        pinched.assign(nf, 0);
+        pinchedCount = 0;
+        for (size_t i = 0; i < nf; ++i) setPinched(i);
       }
-      for (size_t i : touchedFaces) setPinched(i);
-    };
-    for (int round = 0;; ++round) {
-      if (round == 0) {
-        if (warm) {
-          // The cached state before the rounds, re-derived where the classes or the faces changed.
-          // The pinched flags and their count too: updateAround re-derives them at every face whose
-          // emitted flag or edges it re-derives (new faces start unemitted, unshared and unpinched).
-          emittedFlag.swap(cache.emitted);
-          edgeShared.swap(cache.edgeShared);
-          pinched.swap(cache.pinched);
-          emittedFlag.resize(nf, 0);
-          edgeShared.resize(nf * 3, 0);
-          pinched.resize(nf, 0);
-          pinchedCount = cache.pinchedCount;
-          updateAround(changedNodes);
-        } else {
-          emittedFlag.assign(nf, 0);
-          for (size_t i : pairs.single) emittedFlag[i] = 1;
-          for (size_t k = 0; k < pairs.open.size(); ++k) evaluatePair(k);
-          directed.clear();
-          for (size_t i = 0; i < nf; ++i)
-            if (emittedFlag[i]) {
-              const Tri t = rootVerts(i);
-              for (int k = 0; k < 3; ++k) directed.push_back({{t[k], t[(k + 1) % 3]}, 3 * i + k});
-            }
-          std::sort(directed.begin(), directed.end());
-          edgeShared.assign(nf * 3, 0);
-          for (size_t i = 1; i < directed.size(); ++i)
-            if (directed[i].first == directed[i - 1].first) edgeShared[directed[i].second] = edgeShared[directed[i - 1].second] = 1;
-          pinched.assign(nf, 0);
-          pinchedCount = 0;
-          for (size_t i = 0; i < nf; ++i) setPinched(i);
-        }
-        cache.emitted = emittedFlag;
-        cache.edgeShared = edgeShared;
-        cache.pinched = pinched;
-        cache.pinchedCount = pinchedCount;
-        cache.valid = true;
-        warm = true;  // a later pass starts from this state
-      } else {
-        // Only slots at the nodes of the faces just held closed changed class.
-        touchedNodes.clear();
-        for (size_t k : newlyHeld)
-          for (int corner : kTetFace[pairs.open[k].first % 4]) touchedNodes.push_back(pieces[pairs.open[k].first / 4][corner]);
-        std::sort(touchedNodes.begin(), touchedNodes.end());
-        touchedNodes.erase(std::unique(touchedNodes.begin(), touchedNodes.end()), touchedNodes.end());
-        updateAround(touchedNodes);
-      }
-      any = pinchedCount > 0;
-      if (!any || round > kMaxPinchRounds) break;
-      newlyHeld.clear();
-      for (size_t k = 0; k < pairs.open.size(); ++k)
-        if (!heldClosed[k] && !pairs.openApart[k] && (pinched[pairs.open[k].first] || pinched[pairs.open[k].second])) {
-          heldClosed[k] = 1;  // pieces of different groups never glue again
-          newlyHeld.push_back(k);
-        }
-      for (size_t k : newlyHeld) glue(pairs.open[k].first, pairs.open[k].second);
-      if (newlyHeld.empty()) break;
+      cache.emitted = emittedFlag;
+      cache.edgeShared = edgeShared;
+      cache.pinched = pinched;
+      cache.pinchedCount = pinchedCount;
+      cache.valid = true;
+    } else {
+      // Only slots at the nodes of the faces just held closed changed class.
+      touchedNodes.clear();
+      for (size_t k : newlyHeld)
+        for (int corner : kTetFace[pairs.open[k].first % 4]) touchedNodes.push_back(pieces[pairs.open[k].first / 4][corner]);
+      std::sort(touchedNodes.begin(), touchedNodes.end());
+      touchedNodes.erase(std::unique(touchedNodes.begin(), touchedNodes.end()), touchedNodes.end());
+      updateAround(touchedNodes);
     }
-    if (!any || pass >= kMaxPinchPasses) break;
-    if (!adoptPinchedParticleFreePieces(pairs, pinched, hasParticle, anchor, &adopted)) break;
-    rotatePassOutputs();  // the next pass writes into the arrays of the pass before this one
+    any = pinchedCount > 0;
+    if (!any || round > kMaxPinchRounds) break;
+    newlyHeld.clear();
+    for (size_t k = 0; k < pairs.open.size(); ++k)
+      if (!heldClosed[k] && !pairs.openApart[k] && (pinched[pairs.open[k].first] || pinched[pairs.open[k].second])) {
+        heldClosed[k] = 1;  // pieces of different groups never glue again
+        newlyHeld.push_back(k);
+      }
+    for (size_t k : newlyHeld) glue(pairs.open[k].first, pairs.open[k].second);
+    if (newlyHeld.empty()) break;
   }
-  pinchPasses = pass + 1;
-  // Surface vertices: one per class of corner slots of the last pass, numbered by their first slot
-  // (nothing between passes reads them).
+  // Surface vertices: one per class of corner slots, numbered by their first slot; where faces between
+  // groups (never held closed) still pinch, the vertices at the pinch are split per sheet.
   numberSurfaceVertices(*this, slots, particleRest);
-  pinchedFacesLeft = any ? static_cast<int>(pinchedCount) : 0;
+  std::vector<size_t> pinchedFaces;
+  if (any)
+    for (size_t i = 0; i < nf; ++i)
+      if (pinched[i]) pinchedFaces.push_back(i);
+  const size_t unsplit = vertexNode.size();
+  pinchedFacesLeft = splitPinchedVertices(*this, emittedFlag, pinchedFaces);
+  pinchVerticesSplit = static_cast<int>(vertexNode.size() - unsplit);
   labelFragments(*this, pairs, heldClosed, &scratch.joined);
   emitSurfaceFaces(*this, emittedFlag);
 }

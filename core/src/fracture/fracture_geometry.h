@@ -14,7 +14,6 @@
 
 #include "cleave/clusters.h"
 #include "cleave/fracture.h"
-#include "pass_cycle.h"
 #include "tet_division.h"
 
 namespace cleave {
@@ -39,8 +38,8 @@ struct FacePairs {
 };
 
 // The raw kind of each face pair (glued, open, open between groups: before the slit rule), kept
-// between topology passes. It depends only on the pair's faces, its pieces' anchors and those anchors'
-// clusters and groups, so a pass classifies again only the pairs touching a piece that was cut or
+// between topology calls. It depends only on the pair's faces, its pieces' anchors and those anchors'
+// clusters and groups, so a call classifies again only the pairs touching a piece that was cut or
 // retagged, re-anchored, or anchored to a particle whose clusters or group changed. Exact: the pairs
 // it keeps are the ones a full classification would give.
 struct RawPairCache {
@@ -69,19 +68,6 @@ struct TopologyScratch {
   std::vector<std::uint8_t> pieceStale, particleChanged;  // classifyFacePairs': what its cache cannot answer
   std::vector<int> clusterOffsets, clusterParticles, clusterThen;  // and the clusters now, each's match then
   std::uint32_t faceMarkStamp = 0;
-  fracture_detail::PassCycle passCycle;  // the pinch passes' anchor states, to find a repeat
-  // What a pinch pass leaves for the steps after the passes. Swapped with the working arrays after every
-  // pass that adopts (no copy): it then holds that pass's outputs, and they the pass's before it.
-  struct PassOutputs {
-    FacePairs pairs;
-    std::vector<int> joined, slots;                   // the slit rule's union-find, the slot classes
-    std::vector<std::uint8_t> heldClosed, emitted;
-    std::vector<std::pair<int, int>> adopted;         // its adoption: (piece, its anchor before)
-    long pinchedCount = 0;
-    bool pinchedLeft = false;
-  };
-  PassOutputs previousPass;
-  std::vector<std::pair<int, int>> adopted;  // a pass's adoption: (piece, its anchor before)
   // cutByPlane's
   std::vector<double> nodeDistance;
   std::vector<std::uint8_t> nodeKnown, pieceMark;
@@ -135,13 +121,14 @@ struct FractureGeometry {
   std::vector<Tri> surfaceTriangles;          // in surface-vertex ids
   std::vector<SurfaceFaceKind> surfaceKind;
   std::vector<int> surfaceFragment;
-  // Surface faces still pinched when the pinch rounds stopped (a surface edge shared by more than two of
-  // a fragment's faces, so that fragment's surface is not closed); 0 when every fragment is closed.
+  // Where faces between groups pinched the surface (an edge carrying more than two faces of a fragment),
+  // the vertices at that edge are split per sheet (pinch_split.h): the corners that take a new vertex,
+  // as (3·face + corner of the face, vertex), ascending; pinchVerticesSplit counts the new vertices.
+  std::vector<std::pair<size_t, int>> splitCorners;
+  int pinchVerticesSplit = 0;
+  // Surface faces still sharing a directed edge after the split (some fragment's surface not closed);
+  // 0 when every fragment is closed.
   int pinchedFacesLeft = 0;
-  // Pinch passes of the last rebuildTopology as the rules count them, and of those the ones not run:
-  // once a pass starts from the anchors of an earlier one, the passes cycle, and the last one is run at
-  // once (or is the one just run).
-  int pinchPasses = 0, pinchPassesSkipped = 0;
 
   void initialise(const std::vector<Vec3>& rest, const std::vector<Tet>& tets, const std::vector<Tri>& boundary);
 

@@ -536,7 +536,7 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
     f.surfaceStep = -1;
     s.stats.surfaceRebuildMs = msSince(t0);
     s.stats.pinchedFacesLeft = f.geometry.pinchedFacesLeft;
-    s.stats.pinchPassesSkipped = f.geometry.pinchPassesSkipped;
+    s.stats.pinchVerticesSplit = f.geometry.pinchVerticesSplit;
   } else {
     f.geometryReady = false;
   }

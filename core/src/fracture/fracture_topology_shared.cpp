@@ -298,32 +298,6 @@ void numberSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Ve
     g.vertexOffset[v] = g.nodeRest[g.vertexNode[v]] - particleRest[g.vertexParent[v]];
 }
 
-bool adoptPinchedParticleFreePieces(const FacePairs& pairs,
-                                    const std::vector<std::uint8_t>& pinched, const std::vector<std::uint8_t>& hasParticle,
-                                    std::vector<int>& anchor, std::vector<std::pair<int, int>>* moved) {
-  const int np = static_cast<int>(anchor.size());
-  std::vector<int> adopt(np, -1);
-  if (moved) moved->clear();
-  bool any = false;
-  for (size_t k = 0; k < pairs.open.size(); ++k) {
-    if (!pairs.openApart[k] || !(pinched[pairs.open[k].first] || pinched[pairs.open[k].second])) continue;
-    const int pa = static_cast<int>(pairs.open[k].first / 4), pb = static_cast<int>(pairs.open[k].second / 4);
-    // The particle-free piece moves; of two particle-free pieces, the higher-numbered one.
-    int from = -1, to = -1;
-    if (!hasParticle[pa] && (hasParticle[pb] || pa > pb)) from = pa, to = pb;
-    else if (!hasParticle[pb]) from = pb, to = pa;
-    if (from < 0 || adopt[from] >= 0) continue;
-    adopt[from] = anchor[to];
-    any = true;
-  }
-  for (int p = 0; p < np; ++p)
-    if (adopt[p] >= 0) {
-      if (moved) moved->emplace_back(p, anchor[p]);
-      anchor[p] = adopt[p];
-    }
-  return any;
-}
-
 void labelFragments(FractureGeometry& g, const FacePairs& pairs,
                     const std::vector<std::uint8_t>& heldClosed, const std::vector<int>* joinedByGlued) {
   const int np = static_cast<int>(g.pieces.size());
@@ -396,7 +370,7 @@ void emitSurfaceFaces(FractureGeometry& g, const std::vector<std::uint8_t>& emit
   for (size_t i = 0; i < emitted.size(); ++i) {  // faces are in (piece, face) order
     if (!emitted[i]) continue;
     const FaceRecord f{{}, static_cast<int>(i / 4), static_cast<int>(i % 4)};
-    g.surfaceTriangles.push_back(faceVertices(g, f));
+    g.surfaceTriangles.push_back(surfaceFaceVertices(g, i));
     g.surfaceKind.push_back(g.faceTag[f.piece][f.face] == kFaceExterior ? SurfaceFaceKind::Exterior : SurfaceFaceKind::Fracture);
     g.surfaceFragment.push_back(g.pieceFragment[f.piece]);
   }

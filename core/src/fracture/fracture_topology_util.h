@@ -14,11 +14,10 @@
 
 namespace cleave::fracture_detail {
 
-// Caps of the pinch handling: rounds of holding pinched crack faces closed within one pass, and passes of
-// adopting pinched particle-free pieces. Where they stop with pinches left, the topology counts them
-// (FractureGeometry::pinchedFacesLeft, StepStats::pinchedFacesLeft).
+// Cap of the pinch rounds (holding pinched crack faces closed). Each round holds at least one more face,
+// so they end; pinches left when they stop (on faces between groups, which are never held) are split
+// per sheet (pinch_split.h).
 constexpr int kMaxPinchRounds = 64;
-constexpr int kMaxPinchPasses = 16;
 
 inline std::array<int, 3> sortedTriple(int a, int b, int c) {
   std::array<int, 3> k{a, b, c};
@@ -84,6 +83,17 @@ inline Tri faceVertices(const FractureGeometry& g, const FaceRecord& f) {
   return Tri{c[kTetFace[f.face][0]], c[kTetFace[f.face][1]], c[kTetFace[f.face][2]]};
 }
 
+// The surface vertices of face i (face i % 4 of piece i / 4): its corners' vertices, with those a pinch
+// split replaced (g.splitCorners).
+inline Tri surfaceFaceVertices(const FractureGeometry& g, size_t i) {
+  Tri t = faceVertices(g, FaceRecord{{}, static_cast<int>(i / 4), static_cast<int>(i % 4)});
+  if (g.splitCorners.empty()) return t;
+  for (auto it = std::lower_bound(g.splitCorners.begin(), g.splitCorners.end(), std::make_pair(3 * i, -1));
+       it != g.splitCorners.end() && it->first < 3 * i + 3; ++it)
+    t[it->first - 3 * i] = it->second;
+  return t;
+}
+
 // Classifies every face pair (faces 0 .. faceCount − 1, face i being face i % 4 of piece i / 4), then re-anchors groups of pieces that the openings would leave without
 // any particle corner (slivers between cracks) to the neighbour across their first open face, and
 // classifies again (at most 8 rounds; each only merges such orphans). Within one particle group a crack
@@ -111,13 +121,6 @@ void anchorPiecesInEveryGroup(const std::vector<Tet>& pieces, int particleCount,
 // Surface vertices of `g`: one per class of corner slots (slot 4·piece + corner), numbered by their first
 // slot; each follows its particle corner, else the nearest anchor of its pieces (ties: lower particle).
 void numberSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Vec3>& particleRest);
-
-// Where a face between two particle groups pinches the surface, the particle-free piece on it (of two, the
-// higher-numbered) takes the anchor across the face. Returns whether any piece moved; with `moved`, lists
-// each moved piece and its anchor before.
-bool adoptPinchedParticleFreePieces(const FacePairs& pairs,
-                                    const std::vector<std::uint8_t>& pinched, const std::vector<std::uint8_t>& hasParticle,
-                                    std::vector<int>& anchor, std::vector<std::pair<int, int>>* moved = nullptr);
 
 // g.surfaceTriangles, surfaceKind, surfaceFragment from the faces flagged in `emitted` (face i: face i % 4
 // of piece i / 4), in (piece, face) order; faces exposed by separation (crack faces, or inner faces a crack opened) are fracture faces.

@@ -22,6 +22,7 @@
 #include "cleave/tetrahedralize.h"
 #include "dumbbell_pull_setup.h"
 #include "fracture/fracture_geometry.h"
+#include "tetgen_box.h"
 #include "topology_reference.h"
 
 using namespace cleave;
@@ -50,7 +51,18 @@ struct Cracked {
   size_t piecesAtHalf = 0;
   int mostPiecesInATet = 0;
   std::vector<int> sides;  // per particle: its pattern of sides of every plane, numbered (a particle group)
+  std::vector<int> sidesAtHalf;  // the same for the first half of the planes
 };
+
+// Distinct values numbered in ascending order.
+std::vector<int> numbered(const std::vector<std::uint64_t>& values) {
+  std::vector<std::uint64_t> distinct = values;
+  std::sort(distinct.begin(), distinct.end());
+  distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
+  std::vector<int> ids;
+  for (std::uint64_t x : values) ids.push_back(static_cast<int>(std::lower_bound(distinct.begin(), distinct.end(), x) - distinct.begin()));
+  return ids;
+}
 
 // `cracks` random planes through points near the mesh's centre (within 15 % of its size), each dividing
 // the tets whose centroid lies within 30 % of the size of its point, with the body's snap and reuse
@@ -85,12 +97,9 @@ Cracked crack(const TetMesh& mesh, int cracks, int bound, unsigned seed) {
     if (c + 1 == cracks / 2) r.piecesAtHalf = r.g.pieces.size();
     pattern.resize(mesh.vertexCount(), 0);
     for (int i = 0; i < mesh.vertexCount(); ++i) pattern[i] = 2 * pattern[i] + ((mesh.rest[i] - point).dot(normal) > -snap ? 1 : 0);
+    if (c + 1 == cracks / 2) r.sidesAtHalf = numbered(pattern);
   }
-  std::vector<std::uint64_t> distinct = pattern;
-  std::sort(distinct.begin(), distinct.end());
-  distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
-  for (std::uint64_t x : pattern)
-    r.sides.push_back(static_cast<int>(std::lower_bound(distinct.begin(), distinct.end(), x) - distinct.begin()));
+  r.sides = numbered(pattern);
   for (const auto& p : r.g.originPieces) r.mostPiecesInATet = std::max(r.mostPiecesInATet, static_cast<int>(p.size()));
   return r;
 }
@@ -102,7 +111,6 @@ Cracked crack(const TetMesh& mesh, int cracks, int bound, unsigned seed) {
 // saturates), the pieces are far fewer, and the geometry is sound: positive pieces summing to the mesh's
 // volume, every piece holding particles anchored to one of them, closed 2-manifold fragments (particles
 // grouped by their sides of every plane) and the incremental topology equal to the from-scratch one.
-// (Without the bound some of these fragments are not closed: docs/limits.md.)
 TEST(PieceBound, CracksThroughOneRegionStopMultiplyingItsPieces) {
   struct Case {
     const char* name;
@@ -290,26 +298,68 @@ TEST(PieceBound, PullsSeparateWithFarFewerPieces) {
   }
 }
 
-// Where the pinch rounds leave a surface edge shared by more than two faces of a fragment (a defect of
-// the unbounded division, docs/limits.md), the topology says so: pinchedFacesLeft is positive exactly
-// when some fragment's surface is not a closed 2-manifold. 30 random cracks through a box, a lattice
-// sphere and the bunny, unbounded (at this head the box and the sphere reach the defect, the bunny does not).
-TEST(PieceBound, PinchedFacesLeftReportsExactlyTheOpenFragments) {
+// 60 random cracks through one region, unbounded, leave pinches on faces between particle groups (an edge
+// carrying four faces of one fragment, pieces of another group wedged between its two sheets); the
+// topology splits the vertices there per sheet. Every fragment of a box, a lattice sphere, the bunny and a
+// tetgen box is then a closed 2-manifold enclosing exactly the volume of its pieces, nothing is left
+// pinched, and the incremental topology equals the from-scratch one. Groups by the sides of every plane,
+// and of the first 30 with every particle its own cluster or 1- and 2-ring clusters (which crack faces
+// inside a group open).
+TEST(PieceBound, UnboundedCracksLeaveEveryFragmentClosed) {
+  auto tetgen = test::tetgenBox(Vec3(1, 0.8, 0.9), 0.004, "pinch");
+  ASSERT_TRUE(tetgen) << tetgen.error();
   const std::vector<std::pair<const char*, TetMesh>> cases = {
       {"box", makeBox(Vec3(1, 1, 1), Eigen::Vector3i(6, 6, 6)).value()},
       {"sphere", makeSphere(0.5, 0.15).value()},
       {"bunny", smallBunny()},
+      {"tetgen box", *tetgen},
   };
+  int split = 0;
   for (const auto& [name, mesh] : cases) {
-    Cracked r = crack(mesh, 30, 0, 7);
-    FractureGeometry& g = r.g;
-    g.rebuildTopology(apart(mesh.vertexCount()), mesh.rest, &r.sides);
-    std::vector<std::vector<Tri>> perFragment(g.fragmentCount);
-    for (size_t t = 0; t < g.surfaceTriangles.size(); ++t) perFragment[g.surfaceFragment[t]].push_back(g.surfaceTriangles[t]);
-    int openFragments = 0;
-    for (const std::vector<Tri>& f : perFragment) openFragments += isClosedManifold(f) ? 0 : 1;
-    std::printf("[ pinches  ] %s, 30 cracks: %d of %d fragments open, %d pinched faces left\n", name, openFragments,
-                g.fragmentCount, g.pinchedFacesLeft);
-    EXPECT_EQ(openFragments > 0, g.pinchedFacesLeft > 0) << name;
+    const Cracked cracked = crack(mesh, 60, 0, 7);
+    // Particles grouped by their sides of every plane (every crack face lies between groups), then of
+    // the first 30 only (the later cracks' faces inside a group open as its clusters say).
+    for (int variant = 0; variant < 4; ++variant) {
+      const int rings = variant == 0 ? 0 : variant - 1;
+      const std::vector<int>& groups = variant == 0 ? cracked.sides : cracked.sidesAtHalf;
+      const std::string label = std::string(name) + (variant == 0 ? ", every plane" : ", 30 planes") +
+                                (rings == 0 ? ", apart" : rings == 1 ? ", 1 ring" : ", 2 rings");
+      const ParticleMemberships m = rings == 0 ? apart(mesh.vertexCount())
+                                               : transposeMemberships(buildClusters(mesh, rings), mesh.vertexCount());
+      FractureGeometry g = cracked.g;
+      FractureGeometry reference = g;
+      g.rebuildTopology(m, mesh.rest, &groups);
+      rebuildTopologyFromScratch(reference, m, mesh.rest, &groups);
+      EXPECT_EQ(g.surfaceTriangles, reference.surfaceTriangles) << label;
+      EXPECT_EQ(g.vertexNode, reference.vertexNode) << label;
+      EXPECT_EQ(g.vertexParent, reference.vertexParent) << label;
+      EXPECT_EQ(g.pieceFragment, reference.pieceFragment) << label;
+      EXPECT_EQ(g.pinchVerticesSplit, reference.pinchVerticesSplit) << label;
+      EXPECT_EQ(g.pinchedFacesLeft, 0) << label;
+      std::vector<std::vector<Tri>> perFragment(g.fragmentCount);
+      for (size_t t = 0; t < g.surfaceTriangles.size(); ++t) perFragment[g.surfaceFragment[t]].push_back(g.surfaceTriangles[t]);
+      std::vector<double> pieceVolume(g.fragmentCount, 0);
+      double volume = 0;
+      for (int p = 0; p < static_cast<int>(g.pieces.size()); ++p) {
+        pieceVolume[g.pieceFragment[p]] += g.pieceRestVolume(p);
+        volume += g.pieceRestVolume(p);
+      }
+      const double volume0 = totalRestVolume(mesh);
+      EXPECT_NEAR(volume, volume0, 1e-10 * volume0) << label;
+      int open = 0;
+      for (int f = 0; f < g.fragmentCount; ++f) {
+        const bool closed = isClosedManifold(perFragment[f]);
+        open += !closed;
+        EXPECT_TRUE(closed) << label << " fragment " << f;
+        std::vector<Vec3> x(g.vertexNode.size());
+        for (size_t v = 0; v < x.size(); ++v) x[v] = g.nodeRest[g.vertexNode[v]];
+        const double enclosed = enclosedVolume(TriangleSurface{x, perFragment[f]});
+        EXPECT_NEAR(enclosed, pieceVolume[f], 1e-9 * volume0) << label << " fragment " << f;
+      }
+      split += g.pinchVerticesSplit;
+      std::printf("[ pinches  ] %s, 60 cracks: %zu pieces, %d fragments, %d vertices split, %d open, %d pinched faces left\n",
+                  label.c_str(), g.pieces.size(), g.fragmentCount, g.pinchVerticesSplit, open, g.pinchedFacesLeft);
+    }
   }
+  EXPECT_GT(split, 0) << "no case reaches a pinch between groups";
 }

@@ -1,6 +1,7 @@
 // The topology pass of real breaking runs equals the from-scratch reference step by step, bit for bit,
-// including the steps whose pinch passes cycle (adoption moving pieces back and forth until the pass
-// cap), where rebuildTopology runs only the passes up to the first repeat and then the last one.
+// including the steps where faces between groups pinch the surface and its vertices are split per sheet
+// (before that split, these steps cycled through adoption passes up to a cap), and leaves every fragment
+// closed.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -21,16 +22,16 @@ namespace {
 
 struct RunCounts {
   int compared = 0;        // cracking steps compared with the reference
-  int cycled = 0;          // of them, steps whose passes cycled (passes skipped)
-  long skipped = 0;        // passes skipped over the run
+  int split = 0;           // of them, steps that split vertices at pinches
+  long verticesSplit = 0;  // vertices split over the run
   size_t pieces = 0;
 };
 
 // Steps `body` for `steps` steps of 1/60 s. Before each step a copy is made that runs the from-scratch
 // reference instead of the incremental pass; after a step that split clusters, the two must agree on
-// every topology output and on the whole state. The reference is slow (every round over every face), so
-// it is run on every step whose passes cycled and on every `every`-th other cracking step, at most
-// `budget` times.
+// every topology output and on the whole state, and nothing may be left pinched. The reference is slow
+// (every round over every face), so it is run on every step that splits vertices at a pinch and on every
+// `every`-th other cracking step, at most `budget` times.
 void compareThroughRun(const char* name, Body& body, int steps, int every, int budget, RunCounts& r) {
   int cracking = 0;
   for (int k = 0; k < steps; ++k) {
@@ -39,12 +40,13 @@ void compareThroughRun(const char* name, Body& body, int steps, int every, int b
     body.step(1.0 / 60);
     const FractureGeometry& a = BodyInternals::state(body).fracture.geometry;
     if (body.lastStepStats().clustersSplit == 0) continue;
-    const bool cycled = a.pinchPassesSkipped > 0;
-    r.skipped += a.pinchPassesSkipped;
-    if (!(cycled || cracking++ % every == 0) || r.compared >= budget) continue;
+    ASSERT_EQ(a.pinchedFacesLeft, 0) << name << ", step " << k;
+    const bool split = a.pinchVerticesSplit > 0;
+    r.verticesSplit += a.pinchVerticesSplit;
+    if (!(split || cracking++ % every == 0) || r.compared >= budget) continue;
     fresh.step(1.0 / 60);
     ++r.compared;
-    r.cycled += cycled;
+    r.split += split;
     const FractureGeometry& b = BodyInternals::state(fresh).fracture.geometry;
     ASSERT_EQ(a.surfaceTriangles, b.surfaceTriangles) << name << ", step " << k;
     ASSERT_EQ(a.surfaceKind, b.surfaceKind) << name << ", step " << k;
@@ -56,11 +58,12 @@ void compareThroughRun(const char* name, Body& body, int steps, int every, int b
     ASSERT_EQ(a.vertexParent, b.vertexParent) << name << ", step " << k;
     ASSERT_EQ(a.vertexOffset, b.vertexOffset) << name << ", step " << k;
     ASSERT_EQ(a.anchor, b.anchor) << name << ", step " << k;
+    ASSERT_EQ(a.splitCorners, b.splitCorners) << name << ", step " << k;
     ASSERT_EQ(body.stateHash(), fresh.stateHash()) << name << ", step " << k;
   }
   r.pieces = BodyInternals::state(body).fracture.geometry.pieces.size();
-  std::printf("[ compared ] %s: %d cracking steps (%d with cycling passes), %ld passes skipped, %zu pieces\n", name,
-              r.compared, r.cycled, r.skipped, r.pieces);
+  std::printf("[ compared ] %s: %d cracking steps (%d splitting pinched vertices), %ld vertices split, %zu pieces\n",
+              name, r.compared, r.split, r.verticesSplit, r.pieces);
 }
 
 // A body held at its top 15 % and pulled at its bottom 15 % at 0.5 m/s (the dumbbell pull's settings).
@@ -79,16 +82,16 @@ Body pulledBody(const TetMesh& mesh, int rings, int iterations) {
 
 }  // namespace
 
-// The paper dumbbell's 1-ring 5-iteration pull: from about its 50th step the pinch passes cycle with
-// period 2 in most cracking steps.
-TEST(TopologyPasses, DumbbellPullEqualsTheReferenceThroughCyclingPasses) {
+// The paper dumbbell's 1-ring 5-iteration pull: from about its 50th step faces between groups pinch the
+// surface in most cracking steps (their adoption passes used to cycle with period 2).
+TEST(TopologyPasses, DumbbellPullEqualsTheReferenceThroughPinchSplits) {
   auto asset = cookBody(makePaperDumbbell().value(), CookSettings{.density = 1000, .rings = 1}).value();
   Body body = Body::create(asset, demo::dumbbellPullSettings(5)).value();
   demo::pinDumbbellPull(body);
   RunCounts r;
   ASSERT_NO_FATAL_FAILURE(compareThroughRun("dumbbell 1 ring 5 it", body, 75, 4, 14, r));
   EXPECT_GE(r.compared, 8);
-  EXPECT_GE(r.cycled, 3) << "the run no longer exercises cycling passes";
+  EXPECT_GE(r.split, 3) << "the run no longer splits vertices at pinches";
 }
 
 // A shatter like the bench's (a 1-ring box struck hard at one face), smaller: 0.8 m at 0.08 m cells.
@@ -114,20 +117,20 @@ TEST(TopologyPasses, StruckBoxEqualsTheReference) {
 }
 
 TEST(TopologyPasses, BunnyAndTorusPullsEqualTheReference) {
-  long skipped = 0;
+  long split = 0;
   {
     Body body = pulledBody(tetrahedralisedBunny(0.48, 900).value(), 1, 5);
     RunCounts r;
     ASSERT_NO_FATAL_FAILURE(compareThroughRun("bunny 1 ring 5 it", body, 90, 2, 30, r));
     EXPECT_GE(r.compared, 5);
-    skipped += r.skipped;
+    split += r.verticesSplit;
   }
   {
     Body body = pulledBody(tetrahedralisedBunny(0.48, 900).value(), 2, 30);
     RunCounts r;
     ASSERT_NO_FATAL_FAILURE(compareThroughRun("bunny 2 rings 30 it", body, 90, 2, 30, r));
     EXPECT_GE(r.compared, 1);
-    skipped += r.skipped;
+    split += r.verticesSplit;
   }
   const Result<TetMesh> torus = test::gmshTorus();
   ASSERT_TRUE(torus) << torus.error();
@@ -137,7 +140,7 @@ TEST(TopologyPasses, BunnyAndTorusPullsEqualTheReference) {
     RunCounts r;
     ASSERT_NO_FATAL_FAILURE(compareThroughRun(name.c_str(), body, 90, 2, 30, r));
     EXPECT_GE(r.compared, 5) << name;
-    skipped += r.skipped;
+    split += r.verticesSplit;
   }
-  std::printf("[ skipped  ] %ld pinch passes over the bunny and torus pulls\n", skipped);
+  std::printf("[ split    ] %ld vertices split at pinches over the bunny and torus pulls\n", split);
 }
