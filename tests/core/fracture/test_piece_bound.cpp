@@ -228,8 +228,8 @@ TEST(PieceBound, ASaturatedRegionDividesOnlyPiecesWithParticlesOnBothSides) {
 
 // Breaking bodies: the 1-ring 5-iteration dumbbell pull (the shredding one), and a capsule held at its top
 // 15 % and pulled at its bottom 15 % at 2 rings, end with far fewer pieces under the bound than without
-// it, count the pieces kept whole and keep closed fragment surfaces (the unbounded capsule does not:
-// printed, docs/limits.md); the dumbbell comes apart into at least two large particle groups. (Which of
+// it, count the pieces kept whole and keep closed fragment surfaces (with the bound and without; the
+// unbounded capsule's was open before pinched vertices were split); the dumbbell comes apart into at least two large particle groups. (Which of
 // the other pulls separate changes with the bound: docs/performance.md.)
 TEST(PieceBound, PullsSeparateWithFarFewerPieces) {
   struct Result {
@@ -286,6 +286,7 @@ TEST(PieceBound, PullsSeparateWithFarFewerPieces) {
                 c.name, bounded.pieces, bounded.keptWhole, bounded.majorGroups, bounded.closed ? "closed" : "NOT closed",
                 unbounded.pieces, unbounded.majorGroups, unbounded.closed ? "closed" : "NOT closed");
     EXPECT_TRUE(bounded.closed) << c.name;
+    EXPECT_TRUE(unbounded.closed) << c.name;
     EXPECT_GT(bounded.keptWhole, 0) << c.name;
     EXPECT_EQ(unbounded.keptWhole, 0) << c.name;
     // Fewer pieces, and a third fewer where the unbounded cracks pile them up (the shredding 1-ring
