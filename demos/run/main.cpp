@@ -244,9 +244,10 @@ int runScene(const Options& opt) {
            "(m/s) or it is too large for Bullet's broadphase; \"coupling\": {\"sleeping\": false} keeps it awake "
            "(stats.csv sleeping_bodies)");
   if (openSurfaceSteps > 0)
-    warn("the surface topology pass left a fragment's surface open (a non-manifold crack edge) in " +
-         std::to_string(openSurfaceSteps) + " of the steps that rebuilt it, the first at step " +
-         std::to_string(firstOpenStep) + ": a known defect (docs/limits.md); surface outputs after it may not be closed");
+    warn("the surface topology pass left a fragment's surface open (a surface edge shared by more than two of its "
+         "faces after the pinch split) in " + std::to_string(openSurfaceSteps) + " of the steps that rebuilt it, the "
+         "first at step " + std::to_string(firstOpenStep) + ": not expected (docs/limits.md, pinched surface edges); "
+         "surface outputs after it may not be closed");
   progress.finish();
   for (const std::string& p : world.eventProblems()) std::fprintf(stderr, "cleave-run: warning: %s\n", p.c_str());
   if (frameOutputs) frameOutputs->finish();
