@@ -126,8 +126,8 @@ struct FractureGeometry {
   // as (3·face + corner of the face, vertex), ascending; pinchVerticesSplit counts the new vertices.
   std::vector<std::pair<size_t, int>> splitCorners;
   int pinchVerticesSplit = 0;
-  // Surface faces still sharing a directed edge after the split (some fragment's surface not closed);
-  // 0 when every fragment is closed.
+  // Surface faces at the split vertices still open after the split (a directed edge there used twice or
+  // without its reverse: some fragment's surface not closed); 0 when every fragment is closed.
   int pinchedFacesLeft = 0;
 
   void initialise(const std::vector<Vec3>& rest, const std::vector<Tet>& tets, const std::vector<Tri>& boundary);

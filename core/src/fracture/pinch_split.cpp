@@ -58,6 +58,7 @@ int splitPinchedVertices(FractureGeometry& g, const std::vector<std::uint8_t>& e
     return -1;
   };
 
+  const size_t unsplitCount = g.vertexNode.size();
   std::vector<size_t> around, all;
   std::vector<int> parent;
   const auto find = [&](int i) {
@@ -106,8 +107,11 @@ int splitPinchedVertices(FractureGeometry& g, const std::vector<std::uint8_t>& e
   }
   std::sort(g.splitCorners.begin(), g.splitCorners.end());
 
-  // What is left pinched: a directed edge shared by two faces has a split vertex's node at one end
-  // (both faces were pinched before), so both faces are among those just gathered.
+  // What is left open around the vertices split (or found whole): a directed edge at one of them used
+  // twice, or without its reverse. Every face at such a vertex, or at a copy of it, was gathered.
+  std::vector<std::uint8_t> atSplit(g.vertexNode.size(), 0);
+  for (int v : vertices) atSplit[v] = 1;
+  for (size_t v = unsplitCount; v < g.vertexNode.size(); ++v) atSplit[v] = 1;
   std::sort(all.begin(), all.end());
   all.erase(std::unique(all.begin(), all.end()), all.end());
   std::vector<std::pair<std::pair<int, int>, size_t>> directed;
@@ -117,8 +121,14 @@ int splitPinchedVertices(FractureGeometry& g, const std::vector<std::uint8_t>& e
   }
   std::sort(directed.begin(), directed.end());
   std::vector<size_t> left;
-  for (size_t j = 1; j < directed.size(); ++j)
-    if (directed[j].first == directed[j - 1].first) left.push_back(directed[j].second), left.push_back(directed[j - 1].second);
+  for (size_t j = 0; j < directed.size(); ++j) {
+    const auto& [a, b] = directed[j].first;
+    if (!atSplit[a] && !atSplit[b]) continue;
+    const bool twice = (j > 0 && directed[j - 1].first == directed[j].first) ||
+                       (j + 1 < directed.size() && directed[j + 1].first == directed[j].first);
+    const auto reverse = std::lower_bound(directed.begin(), directed.end(), std::make_pair(std::make_pair(b, a), size_t{0}));
+    if (twice || reverse == directed.end() || reverse->first != std::make_pair(b, a)) left.push_back(directed[j].second);
+  }
   std::sort(left.begin(), left.end());
   return static_cast<int>(std::unique(left.begin(), left.end()) - left.begin());
 }

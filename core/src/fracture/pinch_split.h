@@ -16,7 +16,8 @@ namespace cleave::fracture_detail {
 // around it are joined across each of their edges at it to the face met first when turning about that
 // edge out of the face's piece, through pieces not in the face's two vertex classes: the same sheet.
 // Each set of faces so joined beyond the first (the one holding the lowest face) takes a new vertex (same
-// node, parent and offset) in g.splitCorners. Returns the emitted faces still sharing a directed edge.
+// node, parent and offset) in g.splitCorners. Returns the emitted faces at those vertices still open: with
+// a directed edge at one of them used twice, or whose reverse is missing (0 when every fragment is closed).
 int splitPinchedVertices(FractureGeometry& g, const std::vector<std::uint8_t>& emitted,
                          const std::vector<size_t>& pinchedFaces);
 
