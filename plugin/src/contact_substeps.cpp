@@ -60,9 +60,7 @@ void FractureBody::stepInContactSubsteps(btScalar dt, int count) {
       lockCompression(btScalar(h));
     }
     queryMs += contactQueryMs_;
-    if (std::any_of(contactMovers_.begin(), contactMovers_.end(), [](const btRigidBody* b) { return b; }))
-      measureGroupVelocities(btScalar(h));
-    body_.step(h, contacts_, *tasks_);
+    stepCore(h);
     afterCoreStep(btScalar(h));
   }
   for (btRigidBody* b : movers) moveBy(*b, (count - k) * h);  // the rest of the substep, if the body froze

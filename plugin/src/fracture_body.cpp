@@ -16,7 +16,6 @@
 #include "hull_plane_contacts.h"
 #include "particle_contacts.h"
 #include "rigid_mass.h"
-#include "rolling_couples.h"
 
 namespace cleave::bullet {
 
@@ -226,53 +225,6 @@ void FractureBody::rememberPushedFaces() {
   pushedFaces_.erase(std::unique(pushedFaces_.begin(), pushedFaces_.end()), pushedFaces_.end());
 }
 
-void FractureBody::pushMovers(btScalar dt) {
-  rememberPushedFaces();
-  // Each dynamic body gets the opposite of what its contacts gave the particles, and its pose then moves
-  // as the changed velocities would have moved it over the substep (Bullet integrated it before this
-  // action). The particles' angular momentum changed by Σ (x′ − h·v̄)×j (x′ their new positions, v̄ their
-  // fragment's velocity before the step: the core's positions move with the pushes); the body's changes by
-  // −Σ y×j + h·V×J when pushed at y (V its velocity before): so y = x′ + h·(V − v̄) exchanges it exactly.
-  const std::span<const Vec3> j = body_.contactImpulses();
-  const std::span<const Vec3> x = body_.positions();
-  const double h = double(dt);
-  struct Push {
-    btRigidBody* body;
-    Vec3 linear = Vec3::Zero();   // N·s
-    Vec3 angular = Vec3::Zero();  // N·m·s about its centre of mass
-  };
-  std::vector<Push> pushes;
-  for (std::size_t k = 0; k < contacts_.size(); ++k) {
-    btRigidBody* b = contactMovers_[k];
-    if (!b || j[k].isZero()) continue;
-    auto at = std::find_if(pushes.begin(), pushes.end(), [&](const Push& p) { return p.body == b; });
-    if (at == pushes.end()) at = pushes.insert(pushes.end(), Push{b});
-    const int i = contacts_[k].particle;
-    const Vec3 y = x[i] + h * (toVec3(b->getLinearVelocity()) - groupVelocity_[std::size_t(groups_[i])]);
-    at->linear -= j[k];
-    at->angular += (y - toVec3(b->getCenterOfMassPosition())).cross(-j[k]);
-  }
-  // Rolling resistance between each body and the fragments it touches: a couple, −L to the body, +L to
-  // the fragment as a rigid spin (its particles' linear momentum unchanged), so nothing is lost.
-  std::vector<std::pair<btRigidBody*, Vec3>> spins;
-  for (const Push& p : pushes)
-    spins.emplace_back(p.body, toVec3(p.body->getAngularVelocity()) +
-                                   toVec3(p.body->getAngularFactor()).cwiseProduct(toMat3(p.body->getInvInertiaTensorWorld()) * p.angular));
-  for (const RollingCouple& c : rollingCouples(body_, groups_, contacts_, contactMovers_, j, coupling_.contactRolling, spins)) {
-    if (c.impulse.isZero()) continue;
-    std::find_if(pushes.begin(), pushes.end(), [&](const Push& p) { return p.body == c.body; })->angular -= c.impulse;
-    for (int i = 0; i < body_.particleCount(); ++i)
-      if (groups_[std::size_t(i)] == c.group && !body_.isHeld(i)) body_.addVelocity(i, c.spin.cross(x[i] - c.centre));
-  }
-  // In double, as btRigidBody::applyImpulse would (its linear and angular factors included).
-  for (const Push& p : pushes) {
-    btRigidBody& b = *p.body;
-    const Vec3 dv = toVec3(b.getLinearFactor()).cwiseProduct(p.linear) * double(b.getInvMass());
-    const Vec3 dw = toVec3(b.getAngularFactor()).cwiseProduct(toMat3(b.getInvInertiaTensorWorld()) * p.angular);
-    changeVelocity(b, dv, dw, h);
-  }
-}
-
 bool FractureBody::lockCompression(btScalar dt) {
   std::vector<Vec3> change;
   const std::vector<CompressionLock> locks =
@@ -294,25 +246,6 @@ bool FractureBody::lockCompression(btScalar dt) {
   }
   findContacts(dt);
   return true;
-}
-
-void FractureBody::measureGroupVelocities(btScalar dt) {
-  // Each fragment's mean velocity as the core's step will predict it (gravity for one substep included).
-  int groupCount = 0;
-  for (int g : groups_) groupCount = std::max(groupCount, g + 1);
-  std::vector<double> mass(std::size_t(groupCount), 0.0);
-  groupVelocity_.assign(std::size_t(groupCount), Vec3::Zero());
-  const std::span<const Vec3> v = body_.velocities();
-  const std::span<const double> m = body_.masses();
-  const Vec3 fall = body_.settings().gravity * double(dt);
-  for (int i = 0; i < body_.particleCount(); ++i) {
-    if (body_.isHeld(i)) continue;
-    const std::size_t g = std::size_t(groups_[i]);
-    mass[g] += m[i];
-    groupVelocity_[g] += m[i] * (v[i] + fall);
-  }
-  for (std::size_t g = 0; g < mass.size(); ++g)
-    if (mass[g] > 0) groupVelocity_[g] /= mass[g];
 }
 
 void FractureBody::retireProxies() {
@@ -662,7 +595,7 @@ void FractureBody::quarantine() {
 void FractureBody::updateAction(btCollisionWorld* /*world*/, btScalar dt) {
   if (group_) return;  // the group steps it
   if (!beforeCoreStep(dt) || stepInSubstepsIfNeeded(dt)) return;
-  body_.step(double(dt), contacts_, *tasks_);
+  stepCore(double(dt));
   afterCoreStep(dt);
 }
 
@@ -700,8 +633,6 @@ bool FractureBody::beforeCoreStep(btScalar dt) {
     findContacts(dt);
     lockCompression(dt);
   }
-  if (std::any_of(contactMovers_.begin(), contactMovers_.end(), [](const btRigidBody* b) { return b; }))
-    measureGroupVelocities(dt);
   return true;
 }
 

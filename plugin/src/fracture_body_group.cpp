@@ -41,7 +41,8 @@ void FractureBodyGroup::updateAction(btCollisionWorld* world, btScalar dt) {
     // takes them now, alone; the others step in one pass.
     if (b->world() != world || !b->beforeCoreStep(dt) || b->stepInSubstepsIfNeeded(dt)) continue;
     stepping.push_back(b);
-    steps.push_back({&b->body_, b->contacts_});
+    b->startPushes(double(dt));
+    steps.push_back({&b->body_, b->contacts_, b->substepHook()});
   }
   stepBodies(steps, double(dt), *tasks_);
   for (FractureBody* b : stepping) b->afterCoreStep(dt);

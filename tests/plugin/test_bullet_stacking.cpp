@@ -13,6 +13,7 @@
 
 #include "bunny_asset.h"
 #include "plugin_test_world.h"
+#include "tetgen_box.h"
 
 namespace cleave::bullet::test {
 namespace {
@@ -40,6 +41,7 @@ double highestOf(const FractureBody& body) {
 struct Stack {
   std::vector<std::shared_ptr<const BodyAsset>> cleave;  // bottom up
   double crateMass = 0;                                  // kg: a 0.4 m Bullet box on top, if > 0
+  int coreSubsteps = 1;                                  // the cleave bodies' BodySettings::substeps
 };
 
 double topDrift(const Stack& stack) {
@@ -49,9 +51,11 @@ double topDrift(const Stack& stack) {
   coupling.particleContacts = true;
   coupling.sleeping = false;
   std::vector<std::unique_ptr<FractureBody>> bodies;
+  BodySettings settings;
+  settings.substeps = stack.coreSubsteps;
   double floor = 0.005;
   for (const auto& asset : stack.cleave) {
-    bodies.push_back(makeBody(asset, btVector3(0, btScalar(floor - lowestOf(*asset)), 0), {}, coupling));
+    bodies.push_back(makeBody(asset, btVector3(0, btScalar(floor - lowestOf(*asset)), 0), settings, coupling));
     bodies.back()->addToWorld(w.world.get());
     floor = highestOf(*bodies.back()) + 0.005;
   }
@@ -79,6 +83,29 @@ TEST(Stacking, ABulletCrateRestsOnACleaveBody) {
       const double drift = topDrift({{boxAsset(size, int(size / 0.1 + 0.5), rings)}, 100});
       std::printf("[stacking] 100 kg crate on a %.1f m %d-ring box: top moved %.2e m in 10 s\n", size, rings, drift);
       EXPECT_LT(drift, 0.01) << size << " m box, " << rings << " rings";
+    }
+}
+
+// The same crate on boxes stepped in 1, 2 and 4 core substeps per Bullet substep (BodySettings::substeps):
+// each core substep must see the crate where the earlier ones' pushes moved it. Before, each started from
+// Bullet's end pose, and at 4 substeps the crate walked 8 cm in 10 s on the 0.4 m 1-ring box.
+TEST(Stacking, ABulletCrateRestsAtAnyCoreSubsteps) {
+  const Result<TetMesh> tetgen = cleave::test::tetgenBox(Vec3::Constant(0.4), 0.0004, "crate");
+  ASSERT_TRUE(tetgen) << tetgen.error();
+  const struct {
+    const char* name;
+    std::shared_ptr<const BodyAsset> asset;
+  } boxes[] = {
+      {"0.4 m box, 1 ring", boxAsset(0.4, 4, 1)},
+      {"0.4 m box, 2 rings", boxAsset(0.4, 4, 2)},
+      {"tetgen 0.4 m box, 1 ring", cookBody(tetgen.value(), CookSettings{.density = 1000, .rings = 1}).value()},
+  };
+  for (const auto& box : boxes)
+    for (const int substeps : {1, 2, 4}) {
+      const double drift = topDrift({{box.asset}, 100, substeps});
+      std::printf("[stacking] 100 kg crate on a %s, %d core substeps: top moved %.2e m in 10 s\n", box.name, substeps,
+                  drift);
+      EXPECT_LT(drift, 0.001) << box.name << ", " << substeps << " core substeps";
     }
 }
 

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <span>
 #include <vector>
@@ -67,6 +68,14 @@ class Body {
   // The same with contacts, enforced after every shape-matching pass (see ParticleContact): the
   // particles touching them stop at once while the rest of the body catches up through its clusters.
   Result<void> step(double dt, std::span<const ParticleContact> contacts, TaskSystem& tasks = serialTaskSystem());
+  // Contacts with moving obstacles over the step's BodySettings::substeps: called after each substep k
+  // (0-based) with the impulse each contact gave its particle in it (N·s, in the contacts' order), it
+  // returns the contacts of substep k + 1 (after the last: unused), e.g. with each obstacle moved on
+  // by its velocity and the pushes so far. They must be as many as given (else the body is frozen
+  // there, with an error) and are checked again as the step's own.
+  using SubstepContacts = std::function<std::span<const ParticleContact>(int substep, std::span<const Vec3> impulses)>;
+  Result<void> step(double dt, std::span<const ParticleContact> contacts, const SubstepContacts& afterSubstep,
+                    TaskSystem& tasks = serialTaskSystem());
   // The impulse each contact of the last step gave its particle (N·s, world; zero for one that never
   // pushed or was ignored), in the order given: an obstacle takes the opposite.
   std::span<const Vec3> contactImpulses() const;

@@ -17,10 +17,11 @@ constexpr int kStepBodiesLargeBody = 2048;
 struct BodyStep {
   Body* body = nullptr;  // null: skipped
   std::span<const ParticleContact> contacts;
+  Body::SubstepContacts afterSubstep = {};  // as Body::step's (empty: none); called on the thread stepping the body
 };
 
 // Advances every body by dt (as Body::step). The result is bit-identical to calling
-// bodies[i].step(dt, contacts, tasks) for each i in turn, for any thread count: bodies share nothing
+// bodies[i].step(dt, contacts, afterSubstep, tasks) for each i in turn, for any thread count: bodies share nothing
 // mutable, and a body's step does not depend on the TaskSystem it runs on. Nested inside one of
 // `tasks`' own ranges the pass runs serially (as any nested parallelFor).
 void stepBodies(std::span<const BodyStep> bodies, double dt, TaskSystem& tasks = serialTaskSystem());

@@ -136,11 +136,13 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
   s.pushParticle.clear();
   s.pushImpulse.clear();
   s.pushRolling.clear();
+  s.substepImpulse.assign(contacts.size(), Vec3::Zero());
   for (const int k : s.contactTable.index) {
     if (s.contactShift[k].isZero()) continue;
     const int i = contacts[k].particle;
     const Vec3 impulse = s.contactShift[k] * (mass[i] / h);
     s.contactImpulse[k] += impulse;  // the step's: the sum over its substeps
+    s.substepImpulse[k] = impulse;
     s.pushParticle.push_back(i);
     s.pushImpulse.push_back(impulse);
     s.pushRolling.push_back(contacts[k].rolling * std::max(0.0, contacts[k].normal.dot(impulse)));
@@ -151,6 +153,7 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
       const int i = contacts[k].particle;
       const Vec3 impulse = s.contactShift[k] * (mass[i] / h);
       s.contactImpulse[k] += impulse;
+      s.substepImpulse[k] = impulse;
       s.pushParticle.push_back(i);
       s.pushImpulse.push_back(impulse);
       s.pushRolling.push_back(0.0);  // a face contact has no rolling resistance
@@ -260,6 +263,11 @@ Result<void> Body::step(double dt, TaskSystem& tasks) { return step(dt, std::spa
 std::span<const Vec3> Body::contactImpulses() const { return state_->contactImpulse; }
 
 Result<void> Body::step(double dt, std::span<const ParticleContact> contacts, TaskSystem& taskSystem) {
+  return step(dt, contacts, SubstepContacts(), taskSystem);
+}
+
+Result<void> Body::step(double dt, std::span<const ParticleContact> contacts, const SubstepContacts& afterSubstep,
+                        TaskSystem& taskSystem) {
   BodyState& s = *state_;
   // A body of one particle block runs its loops alone: its loops are a few microseconds, less than
   // the threads' barrier between them (200 boxes of 64 particles: 2 threads were 2.4x slower than 1).
@@ -282,12 +290,26 @@ Result<void> Body::step(double dt, std::span<const ParticleContact> contacts, Ta
   // a substep's prediction strays h²·g from the last solved shape, so its passes start N² times closer.
   const int substeps = settings_.substeps;
   const double h = dt / substeps;
-  for (int k = 0; k < substeps; ++k)
+  for (int k = 0; k < substeps; ++k) {
     if (!advance(s, *asset_, settings_, h, k + 1 == substeps, contacts, tasks)) {
       freeze();
       return Error{"Body::step: the state turned non-finite or out of bounds at step " +
                    std::to_string(s.stepCount + 1) + "; the step was undone and the body frozen"};
     }
+    if (!afterSubstep) continue;
+    const std::span<const ParticleContact> next = afterSubstep(k, s.substepImpulse);
+    if (k + 1 == substeps) break;
+    if (next.size() != contacts.size()) {
+      freeze();
+      return Error{"Body::step: the contacts of substep " + std::to_string(k + 2) + " are " + std::to_string(next.size()) +
+                   ", not the step's " + std::to_string(contacts.size()) + "; the body was frozen mid-step"};
+    }
+    contacts = next;
+    if (!contacts.empty()) {
+      buildContactTable(contacts, particleCount(), s.contactTable);
+      s.stats.contactsIgnored = std::max(s.stats.contactsIgnored, s.contactTable.ignored);
+    }
+  }
   ++s.stepCount;
 
   s.fracture.events.clear();

@@ -57,6 +57,7 @@ struct BodyState {
   std::vector<Vec3> contactShift;
   std::vector<Vec3> frictionMove;  // #G: balanceFriction's translation of each group (m)
   std::vector<Vec3> contactImpulse;
+  std::vector<Vec3> substepImpulse;  // the last substep's part of contactImpulse
   std::vector<int> pushParticle;   // the contacts that pushed, in particle order: particle, impulse
   std::vector<Vec3> pushImpulse;
   std::vector<double> pushRolling;  // N·m·s: rolling resistance × normal impulse

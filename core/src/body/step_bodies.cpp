@@ -11,7 +11,7 @@ void stepBodies(std::span<const BodyStep> bodies, double dt, TaskSystem& tasks) 
   for (const BodyStep& s : bodies) {
     if (!s.body) continue;
     if (s.body->particleCount() >= kStepBodiesLargeBody || tasks.workerCount() <= 1) {
-      s.body->step(dt, s.contacts, tasks);
+      s.body->step(dt, s.contacts, s.afterSubstep, tasks);
     } else {
       small.push_back(&s);
     }
@@ -21,7 +21,7 @@ void stepBodies(std::span<const BodyStep> bodies, double dt, TaskSystem& tasks) 
   tasks.parallelFor(static_cast<int>(small.size()), 1, [&](int begin, int end) {
     for (int i = begin; i < end; ++i) {
       const BodyStep& s = *small[static_cast<size_t>(i)];
-      s.body->step(dt, s.contacts, serialTaskSystem());
+      s.body->step(dt, s.contacts, s.afterSubstep, serialTaskSystem());
     }
   });
 }

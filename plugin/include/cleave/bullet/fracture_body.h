@@ -259,7 +259,13 @@ class FractureBody : public btActionInterface {
   // Before a core step: the compression locks of the contacts found (compression_lock.h) to the bodies and
   // fragments, then the contacts found again (the bodies moved); false when none acted.
   bool lockCompression(btScalar dt);
-  void measureGroupVelocities(btScalar dt);  // groupVelocity_ before the core's step
+  void measureGroupVelocities(double h);  // groupVelocity_ before a core substep of h seconds
+  // The core step over dt with contacts_ (substep_pushes.cpp): startPushes, then Body::step with
+  // pushInSubstep between its substeps (the hook, empty when no contact is with a dynamic body).
+  void startPushes(double dt);
+  std::span<const ParticleContact> pushInSubstep(int substep, std::span<const Vec3> impulses);
+  Body::SubstepContacts substepHook();
+  void stepCore(double dt);
   void ignoreAtProxies(const btCollisionObject* object);  // the proxies leave it to the particles
   void forgetObjectsGone();  // particleObjects_ no longer in the world leave it and the proxies' ignore lists
   int contactSubstepsNeeded(btScalar dt) const;  // contact_substeps.cpp
@@ -297,7 +303,25 @@ class FractureBody : public btActionInterface {
   bool frozeThisFrame_ = false;
   std::vector<ParticleContact> contacts_;
   std::vector<btRigidBody*> contactMovers_;  // per contact: the dynamic body it is with, or nullptr
-  std::vector<Vec3> groupVelocity_;          // m/s per fragment: its mean velocity the step starts from
+  std::vector<Vec3> groupVelocity_;          // m/s per fragment: its mean velocity the substep starts from
+  // Each dynamic body the contacts touch, over the core substeps of one step (substep_pushes.cpp): where
+  // the coming substep sees it, and the pushes so far, applied to it once after the step (pushMovers).
+  struct MoverMotion {
+    btRigidBody* body = nullptr;
+    Vec3 velocity, spin;                       // m/s, rad/s: in the coming substep
+    Vec3 endCentre;                            // where Bullet left it: the contacts were found there
+    Mat3 endRotation;
+    Vec3 shift = Vec3::Zero();                 // m: its move from there to the coming substep's end
+    Mat3 turn = Mat3::Identity();
+    Mat3 inverseInertia;                       // world, as Bullet's at the step's start
+    Vec3 linear = Vec3::Zero(), angular = Vec3::Zero();  // N·s, N·m·s: all substeps' pushes
+    Vec3 lastLinear = Vec3::Zero(), lastAngular = Vec3::Zero();  // the last substep's (its pose not yet moved)
+  };
+  std::vector<MoverMotion> moverMotion_;
+  std::vector<int> contactMotion_;            // per contact: its index in moverMotion_, or -1
+  std::vector<ParticleContact> contactsFound_;  // contacts_ as found, at the bodies' end poses
+  int coreSubsteps_ = 1;                        // of the step being taken
+  double coreStep_ = 0;                         // s: its length
   std::vector<const btCollisionObject*> particleObjects_;  // handled at the particles, ignored by the proxies
   double contactQueryMs_ = 0;
   std::vector<btRigidBody*> nearMovers_;  // dynamic bodies the last contact query found near a fragment
