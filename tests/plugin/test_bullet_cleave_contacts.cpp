@@ -103,7 +103,9 @@ void throwAt(const Throw& t, double speed, double offset, bool grouped, int core
   EXPECT_FALSE(thrown->isFrozen());
   EXPECT_LE(dP, 1e-5);
   EXPECT_LE(dL, 1e-3);
-  if (!notYet) EXPECT_LE(dE, 5e-3);
+  if (!notYet) {
+    EXPECT_LE(dE, 5e-3);
+  }
   EXPECT_GT(targetSpeed, 0.1 * speed * t.thrown->totalMass / (t.thrown->totalMass + t.target->totalMass))
       << "the target was not pushed";
   EXPECT_GT(meanX(*thrown), meanX(*target)) << "the thrown body passed through";

@@ -127,8 +127,8 @@ TEST(TwoWayContacts, MomentumIsExchangedExactlyAndEnergyDoesNotGrow) {
 
 // The same throws at 2 and 4 core substeps per Bullet substep: each substep pushes the ball where the
 // earlier ones moved it, and the ball gets their sum once, at the arm that keeps angular momentum. Before,
-// each substep met the ball where Bullet left it: |ΔL|/(|P|ℓ) up to 1.9e-2 and light balls thrown back
-// with up to 155 times their kinetic energy. Not held yet, so only printed and its momentum checked: the
+// each substep met the ball where Bullet left it: |ΔL|/(|P|ℓ) up to 0.20 and light balls thrown back
+// with up to 204 times their kinetic energy. Not held yet, so only printed and its momentum checked: the
 // 0.01:1 ball at 50 m/s into the sphere's centre at 4 substeps (it leaves with 1.36 times its energy;
 // docs/coupling.md).
 TEST(TwoWayContacts, MomentumIsExchangedExactlyOverCoreSubsteps) {

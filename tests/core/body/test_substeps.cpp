@@ -4,7 +4,9 @@
 // pinned body stiffer than one substep of N passes (Macklin et al. 2019), on several meshes and rings.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -141,6 +143,57 @@ TEST(Substeps, ForcesAndContactImpulsesAddUpOverTheStep) {
     EXPECT_LE(body.linearMomentum().norm(), 1e-6 * weight) << n;
     std::printf("[ substeps ] resting box, %d substeps: contact impulses %.9g N·s a step, M·g·dt %.9g\n", n, support, weight);
   }
+}
+
+// Body::step's hook between substeps: called after each substep in order with that substep's impulses,
+// which add up to the step's contactImpulses(); the contacts it returns are the next substep's (a floor
+// raised by it lifts the body); returning a different count freezes the body with an error naming it.
+TEST(Substeps, TheHookGetsEachSubstepsImpulsesAndGivesTheNextContacts) {
+  BodySettings s;
+  s.substeps = 4;
+  s.iterations = 3;
+  Eigen::Isometry3d start = Eigen::Isometry3d::Identity();
+  start.translation() = Vec3(0, 0.2, 0);  // the box's lowest face on the floor y = 0
+  Body body = Body::create(box(), s, start).value();
+  std::vector<ParticleContact> floor(body.particleCount()), next;
+  for (int i = 0; i < body.particleCount(); ++i) floor[i].particle = i;
+  std::vector<int> calls;
+  std::vector<Vec3> sum;
+  const Body::SubstepContacts same = [&](int k, std::span<const Vec3> j) {
+    calls.push_back(k);
+    if (sum.empty()) sum.assign(j.size(), Vec3::Zero());
+    for (std::size_t c = 0; c < j.size(); ++c) sum[c] += j[c];
+    return std::span<const ParticleContact>(floor);
+  };
+  for (int step = 0; step < 30; ++step) {
+    calls.clear();
+    sum.clear();
+    ASSERT_TRUE(body.step(1.0 / 60, floor, same).ok());
+    ASSERT_EQ(calls, (std::vector<int>{0, 1, 2, 3}));
+    double total = 0;
+    for (std::size_t c = 0; c < sum.size(); ++c) {
+      EXPECT_EQ(sum[c], body.contactImpulses()[c]) << c;
+      total += sum[c].y();
+    }
+    if (step == 29) {
+      EXPECT_NEAR(total, box()->totalMass * 9.81 / 60, 1e-3 * box()->totalMass * 9.81 / 60);
+    }
+  }
+  // A floor raised by 1 mm after each substep: the lowest particle ends on the last one, 3 mm up.
+  const auto raised = [&](int k, std::span<const Vec3>) {
+    next = floor;
+    for (ParticleContact& c : next) c.point.y() = 0.001 * (k + 1);
+    return std::span<const ParticleContact>(next);
+  };
+  ASSERT_TRUE(body.step(1.0 / 60, floor, raised).ok());
+  double lowest = 1e300;
+  for (const Vec3& x : body.positions()) lowest = std::min(lowest, x.y());
+  EXPECT_NEAR(lowest, 0.003, 1e-6);
+  const auto fewer = [&](int, std::span<const Vec3>) { return std::span<const ParticleContact>(floor).first(3); };
+  const Result<void> r = body.step(1.0 / 60, floor, fewer);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("contacts of substep 2 are 3"), std::string::npos) << r.error();
+  EXPECT_TRUE(body.isFrozen());
 }
 
 // A rigid motion of the rest shape is a solution of every pass: the body moves as a rigid body, and
