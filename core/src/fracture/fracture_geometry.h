@@ -14,6 +14,7 @@
 
 #include "cleave/clusters.h"
 #include "cleave/fracture.h"
+#include "dropped_on_copy.h"
 #include "tet_division.h"
 
 namespace cleave {
@@ -108,8 +109,8 @@ struct FractureGeometry {
     RawPairCache raw;                         // classifyFacePairs' raw pair kinds
     std::vector<std::uint8_t> hasParticle;    // per piece: 1 if a corner is a particle
   };
-  TopologyCache topologyCache;
-  TopologyScratch scratch;
+  DroppedOnCopy<TopologyCache> topologyCache;  // a copied body derives its first topology from scratch
+  DroppedOnCopy<TopologyScratch> scratch;
 
   // Derived by rebuildTopology().
   std::vector<std::array<int, 4>> cornerVertex;  // surface vertex of each piece corner

@@ -327,8 +327,9 @@ TEST(FractureGeometry, CracksSnappedThroughFractureVerticesReuseThem) {
     g.cutByPlane(point, normal, tets, all, mesh.rest, snap, kFractureNodeReuse * 0.25);
     warm.cutByPlane(point, normal, tets, all, mesh.rest, snap, kFractureNodeReuse * 0.25);
     for (int i = 0; i < mesh.vertexCount(); ++i) side[i] = 2 * side[i] + ((mesh.rest[i] - point).dot(normal) > -snap ? 1 : 0);
-    FractureGeometry cold = warm;
-    cold.topologyCache.valid = false;
+    FractureGeometry cold = warm;  // a copy does not take the topology cache
+    ASSERT_FALSE(cold.topologyCache.valid) << "crack " << crack;
+    ASSERT_TRUE(cold.topologyCache.closed.empty()) << "crack " << crack;
     warm.rebuildTopology(open, mesh.rest);
     cold.rebuildTopology(open, mesh.rest);
     ASSERT_EQ(warm.surfaceTriangles, cold.surfaceTriangles) << "crack " << crack;
@@ -451,8 +452,8 @@ TEST(FractureGeometry, CachedTopologyEqualsAFreshOneThroughBreakingPulls) {
     }
     int compared = 0;
     for (int k = 0; k < c.steps; ++k) {
-      Body fresh = warm;
-      BodyInternals::state(fresh).fracture.geometry.topologyCache.valid = false;
+      Body fresh = warm;  // a copy does not take the topology cache: it derives everything
+      ASSERT_FALSE(BodyInternals::state(fresh).fracture.geometry.topologyCache.valid) << c.name << ", step " << k;
       warm.step(1.0 / 60);
       fresh.step(1.0 / 60);
       if (warm.lastStepStats().clustersSplit == 0) continue;
