@@ -73,7 +73,7 @@ void FractureBody::handOff(const std::vector<int>& particles) {
   info.m_rollingFriction = btScalar(coupling_.rollingFriction);
   info.m_linearSleepingThreshold = btScalar(coupling_.linearSleepingThreshold);
   info.m_angularSleepingThreshold = btScalar(coupling_.angularSleepingThreshold);
-  d.body = std::make_unique<OwnedRigidBody>(info, serial_, false);
+  d.body = std::make_unique<OwnedRigidBody>(info, serial_, false, -1);
   btRigidBody& b = *d.body;
   b.setLinearVelocity(toBt(vel));
   b.setAngularVelocity(toBt(omega));

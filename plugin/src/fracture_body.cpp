@@ -104,7 +104,7 @@ void FractureBody::addProxy(int g, int r0, int r1) {
   info.m_friction = btScalar(coupling_.friction);
   info.m_restitution = btScalar(coupling_.restitution);
   info.m_rollingFriction = btScalar(coupling_.rollingFriction);
-  p.body = std::make_unique<OwnedRigidBody>(info, serial_, true);
+  p.body = std::make_unique<OwnedRigidBody>(info, serial_, true, g);
   btRigidBody& b = *p.body;
   // No world gravity and no gyroscopic term: only Bullet's solver may change the velocities we write.
   b.setFlags(BT_DISABLE_WORLD_GRAVITY);
@@ -138,16 +138,19 @@ void FractureBody::buildProxies() {
     }
   }
   proxyImpulse_.assign(proxies_.size(), 0);
-  // Proxies are sorted by fragment: siblings (one contiguous run) must not collide with each other.
+  // Proxies are sorted by fragment: siblings (one contiguous run) must not collide with each other. With
+  // particle contacts no two of the body's proxies do: its fragments meet at the particles (meetsAtParticles).
   const int np = int(proxies_.size());
   for (int a = 0; a < np; ++a)
-    for (int b = a + 1; b < np && proxies_[b].group == proxies_[a].group; ++b) {
+    for (int b = a + 1; b < np && (coupling_.particleContacts || proxies_[b].group == proxies_[a].group); ++b) {
       proxies_[a].body->setIgnoreCollisionCheck(proxies_[b].body.get(), true);
       proxies_[b].body->setIgnoreCollisionCheck(proxies_[a].body.get(), true);
     }
   for (Proxy& p : proxies_)
     for (const btCollisionObject* o : particleObjects_) p.body->setIgnoreCollisionCheck(o, true);
   for (int k = 0; k < np; ++k) writeProxy(k);
+  splitInside_.clear();  // fragments renumbered: found again by the next contact query
+  freshProxies_ = true;
 }
 
 void FractureBody::ignoreAtProxies(const btCollisionObject* object) {
@@ -199,11 +202,14 @@ void FractureBody::findContacts(btScalar dt) {
   query.collisionGroup = coupling_.collisionGroup;
   query.collisionMask = coupling_.collisionMask;
   query.self = serial_;
+  query.fragmentOrder = fragmentOrder();
   std::vector<const btCollisionObject*> near;
   contactMovers_.clear();
   findParticleContacts(*world_, body_, groups_, regions_.groupCount, skip, query, contacts_, contactMovers_, &near);
+  leaveOutSplitInside();
   nearMovers_.clear();
   for (const btCollisionObject* o : near) {
+    if (ownedBy(*o, serial_)) continue;  // another fragment's proxy: already ignored, no faces, no substeps
     if (std::find(particleObjects_.begin(), particleObjects_.end(), o) == particleObjects_.end()) ignoreAtProxies(o);
     const btRigidBody* b = btRigidBody::upcast(o);
     if (b && !b->isStaticOrKinematicObject() && b->getInvMass() > 0)
@@ -211,6 +217,69 @@ void FractureBody::findContacts(btScalar dt) {
   }
   appendFaceContacts(body_, groups_, skip, nearMovers_, query, pushedFaces_, contacts_, contactMovers_, contactFace_);
   contactQueryMs_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::vector<int> FractureBody::fragmentOrder() const {
+  // Lowest along gravity first (ties and no gravity: by index), so a fragment resting on another is the
+  // proxy, pushed up at once, on the lower one's particles: the other way round the upper fragment's
+  // particles rest on a dynamic proxy, where the friction balance of immovable ground does not act, and
+  // a 0.3 m box walked 2 mm in 5 s on a 0.4 m one.
+  const int count = regions_.groupCount;
+  const Vec3 g = body_.settings().gravity;
+  const Vec3 down = g.norm() > 0 ? Vec3(g.normalized()) : Vec3::Zero();
+  std::vector<double> height(std::size_t(count), 0.0), mass(std::size_t(count), 0.0);
+  const std::span<const Vec3> x = body_.positions();
+  const std::span<const double> m = body_.masses();
+  for (int i = 0; i < body_.particleCount(); ++i) {
+    const std::size_t f = std::size_t(groups_[std::size_t(i)]);
+    height[f] -= m[i] * down.dot(x[i]);
+    mass[f] += m[i];
+  }
+  std::vector<int> byHeight(static_cast<std::size_t>(count));
+  for (int f = 0; f < count; ++f) byHeight[std::size_t(f)] = f;
+  for (int f = 0; f < count; ++f)
+    if (mass[std::size_t(f)] > 0) height[std::size_t(f)] /= mass[std::size_t(f)];
+  std::stable_sort(byHeight.begin(), byHeight.end(), [&](int a, int b) { return height[std::size_t(a)] < height[std::size_t(b)]; });
+  std::vector<int> order(static_cast<std::size_t>(count));
+  for (int k = 0; k < count; ++k) order[std::size_t(byHeight[std::size_t(k)])] = k;
+  return order;
+}
+
+void FractureBody::leaveOutSplitInside() {
+  // A fragment's proxy is the hull of its particles, and a crack is not planar: just after a fracture a
+  // neighbour's particles can lie inside it. Pushed out at once they would fly off (position-level pushes are
+  // velocities); they meet that proxy once they have left it, as they drift apart.
+  const std::span<const Vec3> x = body_.positions();
+  std::size_t kept = 0;
+  for (std::size_t k = 0; k < contacts_.size(); ++k) {
+    const ParticleContact& c = contacts_[k];
+    const auto* own = contactMovers_[k] && ownedBy(*contactMovers_[k], serial_)
+                          ? static_cast<const OwnedRigidBody*>(contactMovers_[k])
+                          : nullptr;
+    bool keep = true;
+    if (own) {
+      const std::pair<int, int> e(c.particle, own->fragment);
+      // Inside the hull itself, not only its margin (pieces set down touching are not split).
+      const bool inside = c.normal.dot(x[std::size_t(c.particle)] - c.point) < -coupling_.margin;
+      const auto at = std::lower_bound(splitInside_.begin(), splitInside_.end(), e);
+      const bool listed = at != splitInside_.end() && *at == e;
+      if (freshProxies_ && inside) {
+        if (!listed) splitInside_.insert(at, e);
+        keep = false;
+      } else if (listed) {
+        keep = !inside;
+        if (!inside) splitInside_.erase(at);
+      }
+    }
+    if (keep) {
+      contacts_[kept] = c;
+      contactMovers_[kept] = contactMovers_[k];
+      ++kept;
+    }
+  }
+  contacts_.resize(kept);
+  contactMovers_.resize(kept);
+  freshProxies_ = false;
 }
 
 void FractureBody::rememberPushedFaces() {
@@ -712,6 +781,9 @@ void FractureBody::afterCoreStep(btScalar dt) {
   }
   for (int k = 0; k < int(proxies_.size()); ++k) takeLatePush(k);
   pushMovers(dt);
+  // The body's own proxies it pushed (its other fragments, met at these particles) pass it to their particles.
+  if (coupling_.particleContacts)
+    for (int k = 0; k < int(proxies_.size()); ++k) takeLatePush(k);
   gravityAhead_ = body_.settings().gravity * double(dt);
   setDebrisVelocities();
   if (!contacts_.empty()) {  // the contacts' impulses join Bullet's in the fracture events

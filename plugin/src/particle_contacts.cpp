@@ -13,14 +13,15 @@ namespace cleave::bullet {
 
 namespace {
 
-// The objects with contact response whose broadphase AABB overlaps a box: static and kinematic ones, and
-// dynamic rigid bodies the body meets at its particles (meetsAtParticles).
+// The objects with contact response whose broadphase AABB overlaps a fragment's box: static and kinematic
+// ones, and dynamic rigid bodies the fragment meets at its particles (meetsAtParticles).
 struct Overlaps : btBroadphaseAabbCallback {
   const ContactQuery* query = nullptr;
+  int fragment = -1;  // the querying fragment
   std::vector<const btCollisionObject*> found;
   bool process(const btBroadphaseProxy* proxy) override {
     const auto* o = static_cast<const btCollisionObject*>(proxy->m_clientObject);
-    if (!o || !o->hasContactResponse() || !meetsAtParticles(*o, query->self)) return true;
+    if (!o || !o->hasContactResponse() || !meetsAtParticles(*o, query->self, fragment, query->fragmentOrder)) return true;
     if (!o->isStaticOrKinematicObject() && !btRigidBody::upcast(o)) return true;  // soft bodies, ghosts
     if (!hasSurfaceQuery(*o->getCollisionShape())) return true;  // left to Bullet and the proxies
     if (!((proxy->m_collisionFilterGroup & query->collisionMask) && (query->collisionGroup & proxy->m_collisionFilterMask)))
@@ -116,11 +117,22 @@ NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, doubl
 
 }  // namespace
 
-bool meetsAtParticles(const btCollisionObject& object, std::uint64_t self) {
+bool meetsAtParticles(const btCollisionObject& object, std::uint64_t self, int fragment, const std::vector<int>& order) {
   const auto* owned = dynamic_cast<const OwnedRigidBody*>(&object);
   if (!owned) return true;
-  if (owned->ownerSerial == self) return false;
+  // Of one body: the earlier fragment's particles against the later one's proxy (one side per pair).
+  if (owned->ownerSerial == self) {
+    if (!owned->isProxy || fragment < 0 || owned->fragment == fragment) return false;
+    const int other = owned->fragment;
+    const bool ordered = std::size_t(std::max(fragment, other)) < order.size();
+    return ordered ? order[std::size_t(fragment)] < order[std::size_t(other)] : fragment < other;
+  }
   return !owned->isProxy || self < owned->ownerSerial;
+}
+
+bool ownedBy(const btCollisionObject& object, std::uint64_t self) {
+  const auto* owned = dynamic_cast<const OwnedRigidBody*>(&object);
+  return owned && owned->ownerSerial == self;
 }
 
 void findParticleContacts(btCollisionWorld& world, const Body& body, const std::vector<int>& group, int groupCount,
@@ -150,6 +162,7 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
   for (int g = 0; g < groupCount; ++g) {
     if (!(lo[g].x() <= hi[g].x())) continue;
     overlaps.found.clear();
+    overlaps.fragment = g;
     const Vec3 grow = Vec3::Constant(query.watch);
     world.getBroadphase()->aabbTest(toBt(lo[g] - grow), toBt(hi[g] + grow), overlaps);
     std::sort(overlaps.found.begin(), overlaps.found.end(),

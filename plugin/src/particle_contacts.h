@@ -1,5 +1,5 @@
-// Particle contacts against the objects of a Bullet world (static, kinematic and dynamic rigid bodies that
-// are not the body's own, other cleave bodies' proxies and debris among them): Bullet's broadphase
+// Particle contacts against the objects of a Bullet world (static, kinematic and dynamic rigid bodies: other
+// cleave bodies' proxies and debris among them, and the body's own other fragments' proxies): Bullet's broadphase
 // finds the objects overlapping each fragment's bounds, surface_distance.h gives each particle within
 // reach its nearest surface point, and the core enforces them inside its passes (cleave::ParticleContact).
 #pragma once
@@ -23,6 +23,9 @@ struct ContactQuery {
   int collisionMask = -1;
   double watch = 0.1;         // m: the fragments' bounds grow by this too when asking the broadphase
   std::uint64_t self = 0;     // the querying body's serial (OwnedRigidBody::ownerSerial)
+  // Per fragment of the querying body: its place in the order its pairs are met in (lower: its particles meet
+  // the other's proxy); empty: by index.
+  std::vector<int> fragmentOrder;
 };
 
 // Appends to `out` one contact per particle and object within reach, for particles by ascending index
@@ -39,17 +42,24 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
                           std::vector<const btCollisionObject*>* objects = nullptr);
 
 // A cleave body's own rigid body (a fragment's proxy or debris), told apart by its type, so whatever a
-// user stores in its user fields cannot change that. A body's particles never meet its own; they meet
-// another body's debris, and another body's proxy when theirs is the smaller serial (each pair of cleave
-// bodies is met once: one side's particles against the other's proxies, which Bullet then leaves alone).
+// user stores in its user fields cannot change that. A body's particles meet another body's debris, another
+// body's proxy when theirs is the smaller serial, and, of their own body, the proxy of a fragment later than
+// theirs in ContactQuery::fragmentOrder (each pair, of bodies or of one body's fragments, is met once: one
+// side's particles against the other's proxies, which Bullet then leaves alone). Never their own fragment's
+// proxy or their own body's debris.
 class OwnedRigidBody final : public btRigidBody {
  public:
-  OwnedRigidBody(const btRigidBodyConstructionInfo& info, std::uint64_t owner, bool proxy)
-      : btRigidBody(info), ownerSerial(owner), isProxy(proxy) {}
+  OwnedRigidBody(const btRigidBodyConstructionInfo& info, std::uint64_t owner, bool proxy, int ofFragment)
+      : btRigidBody(info), ownerSerial(owner), isProxy(proxy), fragment(ofFragment) {}
   const std::uint64_t ownerSerial;  // the creation serial of the FractureBody that owns it
   const bool isProxy;               // a fragment's proxy (else debris)
+  const int fragment;               // the fragment (particle group) a proxy covers; -1 for debris
 };
-// Whether a body of serial `self` meets `object` at its particles, as far as cleave ownership goes.
-bool meetsAtParticles(const btCollisionObject& object, std::uint64_t self);
+// Whether particles of fragment `fragment` (-1: none of their body's fragments) of the body of serial `self`
+// meet `object`, as far as cleave ownership goes; `order` as ContactQuery::fragmentOrder.
+bool meetsAtParticles(const btCollisionObject& object, std::uint64_t self, int fragment = -1,
+                      const std::vector<int>& order = {});
+// Whether `object` is a rigid body owned by the body of serial `self` (its proxy or debris).
+bool ownedBy(const btCollisionObject& object, std::uint64_t self);
 
 }  // namespace cleave::bullet

@@ -1,6 +1,7 @@
 #include "surface_distance.h"
 
 #include <algorithm>
+#include <cfenv>
 #include <cmath>
 
 #include <BulletCollision/CollisionShapes/btBoxShape.h>
@@ -113,7 +114,13 @@ bool convex(const btConvexShape& s, const Vec3& x, double reach, SurfacePoint& o
   const Inflated sphere{x, r};
   ccd_real_t depth = 0;
   ccd_vec3_t dir, pos;
-  if (ccdGJKPenetration(&s, &sphere, &ccd, &depth, &dir, &pos) != 0) return false;
+  // libccd divides by zero on a degenerate simplex (a particle on a hull's face plane, seen between a bunny
+  // and a box hull); held, so a host's or the tests' FP traps do not fire, and the non-finite answer is refused.
+  std::fenv_t env;
+  feholdexcept(&env);
+  const int failed = ccdGJKPenetration(&s, &sphere, &ccd, &depth, &dir, &pos);
+  std::fesetenv(&env);
+  if (failed != 0 || !std::isfinite(double(depth))) return false;
   const Vec3 n(dir.v[0], dir.v[1], dir.v[2]);
   if (!(std::abs(n.norm() - 1) < 1e-6)) return false;
   const double dist = r - depth;

@@ -111,7 +111,8 @@ struct Settled {
   int brokeAt = -1;           // step at which the bar broke (two fragments of ≥ kPiece particles)
   std::vector<int> piecesAtBreak;  // particles per fragment then
   int fragments = 0, proxies = 0;  // at the end
-  int contactSteps = 0;       // steps after the release with a Bullet contact between two of its fragments
+  int contactSteps = 0;       // steps after the release with a contact between two of its fragments
+  int bulletSteps = 0;        // ... of them in Bullet (a manifold with points between two of its proxies)
   int pieceContactSteps = 0;  // ... between two pieces
   Penetration worst;          // piece into piece, over the settling steps (every 4th)
   int worstStep = -1;
@@ -131,9 +132,12 @@ std::vector<int> fragmentSizes(const FractureBody& body) {
 
 // fragmentsCollide false: the proxies' collision mask leaves out their own group, so fragments pass
 // through each other (and still land on the static floor) — the control showing the measure can fail.
-Settled settleBrokenDumbbell(bool fragmentsCollide) {
+// atParticles: particle contacts on, so the fragments meet at the particles (one's particles against the
+// other's proxy) and their proxies ignore each other in Bullet.
+Settled settleBrokenDumbbell(bool fragmentsCollide, bool atParticles = false) {
   TestWorld w;
   PulledDumbbell scene(kSpacing);
+  scene.coupling.particleContacts = atParticles;
   if (!fragmentsCollide) {
     scene.coupling.collisionGroup = 4;  // a group of its own; the floor (static, group 2) still collides with it
     scene.coupling.collisionMask = btBroadphaseProxy::StaticFilter;
@@ -176,6 +180,22 @@ Settled settleBrokenDumbbell(bool fragmentsCollide) {
       pieceContact = pieceContact || (size[body->proxyFragment(a->getUserIndex())] >= kPiece &&
                                       size[body->proxyFragment(b->getUserIndex())] >= kPiece);
     }
+    r.bulletSteps += contact;
+    // At the particles: a pushing contact with a dynamic obstacle (the floor is static, so one of the body's own
+    // proxies); the fragment met is the one with the particle nearest the contact point.
+    const auto x = body->positions();
+    const std::vector<int>& g = body->particleGroupIds();
+    const std::vector<ParticleContact>& cs = body->particleContacts();
+    const std::span<const Vec3> j = body->body().contactImpulses();
+    for (std::size_t c = 0; c < cs.size() && c < j.size(); ++c) {
+      if (!(cs[c].obstacleInverseMass > 0) || j[c].isZero()) continue;
+      contact = true;
+      int nearest = -1;
+      for (int i = 0; i < body->particleCount(); ++i)
+        if (g[i] != g[cs[c].particle] && (nearest < 0 || (x[i] - cs[c].point).squaredNorm() < (x[nearest] - cs[c].point).squaredNorm()))
+          nearest = i;
+      pieceContact = pieceContact || (nearest >= 0 && size[g[cs[c].particle]] >= kPiece && size[g[nearest]] >= kPiece);
+    }
     r.contactSteps += contact;
     r.pieceContactSteps += pieceContact;
   }
@@ -185,15 +205,15 @@ Settled settleBrokenDumbbell(bool fragmentsCollide) {
       r.pieceSpeed = std::max(r.pieceSpeed, body->body().velocities()[i].norm());
   r.fragments = body->particleGroupCount();
   r.proxies = body->proxyCount();
-  std::printf("[fragments%s] bar broke at step %d into", fragmentsCollide ? "" : ", not colliding", r.brokeAt);
+  std::printf("[fragments%s%s] bar broke at step %d into", fragmentsCollide ? "" : ", not colliding", atParticles ? ", at the particles" : "", r.brokeAt);
   for (int n : r.piecesAtBreak) std::printf(" %d", n);
   std::printf(" particles; at the end %d fragments (%d proxies), sizes", r.fragments, r.proxies);
   for (int n : size) std::printf(" %d", n);
-  std::printf("\n[fragments%s] %d of 360 steps with fragment-fragment contacts, %d with piece-piece contacts; deepest particle of a piece inside "
+  std::printf("\n[fragments%s%s] %d of 360 steps with fragment-fragment contacts (%d in Bullet), %d with piece-piece contacts; deepest particle of a piece inside "
               "another piece %.4f m (%.2f spacings) at step %d, of any fragment inside another %.4f m (%.2f spacings) "
               "at step %d; lowest particle of a piece %.4f m, of a chip %.4f m; "
               "fastest particle of a piece at 6 s %.2e m/s\n",
-              fragmentsCollide ? "" : ", not colliding", r.contactSteps, r.pieceContactSteps, r.worst.depth, r.worst.depth / kSpacing,
+              fragmentsCollide ? "" : ", not colliding", atParticles ? ", at the particles" : "", r.contactSteps, r.bulletSteps, r.pieceContactSteps, r.worst.depth, r.worst.depth / kSpacing,
               r.worstStep, r.worstAny.depth, r.worstAny.depth / kSpacing, r.worstAnyStep, r.lowestPiece, r.lowestChip, r.pieceSpeed);
   return r;
 }
@@ -208,6 +228,17 @@ TEST(Fragments, CollideWithEachOtherWhileSettling) {
   EXPECT_GT(r.lowestPiece, -(r.margin + 0.005)) << "a piece sank into the floor";
   // Not asserted: whether the pieces are at rest at 6 s depends on how the crack ran (a piece can rock
   // on its ball); reported above as "fastest particle of a piece".
+}
+
+// With particle contacts the fragments meet at the particles, never in Bullet's solve, and hold the same
+// tolerance.
+TEST(Fragments, AtTheParticlesCollideWithEachOtherWhileSettling) {
+  const Settled r = settleBrokenDumbbell(true, true);
+  ASSERT_GE(r.brokeAt, 0) << "the pull did not break the bar";
+  EXPECT_GT(r.pieceContactSteps, 0) << "the pieces never touched at the particles";
+  EXPECT_EQ(r.bulletSteps, 0) << "the fragments' proxies met in Bullet's solve";
+  EXPECT_LT(r.worst.depth, kPenetrationTolerance);
+  EXPECT_GT(r.lowestPiece, -(r.margin + 0.005)) << "a piece sank into the floor";
 }
 
 // The control: the same scene with fragment-fragment collision masked out interpenetrates far beyond

@@ -48,7 +48,8 @@
 //
 // Proxies carry userPointer = this FractureBody and userIndex = fragment index, so contact callbacks
 // can find the body. Fragments of one body collide with each other and with everything else under the
-// settings' filter group/mask.
+// settings' filter group/mask; with BulletCouplingSettings::particleContacts two fragments meet at the
+// particles of the lower-indexed one and the other's proxy (docs/coupling.md), not in Bullet's solve.
 #pragma once
 
 #include <cstdint>
@@ -256,6 +257,8 @@ class FractureBody : public btActionInterface {
   void findContacts(btScalar dt);  // contacts_ for the coming step (particleContacts)
   void pushMovers(btScalar dt);    // the contacts' opposite impulses to the dynamic bodies they touch
   void rememberPushedFaces();      // pushedFaces_ from the last core step
+  std::vector<int> fragmentOrder() const;  // ContactQuery::fragmentOrder: by height along gravity
+  void leaveOutSplitInside();      // drops contacts of particles a fracture left inside another fragment's proxy
   // Before a core step: the compression locks of the contacts found (compression_lock.h) to the bodies and
   // fragments, then the contacts found again (the bodies moved); false when none acted.
   bool lockCompression(btScalar dt);
@@ -304,6 +307,10 @@ class FractureBody : public btActionInterface {
   // (body, boundary face) of the face contacts that pushed in the last core step: they keep their side.
   std::vector<std::pair<const btRigidBody*, int>> pushedFaces_;
   std::vector<int> contactFace_;  // per face contact id (ParticleContact::face): its boundary face
+  // (particle, fragment) sorted: particles inside another fragment's proxy when it was built; they do not
+  // meet it until they are out. Found at the first contact query after a (re)build (freshProxies_).
+  std::vector<std::pair<int, int>> splitInside_;
+  bool freshProxies_ = true;
   int contactSubsteps_ = 1;
 };
 
