@@ -5,6 +5,8 @@
 
 #include "cleave/bullet/fracture_body.h"
 
+#include <LinearMath/btTransformUtil.h>
+
 namespace cleave::bullet {
 
 namespace {
@@ -44,6 +46,23 @@ int FractureBody::contactSubstepsNeeded(btScalar dt) const {
   return int(std::max(coreLimited, std::clamp(substeps, 1.0, double(coupling_.maxContactSubsteps))));
 }
 
+void FractureBody::advanceProxies(double h) {
+  // The body's other fragments meet these particles at their proxies' poses at the contact substep's end, as
+  // Bullet leaves them for a whole substep (the contact query sweeps back from there); taken as read, so
+  // takeLatePush does not count the move as a push.
+  for (Proxy& p : proxies_) {
+    if (groupSleeping_[std::size_t(p.group)]) continue;
+    btRigidBody& b = *p.body;
+    btTransform end;
+    btTransformUtil::integrateTransform(p.writtenTransform, b.getLinearVelocity(), b.getAngularVelocity(), btScalar(h), end);
+    b.setWorldTransform(end);
+    b.setInterpolationWorldTransform(end);
+    p.readTransform = end;
+    p.readLinear = b.getLinearVelocity();
+    p.readAngular = b.getAngularVelocity();
+  }
+}
+
 void FractureBody::stepInContactSubsteps(btScalar dt, int count) {
   const double h = double(dt) / count;
   // Bullet has moved the near bodies over the whole substep: back to where they started (as the contact
@@ -55,6 +74,7 @@ void FractureBody::stepInContactSubsteps(btScalar dt, int count) {
   int k = 0;
   for (; k < count && !frozen_; ++k) {
     for (btRigidBody* b : movers) moveBy(*b, h);
+    if (coupling_.particleContacts) advanceProxies(h);
     if (coupling_.particleContacts) {
       findContacts(btScalar(h));
       lockCompression(btScalar(h));

@@ -150,7 +150,6 @@ void FractureBody::buildProxies() {
     for (const btCollisionObject* o : particleObjects_) p.body->setIgnoreCollisionCheck(o, true);
   for (int k = 0; k < np; ++k) writeProxy(k);
   splitInside_.clear();  // fragments renumbered: found again by the next contact query
-  freshProxies_ = true;
 }
 
 void FractureBody::ignoreAtProxies(const btCollisionObject* object) {
@@ -246,9 +245,9 @@ std::vector<int> FractureBody::fragmentOrder() const {
 }
 
 void FractureBody::leaveOutSplitInside() {
-  // A fragment's proxy is the hull of its particles, and a crack is not planar: just after a fracture a
-  // neighbour's particles can lie inside it. Pushed out at once they would fly off (position-level pushes are
-  // velocities); they meet that proxy once they have left it, as they drift apart.
+  // A fragment's proxy is the hull of its particles (with its margin), and a crack is not planar: just after
+  // a fracture a neighbour's particles lie on or inside it. Pushed out at once they would fly off (position-level
+  // pushes are velocities) and strain the pieces into more cracks; they meet that proxy once they have left it.
   const std::span<const Vec3> x = body_.positions();
   std::size_t kept = 0;
   for (std::size_t k = 0; k < contacts_.size(); ++k) {
@@ -259,8 +258,7 @@ void FractureBody::leaveOutSplitInside() {
     bool keep = true;
     if (own) {
       const std::pair<int, int> e(c.particle, own->fragment);
-      // Inside the hull itself, not only its margin (pieces set down touching are not split).
-      const bool inside = c.normal.dot(x[std::size_t(c.particle)] - c.point) < -coupling_.margin;
+      const bool inside = c.normal.dot(x[std::size_t(c.particle)] - c.point) < 0;
       const auto at = std::lower_bound(splitInside_.begin(), splitInside_.end(), e);
       const bool listed = at != splitInside_.end() && *at == e;
       if (freshProxies_ && inside) {
@@ -674,6 +672,7 @@ void FractureBody::refreshGroupsAfterFracture() {
   groups_ = std::move(groups);
   handOffDebris();
   buildProxies();
+  freshProxies_ = true;  // the pieces a crack parted do not push each other until they are apart
   if (world_) addProxiesToWorld();
   ++rebuilds_;
 }

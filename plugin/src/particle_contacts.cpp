@@ -88,11 +88,13 @@ struct NearObject {
   double radius = 0;                    // m: its shape's bounding radius, when moving
   btRigidBody* mover = nullptr;         // a dynamic rigid body with mass: gets the contacts' impulses
   Mat3 inverseInertia;                  // its world inverse inertia, when a mover
+  bool own = false;                     // a proxy of the querying body's own (another fragment's)
 };
 
-NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, double dt) {
+NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, double dt, std::uint64_t self) {
   NearObject no;
   no.object = &o;
+  no.own = ownedBy(o, self);
   const btTransform& t = o.getWorldTransform();
   no.r = toMat3(t.getBasis());
   no.origin = toVec3(t.getOrigin());
@@ -167,7 +169,7 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
     world.getBroadphase()->aabbTest(toBt(lo[g] - grow), toBt(hi[g] + grow), overlaps);
     std::sort(overlaps.found.begin(), overlaps.found.end(),
               [](const btCollisionObject* a, const btCollisionObject* b) { return a->getWorldArrayIndex() < b->getWorldArrayIndex(); });
-    for (const btCollisionObject* o : overlaps.found) near[g].push_back(nearObject(world, *o, query.dt));
+    for (const btCollisionObject* o : overlaps.found) near[g].push_back(nearObject(world, *o, query.dt, query.self));
     if (objects)
       for (const btCollisionObject* o : overlaps.found)
         if (std::find(objects->begin(), objects->end(), o) == objects->end()) objects->push_back(o);
@@ -181,12 +183,17 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
       // A body that does not move is met only within reach of its bounds (which hold its shape).
       if (!no.moving && ((x[i] + Vec3::Constant(reach[i])).array() < no.lo.array()).any()) continue;
       if (!no.moving && ((x[i] - Vec3::Constant(reach[i])).array() > no.hi.array()).any()) continue;
+      // Another fragment's proxy moves with the particles around it: its reach is their relative travel (a
+      // fragment broken off at 100 m/s would otherwise ask the convex query metres deep, where EPA is wrong).
+      const double r = no.own ? std::min(reach[i], (no.rigid->getVelocityInLocalPoint(toBt(x[i] - toVec3(no.rigid->getCenterOfMassPosition()))) -
+                                                    toBt(v[i])).length() * query.dt + fall * query.dt + query.margin)
+                              : reach[i];
       SurfacePoint s;
       // A moving body: first the path it swept over the step (samples a quarter of its bounding radius apart).
       const Vec3 predicted = x[i] + query.dt * (v[i] + query.dt * body.settings().gravity);
       const bool swept = no.moving && sweptEntry(*no.moving, x[i], predicted, query.dt,
-                                                 std::max(1e-3, std::min(reach[i], 0.25 * no.radius)), s);
-      if (!swept && !nearestSurfacePoint(*o->getCollisionShape(), no.r.transpose() * (x[i] - no.origin), reach[i], s)) continue;
+                                                 std::max(1e-3, std::min(r, 0.25 * no.radius)), s);
+      if (!swept && !nearestSurfacePoint(*o->getCollisionShape(), no.r.transpose() * (x[i] - no.origin), r, s)) continue;
       ParticleContact c;
       c.particle = i;
       c.point = no.r * s.point + no.origin;
@@ -202,7 +209,7 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
           c.obstacleInverseMass = double(b->getInvMass()) + rn.dot(no.inverseInertia * rn);
           c.rolling = 0;  // its torque would have no opposite on the body: momentum would be lost
           // Counted for the split when it touches or can within the step (its travel, without the margin).
-          touching.push_back(s.distance <= reach[i] - query.margin);
+          touching.push_back(s.distance <= r - query.margin);
         }
       }
       if (!no.mover) touching.push_back(0);

@@ -268,6 +268,7 @@ class FractureBody : public btActionInterface {
   int contactSubstepsNeeded(btScalar dt) const;  // contact_substeps.cpp
   bool stepInSubstepsIfNeeded(btScalar dt);      // after beforeCoreStep; true when it stepped the substep
   void stepInContactSubsteps(btScalar dt, int count);
+  void advanceProxies(double h);  // each contact substep: the proxies to their poses at its end
   void quarantine();  // the core froze: proxies become static (or leave the world), the freeze event is set
   Body body_;
   BulletCouplingSettings coupling_;
@@ -307,10 +308,10 @@ class FractureBody : public btActionInterface {
   // (body, boundary face) of the face contacts that pushed in the last core step: they keep their side.
   std::vector<std::pair<const btRigidBody*, int>> pushedFaces_;
   std::vector<int> contactFace_;  // per face contact id (ParticleContact::face): its boundary face
-  // (particle, fragment) sorted: particles inside another fragment's proxy when it was built; they do not
-  // meet it until they are out. Found at the first contact query after a (re)build (freshProxies_).
+  // (particle, fragment) sorted: particles inside another fragment's proxy when a fracture built it; they do
+  // not meet it until they are out. Found at the first contact query after the fracture (freshProxies_).
   std::vector<std::pair<int, int>> splitInside_;
-  bool freshProxies_ = true;
+  bool freshProxies_ = false;
   int contactSubsteps_ = 1;
 };
 
