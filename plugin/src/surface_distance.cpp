@@ -121,6 +121,8 @@ bool convex(const btConvexShape& s, const Vec3& x, double reach, SurfacePoint& o
   const int failed = ccdGJKPenetration(&s, &sphere, &ccd, &depth, &dir, &pos);
   std::fesetenv(&env);
   if (failed != 0 || !std::isfinite(double(depth))) return false;
+  for (int k = 0; k < 3; ++k)
+    if (!std::isfinite(double(dir.v[k]))) return false;  // a NaN would trap in the comparisons below
   const Vec3 n(dir.v[0], dir.v[1], dir.v[2]);
   if (!(std::abs(n.norm() - 1) < 1e-6)) return false;
   const double dist = r - depth;
