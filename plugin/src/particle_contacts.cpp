@@ -188,9 +188,13 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
       const double r = no.own ? std::min(reach[i], (no.rigid->getVelocityInLocalPoint(toBt(x[i] - toVec3(no.rigid->getCenterOfMassPosition()))) -
                                                     toBt(v[i])).length() * query.dt + fall * query.dt + query.margin)
                               : reach[i];
+      const Vec3 predicted = x[i] + query.dt * (v[i] + query.dt * body.settings().gravity);
+      // It is where the step ends (Bullet moved it there): met within that reach of its bounds there.
+      if (no.own && (((predicted + Vec3::Constant(r)).array() < no.lo.array()).any() ||
+                     ((predicted - Vec3::Constant(r)).array() > no.hi.array()).any()))
+        continue;
       SurfacePoint s;
       // A moving body: first the path it swept over the step (samples a quarter of its bounding radius apart).
-      const Vec3 predicted = x[i] + query.dt * (v[i] + query.dt * body.settings().gravity);
       const bool swept = no.moving && sweptEntry(*no.moving, x[i], predicted, query.dt,
                                                  std::max(1e-3, std::min(r, 0.25 * no.radius)), s);
       if (!swept && !nearestSurfacePoint(*o->getCollisionShape(), no.r.transpose() * (x[i] - no.origin), r, s)) continue;
