@@ -46,10 +46,11 @@
 // returns to the core body; it leaves the world with the FractureBody. A frozen (quarantined) body no
 // longer moves its debris particles; the debris bodies stay ordinary rigid bodies.
 //
-// Proxies carry userPointer = this FractureBody and userIndex = fragment index, so contact callbacks
-// can find the body. Fragments of one body collide with each other and with everything else under the
-// settings' filter group/mask; with BulletCouplingSettings::particleContacts two fragments meet at the
-// particles of the lower-indexed one and the other's proxy (docs/coupling.md), not in Bullet's solve.
+// Proxies carry userPointer = this FractureBody and userIndex = proxy index (proxyFragment gives its
+// fragment), so contact callbacks can find the body. Fragments of one body collide with each other and with
+// everything else under the settings' filter group/mask; with BulletCouplingSettings::particleContacts two
+// fragments meet at the particles of the one lower along gravity (without gravity, the lower-indexed) and
+// the other's proxy (docs/coupling.md), not in Bullet's solve.
 #pragma once
 
 #include <cstdint>
