@@ -226,7 +226,8 @@ TEST(ParticleContacts, PaperSphereStopsWhereItTouches) {
 // With fracture.compressiveToughness 0.15 (three times the scene's tensile toughness) the squash where a
 // body lands counts: the paper's sphere (5 rings), the same sphere in 4-ring clusters and the 2-ring box crack
 // within 3 frames of first contact at 8 m/s and not at all at 2 m/s; the bunny is printed (its 2-ring clusters
-// at the contact are squashed past 0.15 even at 2 m/s). Nothing passes the ground. Figures: docs/coupling.md.
+// at the contact are squashed past 0.15 even at 2 m/s). Nothing passes the ground, and the cracks do not
+// cascade. Figures: docs/coupling.md.
 TEST(ParticleContacts, SquashCountedCracksAtEightMetresASecondNotAtTwo) {
   const Case bodies[] = {{"sphere", [] { return sphereAsset(); }},
                          {"sphere 4 rings", [] { return sphereAsset(4); }},
@@ -245,6 +246,8 @@ TEST(ParticleContacts, SquashCountedCracksAtEightMetresASecondNotAtTwo) {
       if (speed > 5) {
         EXPECT_GE(r.firstEventSubstep, r.firstContactSubstep);
         EXPECT_LE(r.firstEventSubstep, r.firstContactSubstep + 5);  // 3 frames of two substeps
+        // The squash cracks; it does not cascade (flat children read as fully squashed made 125 fragments).
+        EXPECT_LE(r.fragments, 3);
       } else {
         EXPECT_EQ(r.events, 0);
       }

@@ -33,22 +33,32 @@ constexpr int kSurfaceVertexGrain = 1024;
 // (nearly) on a plane or a line fix F only along their span (a split leaves such clusters).
 constexpr double kSpanEigenRatio = 0.01;
 
-// F on the cluster's span: F·P, P the projector on Aqq's eigenvectors of eigenvalue ≥ kSpanEigenRatio ×
-// the largest (from Aqq⁻¹'s, whose kept eigenvalues are the inverses). False (F as it is) when every
-// direction is spanned.
-bool onClusterSpan(const Mat3& aqqInverse, const Mat3& F, Mat3& spanned) {
+// The directions a cluster's members span: Aqq's eigenvectors of eigenvalue ≥ kSpanEigenRatio × the largest
+// (from Aqq⁻¹'s, whose kept eigenvalues are the inverses). `project`: some direction Aqq⁻¹ keeps is thinner,
+// so F is measured as F·P, P the projector on the spanned ones; `rank`: how many are spanned.
+struct ClusterSpan {
+  int rank = 0;
+  bool project = false;
+  Mat3 projector = Mat3::Zero();
+};
+
+ClusterSpan clusterSpan(const Mat3& aqqInverse) {
   const Eigen::SelfAdjointEigenSolver<Mat3> es(aqqInverse);
   const Vec3 mu = es.eigenvalues();  // 1/λ, or 0 where the pseudo-inverse dropped λ (to rounding: ≪ 1e-13 × the largest)
   const double dropped = 1e-13 * mu.cwiseAbs().maxCoeff();
   double lo = std::numeric_limits<double>::infinity(), hi = 0;
+  ClusterSpan span;
   for (int k = 0; k < 3; ++k)
-    if (mu[k] > dropped) lo = std::min(lo, mu[k]), hi = std::max(hi, mu[k]);
-  if (!(hi * kSpanEigenRatio > lo)) return false;  // every direction Aqq⁻¹ keeps is spanned
-  Mat3 p = Mat3::Zero();
+    if (mu[k] > dropped) lo = std::min(lo, mu[k]), hi = std::max(hi, mu[k]), ++span.rank;
+  if (!(hi * kSpanEigenRatio > lo)) return span;  // every direction Aqq⁻¹ keeps is spanned
+  span.project = true;
+  span.rank = 0;
   for (int k = 0; k < 3; ++k)
-    if (mu[k] > dropped && mu[k] * kSpanEigenRatio <= lo) p += es.eigenvectors().col(k) * es.eigenvectors().col(k).transpose();
-  spanned = F * p;
-  return true;
+    if (mu[k] > dropped && mu[k] * kSpanEigenRatio <= lo) {
+      span.projector += es.eigenvectors().col(k) * es.eigenvectors().col(k).transpose();
+      ++span.rank;
+    }
+  return span;
 }
 
 struct Candidate {
@@ -183,15 +193,22 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
       principalStretches(m, F, info);
       for (int j = 0; j < m; ++j) {
         const int c = which[j];
-        // Members (nearly) on a plane or a line leave F undetermined across it: measured on the span only.
-        if (info[j].singularValues[0] - 1 > fs.toughness) {
-          Mat3 spanned;
-          if (onClusterSpan(s.clusterRest.aqqInverse[c], F[j], spanned)) principalStretches(1, &spanned, &info[j]);
+        // Members (nearly) on a plane or a line leave F undetermined across it: measured on the span only,
+        // and the squash is the smallest singular value there (σ₃ of a flat cluster is 0, no squash).
+        int rank = 3;
+        if (info[j].singularValues[0] - 1 > fs.toughness || (compression && 1 - info[j].singularValues[2] > kc)) {
+          const ClusterSpan span = clusterSpan(s.clusterRest.aqqInverse[c]);
+          rank = span.rank;
+          if (span.project) {
+            const Mat3 spanned = F[j] * span.projector;
+            principalStretches(1, &spanned, &info[j]);
+          }
         }
         // A squash splits the cluster on a plane holding its squash axis u₃ (the normal u₁ is ⟂ u₃), as brittle
         // solids split axially under compression (Horii & Nemat-Nasser 1986, Phil. Trans. R. Soc. A 319).
         const double tension = info[j].singularValues[0] - 1;
-        const double stretch = compression ? std::max(tension, squashScale * (1 - info[j].singularValues[2])) : tension;
+        const double squash = rank > 0 ? 1 - info[j].singularValues[rank - 1] : 0;
+        const double stretch = compression ? std::max(tension, squashScale * squash) : tension;
         // A cluster that split recently (cooling) or is below the size floor is spared the toughness test,
         // not the deformation limit: past it, it breaks whatever its history, or it would stretch into a
         // strand holding a torn body together.

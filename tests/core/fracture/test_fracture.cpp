@@ -172,6 +172,54 @@ TEST(Fracture, PastTheLimitCoolingAndSmallClustersAreCandidatesToo) {
   }
 }
 
+// With the squash counted, a cluster whose members lie on a plane or a line (as splits leave them) has no
+// squash across its span: after a first split, the body put back at rest, or turned and moved rigidly, has no
+// candidate. Fails when σ₃ is read across the unspanned direction (0 there, a full squash: a flat child past
+// the deformation limit broke at rest, and each split made more, which shattered dropped bodies).
+TEST(Fracture, FlatClustersAtRestOrMovedRigidlyAreNoSquash) {
+  for (const int rings : {1, 2}) {
+    SCOPED_TRACE(rings);
+    auto asset = boxAsset(rings);
+    BodySettings settings;
+    settings.fracture.enabled = true;
+    settings.fracture.toughness = 0.2;
+    settings.fracture.compressiveToughness = 0.3;  // a full squash counts 0.2 / 0.3 > the limit
+    settings.fracture.deformationLimit = 0.6;
+    settings.fracture.maxSplitsPerStep = 1000000;
+    settings.fracture.maxCracksPerStep = 1000000;
+    Body body = Body::create(asset, settings).value();
+    BodyState& s = BodyInternals::state(body);
+    for (int i = 0; i < body.particleCount(); ++i) s.x[i] = asset->mesh.rest[i].cwiseProduct(Vec3(1.3, 1, 1));
+    detectAndSplit(s, *asset, settings);
+    ASSERT_GT(s.stats.clustersSplit, 0);
+    const Clusters& c = *s.clusters;
+    int flat = 0;
+    for (int k = 0; k < c.count(); ++k) {
+      const int b = c.memberOffsets[k], e = c.memberOffsets[k + 1];
+      if (e - b < 2) continue;
+      Vec3 mean = Vec3::Zero();
+      for (int m = b; m < e; ++m) mean += asset->mesh.rest[c.members[m]];
+      mean /= double(e - b);
+      Mat3 cov = Mat3::Zero();
+      for (int m = b; m < e; ++m) cov += (asset->mesh.rest[c.members[m]] - mean) * (asset->mesh.rest[c.members[m]] - mean).transpose();
+      const Vec3 ev = Eigen::SelfAdjointEigenSolver<Mat3>(cov).eigenvalues();
+      flat += ev[0] < 1e-6 * ev[2];
+    }
+    std::printf("[ flat     ] %d rings: %d of %d clusters flat or on a line after the split\n", rings, flat, c.count());
+    ASSERT_GT(flat, 0);
+    const Mat3 turn = Eigen::AngleAxisd(0.9, Vec3(1, -2, 0.5).normalized()).toRotationMatrix();
+    for (const Mat3& r : {Mat3(Mat3::Identity()), turn}) {
+      for (int i = 0; i < body.particleCount(); ++i) s.x[i] = r * asset->mesh.rest[i] + Vec3(3, -1, 2);
+      s.fracture.events.clear();
+      s.stats = StepStats{};
+      detectAndSplit(s, *asset, settings);
+      for (int k = 0; k < s.clusters->count(); ++k) EXPECT_FALSE(s.fracture.candidate[k]) << "cluster " << k;
+      EXPECT_EQ(s.stats.clustersSplit, 0);
+      EXPECT_TRUE(body.fractureEvents().empty());
+    }
+  }
+}
+
 TEST(Fracture, ACompressedClusterNeverBreaks) {
   EXPECT_EQ(splitsUnderUniformDeformation(Vec3(0.5, 0.6, 0.7), 1e-3), 0);
   EXPECT_EQ(splitsUnderUniformDeformation(Vec3(0.9, 0.9, 0.9), 1e-6), 0);
