@@ -177,12 +177,14 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
 void BodyState::refreshClusterData(const std::vector<Vec3>& rest, const std::vector<double>& mass,
                                    const std::vector<int>* carriedFrom, const Clusters* previous) {
   const int n = static_cast<int>(x.size());
-  Vec3 mean = Vec3::Zero();
-  for (const Vec3& r : rest) mean += r;
-  if (!rest.empty()) mean /= static_cast<double>(rest.size());
-  referenceParticle = 0;
-  for (int i = 1; i < static_cast<int>(rest.size()); ++i)
-    if ((rest[i] - mean).squaredNorm() < (rest[referenceParticle] - mean).squaredNorm()) referenceParticle = i;
+  if (!carriedFrom) {  // a split keeps the rest positions, so the reference particle too
+    Vec3 mean = Vec3::Zero();
+    for (const Vec3& r : rest) mean += r;
+    if (!rest.empty()) mean /= static_cast<double>(rest.size());
+    referenceParticle = 0;
+    for (int i = 1; i < static_cast<int>(rest.size()); ++i)
+      if ((rest[i] - mean).squaredNorm() < (rest[referenceParticle] - mean).squaredNorm()) referenceParticle = i;
+  }
   transposeMemberships(*clusters, n, memberships);
   group = particleGroups(*clusters, n, &groupCount);
   workBlocks = makeWorkBlocks(*clusters, memberships, kParticleGrain, kClusterGrain);

@@ -68,7 +68,8 @@ struct BodyState {
 
   // Rebuilds the derived cluster arrays after `clusters` changed. With `carriedFrom` (cluster splitting
   // without plastic shapes: cluster c was cluster carriedFrom[c] of `previous`, or is new where −1) the
-  // rest data of the carried clusters are copied from clusterRest instead of recomputed (same values).
+  // rest data of the carried clusters are copied from clusterRest instead of recomputed (same values),
+  // and the reference particle (a function of the rest positions alone) is kept.
   void refreshClusterData(const std::vector<Vec3>& rest, const std::vector<double>& mass,
                           const std::vector<int>* carriedFrom = nullptr, const Clusters* previous = nullptr);
 };

@@ -68,8 +68,7 @@ void ensureGeometry(BodyState& s, const BodyAsset& asset) {
   FractureState& f = s.fracture;
   if (f.geometryReady && !f.geometry.pieces.empty()) return;
   if (f.geometry.pieces.empty()) f.geometry.initialise(asset.mesh.rest, asset.mesh.tets, asset.mesh.boundaryFaces);
-  const std::vector<int> groups = particleGroups(*s.clusters, static_cast<int>(s.x.size()));
-  f.geometry.rebuildTopology(s.memberships, asset.mesh.rest, &groups);
+  f.geometry.rebuildTopology(s.memberships, asset.mesh.rest, &s.group);  // kept with the clusters
   f.geometryReady = true;
   f.surfaceStep = -1;
 }
@@ -155,7 +154,18 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
       int which[kBlock];
       int m = 0;
       const int n = std::min(end - c0, kBlock);
-      clusterDeformationsBySums(c0, n, *s.clusters, s.clusterRest, f.relative, deformation, massive);
+      // F only for the runs of clusters not gripped (lane results do not depend on the batch: the same
+      // bits), so a body held over most of its length pays detection for its free part.
+      for (int r0 = c0; r0 < c0 + n;) {
+        if (f.gripped[r0]) {
+          ++r0;
+          continue;
+        }
+        int r1 = r0 + 1;
+        while (r1 < c0 + n && !f.gripped[r1]) ++r1;
+        clusterDeformationsBySums(r0, r1 - r0, *s.clusters, s.clusterRest, f.relative, deformation + (r0 - c0), massive + (r0 - c0));
+        r0 = r1;
+      }
       for (int c = c0; c < c0 + n; ++c) {
         f.tested[c] = f.candidate[c] = 0;
         const int k0 = s.clusters->memberOffsets[c], k1 = s.clusters->memberOffsets[c + 1];
@@ -530,8 +540,7 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
 
   if (surfaces) {
     t0 = Clock::now();
-    const std::vector<int> groups = particleGroups(*s.clusters, static_cast<int>(s.x.size()));
-    f.geometry.rebuildTopology(s.memberships, rest, &groups);
+    f.geometry.rebuildTopology(s.memberships, rest, &s.group);  // the groups refreshClusterData just counted
     f.geometryReady = true;
     f.surfaceStep = -1;
     s.stats.surfaceRebuildMs = msSince(t0);
