@@ -140,11 +140,18 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   const double above = compression ? (1 - kc) * (1 - kc) * (1 + 1e-9) : 0;
   const double squashScale = compression ? fs.toughness / kc : 0;
   // A cluster holding a held particle (pinned, asleep or carried) is gripped: its stretch is imposed, so
-  // it does not break. Marked from the held particles' memberships (a pass over the particles, not over every member).
-  f.gripped.assign(nc, 0);
-  for (int i = 0; i < particles; ++i)
-    if (s.held[i])
-      for (int e = s.memberships.offsets[i]; e < s.memberships.offsets[i + 1]; ++e) f.gripped[s.memberships.cluster[e]] = 1;
+  // it does not break. Marked from the held particles' memberships (a pass over the particles, not over
+  // every member), again only when the held particles or the clusters changed.
+  GrippedClusters& grip = f.gripped;
+  if (!grip.valid || grip.cluster.size() != static_cast<size_t>(nc) || grip.held != s.held) {
+    grip.cluster.assign(nc, 0);
+    for (int i = 0; i < particles; ++i)
+      if (s.held[i])
+        for (int e = s.memberships.offsets[i]; e < s.memberships.offsets[i + 1]; ++e) grip.cluster[s.memberships.cluster[e]] = 1;
+    grip.held = s.held;
+    grip.valid = true;
+  }
+  const std::vector<std::uint8_t>& gripped = grip.cluster;
   tasks.parallelFor(nc, kDetectionGrain, [&](int begin, int end) {
     // Blocks of one batch of cluster sums (clusterDeformationsBySums); their SVDs hold the FP environment once.
     constexpr int kBlock = kRotationBatch;
@@ -157,12 +164,12 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
       // F only for the runs of clusters not gripped (lane results do not depend on the batch: the same
       // bits), so a body held over most of its length pays detection for its free part.
       for (int r0 = c0; r0 < c0 + n;) {
-        if (f.gripped[r0]) {
+        if (gripped[r0]) {
           ++r0;
           continue;
         }
         int r1 = r0 + 1;
-        while (r1 < c0 + n && !f.gripped[r1]) ++r1;
+        while (r1 < c0 + n && !gripped[r1]) ++r1;
         clusterDeformationsBySums(r0, r1 - r0, *s.clusters, s.clusterRest, f.relative, deformation + (r0 - c0), massive + (r0 - c0));
         r0 = r1;
       }
@@ -171,7 +178,7 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
         const int k0 = s.clusters->memberOffsets[c], k1 = s.clusters->memberOffsets[c + 1];
         // One particle cannot stretch; a cluster below the size floor is tested against the limit only.
         if (k1 - k0 < 2 || !(s.clusterRest.mass[c] > 0)) continue;
-        if (f.gripped[c]) continue;
+        if (gripped[c]) continue;
         f.tested[c] = k1 - k0 >= fs.minClusterSize;
         const Mat3& fc = deformation[c - c0];
         // FᵀF's six entries (dot products of F's columns) and its rows' sums of |entries|.
@@ -536,6 +543,7 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   s.rotation.swap(nextRot);
   s.centre.swap(nextCentre);
   s.refreshClusterData(rest, asset.mass, &carriedFrom, previous);
+  grip.valid = false;  // new cluster ids
   s.stats.splittingMs = msSince(t0);
 
   if (surfaces) {

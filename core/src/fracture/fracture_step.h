@@ -10,6 +10,7 @@
 #include "cleave/rotation.h"
 #include "cleave/settings.h"
 #include "cleave/tasks.h"
+#include "dropped_on_copy.h"
 #include "fracture_geometry.h"
 
 namespace cleave {
@@ -47,6 +48,15 @@ struct SplitBuffers {
   std::vector<std::vector<int>> planSeeds, planSides;  // per crack: its region's tets, the split clusters' particles
 };
 
+// Which clusters hold a held particle (pinned, asleep or carried), so detection skips them: marked
+// afresh only when the held particles or the clusters changed since, not every step (a pass over the
+// held particles' memberships, most of a body pinned over its length).
+struct GrippedClusters {
+  std::vector<std::uint8_t> cluster;  // #C: 1 when gripped
+  std::vector<std::uint8_t> held;     // #P: BodyState::held when `cluster` was marked
+  bool valid = false;                 // false once the clusters changed (a split)
+};
+
 // updateSurface's lists that follow from the topology alone and its per-step rotations: a cache of the
 // geometry, rebuilt whenever the topology changes (surfaceStep = -1, as after a split, a first build or a
 // snapshot restore), so it holds nothing a snapshot must carry.
@@ -70,7 +80,7 @@ struct FractureState {
   std::vector<StretchProbe> probes;   // #C, detection scratch
   std::vector<std::uint8_t> tested;     // #C, detection scratch: big enough, massive, not gripped
   std::vector<std::uint8_t> candidate;  // #C, detection scratch: tested, not cooling, strain > toughness
-  std::vector<std::uint8_t> gripped;  // #C, detection scratch: holds a pinned particle
+  DroppedOnCopy<GrippedClusters> gripped;  // detection cache (a copy marks afresh)
   std::vector<Vec3> relative;         // #P, detection scratch: positions relative to the reference particle
   SplitBuffers split;
 };

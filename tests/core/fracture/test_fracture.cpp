@@ -128,6 +128,50 @@ TEST(Fracture, AClusterHoldingAPinnedParticleIsGrippedAndNotTested) {
   EXPECT_EQ(gripped.clustersSplit, 0);
 }
 
+// Detection keeps the gripped marks from step to step and marks afresh only when the held particles or
+// the clusters changed. A copy of the body (which marks afresh) must test and split exactly as the body
+// does after a split, after a pin moves to another particle and after a particle falls asleep. Fails if
+// the marks are kept across a change of the held particles.
+TEST(Fracture, GrippedMarksFollowTheHeldParticlesAndTheSplits) {
+  auto asset = boxAsset(1);
+  BodySettings settings;
+  settings.fracture.enabled = true;
+  settings.fracture.toughness = 0.299;
+  settings.fracture.deformationLimit = 10;
+  Body body = Body::create(asset, settings).value();
+  BodyState& s = BodyInternals::state(body);
+  // Stretched 30 % along x every cluster is past the toughness (a split); at rest none is, so the held
+  // particles change between detections with the clusters unchanged.
+  auto detectBothAndCompare = [&](const char* when, bool stretched) {
+    Body fresh = body;
+    BodyState& t = BodyInternals::state(fresh);
+    for (BodyState* st : {&s, &t}) {
+      for (int i = 0; i < body.particleCount(); ++i)
+        st->x[i] = stretched ? Vec3(asset->mesh.rest[i].cwiseProduct(Vec3(1.3, 1, 1))) : asset->mesh.rest[i];
+      st->stats = {};
+      detectAndSplit(*st, *asset, settings);
+    }
+    EXPECT_EQ(s.stats.clustersTested, t.stats.clustersTested) << when;
+    EXPECT_EQ(s.stats.clustersSplit, t.stats.clustersSplit) << when;
+    EXPECT_EQ(s.clusters->members, t.clusters->members) << when;
+    return s.stats;
+  };
+  ASSERT_TRUE(body.pin(0));
+  EXPECT_GT(detectBothAndCompare("first detection", true).clustersSplit, 0);
+  const StepStats pinned = detectBothAndCompare("after a split, the same pin", false);
+  EXPECT_EQ(pinned.clustersSplit, 0);
+  ASSERT_TRUE(body.unpin(0));
+  ASSERT_TRUE(body.pin(body.particleCount() - 1));
+  detectBothAndCompare("after the pin moved", false);
+  ASSERT_TRUE(body.setHeld(body.particleCount() / 2, Body::Hold::Asleep, true));
+  const StepStats asleep = detectBothAndCompare("after a particle fell asleep", false);
+  EXPECT_GT(detectBothAndCompare("a split with the marks kept", true).clustersSplit, 0);
+  ASSERT_TRUE(body.unpin(body.particleCount() - 1));
+  ASSERT_TRUE(body.setHeld(body.particleCount() / 2, Body::Hold::Asleep, false));
+  const StepStats none = detectBothAndCompare("with nothing held", false);
+  EXPECT_GT(none.clustersTested, asleep.clustersTested);
+}
+
 // Past the deformation limit a cluster breaks whatever its history: after a first split (its children
 // cooling), a uniform stretch past the limit makes every cooling or sub-floor cluster a candidate whose
 // members span the stretch axis (one flat across it has no stretch to measure, and is none). Fails with
