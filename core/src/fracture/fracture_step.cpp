@@ -543,7 +543,20 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   s.rotation.swap(nextRot);
   s.centre.swap(nextCentre);
   s.refreshClusterData(rest, asset.mass, &carriedFrom, previous);
-  grip.valid = false;  // new cluster ids
+  // The gripped marks under the new ids (the held particles did not change since detection): a kept
+  // cluster keeps its mark, a child is gripped when one of its members is held.
+  {
+    const Clusters& now = *s.clusters;
+    std::vector<std::uint8_t> marks(static_cast<size_t>(now.count()), 0);
+    for (int c = 0; c < now.count(); ++c) {
+      if (carriedFrom[c] >= 0) {
+        marks[c] = gripped[carriedFrom[c]];
+        continue;
+      }
+      for (int k = now.memberOffsets[c]; k < now.memberOffsets[c + 1] && !marks[c]; ++k) marks[c] = s.held[now.members[k]] != 0;
+    }
+    grip.cluster.swap(marks);
+  }
   s.stats.splittingMs = msSince(t0);
 
   if (surfaces) {

@@ -156,11 +156,18 @@ TEST(Fracture, GrippedMarksFollowTheHeldParticlesAndTheSplits) {
     EXPECT_EQ(s.clusters->members, t.clusters->members) << when;
     return s.stats;
   };
-  ASSERT_TRUE(body.pin(0));
+  // Half the box pinned: the crack splits gripped clusters too, whose children are gripped or not.
+  std::vector<int> half;
+  for (int i = 0; i < body.particleCount(); ++i)
+    if (asset->mesh.rest[i].x() < 0) half.push_back(i);
+  ASSERT_FALSE(half.empty());
+  for (int i : half) ASSERT_TRUE(body.pin(i));
   EXPECT_GT(detectBothAndCompare("first detection", true).clustersSplit, 0);
-  const StepStats pinned = detectBothAndCompare("after a split, the same pin", false);
+  const StepStats pinned = detectBothAndCompare("after a split, the same pins", false);
   EXPECT_EQ(pinned.clustersSplit, 0);
-  ASSERT_TRUE(body.unpin(0));
+  EXPECT_GT(detectBothAndCompare("a second split, the same pins", true).clustersSplit, 0);
+  detectBothAndCompare("after the second split", false);
+  for (int i : half) ASSERT_TRUE(body.unpin(i));
   ASSERT_TRUE(body.pin(body.particleCount() - 1));
   detectBothAndCompare("after the pin moved", false);
   ASSERT_TRUE(body.setHeld(body.particleCount() / 2, Body::Hold::Asleep, true));
