@@ -241,7 +241,8 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   t0 = Clock::now();
   const bool surfaces = fs.surfaces;
   if (surfaces) ensureGeometry(s, asset);
-  const double edge = meanEdgeLength(asset.mesh);
+  if (!(f.meanEdge > 0)) f.meanEdge = meanEdgeLength(asset.mesh);  // a pass over every edge: once per body
+  const double edge = f.meanEdge;
   const double snapEpsilon = 1e-7 * edge;
   const auto& rest = asset.mesh.rest;
   std::vector<int>& planOf = f.split.planOf;

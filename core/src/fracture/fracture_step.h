@@ -81,6 +81,7 @@ struct FractureState {
   std::vector<std::uint8_t> tested;     // #C, detection scratch: big enough, massive, not gripped
   std::vector<std::uint8_t> candidate;  // #C, detection scratch: tested, not cooling, strain > toughness
   DroppedOnCopy<GrippedClusters> gripped;  // detection cache (a copy marks afresh)
+  double meanEdge = 0;                // cache: meanEdgeLength of the asset's mesh (0: not taken yet)
   std::vector<Vec3> relative;         // #P, detection scratch: positions relative to the reference particle
   SplitBuffers split;
 };
