@@ -78,8 +78,7 @@ void ensureGeometry(BodyState& s, const BodyAsset& asset) {
   FractureState& f = s.fracture;
   if (f.geometryReady && !f.geometry.pieces.empty()) return;
   if (f.geometry.pieces.empty()) f.geometry.initialise(asset.mesh.rest, asset.mesh.tets, asset.mesh.boundaryFaces);
-  const std::vector<int> groups = particleGroups(*s.clusters, static_cast<int>(s.x.size()));
-  f.geometry.rebuildTopology(s.memberships, asset.mesh.rest, &groups);
+  f.geometry.rebuildTopology(s.memberships, asset.mesh.rest, &s.group);  // kept with the clusters
   f.geometryReady = true;
   f.surfaceStep = -1;
 }
@@ -151,11 +150,18 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   const double above = compression ? (1 - kc) * (1 - kc) * (1 + 1e-9) : 0;
   const double squashScale = compression ? fs.toughness / kc : 0;
   // A cluster holding a held particle (pinned, asleep or carried) is gripped: its stretch is imposed, so
-  // it does not break. Marked from the held particles' memberships (a pass over the particles, not over every member).
-  f.gripped.assign(nc, 0);
-  for (int i = 0; i < particles; ++i)
-    if (s.held[i])
-      for (int e = s.memberships.offsets[i]; e < s.memberships.offsets[i + 1]; ++e) f.gripped[s.memberships.cluster[e]] = 1;
+  // it does not break. Marked from the held particles' memberships (a pass over the particles, not over
+  // every member), again only when the held particles or the clusters changed.
+  GrippedClusters& grip = f.gripped;
+  if (!grip.valid || grip.cluster.size() != static_cast<size_t>(nc) || grip.held != s.held) {
+    grip.cluster.assign(nc, 0);
+    for (int i = 0; i < particles; ++i)
+      if (s.held[i])
+        for (int e = s.memberships.offsets[i]; e < s.memberships.offsets[i + 1]; ++e) grip.cluster[s.memberships.cluster[e]] = 1;
+    grip.held = s.held;
+    grip.valid = true;
+  }
+  const std::vector<std::uint8_t>& gripped = grip.cluster;
   tasks.parallelFor(nc, kDetectionGrain, [&](int begin, int end) {
     // Blocks of one batch of cluster sums (clusterDeformationsBySums); their SVDs hold the FP environment once.
     constexpr int kBlock = kRotationBatch;
@@ -165,13 +171,24 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
       int which[kBlock];
       int m = 0;
       const int n = std::min(end - c0, kBlock);
-      clusterDeformationsBySums(c0, n, *s.clusters, s.clusterRest, f.relative, deformation, massive);
+      // F only for the runs of clusters not gripped (lane results do not depend on the batch: the same
+      // bits), so a body held over most of its length pays detection for its free part.
+      for (int r0 = c0; r0 < c0 + n;) {
+        if (gripped[r0]) {
+          ++r0;
+          continue;
+        }
+        int r1 = r0 + 1;
+        while (r1 < c0 + n && !gripped[r1]) ++r1;
+        clusterDeformationsBySums(r0, r1 - r0, *s.clusters, s.clusterRest, f.relative, deformation + (r0 - c0), massive + (r0 - c0));
+        r0 = r1;
+      }
       for (int c = c0; c < c0 + n; ++c) {
         f.tested[c] = f.candidate[c] = 0;
         const int k0 = s.clusters->memberOffsets[c], k1 = s.clusters->memberOffsets[c + 1];
         // One particle cannot stretch; a cluster below the size floor is tested against the limit only.
         if (k1 - k0 < 2 || !(s.clusterRest.mass[c] > 0)) continue;
-        if (f.gripped[c]) continue;
+        if (gripped[c]) continue;
         f.tested[c] = k1 - k0 >= fs.minClusterSize;
         const Mat3& fc = deformation[c - c0];
         // FᵀF's six entries (dot products of F's columns) and its rows' sums of |entries|.
@@ -241,7 +258,8 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   t0 = Clock::now();
   const bool surfaces = fs.surfaces;
   if (surfaces) ensureGeometry(s, asset);
-  const double edge = meanEdgeLength(asset.mesh);
+  if (!(f.meanEdge > 0)) f.meanEdge = meanEdgeLength(asset.mesh);  // a pass over every edge: once per body
+  const double edge = f.meanEdge;
   const double snapEpsilon = 1e-7 * edge;
   const auto& rest = asset.mesh.rest;
   std::vector<int>& planOf = f.split.planOf;
@@ -543,12 +561,25 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   s.rotation.swap(nextRot);
   s.centre.swap(nextCentre);
   s.refreshClusterData(rest, asset.mass, &carriedFrom, previous);
+  // The gripped marks under the new ids (the held particles did not change since detection): a kept
+  // cluster keeps its mark, a child is gripped when one of its members is held.
+  {
+    const Clusters& now = *s.clusters;
+    std::vector<std::uint8_t> marks(static_cast<size_t>(now.count()), 0);
+    for (int c = 0; c < now.count(); ++c) {
+      if (carriedFrom[c] >= 0) {
+        marks[c] = gripped[carriedFrom[c]];
+        continue;
+      }
+      for (int k = now.memberOffsets[c]; k < now.memberOffsets[c + 1] && !marks[c]; ++k) marks[c] = s.held[now.members[k]] != 0;
+    }
+    grip.cluster.swap(marks);
+  }
   s.stats.splittingMs = msSince(t0);
 
   if (surfaces) {
     t0 = Clock::now();
-    const std::vector<int> groups = particleGroups(*s.clusters, static_cast<int>(s.x.size()));
-    f.geometry.rebuildTopology(s.memberships, rest, &groups);
+    f.geometry.rebuildTopology(s.memberships, rest, &s.group);  // the groups refreshClusterData just counted
     f.geometryReady = true;
     f.surfaceStep = -1;
     s.stats.surfaceRebuildMs = msSince(t0);
