@@ -133,8 +133,8 @@ TEST(Sleeping, RestingBodySleepsAndAFallingBallWakesIt) {
   EXPECT_GT(double(lo.y()), -0.005);
 }
 
-// With fracture on and per-region proxies (impacts deform the body), a heavy fast ball breaks it:
-// fragments get their own proxies and fracture events arrive.
+// The proxy coupling with fracture on and per-region proxies (impacts deform the body): a heavy fast ball
+// breaks it, fragments get their own proxies and fracture events arrive.
 TEST(Fracture, SplitsRebuildProxiesPerFragment) {
   TestWorld w(false, btVector3(0, 0, 0));
   BodySettings settings;
@@ -144,6 +144,7 @@ TEST(Fracture, SplitsRebuildProxiesPerFragment) {
   settings.iterations = 4;
   settings.fracture.surfaces = false;  // crack surfaces cost most of the step and are not under test here
   BulletCouplingSettings coupling;
+  coupling.particleContacts = false;  // the proxy coupling: the ball meets per-region proxies
   coupling.proxyPerRegion = true;
   coupling.regionSize = 0.34;
   auto body = makeBody(boxAsset(1.0, 6), btVector3(0, 0, 0), settings, coupling);

@@ -9,8 +9,9 @@
 // mass exact (Σ particle masses = asset total; proxies' masses add up to it), particle groups dense and
 // equal to the plugin's fragment count, proxies cover every fragment, every fragment surface closed.
 //
-// Every cell runs with the default coupling (proxies) and, prefixed "particles_", with the contacts at the
-// particles (BulletCouplingSettings::particleContacts), but for the per-region fracture cells.
+// Every cell runs with the proxy coupling (particleContacts off) and, prefixed "particles_", with the
+// default coupling, the contacts at the particles (BulletCouplingSettings::particleContacts), but for the
+// per-region fracture cells.
 //
 // Scenes: "space" — no gravity, the body floats, the ball comes from the side at the given speed;
 // "ground" — gravity 9.81, the body rests on a static box, the ball falls on it from just above with

@@ -11,7 +11,8 @@ struct BulletCouplingSettings {
   // size; every cell becomes one proxy rigid body (a convex hull). ≤ 0: one proxy per fragment.
   double regionSize = 0.5;     // m
   int minRegionParticles = 8;  // particles: cells with fewer join the nearest region of their fragment
-  // false (default): one proxy per fragment, a compound of its region hulls: Bullet's solve sees the
+  // Only with particleContacts off (the proxy coupling), where the proxies take the contacts:
+  // false: one proxy per fragment, a compound of its region hulls: Bullet's solve sees the
   //   fragment's full mass, so resting and stacking are exact, but impulses reach the particles as a
   //   rigid velocity change (impacts do not deform the body, hence do not fracture it).
   // true: one proxy per region (siblings ignore each other): impacts act locally and deform (and can
@@ -19,9 +20,9 @@ struct BulletCouplingSettings {
   //   into the ground (the core carries the other regions' weight after the solve).
   bool proxyPerRegion = false;
 
-  // Local impacts with one proxy per fragment (experimental, off by default): this fraction of every
-  // contact impulse Bullet's solver applied (btManifoldPoint: normal + friction impulses, at the contact
-  // point) goes to the fragment's particles within impactRadius of the point (weights falling linearly
+  // Local impacts with one proxy per fragment (experimental, off by default; proxy coupling only): this
+  // fraction of every contact impulse Bullet's solver applied (btManifoldPoint: normal + friction
+  // impulses, at the contact point) goes to the fragment's particles within impactRadius of the point (weights falling linearly
   // with distance), so an impact deforms, and with fracture on can break, the fragment; the rest of the
   // velocity change stays rigid and is chosen so that the fragment's linear and angular momentum change
   // exactly as Bullet's solver said. At 0.5, momentum holds, kinetic energy does not grow and a heavy
@@ -29,20 +30,22 @@ struct BulletCouplingSettings {
   // between unequal masses can gain kinetic energy (Bullet sized the impulse for the whole fragment's
   // mass), and the larger the fraction the deeper a dropped body dips before it rests on the margin;
   // hence off by default.
-  // Contacts with Bullet's rigid bodies at the particles (off by default for now): static, kinematic and
-  // dynamic ones, other cleave bodies' debris, and other cleave bodies' proxies when this body was created
-  // before them (so each pair of cleave bodies meets once). Each substep every particle within reach of such an object (what it can travel in the substep, plus
-  // `margin`) gets a contact with the object's nearest surface point: closed forms for planes, boxes,
-  // spheres and capsules, libccd's GJK+EPA for other convex shapes, the nearest child of a compound, the
+
+  // Contacts with Bullet's rigid bodies at the particles (the default; false: the proxies take them, the
+  // proxy coupling above): static, kinematic and dynamic ones, other cleave bodies' debris, and other
+  // cleave bodies' proxies when this body was created before them (so each pair of cleave bodies meets
+  // once). Each substep every particle within reach of such an object (what it can travel in the
+  // substep, plus `margin`) gets a contact with the object's nearest surface point: closed forms for
+  // planes, boxes, spheres and capsules, libccd's GJK+EPA for other convex shapes, the nearest child of a compound, the
   // nearest triangle of a triangle mesh or heightfield.
   // The core enforces them inside its shape-matching passes (non-penetration, Coulomb friction with
   // `friction` × the object's; no restitution), so the particles that touch stop at once and the body
   // deforms, and can break, where it lands. A dynamic body shares each push by its effective inverse mass
   // at the point and gets the opposite impulse there (momentum exchanged exactly); a cleave body's proxy
   // passes its push to that body's particles, rigidly. The proxies ignore those objects
-  // (setIgnoreCollisionCheck), so no contact is counted twice. Fragments of one body meet through their
-  // proxies.
-  bool particleContacts = false;
+  // (setIgnoreCollisionCheck), so no contact is counted twice. Fragments of one body meet at the particles
+  // too (docs/coupling.md).
+  bool particleContacts = true;
   // m: rolling resistance of those contacts (ParticleContact::rolling) and of the couple between a dynamic
   // body and each fragment it touches (their relative spin cut by up to this × the normal impulse).
   double contactRolling = 0.01;
