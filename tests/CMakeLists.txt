@@ -75,6 +75,12 @@ endif()
 
 if(TARGET cleave-run)
   add_subdirectory(regression)  # cleave-run: golden traces, scene runs and their outputs, bad scenes
+  # The paper's sphere drop (demos/scenes/sphere_drop.json) breaks hard and not soft, run as cleave-run runs it.
+  add_executable(test_scene_sphere_drop demos/test_scene_sphere_drop.cpp)
+  target_link_libraries(test_scene_sphere_drop PRIVATE cleave_scene cleave_test_main GTest::gtest)
+  target_compile_definitions(test_scene_sphere_drop PRIVATE CLEAVE_SCENES="${PROJECT_SOURCE_DIR}/demos/scenes")
+  target_compile_options(test_scene_sphere_drop PRIVATE ${CLEAVE_WARNINGS})
+  gtest_discover_tests(test_scene_sphere_drop DISCOVERY_TIMEOUT 60 PROPERTIES LABELS demos)
 endif()
 if(TARGET cleave-view)
   add_subdirectory(demos/viewer)  # cleave-view: its input scripts and camera, and runs under Xvfb
