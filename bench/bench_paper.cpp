@@ -212,7 +212,7 @@ struct RigidWorld {
 
 // A body dropped onto the ground through the plugin; the whole world step is timed, the core's phases
 // come from the body's last step, and "Bullet" is the rest.
-CleaveRun runPluginDrop(const TetMesh& mesh, int rings, int iterations, double height, bool perRegion, int steps,
+CleaveRun runPluginDrop(const TetMesh& mesh, int rings, int iterations, double height, int steps,
                         const std::function<void(int)>& between = {}) {
   auto asset = cookBody(mesh, CookSettings{.density = 1000, .rings = rings}).value();
   BodySettings s;
@@ -221,7 +221,6 @@ CleaveRun runPluginDrop(const TetMesh& mesh, int rings, int iterations, double h
   s.fracture.enabled = true;
   bullet::BulletCouplingSettings c;
   c.sleeping = false;  // a sleeping body costs nothing: keep it simulated, like the peer
-  c.proxyPerRegion = perRegion;
   btTransform start = btTransform::getIdentity();
   start.setOrigin(btVector3(0, btScalar(height), 0));
   RigidWorld w;
@@ -358,7 +357,7 @@ int main(int argc, char** argv) {
   sceneRow("dumbbell", 1, 30, 1, r1again);
 
   // Falling sphere and bunny through the plugin; the bunny's btSoftBody peer on the same mesh.
-  const CleaveRun sphere = runPluginDrop(fallingSphere(), 2, 10, 1.0, true, steps);
+  const CleaveRun sphere = runPluginDrop(fallingSphere(), 2, 10, 1.0, steps);
   sceneRow("sphere", 2, 10, 1, sphere);
   PeerSetup bunnySetup;
   bunnySetup.totalMass = cookBody(bunny(), {}).value()->totalMass;
@@ -369,7 +368,7 @@ int main(int argc, char** argv) {
   auto bunnyPeer = makeSoftBodyPeer(bunny(), bunnySetup);
   std::vector<double> bunnyPeerMs;
   // Interleaved with its btSoftBody peer (same mesh, same drop, 10 iterations each).
-  const CleaveRun bunnyRun = runPluginDrop(bunny(), 2, 10, 0.3, false, steps, [&](int k) {
+  const CleaveRun bunnyRun = runPluginDrop(bunny(), 2, 10, 0.3, steps, [&](int k) {
     const double t = bunnyPeer->step(1.0 / 60);
     if (k > 0) bunnyPeerMs.push_back(t);
   });

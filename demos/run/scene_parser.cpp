@@ -268,14 +268,18 @@ bullet::BulletCouplingSettings readCoupling(JsonObject& parent) {
   namespace C = bullet::coupling_range;
   c.regionSize = number(o, "regionSize", c.regionSize, C::regionSize);
   c.minRegionParticles = integer(o, "minRegionParticles", c.minRegionParticles, C::minRegionParticles);
-  c.proxyPerRegion = o.boolean("proxyPerRegion", c.proxyPerRegion);
+  // Retired with the particle coupling's default (issue 23): said by name, with what replaced them.
+  for (const char* key : {"proxyPerRegion", "impactLocality", "impactRadius"})
+    if (o.has(key)) {
+      o.allow(key);
+      o.errors().add(o.path(key), "removed: impacts act at the particles where they touch by default "
+                                  "(\"particleContacts\": true), so they deform and break the body; delete the key");
+    }
   c.particleContacts = o.boolean("particleContacts", c.particleContacts);
   c.contactRolling = number(o, "contactRolling", c.contactRolling, C::contactRolling);
   c.contactTravel = number(o, "contactTravel", c.contactTravel, C::contactTravel);
   c.maxContactSubsteps = integer(o, "maxContactSubsteps", c.maxContactSubsteps, C::maxContactSubsteps);
   c.contactLock = number(o, "contactLock", c.contactLock, C::contactLock);
-  c.impactLocality = number(o, "impactLocality", c.impactLocality, C::impactLocality);
-  c.impactRadius = number(o, "impactRadius", c.impactRadius, C::impactRadius);
   c.debrisMaxParticles = integer(o, "debrisMaxParticles", c.debrisMaxParticles, C::debrisMaxParticles);
   c.margin = number(o, "margin", c.margin, C::margin);
   c.friction = number(o, "friction", c.friction, C::friction);

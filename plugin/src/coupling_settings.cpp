@@ -20,8 +20,6 @@ Result<void> validateCouplingSettings(const BulletCouplingSettings& s) {
       {"contactTravel", R::contactTravel, s.contactTravel},
       {"maxContactSubsteps", R::maxContactSubsteps, double(s.maxContactSubsteps)},
       {"contactLock", R::contactLock, s.contactLock},
-      {"impactLocality", R::impactLocality, s.impactLocality},
-      {"impactRadius", R::impactRadius, s.impactRadius},
       {"margin", R::margin, s.margin},
       {"friction", R::friction, s.friction},
       {"restitution", R::restitution, s.restitution},

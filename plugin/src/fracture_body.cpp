@@ -130,11 +130,7 @@ void FractureBody::buildProxies() {
   for (int g = 0; g < groupCount; ++g) {
     if (isDebrisGroup(g)) continue;  // a plain rigid body of its own (debris.cpp)
     const int r0 = regions_.groupRegionOffsets[g], r1 = regions_.groupRegionOffsets[g + 1];
-    if (coupling_.proxyPerRegion) {
-      for (int r = r0; r < r1; ++r) addProxy(g, r, r + 1);
-    } else {
-      addProxy(g, r0, r1);
-    }
+    addProxy(g, r0, r1);
   }
   proxyImpulse_.assign(proxies_.size(), 0);
   // Proxies are sorted by fragment: siblings (one contiguous run) must not collide with each other. With
@@ -386,13 +382,9 @@ void FractureBody::readProxy(int g, btScalar dt) {
   if (!dLin.isZero() || !dAng.isZero()) {
     const Vec3 dv = toVec3(dLin), dw = toVec3(dAng);
     proxyImpulse_[g] = p.mass * dv.norm();
-    if (coupling_.impactLocality > 0 && !coupling_.proxyPerRegion) {
-      spreadLocally(g, dv, dw);
-    } else {
-      for (int k = i0; k < i1; ++k) {
-        const int i = regions_.particles[k];
-        body_.addVelocity(i, dv + dw.cross(x[i] - p.centre));
-      }
+    for (int k = i0; k < i1; ++k) {
+      const int i = regions_.particles[k];
+      body_.addVelocity(i, dv + dw.cross(x[i] - p.centre));
     }
   }
   // Whatever moved the proxy beyond integrating its velocity (split-impulse push, CCD clamp) is a
@@ -407,67 +399,6 @@ void FractureBody::readProxy(int g, btScalar dt) {
     const int i = regions_.particles[k];
     if (body_.isHeld(i)) continue;  // held particles follow their prescribed path only
     body_.setPosition(i, p.centre + shift + turn * (x[i] - p.centre));
-  }
-}
-
-void FractureBody::spreadLocally(int g, const Vec3& dv, const Vec3& dw) {
-  Proxy& p = proxies_[g];
-  const btRigidBody* self = p.body.get();
-  const std::span<const Vec3> x = body_.positions();
-  const std::span<const double> m = body_.masses();
-  const int i0 = regions_.particleOffsets[p.regionBegin], i1 = regions_.particleOffsets[p.regionEnd];
-  const double beta = std::clamp(coupling_.impactLocality, 0.0, 1.0), radius = coupling_.impactRadius;
-  std::vector<Vec3> local(i1 - i0, Vec3::Zero());
-  Vec3 pLocal = Vec3::Zero(), lLocal = Vec3::Zero();
-  btDispatcher* dispatcher = world_->getDispatcher();
-  for (int mi = 0; mi < dispatcher->getNumManifolds(); ++mi) {
-    const btPersistentManifold* pm = dispatcher->getManifoldByIndexInternal(mi);
-    const bool isA = pm->getBody0() == self, isB = pm->getBody1() == self;
-    if (!isA && !isB) continue;
-    for (int c = 0; c < pm->getNumContacts(); ++c) {
-      const btManifoldPoint& pt = pm->getContactPoint(c);
-      // Impulse on body A: +normalOnB·λ plus friction; body B gets the opposite.
-      Vec3 j = toVec3(pt.m_normalWorldOnB * pt.m_appliedImpulse + pt.m_lateralFrictionDir1 * pt.m_appliedImpulseLateral1 +
-                      pt.m_lateralFrictionDir2 * pt.m_appliedImpulseLateral2);
-      if (isB) j = -j;
-      j *= beta;
-      if (j.squaredNorm() == 0) continue;
-      const Vec3 at = toVec3(isA ? pt.getPositionWorldOnA() : pt.getPositionWorldOnB());
-      double sum = 0;
-      int nearest = i0;
-      double nearestD = 1e300;
-      for (int k = i0; k < i1; ++k) {
-        const int i = regions_.particles[k];
-        const double d = (x[i] - at).norm();
-        if (d < nearestD) nearestD = d, nearest = k;
-        sum += m[i] * std::max(0.0, 1 - d / radius);
-      }
-      if (sum <= 0) {
-        const int i = regions_.particles[nearest];
-        local[nearest - i0] += j / m[i];
-      } else {
-        for (int k = i0; k < i1; ++k) {
-          const int i = regions_.particles[k];
-          const double w = std::max(0.0, 1 - (x[i] - at).norm() / radius);
-          if (w > 0) local[k - i0] += j * (w / sum);
-        }
-      }
-    }
-  }
-  Mat3 inertia = Mat3::Zero();
-  for (int k = i0; k < i1; ++k) {
-    const int i = regions_.particles[k];
-    const Vec3 r = x[i] - p.centre;
-    pLocal += m[i] * local[k - i0];
-    lLocal += m[i] * r.cross(local[k - i0]);
-    inertia += m[i] * (r.squaredNorm() * Mat3::Identity() - r * r.transpose());
-  }
-  // The rigid rest: the fragment's momentum changes exactly as the rigid spread dv + dw × r would.
-  const Vec3 dvRest = dv - pLocal / p.mass;
-  const Vec3 dwRest = inertia.ldlt().solve(inertia * dw - lLocal);
-  for (int k = i0; k < i1; ++k) {
-    const int i = regions_.particles[k];
-    body_.addVelocity(i, local[k - i0] + dvRest + dwRest.cross(x[i] - p.centre));
   }
 }
 

@@ -133,8 +133,8 @@ TEST(Sleeping, RestingBodySleepsAndAFallingBallWakesIt) {
   EXPECT_GT(double(lo.y()), -0.005);
 }
 
-// The proxy coupling with fracture on and per-region proxies (impacts deform the body): a heavy fast ball
-// breaks it, fragments get their own proxies and fracture events arrive.
+// With fracture on, a heavy fast ball breaks the body at the particles (the default coupling): fragments
+// get their own proxies and fracture events arrive.
 TEST(Fracture, SplitsRebuildProxiesPerFragment) {
   TestWorld w(false, btVector3(0, 0, 0));
   BodySettings settings;
@@ -143,11 +143,7 @@ TEST(Fracture, SplitsRebuildProxiesPerFragment) {
   settings.fracture.deformationLimit = 0.2;
   settings.iterations = 4;
   settings.fracture.surfaces = false;  // crack surfaces cost most of the step and are not under test here
-  BulletCouplingSettings coupling;
-  coupling.particleContacts = false;  // the proxy coupling: the ball meets per-region proxies
-  coupling.proxyPerRegion = true;
-  coupling.regionSize = 0.34;
-  auto body = makeBody(boxAsset(1.0, 6), btVector3(0, 0, 0), settings, coupling);
+  auto body = makeBody(boxAsset(1.0, 6), btVector3(0, 0, 0), settings);
   body->addToWorld(w.world.get());
   btRigidBody* ball = w.addBall(0.15f, 20000, btVector3(-1.5f, 0.05f, 0.02f));
   ball->setLinearVelocity(btVector3(30, 0, 0));
@@ -159,7 +155,7 @@ TEST(Fracture, SplitsRebuildProxiesPerFragment) {
   }
   std::printf("[fracture] fragments %d, proxies %d (before %d), rebuilds %lld, events %zu\n", body->particleGroupCount(),
               body->proxyCount(), proxiesBefore, (long long)body->proxyRebuildCount(), body->fractureEvents().size());
-  // The scene is set up to break (heavy fast ball, low toughness, proxy per region): a body that did
+  // The scene is set up to break (heavy fast ball, low toughness): a body that did
   // not split is a failure of the coupling or the fracture, not a reason to skip.
   ASSERT_GE(body->particleGroupCount(), 2) << "the ball did not break the body";
   EXPECT_GE(body->proxyCount(), body->particleGroupCount());

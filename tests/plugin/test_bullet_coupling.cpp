@@ -13,8 +13,6 @@ constexpr btScalar kDt = btScalar(1.0 / 60.0);
 struct ImpactParam {
   double massRatio;  // ball mass / body mass
   double restitution;
-  bool perRegion = false;  // BulletCouplingSettings::proxyPerRegion
-  double locality = 0;     // BulletCouplingSettings::impactLocality
 };
 
 class BallImpact : public ::testing::TestWithParam<ImpactParam> {};
@@ -25,10 +23,6 @@ TEST_P(BallImpact, ConservesMomentumAndNeverGainsEnergy) {
   TestWorld w(false, btVector3(0, 0, 0));
   BulletCouplingSettings coupling;
   coupling.restitution = param.restitution;
-  coupling.proxyPerRegion = param.perRegion;
-  coupling.impactLocality = param.locality;
-  // Per-region proxies and impact locality shape how the proxies meet the ball: the proxy coupling.
-  if (param.perRegion || param.locality > 0) coupling.particleContacts = false;
   auto body = makeBody(boxAsset(), btVector3(0, 0, 0), BodySettings{}, coupling);
   body->addToWorld(w.world.get());
   const double ballMass = param.massRatio * body->body().totalMass();
@@ -47,8 +41,8 @@ TEST_P(BallImpact, ConservesMomentumAndNeverGainsEnergy) {
     pErrMax = std::max(pErrMax, (momentum() - p0).norm() / p0.norm());
   }
   const double bodyVx = body->body().linearMomentum().x() / body->body().totalMass();
-  std::printf("[impact%s locality %.1f] ratio %.1f e %.1f: |dP|/|P| max %.2e, KE max/KE0 %.5f, KE end/KE0 %.4f, ball vx %.3f, body vx %.3f\n",
-              param.perRegion ? " per region" : "", param.locality, param.massRatio, param.restitution, pErrMax, eMax / e0, energy() / e0, double(ball->getLinearVelocity().x()),
+  std::printf("[impact] ratio %.1f e %.1f: |dP|/|P| max %.2e, KE max/KE0 %.5f, KE end/KE0 %.4f, ball vx %.3f, body vx %.3f\n",
+              param.massRatio, param.restitution, pErrMax, eMax / e0, energy() / e0, double(ball->getLinearVelocity().x()),
               bodyVx);
   EXPECT_LT(pErrMax, 0.01);
   EXPECT_LT(eMax, 1.01 * e0);
@@ -58,38 +52,7 @@ TEST_P(BallImpact, ConservesMomentumAndNeverGainsEnergy) {
 
 INSTANTIATE_TEST_SUITE_P(MassRatios, BallImpact,
                          ::testing::Values(ImpactParam{0.1, 0}, ImpactParam{1, 0}, ImpactParam{10, 0},
-                                           ImpactParam{0.1, 0.5}, ImpactParam{1, 0.5}, ImpactParam{10, 0.5},
-                                           ImpactParam{0.1, 0, true}, ImpactParam{1, 0, true},
-                                           ImpactParam{10, 0, true}, ImpactParam{0.1, 0, false, 0.5},
-                                           ImpactParam{1, 0, false, 0.5}, ImpactParam{10, 0, false, 0.5},
-                                           ImpactParam{1, 0.5, false, 0.5}));
-
-// impactLocality: with one proxy per fragment, a 200 kg ball at 25 m/s (the ball_wall scene) breaks a
-// 2 × 1.5 × 0.2 m wall only when part of each contact impulse goes to the particles near the contact.
-int wallFragmentsAfterBall(double locality) {
-  TestWorld w;
-  w.addRigid(w.own(std::make_unique<btStaticPlaneShape>(btVector3(0, 1, 0), 0)), 0, btVector3(0, 0, 0), 0, 0.8f);
-  auto asset = cookBody(makeBox(Vec3(2, 1.5, 0.2), 0.1).value(), CookSettings{.density = 500, .rings = 1}).value();
-  const BodySettings s = brittleWallSettings();
-  BulletCouplingSettings c;
-  c.particleContacts = false;  // impactLocality spreads the proxy's contact impulses
-  c.impactLocality = locality;
-  c.regionSize = 0.25;
-  c.friction = 0.8;
-  auto body = makeBody(asset, btVector3(0, 0.76f, 0), s, c);
-  body->addToWorld(w.world.get());
-  btRigidBody* ball = w.addBall(0.25f, 200, btVector3(0.2f, 0.8f, 2.0f), 0.1f);
-  ball->setLinearVelocity(btVector3(0, 0, -25));
-  for (int k = 0; k < 60; ++k) w.world->stepSimulation(kDt, 2, kDt / 2);
-  std::printf("[impact locality %.1f] ball_wall: %d fragments, ball vz %.2f m/s\n", locality, body->particleGroupCount(),
-              double(ball->getLinearVelocity().z()));
-  return body->particleGroupCount();
-}
-
-TEST(ImpactLocality, LetsABallBreakAFragmentProxy) {
-  EXPECT_EQ(wallFragmentsAfterBall(0), 1) << "a rigid proxy spreads the impact over the whole wall";
-  EXPECT_GT(wallFragmentsAfterBall(0.5), 1);
-}
+                                           ImpactParam{0.1, 0.5}, ImpactParam{1, 0.5}, ImpactParam{10, 0.5}));
 
 // 20 m/s (0.33 m per 1/60 s step, 2.2 ball radii): Bullet's CCD on the ball and proxies must hold it.
 TEST(FastImpact, BallNeverPassesThroughAndPenetrationStaysSmall) {

@@ -10,8 +10,7 @@
 // equal to the plugin's fragment count, proxies cover every fragment, every fragment surface closed.
 //
 // Every cell runs with the proxy coupling (particleContacts off) and, prefixed "particles_", with the
-// default coupling, the contacts at the particles (BulletCouplingSettings::particleContacts), but for the
-// per-region fracture cells.
+// default coupling, the contacts at the particles (BulletCouplingSettings::particleContacts).
 //
 // Scenes: "space" — no gravity, the body floats, the ball comes from the side at the given speed;
 // "ground" — gravity 9.81, the body rests on a static box, the ball falls on it from just above with
@@ -57,7 +56,6 @@ struct BulletCell {
   double massRatio = 1;  // ball mass / body mass
   double speed = 0;      // m/s
   bool fracture = false;
-  bool perRegion = false;
   bool particles = false;  // BulletCouplingSettings::particleContacts: the ball and the ground meet the particles
   int steps = 90;
   int solverIterations = 10;    // the world's (Bullet's default: 10)
@@ -98,7 +96,6 @@ void runBulletCell(const BulletCell& cell) {
     settings.fracture.deformationLimit = 0.05;
   }
   BulletCouplingSettings coupling;
-  coupling.proxyPerRegion = cell.perRegion;
   coupling.particleContacts = cell.particles;
   coupling.regionSize = 0.5;
   coupling.minRegionParticles = 4;
@@ -193,25 +190,23 @@ std::vector<BulletCell> impactCells() {
   // L6's cell with enough solver iterations for that mass ratio.
   cells.push_back(BulletCell{.name = "ground_ratio_1000_speed_10_solver_50", .ground = true, .massRatio = 1e3, .speed = 10.0,
                              .solverIterations = 50});
-  // Fracture on, both proxy modes (only per-region proxies let an impact deform, hence break, the body).
-  for (bool perRegion : {false, true})
-    for (double ratio : {1e-1, 1.0, 1e2})
-      for (double speed : {10.0, 100.0}) {
-        BulletCell c{.name = std::string("fracture_") + (perRegion ? "region_" : "fragment_") + "ratio_" + cleave::test::paramLabel(ratio) +
-                             "_speed_" + cleave::test::paramLabel(speed),
-                     .massRatio = ratio, .speed = speed, .fracture = true, .perRegion = perRegion};
-        cells.push_back(c);
-      }
+  // Fracture on (with the proxy coupling an impact moves the body rigidly; at the particles it can break it).
+  for (double ratio : {1e-1, 1.0, 1e2})
+    for (double speed : {10.0, 100.0}) {
+      BulletCell c{.name = std::string("fracture_fragment_ratio_") + cleave::test::paramLabel(ratio) + "_speed_" +
+                           cleave::test::paramLabel(speed),
+                   .massRatio = ratio, .speed = speed, .fracture = true};
+      cells.push_back(c);
+    }
   return cells;
 }
 
-// The same cells with the contacts at the particles (issue 23, acceptance 8), except the per-region ones
-// (a mode that coupling replaces). L6 holds there: the ball's momentum reaches the ground through the
-// particles' contacts, not through Bullet's solve of a 1e3 kg proxy.
+// The same cells with the contacts at the particles, the default coupling (issue 23, acceptance 8). L6 holds
+// there: the ball's momentum reaches the ground through the particles' contacts, not through Bullet's solve
+// of a 1e3 kg proxy.
 std::vector<BulletCell> particleCells() {
   std::vector<BulletCell> cells;
   for (BulletCell c : impactCells()) {
-    if (c.perRegion) continue;
     c.name = "particles_" + c.name;
     c.particles = true;
     c.limit = nullptr;

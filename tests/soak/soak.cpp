@@ -1,9 +1,8 @@
 // Soak: a cleave body on the ground under repeated ball impacts, for many steps, checking that memory
 // stays flat, nothing goes non-finite, and the per-step time follows the fragment count.
 //
-// Scene: a 1 m box (7³ = 343 particles, fracture on, surfaces off, per-region proxies; the ground and the
-// balls meet its particles instead when the default coupling has particleContacts on) resting on a static
-// ground; four balls are thrown at it in turn, one every 30 steps at 8–20 m/s. Every `--lifetime` steps
+// Scene: a 1 m box (7³ = 343 particles, fracture on, surfaces off, the default coupling: the ground and
+// the balls meet its particles) resting on a static ground; four balls are thrown at it in turn, one every 30 steps at 8–20 m/s. Every `--lifetime` steps
 // the body is removed and a fresh one created, so the whole lifecycle (create, fracture, proxy rebuilds,
 // destroy) repeats many times.
 //
@@ -88,8 +87,7 @@ int main(int argc, char** argv) {
   settings.fracture.surfaces = false;
   settings.fracture.toughness = 0.02;
   settings.fracture.deformationLimit = 0.1;
-  BulletCouplingSettings coupling;
-  coupling.proxyPerRegion = true;
+  const BulletCouplingSettings coupling;
   auto makeFresh = [&]() { return bullet::test::makeBody(asset, btVector3(0, 0.51f, 0), settings, coupling); };
   auto body = makeFresh();
   body->addToWorld(w.world.get());

@@ -8,36 +8,15 @@ namespace cleave::bullet {
 
 struct BulletCouplingSettings {
   // Proxy regions: each fragment (particle group) is cut in rest space by a grid of about this cell
-  // size; every cell becomes one proxy rigid body (a convex hull). ≤ 0: one proxy per fragment.
+  // size; every cell becomes one convex hull of the fragment's proxy (a compound). ≤ 0: one hull.
   double regionSize = 0.5;     // m
   int minRegionParticles = 8;  // particles: cells with fewer join the nearest region of their fragment
-  // Only with particleContacts off (the proxy coupling), where the proxies take the contacts:
-  // false: one proxy per fragment, a compound of its region hulls: Bullet's solve sees the
-  //   fragment's full mass, so resting and stacking are exact, but impulses reach the particles as a
-  //   rigid velocity change (impacts do not deform the body, hence do not fracture it).
-  // true: one proxy per region (siblings ignore each other): impacts act locally and deform (and can
-  //   fracture) the body, but Bullet sees only the region's mass, so resting fragments sink a little
-  //   into the ground (the core carries the other regions' weight after the solve).
-  bool proxyPerRegion = false;
-
-  // Local impacts with one proxy per fragment (experimental, off by default; proxy coupling only): this
-  // fraction of every contact impulse Bullet's solver applied (btManifoldPoint: normal + friction
-  // impulses, at the contact point) goes to the fragment's particles within impactRadius of the point (weights falling linearly
-  // with distance), so an impact deforms, and with fracture on can break, the fragment; the rest of the
-  // velocity change stays rigid and is chosen so that the fragment's linear and angular momentum change
-  // exactly as Bullet's solver said. At 0.5, momentum holds, kinetic energy does not grow and a heavy
-  // ball breaks the ball_wall scene's wall (tests/plugin/test_bullet_coupling.cpp). Near 1.0 an impact
-  // between unequal masses can gain kinetic energy (Bullet sized the impulse for the whole fragment's
-  // mass), and the larger the fraction the deeper a dropped body dips before it rests on the margin;
-  // hence off by default.
-
-  // Contacts with Bullet's rigid bodies at the particles (the default; false: the proxies take them, the
-  // proxy coupling above): static, kinematic and dynamic ones, other cleave bodies' debris, and other
-  // cleave bodies' proxies when this body was created before them (so each pair of cleave bodies meets
-  // once). Each substep every particle within reach of such an object (what it can travel in the
-  // substep, plus `margin`) gets a contact with the object's nearest surface point: closed forms for
-  // planes, boxes, spheres and capsules, libccd's GJK+EPA for other convex shapes, the nearest child of a compound, the
-  // nearest triangle of a triangle mesh or heightfield.
+  // true (default): contacts with Bullet's rigid bodies at the particles: static, kinematic and dynamic
+  // ones, other cleave bodies' debris, and other cleave bodies' proxies when this body was created before
+  // them (so each pair of cleave bodies meets once). Each substep every particle within reach of such an
+  // object (what it can travel in the substep, plus `margin`) gets a contact with the object's nearest
+  // surface point: closed forms for planes, boxes, spheres and capsules, libccd's GJK+EPA for other
+  // convex shapes, the nearest child of a compound, the nearest triangle of a triangle mesh or heightfield.
   // The core enforces them inside its shape-matching passes (non-penetration, Coulomb friction with
   // `friction` × the object's; no restitution), so the particles that touch stop at once and the body
   // deforms, and can break, where it lands. A dynamic body shares each push by its effective inverse mass
@@ -45,6 +24,9 @@ struct BulletCouplingSettings {
   // passes its push to that body's particles, rigidly. The proxies ignore those objects
   // (setIgnoreCollisionCheck), so no contact is counted twice. Fragments of one body meet at the particles
   // too (docs/coupling.md).
+  // false: the proxy coupling: each fragment's proxy takes its contacts in Bullet's solve, which sees the
+  // fragment's full mass, and their impulses reach the particles as a rigid velocity change, so impacts
+  // neither deform nor break the body.
   bool particleContacts = true;
   // m: rolling resistance of those contacts (ParticleContact::rolling) and of the couple between a dynamic
   // body and each fragment it touches (their relative spin cut by up to this × the normal impulse).
@@ -64,8 +46,6 @@ struct BulletCouplingSettings {
   // ball as heavy as a soft body pushes its front through it (the body's passes cannot carry the ball's
   // momentum away fast enough). 0: off.
   double contactLock = 0.25;  // dimensionless: a fraction of the moving body's depth
-  double impactLocality = 0;   // 0..1, dimensionless (ignored with proxyPerRegion, whose proxies are local already)
-  double impactRadius = 0.25;  // m
   double margin = 0.01;      // m: collision margin of the proxy hulls (Bullet's default 0.04 floats bodies)
   double friction = 0.5;     // dimensionless, Bullet's combined friction = product of the two bodies'
   double restitution = 0.0;  // dimensionless, Bullet's combined restitution = product of the two bodies'
@@ -109,8 +89,6 @@ inline constexpr SettingRange contactRolling{0, 1};            // m
 inline constexpr SettingRange contactTravel{0, 1e3};            // (0: off)
 inline constexpr SettingRange maxContactSubsteps{1, 4096};
 inline constexpr SettingRange contactLock{0, 1e3};               // (0: off)
-inline constexpr SettingRange impactLocality{0, 1};
-inline constexpr SettingRange impactRadius{0, 1e6, true};     // m
 inline constexpr SettingRange margin{0, 1};                   // m
 inline constexpr SettingRange friction{0, 100};
 inline constexpr SettingRange restitution{0, 1};

@@ -2,7 +2,7 @@
 //
 // By default each fragment (particle group) is one dynamic proxy btRigidBody whose shape is a
 // btCompoundShape of convex hulls, one per rest-space region (proxy_regions.h), with the fragment's mass
-// and inertia; with BulletCouplingSettings::proxyPerRegion each region is its own proxy (see there).
+// and inertia.
 // Why one rigid proxy per fragment and not one per region: independent region proxies let Bullet stop
 // only the touching region while the core moves the rest of the fragment afterwards, so resting bodies
 // sink into the ground and a body resting on top can fall through; one proxy per fragment gives Bullet
@@ -245,7 +245,6 @@ class FractureBody : public btActionInterface {
   void addProxy(int group, int regionBegin, int regionEnd);
   void readProxy(int index, btScalar dt);
   void writeProxy(int index);
-  void spreadLocally(int index, const Vec3& dv, const Vec3& dw);  // impactLocality > 0
   void takeLatePush(int index);  // a push on proxy `index` since readProxy reaches its particles
   // The push on `proxy` since its last read moves `particles` with it (velocity and pose); N·s taken.
   double takePush(Proxy& proxy, std::span<const int> particles);
