@@ -228,7 +228,7 @@ TEST(BulletExtremesMatrix, CellCountsAreTheDocumentedOnes) {
   const auto particles = particleCells();
   cells.insert(cells.end(), particles.begin(), particles.end());
   for (const BulletCell& c : cells) limits += c.limit != nullptr;
-  EXPECT_EQ(cells.size(), 132u);
+  EXPECT_EQ(cells.size(), 126u);  // 63 with the proxy coupling, 63 at the particles
   EXPECT_EQ(limits, 1u);
 }
 
