@@ -1,7 +1,7 @@
 // demos/scenes/sphere_drop.json, the paper's Fig. 8 (issue 23, acceptance 1), run as cleave-run runs it
 // (loadScene + SceneWorld, the default coupling): the sphere dropped from rest meets the ground at 8 m/s and
 // breaks into at least 3 fragments within 3 frames (60 Hz) of its first contact; dropped from 0.2 m (2 m/s),
-// same mesh and settings, it does not crack. A gmsh sphere made at test time at other ring counts shows the
+// same mesh and settings, it does not crack; in neither does the energy grow. A gmsh sphere made at test time at other ring counts shows the
 // law is not tied to the scene's mesh.
 #include <unistd.h>
 
@@ -35,7 +35,15 @@ struct Drop {
   int firstEventStep = -1;
   int events = 0;
   double lowestStart = 0;  // m: the lowest particle's height at the start, below the body's position
+  double energyStart = 0;  // J: kinetic + gravitational (the ground y = 0 as zero)
+  double energyMaxAfterContact = 0;  // J: the largest after the first contact step
 };
+
+double mechanicalEnergy(const Body& body, double g) {
+  double e = body.kineticEnergy();
+  for (int i = 0; i < body.particleCount(); ++i) e += body.masses()[i] * g * body.positions()[i].y();
+  return e;
+}
 
 double lowestY(const Body& body) {
   double y = 1e300;
@@ -61,6 +69,7 @@ Drop run(const std::vector<std::string>& overrides, int frames) {
   SceneWorld& w = **world;
   const Body& body = w.body(0);
   d.lowestStart = lowestY(body);
+  d.energyStart = mechanicalEnergy(body, 9.81);
   for (int step = 1; step <= frames * scene->substeps; ++step) {
     const double speed = body.linearMomentum().norm() / body.totalMass();
     const WorldStepStats& stats = w.step();
@@ -70,6 +79,7 @@ Drop run(const std::vector<std::string>& overrides, int frames) {
       for (const Vec3& j : body.contactImpulses())
         if (!j.isZero()) d.firstContactStep = step, d.impactSpeed = speed;
     if (d.firstContactStep > 0 && step == d.firstContactStep + 5) d.fragmentsAfter3Frames = groups(w);
+    if (d.firstContactStep > 0) d.energyMaxAfterContact = std::max(d.energyMaxAfterContact, mechanicalEnergy(body, 9.81));
   }
   d.frames = frames;
   d.fragments = groups(w);
@@ -84,11 +94,15 @@ std::vector<std::string> dropFrom(double height, double positionY, double lowest
   return more;
 }
 
+// What every drop must keep: nothing but gravity does work and the contacts have no restitution, so the
+// kinetic plus gravitational energy never exceeds its start (0.5 % for the solver's rounding).
+void expectNoEnergyGain(const Drop& d) { EXPECT_LE(d.energyMaxAfterContact, 1.005 * d.energyStart); }
+
 void print(const char* what, const Drop& d) {
   std::printf("[%s] impact %.3f m/s at step %d (frame %d), first crack step %d, events %d, fragments 3 frames on %d, "
-              "after %d frames %d\n",
+              "after %d frames %d; energy max after contact / start %.4f\n",
               what, d.impactSpeed, d.firstContactStep, (d.firstContactStep + 1) / 2, d.firstEventStep, d.events,
-              d.fragmentsAfter3Frames, d.frames, d.fragments);
+              d.fragmentsAfter3Frames, d.frames, d.fragments, d.energyMaxAfterContact / d.energyStart);
 }
 
 constexpr double kG = 9.81;
@@ -99,13 +113,14 @@ TEST(SceneSphereDrop, TheSceneBreaksAtEightMetresASecondNotAtTwo) {
   ASSERT_TRUE(scene) << scene.error();
   ASSERT_EQ(scene->bodies.size(), 1u);
   EXPECT_EQ(scene->bodies[0].rings, 5);
-  const Drop hard = run({}, 60);
+  const Drop hard = run({}, 90);
   print("sphere_drop.json", hard);
   ASSERT_GT(hard.firstContactStep, 0) << "the sphere never touched the ground";
   EXPECT_NEAR(hard.impactSpeed, 8, 0.1) << "the scene is to meet the ground at 8 m/s";
   EXPECT_GE(hard.firstEventStep, hard.firstContactStep);
   EXPECT_LE(hard.firstEventStep, hard.firstContactStep + 5);  // within 3 frames of two Bullet steps
   EXPECT_GE(hard.fragmentsAfter3Frames, 3);
+  expectNoEnergyGain(hard);
 
   const double y0 = scene->bodies[0].position.y();
   const Drop soft = run(dropFrom(heightFor(2), y0, hard.lowestStart, {}), 40);
@@ -114,6 +129,7 @@ TEST(SceneSphereDrop, TheSceneBreaksAtEightMetresASecondNotAtTwo) {
   EXPECT_NEAR(soft.impactSpeed, 2, 0.1);
   EXPECT_EQ(soft.events, 0);
   EXPECT_EQ(soft.fragmentsAfter3Frames, 1);
+  expectNoEnergyGain(soft);
 }
 
 // A sphere of radius 0.5 m meshed by the real gmsh (OpenCASCADE, 0.1 m cells), in the scene's settings.
@@ -157,6 +173,8 @@ TEST(SceneSphereDrop, AGmshSphereAtThreeAndFourRingsBreaksHardNotSoft) {
     EXPECT_GE(hard.fragmentsAfter3Frames, pieces);
     EXPECT_NEAR(soft.impactSpeed, 2, 0.1);
     EXPECT_EQ(soft.events, 0);
+    expectNoEnergyGain(hard);
+    expectNoEnergyGain(soft);
   }
   fs::remove_all(dir);
 }

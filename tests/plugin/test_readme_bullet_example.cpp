@@ -29,7 +29,7 @@ TEST(ReadmeBulletExample, RunsAsWrittenAndComesToRest) {
   auto asset = cleave::cookBody(mesh.value(), {.density = 500, .rings = 2});  // 108 kg
   cleave::BodySettings settings;
   settings.fracture.enabled = true;
-  cleave::bullet::BulletCouplingSettings coupling;                 // proxies, friction, collision filter, CCD, sleeping
+  cleave::bullet::BulletCouplingSettings coupling;                 // contacts at the particles, friction, filter, sleeping
   btTransform start(btQuaternion::getIdentity(), btVector3(0, 0.5f, 0));
   auto body = cleave::bullet::FractureBody::create(asset.value(), settings, coupling, start).value();
   body->addToWorld(&world);                                        // its proxies, then itself as an action
