@@ -272,6 +272,7 @@ bullet::BulletCouplingSettings readCoupling(JsonObject& parent) {
   c.particleContacts = o.boolean("particleContacts", c.particleContacts);
   c.contactRolling = number(o, "contactRolling", c.contactRolling, C::contactRolling);
   c.contactTravel = number(o, "contactTravel", c.contactTravel, C::contactTravel);
+  c.heavyContactSubsteps = o.boolean("heavyContactSubsteps", c.heavyContactSubsteps);
   c.maxContactSubsteps = integer(o, "maxContactSubsteps", c.maxContactSubsteps, C::maxContactSubsteps);
   c.contactLock = number(o, "contactLock", c.contactLock, C::contactLock);
   c.impactLocality = number(o, "impactLocality", c.impactLocality, C::impactLocality);

@@ -40,8 +40,17 @@ int FractureBody::contactSubstepsNeeded(btScalar dt) const {
     b->getCollisionShape()->getBoundingSphere(centre, radius);
     const double spin = double(b->getAngularVelocity().length()) * (double(radius) + double(centre.length()));
     const double speed = (toVec3(b->getLinearVelocity()) - mean).norm() + spin;
-    const double allowed = coupling_.contactTravel * double(radius);
-    if (allowed > 0) substeps = std::max(substeps, std::ceil(speed * double(dt) / allowed));
+    // A body heavier than the cleave body meets it in finer substeps, by √(mass ratio) (Macklin et al. 2019).
+    const double ratio = double(b->getInvMass()) * body_.totalMass();
+    const double heavy = coupling_.heavyContactSubsteps && ratio > 0 && ratio < 1 ? std::sqrt(ratio) : 1.0;
+    const double allowed = coupling_.contactTravel * double(radius) * heavy;
+    if (!(allowed > 0)) continue;
+    double need = std::ceil(speed * double(dt) / allowed);
+    // While it presses the particles the step may lengthen but not shorten: a position-based body's
+    // stiffness goes as 1/h², so a shorter h would raise the energy its dent holds by (h_old/h_new)².
+    for (const auto& [loading, count] : loadingMovers_)
+      if (loading == b) need = std::min(need, double(count));
+    substeps = std::max(substeps, need);
   }
   return int(std::max(coreLimited, std::clamp(substeps, 1.0, double(coupling_.maxContactSubsteps))));
 }

@@ -679,6 +679,9 @@ bool FractureBody::stepInSubstepsIfNeeded(btScalar dt) {
 }
 
 bool FractureBody::beforeCoreStep(btScalar dt) {
+  loadingMovers_.clear();
+  for (const btRigidBody* b : pushingMovers_) loadingMovers_.emplace_back(b, contactSubsteps_);
+  pushingMovers_.clear();
   if (!world_ || !(double(dt) >= kMinTimeStep) || frozen_) return false;  // the core's smallest step
   if (body_.isFrozen()) {  // frozen outside a step of ours (e.g. a restored frozen state)
     quarantine();

@@ -167,6 +167,7 @@ void FractureBody::pushMovers(btScalar dt) {
     const MoverMotion& m = moverMotion_[k];
     if (m.linear.isZero() && m.angular.isZero()) continue;
     btRigidBody& b = *m.body;
+    if (std::find(pushingMovers_.begin(), pushingMovers_.end(), &b) == pushingMovers_.end()) pushingMovers_.push_back(&b);
     const Vec3 linearFactor = toVec3(b.getLinearFactor()), angularFactor = toVec3(b.getAngularFactor());
     const Vec3 angular = m.angular + couple[k];
     b.setLinearVelocity(toBt(toVec3(b.getLinearVelocity()) + linearFactor.cwiseProduct(m.linear) * double(b.getInvMass())));

@@ -338,6 +338,10 @@ class FractureBody : public btActionInterface {
   std::vector<std::pair<int, int>> splitInside_;
   bool freshProxies_ = false;
   int contactSubsteps_ = 1;
+  // Dynamic bodies whose contacts pushed the particles in this Bullet substep, and in the last one with its
+  // contact substep count: a body pressing the particles does not get finer substeps (contact_substeps.cpp).
+  std::vector<const btRigidBody*> pushingMovers_;
+  std::vector<std::pair<const btRigidBody*, int>> loadingMovers_;
 };
 
 // Turns on Bullet's multipoint contact manifolds for the convex–convex and convex–plane pairs of the
