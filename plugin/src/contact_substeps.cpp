@@ -48,8 +48,10 @@ int FractureBody::contactSubstepsNeeded(btScalar dt) const {
     double need = std::ceil(speed * double(dt) / allowed);
     // While it presses the particles the step may lengthen but not shorten: a position-based body's
     // stiffness goes as 1/h², so a shorter h would raise the energy its dent holds by (h_old/h_new)².
-    for (const auto& [loading, count] : loadingMovers_)
-      if (loading == b) need = std::min(need, double(count));
+    // Only with the heavy substeps, whose counts swing widest (without them the soak froze a body with it).
+    if (coupling_.heavyContactSubsteps)
+      for (const auto& [loading, count] : loadingMovers_)
+        if (loading == b) need = std::min(need, double(count));
     substeps = std::max(substeps, need);
   }
   return int(std::max(coreLimited, std::clamp(substeps, 1.0, double(coupling_.maxContactSubsteps))));
