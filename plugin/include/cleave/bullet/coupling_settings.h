@@ -57,8 +57,8 @@ struct BulletCouplingSettings {
   // cleave body (Macklin et al. 2019's small steps for a large mass ratio), so a ball ten or a hundred
   // times a soft body's mass does not plough through it; a body pressing the particles then gets no more
   // contact substeps than in the last Bullet substep (so it gains no energy squeezing a body onto the
-  // ground). Off by default: the finer substeps stiffen the body it hits, a 200 kg ball no longer breaks a
-  // 0.6 m cube, and the soak freezes a body (docs/coupling.md, "Heavy balls").
+  // ground). Off by default: the finer substeps stiffen the body a ball hits, which then breaks less, and
+  // a body under repeated throws can freeze (docs/coupling.md, "Heavy balls").
   bool heavyContactSubsteps = false;
   // Heavy dynamic bodies at the particles: once a dynamic Bullet body has dented a fragment by this
   // fraction of its own depth along the contacts' mean normal (measured against the fragment's best rigid
