@@ -54,11 +54,15 @@ INSTANTIATE_TEST_SUITE_P(MassRatios, BallImpact,
                          ::testing::Values(ImpactParam{0.1, 0}, ImpactParam{1, 0}, ImpactParam{10, 0},
                                            ImpactParam{0.1, 0.5}, ImpactParam{1, 0.5}, ImpactParam{10, 0.5}));
 
-// 20 m/s (0.33 m per 1/60 s step, 2.2 ball radii): Bullet's CCD on the ball and proxies must hold it.
+// 20 m/s (0.33 m per 1/60 s step, 2.2 ball radii) into the soft 1-ring box, default coupling (contacts at
+// the particles). A ball ten times the body's mass needs heavyContactSubsteps: under the default it pushes
+// the front through the box (0.385 m in; a documented limit, docs/limits.md), so that case sets it.
 TEST(FastImpact, BallNeverPassesThroughAndPenetrationStaysSmall) {
   for (const double massRatio : {0.1, 1.0, 10.0}) {
     TestWorld w(false, btVector3(0, 0, 0));
-    auto body = makeBody(boxAsset(), btVector3(0, 0, 0));
+    BulletCouplingSettings coupling;
+    coupling.heavyContactSubsteps = massRatio > 1;
+    auto body = makeBody(boxAsset(), btVector3(0, 0, 0), BodySettings{}, coupling);
     body->addToWorld(w.world.get());
     const double radius = 0.15;
     btRigidBody* ball = w.addBall(btScalar(radius), btScalar(massRatio * body->body().totalMass()), btVector3(-1.5f, 0.1f, 0.05f));
