@@ -1,9 +1,9 @@
 // cleave-bench-fracture: the worst single step of the breaking scenes and its phase split (issue 24's
 // acceptance 1), through the same scene files cleave-run reads (demos/scenes/*.json), in a Bullet world:
 //
-//   the three dumbbell pulls, bunny_ears, ball_wall, sphere_break (the paper's sphere landing with
-//   particle contacts, linear goals and crack spread, so it breaks), and the shatter box (bench/scenes/shatter.json: a 1-ring box of ~5k particles
-//   struck hard), with its peak memory; and the shatter again under a fracture budget
+//   the three dumbbell pulls, bunny_ears, ball_wall, sphere_drop (the paper's Fig. 8 sphere, which
+//   breaks where it lands under the default coupling), and the shatter box (bench/scenes/shatter.json: a
+//   1-ring box of ~5k particles struck hard), with its peak memory; and the shatter again under a fracture budget
 //   (maxCracksPerStep 4, maxDivisionPiecesPerStep 2000), its peer in the same run.
 //
 // One thread. Each scene's steps are Bullet steps (timeStep / substeps); its phases are summed over the
@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
       {"dumbbell_1ring_5it", scenes + "dumbbell_1ring_5it.json", {}},
       {"bunny_ears", scenes + "bunny_ears.json", {}},
       {"ball_wall", scenes + "ball_wall.json", {}},
-      {"sphere_break", scenes + "sphere_break.json", {}},
+      {"sphere_drop", scenes + "sphere_drop.json", {}},
       {"shatter", own + "shatter.json", {}},
       {"shatter_budget", own + "shatter.json",
        {"bodies[0].settings.fracture.maxCracksPerStep=4", "bodies[0].settings.fracture.maxDivisionPiecesPerStep=2000"}},
