@@ -32,20 +32,12 @@ struct Overlaps : btBroadphaseAabbCallback {
 };
 
 // A moving body's surface point where a particle's path relative to it, over the step, enters it (in the
-// body's frame at the step's end, which Bullet has already moved it to): from `from` relative to its start
-// pose to `to` relative to its end pose, in samples at most `spacing` apart. So a particle a fast body
+// body's frame at the step's end, which Bullet has already moved it to): from q0 (the path's start relative
+// to the body's start pose) to q1 (its end relative to the end pose), in samples at most `spacing` apart. So a particle a fast body
 // passed within the step is pushed back in front of it; a path that starts inside keeps the surface point
 // nearest its start. False if the path stays outside or is shorter than `spacing` (then the nearest point
 // at the end serves).
-bool sweptEntry(const btRigidBody& b, const Vec3& from, const Vec3& to, double dt, double spacing, SurfacePoint& out) {
-  const btCollisionShape& shape = *b.getCollisionShape();
-  const btTransform& end = b.getWorldTransform();
-  const Mat3 r1 = toMat3(end.getBasis());
-  const Vec3 turned = toVec3(b.getAngularVelocity()) * dt;  // the turn over the step, undone for its start
-  const Mat3 r0 = turned.norm() > 0 ? Mat3(Eigen::AngleAxisd(-turned.norm(), turned.normalized()) * r1) : r1;
-  const Vec3 c1 = toVec3(end.getOrigin()), c0 = c1 - dt * toVec3(b.getLinearVelocity());
-  const Vec3 q0 = r0.transpose() * (from - c0);
-  const Vec3 q1 = r1.transpose() * (to - c1);
+bool sweptEntry(const btCollisionShape& shape, const Vec3& q0, const Vec3& q1, double spacing, SurfacePoint& out) {
   const Vec3 d = q1 - q0;
   const double length = d.norm();
   if (!(length > spacing)) return false;
@@ -86,6 +78,9 @@ struct NearObject {
   const btRigidBody* rigid = nullptr;   // as a rigid body (static, kinematic or dynamic), else null
   const btRigidBody* moving = nullptr;  // a rigid body that is not static, when the step has a length
   double radius = 0;                    // m: its shape's bounding radius, when moving
+  Mat3 startR;                          // its rotation and origin at the step's start, when moving
+  Vec3 startOrigin;
+  Vec3 localLo, localHi;                // its shape's bounds in its own frame, grown by kBoundsSlack, when moving
   btRigidBody* mover = nullptr;         // a dynamic rigid body with mass: gets the contacts' impulses
   Mat3 inverseInertia;                  // its world inverse inertia, when a mover
   bool own = false;                     // a proxy of the querying body's own (another fragment's)
@@ -109,6 +104,12 @@ NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, doubl
     btScalar radius = 0;
     o.getCollisionShape()->getBoundingSphere(centre, radius);
     no.radius = double(radius);
+    const Vec3 turned = toVec3(no.rigid->getAngularVelocity()) * dt;  // the turn over the step, undone for its start
+    no.startR = turned.norm() > 0 ? Mat3(Eigen::AngleAxisd(-turned.norm(), turned.normalized()) * no.r) : no.r;
+    no.startOrigin = no.origin - dt * toVec3(no.rigid->getLinearVelocity());
+    o.getCollisionShape()->getAabb(btTransform::getIdentity(), lo, hi);
+    no.localLo = toVec3(lo) - Vec3::Constant(kBoundsSlack);
+    no.localHi = toVec3(hi) + Vec3::Constant(kBoundsSlack);
   }
   if (no.rigid && !no.rigid->isStaticOrKinematicObject() && no.rigid->getInvMass() > 0) {
     no.mover = btRigidBody::upcast(world.getCollisionObjectArray()[o.getWorldArrayIndex()]);
@@ -194,10 +195,20 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
                      ((predicted - Vec3::Constant(r)).array() > no.hi.array()).any()))
         continue;
       SurfacePoint s;
-      // A moving body: first the path it swept over the step (samples a quarter of its bounding radius apart).
-      const bool swept = no.moving && sweptEntry(*no.moving, x[i], predicted, query.dt,
-                                                 std::max(1e-3, std::min(r, 0.25 * no.radius)), s);
-      if (!swept && !nearestSurfacePoint(*o->getCollisionShape(), no.r.transpose() * (x[i] - no.origin), r, s)) continue;
+      const Vec3 local = no.r.transpose() * (x[i] - no.origin);
+      bool swept = false;
+      if (no.moving) {
+        // A moving body: first the path it swept over the step (samples a quarter of its bounding radius apart).
+        const double spacing = std::max(1e-3, std::min(r, 0.25 * no.radius));
+        const Vec3 q0 = no.startR.transpose() * (x[i] - no.startOrigin);
+        const Vec3 q1 = no.r.transpose() * (predicted - no.origin);
+        // Neither the path nor the particle comes within reach of its bounds: neither query can find it.
+        const Vec3 grow = Vec3::Constant(std::max(r, spacing));
+        const Vec3 pathLo = q0.cwiseMin(q1).cwiseMin(local) - grow, pathHi = q0.cwiseMax(q1).cwiseMax(local) + grow;
+        if ((pathHi.array() < no.localLo.array()).any() || (pathLo.array() > no.localHi.array()).any()) continue;
+        swept = sweptEntry(*o->getCollisionShape(), q0, q1, spacing, s);
+      }
+      if (!swept && !nearestSurfacePoint(*o->getCollisionShape(), local, r, s)) continue;
       ParticleContact c;
       c.particle = i;
       c.point = no.r * s.point + no.origin;
