@@ -37,7 +37,8 @@ struct Overlaps : btBroadphaseAabbCallback {
 // passed within the step is pushed back in front of it; a path that starts inside keeps the surface point
 // nearest its start. False if the path stays outside or is shorter than `spacing` (then the nearest point
 // at the end serves).
-bool sweptEntry(const btCollisionShape& shape, const Vec3& q0, const Vec3& q1, double spacing, SurfacePoint& out) {
+bool sweptEntry(const btCollisionShape& shape, const Vec3& q0, const Vec3& q1, double spacing, bool coreDistance,
+                SurfacePoint& out) {
   const Vec3 d = q1 - q0;
   const double length = d.norm();
   if (!(length > spacing)) return false;
@@ -52,7 +53,7 @@ bool sweptEntry(const btCollisionShape& shape, const Vec3& q0, const Vec3& q1, d
   SurfacePoint last;
   for (int k = 0; k <= samples; ++k) {
     SurfacePoint sp;
-    const bool near = nearestSurfacePoint(shape, q0 + d * (double(k) / samples), spacing, sp);
+    const bool near = nearestSurfacePoint(shape, q0 + d * (double(k) / samples), spacing, sp, coreDistance);
     if (near && sp.distance < 0) {
       // Inside from the start (it touched at the end of the last step): the side it was on then.
       out = outside && haveLast ? last : sp;
@@ -206,9 +207,9 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
         const Vec3 grow = Vec3::Constant(std::max(r, spacing));
         const Vec3 pathLo = q0.cwiseMin(q1).cwiseMin(local) - grow, pathHi = q0.cwiseMax(q1).cwiseMax(local) + grow;
         if ((pathHi.array() < no.localLo.array()).any() || (pathLo.array() > no.localHi.array()).any()) continue;
-        swept = sweptEntry(*o->getCollisionShape(), q0, q1, spacing, s);
+        swept = sweptEntry(*o->getCollisionShape(), q0, q1, spacing, !no.own, s);
       }
-      if (!swept && !nearestSurfacePoint(*o->getCollisionShape(), local, r, s)) continue;
+      if (!swept && !nearestSurfacePoint(*o->getCollisionShape(), local, r, s, !no.own)) continue;
       ParticleContact c;
       c.particle = i;
       c.point = no.r * s.point + no.origin;

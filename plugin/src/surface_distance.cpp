@@ -9,6 +9,7 @@
 #include <BulletCollision/CollisionShapes/btCompoundShape.h>
 #include <BulletCollision/CollisionShapes/btConcaveShape.h>
 #include <BulletCollision/CollisionShapes/btTriangleCallback.h>
+#include <BulletCollision/CollisionShapes/btConvexHullShape.h>
 #include <BulletCollision/CollisionShapes/btConvexShape.h>
 #include <BulletCollision/CollisionShapes/btMultiSphereShape.h>
 #include <BulletCollision/CollisionShapes/btSphereShape.h>
@@ -16,6 +17,7 @@
 #include <ccd/ccd.h>
 
 #include "cleave/bullet/precision.h"
+#include "point_convex_distance.h"
 #include "triangle_closest_point.h"
 
 namespace cleave::bullet {
@@ -98,10 +100,45 @@ void centreSphere(const void* obj, ccd_vec3_t* c) {
   ccdVec3Set(c, s.centre.x(), s.centre.y(), s.centre.z());
 }
 
-// Any convex shape: the point as a sphere of radius r = 2·reach (EPA is inexact for grazing overlaps, so
+// GJK's distance from x to the shape less its margin (a hull's points read in double: Bullet's own support
+// takes its dot products in btScalar).
+PointConvexDistance distanceToCore(const btConvexShape& s, const Vec3& x) {
+  if (s.getShapeType() != CONVEX_HULL_SHAPE_PROXYTYPE)
+    return pointConvexDistance(x, [&s](const Vec3& d) { return toVec3(s.localGetSupportingVertexWithoutMargin(toBt(d))); });
+  const auto& hull = static_cast<const btConvexHullShape&>(s);
+  const btVector3* points = hull.getUnscaledPoints();
+  const int count = hull.getNumPoints();
+  if (count == 0) return {};
+  const Vec3 scaling = toVec3(hull.getLocalScaling());
+  return pointConvexDistance(x, [&](const Vec3& d) {
+    Vec3 best = toVec3(points[0]).cwiseProduct(scaling);
+    double most = best.dot(d);
+    for (int k = 1; k < count; ++k) {
+      const Vec3 p = toVec3(points[k]).cwiseProduct(scaling);
+      const double along = p.dot(d);
+      if (along > most) most = along, best = p;
+    }
+    return best;
+  });
+}
+
+// m: nearer to the core than this, the direction to it is left to EPA (it is not a reliable normal).
+constexpr double kCoreNormalFloor = 1e-7;
+
+// Any convex shape: outside its core, GJK's distance to the core less the margin; else the point as a
+// sphere of radius r = 2·reach (EPA is inexact for grazing overlaps, so
 // the sphere reaches twice as far as asked); translating it by depth·dir separates the two (libccd: obj2
 // out of obj1), so dir is the outward normal and r − depth the signed distance.
-bool convex(const btConvexShape& s, const Vec3& x, double reach, SurfacePoint& out) {
+bool convex(const btConvexShape& s, const Vec3& x, double reach, bool coreDistance, SurfacePoint& out) {
+  const PointConvexDistance core = coreDistance ? distanceToCore(s, x) : PointConvexDistance{};
+  if (core.outside && core.distance > kCoreNormalFloor) {
+    const double margin = double(s.getMargin());
+    const double dist = core.distance - margin;
+    if (dist > reach) return false;
+    const Vec3 n = (x - core.nearest) / core.distance;
+    out = {dist, core.nearest + margin * n, n};
+    return true;
+  }
   ccd_t ccd;
   CCD_INIT(&ccd);
   ccd.support1 = supportConvex;
@@ -176,7 +213,8 @@ bool concave(const btConcaveShape& s, const Vec3& x, double reach, SurfacePoint&
 
 }  // namespace
 
-bool nearestSurfacePoint(const btCollisionShape& shape, const Vec3& x, double reach, SurfacePoint& out) {
+bool nearestSurfacePoint(const btCollisionShape& shape, const Vec3& x, double reach, SurfacePoint& out,
+                         bool coreDistance) {
   switch (shape.getShapeType()) {
     case STATIC_PLANE_PROXYTYPE: return plane(static_cast<const btStaticPlaneShape&>(shape), x, reach, out);
     case BOX_SHAPE_PROXYTYPE: return box(static_cast<const btBoxShape&>(shape), x, reach, out);
@@ -196,7 +234,7 @@ bool nearestSurfacePoint(const btCollisionShape& shape, const Vec3& x, double re
         out.point += c;
         return true;
       }
-      return convex(m, x, reach, out);
+      return convex(m, x, reach, coreDistance, out);
     }
     case COMPOUND_SHAPE_PROXYTYPE: {
       const auto& c = static_cast<const btCompoundShape&>(shape);
@@ -206,7 +244,7 @@ bool nearestSurfacePoint(const btCollisionShape& shape, const Vec3& x, double re
         const Mat3 r = toMat3(t.getBasis());
         const Vec3 o = toVec3(t.getOrigin());
         SurfacePoint child;
-        if (!nearestSurfacePoint(*c.getChildShape(k), r.transpose() * (x - o), reach, child)) continue;
+        if (!nearestSurfacePoint(*c.getChildShape(k), r.transpose() * (x - o), reach, child, coreDistance)) continue;
         if (!found || child.distance < out.distance) {
           out = {child.distance, r * child.point + o, r * child.normal};
           found = true;
@@ -215,7 +253,7 @@ bool nearestSurfacePoint(const btCollisionShape& shape, const Vec3& x, double re
       return found;
     }
     default:
-      if (shape.isConvex()) return convex(static_cast<const btConvexShape&>(shape), x, reach, out);
+      if (shape.isConvex()) return convex(static_cast<const btConvexShape&>(shape), x, reach, coreDistance, out);
       if (shape.isConcave()) return concave(static_cast<const btConcaveShape&>(shape), x, reach, out);
       return false;
   }

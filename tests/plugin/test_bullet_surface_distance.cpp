@@ -9,6 +9,7 @@
 
 #include <btBulletCollisionCommon.h>
 
+#include "../../plugin/src/point_convex_distance.h"
 #include "../../plugin/src/surface_distance.h"
 
 namespace cleave::bullet {
@@ -79,6 +80,75 @@ TEST(SurfaceDistance, PointsOnAHullsVerticesEdgesAndFaces) {
   }
   std::printf("[hull points] %d of %zu surface points answered\n", answered, points.size());
   EXPECT_GE(answered, int(points.size()) * 9 / 10);
+}
+
+// GJK's point-to-hull distance (point_convex_distance.h) on random hulls: outside, the nearest point y is the
+// projection of x onto the hull, so (x − y)·(p − y) ≤ 0 for every hull point p (the variational inequality
+// of a projection onto a convex set), y is a convex combination of hull points (each support plane holds it),
+// and the distance is |x − y|; inside, it declines (the caller asks EPA).
+TEST(SurfaceDistance, GjkPointDistanceIsTheProjectionOntoTheHull) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int outside = 0, declined = 0;
+  for (int h = 0; h < 40; ++h) {
+    std::vector<Vec3> points;
+    const int count = 4 + h % 30;
+    for (int k = 0; k < count; ++k) points.push_back(Vec3(u(rng), 0.5 * u(rng), 0.3 * u(rng)));
+    auto support = [&points](const Vec3& d) {
+      Vec3 best = points[0];
+      for (const Vec3& p : points)
+        if (p.dot(d) > best.dot(d)) best = p;
+      return best;
+    };
+    for (int q = 0; q < 50; ++q) {
+      const Vec3 x(1.6 * u(rng), 1.6 * u(rng), 1.6 * u(rng));
+      const PointConvexDistance d = pointConvexDistance(x, support);
+      if (!d.outside) {
+        ++declined;
+        continue;
+      }
+      ++outside;
+      EXPECT_NEAR(d.distance, (x - d.nearest).norm(), 1e-12);
+      for (const Vec3& p : points) EXPECT_LE((x - d.nearest).dot(p - d.nearest), 1e-12) << x.transpose();
+      for (int k = 0; k < 20; ++k) {  // inside every support plane
+        const Vec3 dir = Vec3(u(rng), u(rng), u(rng)).normalized();
+        EXPECT_LE(dir.dot(d.nearest), dir.dot(support(dir)) + 1e-12);
+      }
+    }
+  }
+  std::printf("[gjk] %d outside, %d declined (inside or degenerate)\n", outside, declined);
+  EXPECT_GT(outside, 1500);
+}
+
+// Outside a hull's core the narrow phase is exact: a hull of a box's corners (margin 0) answers as the box's
+// closed form to float rounding (btBoxShape keeps its extents less its margin in btScalar: 1.5e-8 m off the
+// corners here), and with a margin it answers 1 cm nearer along the same normal.
+TEST(SurfaceDistance, HullOutsideItsCoreIsExact) {
+  const btBoxShape box(btVector3(0.4f, 0.2f, 0.3f));
+  btConvexHullShape sharp, rounded;
+  for (int c = 0; c < 8; ++c) {
+    const btVector3 corner(c & 1 ? 0.4f : -0.4f, c & 2 ? 0.2f : -0.2f, c & 4 ? 0.3f : -0.3f);
+    sharp.addPoint(corner);
+    rounded.addPoint(corner);
+  }
+  sharp.setMargin(0);
+  rounded.setMargin(0.01f);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-0.7, 0.7);
+  int compared = 0;
+  for (int k = 0; k < 400; ++k) {
+    const Vec3 x(u(rng), u(rng), u(rng));
+    SurfacePoint a, b, c;
+    if (!nearestSurfacePoint(box, x, 0.3, a) || !(a.distance > 1e-3)) continue;
+    ASSERT_TRUE(nearestSurfacePoint(sharp, x, 0.3, b)) << x.transpose();
+    ASSERT_TRUE(nearestSurfacePoint(rounded, x, 0.3, c)) << x.transpose();
+    ++compared;
+    EXPECT_NEAR(b.distance, a.distance, 1e-7) << x.transpose();
+    EXPECT_LT((b.point - a.point).norm(), 1e-7) << x.transpose();
+    EXPECT_NEAR(c.distance, a.distance - 0.01, 1e-7) << x.transpose();
+    EXPECT_GT(c.normal.dot(a.normal), 1 - 1e-9) << x.transpose();
+  }
+  EXPECT_GT(compared, 100);
 }
 
 TEST(SurfaceDistance, SphereAndCapsuleClosedFormsAgreeWithLibccd) {
