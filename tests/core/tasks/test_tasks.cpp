@@ -542,3 +542,72 @@ TEST(ThreadPoolTaskSystem, AWorkerWokenLateJoinsAtALaterLoop) {
 
 }  // namespace
 }  // namespace cleave
+
+namespace cleave {
+namespace {
+
+// Two loops whose index i reads and is read by indices i − 1 .. i + 1 of the loop before (reach given):
+// a[i] ← Σ b over the reach + i, b[i] ← Σ a over the reach, plain ints (a race shows under TSan and in
+// the sums). Every index starts only after its reach in the loop before has finished; the results equal
+// the serial ones; and with index 63 of the first loop sleeping, the second loop's indices far from it
+// start before that loop has finished (the threads work instead of waiting at the barrier).
+TEST(ThreadPoolTaskSystem, ALoopWithAReachStartsOnceItsReachHasFinished) {
+  constexpr int kN = 64, kRounds = 6;
+  std::vector<int> reach(2 * kN);
+  for (int i = 0; i < kN; ++i) {
+    reach[2 * i] = std::max(0, i - 1);
+    reach[2 * i + 1] = std::min(kN, i + 2);
+  }
+  auto run = [&](TaskSystem& tasks, int* early, int* violations) {
+    std::vector<long> a(kN, 0), b(kN, 1);
+    std::vector<std::atomic<int>> doneA(kRounds * kN), doneB(kRounds * kN);
+    std::vector<std::atomic<int>> countA(kRounds);
+    std::atomic<int> before{0}, bad{0};
+    const std::function<void(int, int, int)> loopA = [&](int r, int b0, int e0) {
+      for (int i = b0; i < e0; ++i) {
+        long sum = i;
+        for (int j = reach[2 * i]; j < reach[2 * i + 1]; ++j) {
+          if (r > 0 && !doneB[(r - 1) * kN + j].load()) ++bad;
+          sum += b[j];
+        }
+        if (i == kN - 1) std::this_thread::sleep_for(std::chrono::milliseconds(3));
+        a[i] = sum % 1000003;
+        doneA[r * kN + i].store(1);
+        ++countA[r];
+      }
+    };
+    const std::function<void(int, int, int)> loopB = [&](int r, int b0, int e0) {
+      for (int i = b0; i < e0; ++i) {
+        if (countA[r].load() < kN) ++before;
+        long sum = 0;
+        for (int j = reach[2 * i]; j < reach[2 * i + 1]; ++j) {
+          if (!doneA[r * kN + j].load()) ++bad;
+          sum += a[j];
+        }
+        b[i] = sum % 1000003;
+        doneB[r * kN + i].store(1);
+      }
+    };
+    const TaskSystem::RoundLoop loops[] = {{kN, 1, &loopA, reach.data()}, {kN, 1, &loopB, reach.data()}};
+    tasks.parallelRounds(kRounds, loops, 2);
+    if (early) *early = before.load();
+    if (violations) *violations = bad.load();
+    a.insert(a.end(), b.begin(), b.end());
+    return a;
+  };
+  const std::vector<long> serial = run(serialTaskSystem(), nullptr, nullptr);
+  for (int threads : {2, 3, 4}) {
+    ThreadPoolTaskSystem pool(threads, false);  // the sleeping index must not make the caller run alone
+    int early = 0, violations = 0;
+    for (int call = 0; call < 3; ++call) {
+      int e = 0;
+      EXPECT_EQ(run(pool, &e, &violations), serial) << threads << " threads, call " << call;
+      EXPECT_EQ(violations, 0) << threads << " threads, call " << call;
+      early += e;
+    }
+    EXPECT_GT(early, 0) << threads << " threads";
+  }
+}
+
+}  // namespace
+}  // namespace cleave
