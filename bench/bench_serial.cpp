@@ -4,6 +4,8 @@
 //   serial share   the step's time outside the task system's parallel phases (code that runs on one
 //                  thread however many the pool has), over the step
 //   hand-overs     jobs posted and phases run per step (each phase ends at a barrier of the threads)
+//   ready share    of the phases' time, the chunks a thread may run before the barrier ahead of their
+//                  phase (their RoundLoop::reach lies in its own half of the phase before)
 //   imbalance      per phase, the longer of the two halves a 2-thread pool gives (its segments, the same
 //                  chunk geometry) minus the mean of the two, summed over the step, over the step
 //   phase cost     one phase's hand-over on a real 2-thread pool (a 60-phase job of two 5 µs ranges a
@@ -44,33 +46,66 @@ class ProfilingTaskSystem final : public TaskSystem {
   }
   void parallelRounds(int rounds, const RoundLoop* loops, int loopCount) override {
     bool posted = false;
+    const RoundLoop* prev = nullptr;
     for (int r = 0; r < rounds; ++r)
-      for (int l = 0; l < loopCount; ++l) posted = phase(r, loops[l]) || posted;
+      for (int l = 0; l < loopCount; ++l) {
+        posted = phase(r, loops[l], prev) || posted;
+        prev = &loops[l];
+      }
     if (posted) ++jobs;
   }
   // Per step: reset by the caller.
   double parallelMs = 0, longerHalfMs = 0, imbalanceMs = 0;
+  bool perChunk = false;  // time each chunk too (for readyMs; the other figures then include the clock reads)
+  double readyMs = 0;     // of the parallel time, in chunks a thread may run before the phase's barrier
   int jobs = 0, phases = 0;
 
  private:
+  struct Geometry {
+    int grain = 1, chunks = 0, segments = 0;
+    Geometry(const RoundLoop& loop) {
+      if (loop.count <= 0) return;
+      grain = chunkSize(loop.count, loop.grainSize, 2);
+      chunks = (loop.count + grain - 1) / grain;
+      segments = std::min(2, chunks);
+    }
+    int begin(int w) const { return w < segments ? static_cast<int>(static_cast<long>(chunks) * w / segments) : 0; }
+    int end(int w) const { return w < segments ? static_cast<int>(static_cast<long>(chunks) * (w + 1) / segments) : 0; }
+  };
+  // As the pool's: chunk c of `loop` (segment w) needs of `prev` only what segment w of it wrote.
+  static bool ready(const RoundLoop& loop, const Geometry& g, int c, const RoundLoop* prev, int w) {
+    if (!prev || !loop.reach) return false;
+    const Geometry pg(*prev);
+    if (w >= pg.segments) return false;
+    const int lo = pg.begin(w) * pg.grain, hi = std::min(pg.end(w) * pg.grain, prev->count);
+    for (int i = c * g.grain; i < std::min(loop.count, (c + 1) * g.grain); ++i)
+      if (loop.reach[2 * i] < loop.reach[2 * i + 1] && (loop.reach[2 * i] < lo || loop.reach[2 * i + 1] > hi)) return false;
+    return true;
+  }
   // One loop of round r in the pool's ranges (ThreadPoolTaskSystem: chunks of chunkSize(count, grain, 2),
   // segment w = chunks [w·C/S, (w+1)·C/S), S = min(2, C)); true when it had two segments (a barrier).
-  bool phase(int round, const RoundLoop& loop) {
+  bool phase(int round, const RoundLoop& loop, const RoundLoop* prev) {
     if (loop.count <= 0) return false;
-    const int grain = chunkSize(loop.count, loop.grainSize, 2);
-    const int chunks = (loop.count + grain - 1) / grain;
-    const int segments = std::min(2, chunks);
-    double half[2] = {0, 0};
+    const Geometry g(loop);
+    const int segments = g.segments;
+    double half[2] = {0, 0}, early = 0;
     for (int w = 0; w < segments; ++w) {
-      const int c0 = static_cast<int>(static_cast<long>(chunks) * w / segments);
-      const int c1 = static_cast<int>(static_cast<long>(chunks) * (w + 1) / segments);
       const double t0 = nowMs();
-      for (int c = c0; c < c1; ++c) (*loop.body)(round, c * grain, std::min(loop.count, (c + 1) * grain));
+      for (int c = g.begin(w); c < g.end(w); ++c) {
+        if (!perChunk) {
+          (*loop.body)(round, c * g.grain, std::min(loop.count, (c + 1) * g.grain));
+          continue;
+        }
+        const double t1 = nowMs();
+        (*loop.body)(round, c * g.grain, std::min(loop.count, (c + 1) * g.grain));
+        if (ready(loop, g, c, prev, w)) early += nowMs() - t1;
+      }
       half[w] = nowMs() - t0;
     }
     if (segments < 2) return false;  // the pool runs it inline: serial time
     ++phases;
     parallelMs += half[0] + half[1];
+    readyMs += early;
     longerHalfMs += std::max(half[0], half[1]);
     imbalanceMs += std::max(half[0], half[1]) - 0.5 * (half[0] + half[1]);
     return true;
@@ -126,15 +161,20 @@ int main(int argc, char** argv) {
 
   Body body = dumbbellBody();
   ProfilingTaskSystem prof;
-  std::vector<double> stepMs, serialShare, imbalanceShare, longerMs, serialMs;
+  std::vector<double> stepMs, serialShare, imbalanceShare, longerMs, serialMs, readyShare;
   std::vector<int> jobs, phases;
-  for (int k = 0; k < steps + 1; ++k) {
-    prof.parallelMs = prof.longerHalfMs = prof.imbalanceMs = 0;
+  for (int k = 0; k < 2 * steps + 1; ++k) {
+    prof.parallelMs = prof.longerHalfMs = prof.imbalanceMs = prof.readyMs = 0;
     prof.jobs = prof.phases = 0;
+    prof.perChunk = k % 2 == 0;  // alternate steps: the ready share from these, the rest from the others
     const double t0 = nowMs();
     body.step(1.0 / 60, prof);
     const double ms = nowMs() - t0;
     if (k == 0) continue;  // warm-up
+    if (prof.perChunk) {
+      readyShare.push_back(prof.readyMs / prof.parallelMs);
+      continue;
+    }
     stepMs.push_back(ms);
     serialMs.push_back(ms - prof.parallelMs);
     serialShare.push_back((ms - prof.parallelMs) / ms);
@@ -154,20 +194,22 @@ int main(int argc, char** argv) {
   const int perStepPhases = medInt(phases), perStepJobs = medInt(jobs);
   const double predicted = step / (serial + longer + perStepPhases * phaseUs * 1e-3);
   const double ideal = step / (serial + longer);
-  std::printf("dumbbell 1-ring 30 it, %d steps on one thread (medians): step %.3f ms, serial %.3f ms (share %.4f), "
+  std::printf("dumbbell 1-ring 30 it, 2 x %d steps on one thread (medians): step %.3f ms, serial %.3f ms (share %.4f), "
               "imbalance share %.4f\n",
               steps, step, serial, med(serialShare), med(imbalanceShare));
   std::printf("per step: %d jobs, %d phases (barriers); a phase's hand-over on 2 threads %.2f us, cache-line round trip %.0f ns\n",
               perStepJobs, perStepPhases, phaseUs, roundTrip);
   std::printf("predicted T5: %.3f (without the barriers' cost %.3f)\n", predicted, ideal);
+  std::printf("of the parallel phases' time, %.4f may run before the barrier ahead of its phase (RoundLoop::reach)\n",
+              med(readyShare));
   if (!out.empty()) {
     Csv csv(out + "/serial.csv",
             "issue 28 acceptance 2: what bounds T5, dumbbell pull 1-ring 30 it on one thread (medians over the steps); "
             "predicted_t5 = step / (serial + longer halves + phases x phase cost)",
             "step_ms,serial_ms,serial_share,imbalance_share,jobs_per_step,phases_per_step,phase_cost_us,"
-            "cpu_round_trip_ns,predicted_t5,predicted_t5_free_barriers");
-    csv.row(fmt("%.4f,%.4f,%.4f,%.4f,%d,%d,%.3f,%.0f,%.3f,%.3f", step, serial, med(serialShare), med(imbalanceShare),
-                perStepJobs, perStepPhases, phaseUs, roundTrip, predicted, ideal));
+            "cpu_round_trip_ns,predicted_t5,predicted_t5_free_barriers,ready_before_barrier_share");
+    csv.row(fmt("%.4f,%.4f,%.4f,%.4f,%d,%d,%.3f,%.0f,%.3f,%.3f,%.4f", step, serial, med(serialShare), med(imbalanceShare),
+                perStepJobs, perStepPhases, phaseUs, roundTrip, predicted, ideal, med(readyShare)));
   }
   return 0;
 }
