@@ -125,7 +125,8 @@ struct ThreadPoolTaskSystem::Pool {
   int runPhase(const Job& job, const Phase& phase, int k, int self);  // returns the chunks of self's segment it ran
   int runSegment(const Job& job, const Phase& phase, int k, int owner, int leave);  // claims while > leave unclaimed
   void runChunk(const Phase& phase, int chunk);
-  bool ready(const Job& job, const Phase& phase, int k, int chunk, int owner) const;
+  bool ownIndices(const Job& job, int k, int owner, long& lo, long& hi) const;
+  static bool ready(const Phase& phase, int chunk, long lo, long hi);
   int rotation(const Job& job, const Phase& phase, int k, int owner) const;
   void runEarly(const Job& job, int k, int self, int& claimed, int& pending);
   void runInline(const Job& job);
@@ -206,13 +207,18 @@ void ThreadPoolTaskSystem::Pool::runChunk(const Phase& phase, int chunk) {
   }
 }
 
-// Whether chunk `chunk` of phase k (k ≥ 1, its loop with a reach) needs of phase k − 1 only what
-// `owner`'s segment there wrote, and writes only what that segment read (RoundLoop::reach).
-bool ThreadPoolTaskSystem::Pool::ready(const Job& job, const Phase& phase, int k, int chunk, int owner) const {
-  const Phase prev = phaseOf(job, k - 1);
-  if (owner >= prev.segments || prev.grain <= 0) return false;
-  const long lo = static_cast<long>(prev.begin(owner)) * prev.grain;
-  const long hi = std::min<long>(static_cast<long>(prev.end(owner)) * prev.grain, prev.loop->count);
+// The indices [lo, hi) of `owner`'s segment of phase k; false when it has none.
+bool ThreadPoolTaskSystem::Pool::ownIndices(const Job& job, int k, int owner, long& lo, long& hi) const {
+  const Phase prev = phaseOf(job, k);
+  if (owner >= prev.segments) return false;
+  lo = static_cast<long>(prev.begin(owner)) * prev.grain;
+  hi = std::min<long>(static_cast<long>(prev.end(owner)) * prev.grain, prev.loop->count);
+  return true;
+}
+
+// Whether chunk `chunk` of a phase whose loop has a reach needs of the phase before only what indices
+// [lo, hi) of it wrote, and writes only what they read (RoundLoop::reach).
+bool ThreadPoolTaskSystem::Pool::ready(const Phase& phase, int chunk, long lo, long hi) {
   const int* reach = phase.loop->reach;
   const int i1 = static_cast<int>(std::min<long>(static_cast<long>(chunk + 1) * phase.grain, phase.loop->count));
   for (int i = chunk * phase.grain; i < i1; ++i)
@@ -224,10 +230,11 @@ bool ThreadPoolTaskSystem::Pool::ready(const Job& job, const Phase& phase, int k
 // ready (see ready) and take those last, so that the chunks its thread may run before the barrier ahead
 // of the phase come first. 0 for a loop without a reach and for phase 0. The same for every thread.
 int ThreadPoolTaskSystem::Pool::rotation(const Job& job, const Phase& phase, int k, int owner) const {
-  if (k == 0 || !phase.loop->reach || owner >= phase.segments) return 0;
+  long lo = 0, hi = 0;
+  if (k == 0 || !phase.loop->reach || owner >= phase.segments || !ownIndices(job, k - 1, owner, lo, hi)) return 0;
   const int begin = phase.begin(owner), len = phase.end(owner) - begin;
   int a = 0;
-  while (a < len && !ready(job, phase, k, begin + a, owner)) ++a;
+  while (a < len && !ready(phase, begin + a, lo, hi)) ++a;
   return a == len ? 0 : a;
 }
 
@@ -258,7 +265,8 @@ int ThreadPoolTaskSystem::Pool::runSegment(const Job& job, const Phase& phase, i
 // in `pending`, to run after the barrier. A thread ahead of the other so works instead of waiting.
 void ThreadPoolTaskSystem::Pool::runEarly(const Job& job, int k, int self, int& claimed, int& pending) {
   const Phase phase = phaseOf(job, k);
-  if (!phase.loop->reach || self >= phase.segments) return;
+  long lo = 0, hi = 0;
+  if (!phase.loop->reach || self >= phase.segments || !ownIndices(job, k - 1, self, lo, hi)) return;
   std::atomic<int>& next = mailboxes_[self].next[k & 1];
   const int begin = phase.begin(self), end = phase.end(self), len = end - begin;
   const int turn = rotation(job, phase, k, self);
@@ -267,7 +275,7 @@ void ThreadPoolTaskSystem::Pool::runEarly(const Job& job, int k, int self, int& 
     if (c >= end) return;
     ++claimed;
     const int chunk = begin + (c - begin + turn) % len;
-    if (!ready(job, phase, k, chunk, self)) {
+    if (!ready(phase, chunk, lo, hi)) {
       pending = chunk;
       return;
     }
@@ -370,7 +378,7 @@ void ThreadPoolTaskSystem::Pool::runJob(const Job& job, int self, int gate) {
       for (int w = 1; w < job.postCount; ++w)
         if (!callerSeesIn_[static_cast<size_t>(w)]) resetClaims(job, k + 1, w);
     const Phase phase = phaseOf(job, k);
-    if (pending >= 0) runChunk(phase, pending);
+    if (pending >= 0 && !failed_.load(std::memory_order_relaxed)) runChunk(phase, pending);
     const int own = early + runPhase(job, phase, k, self);
     early = 0;
     pending = -1;
