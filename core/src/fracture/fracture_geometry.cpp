@@ -161,13 +161,16 @@ void FractureGeometry::reserveGrowth(double headroom) {
   grow(c.emitted, nf);
   grow(c.edgeShared, 3 * nf);
   grow(c.pinched, nf);
-  grow(c.raw.kind, nf);
+  grow(c.raw.lists.glued, 2 * np);
+  grow(c.raw.lists.open, room(c.raw.lists.open.size()));
+  grow(c.raw.lists.openApart, room(c.raw.lists.openApart.size()));
+  grow(c.raw.lists.single, room(surfaceTriangles.size()));
   grow(c.raw.anchor, np);
   grow(c.hasParticle, np);
   TopologyScratch& t = scratch;
   for (auto* v : {&t.closed, &t.pinched, &t.emitted}) grow(*v, nf);
   grow(t.edgeShared, 3 * nf);
-  for (auto* v : {&t.hasParticle, &t.rootHasParticle, &t.pieceMark, &t.pieceStale}) grow(*v, np);
+  for (auto* v : {&t.hasParticle, &t.rootHasParticle, &t.pieceMark}) grow(*v, np);
   for (auto* v : {&t.candidatePair, &t.slots, &t.rootVertex}) grow(*v, nf);
   grow(t.faceMark, nf);
   for (auto* v : {&t.joined, &t.adopt, &t.fragments, &t.rootFragment, &t.previousFragment, &t.piecePosition}) grow(*v, np);

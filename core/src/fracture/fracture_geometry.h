@@ -38,14 +38,15 @@ struct FacePairs {
   std::vector<size_t> single;                    // faces without a neighbour (the body's boundary)
 };
 
-// The raw kind of each face pair (glued, open, open between groups: before the slit rule), kept
-// between topology calls. It depends only on the pair's faces, its pieces' anchors and those anchors'
-// clusters and groups, so a call classifies again only the pairs touching a piece that was cut or
-// retagged, re-anchored, or anchored to a particle whose clusters or group changed. Exact: the pairs
-// it keeps are the ones a full classification would give.
+// The face pairs by raw kind (glued, open, open between groups: before the slit rule), kept between
+// topology calls and between the classification's rounds. A kind depends only on the pair's faces, its
+// pieces' anchors and those anchors' clusters and groups, so a round classifies again only the pairs
+// touching a piece that was cut or retagged, re-anchored, or anchored to a particle whose clusters or
+// group changed, and patches the lists there (no pass over every face). Exact: the lists it keeps are
+// the ones a full classification would give, in the same order.
 struct RawPairCache {
   bool valid = false;
-  std::vector<std::uint8_t> kind;     // at the lower face of each pair: kRawGlued, kRawOpen or kRawApart
+  FacePairs lists;                    // ascending by lower face, as a full classification lists them
   std::vector<int> anchor;            // per piece: its anchor when its pairs were classified
   std::vector<int> memberOffsets, memberClusters;  // the memberships then
   std::vector<int> clusterOffsets, clusterParticles;  // and each cluster's particles (ascending)
@@ -66,8 +67,11 @@ struct TopologyScratch {
   std::vector<double> parentDistance;
   std::vector<std::uint32_t> faceMark;  // faceMark[i] == faceMarkStamp: face i already listed
   std::vector<std::uint8_t> nodeMark;   // node already listed as changed
-  std::vector<std::uint8_t> pieceStale, particleChanged;  // classifyFacePairs': what its cache cannot answer
+  std::vector<std::uint8_t> particleChanged;  // classifyFacePairs': particles whose clusters or group changed
   std::vector<int> clusterOffsets, clusterParticles, clusterThen;  // and the clusters now, each's match then
+  std::vector<int> stalePieces;                 // classifyFacePairs' pieces to classify again
+  std::vector<size_t> involvedFaces;            // their faces and those faces' partners, ascending
+  FacePairs inserted, patched;                  // their pairs classified afresh; the patched lists
   std::uint32_t faceMarkStamp = 0;
   // cutByPlane's
   std::vector<double> nodeDistance;

@@ -62,6 +62,37 @@ void markChangedParticles(const ParticleMemberships& m, const std::vector<int>* 
   }
 }
 
+// Copies `list` (ascending by key) into `out` without its entries keyed by one of `keys` (ascending,
+// distinct), with `inserts` (ascending, each keyed by one of `keys`) in their place; `flags`, if given,
+// runs parallel to `list` (and `insertFlags` to `inserts`, `outFlags` to `out`).
+template <class T, class KeyOf>
+void patchSorted(const std::vector<T>& list, const std::vector<size_t>& keys, const std::vector<T>& inserts,
+                 KeyOf keyOf, std::vector<T>& out, const std::vector<std::uint8_t>* flags = nullptr,
+                 const std::vector<std::uint8_t>* insertFlags = nullptr, std::vector<std::uint8_t>* outFlags = nullptr) {
+  out.clear();
+  if (outFlags) outFlags->clear();
+  size_t pos = 0, ins = 0;
+  auto copyTo = [&](size_t end) {
+    out.insert(out.end(), list.begin() + static_cast<std::ptrdiff_t>(pos), list.begin() + static_cast<std::ptrdiff_t>(end));
+    if (outFlags)
+      outFlags->insert(outFlags->end(), flags->begin() + static_cast<std::ptrdiff_t>(pos),
+                       flags->begin() + static_cast<std::ptrdiff_t>(end));
+    pos = end;
+  };
+  for (size_t k : keys) {
+    const auto next = std::lower_bound(list.begin() + static_cast<std::ptrdiff_t>(pos), list.end(), k,
+                                       [&](const T& e, size_t v) { return keyOf(e) < v; });
+    copyTo(static_cast<size_t>(next - list.begin()));
+    if (pos < list.size() && keyOf(list[pos]) == k) ++pos;  // the entry classified again
+    if (ins < inserts.size() && keyOf(inserts[ins]) == k) {
+      out.push_back(inserts[ins]);
+      if (outFlags) outFlags->push_back((*insertFlags)[ins]);
+      ++ins;
+    }
+  }
+  copyTo(list.size());
+}
+
 }  // namespace
 
 void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& faceNeighbour,
@@ -71,62 +102,107 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
                        RawPairCache* raw, const std::vector<int>& changedPieces) {
   const int np = static_cast<int>(anchor.size());
   const size_t particles = memberships.offsets.empty() ? 0 : memberships.offsets.size() - 1;
-  // What the cached kinds cannot answer: particles whose clusters or group changed since they were
+  // What the cached lists cannot answer: particles whose clusters or group changed since they were
   // classified, and (per round) pieces cut, retagged or re-anchored since.
   std::vector<std::uint8_t>& particleChanged = scratch.particleChanged;
-  std::vector<std::uint8_t>& stale = scratch.pieceStale;
   bool reuse = raw && raw->valid && raw->grouped == (particleGroup != nullptr) &&
-               raw->memberOffsets.size() == memberships.offsets.size() && raw->kind.size() <= faceCount;
+               raw->memberOffsets.size() == memberships.offsets.size() && raw->anchor.size() <= static_cast<size_t>(np);
   if (reuse) markChangedParticles(memberships, particleGroup, *raw, scratch);
+  // The raw kind of the pair of faces a < b: a crack face opens once the particles its pieces follow
+  // share no cluster; any face opens between pieces following different particle groups, so
+  // fragments follow the groups.
+  auto rawKind = [&](size_t a, size_t b) {
+    const size_t pa = a / 4, pb = b / 4;  // face i is face i % 4 of piece i / 4
+    const int aa = anchor[pa], ab = anchor[pb];
+    const bool crack = faceTag[pa][a % 4] == kFaceFracture && faceTag[pb][b % 4] == kFaceFracture;
+    const bool apart = particleGroup && (*particleGroup)[aa] != (*particleGroup)[ab];
+    return apart ? kRawApart : crack && !shareCluster(memberships, aa, ab) ? kRawOpen : kRawGlued;
+  };
   for (int round = 0; round < 8; ++round) {
-    pairs.glued.clear();
-    pairs.open.clear();
-    pairs.openApart.clear();
-    pairs.single.clear();
-    if (raw) {
-      if (reuse) {
-        stale.resize(static_cast<size_t>(np));
-        const size_t known = raw->anchor.size();
-        for (size_t p = 0; p < static_cast<size_t>(np); ++p)
-          stale[p] = p >= known || anchor[p] != raw->anchor[p] || particleChanged[anchor[p]];
-        if (round == 0)
-          for (int p : changedPieces) stale[p] = 1;
-      } else {
-        stale.assign(static_cast<size_t>(np), 1);
+    if (reuse) {
+      // The pieces the lists cannot answer for, their faces and those faces' partners: every pair
+      // whose faces, pieces or kind can have changed has one of these faces as its lower face (a face
+      // whose partner changed is the new partner of a listed piece's face).
+      std::vector<int>& stale = scratch.stalePieces;
+      stale.clear();
+      const size_t known = raw->anchor.size();
+      for (size_t p = 0; p < static_cast<size_t>(np); ++p)
+        if (p >= known || anchor[p] != raw->anchor[p] || particleChanged[anchor[p]]) stale.push_back(static_cast<int>(p));
+      if (round == 0) stale.insert(stale.end(), changedPieces.begin(), changedPieces.end());
+      std::vector<size_t>& involved = scratch.involvedFaces;
+      involved.clear();
+      for (int p : stale)
+        for (int f = 0; f < 4; ++f) {
+          involved.push_back(4 * static_cast<size_t>(p) + f);
+          if (const int nb = faceNeighbour[p][f]; nb >= 0) involved.push_back(static_cast<size_t>(nb));
+        }
+      std::sort(involved.begin(), involved.end());
+      involved.erase(std::unique(involved.begin(), involved.end()), involved.end());
+      FacePairs& in = scratch.inserted;
+      in.glued.clear();
+      in.open.clear();
+      in.openApart.clear();
+      in.single.clear();
+      for (size_t a : involved) {
+        const int nb = faceNeighbour[a / 4][a % 4];
+        if (nb < 0) {
+          in.single.push_back(a);
+          continue;
+        }
+        const size_t b = static_cast<size_t>(nb);
+        if (b < a) continue;  // listed at its lower face, which is involved too
+        const std::uint8_t kind = rawKind(a, b);
+        if (kind == kRawGlued) {
+          in.glued.emplace_back(a, b);
+        } else {
+          in.open.emplace_back(a, b);
+          in.openApart.push_back(kind == kRawApart);
+        }
       }
-      raw->kind.resize(faceCount, 0);
+      FacePairs& lists = raw->lists;
+      FacePairs& out = scratch.patched;
+      const auto pairKey = [](const std::pair<size_t, size_t>& e) { return e.first; };
+      patchSorted(lists.glued, involved, in.glued, pairKey, out.glued);
+      patchSorted(lists.open, involved, in.open, pairKey, out.open, &lists.openApart, &in.openApart, &out.openApart);
+      patchSorted(lists.single, involved, in.single, [](size_t e) { return e; }, out.single);
+      lists.glued.swap(out.glued);
+      lists.open.swap(out.open);
+      lists.openApart.swap(out.openApart);
+      lists.single.swap(out.single);
+      pairs.glued = lists.glued;
+      pairs.open = lists.open;
+      pairs.openApart = lists.openApart;
+      pairs.single = lists.single;
+    } else {
+      pairs.glued.clear();
+      pairs.open.clear();
+      pairs.openApart.clear();
+      pairs.single.clear();
+      for (size_t a = 0; a < faceCount; ++a) {
+        const int nb = faceNeighbour[a / 4][a % 4];
+        if (nb < 0) {
+          pairs.single.push_back(a);
+          continue;
+        }
+        const size_t b = static_cast<size_t>(nb);
+        if (b < a) continue;  // each pair once, from its lower face
+        const std::uint8_t kind = rawKind(a, b);
+        if (kind == kRawGlued) {
+          pairs.glued.emplace_back(a, b);
+        } else {
+          pairs.open.emplace_back(a, b);
+          pairs.openApart.push_back(kind == kRawApart);
+        }
+      }
+      if (raw) {
+        raw->lists.glued = pairs.glued;
+        raw->lists.open = pairs.open;
+        raw->lists.openApart = pairs.openApart;
+        raw->lists.single = pairs.single;
+      }
     }
-    for (size_t a = 0; a < faceCount; ++a) {
-      const int nb = faceNeighbour[a / 4][a % 4];
-      if (nb < 0) {
-        pairs.single.push_back(a);
-        continue;
-      }
-      const size_t b = static_cast<size_t>(nb);
-      if (b < a) continue;  // each pair once, from its lower face
-      // Face i is face i % 4 of piece i / 4 (faces[i] says the same; not read, to spare a random load).
-      const size_t pa = a / 4, pb = b / 4;
-      std::uint8_t kind;
-      if (raw && !stale[pa] && !stale[pb]) {
-        kind = raw->kind[a];
-      } else {
-        // A crack face opens once the particles its pieces follow share no cluster; any face opens
-        // between pieces following different particle groups, so fragments follow the groups.
-        const int aa = anchor[pa], ab = anchor[pb];
-        const bool crack = faceTag[pa][a % 4] == kFaceFracture && faceTag[pb][b % 4] == kFaceFracture;
-        const bool apart = particleGroup && (*particleGroup)[aa] != (*particleGroup)[ab];
-        kind = apart ? kRawApart : crack && !shareCluster(memberships, aa, ab) ? kRawOpen : kRawGlued;
-        if (raw) raw->kind[a] = kind;
-      }
-      if (kind == kRawGlued) {
-        pairs.glued.emplace_back(a, b);
-      } else {
-        pairs.open.emplace_back(a, b);
-        pairs.openApart.push_back(kind == kRawApart);
-      }
-    }
     if (raw) {
-      // Every pair touching a stale piece was classified afresh: the cache now answers for all of them.
+      // Every pair touching a stale piece was classified afresh: the lists now answer for all of them.
       raw->anchor.assign(anchor.begin(), anchor.end());
       if (!reuse || round == 0) {
         raw->memberOffsets = memberships.offsets;
