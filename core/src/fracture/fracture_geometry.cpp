@@ -8,6 +8,7 @@
 #include "cleave/tet_mesh.h"
 #include "fracture_topology_util.h"
 #include "pinch_split.h"
+#include "surface_vertex_update.h"
 
 namespace cleave {
 
@@ -670,6 +671,8 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   };
   std::vector<std::pair<std::pair<int, int>, size_t>> directed;
   std::vector<int> touchedNodes, edgePieces;
+  std::vector<int>& pinchNodes = scratch.pinchNodes;  // every node the rounds touched
+  pinchNodes.clear();
   std::vector<size_t> touchedFaces, newlyHeld;
   std::vector<std::uint8_t>& wasEmitted = scratch.wasEmitted;
   std::vector<std::pair<int, int>> touchedEdges;
@@ -798,6 +801,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
       std::sort(touchedNodes.begin(), touchedNodes.end());
       touchedNodes.erase(std::unique(touchedNodes.begin(), touchedNodes.end()), touchedNodes.end());
       updateAround(touchedNodes);
+      pinchNodes.insert(pinchNodes.end(), touchedNodes.begin(), touchedNodes.end());
     }
     any = pinchedCount > 0;
     if (!any || round > kMaxPinchRounds) break;
@@ -812,7 +816,22 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   }
   // Surface vertices: one per class of corner slots, numbered by their first slot; where faces between
   // groups (never held closed) still pinch, the vertices at the pinch are split per sheet.
-  numberSurfaceVertices(*this, slots, particleRest);
+  // Warm: renamed from the last call's numbering outside the nodes whose classes can differ from its
+  // (changed before the rounds, or by this call's or that call's pinch rounds).
+  if (warm && cache.numbered) {
+    std::vector<int>& at = scratch.numberNodes;
+    at = changedNodes;
+    at.insert(at.end(), pinchNodes.begin(), pinchNodes.end());
+    at.insert(at.end(), cache.pinchNodes.begin(), cache.pinchNodes.end());
+    std::sort(at.begin(), at.end());
+    at.erase(std::unique(at.begin(), at.end()), at.end());
+    updateSurfaceVertices(*this, slots, particleRest, at);
+  } else {
+    numberSurfaceVertices(*this, slots, particleRest);
+    recordSurfaceVertices(*this);
+  }
+  cache.pinchNodes.swap(pinchNodes);
+  cache.numbered = true;
   std::vector<size_t> pinchedFaces;
   if (any)
     for (size_t i = 0; i < nf; ++i)

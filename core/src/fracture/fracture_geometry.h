@@ -72,6 +72,10 @@ struct TopologyScratch {
   std::vector<int> stalePieces;                 // classifyFacePairs' pieces to classify again
   std::vector<size_t> involvedFaces;            // their faces and those faces' partners, ascending
   FacePairs inserted, patched;                  // their pairs classified afresh; the patched lists
+  // updateSurfaceVertices': the nodes and slots re-derived, each slot's new vertex, the new arrays
+  std::vector<int> redoNodes, redoVertex, newVertexNode, newVertexParent, newVertexHead, pinchNodes, numberNodes;
+  std::vector<std::pair<int, int>> redoSlots;
+  std::vector<Vec3> newVertexOffset;
   std::uint32_t faceMarkStamp = 0;
   // cutByPlane's
   std::vector<double> nodeDistance;
@@ -112,6 +116,13 @@ struct FractureGeometry {
     std::vector<int> changedPieces, changedNodes;  // by cutByPlane since the last call (cut or retagged)
     RawPairCache raw;                         // classifyFacePairs' raw pair kinds
     std::vector<std::uint8_t> hasParticle;    // per piece: 1 if a corner is a particle
+    // The last numbering of the surface vertices (before the pinch split), renamed by the next call
+    // outside the nodes that changed (surface_vertex_update.h).
+    bool numbered = false;
+    int vertexCount = 0, numberedPieces = 0;
+    std::vector<int> vertexHead;              // per vertex: its lowest slot
+    std::vector<int> numberedAnchor;          // per piece: its anchor then
+    std::vector<int> pinchNodes;              // nodes whose classes that call's pinch rounds changed
   };
   DroppedOnCopy<TopologyCache> topologyCache;  // a copied body derives its first topology from scratch
   DroppedOnCopy<TopologyScratch> scratch;
