@@ -71,10 +71,11 @@ struct TopologyScratch {
   std::vector<int> clusterOffsets, clusterParticles, clusterThen;  // and the clusters now, each's match then
   std::vector<int> stalePieces;                 // classifyFacePairs' pieces to classify again
   std::vector<size_t> involvedFaces;            // their faces and those faces' partners, ascending
+  std::vector<std::uint64_t> involvedMark;      // the same as one bit per face
   FacePairs inserted, patched;                  // their pairs classified afresh; the patched lists
   // updateSurfaceVertices': the nodes and slots re-derived, each slot's new vertex, the new arrays
   std::vector<int> redoNodes, redoVertex, newVertexNode, newVertexParent, newVertexHead, pinchNodes, numberNodes;
-  std::vector<std::pair<int, int>> redoSlots;
+  std::vector<std::pair<int, int>> redoSlots, redoClasses;
   std::vector<Vec3> newVertexOffset;
   std::uint32_t faceMarkStamp = 0;
   // cutByPlane's

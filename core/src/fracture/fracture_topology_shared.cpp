@@ -3,6 +3,7 @@
 // cluster), surface-vertex numbering, orphan adoption and fragment labels. They differ only in how they
 // re-derive surface vertices, faces and edges in the pinch rounds, which is what the tests compare.
 #include <algorithm>
+#include <bit>
 #include <limits>
 
 #include "fracture_topology_util.h"
@@ -62,35 +63,34 @@ void markChangedParticles(const ParticleMemberships& m, const std::vector<int>* 
   }
 }
 
-// Copies `list` (ascending by key) into `out` without its entries keyed by one of `keys` (ascending,
-// distinct), with `inserts` (ascending, each keyed by one of `keys`) in their place; `flags`, if given,
-// runs parallel to `list` (and `insertFlags` to `inserts`, `outFlags` to `out`).
+// Copies `list` (ascending by key) into `out` without its entries whose key is marked in `mark` (one
+// bit per key), with `inserts` (ascending, each keyed by a marked key) in their place; `flags`, if
+// given, runs parallel to `list` (and `insertFlags` to `inserts`, `outFlags` to `out`). One linear
+// merge: a search per marked key cost more than this where a crack marks many.
 template <class T, class KeyOf>
-void patchSorted(const std::vector<T>& list, const std::vector<size_t>& keys, const std::vector<T>& inserts,
+void patchSorted(const std::vector<T>& list, const std::vector<std::uint64_t>& mark, const std::vector<T>& inserts,
                  KeyOf keyOf, std::vector<T>& out, const std::vector<std::uint8_t>* flags = nullptr,
                  const std::vector<std::uint8_t>* insertFlags = nullptr, std::vector<std::uint8_t>* outFlags = nullptr) {
-  out.clear();
-  if (outFlags) outFlags->clear();
-  size_t pos = 0, ins = 0;
-  auto copyTo = [&](size_t end) {
-    out.insert(out.end(), list.begin() + static_cast<std::ptrdiff_t>(pos), list.begin() + static_cast<std::ptrdiff_t>(end));
-    if (outFlags)
-      outFlags->insert(outFlags->end(), flags->begin() + static_cast<std::ptrdiff_t>(pos),
-                       flags->begin() + static_cast<std::ptrdiff_t>(end));
-    pos = end;
-  };
-  for (size_t k : keys) {
-    const auto next = std::lower_bound(list.begin() + static_cast<std::ptrdiff_t>(pos), list.end(), k,
-                                       [&](const T& e, size_t v) { return keyOf(e) < v; });
-    copyTo(static_cast<size_t>(next - list.begin()));
-    if (pos < list.size() && keyOf(list[pos]) == k) ++pos;  // the entry classified again
-    if (ins < inserts.size() && keyOf(inserts[ins]) == k) {
-      out.push_back(inserts[ins]);
-      if (outFlags) outFlags->push_back((*insertFlags)[ins]);
-      ++ins;
+  out.resize(list.size() + inserts.size());
+  if (outFlags) outFlags->resize(out.size());
+  size_t n = 0, ins = 0;
+  for (size_t e = 0; e < list.size(); ++e) {
+    const size_t k = keyOf(list[e]);
+    for (; ins < inserts.size() && keyOf(inserts[ins]) < k; ++ins, ++n) {
+      out[n] = inserts[ins];
+      if (outFlags) (*outFlags)[n] = (*insertFlags)[ins];
     }
+    if ((mark[k / 64] >> (k % 64)) & 1) continue;  // classified again
+    out[n] = list[e];
+    if (outFlags) (*outFlags)[n] = (*flags)[e];
+    ++n;
   }
-  copyTo(list.size());
+  for (; ins < inserts.size(); ++ins, ++n) {
+    out[n] = inserts[ins];
+    if (outFlags) (*outFlags)[n] = (*insertFlags)[ins];
+  }
+  out.resize(n);
+  if (outFlags) outFlags->resize(n);
 }
 
 }  // namespace
@@ -129,15 +129,21 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
       for (size_t p = 0; p < static_cast<size_t>(np); ++p)
         if (p >= known || anchor[p] != raw->anchor[p] || particleChanged[anchor[p]]) stale.push_back(static_cast<int>(p));
       if (round == 0) stale.insert(stale.end(), changedPieces.begin(), changedPieces.end());
-      std::vector<size_t>& involved = scratch.involvedFaces;
-      involved.clear();
+      // Marked per face, then read back in ascending order by 64 faces at a time (a sort of them cost
+      // more than the face pass it replaces; cutByPlane lists a piece once per cut).
+      std::vector<std::uint64_t>& mark = scratch.involvedMark;
+      mark.assign((faceCount + 63) / 64, 0);
       for (int p : stale)
         for (int f = 0; f < 4; ++f) {
-          involved.push_back(4 * static_cast<size_t>(p) + f);
-          if (const int nb = faceNeighbour[p][f]; nb >= 0) involved.push_back(static_cast<size_t>(nb));
+          const size_t a = 4 * static_cast<size_t>(p) + f;
+          mark[a / 64] |= std::uint64_t{1} << (a % 64);
+          if (const int nb = faceNeighbour[p][f]; nb >= 0) mark[static_cast<size_t>(nb) / 64] |= std::uint64_t{1} << (nb % 64);
         }
-      std::sort(involved.begin(), involved.end());
-      involved.erase(std::unique(involved.begin(), involved.end()), involved.end());
+      std::vector<size_t>& involved = scratch.involvedFaces;
+      involved.clear();
+      for (size_t w = 0; w < mark.size(); ++w)
+        for (std::uint64_t bits = mark[w]; bits != 0; bits &= bits - 1)
+          involved.push_back(64 * w + static_cast<size_t>(std::countr_zero(bits)));
       FacePairs& in = scratch.inserted;
       in.glued.clear();
       in.open.clear();
@@ -162,9 +168,9 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
       FacePairs& lists = raw->lists;
       FacePairs& out = scratch.patched;
       const auto pairKey = [](const std::pair<size_t, size_t>& e) { return e.first; };
-      patchSorted(lists.glued, involved, in.glued, pairKey, out.glued);
-      patchSorted(lists.open, involved, in.open, pairKey, out.open, &lists.openApart, &in.openApart, &out.openApart);
-      patchSorted(lists.single, involved, in.single, [](size_t e) { return e; }, out.single);
+      patchSorted(lists.glued, mark, in.glued, pairKey, out.glued);
+      patchSorted(lists.open, mark, in.open, pairKey, out.open, &lists.openApart, &in.openApart, &out.openApart);
+      patchSorted(lists.single, mark, in.single, [](size_t e) { return e; }, out.single);
       lists.glued.swap(out.glued);
       lists.open.swap(out.open);
       lists.openApart.swap(out.openApart);

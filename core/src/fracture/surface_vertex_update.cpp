@@ -37,15 +37,23 @@ void updateSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Ve
     if (g.anchor[p] != c.numberedAnchor[p])
       for (int n : g.pieces[p]) list(n);
 
-  // The classes at those nodes, as (head slot, slot): a class holds slots of one node only.
+  // The classes at those nodes: their slots as (head slot, slot), grouped per node (a class holds
+  // slots of one node only), and the classes as (head slot, first entry), in head order.
   std::vector<std::pair<int, int>>& slotsAt = t.redoSlots;
+  std::vector<std::pair<int, int>>& classes = t.redoClasses;
   slotsAt.clear();
-  for (int n : at)
+  classes.clear();
+  for (int n : at) {
+    const size_t first = slotsAt.size();
     for (int q : g.nodePieces[n]) {
       const int s = 4 * q + cornerOf(g.pieces[q], n);
       slotsAt.emplace_back(slots.find(s), s);
     }
-  std::sort(slotsAt.begin(), slotsAt.end());
+    std::sort(slotsAt.begin() + static_cast<std::ptrdiff_t>(first), slotsAt.end());
+    for (size_t e = first; e < slotsAt.size(); ++e)
+      if (e == first || slotsAt[e].first != slotsAt[e - 1].first) classes.emplace_back(slotsAt[e].first, static_cast<int>(e));
+  }
+  std::sort(classes.begin(), classes.end());
 
   // The new numbering merges, by head slot, the kept vertices (old ids ascend with their heads) and
   // the re-derived classes.
@@ -64,13 +72,12 @@ void updateSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Ve
   classVertex.resize(slotsAt.size());
   size_t j = 0;
   auto emitClasses = [&](int below) {  // the re-derived classes with a head slot below `below`
-    while (j < slotsAt.size() && slotsAt[j].first < below) {
-      const int r = slotsAt[j].first, n = g.pieces[r / 4][r % 4];
+    for (; j < classes.size() && classes[j].first < below; ++j) {
+      const int r = classes[j].first, n = g.pieces[r / 4][r % 4];
       const int v = static_cast<int>(node.size());
       int best = -1;
       double bestD = std::numeric_limits<double>::infinity();
-      size_t e = j;
-      for (; e < slotsAt.size() && slotsAt[e].first == r; ++e) {
+      for (size_t e = static_cast<size_t>(classes[j].second); e < slotsAt.size() && slotsAt[e].first == r; ++e) {
         classVertex[e] = v;
         if (n < g.particleCount) continue;
         const int a = g.anchor[slotsAt[e].second / 4];
@@ -82,7 +89,6 @@ void updateSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Ve
       parent.push_back(best);
       offset.push_back(g.nodeRest[n] - particleRest[best]);
       head.push_back(r);
-      j = e;
     }
   };
   for (int v = 0; v < oldCount; ++v) {
