@@ -94,7 +94,17 @@ void rebuildTopologyFromScratch(FractureGeometry& g, const ParticleMemberships& 
   const size_t unsplit = g.vertexNode.size();
   g.pinchedFacesLeft = splitPinchedVertices(g, emittedFlag, pinchedFaces);
   g.pinchVerticesSplit = static_cast<int>(g.vertexNode.size() - unsplit);
-  emitSurfaceFaces(g, emittedFlag);
+  // Its own emission (the pass's walks the split corners with one cursor; here a search per face).
+  g.surfaceTriangles.clear();
+  g.surfaceKind.clear();
+  g.surfaceFragment.clear();
+  for (size_t i = 0; i < emittedFlag.size(); ++i) {
+    if (!emittedFlag[i]) continue;
+    const int p = static_cast<int>(i / 4), f = static_cast<int>(i % 4);
+    g.surfaceTriangles.push_back(surfaceFaceVertices(g, i));
+    g.surfaceKind.push_back(g.faceTag[p][f] == kFaceExterior ? SurfaceFaceKind::Exterior : SurfaceFaceKind::Fracture);
+    g.surfaceFragment.push_back(g.pieceFragment[p]);
+  }
 }
 
 }  // namespace cleave

@@ -449,10 +449,15 @@ void emitSurfaceFaces(FractureGeometry& g, const std::vector<std::uint8_t>& emit
   g.surfaceTriangles.clear();
   g.surfaceKind.clear();
   g.surfaceFragment.clear();
+  // The split corners ascend as the faces do: one cursor through them (not a search per face).
+  auto split = g.splitCorners.begin();
   for (size_t i = 0; i < emitted.size(); ++i) {  // faces are in (piece, face) order
     if (!emitted[i]) continue;
     const FaceRecord f{{}, static_cast<int>(i / 4), static_cast<int>(i % 4)};
-    g.surfaceTriangles.push_back(surfaceFaceVertices(g, i));
+    Tri t = faceVertices(g, f);
+    for (; split != g.splitCorners.end() && split->first < 3 * i + 3; ++split)
+      if (split->first >= 3 * i) t[split->first - 3 * i] = split->second;
+    g.surfaceTriangles.push_back(t);
     g.surfaceKind.push_back(g.faceTag[f.piece][f.face] == kFaceExterior ? SurfaceFaceKind::Exterior : SurfaceFaceKind::Fracture);
     g.surfaceFragment.push_back(g.pieceFragment[f.piece]);
   }
