@@ -63,6 +63,9 @@ void markChangedParticles(const ParticleMemberships& m, const std::vector<int>* 
   }
 }
 
+// Pieces to classify again above 1 / kPatchedPieceShare of all: classifyFacePairs classifies every face.
+constexpr size_t kPatchedPieceShare = 8;
+
 // Copies `list` (ascending by key) into `out` without its entries whose key is marked in `mark` (one
 // bit per key), with `inserts` (ascending, each keyed by a marked key) in their place; `flags`, if
 // given, runs parallel to `list` (and `insertFlags` to `inserts`, `outFlags` to `out`). One linear
@@ -119,16 +122,21 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
     return apart ? kRawApart : crack && !shareCluster(memberships, aa, ab) ? kRawOpen : kRawGlued;
   };
   for (int round = 0; round < 8; ++round) {
+    // The pieces the lists cannot answer for, their faces and those faces' partners: every pair
+    // whose faces, pieces or kind can have changed has one of these faces as its lower face (a face
+    // whose partner changed is the new partner of a listed piece's face).
+    std::vector<int>& stale = scratch.stalePieces;
+    bool patch = false;
     if (reuse) {
-      // The pieces the lists cannot answer for, their faces and those faces' partners: every pair
-      // whose faces, pieces or kind can have changed has one of these faces as its lower face (a face
-      // whose partner changed is the new partner of a listed piece's face).
-      std::vector<int>& stale = scratch.stalePieces;
       stale.clear();
       const size_t known = raw->anchor.size();
       for (size_t p = 0; p < static_cast<size_t>(np); ++p)
         if (p >= known || anchor[p] != raw->anchor[p] || particleChanged[anchor[p]]) stale.push_back(static_cast<int>(p));
       if (round == 0) stale.insert(stale.end(), changedPieces.begin(), changedPieces.end());
+      // Past a share of the pieces, patching costs more than classifying every face (the same lists).
+      patch = stale.size() <= static_cast<size_t>(np) / kPatchedPieceShare;
+    }
+    if (patch) {
       // Marked per face, then read back in ascending order by 64 faces at a time (a sort of them cost
       // more than the face pass it replaces; cutByPlane lists a piece once per cut).
       std::vector<std::uint64_t>& mark = scratch.involvedMark;
