@@ -3,6 +3,7 @@
 // cluster), surface-vertex numbering, orphan adoption and fragment labels. They differ only in how they
 // re-derive surface vertices, faces and edges in the pinch rounds, which is what the tests compare.
 #include <algorithm>
+#include <bit>
 #include <limits>
 
 #include "fracture_topology_util.h"
@@ -62,6 +63,39 @@ void markChangedParticles(const ParticleMemberships& m, const std::vector<int>* 
   }
 }
 
+// Pieces to classify again above 1 / kPatchedPieceShare of all: classifyFacePairs classifies every face.
+constexpr size_t kPatchedPieceShare = 8;
+
+// Copies `list` (ascending by key) into `out` without its entries whose key is marked in `mark` (one
+// bit per key), with `inserts` (ascending, each keyed by a marked key) in their place; `flags`, if
+// given, runs parallel to `list` (and `insertFlags` to `inserts`, `outFlags` to `out`). One linear
+// merge: a search per marked key cost more than this where a crack marks many.
+template <class T, class KeyOf>
+void patchSorted(const std::vector<T>& list, const std::vector<std::uint64_t>& mark, const std::vector<T>& inserts,
+                 KeyOf keyOf, std::vector<T>& out, const std::vector<std::uint8_t>* flags = nullptr,
+                 const std::vector<std::uint8_t>* insertFlags = nullptr, std::vector<std::uint8_t>* outFlags = nullptr) {
+  out.resize(list.size() + inserts.size());
+  if (outFlags) outFlags->resize(out.size());
+  size_t n = 0, ins = 0;
+  for (size_t e = 0; e < list.size(); ++e) {
+    const size_t k = keyOf(list[e]);
+    for (; ins < inserts.size() && keyOf(inserts[ins]) < k; ++ins, ++n) {
+      out[n] = inserts[ins];
+      if (outFlags) (*outFlags)[n] = (*insertFlags)[ins];
+    }
+    if ((mark[k / 64] >> (k % 64)) & 1) continue;  // classified again
+    out[n] = list[e];
+    if (outFlags) (*outFlags)[n] = (*flags)[e];
+    ++n;
+  }
+  for (; ins < inserts.size(); ++ins, ++n) {
+    out[n] = inserts[ins];
+    if (outFlags) (*outFlags)[n] = (*insertFlags)[ins];
+  }
+  out.resize(n);
+  if (outFlags) outFlags->resize(n);
+}
+
 }  // namespace
 
 void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& faceNeighbour,
@@ -71,62 +105,118 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
                        RawPairCache* raw, const std::vector<int>& changedPieces) {
   const int np = static_cast<int>(anchor.size());
   const size_t particles = memberships.offsets.empty() ? 0 : memberships.offsets.size() - 1;
-  // What the cached kinds cannot answer: particles whose clusters or group changed since they were
+  // What the cached lists cannot answer: particles whose clusters or group changed since they were
   // classified, and (per round) pieces cut, retagged or re-anchored since.
   std::vector<std::uint8_t>& particleChanged = scratch.particleChanged;
-  std::vector<std::uint8_t>& stale = scratch.pieceStale;
   bool reuse = raw && raw->valid && raw->grouped == (particleGroup != nullptr) &&
-               raw->memberOffsets.size() == memberships.offsets.size() && raw->kind.size() <= faceCount;
+               raw->memberOffsets.size() == memberships.offsets.size() && raw->anchor.size() <= static_cast<size_t>(np);
   if (reuse) markChangedParticles(memberships, particleGroup, *raw, scratch);
+  // The raw kind of the pair of faces a < b: a crack face opens once the particles its pieces follow
+  // share no cluster; any face opens between pieces following different particle groups, so
+  // fragments follow the groups.
+  auto rawKind = [&](size_t a, size_t b) {
+    const size_t pa = a / 4, pb = b / 4;  // face i is face i % 4 of piece i / 4
+    const int aa = anchor[pa], ab = anchor[pb];
+    const bool crack = faceTag[pa][a % 4] == kFaceFracture && faceTag[pb][b % 4] == kFaceFracture;
+    const bool apart = particleGroup && (*particleGroup)[aa] != (*particleGroup)[ab];
+    return apart ? kRawApart : crack && !shareCluster(memberships, aa, ab) ? kRawOpen : kRawGlued;
+  };
   for (int round = 0; round < 8; ++round) {
-    pairs.glued.clear();
-    pairs.open.clear();
-    pairs.openApart.clear();
-    pairs.single.clear();
-    if (raw) {
-      if (reuse) {
-        stale.resize(static_cast<size_t>(np));
-        const size_t known = raw->anchor.size();
-        for (size_t p = 0; p < static_cast<size_t>(np); ++p)
-          stale[p] = p >= known || anchor[p] != raw->anchor[p] || particleChanged[anchor[p]];
-        if (round == 0)
-          for (int p : changedPieces) stale[p] = 1;
-      } else {
-        stale.assign(static_cast<size_t>(np), 1);
-      }
-      raw->kind.resize(faceCount, 0);
+    // The pieces the lists cannot answer for, their faces and those faces' partners: every pair
+    // whose faces, pieces or kind can have changed has one of these faces as its lower face (a face
+    // whose partner changed is the new partner of a listed piece's face).
+    std::vector<int>& stale = scratch.stalePieces;
+    bool patch = false;
+    if (reuse) {
+      stale.clear();
+      const size_t known = raw->anchor.size();
+      for (size_t p = 0; p < static_cast<size_t>(np); ++p)
+        if (p >= known || anchor[p] != raw->anchor[p] || particleChanged[anchor[p]]) stale.push_back(static_cast<int>(p));
+      if (round == 0) stale.insert(stale.end(), changedPieces.begin(), changedPieces.end());
+      // Past a share of the pieces, patching costs more than classifying every face (the same lists).
+      patch = stale.size() <= static_cast<size_t>(np) / kPatchedPieceShare;
     }
-    for (size_t a = 0; a < faceCount; ++a) {
-      const int nb = faceNeighbour[a / 4][a % 4];
-      if (nb < 0) {
-        pairs.single.push_back(a);
-        continue;
+    if (patch) {
+      // Marked per face, then read back in ascending order by 64 faces at a time (a sort of them cost
+      // more than the face pass it replaces; cutByPlane lists a piece once per cut).
+      std::vector<std::uint64_t>& mark = scratch.involvedMark;
+      mark.assign((faceCount + 63) / 64, 0);
+      for (int p : stale)
+        for (int f = 0; f < 4; ++f) {
+          const size_t a = 4 * static_cast<size_t>(p) + f;
+          mark[a / 64] |= std::uint64_t{1} << (a % 64);
+          if (const int nb = faceNeighbour[p][f]; nb >= 0) mark[static_cast<size_t>(nb) / 64] |= std::uint64_t{1} << (nb % 64);
+        }
+      std::vector<size_t>& involved = scratch.involvedFaces;
+      involved.clear();
+      for (size_t w = 0; w < mark.size(); ++w)
+        for (std::uint64_t bits = mark[w]; bits != 0; bits &= bits - 1)
+          involved.push_back(64 * w + static_cast<size_t>(std::countr_zero(bits)));
+      FacePairs& in = scratch.inserted;
+      in.glued.clear();
+      in.open.clear();
+      in.openApart.clear();
+      in.single.clear();
+      for (size_t a : involved) {
+        const int nb = faceNeighbour[a / 4][a % 4];
+        if (nb < 0) {
+          in.single.push_back(a);
+          continue;
+        }
+        const size_t b = static_cast<size_t>(nb);
+        if (b < a) continue;  // listed at its lower face, which is involved too
+        const std::uint8_t kind = rawKind(a, b);
+        if (kind == kRawGlued) {
+          in.glued.emplace_back(a, b);
+        } else {
+          in.open.emplace_back(a, b);
+          in.openApart.push_back(kind == kRawApart);
+        }
       }
-      const size_t b = static_cast<size_t>(nb);
-      if (b < a) continue;  // each pair once, from its lower face
-      // Face i is face i % 4 of piece i / 4 (faces[i] says the same; not read, to spare a random load).
-      const size_t pa = a / 4, pb = b / 4;
-      std::uint8_t kind;
-      if (raw && !stale[pa] && !stale[pb]) {
-        kind = raw->kind[a];
-      } else {
-        // A crack face opens once the particles its pieces follow share no cluster; any face opens
-        // between pieces following different particle groups, so fragments follow the groups.
-        const int aa = anchor[pa], ab = anchor[pb];
-        const bool crack = faceTag[pa][a % 4] == kFaceFracture && faceTag[pb][b % 4] == kFaceFracture;
-        const bool apart = particleGroup && (*particleGroup)[aa] != (*particleGroup)[ab];
-        kind = apart ? kRawApart : crack && !shareCluster(memberships, aa, ab) ? kRawOpen : kRawGlued;
-        if (raw) raw->kind[a] = kind;
+      FacePairs& lists = raw->lists;
+      FacePairs& out = scratch.patched;
+      const auto pairKey = [](const std::pair<size_t, size_t>& e) { return e.first; };
+      patchSorted(lists.glued, mark, in.glued, pairKey, out.glued);
+      patchSorted(lists.open, mark, in.open, pairKey, out.open, &lists.openApart, &in.openApart, &out.openApart);
+      patchSorted(lists.single, mark, in.single, [](size_t e) { return e; }, out.single);
+      lists.glued.swap(out.glued);
+      lists.open.swap(out.open);
+      lists.openApart.swap(out.openApart);
+      lists.single.swap(out.single);
+      pairs.glued = lists.glued;
+      pairs.open = lists.open;
+      pairs.openApart = lists.openApart;
+      pairs.single = lists.single;
+    } else {
+      pairs.glued.clear();
+      pairs.open.clear();
+      pairs.openApart.clear();
+      pairs.single.clear();
+      for (size_t a = 0; a < faceCount; ++a) {
+        const int nb = faceNeighbour[a / 4][a % 4];
+        if (nb < 0) {
+          pairs.single.push_back(a);
+          continue;
+        }
+        const size_t b = static_cast<size_t>(nb);
+        if (b < a) continue;  // each pair once, from its lower face
+        const std::uint8_t kind = rawKind(a, b);
+        if (kind == kRawGlued) {
+          pairs.glued.emplace_back(a, b);
+        } else {
+          pairs.open.emplace_back(a, b);
+          pairs.openApart.push_back(kind == kRawApart);
+        }
       }
-      if (kind == kRawGlued) {
-        pairs.glued.emplace_back(a, b);
-      } else {
-        pairs.open.emplace_back(a, b);
-        pairs.openApart.push_back(kind == kRawApart);
+      if (raw) {
+        raw->lists.glued = pairs.glued;
+        raw->lists.open = pairs.open;
+        raw->lists.openApart = pairs.openApart;
+        raw->lists.single = pairs.single;
       }
     }
     if (raw) {
-      // Every pair touching a stale piece was classified afresh: the cache now answers for all of them.
+      // Every pair touching a stale piece was classified afresh: the lists now answer for all of them.
       raw->anchor.assign(anchor.begin(), anchor.end());
       if (!reuse || round == 0) {
         raw->memberOffsets = memberships.offsets;
@@ -367,10 +457,15 @@ void emitSurfaceFaces(FractureGeometry& g, const std::vector<std::uint8_t>& emit
   g.surfaceTriangles.clear();
   g.surfaceKind.clear();
   g.surfaceFragment.clear();
+  // The split corners ascend as the faces do: one cursor through them (not a search per face).
+  auto split = g.splitCorners.begin();
   for (size_t i = 0; i < emitted.size(); ++i) {  // faces are in (piece, face) order
     if (!emitted[i]) continue;
     const FaceRecord f{{}, static_cast<int>(i / 4), static_cast<int>(i % 4)};
-    g.surfaceTriangles.push_back(surfaceFaceVertices(g, i));
+    Tri t = faceVertices(g, f);
+    for (; split != g.splitCorners.end() && split->first < 3 * i + 3; ++split)
+      if (split->first >= 3 * i) t[split->first - 3 * i] = split->second;
+    g.surfaceTriangles.push_back(t);
     g.surfaceKind.push_back(g.faceTag[f.piece][f.face] == kFaceExterior ? SurfaceFaceKind::Exterior : SurfaceFaceKind::Fracture);
     g.surfaceFragment.push_back(g.pieceFragment[f.piece]);
   }
