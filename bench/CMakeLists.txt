@@ -16,7 +16,7 @@ target_compile_definitions(cleave_bench_common PRIVATE
   CLEAVE_BENCH_FLAGS="${CMAKE_BUILD_TYPE} ${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${CLEAVE_BENCH_BUILD_TYPE}}"
   CLEAVE_BENCH_ASSETS="${PROJECT_SOURCE_DIR}/demos/assets")
 
-foreach(prog paper sweep scaling stiffness threads contacts cracks goals serial)
+foreach(prog paper sweep scaling stiffness threads contacts cracks goals)
   add_executable(cleave-bench-${prog} bench_${prog}.cpp)
   target_link_libraries(cleave-bench-${prog} PRIVATE cleave_bench_common Threads::Threads)
   target_compile_options(cleave-bench-${prog} PRIVATE ${CLEAVE_WARNINGS})

@@ -29,10 +29,6 @@ class TaskSystem {
     int count = 0;
     int grainSize = 0;
     const std::function<void(int round, int begin, int end)>* body = nullptr;
-    // Optional (nullptr: any index of the loop before may matter): index i reads only what indices
-    // [reach[2i], reach[2i+1]) of the loop run just before it (in the same call) wrote, and what i
-    // writes only those indices read. A pool may then run i before the rest of that loop has finished.
-    const int* reach = nullptr;
   };
   // Runs, for round = 0, 1, …, rounds − 1, each of the loops in turn, as that many consecutive
   // parallelFor calls would: every range of one loop finishes before any range of the next starts,

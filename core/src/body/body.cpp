@@ -112,15 +112,10 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
     projectFaceContacts(s.contactTable, contacts, h, origin, s.x, mass, s.held, s.p, s.contactShift);
   };
   // Each iteration: the clusters' goal frames, then the particles toward their goals (one job on a pool),
-  // block by block, then the face contacts. Each block of a pass needs of the pass before only the
-  // blocks of its memberships (their reach), so a pool may start it before the rest of that pass has
-  // finished; after the face contacts (any particle) the goal frames need them all.
-  const bool faceContacts = !s.contactTable.faces.empty();
+  // block by block, then the face contacts.
   const TaskSystem::RoundLoop iteration[] = {
-      {blocks.clusterBlocks(), 1, &match, faceContacts ? nullptr : blocks.clusterReach.data()},
-      {blocks.particleBlocks(), 1, &move, blocks.particleReach.data()},
-      {1, 1, &faces}};
-  tasks.parallelRounds(settings.iterations, iteration, faceContacts ? 3 : 2);
+      {blocks.clusterBlocks(), 1, &match}, {blocks.particleBlocks(), 1, &move}, {1, 1, &faces}};
+  tasks.parallelRounds(settings.iterations, iteration, s.contactTable.faces.empty() ? 2 : 3);
   s.stats.clustersMatched += static_cast<std::int64_t>(nc) * settings.iterations;
 
   // Quarantine: a non-finite prediction leaves the last good state in place and freezes the body.

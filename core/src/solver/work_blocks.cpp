@@ -33,29 +33,6 @@ WorkBlocks makeWorkBlocks(const Clusters& clusters, const ParticleMemberships& m
   // so its starts are the same indices.
   w.particleStart = equalWeightStarts(memberships.offsets, p, kRotationBatch);
   w.clusterStart = equalWeightStarts(clusters.memberOffsets, m * p, kRotationBatch);
-  // The reach of each block in the other pass: the blocks of its memberships' other ends.
-  std::vector<int> particleBlock(static_cast<size_t>(n)), clusterBlock(static_cast<size_t>(nc));
-  for (int k = 0; k < w.particleBlocks(); ++k)
-    for (int i = w.particleStart[k]; i < w.particleStart[k + 1]; ++i) particleBlock[i] = k;
-  for (int k = 0; k < w.clusterBlocks(); ++k)
-    for (int c = w.clusterStart[k]; c < w.clusterStart[k + 1]; ++c) clusterBlock[c] = k;
-  auto widen = [](std::vector<int>& reach, int k, int other) {
-    if (reach[2 * k] >= reach[2 * k + 1]) {
-      reach[2 * k] = other;
-      reach[2 * k + 1] = other + 1;
-    } else {
-      reach[2 * k] = std::min(reach[2 * k], other);
-      reach[2 * k + 1] = std::max(reach[2 * k + 1], other + 1);
-    }
-  };
-  w.particleReach.assign(2 * static_cast<size_t>(w.particleBlocks()), 0);
-  w.clusterReach.assign(2 * static_cast<size_t>(w.clusterBlocks()), 0);
-  for (int c = 0; c < nc; ++c)
-    for (int e = clusters.memberOffsets[c]; e < clusters.memberOffsets[c + 1]; ++e) {
-      const int i = clusters.members[e];
-      widen(w.particleReach, particleBlock[i], clusterBlock[c]);
-      widen(w.clusterReach, clusterBlock[c], particleBlock[i]);
-    }
   return w;
 }
 

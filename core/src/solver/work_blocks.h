@@ -20,10 +20,6 @@ namespace cleave {
 struct WorkBlocks {
   std::vector<int> particleStart;  // P + 1 ascending, first 0, last #V: block k is [start[k], start[k+1])
   std::vector<int> clusterStart;   // m·P + 1 ascending, first 0, last #C
-  // RoundLoop::reach of the two passes: particle block k's particles are members of cluster blocks
-  // [particleReach[2k], particleReach[2k+1]) only, cluster block m's members lie in particle blocks
-  // [clusterReach[2m], clusterReach[2m+1]) (empty ranges where there are none).
-  std::vector<int> particleReach, clusterReach;
   int particleBlocks() const { return static_cast<int>(particleStart.size()) - 1; }
   int clusterBlocks() const { return static_cast<int>(clusterStart.size()) - 1; }
 };

@@ -122,13 +122,8 @@ struct ThreadPoolTaskSystem::Pool {
 
   Phase phaseOf(const Job& job, int k) const;
   void runJob(const Job& job, int self, int gate);  // phases gate.., with the barriers between them
-  int runPhase(const Job& job, const Phase& phase, int k, int self);  // returns the chunks of self's segment it ran
-  int runSegment(const Job& job, const Phase& phase, int k, int owner, int leave);  // claims while > leave unclaimed
-  void runChunk(const Phase& phase, int chunk);
-  bool ownIndices(const Job& job, int k, int owner, long& lo, long& hi) const;
-  static bool ready(const Phase& phase, int chunk, long lo, long hi);
-  int rotation(const Job& job, const Phase& phase, int k, int owner) const;
-  void runEarly(const Job& job, int k, int self, int& claimed, int& pending);
+  void runPhase(const Phase& phase, int k, int self);
+  void runSegment(const Phase& phase, int k, int owner, int leave);  // claims while > leave unclaimed
   void runInline(const Job& job);
   void resetClaims(const Job& job, int k, int w);                   // w's counter for phase k
   bool inPhase(const Job& job, int w, int k) const;
@@ -193,93 +188,30 @@ ThreadPoolTaskSystem::Pool::Phase ThreadPoolTaskSystem::Pool::phaseOf(const Job&
   return phase;
 }
 
-// Runs chunk `chunk` of the phase; the first exception of the job is kept and the job fails.
-void ThreadPoolTaskSystem::Pool::runChunk(const Phase& phase, int chunk) {
-  const RoundLoop& loop = *phase.loop;
-  const long begin = static_cast<long>(chunk) * phase.grain;
-  const long stop = std::min<long>(begin + phase.grain, loop.count);
-  try {
-    (*loop.body)(phase.round, static_cast<int>(begin), static_cast<int>(stop));
-  } catch (...) {
-    const std::lock_guard<std::mutex> lock(errorMutex_);
-    if (!error_) error_ = std::current_exception();
-    failed_.store(true, std::memory_order_relaxed);
-  }
-}
-
-// The indices [lo, hi) of `owner`'s segment of phase k; false when it has none.
-bool ThreadPoolTaskSystem::Pool::ownIndices(const Job& job, int k, int owner, long& lo, long& hi) const {
-  const Phase prev = phaseOf(job, k);
-  if (owner >= prev.segments) return false;
-  lo = static_cast<long>(prev.begin(owner)) * prev.grain;
-  hi = std::min<long>(static_cast<long>(prev.end(owner)) * prev.grain, prev.loop->count);
-  return true;
-}
-
-// Whether chunk `chunk` of a phase whose loop has a reach needs of the phase before only what indices
-// [lo, hi) of it wrote, and writes only what they read (RoundLoop::reach).
-bool ThreadPoolTaskSystem::Pool::ready(const Phase& phase, int chunk, long lo, long hi) {
-  const int* reach = phase.loop->reach;
-  const int i1 = static_cast<int>(std::min<long>(static_cast<long>(chunk + 1) * phase.grain, phase.loop->count));
-  for (int i = chunk * phase.grain; i < i1; ++i)
-    if (reach[2 * i] < reach[2 * i + 1] && (reach[2 * i] < lo || reach[2 * i + 1] > hi)) return false;
-  return true;
-}
-
-// How far `owner`'s segment of phase k is turned: its claims start after its leading chunks that are not
-// ready (see ready) and take those last, so that the chunks its thread may run before the barrier ahead
-// of the phase come first. 0 for a loop without a reach and for phase 0. The same for every thread.
-int ThreadPoolTaskSystem::Pool::rotation(const Job& job, const Phase& phase, int k, int owner) const {
-  long lo = 0, hi = 0;
-  if (k == 0 || !phase.loop->reach || owner >= phase.segments || !ownIndices(job, k - 1, owner, lo, hi)) return 0;
-  const int begin = phase.begin(owner), len = phase.end(owner) - begin;
-  int a = 0;
-  while (a < len && !ready(phase, begin + a, lo, hi)) ++a;
-  return a == len ? 0 : a;
-}
-
-// Claims and runs chunks of `owner`'s segment of phase k while more than `leave` are unclaimed; returns
-// how many it ran. Claim j of the segment is its chunk begin + (j + rotation) mod length.
-int ThreadPoolTaskSystem::Pool::runSegment(const Job& job, const Phase& phase, int k, int owner, int leave) {
+// Claims and runs chunks of `owner`'s segment of phase k while more than `leave` are unclaimed.
+void ThreadPoolTaskSystem::Pool::runSegment(const Phase& phase, int k, int owner, int leave) {
   std::atomic<int>& next = mailboxes_[owner].next[k & 1];
-  const int begin = phase.begin(owner), end = phase.end(owner), len = end - begin;
-  int turn = -1, ran = 0;
+  const int end = phase.end(owner);
+  const RoundLoop& loop = *phase.loop;
   for (;;) {
-    if (failed_.load(std::memory_order_relaxed)) return ran;
+    if (failed_.load(std::memory_order_relaxed)) return;
     int c = next.load(std::memory_order_relaxed);
-    if (c >= end - leave) return ran;  // spare the RMW on a drained segment
+    if (c >= end - leave) return;  // spare the RMW on a drained segment
     if (leave == 0) {
       c = next.fetch_add(1, std::memory_order_relaxed);
-      if (c >= end) return ran;
+      if (c >= end) return;
     } else if (!next.compare_exchange_weak(c, c + 1, std::memory_order_relaxed)) {
       continue;  // taking over: claim only a chunk that leaves more than `leave` unclaimed
     }
-    if (turn < 0) turn = rotation(job, phase, k, owner);
-    runChunk(phase, begin + (c - begin + turn) % len);
-    ++ran;
-  }
-}
-
-// Before the barrier ahead of phase k: `self`'s claims of its segment of phase k while they are ready
-// (it ran all of its segment of phase k − 1 itself). `claimed` counts them; a claim not ready is left
-// in `pending`, to run after the barrier. A thread ahead of the other so works instead of waiting.
-void ThreadPoolTaskSystem::Pool::runEarly(const Job& job, int k, int self, int& claimed, int& pending) {
-  const Phase phase = phaseOf(job, k);
-  long lo = 0, hi = 0;
-  if (!phase.loop->reach || self >= phase.segments || !ownIndices(job, k - 1, self, lo, hi)) return;
-  std::atomic<int>& next = mailboxes_[self].next[k & 1];
-  const int begin = phase.begin(self), end = phase.end(self), len = end - begin;
-  const int turn = rotation(job, phase, k, self);
-  while (!failed_.load(std::memory_order_relaxed)) {
-    const int c = next.fetch_add(1, std::memory_order_relaxed);
-    if (c >= end) return;
-    ++claimed;
-    const int chunk = begin + (c - begin + turn) % len;
-    if (!ready(phase, chunk, lo, hi)) {
-      pending = chunk;
-      return;
+    const long begin = static_cast<long>(c) * phase.grain;
+    const long stop = std::min<long>(begin + phase.grain, loop.count);
+    try {
+      (*loop.body)(phase.round, static_cast<int>(begin), static_cast<int>(stop));
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(errorMutex_);
+      if (!error_) error_ = std::current_exception();
+      failed_.store(true, std::memory_order_relaxed);
     }
-    runChunk(phase, chunk);
   }
 }
 
@@ -289,14 +221,11 @@ void ThreadPoolTaskSystem::Pool::runEarly(const Job& job, int k, int self, int& 
 // trip) taking over the last chunks of each pass made the 2-thread dumbbell step slower than never
 // taking over (speed-up 1.40–1.50 against 1.53–1.58), and this rule 1.54–1.61. It still takes over a
 // segment whose thread is far behind (woken late, or descheduled).
-int ThreadPoolTaskSystem::Pool::runPhase(const Job& job, const Phase& phase, int k, int self) {
-  int own = 0;
+void ThreadPoolTaskSystem::Pool::runPhase(const Phase& phase, int k, int self) {
   for (int d = 0; d < phase.segments; ++d) {
     const int owner = (self + d) % phase.segments;
-    const int ran = runSegment(job, phase, k, owner, owner == self ? 0 : (phase.end(owner) - phase.begin(owner)) / 2);
-    if (owner == self) own = ran;
+    runSegment(phase, k, owner, owner == self ? 0 : (phase.end(owner) - phase.begin(owner)) / 2);
   }
-  return own;
 }
 
 // Before w's segment of phase k can be claimed: set by the caller for phases 0 and 1, then during phase
@@ -371,17 +300,13 @@ void ThreadPoolTaskSystem::Pool::runJob(const Job& job, int self, int gate) {
   const int phaseCount = job.phaseCount;
   std::uint64_t present = 1;  // the caller
   waitForPhase(job, gate - 1, self, present);
-  int early = 0, pending = -1;  // claims of phase k made before its barrier (runEarly)
   for (int k = gate; k < phaseCount; ++k) {
     if (k > 0) resetClaims(job, k + 1, self);
     if (self == 0 && k > 0)
       for (int w = 1; w < job.postCount; ++w)
         if (!callerSeesIn_[static_cast<size_t>(w)]) resetClaims(job, k + 1, w);
     const Phase phase = phaseOf(job, k);
-    if (pending >= 0 && !failed_.load(std::memory_order_relaxed)) runChunk(phase, pending);
-    const int own = early + runPhase(job, phase, k, self);
-    early = 0;
-    pending = -1;
+    runPhase(phase, k, self);
     if (self == 0) {
       const bool last = k + 1 == phaseCount;
       for (int w = 1; w < job.postCount; ++w) {
@@ -390,7 +315,7 @@ void ThreadPoolTaskSystem::Pool::runJob(const Job& job, int self, int gate) {
         unsigned long posted = job.number | gateBits(k) | kPosted;
         const unsigned long moved = last ? job.number | gateBits(k) | kWithdrawn : job.number | gateBits(k + 1) | kPosted;
         if (m.state.compare_exchange_strong(posted, moved, std::memory_order_acq_rel)) {
-          if (w < phase.segments) runSegment(job, phase, k, w, 0);  // (others may still take chunks of it)
+          if (w < phase.segments) runSegment(phase, k, w, 0);  // (others may still take chunks of it)
         } else {
           callerSeesIn_[static_cast<size_t>(w)] = 1;  // it took the job at gate k or before
         }
@@ -399,10 +324,6 @@ void ThreadPoolTaskSystem::Pool::runJob(const Job& job, int self, int gate) {
     // After its last phase a worker is done with the job, which the caller may then end: no more reads.
     box.finished.store(job.firstPhase + static_cast<unsigned long>(k) + 1, std::memory_order_release);
     if (self != 0 && k + 1 == phaseCount) return;
-    // Nobody else ran a chunk of this thread's segment: the chunks of the next phase that need only it
-    // can run now, while the others finish theirs. Not in a worker's first phase: the caller may still
-    // reset its claims of the next phase then (it resets them until it sees the worker in the job).
-    if (k + 1 < phaseCount && (self == 0 || k > gate) && own == phase.end(self) - phase.begin(self)) runEarly(job, k + 1, self, early, pending);
     waitForPhase(job, k, self, present);
   }
 }
