@@ -121,6 +121,23 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
     const bool apart = particleGroup && (*particleGroup)[aa] != (*particleGroup)[ab];
     return apart ? kRawApart : crack && !shareCluster(memberships, aa, ab) ? kRawOpen : kRawGlued;
   };
+  // Face a's pair into `to` by its raw kind, from its lower face only (a face without a partner: single).
+  const auto listFace = [&](size_t a, FacePairs& to) {
+    const int nb = faceNeighbour[a / 4][a % 4];
+    if (nb < 0) {
+      to.single.push_back(a);
+      return;
+    }
+    const size_t b = static_cast<size_t>(nb);
+    if (b < a) return;
+    const std::uint8_t kind = rawKind(a, b);
+    if (kind == kRawGlued) {
+      to.glued.emplace_back(a, b);
+    } else {
+      to.open.emplace_back(a, b);
+      to.openApart.push_back(kind == kRawApart);
+    }
+  };
   for (int round = 0; round < 8; ++round) {
     // The pieces the lists cannot answer for, their faces and those faces' partners: every pair
     // whose faces, pieces or kind can have changed has one of these faces as its lower face (a face
@@ -157,22 +174,7 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
       in.open.clear();
       in.openApart.clear();
       in.single.clear();
-      for (size_t a : involved) {
-        const int nb = faceNeighbour[a / 4][a % 4];
-        if (nb < 0) {
-          in.single.push_back(a);
-          continue;
-        }
-        const size_t b = static_cast<size_t>(nb);
-        if (b < a) continue;  // listed at its lower face, which is involved too
-        const std::uint8_t kind = rawKind(a, b);
-        if (kind == kRawGlued) {
-          in.glued.emplace_back(a, b);
-        } else {
-          in.open.emplace_back(a, b);
-          in.openApart.push_back(kind == kRawApart);
-        }
-      }
+      for (size_t a : involved) listFace(a, in);  // a pair is listed at its lower face, involved too
       FacePairs& lists = raw->lists;
       FacePairs& out = scratch.patched;
       const auto pairKey = [](const std::pair<size_t, size_t>& e) { return e.first; };
@@ -192,22 +194,7 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
       pairs.open.clear();
       pairs.openApart.clear();
       pairs.single.clear();
-      for (size_t a = 0; a < faceCount; ++a) {
-        const int nb = faceNeighbour[a / 4][a % 4];
-        if (nb < 0) {
-          pairs.single.push_back(a);
-          continue;
-        }
-        const size_t b = static_cast<size_t>(nb);
-        if (b < a) continue;  // each pair once, from its lower face
-        const std::uint8_t kind = rawKind(a, b);
-        if (kind == kRawGlued) {
-          pairs.glued.emplace_back(a, b);
-        } else {
-          pairs.open.emplace_back(a, b);
-          pairs.openApart.push_back(kind == kRawApart);
-        }
-      }
+      for (size_t a = 0; a < faceCount; ++a) listFace(a, pairs);
       if (raw) {
         raw->lists.glued = pairs.glued;
         raw->lists.open = pairs.open;
