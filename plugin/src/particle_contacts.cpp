@@ -36,9 +36,9 @@ struct Overlaps : btBroadphaseAabbCallback {
 // to the body's start pose) to q1 (its end relative to the end pose), in samples at most `spacing` apart. So a particle a fast body
 // passed within the step is pushed back in front of it; a path that starts inside keeps the surface point
 // nearest its start. False if the path stays outside or is shorter than `spacing` (then the nearest point
-// at the end serves).
+// at the end serves). lo, hi: the shape's bounds in its frame (a sample inside the shape lies in them).
 bool sweptEntry(const btCollisionShape& shape, const Vec3& q0, const Vec3& q1, double spacing, bool coreDistance,
-                SurfacePoint& out) {
+                const Vec3& lo, const Vec3& hi, SurfacePoint& out) {
   const Vec3 d = q1 - q0;
   const double length = d.norm();
   if (!(length > spacing)) return false;
@@ -49,6 +49,16 @@ bool sweptEntry(const btCollisionShape& shape, const Vec3& q0, const Vec3& q1, d
   const double t = std::clamp((c - q0).dot(d) / (length * length), 0.0, 1.0);
   if ((q0 + t * d - c).norm() > double(radius) + spacing) return false;  // passes wide of it
   const int samples = int(std::min(4096.0, std::ceil(length / spacing)));
+  // Only a sample inside the shape makes an entry, and outside its core the distance is exact: with no
+  // sample in its bounds there is none to find (fragments of one body, EPA on both sides, ask every sample).
+  if (coreDistance) {
+    bool inBounds = false;
+    for (int k = 0; k <= samples && !inBounds; ++k) {
+      const Vec3 q = q0 + d * (double(k) / samples);
+      inBounds = (q.array() >= lo.array()).all() && (q.array() <= hi.array()).all();
+    }
+    if (!inBounds) return false;
+  }
   bool outside = false, haveLast = false;
   SurfacePoint last;
   for (int k = 0; k <= samples; ++k) {
@@ -207,7 +217,7 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
         const Vec3 grow = Vec3::Constant(std::max(r, spacing));
         const Vec3 pathLo = q0.cwiseMin(q1).cwiseMin(local) - grow, pathHi = q0.cwiseMax(q1).cwiseMax(local) + grow;
         if ((pathHi.array() < no.localLo.array()).any() || (pathLo.array() > no.localHi.array()).any()) continue;
-        swept = sweptEntry(*o->getCollisionShape(), q0, q1, spacing, !no.own, s);
+        swept = sweptEntry(*o->getCollisionShape(), q0, q1, spacing, !no.own, no.localLo, no.localHi, s);
       }
       if (!swept && !nearestSurfacePoint(*o->getCollisionShape(), local, r, s, !no.own)) continue;
       ParticleContact c;

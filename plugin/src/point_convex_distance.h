@@ -12,8 +12,9 @@ namespace cleave::bullet {
 
 struct PointConvexDistance {
   bool outside = false;         // false: inside, on the surface, or degenerate (the caller asks another query)
-  double distance = 0;          // m, when outside
-  Vec3 nearest = Vec3::Zero();  // the set's point nearest the query point, when outside
+  double distance = 0;          // m, when outside (a lower bound beyond `farther` when `far`)
+  Vec3 nearest = Vec3::Zero();  // the set's point nearest the query point, when outside and not `far`
+  bool far = false;             // stopped early: the set lies farther than the `farther` asked
 };
 
 namespace point_convex_detail {
@@ -90,10 +91,12 @@ inline bool reduce(std::array<Vec3, 4>& w, std::array<Vec3, 4>& p, int& n, Vec3&
 
 // GJK (Gilbert, Johnson and Keerthi 1988) on the set less x: support(d) gives a point of the set farthest
 // along d; it stops when a support point brings the simplex no nearer than `relTolerance` of the squared
-// distance (van den Bergen 1999's rule), which a polytope meets exactly at a vertex it has already.
+// distance (van den Bergen 1999's rule), which a polytope meets exactly at a vertex it has already, or,
+// as soon as the support plane along −v proves the set farther than `farther` (v·w/|v|, a lower bound on
+// the distance: van den Bergen 1999's separating axis), with `far` set.
 template <class Support>
 PointConvexDistance pointConvexDistance(const Vec3& x, Support support, double relTolerance = 1e-12,
-                                        int maxIterations = 64) {
+                                        int maxIterations = 64, double farther = HUGE_VAL) {
   std::array<Vec3, 4> w, p;
   p[0] = support(Vec3::UnitX());
   w[0] = p[0] - x;
@@ -104,7 +107,9 @@ PointConvexDistance pointConvexDistance(const Vec3& x, Support support, double r
     if (!(v2 > 1e-24)) return {};  // on the surface or inside: no outward normal to give
     const Vec3 s = support(-v);
     const Vec3 wk = s - x;
-    if (v2 - v.dot(wk) <= relTolerance * v2) return {true, std::sqrt(v2), nearest};
+    const double vw = v.dot(wk);
+    if (vw > 0 && vw * vw > farther * farther * v2) return {true, vw / std::sqrt(v2), nearest, true};
+    if (v2 - vw <= relTolerance * v2) return {true, std::sqrt(v2), nearest};
     for (int k = 0; k < n; ++k)
       if (w[k] == wk) return {true, std::sqrt(v2), nearest};
     w[n] = wk, p[n] = s, ++n;

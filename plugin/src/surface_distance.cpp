@@ -101,10 +101,11 @@ void centreSphere(const void* obj, ccd_vec3_t* c) {
 }
 
 // GJK's distance from x to the shape less its margin (a hull's points read in double: Bullet's own support
-// takes its dot products in btScalar).
-PointConvexDistance distanceToCore(const btConvexShape& s, const Vec3& x) {
+// takes its dot products in btScalar); `far` once it is proven farther than `farther`.
+PointConvexDistance distanceToCore(const btConvexShape& s, const Vec3& x, double farther) {
   if (s.getShapeType() != CONVEX_HULL_SHAPE_PROXYTYPE)
-    return pointConvexDistance(x, [&s](const Vec3& d) { return toVec3(s.localGetSupportingVertexWithoutMargin(toBt(d))); });
+    return pointConvexDistance(
+        x, [&s](const Vec3& d) { return toVec3(s.localGetSupportingVertexWithoutMargin(toBt(d))); }, 1e-12, 64, farther);
   const auto& hull = static_cast<const btConvexHullShape&>(s);
   const btVector3* points = hull.getUnscaledPoints();
   const int count = hull.getNumPoints();
@@ -119,20 +120,25 @@ PointConvexDistance distanceToCore(const btConvexShape& s, const Vec3& x) {
       if (along > most) most = along, best = p;
     }
     return best;
-  });
+  }, 1e-12, 64, farther);
 }
 
 // m: nearer to the core than this, the direction to it is left to EPA (it is not a reliable normal).
 constexpr double kCoreNormalFloor = 1e-7;
+// m: GJK stops early only when the core is proven this much farther than asked, far beyond its rounding.
+constexpr double kFarSlack = 1e-9;
 
 // Any convex shape: outside its core, GJK's distance to the core less the margin; else the point as a
 // sphere of radius r = 2·reach (EPA is inexact for grazing overlaps, so
 // the sphere reaches twice as far as asked); translating it by depth·dir separates the two (libccd: obj2
 // out of obj1), so dir is the outward normal and r − depth the signed distance.
 bool convex(const btConvexShape& s, const Vec3& x, double reach, bool coreDistance, SurfacePoint& out) {
-  const PointConvexDistance core = coreDistance ? distanceToCore(s, x) : PointConvexDistance{};
+  // Proven farther than reach + margin (less rounding's worth), GJK stops early: the answer (none) is the same.
+  const double margin = double(s.getMargin());
+  const PointConvexDistance core =
+      coreDistance ? distanceToCore(s, x, reach + margin + kFarSlack) : PointConvexDistance{};
+  if (core.far) return false;
   if (core.outside && core.distance > kCoreNormalFloor) {
-    const double margin = double(s.getMargin());
     const double dist = core.distance - margin;
     if (dist > reach) return false;
     const Vec3 n = (x - core.nearest) / core.distance;
