@@ -161,9 +161,11 @@ void FractureBody::ignoreAtProxies(const btCollisionObject* object) {
 void FractureBody::forgetObjectsGone() {
   if (particleObjects_.empty()) return;
   // Pointers are only compared, never followed: an object the user deleted is still named here.
-  std::vector<const btCollisionObject*> listed(particleObjects_);
+  thread_local std::vector<const btCollisionObject*> listed;  // scratch, kept across queries
+  thread_local std::vector<std::uint8_t> present;
+  listed.assign(particleObjects_.begin(), particleObjects_.end());
   std::sort(listed.begin(), listed.end());
-  std::vector<std::uint8_t> present(listed.size(), 0);
+  present.assign(listed.size(), 0);
   const btCollisionObjectArray& objects = world_->getCollisionObjectArray();
   for (int i = 0; i < objects.size(); ++i) {
     const auto at = std::lower_bound(listed.begin(), listed.end(), static_cast<const btCollisionObject*>(objects[i]));
@@ -186,7 +188,9 @@ void FractureBody::findContacts(btScalar dt) {
   forgetObjectsGone();
   contacts_.clear();
   const int n = body_.particleCount();
-  std::vector<std::uint8_t> skip(n);
+  thread_local std::vector<std::uint8_t> skip;  // scratch, kept across queries
+  thread_local std::vector<const btCollisionObject*> near;
+  skip.resize(std::size_t(n));
   for (int i = 0; i < n; ++i) skip[i] = particleDebris(i) >= 0;  // held particles meet dynamic bodies only
   ContactQuery query;
   query.dt = double(dt);
@@ -197,7 +201,7 @@ void FractureBody::findContacts(btScalar dt) {
   query.collisionMask = coupling_.collisionMask;
   query.self = serial_;
   query.fragmentOrder = fragmentOrder();
-  std::vector<const btCollisionObject*> near;
+  near.clear();
   contactMovers_.clear();
   findParticleContacts(*world_, body_, groups_, regions_.groupCount, skip, query, contacts_, contactMovers_, &near);
   leaveOutSplitInside();
@@ -219,6 +223,7 @@ std::vector<int> FractureBody::fragmentOrder() const {
   // particles rest on a dynamic proxy, where the friction balance of immovable ground does not act, and
   // a 0.3 m box walked 2 mm in 5 s on a 0.4 m one.
   const int count = regions_.groupCount;
+  if (count <= 1) return std::vector<int>(std::size_t(count), 0);  // one fragment: nothing to order
   const Vec3 g = body_.settings().gravity;
   const Vec3 down = g.norm() > 0 ? Vec3(g.normalized()) : Vec3::Zero();
   std::vector<double> height(std::size_t(count), 0.0), mass(std::size_t(count), 0.0);

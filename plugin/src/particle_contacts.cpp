@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include <BulletCollision/BroadphaseCollision/btBroadphaseInterface.h>
+#include <BulletCollision/CollisionShapes/btStaticPlaneShape.h>
 #include <BulletDynamics/Dynamics/btRigidBody.h>
 
 #include "cleave/bullet/precision.h"
@@ -95,6 +96,9 @@ struct NearObject {
   btRigidBody* mover = nullptr;         // a dynamic rigid body with mass: gets the contacts' impulses
   Mat3 inverseInertia;                  // its world inverse inertia, when a mover
   bool own = false;                     // a proxy of the querying body's own (another fragment's)
+  bool plane = false;                   // a static plane: n·x − offset (world) is a particle's height over it
+  Vec3 planeNormal = Vec3::UnitY();
+  double planeOffset = 0;
 };
 
 NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, double dt, std::uint64_t self) {
@@ -109,6 +113,12 @@ NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, doubl
   no.lo = toVec3(lo) - Vec3::Constant(kBoundsSlack);
   no.hi = toVec3(hi) + Vec3::Constant(kBoundsSlack);
   no.rigid = btRigidBody::upcast(&o);
+  if (o.getCollisionShape()->getShapeType() == STATIC_PLANE_PROXYTYPE) {
+    const auto& plane = static_cast<const btStaticPlaneShape&>(*o.getCollisionShape());
+    no.plane = true;
+    no.planeNormal = no.r * toVec3(plane.getPlaneNormal()).normalized();
+    no.planeOffset = no.planeNormal.dot(no.origin) + double(plane.getPlaneConstant());
+  }
   if (no.rigid && !no.rigid->isStaticObject() && dt > 0) {
     no.moving = no.rigid;
     btVector3 centre;
@@ -155,13 +165,21 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
                           std::vector<const btCollisionObject*>* objects) {
   const std::size_t first = out.size();
   movers.resize(first);
-  std::vector<std::uint8_t> touching;  // per new contact with a dynamic body: counted for its split
+  // Scratch kept per thread across queries (a query every substep per body): no allocations once warm.
+  thread_local std::vector<std::uint8_t> touching;  // per new contact with a dynamic body: counted for its split
+  thread_local std::vector<double> reach;
+  thread_local std::vector<Vec3> lo, hi;
+  thread_local std::vector<NearObject> near;  // per fragment, its objects: near[nearOffsets[g] .. nearOffsets[g + 1])
+  thread_local std::vector<int> nearOffsets;
+  thread_local std::vector<std::pair<const btRigidBody*, int>> counts;
+  touching.clear();
   const auto x = body.positions();
   const auto v = body.velocities();
   const int n = body.particleCount();
   const double fall = body.settings().gravity.norm() * query.dt;
-  std::vector<double> reach(n);
-  std::vector<Vec3> lo(groupCount, Vec3::Constant(1e300)), hi(groupCount, Vec3::Constant(-1e300));
+  reach.assign(std::size_t(n), 0.0);
+  lo.assign(std::size_t(groupCount), Vec3::Constant(1e300));
+  hi.assign(std::size_t(groupCount), Vec3::Constant(-1e300));
   for (int i = 0; i < n; ++i) {
     if (skip[i]) continue;
     reach[i] = (v[i].norm() + fall) * query.dt + query.margin;
@@ -170,10 +188,11 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
     hi[g] = hi[g].cwiseMax(x[i] + Vec3::Constant(reach[i]));
   }
   // Per fragment, the objects in its bounds, then each object's particles of that fragment.
-  Overlaps overlaps;
+  thread_local Overlaps overlaps;
   overlaps.query = &query;
-  std::vector<std::vector<NearObject>> near(groupCount);
-  for (int g = 0; g < groupCount; ++g) {
+  near.clear();
+  nearOffsets.assign(1, 0);
+  for (int g = 0; g < groupCount; ++g, nearOffsets.push_back(int(near.size()))) {
     if (!(lo[g].x() <= hi[g].x())) continue;
     overlaps.found.clear();
     overlaps.fragment = g;
@@ -181,7 +200,7 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
     world.getBroadphase()->aabbTest(toBt(lo[g] - grow), toBt(hi[g] + grow), overlaps);
     std::sort(overlaps.found.begin(), overlaps.found.end(),
               [](const btCollisionObject* a, const btCollisionObject* b) { return a->getWorldArrayIndex() < b->getWorldArrayIndex(); });
-    for (const btCollisionObject* o : overlaps.found) near[g].push_back(nearObject(world, *o, query.dt, query.self));
+    for (const btCollisionObject* o : overlaps.found) near.push_back(nearObject(world, *o, query.dt, query.self));
     if (objects)
       for (const btCollisionObject* o : overlaps.found)
         if (std::find(objects->begin(), objects->end(), o) == objects->end()) objects->push_back(o);
@@ -189,9 +208,13 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
   for (int i = 0; i < n; ++i) {
     if (skip[i]) continue;
     const bool held = body.isHeld(i);  // zero inverse mass: only a dynamic body can give way to it
-    for (const NearObject& no : near[group[i]]) {
+    const NearObject* const nearEnd = near.data() + nearOffsets[std::size_t(group[i]) + 1];
+    for (const NearObject* p = near.data() + nearOffsets[std::size_t(group[i])]; p != nearEnd; ++p) {
+      const NearObject& no = *p;
       const btCollisionObject* o = no.object;
       if (held && !no.mover) continue;
+      // A plane is met within reach of it (its bounds are unbounded); the query then asks it in its own frame.
+      if (no.plane && no.planeNormal.dot(x[i]) - no.planeOffset > reach[i] + kBoundsSlack) continue;
       // A body that does not move is met only within reach of its bounds (which hold its shape).
       if (!no.moving && ((x[i] + Vec3::Constant(reach[i])).array() < no.lo.array()).any()) continue;
       if (!no.moving && ((x[i] - Vec3::Constant(reach[i])).array() > no.hi.array()).any()) continue;
@@ -244,7 +267,7 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
     }
   }
   // Mass splitting: each of a body's touching contacts counts on its share of the body's give.
-  std::vector<std::pair<const btRigidBody*, int>> counts;
+  counts.clear();
   for (std::size_t k = first; k < out.size(); ++k) {
     if (!movers[k] || !touching[k - first]) continue;
     auto it = std::find_if(counts.begin(), counts.end(), [&](const auto& e) { return e.first == movers[k]; });
