@@ -100,18 +100,31 @@ void centreSphere(const void* obj, ccd_vec3_t* c) {
   ccdVec3Set(c, s.centre.x(), s.centre.y(), s.centre.z());
 }
 
+// The core seen from x along the shape's origin: farther than `farther` when its support plane across that
+// direction u is (x·u − max p·u bounds the distance from below); else GJK's answer.
+template <class Support>
+PointConvexDistance coreDistance(const Vec3& x, Support support, double farther) {
+  const double length = x.norm();
+  if (length > farther) {
+    const Vec3 u = x / length;
+    const double bound = length - support(u).dot(u);
+    if (bound > farther) return {true, bound, Vec3::Zero(), true};
+  }
+  return pointConvexDistance(x, support, 1e-12, 64, farther);
+}
+
 // GJK's distance from x to the shape less its margin (a hull's points read in double: Bullet's own support
 // takes its dot products in btScalar); `far` once it is proven farther than `farther`.
 PointConvexDistance distanceToCore(const btConvexShape& s, const Vec3& x, double farther) {
   if (s.getShapeType() != CONVEX_HULL_SHAPE_PROXYTYPE)
-    return pointConvexDistance(
-        x, [&s](const Vec3& d) { return toVec3(s.localGetSupportingVertexWithoutMargin(toBt(d))); }, 1e-12, 64, farther);
+    return coreDistance(
+        x, [&s](const Vec3& d) { return toVec3(s.localGetSupportingVertexWithoutMargin(toBt(d))); }, farther);
   const auto& hull = static_cast<const btConvexHullShape&>(s);
   const btVector3* points = hull.getUnscaledPoints();
   const int count = hull.getNumPoints();
   if (count == 0) return {};
   const Vec3 scaling = toVec3(hull.getLocalScaling());
-  return pointConvexDistance(x, [&](const Vec3& d) {
+  return coreDistance(x, [&](const Vec3& d) {
     Vec3 best = toVec3(points[0]).cwiseProduct(scaling);
     double most = best.dot(d);
     for (int k = 1; k < count; ++k) {
@@ -120,7 +133,7 @@ PointConvexDistance distanceToCore(const btConvexShape& s, const Vec3& x, double
       if (along > most) most = along, best = p;
     }
     return best;
-  }, 1e-12, 64, farther);
+  }, farther);
 }
 
 // m: nearer to the core than this, the direction to it is left to EPA (it is not a reliable normal).
