@@ -93,6 +93,11 @@ struct NearObject {
   Mat3 startR;                          // its rotation and origin at the step's start, when moving
   Vec3 startOrigin;
   Vec3 localLo, localHi;                // its shape's bounds in its own frame, grown by kBoundsSlack, when moving
+  // When moving: a plane of its frame that its bounds lie behind, facing the querying fragment (m·q ≤ side
+  // for its frame's points q of them), as world planes at the step's end and start: m·q = n·x − c there.
+  bool facing = false;
+  Vec3 endNormal, startNormal;
+  double endOffset = 0, startOffset = 0, side = 0;
   btRigidBody* mover = nullptr;         // a dynamic rigid body with mass: gets the contacts' impulses
   Mat3 inverseInertia;                  // its world inverse inertia, when a mover
   bool own = false;                     // a proxy of the querying body's own (another fragment's)
@@ -101,7 +106,8 @@ struct NearObject {
   double planeOffset = 0;
 };
 
-NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, double dt, std::uint64_t self) {
+NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, double dt, std::uint64_t self,
+                      const Vec3& toward) {
   NearObject no;
   no.object = &o;
   no.own = ownedBy(o, self);
@@ -131,6 +137,16 @@ NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, doubl
     o.getCollisionShape()->getAabb(btTransform::getIdentity(), lo, hi);
     no.localLo = toVec3(lo) - Vec3::Constant(kBoundsSlack);
     no.localHi = toVec3(hi) + Vec3::Constant(kBoundsSlack);
+    const Vec3 m = no.r.transpose() * (toward - no.origin);  // toward the fragment's centre, in its frame
+    if (m.norm() > 0) {
+      const Vec3 u = m.normalized(), mid = 0.5 * (no.localLo + no.localHi), half = 0.5 * (no.localHi - no.localLo);
+      no.facing = true;
+      no.side = u.dot(mid) + u.cwiseAbs().dot(half);  // the bounds' support along u
+      no.endNormal = no.r * u;
+      no.endOffset = no.endNormal.dot(no.origin);
+      no.startNormal = no.startR * u;
+      no.startOffset = no.startNormal.dot(no.startOrigin);
+    }
   }
   if (no.rigid && !no.rigid->isStaticOrKinematicObject() && no.rigid->getInvMass() > 0) {
     no.mover = btRigidBody::upcast(world.getCollisionObjectArray()[o.getWorldArrayIndex()]);
@@ -200,7 +216,8 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
     world.getBroadphase()->aabbTest(toBt(lo[g] - grow), toBt(hi[g] + grow), overlaps);
     std::sort(overlaps.found.begin(), overlaps.found.end(),
               [](const btCollisionObject* a, const btCollisionObject* b) { return a->getWorldArrayIndex() < b->getWorldArrayIndex(); });
-    for (const btCollisionObject* o : overlaps.found) near.push_back(nearObject(world, *o, query.dt, query.self));
+    for (const btCollisionObject* o : overlaps.found)
+      near.push_back(nearObject(world, *o, query.dt, query.self, 0.5 * (lo[g] + hi[g])));
     if (objects)
       for (const btCollisionObject* o : overlaps.found)
         if (std::find(objects->begin(), objects->end(), o) == objects->end()) objects->push_back(o);
@@ -234,6 +251,12 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
       if (no.moving) {
         // A moving body: first the path it swept over the step (samples a quarter of its bounding radius apart).
         const double spacing = std::max(1e-3, std::min(r, 0.25 * no.radius));
+        // The particle, its path's start and its predicted end all beyond the bounds' plane facing the fragment
+        // by its growth (1e-6 m for the rounding of the planes' world forms): neither query can find it.
+        const double beyond = no.side + std::max(r, spacing) + 1e-6;
+        if (no.facing && no.endNormal.dot(x[i]) - no.endOffset > beyond &&
+            no.endNormal.dot(predicted) - no.endOffset > beyond && no.startNormal.dot(x[i]) - no.startOffset > beyond)
+          continue;
         const Vec3 q0 = no.startR.transpose() * (x[i] - no.startOrigin);
         const Vec3 q1 = no.r.transpose() * (predicted - no.origin);
         // Neither the path nor the particle comes within reach of its bounds: neither query can find it.
