@@ -120,6 +120,69 @@ TEST(SurfaceDistance, GjkPointDistanceIsTheProjectionOntoTheHull) {
   EXPECT_GT(outside, 1500);
 }
 
+// GJK's early stop (point_convex_distance.h's `farther`, which the narrow phase asks at reach + margin, and
+// surface_distance.cpp's support plane across the hull's origin before it): on random hulls it stops only
+// for a set farther than asked, its bound never exceeds the distance, and otherwise the answer is GJK's
+// own bit for bit; the narrow phase answers a hull point outside its core exactly when GJK's distance less
+// the margin is within reach, at that distance.
+TEST(SurfaceDistance, GjkStopsEarlyOnlyBeyondTheAskedDistance) {
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> u(-1, 1), unit(0, 1);
+  int stopped = 0, answered = 0, beyond = 0;
+  for (int h = 0; h < 40; ++h) {
+    std::vector<Vec3> points;
+    btConvexHullShape hull;
+    const int count = 4 + h % 30;
+    for (int k = 0; k < count; ++k) {
+      const btVector3 p(btScalar(u(rng)), btScalar(0.5 * u(rng)), btScalar(0.3 * u(rng)));
+      hull.addPoint(p, false);
+      points.push_back(Vec3(double(p.x()), double(p.y()), double(p.z())));
+    }
+    hull.recalcLocalAabb();
+    hull.setMargin(0.01f);
+    auto support = [&points](const Vec3& d) {
+      Vec3 best = points[0];
+      for (const Vec3& p : points)
+        if (p.dot(d) > best.dot(d)) best = p;
+      return best;
+    };
+    for (int q = 0; q < 50; ++q) {
+      // Every other point just off the hull (out along a direction from its support point there).
+      const Vec3 dir = Vec3(u(rng), u(rng), u(rng)).normalized();
+      const Vec3 x = q % 2 ? Vec3(support(dir) + 0.25 * unit(rng) * dir) : Vec3(1.6 * u(rng), 1.6 * u(rng), 1.6 * u(rng));
+      const PointConvexDistance full = pointConvexDistance(x, support);
+      if (!full.outside) continue;
+      for (const double f : {0.3, 0.9, 0.999, 1.001, 1.5}) {
+        const PointConvexDistance early = pointConvexDistance(x, support, 1e-12, 64, f * full.distance);
+        if (early.far) {
+          ++stopped;
+          EXPECT_LT(f, 1.0) << x.transpose();
+          EXPECT_LE(early.distance, full.distance * (1 + 1e-12)) << x.transpose();
+        } else {
+          EXPECT_EQ(early.distance, full.distance) << x.transpose();
+          EXPECT_EQ(early.nearest, full.nearest) << x.transpose();
+        }
+      }
+      const double reach = 0.005 + 0.2 * unit(rng), margin = double(hull.getMargin());
+      if (!(full.distance > 1e-6)) continue;
+      SurfacePoint s;
+      const bool found = nearestSurfacePoint(hull, x, reach, s);
+      if (full.distance - margin > reach) {
+        ++beyond;
+        EXPECT_FALSE(found) << x.transpose();
+      } else {
+        ++answered;
+        ASSERT_TRUE(found) << x.transpose();
+        EXPECT_EQ(s.distance, full.distance - margin) << x.transpose();
+      }
+    }
+  }
+  std::printf("[gjk early stop] %d early stops; narrow phase: %d within reach, %d beyond\n", stopped, answered, beyond);
+  EXPECT_GT(stopped, 1000);
+  EXPECT_GT(answered, 50);
+  EXPECT_GT(beyond, 500);
+}
+
 // Outside a hull's core the narrow phase is exact: a hull of a box's corners (margin 0) answers as the box's
 // closed form to float rounding (btBoxShape keeps its extents less its margin in btScalar: 1.5e-8 m off the
 // corners here), and with a margin it answers 1 cm nearer along the same normal.
