@@ -41,7 +41,8 @@ void buildContactTable(std::span<const ParticleContact> contacts, int particleCo
   table.ignored = 0;
   table.faces.clear();
   const int n = static_cast<int>(contacts.size());
-  std::vector<std::uint8_t> single(n, 0);
+  std::vector<std::uint8_t>& single = table.single;
+  single.assign(std::size_t(n), 0);
   for (int k = 0; k < n;) {
     if (contacts[k].face >= 0) {  // a face's three, or as many as share its id, refused
       if (validFace(contacts, k, particleCount)) {
@@ -65,7 +66,8 @@ void buildContactTable(std::span<const ParticleContact> contacts, int particleCo
   }
   for (int i = 0; i < particleCount; ++i) table.offsets[i + 1] += table.offsets[i];
   table.index.resize(table.offsets[particleCount]);
-  std::vector<int> next(table.offsets.begin(), table.offsets.end() - 1);
+  std::vector<int>& next = table.next;
+  next.assign(table.offsets.begin(), table.offsets.end() - 1);
   for (int k = 0; k < n; ++k)
     if (single[k]) table.index[next[contacts[k].particle]++] = k;
 }
@@ -215,7 +217,8 @@ void balanceFriction(const ContactTable& table, std::span<const ParticleContact>
   const int groups = static_cast<int>(motion.held.size());
   const GroupSums& pre = motion.predicted;
   move.assign(groups, Vec3::Zero());
-  std::vector<Patch> patch(groups);
+  thread_local std::vector<Patch> patch;  // scratch, kept across steps
+  patch.assign(std::size_t(groups), Patch{});
   auto impulse = [&](int k) { return Vec3(shift[k] * (mass[contacts[k].particle] / h)); };
   // The offset from the group's centre of mass, moved on by its predicted velocity.
   auto arm = [&](int i) { return Vec3(p[i] - (pre.centre[group[i]] + h * pre.velocity[group[i]])); };
@@ -245,7 +248,8 @@ void balanceFriction(const ContactTable& table, std::span<const ParticleContact>
     if (c.normal.dot(q.normal.normalized()) < kFrictionPatchCosine) q.flat = false;
     q.friction += j - c.normal.dot(j) * c.normal;
   }
-  std::vector<Vec3> delta(groups, Vec3::Zero());
+  thread_local std::vector<Vec3> delta;
+  delta.assign(std::size_t(groups), Vec3::Zero());
   for (int g = 0; g < groups; ++g) {
     const Patch& q = patch[g];
     const double m = pre.mass[g];

@@ -18,6 +18,8 @@ struct ContactTable {
   std::vector<int> index;    // #valid contacts of one particle
   std::vector<int> faces;    // the first of each valid face's three contacts, in input order
   int ignored = 0;           // contacts refused (see kContactNormalTolerance)
+  std::vector<std::uint8_t> single;  // scratch of buildContactTable, kept across steps
+  std::vector<int> next;
 };
 
 // Builds `table` from the input; a contact on a held particle is kept (see the passes below).
