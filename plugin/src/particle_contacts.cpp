@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include <BulletCollision/BroadphaseCollision/btBroadphaseInterface.h>
+#include <BulletCollision/CollisionShapes/btStaticPlaneShape.h>
 #include <BulletDynamics/Dynamics/btRigidBody.h>
 
 #include "cleave/bullet/precision.h"
@@ -36,9 +37,9 @@ struct Overlaps : btBroadphaseAabbCallback {
 // to the body's start pose) to q1 (its end relative to the end pose), in samples at most `spacing` apart. So a particle a fast body
 // passed within the step is pushed back in front of it; a path that starts inside keeps the surface point
 // nearest its start. False if the path stays outside or is shorter than `spacing` (then the nearest point
-// at the end serves).
+// at the end serves). lo, hi: the shape's bounds in its frame (a sample inside the shape lies in them).
 bool sweptEntry(const btCollisionShape& shape, const Vec3& q0, const Vec3& q1, double spacing, bool coreDistance,
-                SurfacePoint& out) {
+                const Vec3& lo, const Vec3& hi, SurfacePoint& out) {
   const Vec3 d = q1 - q0;
   const double length = d.norm();
   if (!(length > spacing)) return false;
@@ -49,6 +50,16 @@ bool sweptEntry(const btCollisionShape& shape, const Vec3& q0, const Vec3& q1, d
   const double t = std::clamp((c - q0).dot(d) / (length * length), 0.0, 1.0);
   if ((q0 + t * d - c).norm() > double(radius) + spacing) return false;  // passes wide of it
   const int samples = int(std::min(4096.0, std::ceil(length / spacing)));
+  // Only a sample inside the shape makes an entry, and outside its core the distance is exact: with no
+  // sample in its bounds there is none to find (fragments of one body, EPA on both sides, ask every sample).
+  if (coreDistance) {
+    bool inBounds = false;
+    for (int k = 0; k <= samples && !inBounds; ++k) {
+      const Vec3 q = q0 + d * (double(k) / samples);
+      inBounds = (q.array() >= lo.array()).all() && (q.array() <= hi.array()).all();
+    }
+    if (!inBounds) return false;
+  }
   bool outside = false, haveLast = false;
   SurfacePoint last;
   for (int k = 0; k <= samples; ++k) {
@@ -82,12 +93,21 @@ struct NearObject {
   Mat3 startR;                          // its rotation and origin at the step's start, when moving
   Vec3 startOrigin;
   Vec3 localLo, localHi;                // its shape's bounds in its own frame, grown by kBoundsSlack, when moving
+  // When moving: a plane of its frame that its bounds lie behind, facing the querying fragment (m·q ≤ side
+  // for its frame's points q of them), as world planes at the step's end and start: m·q = n·x − c there.
+  bool facing = false;
+  Vec3 endNormal, startNormal;
+  double endOffset = 0, startOffset = 0, side = 0;
   btRigidBody* mover = nullptr;         // a dynamic rigid body with mass: gets the contacts' impulses
   Mat3 inverseInertia;                  // its world inverse inertia, when a mover
   bool own = false;                     // a proxy of the querying body's own (another fragment's)
+  bool plane = false;                   // a static plane: n·x − offset (world) is a particle's height over it
+  Vec3 planeNormal = Vec3::UnitY();
+  double planeOffset = 0;
 };
 
-NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, double dt, std::uint64_t self) {
+NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, double dt, std::uint64_t self,
+                      const Vec3& toward) {
   NearObject no;
   no.object = &o;
   no.own = ownedBy(o, self);
@@ -99,6 +119,12 @@ NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, doubl
   no.lo = toVec3(lo) - Vec3::Constant(kBoundsSlack);
   no.hi = toVec3(hi) + Vec3::Constant(kBoundsSlack);
   no.rigid = btRigidBody::upcast(&o);
+  if (o.getCollisionShape()->getShapeType() == STATIC_PLANE_PROXYTYPE) {
+    const auto& plane = static_cast<const btStaticPlaneShape&>(*o.getCollisionShape());
+    no.plane = true;
+    no.planeNormal = no.r * toVec3(plane.getPlaneNormal()).normalized();
+    no.planeOffset = no.planeNormal.dot(no.origin) + double(plane.getPlaneConstant());
+  }
   if (no.rigid && !no.rigid->isStaticObject() && dt > 0) {
     no.moving = no.rigid;
     btVector3 centre;
@@ -111,6 +137,16 @@ NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, doubl
     o.getCollisionShape()->getAabb(btTransform::getIdentity(), lo, hi);
     no.localLo = toVec3(lo) - Vec3::Constant(kBoundsSlack);
     no.localHi = toVec3(hi) + Vec3::Constant(kBoundsSlack);
+    const Vec3 m = no.r.transpose() * (toward - no.origin);  // toward the fragment's centre, in its frame
+    if (m.norm() > 0) {
+      const Vec3 u = m.normalized(), mid = 0.5 * (no.localLo + no.localHi), half = 0.5 * (no.localHi - no.localLo);
+      no.facing = true;
+      no.side = u.dot(mid) + u.cwiseAbs().dot(half);  // the bounds' support along u
+      no.endNormal = no.r * u;
+      no.endOffset = no.endNormal.dot(no.origin);
+      no.startNormal = no.startR * u;
+      no.startOffset = no.startNormal.dot(no.startOrigin);
+    }
   }
   if (no.rigid && !no.rigid->isStaticOrKinematicObject() && no.rigid->getInvMass() > 0) {
     no.mover = btRigidBody::upcast(world.getCollisionObjectArray()[o.getWorldArrayIndex()]);
@@ -145,13 +181,21 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
                           std::vector<const btCollisionObject*>* objects) {
   const std::size_t first = out.size();
   movers.resize(first);
-  std::vector<std::uint8_t> touching;  // per new contact with a dynamic body: counted for its split
+  // Scratch kept per thread across queries (a query every substep per body): no allocations once warm.
+  thread_local std::vector<std::uint8_t> touching;  // per new contact with a dynamic body: counted for its split
+  thread_local std::vector<double> reach;
+  thread_local std::vector<Vec3> lo, hi;
+  thread_local std::vector<NearObject> near;  // per fragment, its objects: near[nearOffsets[g] .. nearOffsets[g + 1])
+  thread_local std::vector<int> nearOffsets;
+  thread_local std::vector<std::pair<const btRigidBody*, int>> counts;
+  touching.clear();
   const auto x = body.positions();
   const auto v = body.velocities();
   const int n = body.particleCount();
   const double fall = body.settings().gravity.norm() * query.dt;
-  std::vector<double> reach(n);
-  std::vector<Vec3> lo(groupCount, Vec3::Constant(1e300)), hi(groupCount, Vec3::Constant(-1e300));
+  reach.assign(std::size_t(n), 0.0);
+  lo.assign(std::size_t(groupCount), Vec3::Constant(1e300));
+  hi.assign(std::size_t(groupCount), Vec3::Constant(-1e300));
   for (int i = 0; i < n; ++i) {
     if (skip[i]) continue;
     reach[i] = (v[i].norm() + fall) * query.dt + query.margin;
@@ -160,10 +204,11 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
     hi[g] = hi[g].cwiseMax(x[i] + Vec3::Constant(reach[i]));
   }
   // Per fragment, the objects in its bounds, then each object's particles of that fragment.
-  Overlaps overlaps;
+  thread_local Overlaps overlaps;
   overlaps.query = &query;
-  std::vector<std::vector<NearObject>> near(groupCount);
-  for (int g = 0; g < groupCount; ++g) {
+  near.clear();
+  nearOffsets.assign(1, 0);
+  for (int g = 0; g < groupCount; ++g, nearOffsets.push_back(int(near.size()))) {
     if (!(lo[g].x() <= hi[g].x())) continue;
     overlaps.found.clear();
     overlaps.fragment = g;
@@ -171,7 +216,8 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
     world.getBroadphase()->aabbTest(toBt(lo[g] - grow), toBt(hi[g] + grow), overlaps);
     std::sort(overlaps.found.begin(), overlaps.found.end(),
               [](const btCollisionObject* a, const btCollisionObject* b) { return a->getWorldArrayIndex() < b->getWorldArrayIndex(); });
-    for (const btCollisionObject* o : overlaps.found) near[g].push_back(nearObject(world, *o, query.dt, query.self));
+    for (const btCollisionObject* o : overlaps.found)
+      near.push_back(nearObject(world, *o, query.dt, query.self, 0.5 * (lo[g] + hi[g])));
     if (objects)
       for (const btCollisionObject* o : overlaps.found)
         if (std::find(objects->begin(), objects->end(), o) == objects->end()) objects->push_back(o);
@@ -179,9 +225,13 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
   for (int i = 0; i < n; ++i) {
     if (skip[i]) continue;
     const bool held = body.isHeld(i);  // zero inverse mass: only a dynamic body can give way to it
-    for (const NearObject& no : near[group[i]]) {
+    const NearObject* const nearEnd = near.data() + nearOffsets[std::size_t(group[i]) + 1];
+    for (const NearObject* p = near.data() + nearOffsets[std::size_t(group[i])]; p != nearEnd; ++p) {
+      const NearObject& no = *p;
       const btCollisionObject* o = no.object;
       if (held && !no.mover) continue;
+      // A plane is met within reach of it (its bounds are unbounded); the query then asks it in its own frame.
+      if (no.plane && no.planeNormal.dot(x[i]) - no.planeOffset > reach[i] + kBoundsSlack) continue;
       // A body that does not move is met only within reach of its bounds (which hold its shape).
       if (!no.moving && ((x[i] + Vec3::Constant(reach[i])).array() < no.lo.array()).any()) continue;
       if (!no.moving && ((x[i] - Vec3::Constant(reach[i])).array() > no.hi.array()).any()) continue;
@@ -201,13 +251,19 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
       if (no.moving) {
         // A moving body: first the path it swept over the step (samples a quarter of its bounding radius apart).
         const double spacing = std::max(1e-3, std::min(r, 0.25 * no.radius));
+        // The particle, its path's start and its predicted end all beyond the bounds' plane facing the fragment
+        // by its growth (1e-6 m for the rounding of the planes' world forms): neither query can find it.
+        const double beyond = no.side + std::max(r, spacing) + 1e-6;
+        if (no.facing && no.endNormal.dot(x[i]) - no.endOffset > beyond &&
+            no.endNormal.dot(predicted) - no.endOffset > beyond && no.startNormal.dot(x[i]) - no.startOffset > beyond)
+          continue;
         const Vec3 q0 = no.startR.transpose() * (x[i] - no.startOrigin);
         const Vec3 q1 = no.r.transpose() * (predicted - no.origin);
         // Neither the path nor the particle comes within reach of its bounds: neither query can find it.
         const Vec3 grow = Vec3::Constant(std::max(r, spacing));
         const Vec3 pathLo = q0.cwiseMin(q1).cwiseMin(local) - grow, pathHi = q0.cwiseMax(q1).cwiseMax(local) + grow;
         if ((pathHi.array() < no.localLo.array()).any() || (pathLo.array() > no.localHi.array()).any()) continue;
-        swept = sweptEntry(*o->getCollisionShape(), q0, q1, spacing, !no.own, s);
+        swept = sweptEntry(*o->getCollisionShape(), q0, q1, spacing, !no.own, no.localLo, no.localHi, s);
       }
       if (!swept && !nearestSurfacePoint(*o->getCollisionShape(), local, r, s, !no.own)) continue;
       ParticleContact c;
@@ -234,7 +290,7 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
     }
   }
   // Mass splitting: each of a body's touching contacts counts on its share of the body's give.
-  std::vector<std::pair<const btRigidBody*, int>> counts;
+  counts.clear();
   for (std::size_t k = first; k < out.size(); ++k) {
     if (!movers[k] || !touching[k - first]) continue;
     auto it = std::find_if(counts.begin(), counts.end(), [&](const auto& e) { return e.first == movers[k]; });
