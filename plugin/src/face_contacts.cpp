@@ -31,8 +31,7 @@ void appendFaceContacts(const Body& body, const std::vector<int>& group, const s
   for (const ParticleContact& c : out) face = std::max(face, c.face + 1);
   // Particles against a static or kinematic object: a face contact there would squeeze them between it and
   // the body (conflicting pushes that add energy), so the body meets them at the particles only.
-  thread_local std::vector<std::uint8_t> held;  // scratch, kept across queries
-  held.assign(x.size(), 0);
+  std::vector<std::uint8_t> held(x.size());
   for (std::size_t k = 0; k < out.size(); ++k)
     if (!movers[k]) held[std::size_t(out[k].particle)] = 1;
   for (btRigidBody* b : near) {

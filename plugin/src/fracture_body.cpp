@@ -158,11 +158,16 @@ void FractureBody::ignoreAtProxies(const btCollisionObject* object) {
   }
 }
 
+ContactScratch& FractureBody::contactScratch() {
+  if (!contactScratch_) contactScratch_ = std::make_unique<ContactScratch>();
+  return *contactScratch_;
+}
+
 void FractureBody::forgetObjectsGone() {
   if (particleObjects_.empty()) return;
   // Pointers are only compared, never followed: an object the user deleted is still named here.
-  thread_local std::vector<const btCollisionObject*> listed;  // scratch, kept across queries
-  thread_local std::vector<std::uint8_t> present;
+  std::vector<const btCollisionObject*>& listed = contactScratch().listed;
+  std::vector<std::uint8_t>& present = contactScratch().present;
   listed.assign(particleObjects_.begin(), particleObjects_.end());
   std::sort(listed.begin(), listed.end());
   present.assign(listed.size(), 0);
@@ -188,8 +193,8 @@ void FractureBody::findContacts(btScalar dt) {
   forgetObjectsGone();
   contacts_.clear();
   const int n = body_.particleCount();
-  thread_local std::vector<std::uint8_t> skip;  // scratch, kept across queries
-  thread_local std::vector<const btCollisionObject*> near;
+  std::vector<std::uint8_t>& skip = contactScratch().skip;
+  std::vector<const btCollisionObject*>& near = contactScratch().objects;
   skip.resize(std::size_t(n));
   for (int i = 0; i < n; ++i) skip[i] = particleDebris(i) >= 0;  // held particles meet dynamic bodies only
   ContactQuery query;
@@ -203,7 +208,8 @@ void FractureBody::findContacts(btScalar dt) {
   query.fragmentOrder = fragmentOrder();
   near.clear();
   contactMovers_.clear();
-  findParticleContacts(*world_, body_, groups_, regions_.groupCount, skip, query, contacts_, contactMovers_, &near);
+  findParticleContacts(*world_, body_, groups_, regions_.groupCount, skip, query, contacts_, contactMovers_,
+                       contactScratch(), &near);
   leaveOutSplitInside();
   nearMovers_.clear();
   for (const btCollisionObject* o : near) {

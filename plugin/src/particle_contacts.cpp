@@ -178,16 +178,15 @@ bool ownedBy(const btCollisionObject& object, std::uint64_t self) {
 void findParticleContacts(btCollisionWorld& world, const Body& body, const std::vector<int>& group, int groupCount,
                           const std::vector<std::uint8_t>& skip, const ContactQuery& query,
                           std::vector<ParticleContact>& out, std::vector<btRigidBody*>& movers,
-                          std::vector<const btCollisionObject*>* objects) {
+                          ContactScratch& scratch, std::vector<const btCollisionObject*>* objects) {
   const std::size_t first = out.size();
   movers.resize(first);
-  // Scratch kept per thread across queries (a query every substep per body): no allocations once warm.
-  thread_local std::vector<std::uint8_t> touching;  // per new contact with a dynamic body: counted for its split
-  thread_local std::vector<double> reach;
-  thread_local std::vector<Vec3> lo, hi;
-  thread_local std::vector<NearObject> near;  // per fragment, its objects: near[nearOffsets[g] .. nearOffsets[g + 1])
-  thread_local std::vector<int> nearOffsets;
-  thread_local std::vector<std::pair<const btRigidBody*, int>> counts;
+  std::vector<std::uint8_t>& touching = scratch.touching;
+  std::vector<double>& reach = scratch.reach;
+  std::vector<Vec3>&lo = scratch.lo, &hi = scratch.hi;
+  std::vector<NearObject> near;  // per fragment, its objects: near[nearOffsets[g] .. nearOffsets[g + 1])
+  std::vector<int>& nearOffsets = scratch.nearOffsets;
+  std::vector<std::pair<const btRigidBody*, int>>& counts = scratch.counts;
   touching.clear();
   const auto x = body.positions();
   const auto v = body.velocities();
@@ -204,7 +203,7 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
     hi[g] = hi[g].cwiseMax(x[i] + Vec3::Constant(reach[i]));
   }
   // Per fragment, the objects in its bounds, then each object's particles of that fragment.
-  thread_local Overlaps overlaps;
+  Overlaps overlaps;
   overlaps.query = &query;
   near.clear();
   nearOffsets.assign(1, 0);

@@ -36,10 +36,25 @@ struct ContactQuery {
 // per contact, the dynamic rigid body it is with (nullptr for static and kinematic objects); those
 // contacts carry its effective inverse mass at the point times the number of its contacts that touch or
 // will within the step (mass splitting, at least 1).
+// `scratch`: the query's working arrays, kept by the querying body so that a warm query allocates nothing.
+struct ContactScratch;
 void findParticleContacts(btCollisionWorld& world, const Body& body, const std::vector<int>& group, int groupCount,
                           const std::vector<std::uint8_t>& skip, const ContactQuery& query,
                           std::vector<ParticleContact>& out, std::vector<btRigidBody*>& movers,
-                          std::vector<const btCollisionObject*>* objects = nullptr);
+                          ContactScratch& scratch, std::vector<const btCollisionObject*>* objects = nullptr);
+
+// One per querying body (FractureBody), so that its memory goes with the body.
+struct ContactScratch {
+  std::vector<std::uint8_t> touching;  // per new contact with a dynamic body: counted for its split
+  std::vector<double> reach;           // per particle, m
+  std::vector<Vec3> lo, hi;            // per fragment: its particles' bounds grown by their reach
+  std::vector<int> nearOffsets;
+  std::vector<std::pair<const btRigidBody*, int>> counts;  // per dynamic body: its touching contacts
+  // FractureBody's own, around the query.
+  std::vector<std::uint8_t> skip;
+  std::vector<const btCollisionObject*> objects, listed;
+  std::vector<std::uint8_t> present;
+};
 
 // A cleave body's own rigid body (a fragment's proxy or debris), told apart by its type, so whatever a
 // user stores in its user fields cannot change that. A body's particles meet another body's debris, another

@@ -59,7 +59,8 @@ std::vector<ParticleContact> query(QueryWorld& w, const Body& body) {
   q.margin = 0.01;
   std::vector<ParticleContact> out;
   std::vector<btRigidBody*> movers;
-  findParticleContacts(w.world, body, group, 1, skip, q, out, movers);
+  ContactScratch scratch;
+  findParticleContacts(w.world, body, group, 1, skip, q, out, movers, scratch);
   return out;
 }
 

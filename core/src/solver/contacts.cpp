@@ -217,8 +217,7 @@ void balanceFriction(const ContactTable& table, std::span<const ParticleContact>
   const int groups = static_cast<int>(motion.held.size());
   const GroupSums& pre = motion.predicted;
   move.assign(groups, Vec3::Zero());
-  thread_local std::vector<Patch> patch;  // scratch, kept across steps
-  patch.assign(std::size_t(groups), Patch{});
+  std::vector<Patch> patch(groups);
   auto impulse = [&](int k) { return Vec3(shift[k] * (mass[contacts[k].particle] / h)); };
   // The offset from the group's centre of mass, moved on by its predicted velocity.
   auto arm = [&](int i) { return Vec3(p[i] - (pre.centre[group[i]] + h * pre.velocity[group[i]])); };
@@ -248,8 +247,7 @@ void balanceFriction(const ContactTable& table, std::span<const ParticleContact>
     if (c.normal.dot(q.normal.normalized()) < kFrictionPatchCosine) q.flat = false;
     q.friction += j - c.normal.dot(j) * c.normal;
   }
-  thread_local std::vector<Vec3> delta;
-  delta.assign(std::size_t(groups), Vec3::Zero());
+  std::vector<Vec3> delta(groups, Vec3::Zero());
   for (int g = 0; g < groups; ++g) {
     const Patch& q = patch[g];
     const double m = pre.mass[g];

@@ -74,6 +74,7 @@
 namespace cleave::bullet {
 
 class FractureBodyGroup;
+struct ContactScratch;  // the contact query's working arrays (plugin/src/particle_contacts.h)
 
 // One broken cluster, from the core's events of the substep it happened in (Box2D style).
 struct FractureEvent {
@@ -307,6 +308,8 @@ class FractureBody : public btActionInterface {
   bool frozeThisFrame_ = false;
   std::vector<ParticleContact> contacts_;
   std::vector<btRigidBody*> contactMovers_;  // per contact: the dynamic body it is with, or nullptr
+  std::unique_ptr<ContactScratch> contactScratch_;  // kept between queries; made at the first
+  ContactScratch& contactScratch();
   std::vector<Vec3> groupVelocity_;          // m/s per fragment: its mean velocity the substep starts from
   // Each dynamic body the contacts touch, over the core substeps of one step (substep_pushes.cpp): where
   // the coming substep sees it, and the pushes so far, applied to it once after the step (pushMovers).
