@@ -1,5 +1,6 @@
 #include "cleave/body.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -8,6 +9,7 @@
 #include <string>
 
 #include "body_state.h"
+#include "fracture/fracture_inputs.h"
 #include "solver/linear_goals.h"
 #include "solver/plasticity.h"
 #include "solver/shape_matching.h"
@@ -37,9 +39,10 @@ void forParticleBlocks(TaskSystem& tasks, const WorkBlocks& blocks, const F& bod
 
 // One substep of h seconds: predict, `iterations` shape-matching passes with the contacts inside, the
 // velocity update, the groups' momenta restored, plasticity. False when the state turned non-finite or
-// out of bounds (the caller freezes the body).
+// out of bounds (the caller freezes the body). With `inputs` (the last substep), the momenta's pass
+// also takes the fracture pass's per-particle inputs.
 bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings, double h, bool lastSubstep,
-             std::span<const ParticleContact> contacts, TaskSystem& tasks) {
+             std::span<const ParticleContact> contacts, TaskSystem& tasks, FractureInputs* inputs) {
   const int n = static_cast<int>(s.x.size());
   const int nc = s.clusters->count();
   const auto& mass = asset.mass;
@@ -95,17 +98,37 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
   };
   s.contactShift.assign(contacts.size(), Vec3::Zero());
   const bool touching = !s.contactTable.index.empty();
+  const double decay = settings.linearDamping > 0 ? std::exp(-settings.linearDamping * h) : 1.0;
+  // The velocity update writes the end positions into p (world; the prediction is not needed past it) and
+  // the velocities into vNext: x and v stay the last good state until the momenta's pass takes them, so
+  // a quarantined step changes neither.
+  s.vNext.resize(n);
+  auto updateBlock = [&](int b, int e) {
+    if (touching)
+      for (int i = b; i < e; ++i)
+        if (const Vec3& d = s.frictionMove[s.group[i]]; !d.isZero()) s.p[i] += d;
+    updateVelocities(b, e, h, settings.linearDamping, settings.maxSpeed, origin, s.x, s.p, s.p, s.vNext);
+    transportVelocities(b, e, s.group, motion, h, decay, origin, s.p, s.vNext);
+    if (lastSubstep)
+      for (int i = b; i < e; ++i) s.force[i].setZero();  // forces apply to one step (each of its substeps)
+  };
+  // Without contacts a block's last goal pass leaves its p final, so its velocity update runs right
+  // after it, on the same thread (no pass of its own); the contacts' friction balance and the face
+  // contacts need every block's last pass first.
+  const bool updateInLastPass = !touching && s.contactTable.faces.empty();
   std::atomic<bool> nonFinite{false};
   const std::function<void(int, int, int)> move = [&](int it, int bb, int be) {
     const int b = blocks.particleStart[bb], e = blocks.particleStart[be];
     moveTowardGoals(b, e, s.memberships, s.goalFrame, rest, restRef, settings.stiffness, s.held, s.p);
     if (touching) projectContacts(b, e, s.contactTable, contacts, h, origin, s.x, mass, s.held, s.p, s.contactShift);
-    if (it + 1 == settings.iterations)
+    if (it + 1 == settings.iterations) {
       for (int i = b; i < e; ++i)
         if (!isFinite(s.p[i])) {
           nonFinite.store(true, std::memory_order_relaxed);
           break;
         }
+      if (updateInLastPass) updateBlock(b, e);
+    }
   };
   // A face contact moves three particles of any blocks: after the blocks' pass, in one range.
   const std::function<void(int, int, int)> faces = [&](int, int, int) {
@@ -120,18 +143,11 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
 
   // Quarantine: a non-finite prediction leaves the last good state in place and freezes the body.
   if (nonFinite.load()) return false;
-  // The net friction on immovable obstacles against each group's rigid slip only (see balanceFriction).
-  if (touching) balanceFriction(s.contactTable, contacts, h, s.group, mass, motion, s.p, s.contactShift, s.frictionMove);
-  const double decay = settings.linearDamping > 0 ? std::exp(-settings.linearDamping * h) : 1.0;
-  forParticleBlocks(tasks, blocks, [&](int b, int e) {
-    if (touching)
-      for (int i = b; i < e; ++i)
-        if (const Vec3& d = s.frictionMove[s.group[i]]; !d.isZero()) s.p[i] += d;
-    updateVelocities(b, e, h, settings.linearDamping, settings.maxSpeed, origin, s.x, s.p, s.v);
-    transportVelocities(b, e, s.group, motion, h, decay, origin, s.x, s.v);
-    if (lastSubstep)
-      for (int i = b; i < e; ++i) s.force[i].setZero();  // forces apply to one step (each of its substeps)
-  });
+  if (!updateInLastPass) {
+    // The net friction on immovable obstacles against each group's rigid slip only (see balanceFriction).
+    if (touching) balanceFriction(s.contactTable, contacts, h, s.group, mass, motion, s.p, s.contactShift, s.frictionMove);
+    forParticleBlocks(tasks, blocks, updateBlock);
+  }
   // The contacts' impulses, and in particle order (the table's: the sums then do not depend on the input's).
   s.pushParticle.clear();
   s.pushImpulse.clear();
@@ -159,9 +175,15 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
       s.pushRolling.push_back(0.0);  // a face contact has no rolling resistance
     }
   // What the passes took from each free group's momenta, back as a rigid motion (the contacts' impulses kept).
-  measureMomentaLoss(s.group, s.groupCount, mass, decay, origin, s.x, s.v, s.pushParticle, s.pushImpulse, s.pushRolling,
-                     motion);
-  forParticleBlocks(tasks, blocks, [&](int b, int e) { restoreMomenta(b, e, s.group, motion, settings.maxSpeed, origin, s.x, s.v); });
+  measureMomentaLoss(s.group, s.groupCount, mass, decay, origin, s.p, s.vNext, s.pushParticle, s.pushImpulse,
+                     s.pushRolling, motion);
+  // The end positions are final now (restoreMomenta changes velocities only).
+  if (inputs) inputs->origin = s.p[s.referenceParticle];
+  forParticleBlocks(tasks, blocks, [&](int b, int e) {
+    std::copy(s.p.begin() + b, s.p.begin() + e, s.x.begin() + b);
+    restoreMomenta(b, e, s.group, motion, settings.maxSpeed, origin, s.x, s.vNext, s.v);
+    if (inputs) takeFractureInputs(s, *inputs, b, e);
+  });
   s.stats.shapeMatchingMs += msSince(t0);
 
   if (settings.plasticity.enabled) {
@@ -292,8 +314,10 @@ Result<void> Body::step(double dt, std::span<const ParticleContact> contacts, co
   // a substep's prediction strays h²·g from the last solved shape, so its passes start N² times closer.
   const int substeps = settings_.substeps;
   const double h = dt / substeps;
+  // What the fracture pass reads per particle, taken by the last substep's last pass (fracture_inputs.h).
+  FractureInputs inputs = planFractureInputs(s, settings_);
   for (int k = 0; k < substeps; ++k) {
-    if (!advance(s, *asset_, settings_, h, k + 1 == substeps, contacts, tasks)) {
+    if (!advance(s, *asset_, settings_, h, k + 1 == substeps, contacts, tasks, k + 1 == substeps && inputs.relative ? &inputs : nullptr)) {
       freeze();
       return Error{"Body::step: the state turned non-finite or out of bounds at step " +
                    std::to_string(s.stepCount + 1) + "; the step was undone and the body frozen"};
@@ -316,10 +340,10 @@ Result<void> Body::step(double dt, std::span<const ParticleContact> contacts, co
 
   s.fracture.events.clear();
   if (settings_.fracture.enabled) {
-    detectAndSplit(s, *asset_, settings_, tasks);
+    detectAndSplit(s, *asset_, settings_, tasks, inputs.relative);
     if (settings_.fracture.surfaces) {
       const auto t1 = Clock::now();
-      updateSurface(s, *asset_, tasks);
+      updateSurface(s, *asset_, tasks, inputs.surface);
       s.stats.fractureVerticesMs = msSince(t1);
     }
   }

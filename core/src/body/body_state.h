@@ -20,7 +20,8 @@ struct BodyState {
   // Particles (#V each).
   std::vector<Vec3> x;            // positions (m)
   std::vector<Vec3> v;            // velocities (m/s)
-  std::vector<Vec3> p;            // predicted positions during a step (m)
+  std::vector<Vec3> p;            // during a step: predicted positions (m, relative), then the end positions (m)
+  std::vector<Vec3> vNext;        // during a step: the velocity update's velocities, until its last pass (m/s)
   std::vector<Vec3> force;        // external force for the next step (N)
   std::vector<std::uint8_t> held;  // why each particle is out of the solve: kHeldByPin | Body::Hold bits (0: free)
   std::vector<Vec3> pinVelocity;   // m/s, of a pin (a held particle moves with it only when held by a pin alone)

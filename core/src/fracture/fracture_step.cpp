@@ -8,6 +8,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "body/body_state.h"
+#include "fracture_inputs.h"
 #include "cleave/rotation.h"
 #include "solver/rotation_batch.h"
 #include "solver/shape_matching.h"
@@ -117,7 +118,8 @@ void prepareSplitBuffers(BodyState& s, double headroom) {
   s.centre.reserve(nc);
 }
 
-void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& settings, TaskSystem& tasks) {
+void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& settings, TaskSystem& tasks,
+                    bool relativeTaken) {
   const FractureSettings& fs = settings.fracture;
   FractureState& f = s.fracture;
   f.events.clear();
@@ -129,7 +131,7 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   auto t0 = Clock::now();
   const int particles = static_cast<int>(s.x.size());
   f.relative.resize(particles);
-  if (particles > 0) {
+  if (particles > 0 && !relativeTaken) {
     const Vec3 origin = s.x[s.referenceParticle];
     tasks.parallelFor(particles, kRelativeGrain, [&](int b, int e) {
       for (int i = b; i < e; ++i) f.relative[i] = s.x[i] - origin;
@@ -604,18 +606,21 @@ void ensureSurfaceTopology(BodyState& s, const BodyAsset& asset) {
   ensureGeometry(s, asset);
 }
 
-void updateSurface(BodyState& s, const BodyAsset& asset, TaskSystem& tasks) {
+void updateSurface(BodyState& s, const BodyAsset& asset, TaskSystem& tasks, bool positionsTaken) {
   ensureSurfaceTopology(s, asset);
   FractureState& f = s.fracture;
   const FractureGeometry& g = f.geometry;
   BodySurface& out = f.surface;
   SurfaceScratch& sc = f.surfaceScratch;
   const size_t nv = g.vertexNode.size();
-  if (f.surfaceStep < 0) {
+  const bool rebuilt = f.surfaceStep < 0;
+  if (rebuilt) {
     // The topology changed (or the surface was never filled): the fields that follow from it alone.
     // A vertex off its parent particle (a crack vertex) moves with its parent's mean rotation; each
-    // such parent gets one rotation slot.
-    sc.slotOfParticle.assign(s.x.size(), -1);
+    // such parent gets one rotation slot. Each particle's vertices listed (a counting sort), for the
+    // step's last pass to place them with the particle.
+    const int n = static_cast<int>(s.x.size());
+    sc.slotOfParticle.assign(n, -1);
     sc.rotationSlot.assign(nv, -1);
     sc.slotParticle.clear();
     for (size_t v = 0; v < nv; ++v) {
@@ -627,6 +632,12 @@ void updateSurface(BodyState& s, const BodyAsset& asset, TaskSystem& tasks) {
       }
       sc.rotationSlot[v] = slot;
     }
+    sc.particleVertexStart.assign(n + 1, 0);
+    for (size_t v = 0; v < nv; ++v) ++sc.particleVertexStart[g.vertexParent[v] + 1];
+    for (int i = 0; i < n; ++i) sc.particleVertexStart[i + 1] += sc.particleVertexStart[i];
+    sc.particleVertex.resize(nv);
+    std::vector<int> fill(sc.particleVertexStart.begin(), sc.particleVertexStart.end() - 1);
+    for (size_t v = 0; v < nv; ++v) sc.particleVertex[fill[g.vertexParent[v]]++] = static_cast<int>(v);
     out.triangles = g.surfaceTriangles;
     out.faceKind = g.surfaceKind;
     out.triangleFragment = g.surfaceFragment;
@@ -637,28 +648,16 @@ void updateSurface(BodyState& s, const BodyAsset& asset, TaskSystem& tasks) {
   }
   // Mean rotation of each slot's particle's clusters, re-orthonormalised (paper eq. 2 averaged) by
   // Newton's polar iteration (the SVD's rotation to rounding, ~7x cheaper; rotationByNewtonPolar).
-  // Slots and vertices on the task system (per-index outputs: the same bits on any thread count). The
-  // normals' scatter over triangles stays serial, in triangle order.
-  const int slots = static_cast<int>(sc.slotParticle.size());
-  sc.rotationSum.resize(slots);
-  sc.meanRotation.resize(slots);
-  tasks.parallelFor(slots, kSurfaceSlotGrain, [&](int b, int e) {
-    for (int j = b; j < e; ++j) {
-      const int p = sc.slotParticle[j];
-      Mat3 sum = Mat3::Zero();
-      for (int k = s.memberships.offsets[p]; k < s.memberships.offsets[p + 1]; ++k) sum += s.rotation[s.memberships.cluster[k]];
-      sc.rotationSum[j] = sum;
-    }
-    rotationsByNewtonPolar(e - b, sc.rotationSum.data() + b, sc.meanRotation.data() + b);
-  });
-  out.positions.resize(nv);
-  tasks.parallelFor(static_cast<int>(nv), kSurfaceVertexGrain, [&](int b, int e) {
-    for (int v = b; v < e; ++v) {
-      const int slot = sc.rotationSlot[v];
-      const Vec3& xp = s.x[g.vertexParent[v]];
-      out.positions[v] = slot < 0 ? xp : Vec3(xp + sc.meanRotation[slot] * g.vertexOffset[v]);
-    }
-  });
+  // Slots and vertices on the task system (per-index outputs: the same bits on any thread count), unless
+  // the step's last pass placed them for this topology. The normals' scatter over triangles stays
+  // serial, in triangle order.
+  if (!positionsTaken || rebuilt) {
+    const int slots = static_cast<int>(sc.slotParticle.size());
+    sc.meanRotation.resize(slots);
+    tasks.parallelFor(slots, kSurfaceSlotGrain, [&](int b, int e) { takeMeanRotations(s, b, e); });
+    out.positions.resize(nv);
+    tasks.parallelFor(static_cast<int>(nv), kSurfaceVertexGrain, [&](int b, int e) { takeSurfacePositions(s, b, e); });
+  }
   out.normals.assign(nv, Vec3::Zero());
   for (const Tri& tr : out.triangles) {
     const Vec3 nrm = (out.positions[tr[1]] - out.positions[tr[0]]).cross(out.positions[tr[2]] - out.positions[tr[0]]);

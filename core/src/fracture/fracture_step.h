@@ -64,8 +64,9 @@ struct SurfaceScratch {
   std::vector<int> rotationSlot;    // #S: the slot of the vertex's parent's mean rotation, -1 on its parent
   std::vector<int> slotParticle;    // per slot: the parent particle
   std::vector<int> slotOfParticle;  // #P: the particle's slot, or -1
-  std::vector<Mat3> rotationSum;    // per slot, this step: the sum of its particle's cluster rotations
-  std::vector<Mat3> meanRotation;   // per slot, this step: rotationByNewtonPolar of the sum
+  std::vector<int> particleVertexStart;  // #P + 1: particle i's vertices are particleVertex[start[i], start[i+1])
+  std::vector<int> particleVertex;       // #S: the vertices by parent particle, ascending within one
+  std::vector<Mat3> meanRotation;   // per slot, this step: its particle's cluster rotations summed, re-orthonormalised
 };
 
 struct FractureState {
@@ -89,9 +90,10 @@ struct FractureState {
 // Tests every cluster, splits the most stretched one (and all past the deformation limit) with the
 // clusters overlapping it, and divides the pieces they own. Updates the state's clusters.
 // Detection runs on `tasks` (clusters are independent; the candidates are then ordered serially, so
-// the result does not depend on the thread count); splitting is serial.
+// the result does not depend on the thread count); splitting is serial. relativeTaken: the step's last
+// pass has filled FractureState::relative (fracture_inputs.h).
 void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
-                    TaskSystem& tasks = serialTaskSystem());
+                    TaskSystem& tasks = serialTaskSystem(), bool relativeTaken = false);
 
 // Makes sure the piece geometry exists and its topology matches the clusters.
 void ensureGeometry(BodyState& s, const BodyAsset& asset);
@@ -107,7 +109,9 @@ void ensureSurfaceTopology(BodyState& s, const BodyAsset& asset);
 
 // Recomputes surface positions and normals from the particles (eq. 2: x_parent + R̄ u⁰, R̄ the
 // re-orthonormalised mean rotation of the parent's clusters). Mean rotations and positions run on
-// `tasks`; the result does not depend on the thread count.
-void updateSurface(BodyState& s, const BodyAsset& asset, TaskSystem& tasks = serialTaskSystem());
+// `tasks`; the result does not depend on the thread count. positionsTaken: the step's last pass has
+// placed them (fracture_inputs.h), kept unless the topology changed since.
+void updateSurface(BodyState& s, const BodyAsset& asset, TaskSystem& tasks = serialTaskSystem(),
+                   bool positionsTaken = false);
 
 }  // namespace cleave

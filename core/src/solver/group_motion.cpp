@@ -236,20 +236,22 @@ void measureMomentaLoss(const std::vector<int>& group, int groupCount, const std
 }
 
 void restoreMomenta(int begin, int end, const std::vector<int>& group, const GroupMotion& motion, double maxSpeed,
-                    const Vec3& origin, const std::vector<Vec3>& x, std::vector<Vec3>& v) {
+                    const Vec3& origin, const std::vector<Vec3>& x, const std::vector<Vec3>& vIn,
+                    std::vector<Vec3>& vOut) {
   const GroupSums& after = motion.after;
   for (int i = begin; i < end;) {
     const int g = group[i];
     if (motion.held[g]) {
+      vOut[i] = vIn[i];
       ++i;
       continue;
     }
     const Vec3 dv = after.velocity[g], dw = after.angular[g], c = after.centre[g];  // once per run (v could alias them)
     for (; i < end && group[i] == g; ++i) {
-      Vec3 vi = v[i] + dv + dw.cross((x[i] - origin) - c);
+      Vec3 vi = vIn[i] + dv + dw.cross((x[i] - origin) - c);
       const double speed2 = vi.squaredNorm();
       if (speed2 > maxSpeed * maxSpeed) vi *= maxSpeed / std::sqrt(speed2);
-      v[i] = vi;
+      vOut[i] = vi;
     }
   }
 }

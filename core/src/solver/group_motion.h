@@ -92,9 +92,11 @@ void measureMomentaLoss(const std::vector<int>& group, int groupCount, const std
                         std::span<const int> impulseParticle, std::span<const Vec3> impulse,
                         std::span<const double> rolling, GroupMotion& motion);
 
-// Particles [begin, end) of groups not held, after measureMomentaLoss: v += Δv̄ + Δω × (x − o − c), speeds
-// clamped to maxSpeed again (per particle: any split of the range gives the same bits).
+// Particles [begin, end), after measureMomentaLoss: vOut = vIn + Δv̄ + Δω × (x − o − c) for groups not held,
+// speeds clamped to maxSpeed again, vOut = vIn for held ones (per particle: any split of the range gives the
+// same bits; vOut may be vIn).
 void restoreMomenta(int begin, int end, const std::vector<int>& group, const GroupMotion& motion, double maxSpeed,
-                    const Vec3& origin, const std::vector<Vec3>& x, std::vector<Vec3>& v);
+                    const Vec3& origin, const std::vector<Vec3>& x, const std::vector<Vec3>& vIn,
+                    std::vector<Vec3>& vOut);
 
 }  // namespace cleave

@@ -455,15 +455,16 @@ void clusterDeformationsBySums(int c0, int n, const Clusters& clusters, const Cl
 }
 
 void updateVelocities(int begin, int end, double h, double damping, double maxSpeed, const Vec3& origin,
-                      std::vector<Vec3>& x, const std::vector<Vec3>& p, std::vector<Vec3>& v) {
+                      const std::vector<Vec3>& x, const std::vector<Vec3>& p, std::vector<Vec3>& xOut,
+                      std::vector<Vec3>& vOut) {
   const double decay = damping > 0 ? std::exp(-damping * h) : 1.0;
   for (int i = begin; i < end; ++i) {
     Vec3 vi = (p[i] - (x[i] - origin)) / h;
     if (damping > 0) vi *= decay;
     const double speed2 = vi.squaredNorm();
     if (speed2 > maxSpeed * maxSpeed) vi *= maxSpeed / std::sqrt(speed2);
-    v[i] = vi;
-    x[i] = p[i] + origin;
+    vOut[i] = vi;
+    xOut[i] = p[i] + origin;
   }
 }
 

@@ -86,8 +86,10 @@ bool clusterDeformationBySums(int c, const Clusters& clusters, const ClusterRest
 void clusterDeformationsBySums(int c0, int n, const Clusters& clusters, const ClusterRest& rest,
                                const std::vector<Vec3>& p, Mat3* f, bool* used);
 
-// With p relative to origin o: v = (p − (x − o))/h · exp(−d·h), clamped to maxSpeed; x = p + o.
+// With p relative to origin o: vOut = (p − (x − o))/h · exp(−d·h), clamped to maxSpeed; xOut = p + o.
+// xOut may be x or p, vOut v (each index is read before it is written).
 void updateVelocities(int begin, int end, double h, double damping, double maxSpeed, const Vec3& origin,
-                      std::vector<Vec3>& x, const std::vector<Vec3>& p, std::vector<Vec3>& v);
+                      const std::vector<Vec3>& x, const std::vector<Vec3>& p, std::vector<Vec3>& xOut,
+                      std::vector<Vec3>& vOut);
 
 }  // namespace cleave

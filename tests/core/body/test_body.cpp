@@ -596,7 +596,7 @@ TEST(Body, StepRunsTheConfiguredNumberOfPasses) {
                     settings.quaternionIterations, r.warmRotation, &r.rotation, r.centre, frame);
       moveTowardGoals(0, n, r.memberships, frame, rest, restRef, settings.stiffness, r.held, r.p);
     }
-    updateVelocities(0, n, dt, settings.linearDamping, settings.maxSpeed, origin, r.x, r.p, r.v);
+    updateVelocities(0, n, dt, settings.linearDamping, settings.maxSpeed, origin, r.x, r.p, r.x, r.v);
     double worstX = 0, worstV = 0, moved = 0;
     for (int i = 0; i < n; ++i) {
       worstX = std::max(worstX, (body.positions()[i] - r.x[i]).norm());
