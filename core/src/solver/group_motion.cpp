@@ -30,9 +30,10 @@ Mat3 cross(const Vec3& w) {
 
 // GroupSums for positions r(i) and velocities u(i), in two passes (the centres first, then the moments
 // about them: their rounding scales with the group's size, not with its distance from the origin).
+// Groups marked in `held` are skipped (their sums stay zero): no step of the rigid motion reads them.
 template <class R, class U>
-void sumGroups(const std::vector<int>& group, int groupCount, const std::vector<double>& mass, const R& r,
-               const U& u, GroupSums& out) {
+void sumGroups(const std::vector<int>& group, int groupCount, const std::vector<double>& mass,
+               const std::vector<std::uint8_t>& held, const R& r, const U& u, GroupSums& out) {
   out.mass.assign(groupCount, 0.0);
   out.centre.assign(groupCount, Vec3::Zero());
   out.velocity.assign(groupCount, Vec3::Zero());
@@ -41,7 +42,14 @@ void sumGroups(const std::vector<int>& group, int groupCount, const std::vector<
   // A run of one group's particles (a group's particles are mostly contiguous) sums into locals,
   // loaded at its start and stored at its end: the same adds in the same order, kept in registers.
   const int n = static_cast<int>(group.size());
+  auto skipRun = [&](int& i) {  // past a held group's run: true if it was one
+    const int g = group[i];
+    if (!held[g]) return false;
+    while (i < n && group[i] == g) ++i;
+    return true;
+  };
   for (int i = 0; i < n;) {
+    if (skipRun(i)) continue;
     const int g = group[i];
     double m = out.mass[g];
     Vec3 centre = out.centre[g], velocity = out.velocity[g];
@@ -60,6 +68,7 @@ void sumGroups(const std::vector<int>& group, int groupCount, const std::vector<
     out.velocity[g] *= inv;
   }
   for (int i = 0; i < n;) {
+    if (skipRun(i)) continue;
     const int g = group[i];
     const Vec3 centre = out.centre[g], velocity = out.velocity[g];
     Vec3 angular = out.angular[g];
@@ -114,12 +123,12 @@ void measureGroupMotion(const std::vector<int>& group, int groupCount, const std
                         const std::vector<std::uint8_t>& heldParticle, const Vec3& origin, const std::vector<Vec3>& x,
                         const std::vector<Vec3>& p, double h, GroupMotion& motion) {
   const double invH = 1.0 / h;
-  sumGroups(
-      group, groupCount, mass, [&](int i) -> Vec3 { return x[i] - origin; },
-      [&](int i) -> Vec3 { return (p[i] - (x[i] - origin)) * invH; }, motion.predicted);
   motion.held.assign(groupCount, 0);
   for (int i = 0; i < static_cast<int>(group.size()); ++i)
     if (heldParticle[i]) motion.held[group[i]] = 1;
+  sumGroups(
+      group, groupCount, mass, motion.held, [&](int i) -> Vec3 { return x[i] - origin; },
+      [&](int i) -> Vec3 { return (p[i] - (x[i] - origin)) * invH; }, motion.predicted);
   motion.spin.assign(groupCount, Vec3::Zero());
   motion.rotation.assign(groupCount, Mat3::Identity());
   for (int g = 0; g < groupCount; ++g) {
@@ -202,8 +211,8 @@ void measureMomentaLoss(const std::vector<int>& group, int groupCount, const std
   const GroupSums& before = motion.predicted;
   GroupSums& after = motion.after;
   sumGroups(
-      group, groupCount, mass, [&](int i) -> Vec3 { return x[i] - origin; }, [&](int i) -> Vec3 { return v[i]; },
-      after);
+      group, groupCount, mass, motion.held, [&](int i) -> Vec3 { return x[i] - origin; },
+      [&](int i) -> Vec3 { return v[i]; }, after);
   // The contacts' impulses per group, in the order given (serial: no thread changes the sums).
   std::vector<Vec3>& linear = motion.contactLinear;
   std::vector<Vec3>& angular = motion.contactAngular;
@@ -215,6 +224,7 @@ void measureMomentaLoss(const std::vector<int>& group, int groupCount, const std
     if (impulse[k].isZero()) continue;
     const int i = impulseParticle[k];
     const int g = group[i];
+    if (motion.held[g]) continue;  // gets nothing back
     linear[g] += impulse[k];
     angular[g] += ((x[i] - origin) - after.centre[g]).cross(impulse[k]);
     budget[g] += rolling[k];

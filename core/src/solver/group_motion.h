@@ -38,7 +38,8 @@ namespace cleave {
 
 // Sums over each group's particles (#G each), positions relative to the step's origin: mass, centre
 // of mass, mean velocity, and about those the angular momentum and the second moment
-// Σ m (x − c)(x − c)ᵀ (the inertia tensor is its trace·I minus it).
+// Σ m (x − c)(x − c)ᵀ (the inertia tensor is its trace·I minus it). Zero for a held group: it gets no
+// rigid treatment, so nothing reads them (a pinned body skips the two serial sums of its step).
 struct GroupSums {
   std::vector<double> mass;    // kg
   std::vector<Vec3> centre;    // m
