@@ -72,7 +72,7 @@ class Body {
   // (0-based) with the impulse each contact gave its particle in it (N·s, in the contacts' order), it
   // returns the contacts of substep k + 1 (after the last: unused), e.g. with each obstacle moved on
   // by its velocity and the pushes so far. They must be as many as given (else the body is frozen
-  // there, with an error) and are checked again as the step's own.
+  // there, with an error) and are checked again as the step's own. It may read the body, not change it.
   using SubstepContacts = std::function<std::span<const ParticleContact>(int substep, std::span<const Vec3> impulses)>;
   Result<void> step(double dt, std::span<const ParticleContact> contacts, const SubstepContacts& afterSubstep,
                     TaskSystem& tasks = serialTaskSystem());

@@ -317,7 +317,8 @@ Result<void> Body::step(double dt, std::span<const ParticleContact> contacts, co
   // What the fracture pass reads per particle, taken by the last substep's last pass (fracture_inputs.h).
   FractureInputs inputs = planFractureInputs(s, settings_);
   for (int k = 0; k < substeps; ++k) {
-    if (!advance(s, *asset_, settings_, h, k + 1 == substeps, contacts, tasks, k + 1 == substeps && inputs.relative ? &inputs : nullptr)) {
+    FractureInputs* taken = k + 1 == substeps && inputs.relative ? &inputs : nullptr;
+    if (!advance(s, *asset_, settings_, h, k + 1 == substeps, contacts, tasks, taken)) {
       freeze();
       return Error{"Body::step: the state turned non-finite or out of bounds at step " +
                    std::to_string(s.stepCount + 1) + "; the step was undone and the body frozen"};
