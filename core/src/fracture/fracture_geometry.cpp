@@ -5,6 +5,7 @@
 #include <limits>
 #include <numeric>
 
+#include "array_room.h"
 #include "cleave/tet_mesh.h"
 #include "fracture_topology_util.h"
 #include "pinch_split.h"
@@ -103,7 +104,7 @@ void FractureGeometry::updateFaceNeighbours(const std::vector<int>& touched) {
   // its neighbour's side is skipped (the same faces, so the same pairing).
   std::vector<std::uint8_t>& isTouched = scratch.pieceMark;
   std::vector<int>& position = scratch.piecePosition;
-  isTouched.assign(pieces.size(), 0);
+  assignGrowing(isTouched, pieces.size(), std::uint8_t{0});
   position.resize(pieces.size());
   for (size_t j = 0; j < touched.size(); ++j) {
     isTouched[touched[j]] = 1;
@@ -169,16 +170,16 @@ void FractureGeometry::reserveGrowth(double headroom) {
   grow(c.raw.anchor, np);
   grow(c.hasParticle, np);
   TopologyScratch& t = scratch;
-  for (auto* v : {&t.closed, &t.pinched, &t.emitted}) grow(*v, nf);
-  grow(t.edgeShared, 3 * nf);
+  for (auto* v : {&t.closed, &t.faceLogged}) grow(*v, nf);
   for (auto* v : {&t.hasParticle, &t.rootHasParticle, &t.pieceMark}) grow(*v, np);
-  for (auto* v : {&t.candidatePair, &t.slots, &t.rootVertex}) grow(*v, nf);
+  for (auto* v : {&t.candidatePair, &t.rootVertex}) grow(*v, nf);
   grow(t.faceMark, nf);
   for (auto* v : {&t.joined, &t.adopt, &t.fragments, &t.rootFragment, &t.previousFragment, &t.piecePosition}) grow(*v, np);
   grow(t.parentDistance, room(vertexNode.size()));
   grow(t.nodeDistance, nn);
   grow(t.nodeKnown, nn);
   grow(t.nodeMark, nn);
+  grow(t.nodeLogged, nn);
   grow(t.pairs.glued, 2 * np);  // about two closed pairs per piece
   grow(t.pairs.single, room(surfaceTriangles.size()));
 }
@@ -205,8 +206,8 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
   };
   std::vector<double>& d = scratch.nodeDistance;
   std::vector<std::uint8_t>& known = scratch.nodeKnown;
-  d.assign(nodeRest.size(), std::numeric_limits<double>::quiet_NaN());
-  known.assign(nodeRest.size(), 0);
+  assignGrowing(d, nodeRest.size(), std::numeric_limits<double>::quiet_NaN());
+  assignGrowing(known, nodeRest.size(), std::uint8_t{0});
   auto nodeDist = [&](int n) {
     if (!known[n]) {
       if (n < particleCount) {
@@ -338,7 +339,7 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
   std::vector<int> closure, shared;
   {
     std::vector<std::uint8_t>& mark = scratch.pieceMark;
-    mark.assign(pieces.size(), 0);
+    assignGrowing(mark, pieces.size(), std::uint8_t{0});
     for (int p : queue) mark[p] = 1;
     for (const auto& [a, b] : cutEdges) {
       shared.clear();
@@ -556,18 +557,22 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   // Classify and emit; where a crack face inside a group pinches the surface, hold it closed (rounds);
   // a pinch on faces between groups (a piece of one group wedged between pieces of another around an
   // edge) is split per sheet after the numbering.
-  std::vector<std::uint8_t>& pinched = scratch.pinched;
+  // The surface state is worked on in the cache's own arrays: the rounds log what they change
+  // (`undo`) and it is put back at the end, so the cache again holds the state before the rounds
+  // (copying the whole arrays per call cost more: 9 bytes a face).
+  std::vector<std::uint8_t>& pinched = cache.pinched;
   std::vector<std::uint8_t>& heldClosed = scratch.heldClosed;
-  std::vector<std::uint8_t>& emittedFlag = scratch.emitted;  // swapped with the cache's
-  std::vector<std::uint8_t>& edgeShared = scratch.edgeShared;  // swapped with the cache's
+  std::vector<std::uint8_t>& emittedFlag = cache.emitted;
+  std::vector<std::uint8_t>& edgeShared = cache.edgeShared;
   std::vector<int>& candidatePair = scratch.candidatePair;  // per face: its open pair, −1 unmatched, −2 not a candidate
   long pinchedCount = 0;
   bool any = false;
   // Corner slots joined through closed faces; each round only adds the faces it holds closed
   // (vertex classes depend on the unions made, not their order). A surface vertex is a class of
   // slots, named here by its DSU root; vertex ids are numbered once, after the rounds.
-  // The warm path takes the cached classes, the cold one starts from singletons.
-  Dsu slots(scratch.slots, 0);
+  // The warm path takes the cached classes, the cold one starts from singletons; both in the cache's
+  // array, whose entries the rounds change are logged and put back at the end.
+  Dsu slots(cache.slotClass, Dsu::keep);
   auto glue = [&](size_t a, size_t b) {
     const int pa = static_cast<int>(a / 4), pb = static_cast<int>(b / 4);
     for (int n : faceKey(a)) slots.unite(pa * 4 + cornerOf(pieces[pa], n), pb * 4 + cornerOf(pieces[pb], n));
@@ -580,14 +585,14 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   heldClosed.assign(pairs.open.size(), 0);
   // Faces closed by the classification; nodes where that changed since the cached state.
   std::vector<std::uint8_t>& closed = scratch.closed;
-  closed.assign(nf, 0);
+  assignGrowing(closed, nf, std::uint8_t{0});
   for (const auto& [a, b] : pairs.glued) closed[a] = closed[b] = 1;
   std::vector<int> changedNodes;
   if (warm) {
     // Distinct by a mark per node, then sorted: the cut lists every node of each piece it replaced
     // (5k–12k entries for 108–326 nodes in the 1-ring pull; sorting them all took 0.12–0.37 ms a cut).
     std::vector<std::uint8_t>& listed = scratch.nodeMark;
-    listed.assign(nodeRest.size(), 0);
+    assignGrowing(listed, nodeRest.size(), std::uint8_t{0});
     auto list = [&](int n) {
       if (!listed[n]) {
         listed[n] = 1;
@@ -630,18 +635,16 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
         cache.slotClass[around[j] * 4 + cornerOf(pieces[around[j]], n)] = around[r] * 4 + cornerOf(pieces[around[r]], n);
       }
     }
-    slots.parent = cache.slotClass;
   } else {
     slots.reset(nf);
     for (const auto& [a, b] : pairs.glued) glue(a, b);
-    cache.slotClass.resize(nf);
-    for (size_t i = 0; i < nf; ++i) cache.slotClass[i] = slots.find(static_cast<int>(i));  // the lowest slot
+    for (size_t i = 0; i < nf; ++i) slots.parent[i] = slots.find(static_cast<int>(i));  // the lowest slot
   }
   cache.closed.swap(closed);  // closed is not read again this pass (scratch: assigned before use)
   cache.changedPieces.clear();
   cache.changedNodes.clear();
   // Surface-face candidates: unmatched faces (always emitted) and both faces of each open pair.
-  candidatePair.assign(nf, -2);
+  assignGrowing(candidatePair, nf, -2);
   for (size_t i : pairs.single) candidatePair[i] = -1;
   for (size_t k = 0; k < pairs.open.size(); ++k)
     candidatePair[pairs.open[k].first] = candidatePair[pairs.open[k].second] = static_cast<int>(k);
@@ -650,9 +653,35 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     const auto& corner = kTetFace[i % 4];
     return Tri{slots.find(base + corner[0]), slots.find(base + corner[1]), slots.find(base + corner[2])};
   };
+  // In the rounds, each face's state (emitted, pinched, edges shared) and each node's slot classes are
+  // logged before they first change, and put back after the pass.
+  bool logging = false;
+  std::vector<FaceStateUndo>& undoFaces = scratch.undoFaces;
+  std::vector<std::pair<int, int>>& undoSlots = scratch.undoSlots;
+  std::vector<std::uint8_t>& faceLogged = scratch.faceLogged;  // all 0 between calls
+  std::vector<std::uint8_t>& nodeLogged = scratch.nodeLogged;
+  undoFaces.clear();
+  undoSlots.clear();
+  faceLogged.resize(nf, 0);
+  nodeLogged.resize(nodeRest.size(), 0);
+  auto logFace = [&](size_t i) {
+    if (!logging || faceLogged[i]) return;
+    faceLogged[i] = 1;
+    undoFaces.push_back({i, emittedFlag[i], pinched[i], {edgeShared[3 * i], edgeShared[3 * i + 1], edgeShared[3 * i + 2]}});
+  };
+  auto logNode = [&](int n) {  // a class holds slots of one node: unions and finds change only those
+    if (nodeLogged[n]) return;
+    nodeLogged[n] = 1;
+    for (int q : nodePieces[n]) {
+      const int s = 4 * q + cornerOf(pieces[q], n);
+      undoSlots.emplace_back(s, slots.parent[s]);
+    }
+  };
   // Both faces of an open pair are emitted unless held closed or every vertex is still shared (the
   // two faces coincide and cancel).
   auto evaluatePair = [&](size_t k) {
+    logFace(pairs.open[k].first);
+    logFace(pairs.open[k].second);
     std::uint8_t on = 0;
     if (!heldClosed[k]) {
       Tri ta = rootVerts(pairs.open[k].first), tb = rootVerts(pairs.open[k].second);
@@ -695,6 +724,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
           if (pieces[q][g] != n && mark[i] != stamp) {
             mark[i] = stamp;
             touchedFaces.push_back(i);
+            logFace(i);
           }
         }
     touchedEdges.clear();
@@ -743,6 +773,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
             if ((x == u && y == w) || (x == w && y == u)) break;
             ++k;
           }
+          logFace(i);
           edgeShared[3 * i + k] = 0;
           if (emittedFlag[i])
             directed.push_back({{slots.find(q * 4 + kTetFace[g][k]), slots.find(q * 4 + kTetFace[g][(k + 1) % 3])}, 3 * i + k});
@@ -762,9 +793,6 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
         // The cached state before the rounds, re-derived where the classes or the faces changed.
         // The pinched flags and their count too: updateAround re-derives them at every face whose
         // emitted flag or edges it re-derives (new faces start unemitted, unshared and unpinched).
-        emittedFlag.swap(cache.emitted);
-        edgeShared.swap(cache.edgeShared);
-        pinched.swap(cache.pinched);
         emittedFlag.resize(nf, 0);
         edgeShared.resize(nf * 3, 0);
         pinched.resize(nf, 0);
@@ -788,11 +816,9 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
         pinchedCount = 0;
         for (size_t i = 0; i < nf; ++i) setPinched(i);
       }
-      cache.emitted = emittedFlag;
-      cache.edgeShared = edgeShared;
-      cache.pinched = pinched;
       cache.pinchedCount = pinchedCount;
       cache.valid = true;
+      logging = true;
     } else {
       // Only slots at the nodes of the faces just held closed changed class.
       touchedNodes.clear();
@@ -811,6 +837,8 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
         heldClosed[k] = 1;  // pieces of different groups never glue again
         newlyHeld.push_back(k);
       }
+    for (size_t k : newlyHeld)
+      for (int corner : kTetFace[pairs.open[k].first % 4]) logNode(pieces[pairs.open[k].first / 4][corner]);
     for (size_t k : newlyHeld) glue(pairs.open[k].first, pairs.open[k].second);
     if (newlyHeld.empty()) break;
   }
@@ -841,6 +869,17 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   pinchVerticesSplit = static_cast<int>(vertexNode.size() - unsplit);
   labelFragments(*this, pairs, heldClosed, &scratch.joined);
   emitSurfaceFaces(*this, emittedFlag);
+  // The cache back to the state before the rounds.
+  for (const FaceStateUndo& u : undoFaces) {
+    emittedFlag[u.face] = u.emitted;
+    pinched[u.face] = u.pinched;
+    for (int k = 0; k < 3; ++k) edgeShared[3 * u.face + k] = u.edgeShared[k];
+    faceLogged[u.face] = 0;
+  }
+  for (const auto& [s, parent] : undoSlots) {
+    slots.parent[s] = parent;
+    nodeLogged[pieces[s / 4][s % 4]] = 0;
+  }
 }
 
 }  // namespace cleave

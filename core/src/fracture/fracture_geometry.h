@@ -55,6 +55,13 @@ struct RawPairCache {
 };
 constexpr std::uint8_t kRawGlued = 1, kRawOpen = 2, kRawApart = 3;
 
+// One face's surface state before a pinch round changed it (rebuildTopology puts it back after the pass).
+struct FaceStateUndo {
+  size_t face;
+  std::uint8_t emitted, pinched;
+  std::array<std::uint8_t, 3> edgeShared;
+};
+
 // Working storage of cutByPlane and the topology pass, kept between calls so that a fracture step does not allocate
 // (and first-touch) its per-face and per-piece arrays afresh: every fresh page costs a page fault when first
 // written, a reused one none. Holds no state: every array is overwritten before it is read.
@@ -62,21 +69,26 @@ struct TopologyScratch {
   FacePairs pairs;
   std::vector<std::pair<size_t, size_t>> stillOpen;  // the slit rule's open pairs that stay open
   std::vector<std::uint8_t> stillApart;              // and their openApart flags
-  std::vector<std::uint8_t> closed, heldClosed, pinched, emitted, edgeShared, hasParticle, rootHasParticle, wasEmitted;
-  std::vector<int> candidatePair, slots, joined, adopt, rootVertex, fragments, rootFragment, previousFragment, piecePosition;
+  std::vector<std::uint8_t> closed, heldClosed, hasParticle, rootHasParticle, wasEmitted;
+  std::vector<int> candidatePair, joined, adopt, rootVertex, fragments, rootFragment, previousFragment, piecePosition;
   std::vector<double> parentDistance;
   std::vector<std::uint32_t> faceMark;  // faceMark[i] == faceMarkStamp: face i already listed
   std::vector<std::uint8_t> nodeMark;   // node already listed as changed
   std::vector<std::uint8_t> particleChanged;  // classifyFacePairs': particles whose clusters or group changed
   std::vector<int> clusterOffsets, clusterParticles, clusterThen;  // and the clusters now, each's match then
-  std::vector<int> stalePieces;                 // classifyFacePairs' pieces to classify again
+  std::vector<int> stalePieces, crackStalePieces;  // classifyFacePairs' pieces to classify again (at crack faces)
   std::vector<size_t> involvedFaces;            // their faces and those faces' partners, ascending
   std::vector<std::uint64_t> involvedMark;      // the same as one bit per face
-  FacePairs inserted, patched;                  // their pairs classified afresh; the patched lists
+  FacePairs inserted;                           // their pairs classified afresh
   // updateSurfaceVertices': the nodes and slots re-derived, each slot's new vertex, the new arrays
   std::vector<int> redoNodes, redoVertex, newVertexNode, newVertexParent, newVertexHead, pinchNodes, numberNodes;
   std::vector<std::pair<int, int>> redoSlots, redoClasses;
   std::vector<Vec3> newVertexOffset;
+  // rebuildTopology's log of the pinch rounds' changes to the cached surface state (see FaceStateUndo),
+  // as (slot, its class before) for the slot classes; faces and nodes logged (all 0 between calls)
+  std::vector<FaceStateUndo> undoFaces;
+  std::vector<std::pair<int, int>> undoSlots;
+  std::vector<std::uint8_t> faceLogged, nodeLogged;
   std::uint32_t faceMarkStamp = 0;
   // cutByPlane's
   std::vector<double> nodeDistance;

@@ -6,6 +6,7 @@
 #include <bit>
 #include <limits>
 
+#include "array_room.h"
 #include "fracture_topology_util.h"
 
 namespace cleave::fracture_detail {
@@ -25,8 +26,32 @@ void clusterParticles(const ParticleMemberships& m, std::vector<int>& offsets, s
     for (int e = m.offsets[i]; e < m.offsets[i + 1]; ++e) particles[fill[m.cluster[e]]++] = static_cast<int>(i);
 }
 
-// Marks the particles whose clusters, each taken as its set of particles, differ from those the cache
-// saw. A split renumbers the clusters after it (its children replace their parent in place), so clusters
+// A particle's change since the cache saw it: its group (every pair of its pieces can change kind), or
+// only its clusters (only crack pairs can: the others' kind depends on the groups alone).
+constexpr std::uint8_t kGroupChanged = 2, kClustersChanged = 1;
+
+// Marks (kGroupChanged) the particles whose group changed as a partition, not as an id: groups are
+// numbered by their lowest particle, so one group's split renumbers every group after it. Each group
+// then is matched to the group its lowest particle is in now, and only the first group matched to a
+// new group keeps it; a particle is marked unless it is in the match of its group then. Two unmarked
+// particles are then in one group now exactly when they were then (the match is one-to-one).
+void markRegroupedParticles(const std::vector<int>& group, const std::vector<int>& groupThen,
+                            std::vector<std::uint8_t>& changed) {
+  int groups = 0, groupsThen = 0;
+  for (int g : group) groups = std::max(groups, g + 1);
+  for (int g : groupThen) groupsThen = std::max(groupsThen, g + 1);
+  std::vector<int> match(static_cast<size_t>(groupsThen), -1), claimedBy(static_cast<size_t>(groups), -1);
+  for (size_t i = 0; i < group.size(); ++i)
+    if (int& m = match[groupThen[i]]; m < 0) {  // particle i is its group's lowest: particles ascend
+      m = group[i];
+      if (claimedBy[m] < 0) claimedBy[m] = groupThen[i];
+    }
+  for (size_t i = 0; i < group.size(); ++i)
+    if (match[groupThen[i]] != group[i] || claimedBy[group[i]] != groupThen[i]) changed[i] = kGroupChanged;
+}
+
+// Marks the particles whose group (markRegroupedParticles), or whose clusters (each taken as its set of
+// particles), differ from those the cache saw (kGroupChanged, kClustersChanged). A split renumbers the clusters after it (its children replace their parent in place), so clusters
 // are matched by content, walking both tables in order: only clusters of the same particles match, and
 // one left unmatched counts as new (which only marks more particles).
 void markChangedParticles(const ParticleMemberships& m, const std::vector<int>* particleGroup, const RawPairCache& raw,
@@ -54,46 +79,56 @@ void markChangedParticles(const ParticleMemberships& m, const std::vector<int>* 
   }
   const size_t particles = m.offsets.size() - 1;
   scratch.particleChanged.assign(particles, 0);
+  if (particleGroup) markRegroupedParticles(*particleGroup, raw.group, scratch.particleChanged);
   for (size_t i = 0; i < particles; ++i) {
-    bool changed = particleGroup && (*particleGroup)[i] != raw.group[i];
+    if (scratch.particleChanged[i] == kGroupChanged) continue;
     const int e0 = m.offsets[i], e1 = m.offsets[i + 1], f0 = raw.memberOffsets[i], f1 = raw.memberOffsets[i + 1];
-    changed |= e1 - e0 != f1 - f0;
+    bool changed = e1 - e0 != f1 - f0;
     for (int k = 0; !changed && k < e1 - e0; ++k) changed = then[m.cluster[e0 + k]] != raw.memberClusters[f0 + k];
-    scratch.particleChanged[i] = changed;
+    scratch.particleChanged[i] = changed ? kClustersChanged : 0;
   }
 }
 
-// Pieces to classify again above 1 / kPatchedPieceShare of all: classifyFacePairs classifies every face.
-constexpr size_t kPatchedPieceShare = 8;
+// Faces to classify again above 1 / kPatchedFaceShare of all: classifyFacePairs classifies every face.
+constexpr size_t kPatchedFaceShare = 8;
 
-// Copies `list` (ascending by key) into `out` without its entries whose key is marked in `mark` (one
-// bit per key), with `inserts` (ascending, each keyed by a marked key) in their place; `flags`, if
-// given, runs parallel to `list` (and `insertFlags` to `inserts`, `outFlags` to `out`). One linear
-// merge: a search per marked key cost more than this where a crack marks many.
+// Drops from `list` (ascending by key) its entries whose key is marked in `mark` (one bit per key) and
+// merges in `inserts` (ascending, each keyed by a marked key), in place; `flags`, if given, runs
+// parallel to `list` (and `insertFlags` to `inserts`). Linear: the kept entries are moved up, then the
+// inserts merged in from the back. In the list's own storage, which grows only by what the crack adds
+// (a second array written whole each call was fresh pages whenever it had to grow).
 template <class T, class KeyOf>
-void patchSorted(const std::vector<T>& list, const std::vector<std::uint64_t>& mark, const std::vector<T>& inserts,
-                 KeyOf keyOf, std::vector<T>& out, const std::vector<std::uint8_t>* flags = nullptr,
-                 const std::vector<std::uint8_t>* insertFlags = nullptr, std::vector<std::uint8_t>* outFlags = nullptr) {
-  out.resize(list.size() + inserts.size());
-  if (outFlags) outFlags->resize(out.size());
-  size_t n = 0, ins = 0;
-  for (size_t e = 0; e < list.size(); ++e) {
-    const size_t k = keyOf(list[e]);
-    for (; ins < inserts.size() && keyOf(inserts[ins]) < k; ++ins, ++n) {
-      out[n] = inserts[ins];
-      if (outFlags) (*outFlags)[n] = (*insertFlags)[ins];
+void patchSorted(std::vector<T>& list, const std::vector<std::uint64_t>& mark, const std::vector<T>& inserts,
+                 KeyOf keyOf, std::vector<std::uint8_t>* flags = nullptr,
+                 const std::vector<std::uint8_t>* insertFlags = nullptr) {
+  const auto marked = [&](const T& e) {
+    const size_t k = keyOf(e);
+    return ((mark[k / 64] >> (k % 64)) & 1) != 0;  // classified again
+  };
+  size_t kept = 0;
+  while (kept < list.size() && !marked(list[kept])) ++kept;
+  for (size_t e = kept; e < list.size(); ++e)
+    if (!marked(list[e])) {
+      list[kept] = list[e];
+      if (flags) (*flags)[kept] = (*flags)[e];
+      ++kept;
     }
-    if ((mark[k / 64] >> (k % 64)) & 1) continue;  // classified again
-    out[n] = list[e];
-    if (outFlags) (*outFlags)[n] = (*flags)[e];
-    ++n;
+  const size_t total = kept + inserts.size();
+  list.resize(total);  // keeps the first `kept`; grows geometrically
+  if (flags) flags->resize(total);
+  // Kept and inserted keys differ (an insert's key is marked), so the merge order is strict.
+  for (size_t i = kept, j = inserts.size(), n = total; j > 0;) {
+    --n;
+    if (i > 0 && keyOf(list[i - 1]) > keyOf(inserts[j - 1])) {
+      --i;
+      list[n] = list[i];
+      if (flags) (*flags)[n] = (*flags)[i];
+    } else {
+      --j;
+      list[n] = inserts[j];
+      if (flags) (*flags)[n] = (*insertFlags)[j];
+    }
   }
-  for (; ins < inserts.size(); ++ins, ++n) {
-    out[n] = inserts[ins];
-    if (outFlags) (*outFlags)[n] = (*insertFlags)[ins];
-  }
-  out.resize(n);
-  if (outFlags) outFlags->resize(n);
 }
 
 }  // namespace
@@ -141,29 +176,50 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
   for (int round = 0; round < 8; ++round) {
     // The pieces the lists cannot answer for, their faces and those faces' partners: every pair
     // whose faces, pieces or kind can have changed has one of these faces as its lower face (a face
-    // whose partner changed is the new partner of a listed piece's face).
+    // whose partner changed is the new partner of a listed piece's face). A piece whose anchor's
+    // clusters changed, and nothing else, is stale at its crack faces only (`crackStale`): only a crack
+    // pair's kind reads the clusters.
     std::vector<int>& stale = scratch.stalePieces;
+    std::vector<int>& crackStale = scratch.crackStalePieces;
     bool patch = false;
     if (reuse) {
       stale.clear();
+      crackStale.clear();
+      size_t staleFaces = 0;
       const size_t known = raw->anchor.size();
-      for (size_t p = 0; p < static_cast<size_t>(np); ++p)
-        if (p >= known || anchor[p] != raw->anchor[p] || particleChanged[anchor[p]]) stale.push_back(static_cast<int>(p));
-      if (round == 0) stale.insert(stale.end(), changedPieces.begin(), changedPieces.end());
-      // Past a share of the pieces, patching costs more than classifying every face (the same lists).
-      patch = stale.size() <= static_cast<size_t>(np) / kPatchedPieceShare;
+      for (size_t p = 0; p < static_cast<size_t>(np); ++p) {
+        if (p >= known || anchor[p] != raw->anchor[p] || particleChanged[anchor[p]] == kGroupChanged) {
+          stale.push_back(static_cast<int>(p));
+          staleFaces += 4;
+        } else if (particleChanged[anchor[p]] == kClustersChanged) {
+          const auto& tag = faceTag[p];
+          const size_t cracks = static_cast<size_t>(tag[0] == kFaceFracture) + (tag[1] == kFaceFracture) +
+                                (tag[2] == kFaceFracture) + (tag[3] == kFaceFracture);
+          if (cracks > 0) crackStale.push_back(static_cast<int>(p)), staleFaces += cracks;
+        }
+      }
+      if (round == 0) {
+        stale.insert(stale.end(), changedPieces.begin(), changedPieces.end());
+        staleFaces += 4 * changedPieces.size();
+      }
+      // Past a share of the faces, patching costs more than classifying every face (the same lists).
+      patch = staleFaces <= faceCount / kPatchedFaceShare;
     }
     if (patch) {
       // Marked per face, then read back in ascending order by 64 faces at a time (a sort of them cost
       // more than the face pass it replaces; cutByPlane lists a piece once per cut).
       std::vector<std::uint64_t>& mark = scratch.involvedMark;
       mark.assign((faceCount + 63) / 64, 0);
+      const auto markFace = [&](int p, int f) {
+        const size_t a = 4 * static_cast<size_t>(p) + f;
+        mark[a / 64] |= std::uint64_t{1} << (a % 64);
+        if (const int nb = faceNeighbour[p][f]; nb >= 0) mark[static_cast<size_t>(nb) / 64] |= std::uint64_t{1} << (nb % 64);
+      };
       for (int p : stale)
-        for (int f = 0; f < 4; ++f) {
-          const size_t a = 4 * static_cast<size_t>(p) + f;
-          mark[a / 64] |= std::uint64_t{1} << (a % 64);
-          if (const int nb = faceNeighbour[p][f]; nb >= 0) mark[static_cast<size_t>(nb) / 64] |= std::uint64_t{1} << (nb % 64);
-        }
+        for (int f = 0; f < 4; ++f) markFace(p, f);
+      for (int p : crackStale)
+        for (int f = 0; f < 4; ++f)
+          if (faceTag[p][f] == kFaceFracture) markFace(p, f);
       std::vector<size_t>& involved = scratch.involvedFaces;
       involved.clear();
       for (size_t w = 0; w < mark.size(); ++w)
@@ -176,19 +232,14 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
       in.single.clear();
       for (size_t a : involved) listFace(a, in);  // a pair is listed at its lower face, involved too
       FacePairs& lists = raw->lists;
-      FacePairs& out = scratch.patched;
       const auto pairKey = [](const std::pair<size_t, size_t>& e) { return e.first; };
-      patchSorted(lists.glued, mark, in.glued, pairKey, out.glued);
-      patchSorted(lists.open, mark, in.open, pairKey, out.open, &lists.openApart, &in.openApart, &out.openApart);
-      patchSorted(lists.single, mark, in.single, [](size_t e) { return e; }, out.single);
-      lists.glued.swap(out.glued);
-      lists.open.swap(out.open);
-      lists.openApart.swap(out.openApart);
-      lists.single.swap(out.single);
-      pairs.glued = lists.glued;
-      pairs.open = lists.open;
-      pairs.openApart = lists.openApart;
-      pairs.single = lists.single;
+      patchSorted(lists.glued, mark, in.glued, pairKey);
+      patchSorted(lists.open, mark, in.open, pairKey, &lists.openApart, &in.openApart);
+      patchSorted(lists.single, mark, in.single, [](size_t e) { return e; });
+      copyGrowing(pairs.glued, lists.glued);
+      copyGrowing(pairs.open, lists.open);
+      copyGrowing(pairs.openApart, lists.openApart);
+      copyGrowing(pairs.single, lists.single);
     } else {
       pairs.glued.clear();
       pairs.open.clear();
@@ -196,15 +247,15 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
       pairs.single.clear();
       for (size_t a = 0; a < faceCount; ++a) listFace(a, pairs);
       if (raw) {
-        raw->lists.glued = pairs.glued;
-        raw->lists.open = pairs.open;
-        raw->lists.openApart = pairs.openApart;
-        raw->lists.single = pairs.single;
+        copyGrowing(raw->lists.glued, pairs.glued);
+        copyGrowing(raw->lists.open, pairs.open);
+        copyGrowing(raw->lists.openApart, pairs.openApart);
+        copyGrowing(raw->lists.single, pairs.single);
       }
     }
     if (raw) {
       // Every pair touching a stale piece was classified afresh: the lists now answer for all of them.
-      raw->anchor.assign(anchor.begin(), anchor.end());
+      copyGrowing(raw->anchor, anchor);
       if (!reuse || round == 0) {
         raw->memberOffsets = memberships.offsets;
         raw->memberClusters = memberships.cluster;
@@ -243,10 +294,10 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
     pairs.open.swap(stillOpen);
     pairs.openApart.swap(stillApart);
     std::vector<std::uint8_t>& rootHasParticle = scratch.rootHasParticle;
-    rootHasParticle.assign(np, 0);
+    assignGrowing(rootHasParticle, static_cast<size_t>(np), std::uint8_t{0});
     for (int p = 0; p < np; ++p) rootHasParticle[joined.find(p)] |= hasParticle[p];
     std::vector<int>& adopt = scratch.adopt;  // orphan root → anchor to take
-    adopt.assign(np, -1);
+    assignGrowing(adopt, static_cast<size_t>(np), -1);
     bool orphans = false;
     for (const auto& [a, b] : pairs.open) {
       const int pa = static_cast<int>(a / 4), pb = static_cast<int>(b / 4);
@@ -381,7 +432,7 @@ void labelFragments(FractureGeometry& g, const FacePairs& pairs,
   // A lower-root union-find names each component by its lowest piece whatever the order of the
   // unions, so starting from the slit rule's (the same glued pairs) gives the same roots.
   Dsu frag(g.scratch.fragments, joinedByGlued ? 0 : static_cast<size_t>(np));
-  if (joinedByGlued) frag.parent = *joinedByGlued;
+  if (joinedByGlued) copyGrowing(frag.parent, *joinedByGlued);
   else
     for (const auto& [a, b] : pairs.glued) frag.unite(static_cast<int>(a / 4), static_cast<int>(b / 4));
   for (size_t k = 0; k < pairs.open.size(); ++k)
@@ -398,7 +449,7 @@ void labelFragments(FractureGeometry& g, const FacePairs& pairs,
   previous.resize(np, -1);
   const int previousCount = g.fragmentCount;
   std::vector<int>& rootFragment = g.scratch.rootFragment;
-  rootFragment.assign(np, -1);
+  assignGrowing(rootFragment, static_cast<size_t>(np), -1);
   std::vector<std::uint8_t> idTaken(previousCount, 0);
   std::vector<int> fresh;  // roots without an id, ascending
   int count = 0;

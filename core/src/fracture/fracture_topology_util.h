@@ -32,6 +32,8 @@ struct Dsu {
   std::vector<int>& parent;
   explicit Dsu(size_t n) : parent(own) { reset(n); }
   Dsu(std::vector<int>& storage, size_t n) : parent(storage) { reset(n); }
+  static constexpr struct Keep {} keep{};
+  Dsu(std::vector<int>& storage, Keep) : parent(storage) {}  // the parents already in storage
   Dsu(const Dsu&) = delete;
   Dsu& operator=(const Dsu&) = delete;
   void reset(size_t n) {
