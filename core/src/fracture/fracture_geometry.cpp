@@ -5,7 +5,6 @@
 #include <limits>
 #include <numeric>
 
-#include "array_room.h"
 #include "cleave/tet_mesh.h"
 #include "fracture_topology_util.h"
 #include "pinch_split.h"
@@ -104,7 +103,7 @@ void FractureGeometry::updateFaceNeighbours(const std::vector<int>& touched) {
   // its neighbour's side is skipped (the same faces, so the same pairing).
   std::vector<std::uint8_t>& isTouched = scratch.pieceMark;
   std::vector<int>& position = scratch.piecePosition;
-  assignGrowing(isTouched, pieces.size(), std::uint8_t{0});
+  isTouched.assign(pieces.size(), 0);
   position.resize(pieces.size());
   for (size_t j = 0; j < touched.size(); ++j) {
     isTouched[touched[j]] = 1;
@@ -206,8 +205,8 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
   };
   std::vector<double>& d = scratch.nodeDistance;
   std::vector<std::uint8_t>& known = scratch.nodeKnown;
-  assignGrowing(d, nodeRest.size(), std::numeric_limits<double>::quiet_NaN());
-  assignGrowing(known, nodeRest.size(), std::uint8_t{0});
+  d.assign(nodeRest.size(), std::numeric_limits<double>::quiet_NaN());
+  known.assign(nodeRest.size(), 0);
   auto nodeDist = [&](int n) {
     if (!known[n]) {
       if (n < particleCount) {
@@ -339,7 +338,7 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
   std::vector<int> closure, shared;
   {
     std::vector<std::uint8_t>& mark = scratch.pieceMark;
-    assignGrowing(mark, pieces.size(), std::uint8_t{0});
+    mark.assign(pieces.size(), 0);
     for (int p : queue) mark[p] = 1;
     for (const auto& [a, b] : cutEdges) {
       shared.clear();
@@ -557,9 +556,9 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   // Classify and emit; where a crack face inside a group pinches the surface, hold it closed (rounds);
   // a pinch on faces between groups (a piece of one group wedged between pieces of another around an
   // edge) is split per sheet after the numbering.
-  // The surface state is worked on in the cache's own arrays: the rounds log what they change
-  // (`undo`) and it is put back at the end, so the cache again holds the state before the rounds
-  // (copying the whole arrays per call cost more: 9 bytes a face).
+  // The surface state is worked on in the cache's own arrays: the rounds log what they change and it
+  // is put back at the end, so the cache again holds the state before the rounds (no copy of these
+  // arrays and of the slot classes per call: 9 bytes a face).
   std::vector<std::uint8_t>& pinched = cache.pinched;
   std::vector<std::uint8_t>& heldClosed = scratch.heldClosed;
   std::vector<std::uint8_t>& emittedFlag = cache.emitted;
@@ -585,14 +584,14 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   heldClosed.assign(pairs.open.size(), 0);
   // Faces closed by the classification; nodes where that changed since the cached state.
   std::vector<std::uint8_t>& closed = scratch.closed;
-  assignGrowing(closed, nf, std::uint8_t{0});
+  closed.assign(nf, 0);
   for (const auto& [a, b] : pairs.glued) closed[a] = closed[b] = 1;
   std::vector<int> changedNodes;
   if (warm) {
     // Distinct by a mark per node, then sorted: the cut lists every node of each piece it replaced
     // (5k–12k entries for 108–326 nodes in the 1-ring pull; sorting them all took 0.12–0.37 ms a cut).
     std::vector<std::uint8_t>& listed = scratch.nodeMark;
-    assignGrowing(listed, nodeRest.size(), std::uint8_t{0});
+    listed.assign(nodeRest.size(), 0);
     auto list = [&](int n) {
       if (!listed[n]) {
         listed[n] = 1;
@@ -644,7 +643,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   cache.changedPieces.clear();
   cache.changedNodes.clear();
   // Surface-face candidates: unmatched faces (always emitted) and both faces of each open pair.
-  assignGrowing(candidatePair, nf, -2);
+  candidatePair.assign(nf, -2);
   for (size_t i : pairs.single) candidatePair[i] = -1;
   for (size_t k = 0; k < pairs.open.size(); ++k)
     candidatePair[pairs.open[k].first] = candidatePair[pairs.open[k].second] = static_cast<int>(k);

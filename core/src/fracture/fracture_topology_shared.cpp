@@ -6,7 +6,6 @@
 #include <bit>
 #include <limits>
 
-#include "array_room.h"
 #include "fracture_topology_util.h"
 
 namespace cleave::fracture_detail {
@@ -51,9 +50,10 @@ void markRegroupedParticles(const std::vector<int>& group, const std::vector<int
 }
 
 // Marks the particles whose group (markRegroupedParticles), or whose clusters (each taken as its set of
-// particles), differ from those the cache saw (kGroupChanged, kClustersChanged). A split renumbers the clusters after it (its children replace their parent in place), so clusters
-// are matched by content, walking both tables in order: only clusters of the same particles match, and
-// one left unmatched counts as new (which only marks more particles).
+// particles), differ from those the cache saw (kGroupChanged, kClustersChanged). A split renumbers the
+// clusters after it (its children replace their parent in place), so clusters are matched by content,
+// walking both tables in order: only clusters of the same particles match, and one left unmatched counts
+// as new (which only marks more particles).
 void markChangedParticles(const ParticleMemberships& m, const std::vector<int>* particleGroup, const RawPairCache& raw,
                           TopologyScratch& scratch) {
   std::vector<int>& offsets = scratch.clusterOffsets;
@@ -236,10 +236,10 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
       patchSorted(lists.glued, mark, in.glued, pairKey);
       patchSorted(lists.open, mark, in.open, pairKey, &lists.openApart, &in.openApart);
       patchSorted(lists.single, mark, in.single, [](size_t e) { return e; });
-      copyGrowing(pairs.glued, lists.glued);
-      copyGrowing(pairs.open, lists.open);
-      copyGrowing(pairs.openApart, lists.openApart);
-      copyGrowing(pairs.single, lists.single);
+      pairs.glued = lists.glued;
+      pairs.open = lists.open;
+      pairs.openApart = lists.openApart;
+      pairs.single = lists.single;
     } else {
       pairs.glued.clear();
       pairs.open.clear();
@@ -247,15 +247,15 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
       pairs.single.clear();
       for (size_t a = 0; a < faceCount; ++a) listFace(a, pairs);
       if (raw) {
-        copyGrowing(raw->lists.glued, pairs.glued);
-        copyGrowing(raw->lists.open, pairs.open);
-        copyGrowing(raw->lists.openApart, pairs.openApart);
-        copyGrowing(raw->lists.single, pairs.single);
+        raw->lists.glued = pairs.glued;
+        raw->lists.open = pairs.open;
+        raw->lists.openApart = pairs.openApart;
+        raw->lists.single = pairs.single;
       }
     }
     if (raw) {
       // Every pair touching a stale piece was classified afresh: the lists now answer for all of them.
-      copyGrowing(raw->anchor, anchor);
+      raw->anchor.assign(anchor.begin(), anchor.end());
       if (!reuse || round == 0) {
         raw->memberOffsets = memberships.offsets;
         raw->memberClusters = memberships.cluster;
@@ -294,10 +294,10 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
     pairs.open.swap(stillOpen);
     pairs.openApart.swap(stillApart);
     std::vector<std::uint8_t>& rootHasParticle = scratch.rootHasParticle;
-    assignGrowing(rootHasParticle, static_cast<size_t>(np), std::uint8_t{0});
+    rootHasParticle.assign(np, 0);
     for (int p = 0; p < np; ++p) rootHasParticle[joined.find(p)] |= hasParticle[p];
     std::vector<int>& adopt = scratch.adopt;  // orphan root → anchor to take
-    assignGrowing(adopt, static_cast<size_t>(np), -1);
+    adopt.assign(np, -1);
     bool orphans = false;
     for (const auto& [a, b] : pairs.open) {
       const int pa = static_cast<int>(a / 4), pb = static_cast<int>(b / 4);
@@ -432,7 +432,7 @@ void labelFragments(FractureGeometry& g, const FacePairs& pairs,
   // A lower-root union-find names each component by its lowest piece whatever the order of the
   // unions, so starting from the slit rule's (the same glued pairs) gives the same roots.
   Dsu frag(g.scratch.fragments, joinedByGlued ? 0 : static_cast<size_t>(np));
-  if (joinedByGlued) copyGrowing(frag.parent, *joinedByGlued);
+  if (joinedByGlued) frag.parent = *joinedByGlued;
   else
     for (const auto& [a, b] : pairs.glued) frag.unite(static_cast<int>(a / 4), static_cast<int>(b / 4));
   for (size_t k = 0; k < pairs.open.size(); ++k)
@@ -449,7 +449,7 @@ void labelFragments(FractureGeometry& g, const FacePairs& pairs,
   previous.resize(np, -1);
   const int previousCount = g.fragmentCount;
   std::vector<int>& rootFragment = g.scratch.rootFragment;
-  assignGrowing(rootFragment, static_cast<size_t>(np), -1);
+  rootFragment.assign(np, -1);
   std::vector<std::uint8_t> idTaken(previousCount, 0);
   std::vector<int> fresh;  // roots without an id, ascending
   int count = 0;

@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <limits>
 
-#include "array_room.h"
-
 namespace cleave::fracture_detail {
 
 void recordSurfaceVertices(FractureGeometry& g) {
@@ -28,7 +26,7 @@ void updateSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Ve
   // The nodes re-derived: those listed, and the corners of pieces whose anchor changed (a vertex's
   // parent is the nearest anchor of its pieces).
   std::vector<std::uint8_t>& redo = t.nodeMark;
-  assignGrowing(redo, g.nodeRest.size(), std::uint8_t{0});
+  redo.assign(g.nodeRest.size(), 0);
   std::vector<int>& at = t.redoNodes;
   at.clear();
   auto list = [&](int n) {
@@ -64,7 +62,7 @@ void updateSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Ve
   g.vertexParent.resize(static_cast<size_t>(oldCount));
   g.vertexOffset.resize(static_cast<size_t>(oldCount));
   std::vector<int>& rename = t.rootVertex;  // old id → new id, −1: re-derived
-  assignGrowing(rename, static_cast<size_t>(oldCount), -1);
+  rename.assign(static_cast<size_t>(oldCount), -1);
   std::vector<int>& node = t.newVertexNode;
   std::vector<int>& parent = t.newVertexParent;
   std::vector<Vec3>& offset = t.newVertexOffset;
@@ -118,7 +116,7 @@ void updateSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Ve
   g.vertexOffset.swap(offset);
   c.vertexHead.swap(head);
   c.vertexCount = static_cast<int>(g.vertexNode.size());
-  copyGrowing(c.numberedAnchor, g.anchor);
+  c.numberedAnchor = g.anchor;
   c.numberedPieces = np;
 }
 
