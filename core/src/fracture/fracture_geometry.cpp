@@ -169,16 +169,16 @@ void FractureGeometry::reserveGrowth(double headroom) {
   grow(c.raw.anchor, np);
   grow(c.hasParticle, np);
   TopologyScratch& t = scratch;
-  for (auto* v : {&t.closed, &t.pinched, &t.emitted}) grow(*v, nf);
-  grow(t.edgeShared, 3 * nf);
+  for (auto* v : {&t.closed, &t.faceLogged}) grow(*v, nf);
   for (auto* v : {&t.hasParticle, &t.rootHasParticle, &t.pieceMark}) grow(*v, np);
-  for (auto* v : {&t.candidatePair, &t.slots, &t.rootVertex}) grow(*v, nf);
+  for (auto* v : {&t.candidatePair, &t.rootVertex}) grow(*v, nf);
   grow(t.faceMark, nf);
   for (auto* v : {&t.joined, &t.adopt, &t.fragments, &t.rootFragment, &t.previousFragment, &t.piecePosition}) grow(*v, np);
   grow(t.parentDistance, room(vertexNode.size()));
   grow(t.nodeDistance, nn);
   grow(t.nodeKnown, nn);
   grow(t.nodeMark, nn);
+  grow(t.nodeLogged, nn);
   grow(t.pairs.glued, 2 * np);  // about two closed pairs per piece
   grow(t.pairs.single, room(surfaceTriangles.size()));
 }
@@ -556,18 +556,22 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   // Classify and emit; where a crack face inside a group pinches the surface, hold it closed (rounds);
   // a pinch on faces between groups (a piece of one group wedged between pieces of another around an
   // edge) is split per sheet after the numbering.
-  std::vector<std::uint8_t>& pinched = scratch.pinched;
+  // The surface state is worked on in the cache's own arrays: the rounds log what they change and it
+  // is put back at the end, so the cache again holds the state before the rounds (no copy of these
+  // arrays and of the slot classes per call: 9 bytes a face).
+  std::vector<std::uint8_t>& pinched = cache.pinched;
   std::vector<std::uint8_t>& heldClosed = scratch.heldClosed;
-  std::vector<std::uint8_t>& emittedFlag = scratch.emitted;  // swapped with the cache's
-  std::vector<std::uint8_t>& edgeShared = scratch.edgeShared;  // swapped with the cache's
+  std::vector<std::uint8_t>& emittedFlag = cache.emitted;
+  std::vector<std::uint8_t>& edgeShared = cache.edgeShared;
   std::vector<int>& candidatePair = scratch.candidatePair;  // per face: its open pair, −1 unmatched, −2 not a candidate
   long pinchedCount = 0;
   bool any = false;
   // Corner slots joined through closed faces; each round only adds the faces it holds closed
   // (vertex classes depend on the unions made, not their order). A surface vertex is a class of
   // slots, named here by its DSU root; vertex ids are numbered once, after the rounds.
-  // The warm path takes the cached classes, the cold one starts from singletons.
-  Dsu slots(scratch.slots, 0);
+  // The warm path takes the cached classes, the cold one starts from singletons; both in the cache's
+  // array, whose entries the rounds change are logged and put back at the end.
+  Dsu slots(cache.slotClass, Dsu::keep);
   auto glue = [&](size_t a, size_t b) {
     const int pa = static_cast<int>(a / 4), pb = static_cast<int>(b / 4);
     for (int n : faceKey(a)) slots.unite(pa * 4 + cornerOf(pieces[pa], n), pb * 4 + cornerOf(pieces[pb], n));
@@ -630,12 +634,10 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
         cache.slotClass[around[j] * 4 + cornerOf(pieces[around[j]], n)] = around[r] * 4 + cornerOf(pieces[around[r]], n);
       }
     }
-    slots.parent = cache.slotClass;
   } else {
     slots.reset(nf);
     for (const auto& [a, b] : pairs.glued) glue(a, b);
-    cache.slotClass.resize(nf);
-    for (size_t i = 0; i < nf; ++i) cache.slotClass[i] = slots.find(static_cast<int>(i));  // the lowest slot
+    for (size_t i = 0; i < nf; ++i) slots.parent[i] = slots.find(static_cast<int>(i));  // the lowest slot
   }
   cache.closed.swap(closed);  // closed is not read again this pass (scratch: assigned before use)
   cache.changedPieces.clear();
@@ -650,9 +652,35 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     const auto& corner = kTetFace[i % 4];
     return Tri{slots.find(base + corner[0]), slots.find(base + corner[1]), slots.find(base + corner[2])};
   };
+  // In the rounds, each face's state (emitted, pinched, edges shared) and each node's slot classes are
+  // logged before they first change, and put back after the pass.
+  bool logging = false;
+  std::vector<FaceStateUndo>& undoFaces = scratch.undoFaces;
+  std::vector<std::pair<int, int>>& undoSlots = scratch.undoSlots;
+  std::vector<std::uint8_t>& faceLogged = scratch.faceLogged;  // all 0 between calls
+  std::vector<std::uint8_t>& nodeLogged = scratch.nodeLogged;
+  undoFaces.clear();
+  undoSlots.clear();
+  faceLogged.resize(nf, 0);
+  nodeLogged.resize(nodeRest.size(), 0);
+  auto logFace = [&](size_t i) {
+    if (!logging || faceLogged[i]) return;
+    faceLogged[i] = 1;
+    undoFaces.push_back({i, emittedFlag[i], pinched[i], {edgeShared[3 * i], edgeShared[3 * i + 1], edgeShared[3 * i + 2]}});
+  };
+  auto logNode = [&](int n) {  // a class holds slots of one node: unions and finds change only those
+    if (nodeLogged[n]) return;
+    nodeLogged[n] = 1;
+    for (int q : nodePieces[n]) {
+      const int s = 4 * q + cornerOf(pieces[q], n);
+      undoSlots.emplace_back(s, slots.parent[s]);
+    }
+  };
   // Both faces of an open pair are emitted unless held closed or every vertex is still shared (the
   // two faces coincide and cancel).
   auto evaluatePair = [&](size_t k) {
+    logFace(pairs.open[k].first);
+    logFace(pairs.open[k].second);
     std::uint8_t on = 0;
     if (!heldClosed[k]) {
       Tri ta = rootVerts(pairs.open[k].first), tb = rootVerts(pairs.open[k].second);
@@ -695,6 +723,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
           if (pieces[q][g] != n && mark[i] != stamp) {
             mark[i] = stamp;
             touchedFaces.push_back(i);
+            logFace(i);
           }
         }
     touchedEdges.clear();
@@ -743,6 +772,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
             if ((x == u && y == w) || (x == w && y == u)) break;
             ++k;
           }
+          logFace(i);
           edgeShared[3 * i + k] = 0;
           if (emittedFlag[i])
             directed.push_back({{slots.find(q * 4 + kTetFace[g][k]), slots.find(q * 4 + kTetFace[g][(k + 1) % 3])}, 3 * i + k});
@@ -762,9 +792,6 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
         // The cached state before the rounds, re-derived where the classes or the faces changed.
         // The pinched flags and their count too: updateAround re-derives them at every face whose
         // emitted flag or edges it re-derives (new faces start unemitted, unshared and unpinched).
-        emittedFlag.swap(cache.emitted);
-        edgeShared.swap(cache.edgeShared);
-        pinched.swap(cache.pinched);
         emittedFlag.resize(nf, 0);
         edgeShared.resize(nf * 3, 0);
         pinched.resize(nf, 0);
@@ -788,11 +815,9 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
         pinchedCount = 0;
         for (size_t i = 0; i < nf; ++i) setPinched(i);
       }
-      cache.emitted = emittedFlag;
-      cache.edgeShared = edgeShared;
-      cache.pinched = pinched;
       cache.pinchedCount = pinchedCount;
       cache.valid = true;
+      logging = true;
     } else {
       // Only slots at the nodes of the faces just held closed changed class.
       touchedNodes.clear();
@@ -811,6 +836,8 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
         heldClosed[k] = 1;  // pieces of different groups never glue again
         newlyHeld.push_back(k);
       }
+    for (size_t k : newlyHeld)
+      for (int corner : kTetFace[pairs.open[k].first % 4]) logNode(pieces[pairs.open[k].first / 4][corner]);
     for (size_t k : newlyHeld) glue(pairs.open[k].first, pairs.open[k].second);
     if (newlyHeld.empty()) break;
   }
@@ -841,6 +868,17 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   pinchVerticesSplit = static_cast<int>(vertexNode.size() - unsplit);
   labelFragments(*this, pairs, heldClosed, &scratch.joined);
   emitSurfaceFaces(*this, emittedFlag);
+  // The cache back to the state before the rounds.
+  for (const FaceStateUndo& u : undoFaces) {
+    emittedFlag[u.face] = u.emitted;
+    pinched[u.face] = u.pinched;
+    for (int k = 0; k < 3; ++k) edgeShared[3 * u.face + k] = u.edgeShared[k];
+    faceLogged[u.face] = 0;
+  }
+  for (const auto& [s, parent] : undoSlots) {
+    slots.parent[s] = parent;
+    nodeLogged[pieces[s / 4][s % 4]] = 0;
+  }
 }
 
 }  // namespace cleave
