@@ -6,8 +6,10 @@
 // the body is removed and a fresh one created, so the whole lifecycle (create, fracture, proxy rebuilds,
 // destroy) repeats many times.
 //
-// Memory: VmRSS from /proc/self/status every 20 steps; pass when the peak of the last quarter is within
-// 5 % of the peak of the first quarter (after a warm-up of one body lifetime).
+// Memory: the heap in use between two bodies (the old one deleted, the next not made; glibc's mallinfo2)
+// must not grow: pass when the last quarter's is within 1 % of the first quarter's (after a warm-up of one
+// body lifetime). VmRSS from /proc/self/status every 20 steps: its peak in the last quarter within 10 % of
+// the first quarter's (RSS also holds freed memory the allocator keeps, so it moves with the heap's layout).
 // Time: per quarter, mean CPU ms per step (process CPU time, so other jobs on a shared machine do not
 // count) and mean proxy count; pass when the last quarter's CPU ms per proxy is within 1.5× of the first
 // quarter's (step time grows with proxies/fragments, nothing else).
@@ -20,6 +22,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <malloc.h>
 #include <memory>
 #include <string>
 #include <vector>
@@ -52,12 +55,20 @@ long rssKiB() {
   return -1;
 }
 
+// Bytes the allocator has handed out and not got back (glibc's mallinfo2: the heap's in-use chunks plus
+// mmapped blocks): exact, unlike RSS, which also holds freed memory the allocator keeps.
+long heapInUseKiB() {
+  const struct mallinfo2 m = mallinfo2();
+  return long((m.uordblks + m.hblkhd) / 1024);
+}
+
 bool finiteBt(const btVector3& v) {
   return finiteBits(double(v.x())) && finiteBits(double(v.y())) && finiteBits(double(v.z()));
 }
 
 struct Quarter {
   long rssPeak = 0;
+  long heapBetween = 0;  // the most heap in use between two bodies (the old one gone, the next not made)
   double ms = 0;
   double proxies = 0;
   double fragments = 0;
@@ -101,6 +112,10 @@ int main(int argc, char** argv) {
   for (int k = 0; k < steps; ++k) {
     if (k > 0 && k % lifetime == 0) {  // a fresh body: the old one's memory must all come back
       body.reset();
+      if (k >= warmup) {
+        Quarter& quarter = q[static_cast<size_t>(std::min(3, 4 * k / steps))];
+        quarter.heapBetween = std::max(quarter.heapBetween, heapInUseKiB());
+      }
       body = makeFresh();
       body->addToWorld(w.world.get());
     }
@@ -143,21 +158,27 @@ int main(int argc, char** argv) {
     }
   }
 
-  std::printf("quarter steps  peakRSS_KiB  cpu_ms/step  proxies  fragments\n");
+  std::printf("quarter steps  peakRSS_KiB  heap_between_KiB  cpu_ms/step  proxies  fragments\n");
   for (size_t i = 0; i < q.size(); ++i) {
     Quarter& s = q[i];
     const double n = std::max(1, s.steps);
-    std::printf("%7zu %6d %12ld %8.3f %8.1f %10.1f\n", i + 1, s.steps, s.rssPeak, s.ms / n, s.proxies / n,
+    std::printf("%7zu %6d %12ld %17ld %12.3f %8.1f %10.1f\n", i + 1, s.steps, s.rssPeak, s.heapBetween, s.ms / n, s.proxies / n,
                 s.fragments / n);
   }
   std::printf("RSS after warm-up %ld KiB, at the end %ld KiB\n", rssStart, rssEnd);
   const double rssGrowth = double(q[3].rssPeak - q[0].rssPeak) / double(q[0].rssPeak);
   const double perProxy0 = q[0].ms / std::max(1.0, q[0].proxies), perProxy3 = q[3].ms / std::max(1.0, q[3].proxies);
   const double timeRatio = perProxy3 / perProxy0;
-  std::printf("peak RSS last/first quarter %+.2f %% (bound 5 %%); CPU ms per proxy-step last/first %.2f (bound 1.5)\n",
+  const double heapGrowth = double(q[3].heapBetween - q[0].heapBetween) / double(std::max(1L, q[0].heapBetween));
+  std::printf("heap in use between bodies last/first quarter %+.2f %% (bound 1 %%)\n", 100 * heapGrowth);
+  std::printf("peak RSS last/first quarter %+.2f %% (bound 10 %%); CPU ms per proxy-step last/first %.2f (bound 1.5)\n",
               100 * rssGrowth, timeRatio);
   if (leakCheck) std::printf("leak-check mode: memory and time bounds not applied\n");
-  if (rssGrowth > 0.05 && !leakCheck) {
+  if (heapGrowth > 0.01 && !leakCheck) {
+    std::fprintf(stderr, "FAIL: memory kept from one body to the next grew\n");
+    ++failures;
+  }
+  if (rssGrowth > 0.10 && !leakCheck) {
     std::fprintf(stderr, "FAIL: memory grew\n");
     ++failures;
   }
