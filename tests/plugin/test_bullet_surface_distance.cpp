@@ -47,6 +47,16 @@ void expectAgree(const char* name, const btCollisionShape& closed, const btColli
   EXPECT_LE(missed, asked / 50);
 }
 
+// A point set's support function: a point of it farthest along d.
+auto supportOf(const std::vector<Vec3>& points) {
+  return [&points](const Vec3& d) {
+    Vec3 best = points[0];
+    for (const Vec3& p : points)
+      if (p.dot(d) > best.dot(d)) best = p;
+    return best;
+  };
+}
+
 TEST(SurfaceDistance, BoxClosedFormAgreesWithLibccd) {
   const btBoxShape box(btVector3(0.4f, 0.2f, 0.3f));
   btConvexHullShape hull;
@@ -94,12 +104,7 @@ TEST(SurfaceDistance, GjkPointDistanceIsTheProjectionOntoTheHull) {
     std::vector<Vec3> points;
     const int count = 4 + h % 30;
     for (int k = 0; k < count; ++k) points.push_back(Vec3(u(rng), 0.5 * u(rng), 0.3 * u(rng)));
-    auto support = [&points](const Vec3& d) {
-      Vec3 best = points[0];
-      for (const Vec3& p : points)
-        if (p.dot(d) > best.dot(d)) best = p;
-      return best;
-    };
+    const auto support = supportOf(points);
     for (int q = 0; q < 50; ++q) {
       const Vec3 x(1.6 * u(rng), 1.6 * u(rng), 1.6 * u(rng));
       const PointConvexDistance d = pointConvexDistance(x, support);
@@ -140,12 +145,7 @@ TEST(SurfaceDistance, GjkStopsEarlyOnlyBeyondTheAskedDistance) {
     }
     hull.recalcLocalAabb();
     hull.setMargin(0.01f);
-    auto support = [&points](const Vec3& d) {
-      Vec3 best = points[0];
-      for (const Vec3& p : points)
-        if (p.dot(d) > best.dot(d)) best = p;
-      return best;
-    };
+    const auto support = supportOf(points);
     for (int q = 0; q < 50; ++q) {
       // Every other point just off the hull (out along a direction from its support point there).
       const Vec3 dir = Vec3(u(rng), u(rng), u(rng)).normalized();
