@@ -122,12 +122,12 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
     moveTowardGoals(b, e, s.memberships, s.goalFrame, rest, restRef, settings.stiffness, s.held, s.p);
     if (touching) projectContacts(b, e, s.contactTable, contacts, h, origin, s.x, mass, s.held, s.p, s.contactShift);
     if (it + 1 == settings.iterations) {
-      for (int i = b; i < e; ++i)
-        if (!isFinite(s.p[i])) {
-          nonFinite.store(true, std::memory_order_relaxed);
-          break;
-        }
-      if (updateInLastPass) updateBlock(b, e);
+      bool finite = true;
+      for (int i = b; i < e && finite; ++i) finite = isFinite(s.p[i]);
+      if (!finite) nonFinite.store(true, std::memory_order_relaxed);
+      // A block gone non-finite is not updated: the step is refused, and its comparisons with NaN would
+      // raise the invalid-operation flag (a trap, where the host enables them, on any thread).
+      if (updateInLastPass && finite) updateBlock(b, e);
     }
   };
   // A face contact moves three particles of any blocks: after the blocks' pass, in one range.
