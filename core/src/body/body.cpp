@@ -145,7 +145,8 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
   if (nonFinite.load()) return false;
   if (!updateInLastPass) {
     // The net friction on immovable obstacles against each group's rigid slip only (see balanceFriction).
-    if (touching) balanceFriction(s.contactTable, contacts, h, s.group, mass, motion, s.p, s.contactShift, s.frictionMove);
+    if (touching) balanceFriction(s.contactTable, contacts, h, s.group, mass, motion, s.p, s.contactShift, s.frictionMove,
+                                  s.frictionScratch);
     forParticleBlocks(tasks, blocks, updateBlock);
   }
   // The contacts' impulses, and in particle order (the table's: the sums then do not depend on the input's).
@@ -309,6 +310,7 @@ Result<void> Body::step(double dt, std::span<const ParticleContact> contacts, co
   } else {
     s.contactTable.index.clear();
     s.contactTable.faces.clear();
+    s.contactTable.touched.clear();
   }
   // N substeps of h = dt/N, each a whole solve (Macklin et al. 2019, "Small steps in physics simulation"):
   // a substep's prediction strays h²·g from the last solved shape, so its passes start N² times closer.

@@ -57,6 +57,7 @@ struct BodyState {
   ContactTable contactTable;
   std::vector<Vec3> contactShift;
   std::vector<Vec3> frictionMove;  // #G: balanceFriction's translation of each group (m)
+  FrictionScratch frictionScratch;
   std::vector<Vec3> contactImpulse;
   std::vector<Vec3> substepImpulse;  // the last substep's part of contactImpulse
   std::vector<int> pushParticle;   // the contacts that pushed, in particle order: particle, impulse

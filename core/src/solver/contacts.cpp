@@ -70,6 +70,9 @@ void buildContactTable(std::span<const ParticleContact> contacts, int particleCo
   next.assign(table.offsets.begin(), table.offsets.end() - 1);
   for (int k = 0; k < n; ++k)
     if (single[k]) table.index[next[contacts[k].particle]++] = k;
+  table.touched.clear();
+  for (int i = 0; i < particleCount; ++i)
+    if (table.offsets[i + 1] > table.offsets[i]) table.touched.push_back(i);
 }
 
 namespace {
@@ -97,9 +100,10 @@ void projectHeldContact(const ParticleContact& c, double h, double m, const Vec3
 void projectContacts(int begin, int end, const ContactTable& table, std::span<const ParticleContact> contacts,
                      double h, const Vec3& origin, const std::vector<Vec3>& x, const std::vector<double>& mass,
                      const std::vector<std::uint8_t>& held, std::vector<Vec3>& p, std::vector<Vec3>& shift) {
-  for (int i = begin; i < end; ++i) {
+  const auto first = std::lower_bound(table.touched.begin(), table.touched.end(), begin);
+  for (auto at = first; at != table.touched.end() && *at < end; ++at) {
+    const int i = *at;
     const int k0 = table.offsets[i], k1 = table.offsets[i + 1];
-    if (k0 == k1) continue;
     if (held[i]) {
       for (int kk = k0; kk < k1; ++kk) {
         const int k = table.index[kk];
@@ -199,31 +203,23 @@ double patchPush(const ParticleContact& c, const Vec3& impulse) {
   return c.obstacleInverseMass > 0 ? 0.0 : std::max(0.0, c.normal.dot(impulse));
 }
 
-struct Patch {
-  double push = 0;               // N·s: Σ normal impulse
-  Vec3 normal = Vec3::Zero();    // Σ normal impulse × normal
-  Vec3 at = Vec3::Zero();        // Σ normal impulse × offset from the group's centre
-  Vec3 velocity = Vec3::Zero();  // Σ normal impulse × obstacle velocity
-  Vec3 other = Vec3::Zero();     // N·s: the group's contact impulses but the patch's friction
-  Vec3 friction = Vec3::Zero();  // N·s: the patch's friction, Σ tangential impulse
-  bool flat = false;
-};
-
 }  // namespace
 
 void balanceFriction(const ContactTable& table, std::span<const ParticleContact> contacts, double h,
                      const std::vector<int>& group, const std::vector<double>& mass, const GroupMotion& motion,
-                     const std::vector<Vec3>& p, std::vector<Vec3>& shift, std::vector<Vec3>& move) {
+                     const std::vector<Vec3>& p, std::vector<Vec3>& shift, std::vector<Vec3>& move,
+                     FrictionScratch& scratch) {
   const int groups = static_cast<int>(motion.held.size());
   const GroupSums& pre = motion.predicted;
   move.assign(groups, Vec3::Zero());
-  std::vector<Patch> patch(groups);
+  std::vector<FrictionPatch>& patch = scratch.patch;
+  patch.assign(groups, FrictionPatch{});
   auto impulse = [&](int k) { return Vec3(shift[k] * (mass[contacts[k].particle] / h)); };
   // The offset from the group's centre of mass, moved on by its predicted velocity.
   auto arm = [&](int i) { return Vec3(p[i] - (pre.centre[group[i]] + h * pre.velocity[group[i]])); };
   for (const int k : table.index) {
     const ParticleContact& c = contacts[k];
-    Patch& q = patch[group[c.particle]];
+    FrictionPatch& q = patch[group[c.particle]];
     const Vec3 j = impulse(k);
     const double jn = patchPush(c, j);
     if (!(jn > 0)) {
@@ -238,24 +234,25 @@ void balanceFriction(const ContactTable& table, std::span<const ParticleContact>
   }
   for (const int f : table.faces)
     for (int k = f; k < f + 3; ++k) patch[group[contacts[k].particle]].other += impulse(k);
-  for (Patch& q : patch) q.flat = q.push > 0 && q.normal.norm() >= kFrictionPatchCosine * q.push;
+  for (FrictionPatch& q : patch) q.flat = q.push > 0 && q.normal.norm() >= kFrictionPatchCosine * q.push;
   for (const int k : table.index) {  // the friction and the normals' spread
     const ParticleContact& c = contacts[k];
-    Patch& q = patch[group[c.particle]];
+    FrictionPatch& q = patch[group[c.particle]];
     const Vec3 j = impulse(k);
     if (!(patchPush(c, j) > 0) || !q.flat) continue;
     if (c.normal.dot(q.normal.normalized()) < kFrictionPatchCosine) q.flat = false;
     q.friction += j - c.normal.dot(j) * c.normal;
   }
-  std::vector<Vec3> delta(groups, Vec3::Zero());
+  std::vector<Vec3>& delta = scratch.delta;
+  delta.assign(groups, Vec3::Zero());
   for (int g = 0; g < groups; ++g) {
-    const Patch& q = patch[g];
+    const FrictionPatch& q = patch[g];
     const double m = pre.mass[g];
     if (motion.held[g] || !q.flat || !(m > 0)) continue;
     const Vec3 n = q.normal.normalized();
     const Mat3 tangent = Mat3::Identity() - n * n.transpose();
     const Vec3 r = q.at / q.push;
-    const Mat3 iInv = pseudoInverseSymmetric(pre.second[g].trace() * Mat3::Identity() - pre.second[g], 1e-12);
+    const Mat3& iInv = motion.inverseInertia[g];  // of pre.second, as the spin took it
     // The rigid slips at the patch's centre: of the translation (with this step's pushes), of the spin.
     const Vec3 slide = tangent * (pre.velocity[g] + q.other / m - q.velocity / q.push);
     const Vec3 roll = tangent * (iInv * pre.angular[g]).cross(r);

@@ -17,6 +17,7 @@ struct ContactTable {
   std::vector<int> offsets;  // #V + 1
   std::vector<int> index;    // #valid contacts of one particle
   std::vector<int> faces;    // the first of each valid face's three contacts, in input order
+  std::vector<int> touched;  // the particles with a valid contact, ascending (the passes visit only these)
   int ignored = 0;           // contacts refused (see kContactNormalTolerance)
   std::vector<std::uint8_t> single;  // scratch of buildContactTable, kept across steps
   std::vector<int> next;
@@ -64,8 +65,26 @@ void projectFaceContacts(const ContactTable& table, std::span<const ParticleCont
 // pivot of a tipping body once its centre moves). The change Δ goes to those contacts by normal impulse
 // and to the group's positions as the translation move = h·Δ/M, so momentum changes by the recorded
 // impulses. A patch whose normals spread beyond kFrictionPatchCosine (a corner) keeps its friction.
+// `scratch`: its per-group sums, kept by the body so that a step with contacts allocates nothing here.
+struct FrictionScratch;
 void balanceFriction(const ContactTable& table, std::span<const ParticleContact> contacts, double h,
                      const std::vector<int>& group, const std::vector<double>& mass, const GroupMotion& motion,
-                     const std::vector<Vec3>& p, std::vector<Vec3>& shift, std::vector<Vec3>& move);
+                     const std::vector<Vec3>& p, std::vector<Vec3>& shift, std::vector<Vec3>& move,
+                     FrictionScratch& scratch);
+
+// balanceFriction's per-group contact patch: what it sums over a group's contacts with immovable obstacles.
+struct FrictionPatch {
+  double push = 0;               // N·s: Σ normal impulse
+  Vec3 normal = Vec3::Zero();    // Σ normal impulse × normal
+  Vec3 at = Vec3::Zero();        // Σ normal impulse × offset from the group's centre
+  Vec3 velocity = Vec3::Zero();  // Σ normal impulse × obstacle velocity
+  Vec3 other = Vec3::Zero();     // N·s: the group's contact impulses but the patch's friction
+  Vec3 friction = Vec3::Zero();  // N·s: the patch's friction, Σ tangential impulse
+  bool flat = false;
+};
+struct FrictionScratch {
+  std::vector<FrictionPatch> patch;  // #G
+  std::vector<Vec3> delta;           // #G: the change of each group's friction (N·s)
+};
 
 }  // namespace cleave

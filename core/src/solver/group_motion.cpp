@@ -131,9 +131,10 @@ void measureGroupMotion(const std::vector<int>& group, int groupCount, const std
       [&](int i) -> Vec3 { return (p[i] - (x[i] - origin)) * invH; }, motion.predicted);
   motion.spin.assign(groupCount, Vec3::Zero());
   motion.rotation.assign(groupCount, Mat3::Identity());
+  motion.inverseInertia.assign(groupCount, Mat3::Zero());
   for (int g = 0; g < groupCount; ++g) {
     if (motion.held[g]) continue;
-    const Mat3 iInv = inertiaInverse(motion.predicted.second[g]);
+    const Mat3 iInv = motion.inverseInertia[g] = inertiaInverse(motion.predicted.second[g]);
     const Vec3 l = motion.predicted.angular[g];
     const Vec3 omega = iInv * l;
     const double turn = omega.norm() * h;

@@ -56,6 +56,9 @@ struct GroupMotion {
   std::vector<std::uint8_t> held;
   std::vector<Vec3> spin;  // rad/s
   std::vector<Mat3> rotation;
+  // The predicted motion's inverse inertia about its centre per free group (zero where held), taken once
+  // for the spin and kept for the contacts' friction balance.
+  std::vector<Mat3> inverseInertia;
   // measureMomentaLoss's scratch: the contacts' impulse and its moment about c′ per group.
   std::vector<Vec3> contactLinear;   // N·s
   std::vector<Vec3> contactAngular;  // N·m·s
