@@ -205,7 +205,7 @@ void FractureBody::findContacts(btScalar dt) {
   query.collisionGroup = coupling_.collisionGroup;
   query.collisionMask = coupling_.collisionMask;
   query.self = serial_;
-  query.fragmentOrder = fragmentOrder();
+  if (regions_.groupCount > 1) query.fragmentOrder = fragmentOrder();  // one fragment meets no proxy of its own
   near.clear();
   contactMovers_.clear();
   findParticleContacts(*world_, body_, groups_, regions_.groupCount, skip, query, contacts_, contactMovers_,

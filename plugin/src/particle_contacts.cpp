@@ -81,31 +81,6 @@ bool sweptEntry(const btCollisionShape& shape, const Vec3& q0, const Vec3& q1, d
 // place the surface a little outside, e.g. 0.1 mm for triangle meshes).
 constexpr double kBoundsSlack = 0.01;
 
-// What the particle loop needs of one object near a fragment, read once per query.
-struct NearObject {
-  const btCollisionObject* object = nullptr;
-  Mat3 r;                               // its rotation and origin
-  Vec3 origin;
-  Vec3 lo, hi;                          // its shape's bounds (m, world), grown by kBoundsSlack
-  const btRigidBody* rigid = nullptr;   // as a rigid body (static, kinematic or dynamic), else null
-  const btRigidBody* moving = nullptr;  // a rigid body that is not static, when the step has a length
-  double radius = 0;                    // m: its shape's bounding radius, when moving
-  Mat3 startR;                          // its rotation and origin at the step's start, when moving
-  Vec3 startOrigin;
-  Vec3 localLo, localHi;                // its shape's bounds in its own frame, grown by kBoundsSlack, when moving
-  // When moving: a plane of its frame that its bounds lie behind, facing the querying fragment (m·q ≤ side
-  // for its frame's points q of them), as world planes at the step's end and start: m·q = n·x − c there.
-  bool facing = false;
-  Vec3 endNormal, startNormal;
-  double endOffset = 0, startOffset = 0, side = 0;
-  btRigidBody* mover = nullptr;         // a dynamic rigid body with mass: gets the contacts' impulses
-  Mat3 inverseInertia;                  // its world inverse inertia, when a mover
-  bool own = false;                     // a proxy of the querying body's own (another fragment's)
-  bool plane = false;                   // a static plane: n·x − offset (world) is a particle's height over it
-  Vec3 planeNormal = Vec3::UnitY();
-  double planeOffset = 0;
-};
-
 NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, double dt, std::uint64_t self,
                       const Vec3& toward) {
   NearObject no;
@@ -155,6 +130,20 @@ NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, doubl
   return no;
 }
 
+// False when no particle of a fragment whose particles, each grown by its reach, lie in [lo, hi] can pass
+// the particle loop's own tests below for this object (a plane's or a still body's): they would leave out
+// each of them. A plane (unbounded bounds: the broadphase gives it to every fragment) lies beyond the box's
+// lowest corner along its normal; n·x − reach ≥ that corner's n·c for each particle (1e-6 m for rounding).
+bool meetsSomeParticle(const NearObject& no, const Vec3& lo, const Vec3& hi) {
+  if (no.plane) {
+    Vec3 lowest;
+    for (int a = 0; a < 3; ++a) lowest[a] = no.planeNormal[a] >= 0 ? lo[a] : hi[a];
+    return !(no.planeNormal.dot(lowest) - no.planeOffset > kBoundsSlack + 1e-6);
+  }
+  if (no.moving) return true;
+  return !((hi.array() < no.lo.array()).any() || (lo.array() > no.hi.array()).any());
+}
+
 }  // namespace
 
 bool meetsAtParticles(const btCollisionObject& object, std::uint64_t self, int fragment, const std::vector<int>& order) {
@@ -184,7 +173,7 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
   std::vector<std::uint8_t>& touching = scratch.touching;
   std::vector<double>& reach = scratch.reach;
   std::vector<Vec3>&lo = scratch.lo, &hi = scratch.hi;
-  std::vector<NearObject> near;  // per fragment, its objects: near[nearOffsets[g] .. nearOffsets[g + 1])
+  std::vector<NearObject>& near = scratch.near;
   std::vector<int>& nearOffsets = scratch.nearOffsets;
   std::vector<std::pair<const btRigidBody*, int>>& counts = scratch.counts;
   touching.clear();
@@ -215,17 +204,23 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
     world.getBroadphase()->aabbTest(toBt(lo[g] - grow), toBt(hi[g] + grow), overlaps);
     std::sort(overlaps.found.begin(), overlaps.found.end(),
               [](const btCollisionObject* a, const btCollisionObject* b) { return a->getWorldArrayIndex() < b->getWorldArrayIndex(); });
-    for (const btCollisionObject* o : overlaps.found)
-      near.push_back(nearObject(world, *o, query.dt, query.self, 0.5 * (lo[g] + hi[g])));
+    for (const btCollisionObject* o : overlaps.found) {
+      NearObject no = nearObject(world, *o, query.dt, query.self, 0.5 * (lo[g] + hi[g]));
+      if (!meetsSomeParticle(no, lo[g], hi[g])) continue;
+      near.push_back(no);
+    }
     if (objects)
       for (const btCollisionObject* o : overlaps.found)
         if (std::find(objects->begin(), objects->end(), o) == objects->end()) objects->push_back(o);
   }
   for (int i = 0; i < n; ++i) {
     if (skip[i]) continue;
-    const bool held = body.isHeld(i);  // zero inverse mass: only a dynamic body can give way to it
+    const NearObject* const nearBegin = near.data() + nearOffsets[std::size_t(group[i])];
     const NearObject* const nearEnd = near.data() + nearOffsets[std::size_t(group[i]) + 1];
-    for (const NearObject* p = near.data() + nearOffsets[std::size_t(group[i])]; p != nearEnd; ++p) {
+    if (nearBegin == nearEnd) continue;
+    const bool held = body.isHeld(i);  // zero inverse mass: only a dynamic body can give way to it
+    const Vec3 predicted = x[i] + query.dt * (v[i] + query.dt * body.settings().gravity);
+    for (const NearObject* p = nearBegin; p != nearEnd; ++p) {
       const NearObject& no = *p;
       const btCollisionObject* o = no.object;
       if (held && !no.mover) continue;
@@ -239,13 +234,11 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
       const double r = no.own ? std::min(reach[i], (no.rigid->getVelocityInLocalPoint(toBt(x[i] - toVec3(no.rigid->getCenterOfMassPosition()))) -
                                                     toBt(v[i])).length() * query.dt + fall * query.dt + query.margin)
                               : reach[i];
-      const Vec3 predicted = x[i] + query.dt * (v[i] + query.dt * body.settings().gravity);
       // It is where the step ends (Bullet moved it there): met within that reach of its bounds there.
       if (no.own && (((predicted + Vec3::Constant(r)).array() < no.lo.array()).any() ||
                      ((predicted - Vec3::Constant(r)).array() > no.hi.array()).any()))
         continue;
       SurfacePoint s;
-      const Vec3 local = no.r.transpose() * (x[i] - no.origin);
       bool swept = false;
       if (no.moving) {
         // A moving body: first the path it swept over the step (samples a quarter of its bounding radius apart).
@@ -256,6 +249,7 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
         if (no.facing && no.endNormal.dot(x[i]) - no.endOffset > beyond &&
             no.endNormal.dot(predicted) - no.endOffset > beyond && no.startNormal.dot(x[i]) - no.startOffset > beyond)
           continue;
+        const Vec3 local = no.r.transpose() * (x[i] - no.origin);
         const Vec3 q0 = no.startR.transpose() * (x[i] - no.startOrigin);
         const Vec3 q1 = no.r.transpose() * (predicted - no.origin);
         // Neither the path nor the particle comes within reach of its bounds: neither query can find it.
@@ -263,8 +257,10 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
         const Vec3 pathLo = q0.cwiseMin(q1).cwiseMin(local) - grow, pathHi = q0.cwiseMax(q1).cwiseMax(local) + grow;
         if ((pathHi.array() < no.localLo.array()).any() || (pathLo.array() > no.localHi.array()).any()) continue;
         swept = sweptEntry(*o->getCollisionShape(), q0, q1, spacing, !no.own, no.localLo, no.localHi, s);
+        if (!swept && !nearestSurfacePoint(*o->getCollisionShape(), local, r, s, !no.own)) continue;
+      } else if (!nearestSurfacePoint(*o->getCollisionShape(), no.r.transpose() * (x[i] - no.origin), r, s, !no.own)) {
+        continue;
       }
-      if (!swept && !nearestSurfacePoint(*o->getCollisionShape(), local, r, s, !no.own)) continue;
       ParticleContact c;
       c.particle = i;
       c.point = no.r * s.point + no.origin;

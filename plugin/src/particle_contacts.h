@@ -11,6 +11,7 @@
 #include <BulletDynamics/Dynamics/btRigidBody.h>
 
 #include "cleave/body.h"
+#include "near_object.h"
 
 namespace cleave::bullet {
 
@@ -48,6 +49,7 @@ struct ContactScratch {
   std::vector<std::uint8_t> touching;  // per new contact with a dynamic body: counted for its split
   std::vector<double> reach;           // per particle, m
   std::vector<Vec3> lo, hi;            // per fragment: its particles' bounds grown by their reach
+  std::vector<NearObject> near;        // per fragment, its objects: near[nearOffsets[g] .. nearOffsets[g + 1])
   std::vector<int> nearOffsets;
   std::vector<std::pair<const btRigidBody*, int>> counts;  // per dynamic body: its touching contacts
   // FractureBody's own, around the query.
