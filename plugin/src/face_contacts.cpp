@@ -23,6 +23,9 @@ void appendFaceContacts(const Body& body, const std::vector<int>& group, const s
                         const std::vector<std::pair<const btRigidBody*, int>>& kept,
                         std::vector<ParticleContact>& out, std::vector<btRigidBody*>& movers, std::vector<int>& faceOf) {
   faceOf.clear();
+  // Compounds and meshes meet the particles only: without a convex body near there is nothing to do.
+  if (std::none_of(near.begin(), near.end(), [](const btRigidBody* b) { return b->getCollisionShape()->isConvex(); }))
+    return;
   const auto x = body.positions();
   const auto v = body.velocities();
   const double fall = body.settings().gravity.norm() * query.dt;

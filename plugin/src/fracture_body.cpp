@@ -254,6 +254,8 @@ void FractureBody::leaveOutSplitInside() {
   // A fragment's proxy is the hull of its particles (with its margin), and a crack is not planar: just after
   // a fracture a neighbour's particles lie on or inside it. Pushed out at once they would fly off (position-level
   // pushes are velocities) and strain the pieces into more cracks; they meet that proxy once they have left it.
+  // With no fresh proxies and none listed there is nothing to leave out (and no type test per contact).
+  if (!freshProxies_ && splitInside_.empty()) return;
   const std::span<const Vec3> x = body_.positions();
   std::size_t kept = 0;
   for (std::size_t k = 0; k < contacts_.size(); ++k) {

@@ -1,5 +1,6 @@
 // The particle contact query's culls (plugin/src/particle_contacts.cpp) leave out only what is beyond reach:
-// particles placed at known distances from a static plane and from a moving, turning box hull get a contact
+// particles placed at known distances from a static plane, from a static box (per fragment too) and from a
+// moving, turning box hull get a contact
 // exactly when that distance is within their reach, at that distance, and particles a fast thin box passed
 // within the step (both ends of their path outside its bounds) get its front face (the swept entry).
 #include <cmath>
@@ -50,9 +51,10 @@ Body restingBody(int cells) {
   return Body::create(boxAsset(0.3, cells, 1), s).value();
 }
 
-std::vector<ParticleContact> query(QueryWorld& w, const Body& body) {
+std::vector<ParticleContact> query(QueryWorld& w, const Body& body, const std::vector<int>& groups = {},
+                                   int groupCount = 1) {
   const int n = body.particleCount();
-  const std::vector<int> group(std::size_t(n), 0);
+  const std::vector<int> group = groups.empty() ? std::vector<int>(std::size_t(n), 0) : groups;
   const std::vector<std::uint8_t> skip(std::size_t(n), 0);
   ContactQuery q;
   q.dt = kDt;
@@ -60,7 +62,7 @@ std::vector<ParticleContact> query(QueryWorld& w, const Body& body) {
   std::vector<ParticleContact> out;
   std::vector<btRigidBody*> movers;
   ContactScratch scratch;
-  findParticleContacts(w.world, body, group, 1, skip, q, out, movers, scratch);
+  findParticleContacts(w.world, body, group, groupCount, skip, q, out, movers, scratch);
   return out;
 }
 
@@ -103,6 +105,63 @@ TEST(ContactCulls, APlaneIsMetExactlyWithinReach) {
   std::printf("[plane cull] %d particles within reach, %d beyond\n", within, beyond);
   EXPECT_GT(within, 50);
   EXPECT_GT(beyond, 50);
+}
+
+// Fragments (particle groups) whose nearest particle lies at 0.3–3 × reach from a static plane facing −z
+// (so its fragment boxes' lowest corners are their particles' own) and from a static box's face, the rest
+// spread 1 m across it and up to 2.5 × as far: each particle gets the object exactly when within reach. Fails if the per-fragment cull of a plane (its box's lowest corner
+// along the normal) or of a still body's bounds leaves out a fragment one of whose particles is in reach.
+TEST(ContactCulls, EachFragmentMeetsAPlaneAndAStillBoxWithinReach) {
+  const std::vector<double> nearest{0.3, 0.9, 0.98, 1.02, 1.2, 3.0};  // × reach, per fragment
+  for (const bool plane : {true, false}) {
+    QueryWorld w;
+    Vec3 normal, onSurface;
+    const Vec3 e(0.6, 0.6, 0.2);  // the box's half extents (its +z face is met)
+    if (plane) {
+      normal = -Vec3::UnitZ();
+      btTransform t = btTransform::getIdentity();
+      t.setOrigin(btVector3(0.5f, -0.2f, 0.1f));
+      w.add(std::make_unique<btStaticPlaneShape>(toBt(normal), btScalar(0.3)), 0, t);
+      onSurface = toVec3(t.getOrigin()) + 0.3 * normal;
+    } else {
+      normal = Vec3::UnitZ();
+      auto box = std::make_unique<btBoxShape>(toBt(e));
+      box->setMargin(0);
+      btTransform t = btTransform::getIdentity();
+      t.setOrigin(btVector3(0.2f, 0.4f, -0.3f));
+      w.add(std::move(box), 0, t);
+      onSurface = toVec3(t.getOrigin()) + e.z() * normal;
+    }
+    Body body = restingBody(6);
+    const double reach = reachAt(body, 0);
+    const int fragments = int(nearest.size());
+    std::vector<int> group(std::size_t(body.particleCount()));
+    std::vector<double> height(std::size_t(body.particleCount()));
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(-0.5, 0.5), up(0, 1.5);
+    const Vec3 side = Vec3::UnitX(), other = normal.cross(side);
+    for (int i = 0; i < body.particleCount(); ++i) {
+      const int g = i % fragments;
+      group[std::size_t(i)] = g;
+      // The fragment's first particle at its nearest, the others up to 2.5 × as far.
+      height[std::size_t(i)] = nearest[std::size_t(g)] * reach * (i < fragments ? 1.0 : 1.0 + up(rng));
+      ASSERT_TRUE(body.setPosition(i, onSurface + u(rng) * side + u(rng) * other + height[std::size_t(i)] * normal));
+    }
+    std::vector<int> met(std::size_t(body.particleCount()), 0);
+    for (const ParticleContact& c : query(w, body, group, fragments)) {
+      ++met[std::size_t(c.particle)];
+      EXPECT_NEAR(c.normal.dot(body.positions()[std::size_t(c.particle)] - c.point), height[std::size_t(c.particle)], 1e-6);
+    }
+    std::vector<int> within(std::size_t(fragments), 0);
+    for (int i = 0; i < body.particleCount(); ++i) {
+      if (std::abs(height[std::size_t(i)] - reach) < 1e-6) continue;  // rounding's worth of the threshold
+      const bool inReach = height[std::size_t(i)] <= reach;
+      within[std::size_t(group[std::size_t(i)])] += inReach;
+      EXPECT_EQ(met[std::size_t(i)], inReach ? 1 : 0) << (plane ? "plane" : "box") << ", particle " << i << " of fragment "
+                                                     << group[std::size_t(i)] << " at " << height[std::size_t(i)] / reach << " × reach";
+    }
+    for (int g = 0; g < fragments; ++g) EXPECT_EQ(within[std::size_t(g)] > 0, nearest[std::size_t(g)] < 1) << "fragment " << g;
+  }
 }
 
 // The distance from x to a box of half extents e (in its frame), outside it.
