@@ -31,6 +31,11 @@ struct NearObject {
   bool plane = false;                   // a static plane: n·x − offset (world) is a particle's height over it
   Vec3 planeNormal = Vec3::UnitY();
   double planeOffset = 0;
+  // A plane's unit normal and constant in its own frame, and its contacts' world normal (as the surface
+  // query and the contact take them, once per query instead of per particle).
+  Vec3 planeLocalNormal = Vec3::UnitY();
+  double planeConstant = 0;
+  Vec3 planeContactNormal = Vec3::UnitY();
 };
 
 }  // namespace cleave::bullet

@@ -99,6 +99,9 @@ NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, doubl
     no.plane = true;
     no.planeNormal = no.r * toVec3(plane.getPlaneNormal()).normalized();
     no.planeOffset = no.planeNormal.dot(no.origin) + double(plane.getPlaneConstant());
+    no.planeLocalNormal = toVec3(plane.getPlaneNormal()).normalized();
+    no.planeConstant = double(plane.getPlaneConstant());
+    no.planeContactNormal = (no.r * no.planeLocalNormal).normalized();
   }
   if (no.rigid && !no.rigid->isStaticObject() && dt > 0) {
     no.moving = no.rigid;
@@ -130,17 +133,27 @@ NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, doubl
   return no;
 }
 
-// False when no particle of a fragment whose particles, each grown by its reach, lie in [lo, hi] can pass
-// the particle loop's own tests below for this object (a plane's or a still body's): they would leave out
-// each of them. A plane (unbounded bounds: the broadphase gives it to every fragment) lies beyond the box's
-// lowest corner along its normal; n·x − reach ≥ that corner's n·c for each particle (1e-6 m for rounding).
-bool meetsSomeParticle(const NearObject& no, const Vec3& lo, const Vec3& hi) {
-  if (no.plane) {
-    Vec3 lowest;
-    for (int a = 0; a < 3; ++a) lowest[a] = no.planeNormal[a] >= 0 ? lo[a] : hi[a];
-    return !(no.planeNormal.dot(lowest) - no.planeOffset > kBoundsSlack + 1e-6);
+// The lowest value of n·x over the box [lo, hi] (at its corner lowest along n).
+double lowestAlong(const Vec3& n, const Vec3& lo, const Vec3& hi) {
+  Vec3 corner;
+  for (int a = 0; a < 3; ++a) corner[a] = n[a] >= 0 ? lo[a] : hi[a];
+  return n.dot(corner);
+}
+
+// False when no particle of a fragment can pass the particle loop's own tests below for this object: they
+// would leave out each of them. Its particles, each grown by its reach (at most `farthest`), lie in
+// [lo, hi], so for a unit n, n·x − reach ≥ lowestAlong(n) for each (1e-6 m more for rounding). A plane
+// (unbounded bounds: the broadphase gives it to every fragment) beyond that box; a still body whose bounds
+// it misses; a moving body whose facing plane, at the step's end and start, the box lies beyond by the
+// loop's growth (its max(r, spacing) ≤ max(reach, 1 mm), and a prediction is within reach − margin of x).
+bool meetsSomeParticle(const NearObject& no, const Vec3& lo, const Vec3& hi, double farthest) {
+  if (no.plane) return !(lowestAlong(no.planeNormal, lo, hi) - no.planeOffset > kBoundsSlack + 1e-6);
+  if (no.moving) {
+    if (!no.facing) return true;
+    const double growth = no.side + std::max(farthest, 1e-3) + 2e-6;
+    return !(lowestAlong(no.endNormal, lo, hi) - no.endOffset > growth &&
+             lowestAlong(no.startNormal, lo, hi) - no.startOffset > growth);
   }
-  if (no.moving) return true;
   return !((hi.array() < no.lo.array()).any() || (lo.array() > no.hi.array()).any());
 }
 
@@ -180,16 +193,27 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
   const auto x = body.positions();
   const auto v = body.velocities();
   const int n = body.particleCount();
-  const double fall = body.settings().gravity.norm() * query.dt;
+  const Vec3 gravity = body.settings().gravity;
+  const double fall = gravity.norm() * query.dt;
   reach.assign(std::size_t(n), 0.0);
   lo.assign(std::size_t(groupCount), Vec3::Constant(1e300));
   hi.assign(std::size_t(groupCount), Vec3::Constant(-1e300));
-  for (int i = 0; i < n; ++i) {
-    if (skip[i]) continue;
-    reach[i] = (v[i].norm() + fall) * query.dt + query.margin;
+  std::vector<double>& farthest = scratch.farthest;
+  farthest.assign(std::size_t(groupCount), 0.0);
+  // A run of one fragment's particles (they are mostly contiguous) grows its bounds in locals.
+  for (int i = 0; i < n;) {
     const int g = group[i];
-    lo[g] = lo[g].cwiseMin(x[i] - Vec3::Constant(reach[i]));
-    hi[g] = hi[g].cwiseMax(x[i] + Vec3::Constant(reach[i]));
+    Vec3 l = lo[g], h = hi[g];
+    double f = farthest[g];
+    for (; i < n && group[i] == g; ++i) {
+      if (skip[i]) continue;
+      const double ri = (v[i].norm() + fall) * query.dt + query.margin;
+      reach[i] = ri;
+      l = l.cwiseMin(x[i] - Vec3::Constant(ri));
+      h = h.cwiseMax(x[i] + Vec3::Constant(ri));
+      f = std::max(f, ri);
+    }
+    lo[g] = l, hi[g] = h, farthest[g] = f;
   }
   // Per fragment, the objects in its bounds, then each object's particles of that fragment.
   Overlaps overlaps;
@@ -206,7 +230,7 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
               [](const btCollisionObject* a, const btCollisionObject* b) { return a->getWorldArrayIndex() < b->getWorldArrayIndex(); });
     for (const btCollisionObject* o : overlaps.found) {
       NearObject no = nearObject(world, *o, query.dt, query.self, 0.5 * (lo[g] + hi[g]));
-      if (!meetsSomeParticle(no, lo[g], hi[g])) continue;
+      if (!meetsSomeParticle(no, lo[g], hi[g], farthest[g])) continue;
       near.push_back(no);
     }
     if (objects)
@@ -218,12 +242,12 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
     const NearObject* const nearBegin = near.data() + nearOffsets[std::size_t(group[i])];
     const NearObject* const nearEnd = near.data() + nearOffsets[std::size_t(group[i]) + 1];
     if (nearBegin == nearEnd) continue;
-    const bool held = body.isHeld(i);  // zero inverse mass: only a dynamic body can give way to it
-    const Vec3 predicted = x[i] + query.dt * (v[i] + query.dt * body.settings().gravity);
+    const Vec3 predicted = x[i] + query.dt * (v[i] + query.dt * gravity);
+    int held = -1;  // zero inverse mass (read when first needed): only a dynamic body can give way to it
     for (const NearObject* p = nearBegin; p != nearEnd; ++p) {
       const NearObject& no = *p;
       const btCollisionObject* o = no.object;
-      if (held && !no.mover) continue;
+      if (!no.mover && (held < 0 ? (held = body.isHeld(i)) : held)) continue;
       // A plane is met within reach of it (its bounds are unbounded); the query then asks it in its own frame.
       if (no.plane && no.planeNormal.dot(x[i]) - no.planeOffset > reach[i] + kBoundsSlack) continue;
       // A body that does not move is met only within reach of its bounds (which hold its shape).
@@ -258,13 +282,18 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
         if ((pathHi.array() < no.localLo.array()).any() || (pathLo.array() > no.localHi.array()).any()) continue;
         swept = sweptEntry(*o->getCollisionShape(), q0, q1, spacing, !no.own, no.localLo, no.localHi, s);
         if (!swept && !nearestSurfacePoint(*o->getCollisionShape(), local, r, s, !no.own)) continue;
+      } else if (no.plane) {  // surface_distance.cpp's plane, its normal read once
+        const Vec3 local = no.r.transpose() * (x[i] - no.origin);
+        const double d = no.planeLocalNormal.dot(local) - no.planeConstant;
+        if (d > r) continue;
+        s = {d, local - d * no.planeLocalNormal, no.planeLocalNormal};
       } else if (!nearestSurfacePoint(*o->getCollisionShape(), no.r.transpose() * (x[i] - no.origin), r, s, !no.own)) {
         continue;
       }
       ParticleContact c;
       c.particle = i;
       c.point = no.r * s.point + no.origin;
-      c.normal = (no.r * s.normal).normalized();
+      c.normal = no.plane ? no.planeContactNormal : Vec3((no.r * s.normal).normalized());
       c.friction = query.friction * double(o->getFriction());
       c.rolling = query.rolling;
       if (const btRigidBody* b = no.rigid) {

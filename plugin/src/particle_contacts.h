@@ -49,6 +49,7 @@ struct ContactScratch {
   std::vector<std::uint8_t> touching;  // per new contact with a dynamic body: counted for its split
   std::vector<double> reach;           // per particle, m
   std::vector<Vec3> lo, hi;            // per fragment: its particles' bounds grown by their reach
+  std::vector<double> farthest;        // per fragment: its particles' largest reach, m
   std::vector<NearObject> near;        // per fragment, its objects: near[nearOffsets[g] .. nearOffsets[g + 1])
   std::vector<int> nearOffsets;
   std::vector<std::pair<const btRigidBody*, int>> counts;  // per dynamic body: its touching contacts

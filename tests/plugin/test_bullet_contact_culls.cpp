@@ -171,8 +171,9 @@ double boxDistance(const Vec3& x, const Vec3& e) { return (x - x.cwiseMax(-e).cw
 // sides at 0.2–1.8 × their reach from its rounded surface; or, unturned, a grid off one face (as a
 // neighbour's fragment lies, so the bounds plane facing the fragment is that face's), sliding along it at
 // 4.5 m/s (a reach of 4.8 cm, more than the bounds' slack), at seven gaps from 0.2 to 1.8 × reach, 0.95
-// among them: each gets it exactly when within reach. Fails if a cull of moving bodies (that plane, the
-// path box) is too eager, even by a path's growth.
+// among them, each gap also a fragment of its own: each gets it exactly when within reach. Fails if a cull
+// of moving bodies (that plane, per particle or per fragment, the path box) is too eager, even by a path's
+// growth.
 TEST(ContactCulls, AMovingHullIsMetExactlyWithinReach) {
   for (const bool oneSide : {false, true})
   for (const double spin : {0.0, 3.0}) {
@@ -210,24 +211,32 @@ TEST(ContactCulls, AMovingHullIsMetExactlyWithinReach) {
       ASSERT_TRUE(body.setPosition(i, r * local + origin));
       gap[std::size_t(i)] = boxDistance(local, e) - 0.01;
     }
-    std::vector<int> met(std::size_t(body.particleCount()), 0);
-    for (const ParticleContact& c : query(w, body)) {
-      ++met[std::size_t(c.particle)];
-      const Vec3 x = body.positions()[std::size_t(c.particle)];
-      EXPECT_NEAR((x - c.point).norm(), gap[std::size_t(c.particle)], 1e-5);
+    // One side: also each gap's particles as a fragment of their own (the per-fragment cull of the facing
+    // plane then decides for each gap as a whole).
+    std::vector<int> byGap(std::size_t(body.particleCount()));
+    for (int i = 0; i < body.particleCount(); ++i) byGap[std::size_t(i)] = i % 7;
+    for (const bool fragments : {false, true}) {
+      if (fragments && !oneSide) continue;
+      std::vector<int> met(std::size_t(body.particleCount()), 0);
+      for (const ParticleContact& c : fragments ? query(w, body, byGap, 7) : query(w, body)) {
+        ++met[std::size_t(c.particle)];
+        const Vec3 x = body.positions()[std::size_t(c.particle)];
+        EXPECT_NEAR((x - c.point).norm(), gap[std::size_t(c.particle)], 1e-5);
+      }
+      int within = 0, beyond = 0;
+      for (int i = 0; i < body.particleCount(); ++i) {
+        if (std::abs(gap[std::size_t(i)] - reach) < 1e-5) continue;  // float rounding of the hull's points
+        const bool inReach = gap[std::size_t(i)] <= reach;
+        (inReach ? within : beyond) += 1;
+        EXPECT_EQ(met[std::size_t(i)], inReach ? 1 : 0)
+            << (oneSide ? "one side" : "all sides") << (fragments ? " by fragment" : "") << ", spin " << spin
+            << ", particle " << i << " at " << gap[std::size_t(i)] / reach << " × reach";
+      }
+      std::printf("[moving hull cull, %s%s, spin %.0f rad/s] %d particles within reach, %d beyond\n",
+                  oneSide ? "one side" : "all sides", fragments ? " by fragment" : "", spin, within, beyond);
+      EXPECT_GT(within, 50);
+      EXPECT_GT(beyond, 50);
     }
-    int within = 0, beyond = 0;
-    for (int i = 0; i < body.particleCount(); ++i) {
-      if (std::abs(gap[std::size_t(i)] - reach) < 1e-5) continue;  // float rounding of the hull's points
-      const bool inReach = gap[std::size_t(i)] <= reach;
-      (inReach ? within : beyond) += 1;
-      EXPECT_EQ(met[std::size_t(i)], inReach ? 1 : 0)
-          << (oneSide ? "one side" : "all sides") << ", spin " << spin << ", particle " << i << " at " << gap[std::size_t(i)] / reach << " × reach";
-    }
-    std::printf("[moving hull cull, %s, spin %.0f rad/s] %d particles within reach, %d beyond\n",
-                oneSide ? "one side" : "all sides", spin, within, beyond);
-    EXPECT_GT(within, 50);
-    EXPECT_GT(beyond, 50);
   }
 }
 

@@ -214,7 +214,11 @@ void balanceFriction(const ContactTable& table, std::span<const ParticleContact>
   move.assign(groups, Vec3::Zero());
   std::vector<FrictionPatch>& patch = scratch.patch;
   patch.assign(groups, FrictionPatch{});
-  auto impulse = [&](int k) { return Vec3(shift[k] * (mass[contacts[k].particle] / h)); };
+  // Each contact's impulse as the passes left it (shift[k] changes only in the last loop, after its read).
+  std::vector<Vec3>& impulses = scratch.impulse;
+  impulses.resize(contacts.size());
+  for (const int k : table.index) impulses[k] = shift[k] * (mass[contacts[k].particle] / h);
+  auto impulse = [&](int k) -> const Vec3& { return impulses[k]; };
   // The offset from the group's centre of mass, moved on by its predicted velocity.
   auto arm = [&](int i) { return Vec3(p[i] - (pre.centre[group[i]] + h * pre.velocity[group[i]])); };
   for (const int k : table.index) {
@@ -233,14 +237,17 @@ void balanceFriction(const ContactTable& table, std::span<const ParticleContact>
     q.other += c.normal.dot(j) * c.normal;
   }
   for (const int f : table.faces)
-    for (int k = f; k < f + 3; ++k) patch[group[contacts[k].particle]].other += impulse(k);
-  for (FrictionPatch& q : patch) q.flat = q.push > 0 && q.normal.norm() >= kFrictionPatchCosine * q.push;
+    for (int k = f; k < f + 3; ++k) patch[group[contacts[k].particle]].other += Vec3(shift[k] * (mass[contacts[k].particle] / h));
+  for (FrictionPatch& q : patch) {
+    q.flat = q.push > 0 && q.normal.norm() >= kFrictionPatchCosine * q.push;
+    if (q.flat) q.unit = q.normal.normalized();
+  }
   for (const int k : table.index) {  // the friction and the normals' spread
     const ParticleContact& c = contacts[k];
     FrictionPatch& q = patch[group[c.particle]];
     const Vec3 j = impulse(k);
     if (!(patchPush(c, j) > 0) || !q.flat) continue;
-    if (c.normal.dot(q.normal.normalized()) < kFrictionPatchCosine) q.flat = false;
+    if (c.normal.dot(q.unit) < kFrictionPatchCosine) q.flat = false;
     q.friction += j - c.normal.dot(j) * c.normal;
   }
   std::vector<Vec3>& delta = scratch.delta;

@@ -81,10 +81,12 @@ struct FrictionPatch {
   Vec3 other = Vec3::Zero();     // N·s: the group's contact impulses but the patch's friction
   Vec3 friction = Vec3::Zero();  // N·s: the patch's friction, Σ tangential impulse
   bool flat = false;
+  Vec3 unit = Vec3::Zero();      // normal's direction, once the sums are taken (when flat)
 };
 struct FrictionScratch {
   std::vector<FrictionPatch> patch;  // #G
   std::vector<Vec3> delta;           // #G: the change of each group's friction (N·s)
+  std::vector<Vec3> impulse;         // per contact: its impulse after the passes (N·s)
 };
 
 }  // namespace cleave
