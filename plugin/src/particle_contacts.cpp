@@ -293,7 +293,7 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
       ParticleContact c;
       c.particle = i;
       c.point = no.r * s.point + no.origin;
-      c.normal = no.plane ? no.planeContactNormal : Vec3((no.r * s.normal).normalized());
+      c.normal = no.plane && !no.moving ? no.planeContactNormal : Vec3((no.r * s.normal).normalized());
       c.friction = query.friction * double(o->getFriction());
       c.rolling = query.rolling;
       if (const btRigidBody* b = no.rigid) {
