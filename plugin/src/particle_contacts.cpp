@@ -81,31 +81,6 @@ bool sweptEntry(const btCollisionShape& shape, const Vec3& q0, const Vec3& q1, d
 // place the surface a little outside, e.g. 0.1 mm for triangle meshes).
 constexpr double kBoundsSlack = 0.01;
 
-// What the particle loop needs of one object near a fragment, read once per query.
-struct NearObject {
-  const btCollisionObject* object = nullptr;
-  Mat3 r;                               // its rotation and origin
-  Vec3 origin;
-  Vec3 lo, hi;                          // its shape's bounds (m, world), grown by kBoundsSlack
-  const btRigidBody* rigid = nullptr;   // as a rigid body (static, kinematic or dynamic), else null
-  const btRigidBody* moving = nullptr;  // a rigid body that is not static, when the step has a length
-  double radius = 0;                    // m: its shape's bounding radius, when moving
-  Mat3 startR;                          // its rotation and origin at the step's start, when moving
-  Vec3 startOrigin;
-  Vec3 localLo, localHi;                // its shape's bounds in its own frame, grown by kBoundsSlack, when moving
-  // When moving: a plane of its frame that its bounds lie behind, facing the querying fragment (m·q ≤ side
-  // for its frame's points q of them), as world planes at the step's end and start: m·q = n·x − c there.
-  bool facing = false;
-  Vec3 endNormal, startNormal;
-  double endOffset = 0, startOffset = 0, side = 0;
-  btRigidBody* mover = nullptr;         // a dynamic rigid body with mass: gets the contacts' impulses
-  Mat3 inverseInertia;                  // its world inverse inertia, when a mover
-  bool own = false;                     // a proxy of the querying body's own (another fragment's)
-  bool plane = false;                   // a static plane: n·x − offset (world) is a particle's height over it
-  Vec3 planeNormal = Vec3::UnitY();
-  double planeOffset = 0;
-};
-
 NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, double dt, std::uint64_t self,
                       const Vec3& toward) {
   NearObject no;
@@ -124,6 +99,9 @@ NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, doubl
     no.plane = true;
     no.planeNormal = no.r * toVec3(plane.getPlaneNormal()).normalized();
     no.planeOffset = no.planeNormal.dot(no.origin) + double(plane.getPlaneConstant());
+    no.planeLocalNormal = toVec3(plane.getPlaneNormal()).normalized();
+    no.planeConstant = double(plane.getPlaneConstant());
+    no.planeContactNormal = (no.r * no.planeLocalNormal).normalized();
   }
   if (no.rigid && !no.rigid->isStaticObject() && dt > 0) {
     no.moving = no.rigid;
@@ -155,6 +133,30 @@ NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, doubl
   return no;
 }
 
+// The lowest value of n·x over the box [lo, hi] (at its corner lowest along n).
+double lowestAlong(const Vec3& n, const Vec3& lo, const Vec3& hi) {
+  Vec3 corner;
+  for (int a = 0; a < 3; ++a) corner[a] = n[a] >= 0 ? lo[a] : hi[a];
+  return n.dot(corner);
+}
+
+// False when no particle of a fragment can pass the particle loop's own tests below for this object: they
+// would leave out each of them. Its particles, each grown by its reach (at most `farthest`), lie in
+// [lo, hi], so for a unit n, n·x − reach ≥ lowestAlong(n) for each (1e-6 m more for rounding). A plane
+// (unbounded bounds: the broadphase gives it to every fragment) beyond that box; a still body whose bounds
+// it misses; a moving body whose facing plane, at the step's end and start, the box lies beyond by the
+// loop's growth (its max(r, spacing) ≤ max(reach, 1 mm), and a prediction is within reach − margin of x).
+bool meetsSomeParticle(const NearObject& no, const Vec3& lo, const Vec3& hi, double farthest) {
+  if (no.plane) return !(lowestAlong(no.planeNormal, lo, hi) - no.planeOffset > kBoundsSlack + 1e-6);
+  if (no.moving) {
+    if (!no.facing) return true;
+    const double growth = no.side + std::max(farthest, 1e-3) + 2e-6;
+    return !(lowestAlong(no.endNormal, lo, hi) - no.endOffset > growth &&
+             lowestAlong(no.startNormal, lo, hi) - no.startOffset > growth);
+  }
+  return !((hi.array() < no.lo.array()).any() || (lo.array() > no.hi.array()).any());
+}
+
 }  // namespace
 
 bool meetsAtParticles(const btCollisionObject& object, std::uint64_t self, int fragment, const std::vector<int>& order) {
@@ -184,23 +186,34 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
   std::vector<std::uint8_t>& touching = scratch.touching;
   std::vector<double>& reach = scratch.reach;
   std::vector<Vec3>&lo = scratch.lo, &hi = scratch.hi;
-  std::vector<NearObject> near;  // per fragment, its objects: near[nearOffsets[g] .. nearOffsets[g + 1])
+  std::vector<NearObject>& near = scratch.near;
   std::vector<int>& nearOffsets = scratch.nearOffsets;
   std::vector<std::pair<const btRigidBody*, int>>& counts = scratch.counts;
   touching.clear();
   const auto x = body.positions();
   const auto v = body.velocities();
   const int n = body.particleCount();
-  const double fall = body.settings().gravity.norm() * query.dt;
+  const Vec3 gravity = body.settings().gravity;
+  const double fall = gravity.norm() * query.dt;
   reach.assign(std::size_t(n), 0.0);
   lo.assign(std::size_t(groupCount), Vec3::Constant(1e300));
   hi.assign(std::size_t(groupCount), Vec3::Constant(-1e300));
-  for (int i = 0; i < n; ++i) {
-    if (skip[i]) continue;
-    reach[i] = (v[i].norm() + fall) * query.dt + query.margin;
+  std::vector<double>& farthest = scratch.farthest;
+  farthest.assign(std::size_t(groupCount), 0.0);
+  // A run of one fragment's particles (they are mostly contiguous) grows its bounds in locals.
+  for (int i = 0; i < n;) {
     const int g = group[i];
-    lo[g] = lo[g].cwiseMin(x[i] - Vec3::Constant(reach[i]));
-    hi[g] = hi[g].cwiseMax(x[i] + Vec3::Constant(reach[i]));
+    Vec3 l = lo[g], h = hi[g];
+    double f = farthest[g];
+    for (; i < n && group[i] == g; ++i) {
+      if (skip[i]) continue;
+      const double ri = (v[i].norm() + fall) * query.dt + query.margin;
+      reach[i] = ri;
+      l = l.cwiseMin(x[i] - Vec3::Constant(ri));
+      h = h.cwiseMax(x[i] + Vec3::Constant(ri));
+      f = std::max(f, ri);
+    }
+    lo[g] = l, hi[g] = h, farthest[g] = f;
   }
   // Per fragment, the objects in its bounds, then each object's particles of that fragment.
   Overlaps overlaps;
@@ -215,20 +228,26 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
     world.getBroadphase()->aabbTest(toBt(lo[g] - grow), toBt(hi[g] + grow), overlaps);
     std::sort(overlaps.found.begin(), overlaps.found.end(),
               [](const btCollisionObject* a, const btCollisionObject* b) { return a->getWorldArrayIndex() < b->getWorldArrayIndex(); });
-    for (const btCollisionObject* o : overlaps.found)
-      near.push_back(nearObject(world, *o, query.dt, query.self, 0.5 * (lo[g] + hi[g])));
+    for (const btCollisionObject* o : overlaps.found) {
+      NearObject no = nearObject(world, *o, query.dt, query.self, 0.5 * (lo[g] + hi[g]));
+      if (!meetsSomeParticle(no, lo[g], hi[g], farthest[g])) continue;
+      near.push_back(no);
+    }
     if (objects)
       for (const btCollisionObject* o : overlaps.found)
         if (std::find(objects->begin(), objects->end(), o) == objects->end()) objects->push_back(o);
   }
   for (int i = 0; i < n; ++i) {
     if (skip[i]) continue;
-    const bool held = body.isHeld(i);  // zero inverse mass: only a dynamic body can give way to it
+    const NearObject* const nearBegin = near.data() + nearOffsets[std::size_t(group[i])];
     const NearObject* const nearEnd = near.data() + nearOffsets[std::size_t(group[i]) + 1];
-    for (const NearObject* p = near.data() + nearOffsets[std::size_t(group[i])]; p != nearEnd; ++p) {
+    if (nearBegin == nearEnd) continue;
+    const Vec3 predicted = x[i] + query.dt * (v[i] + query.dt * gravity);
+    int held = -1;  // zero inverse mass (read when first needed): only a dynamic body can give way to it
+    for (const NearObject* p = nearBegin; p != nearEnd; ++p) {
       const NearObject& no = *p;
       const btCollisionObject* o = no.object;
-      if (held && !no.mover) continue;
+      if (!no.mover && (held < 0 ? (held = body.isHeld(i)) : held)) continue;
       // A plane is met within reach of it (its bounds are unbounded); the query then asks it in its own frame.
       if (no.plane && no.planeNormal.dot(x[i]) - no.planeOffset > reach[i] + kBoundsSlack) continue;
       // A body that does not move is met only within reach of its bounds (which hold its shape).
@@ -239,13 +258,11 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
       const double r = no.own ? std::min(reach[i], (no.rigid->getVelocityInLocalPoint(toBt(x[i] - toVec3(no.rigid->getCenterOfMassPosition()))) -
                                                     toBt(v[i])).length() * query.dt + fall * query.dt + query.margin)
                               : reach[i];
-      const Vec3 predicted = x[i] + query.dt * (v[i] + query.dt * body.settings().gravity);
       // It is where the step ends (Bullet moved it there): met within that reach of its bounds there.
       if (no.own && (((predicted + Vec3::Constant(r)).array() < no.lo.array()).any() ||
                      ((predicted - Vec3::Constant(r)).array() > no.hi.array()).any()))
         continue;
       SurfacePoint s;
-      const Vec3 local = no.r.transpose() * (x[i] - no.origin);
       bool swept = false;
       if (no.moving) {
         // A moving body: first the path it swept over the step (samples a quarter of its bounding radius apart).
@@ -256,6 +273,7 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
         if (no.facing && no.endNormal.dot(x[i]) - no.endOffset > beyond &&
             no.endNormal.dot(predicted) - no.endOffset > beyond && no.startNormal.dot(x[i]) - no.startOffset > beyond)
           continue;
+        const Vec3 local = no.r.transpose() * (x[i] - no.origin);
         const Vec3 q0 = no.startR.transpose() * (x[i] - no.startOrigin);
         const Vec3 q1 = no.r.transpose() * (predicted - no.origin);
         // Neither the path nor the particle comes within reach of its bounds: neither query can find it.
@@ -263,12 +281,19 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
         const Vec3 pathLo = q0.cwiseMin(q1).cwiseMin(local) - grow, pathHi = q0.cwiseMax(q1).cwiseMax(local) + grow;
         if ((pathHi.array() < no.localLo.array()).any() || (pathLo.array() > no.localHi.array()).any()) continue;
         swept = sweptEntry(*o->getCollisionShape(), q0, q1, spacing, !no.own, no.localLo, no.localHi, s);
+        if (!swept && !nearestSurfacePoint(*o->getCollisionShape(), local, r, s, !no.own)) continue;
+      } else if (no.plane) {  // surface_distance.cpp's plane, its normal read once
+        const Vec3 local = no.r.transpose() * (x[i] - no.origin);
+        const double d = no.planeLocalNormal.dot(local) - no.planeConstant;
+        if (d > r) continue;
+        s = {d, local - d * no.planeLocalNormal, no.planeLocalNormal};
+      } else if (!nearestSurfacePoint(*o->getCollisionShape(), no.r.transpose() * (x[i] - no.origin), r, s, !no.own)) {
+        continue;
       }
-      if (!swept && !nearestSurfacePoint(*o->getCollisionShape(), local, r, s, !no.own)) continue;
       ParticleContact c;
       c.particle = i;
       c.point = no.r * s.point + no.origin;
-      c.normal = (no.r * s.normal).normalized();
+      c.normal = no.plane && !no.moving ? no.planeContactNormal : Vec3((no.r * s.normal).normalized());
       c.friction = query.friction * double(o->getFriction());
       c.rolling = query.rolling;
       if (const btRigidBody* b = no.rigid) {
