@@ -52,7 +52,7 @@ void rebuildTopologyFromScratch(FractureGeometry& g, const ParticleMemberships& 
     numberSurfaceVertices(g, slots, particleRest);
 
     // Surface faces: unmatched faces, and both sides of each open crack face pair.
-    emitted = pairs.single;
+    emitted.assign(pairs.single.begin(), pairs.single.end());
     for (size_t k = 0; k < pairs.open.size(); ++k) {
       if (heldClosed[k]) continue;
       Tri ta = faceVertices(g, faces[pairs.open[k].first]), tb = faceVertices(g, faces[pairs.open[k].second]);

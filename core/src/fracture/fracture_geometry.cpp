@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <span>
 
 #include "cleave/tet_mesh.h"
 #include "fracture_topology_util.h"
@@ -101,8 +102,8 @@ void FractureGeometry::updateFaceNeighbours(const std::vector<int>& touched) {
   faceNeighbour.resize(pieces.size(), {-1, -1, -1, -1});
   // Pairing a face pairs every face with its node triple: a touched piece's face already paired from
   // its neighbour's side is skipped (the same faces, so the same pairing).
-  std::vector<std::uint8_t>& isTouched = scratch.pieceMark;
-  std::vector<int>& position = scratch.piecePosition;
+  auto& isTouched = scratch.pieceMark;
+  auto& position = scratch.piecePosition;
   isTouched.assign(pieces.size(), 0);
   position.resize(pieces.size());
   for (size_t j = 0; j < touched.size(); ++j) {
@@ -173,7 +174,8 @@ void FractureGeometry::reserveGrowth(double headroom) {
   for (auto* v : {&t.hasParticle, &t.rootHasParticle, &t.pieceMark}) grow(*v, np);
   for (auto* v : {&t.candidatePair, &t.rootVertex}) grow(*v, nf);
   grow(t.faceMark, nf);
-  for (auto* v : {&t.joined, &t.adopt, &t.fragments, &t.rootFragment, &t.previousFragment, &t.piecePosition}) grow(*v, np);
+  for (auto* v : {&t.joined, &t.adopt, &t.fragments, &t.rootFragment, &t.piecePosition}) grow(*v, np);
+  grow(t.previousFragment, np);
   grow(t.parentDistance, room(vertexNode.size()));
   grow(t.nodeDistance, nn);
   grow(t.nodeKnown, nn);
@@ -204,7 +206,7 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
     return d > -snapDistance && d < snapDistance ? std::max(d, snapDistance) : d;
   };
   std::vector<double>& d = scratch.nodeDistance;
-  std::vector<std::uint8_t>& known = scratch.nodeKnown;
+  PageArray<std::uint8_t>& known = scratch.nodeKnown;
   d.assign(nodeRest.size(), std::numeric_limits<double>::quiet_NaN());
   known.assign(nodeRest.size(), 0);
   auto nodeDist = [&](int n) {
@@ -337,7 +339,7 @@ int FractureGeometry::cutByPlane(const Vec3& point, const Vec3& normal, const st
   // Closure pieces: outside the divided set but holding a cut edge.
   std::vector<int> closure, shared;
   {
-    std::vector<std::uint8_t>& mark = scratch.pieceMark;
+    auto& mark = scratch.pieceMark;
     mark.assign(pieces.size(), 0);
     for (int p : queue) mark[p] = 1;
     for (const auto& [a, b] : cutEdges) {
@@ -543,7 +545,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   };
 
   FacePairs& pairs = scratch.pairs;
-  std::vector<std::uint8_t>& hasParticle = cache.hasParticle;  // re-derived for the pieces cut since
+  auto& hasParticle = cache.hasParticle;  // re-derived for the pieces cut since
   if (warm) {
     hasParticle.resize(static_cast<size_t>(np), 0);
     for (int p : cache.changedPieces) {
@@ -559,11 +561,11 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   // The surface state is worked on in the cache's own arrays: the rounds log what they change and it
   // is put back at the end, so the cache again holds the state before the rounds (no copy of these
   // arrays and of the slot classes per call: 9 bytes a face).
-  std::vector<std::uint8_t>& pinched = cache.pinched;
-  std::vector<std::uint8_t>& heldClosed = scratch.heldClosed;
-  std::vector<std::uint8_t>& emittedFlag = cache.emitted;
-  std::vector<std::uint8_t>& edgeShared = cache.edgeShared;
-  std::vector<int>& candidatePair = scratch.candidatePair;  // per face: its open pair, −1 unmatched, −2 not a candidate
+  auto& pinched = cache.pinched;
+  auto& heldClosed = scratch.heldClosed;
+  auto& emittedFlag = cache.emitted;
+  auto& edgeShared = cache.edgeShared;
+  auto& candidatePair = scratch.candidatePair;  // per face: its open pair, −1 unmatched, −2 not a candidate
   long pinchedCount = 0;
   bool any = false;
   // Corner slots joined through closed faces; each round only adds the faces it holds closed
@@ -583,14 +585,14 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   // into a non-manifold edge; such faces stay closed until their neighbourhood opens too.
   heldClosed.assign(pairs.open.size(), 0);
   // Faces closed by the classification; nodes where that changed since the cached state.
-  std::vector<std::uint8_t>& closed = scratch.closed;
+  auto& closed = scratch.closed;
   closed.assign(nf, 0);
   for (const auto& [a, b] : pairs.glued) closed[a] = closed[b] = 1;
   std::vector<int> changedNodes;
   if (warm) {
     // Distinct by a mark per node, then sorted: the cut lists every node of each piece it replaced
     // (5k–12k entries for 108–326 nodes in the 1-ring pull; sorting them all took 0.12–0.37 ms a cut).
-    std::vector<std::uint8_t>& listed = scratch.nodeMark;
+    auto& listed = scratch.nodeMark;
     listed.assign(nodeRest.size(), 0);
     auto list = [&](int n) {
       if (!listed[n]) {
@@ -608,7 +610,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     // re-derived at the changed nodes only, each class named by its lowest slot.
     cache.slotClass.resize(nf, 0);
     std::vector<int> localParent;
-    std::vector<int>& piecePosition = scratch.piecePosition;  // piece → its index around the node at hand
+    auto& piecePosition = scratch.piecePosition;  // piece → its index around the node at hand
     piecePosition.resize(static_cast<size_t>(np));
     for (int n : changedNodes) {
       const std::vector<int>& around = nodePieces[n];  // ascending, so their slots ascend too
@@ -657,8 +659,8 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   bool logging = false;
   std::vector<FaceStateUndo>& undoFaces = scratch.undoFaces;
   std::vector<std::pair<int, int>>& undoSlots = scratch.undoSlots;
-  std::vector<std::uint8_t>& faceLogged = scratch.faceLogged;  // all 0 between calls
-  std::vector<std::uint8_t>& nodeLogged = scratch.nodeLogged;
+  auto& faceLogged = scratch.faceLogged;  // all 0 between calls
+  auto& nodeLogged = scratch.nodeLogged;
   undoFaces.clear();
   undoSlots.clear();
   faceLogged.resize(nf, 0);
@@ -697,19 +699,21 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
     pinchedCount += static_cast<long>(v) - static_cast<long>(pinched[i]);
     pinched[i] = v;
   };
-  std::vector<std::pair<std::pair<int, int>, size_t>> directed;
-  std::vector<int> touchedNodes, edgePieces;
+  auto& directed = scratch.directed;
+  auto& touchedNodes = scratch.touchedNodes;
+  auto& edgePieces = scratch.edgePieces;
   std::vector<int>& pinchNodes = scratch.pinchNodes;  // every node the rounds touched
   pinchNodes.clear();
-  std::vector<size_t> touchedFaces, newlyHeld;
-  std::vector<std::uint8_t>& wasEmitted = scratch.wasEmitted;
-  std::vector<std::pair<int, int>> touchedEdges;
+  auto& touchedFaces = scratch.touchedFaces;
+  auto& newlyHeld = scratch.newlyHeld;
+  auto& wasEmitted = scratch.wasEmitted;
+  auto& touchedEdges = scratch.touchedEdges;
   // Re-derives the surface faces and surface edges at these nodes (ascending, distinct) after their
   // slots changed class: every face holding one of them, and every surface edge of those faces.
-  auto updateAround = [&](const std::vector<int>& nodes) {
+  auto updateAround = [&](std::span<const int> nodes) {
     // Each face once (a mark per face instead of a sort: what follows does not depend on the order).
     touchedFaces.clear();
-    std::vector<std::uint32_t>& mark = scratch.faceMark;
+    auto& mark = scratch.faceMark;
     mark.resize(nf, 0);
     if (++scratch.faceMarkStamp == 0) {  // wrapped: start the marks afresh
       std::fill(mark.begin(), mark.end(), 0);
@@ -753,7 +757,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
       }
     }
     std::sort(touchedEdges.begin(), touchedEdges.end());
-    touchedEdges.erase(std::unique(touchedEdges.begin(), touchedEdges.end()), touchedEdges.end());
+    touchedEdges.resize(static_cast<size_t>(std::unique(touchedEdges.begin(), touchedEdges.end()) - touchedEdges.begin()));
     for (const auto& [u, w] : touchedEdges) {
       // The pieces holding both ends: those around the end with fewer pieces that hold the other.
       const bool uFewer = nodePieces[u].size() <= nodePieces[w].size();
@@ -824,7 +828,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
       for (size_t k : newlyHeld)
         for (int corner : kTetFace[pairs.open[k].first % 4]) touchedNodes.push_back(pieces[pairs.open[k].first / 4][corner]);
       std::sort(touchedNodes.begin(), touchedNodes.end());
-      touchedNodes.erase(std::unique(touchedNodes.begin(), touchedNodes.end()), touchedNodes.end());
+      touchedNodes.resize(static_cast<size_t>(std::unique(touchedNodes.begin(), touchedNodes.end()) - touchedNodes.begin()));
       updateAround(touchedNodes);
       pinchNodes.insert(pinchNodes.end(), touchedNodes.begin(), touchedNodes.end());
     }

@@ -15,6 +15,7 @@
 #include "cleave/clusters.h"
 #include "cleave/fracture.h"
 #include "dropped_on_copy.h"
+#include "page_array.h"
 #include "tet_division.h"
 
 namespace cleave {
@@ -32,10 +33,10 @@ struct FaceRecord {
 
 // Faces as index pairs into the face records (lower index first), in ascending order of that index.
 struct FacePairs {
-  std::vector<std::pair<size_t, size_t>> glued;  // closed faces (pieces stay joined across them)
-  std::vector<std::pair<size_t, size_t>> open;   // crack faces that open, and faces between groups
-  std::vector<std::uint8_t> openApart;           // per open pair: 1 if it lies between particle groups
-  std::vector<size_t> single;                    // faces without a neighbour (the body's boundary)
+  PageArray<std::pair<size_t, size_t>> glued;  // closed faces (pieces stay joined across them)
+  PageArray<std::pair<size_t, size_t>> open;   // crack faces that open, and faces between groups
+  PageArray<std::uint8_t> openApart;           // per open pair: 1 if it lies between particle groups
+  PageArray<size_t> single;                    // faces without a neighbour (the body's boundary)
 };
 
 // The face pairs by raw kind (glued, open, open between groups: before the slit rule), kept between
@@ -47,10 +48,10 @@ struct FacePairs {
 struct RawPairCache {
   bool valid = false;
   FacePairs lists;                    // ascending by lower face, as a full classification lists them
-  std::vector<int> anchor;            // per piece: its anchor when its pairs were classified
-  std::vector<int> memberOffsets, memberClusters;  // the memberships then
-  std::vector<int> clusterOffsets, clusterParticles;  // and each cluster's particles (ascending)
-  std::vector<int> group;             // the particle groups then
+  PageArray<int> anchor;              // per piece: its anchor when its pairs were classified
+  PageArray<int> memberOffsets, memberClusters;  // the memberships then
+  PageArray<int> clusterOffsets, clusterParticles;  // and each cluster's particles (ascending)
+  PageArray<int> group;               // the particle groups then
   bool grouped = false;               // whether groups were given
 };
 constexpr std::uint8_t kRawGlued = 1, kRawOpen = 2, kRawApart = 3;
@@ -64,35 +65,43 @@ struct FaceStateUndo {
 
 // Working storage of cutByPlane and the topology pass, kept between calls so that a fracture step does not allocate
 // (and first-touch) its per-face and per-piece arrays afresh: every fresh page costs a page fault when first
-// written, a reused one none. Holds no state: every array is overwritten before it is read.
+// written, a reused one none. The arrays sized by the face, piece or node count are PageArrays, whose growth
+// faults only the pages grown into. Holds no state: every array is overwritten before it is read.
 struct TopologyScratch {
   FacePairs pairs;
-  std::vector<std::pair<size_t, size_t>> stillOpen;  // the slit rule's open pairs that stay open
-  std::vector<std::uint8_t> stillApart;              // and their openApart flags
-  std::vector<std::uint8_t> closed, heldClosed, hasParticle, rootHasParticle, wasEmitted;
-  std::vector<int> candidatePair, joined, adopt, rootVertex, fragments, rootFragment, previousFragment, piecePosition;
-  std::vector<double> parentDistance;
-  std::vector<std::uint32_t> faceMark;  // faceMark[i] == faceMarkStamp: face i already listed
-  std::vector<std::uint8_t> nodeMark;   // node already listed as changed
-  std::vector<std::uint8_t> particleChanged;  // classifyFacePairs': particles whose clusters or group changed
-  std::vector<int> clusterOffsets, clusterParticles, clusterThen;  // and the clusters now, each's match then
-  std::vector<int> stalePieces, crackStalePieces;  // classifyFacePairs' pieces to classify again (at crack faces)
-  std::vector<size_t> involvedFaces;            // their faces and those faces' partners, ascending
-  std::vector<std::uint64_t> involvedMark;      // the same as one bit per face
+  PageArray<std::pair<size_t, size_t>> stillOpen;  // the slit rule's open pairs that stay open
+  PageArray<std::uint8_t> stillApart;              // and their openApart flags
+  PageArray<std::uint8_t> closed, heldClosed, hasParticle, rootHasParticle, wasEmitted;
+  PageArray<int> candidatePair, joined, adopt, rootVertex, fragments, rootFragment, piecePosition;
+  std::vector<int> previousFragment;  // swapped with FractureGeometry::pieceFragment
+  PageArray<double> parentDistance;
+  PageArray<std::uint32_t> faceMark;  // faceMark[i] == faceMarkStamp: face i already listed
+  PageArray<std::uint8_t> nodeMark;   // node already listed as changed
+  PageArray<std::uint8_t> particleChanged;  // classifyFacePairs': particles whose clusters or group changed
+  PageArray<int> clusterOffsets, clusterParticles, clusterThen;  // and the clusters now, each's match then
+  PageArray<int> stalePieces, crackStalePieces;  // classifyFacePairs' pieces to classify again (at crack faces)
+  PageArray<size_t> involvedFaces;              // their faces and those faces' partners, ascending
+  PageArray<std::uint64_t> involvedMark;        // the same as one bit per face
   FacePairs inserted;                           // their pairs classified afresh
   // updateSurfaceVertices': the nodes and slots re-derived, each slot's new vertex, the new arrays
   std::vector<int> redoNodes, redoVertex, newVertexNode, newVertexParent, newVertexHead, pinchNodes, numberNodes;
   std::vector<std::pair<int, int>> redoSlots, redoClasses;
   std::vector<Vec3> newVertexOffset;
+  // rebuildTopology's surface edges and faces re-derived around changed nodes (updateAround) and the
+  // faces each pinch round holds closed
+  PageArray<std::pair<std::pair<int, int>, size_t>> directed;
+  PageArray<std::pair<int, int>> touchedEdges;
+  PageArray<int> touchedNodes, edgePieces;
+  PageArray<size_t> touchedFaces, newlyHeld;
   // rebuildTopology's log of the pinch rounds' changes to the cached surface state (see FaceStateUndo),
   // as (slot, its class before) for the slot classes; faces and nodes logged (all 0 between calls)
   std::vector<FaceStateUndo> undoFaces;
   std::vector<std::pair<int, int>> undoSlots;
-  std::vector<std::uint8_t> faceLogged, nodeLogged;
+  PageArray<std::uint8_t> faceLogged, nodeLogged;
   std::uint32_t faceMarkStamp = 0;
   // cutByPlane's
   std::vector<double> nodeDistance;
-  std::vector<std::uint8_t> nodeKnown, pieceMark;
+  PageArray<std::uint8_t> nodeKnown, pieceMark;
 };
 
 struct FractureGeometry {
@@ -120,28 +129,28 @@ struct FractureGeometry {
   struct TopologyCache {
     bool valid = false;
     int pieceCount = 0;                       // pieces at the last call (faces 4·piece + face)
-    std::vector<std::uint8_t> closed;         // face closed by its classification
-    std::vector<int> slotClass;               // corner slot 4·piece + corner → lowest slot joined to it
-    std::vector<std::uint8_t> emitted;        // face on the surface
-    std::vector<std::uint8_t> edgeShared;     // 3·face + edge: directed edge also on another surface face
-    std::vector<std::uint8_t> pinched;        // face emitted with an edge shared (see edgeShared)
+    PageArray<std::uint8_t> closed;           // face closed by its classification
+    PageArray<int> slotClass;                 // corner slot 4·piece + corner → lowest slot joined to it
+    PageArray<std::uint8_t> emitted;          // face on the surface
+    PageArray<std::uint8_t> edgeShared;       // 3·face + edge: directed edge also on another surface face
+    PageArray<std::uint8_t> pinched;          // face emitted with an edge shared (see edgeShared)
     long pinchedCount = 0;                    // faces pinched
     std::vector<int> changedPieces, changedNodes;  // by cutByPlane since the last call (cut or retagged)
     RawPairCache raw;                         // classifyFacePairs' raw pair kinds
-    std::vector<std::uint8_t> hasParticle;    // per piece: 1 if a corner is a particle
+    PageArray<std::uint8_t> hasParticle;      // per piece: 1 if a corner is a particle
     // The last numbering of the surface vertices (before the pinch split), renamed by the next call
     // outside the nodes that changed (surface_vertex_update.h).
     bool numbered = false;
     int vertexCount = 0, numberedPieces = 0;
     std::vector<int> vertexHead;              // per vertex: its lowest slot
-    std::vector<int> numberedAnchor;          // per piece: its anchor then
+    PageArray<int> numberedAnchor;            // per piece: its anchor then
     std::vector<int> pinchNodes;              // nodes whose classes that call's pinch rounds changed
   };
   DroppedOnCopy<TopologyCache> topologyCache;  // a copied body derives its first topology from scratch
   DroppedOnCopy<TopologyScratch> scratch;
 
   // Derived by rebuildTopology().
-  std::vector<std::array<int, 4>> cornerVertex;  // surface vertex of each piece corner
+  PageArray<std::array<int, 4>> cornerVertex;  // surface vertex of each piece corner
   std::vector<int> vertexNode;                // surface vertex → node
   std::vector<int> vertexParent;              // surface vertex → particle it follows
   std::vector<Vec3> vertexOffset;             // rest offset u⁰ from the parent particle (m)

@@ -638,6 +638,11 @@ void updateSurface(BodyState& s, const BodyAsset& asset, TaskSystem& tasks, bool
     sc.particleVertex.resize(nv);
     std::vector<int> fill(sc.particleVertexStart.begin(), sc.particleVertexStart.end() - 1);
     for (size_t v = 0; v < nv; ++v) sc.particleVertex[fill[g.vertexParent[v]]++] = static_cast<int>(v);
+    const size_t nt = g.surfaceTriangles.size();
+    reserveToOverwrite(out.triangles, nt);
+    reserveToOverwrite(out.faceKind, nt);
+    reserveToOverwrite(out.triangleFragment, nt);
+    reserveToOverwrite(out.vertexFragment, nv);
     out.triangles = g.surfaceTriangles;
     out.faceKind = g.surfaceKind;
     out.triangleFragment = g.surfaceFragment;
@@ -655,9 +660,11 @@ void updateSurface(BodyState& s, const BodyAsset& asset, TaskSystem& tasks, bool
     const int slots = static_cast<int>(sc.slotParticle.size());
     sc.meanRotation.resize(slots);
     tasks.parallelFor(slots, kSurfaceSlotGrain, [&](int b, int e) { takeMeanRotations(s, b, e); });
+    reserveToOverwrite(out.positions, nv);  // every vertex is placed below
     out.positions.resize(nv);
     tasks.parallelFor(static_cast<int>(nv), kSurfaceVertexGrain, [&](int b, int e) { takeSurfacePositions(s, b, e); });
   }
+  reserveToOverwrite(out.normals, nv);
   out.normals.assign(nv, Vec3::Zero());
   for (const Tri& tr : out.triangles) {
     const Vec3 nrm = (out.positions[tr[1]] - out.positions[tr[0]]).cross(out.positions[tr[2]] - out.positions[tr[0]]);

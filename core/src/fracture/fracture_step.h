@@ -61,11 +61,11 @@ struct GrippedClusters {
 // geometry, rebuilt whenever the topology changes (surfaceStep = -1, as after a split, a first build or a
 // snapshot restore), so it holds nothing a snapshot must carry.
 struct SurfaceScratch {
-  std::vector<int> rotationSlot;    // #S: the slot of the vertex's parent's mean rotation, -1 on its parent
-  std::vector<int> slotParticle;    // per slot: the parent particle
-  std::vector<int> slotOfParticle;  // #P: the particle's slot, or -1
-  std::vector<int> particleVertexStart;  // #P + 1: particle i's vertices are particleVertex[start[i], start[i+1])
-  std::vector<int> particleVertex;       // #S: the vertices by parent particle, ascending within one
+  PageArray<int> rotationSlot;      // #S: the slot of the vertex's parent's mean rotation, -1 on its parent
+  PageArray<int> slotParticle;      // per slot: the parent particle
+  PageArray<int> slotOfParticle;    // #P: the particle's slot, or -1
+  PageArray<int> particleVertexStart;  // #P + 1: particle i's vertices are particleVertex[start[i], start[i+1])
+  PageArray<int> particleVertex;       // #S: the vertices by parent particle, ascending within one
   std::vector<Mat3> meanRotation;   // per slot, this step: its particle's cluster rotations summed, re-orthonormalised
 };
 

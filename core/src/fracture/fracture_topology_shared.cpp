@@ -13,7 +13,7 @@ namespace cleave::fracture_detail {
 namespace {
 
 // Each cluster's particles (ascending) from the memberships, as offsets and a flat list.
-void clusterParticles(const ParticleMemberships& m, std::vector<int>& offsets, std::vector<int>& particles) {
+void clusterParticles(const ParticleMemberships& m, PageArray<int>& offsets, PageArray<int>& particles) {
   int clusters = 0;
   for (int c : m.cluster) clusters = std::max(clusters, c + 1);
   offsets.assign(static_cast<size_t>(clusters) + 1, 0);
@@ -34,8 +34,8 @@ constexpr std::uint8_t kGroupChanged = 2, kClustersChanged = 1;
 // then is matched to the group its lowest particle is in now, and only the first group matched to a
 // new group keeps it; a particle is marked unless it is in the match of its group then. Two unmarked
 // particles are then in one group now exactly when they were then (the match is one-to-one).
-void markRegroupedParticles(const std::vector<int>& group, const std::vector<int>& groupThen,
-                            std::vector<std::uint8_t>& changed) {
+void markRegroupedParticles(const std::vector<int>& group, const PageArray<int>& groupThen,
+                            PageArray<std::uint8_t>& changed) {
   int groups = 0, groupsThen = 0;
   for (int g : group) groups = std::max(groups, g + 1);
   for (int g : groupThen) groupsThen = std::max(groupsThen, g + 1);
@@ -56,8 +56,8 @@ void markRegroupedParticles(const std::vector<int>& group, const std::vector<int
 // as new (which only marks more particles).
 void markChangedParticles(const ParticleMemberships& m, const std::vector<int>* particleGroup, const RawPairCache& raw,
                           TopologyScratch& scratch) {
-  std::vector<int>& offsets = scratch.clusterOffsets;
-  std::vector<int>& members = scratch.clusterParticles;
+  auto& offsets = scratch.clusterOffsets;
+  auto& members = scratch.clusterParticles;
   clusterParticles(m, offsets, members);
   const int clusters = static_cast<int>(offsets.size()) - 1, clustersThen = static_cast<int>(raw.clusterOffsets.size()) - 1;
   auto same = [&](int now, int then) {
@@ -70,7 +70,7 @@ void markChangedParticles(const ParticleMemberships& m, const std::vector<int>* 
                          raw.clusterParticles.begin() + raw.clusterOffsets[then + 1], members.begin() + offsets[now],
                          members.begin() + offsets[now + 1]);
   };
-  std::vector<int>& then = scratch.clusterThen;  // cluster now → the cluster it was, −1: new
+  auto& then = scratch.clusterThen;  // cluster now → the cluster it was, −1: new
   then.assign(static_cast<size_t>(clusters), -1);
   for (int c = 0, t = 0; c < clusters && t < clustersThen;) {
     if (same(c, t)) then[c++] = t++;
@@ -98,9 +98,9 @@ constexpr size_t kPatchedFaceShare = 8;
 // inserts merged in from the back. In the list's own storage, which grows only by what the crack adds
 // (a second array written whole each call was fresh pages whenever it had to grow).
 template <class T, class KeyOf>
-void patchSorted(std::vector<T>& list, const std::vector<std::uint64_t>& mark, const std::vector<T>& inserts,
-                 KeyOf keyOf, std::vector<std::uint8_t>* flags = nullptr,
-                 const std::vector<std::uint8_t>* insertFlags = nullptr) {
+void patchSorted(PageArray<T>& list, const PageArray<std::uint64_t>& mark, const PageArray<T>& inserts,
+                 KeyOf keyOf, PageArray<std::uint8_t>* flags = nullptr,
+                 const PageArray<std::uint8_t>* insertFlags = nullptr) {
   const auto marked = [&](const T& e) {
     const size_t k = keyOf(e);
     return ((mark[k / 64] >> (k % 64)) & 1) != 0;  // classified again
@@ -135,14 +135,14 @@ void patchSorted(std::vector<T>& list, const std::vector<std::uint64_t>& mark, c
 
 void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& faceNeighbour,
                        const std::vector<std::array<std::uint8_t, 4>>& faceTag, const ParticleMemberships& memberships,
-                       const std::vector<int>* particleGroup, const std::vector<std::uint8_t>& hasParticle,
+                       const std::vector<int>* particleGroup, std::span<const std::uint8_t> hasParticle,
                        std::vector<int>& anchor, FacePairs& pairs, TopologyScratch& scratch,
                        RawPairCache* raw, const std::vector<int>& changedPieces) {
   const int np = static_cast<int>(anchor.size());
   const size_t particles = memberships.offsets.empty() ? 0 : memberships.offsets.size() - 1;
   // What the cached lists cannot answer: particles whose clusters or group changed since they were
   // classified, and (per round) pieces cut, retagged or re-anchored since.
-  std::vector<std::uint8_t>& particleChanged = scratch.particleChanged;
+  auto& particleChanged = scratch.particleChanged;
   bool reuse = raw && raw->valid && raw->grouped == (particleGroup != nullptr) &&
                raw->memberOffsets.size() == memberships.offsets.size() && raw->anchor.size() <= static_cast<size_t>(np);
   if (reuse) markChangedParticles(memberships, particleGroup, *raw, scratch);
@@ -179,8 +179,8 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
     // whose partner changed is the new partner of a listed piece's face). A piece whose anchor's
     // clusters changed, and nothing else, is stale at its crack faces only (`crackStale`): only a crack
     // pair's kind reads the clusters.
-    std::vector<int>& stale = scratch.stalePieces;
-    std::vector<int>& crackStale = scratch.crackStalePieces;
+    auto& stale = scratch.stalePieces;
+    auto& crackStale = scratch.crackStalePieces;
     bool patch = false;
     if (reuse) {
       stale.clear();
@@ -199,7 +199,7 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
         }
       }
       if (round == 0) {
-        stale.insert(stale.end(), changedPieces.begin(), changedPieces.end());
+        stale.append(changedPieces.begin(), changedPieces.end());
         staleFaces += 4 * changedPieces.size();
       }
       // Past a share of the faces, patching costs more than classifying every face (the same lists).
@@ -208,7 +208,7 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
     if (patch) {
       // Marked per face, then read back in ascending order by 64 faces at a time (a sort of them cost
       // more than the face pass it replaces; cutByPlane lists a piece once per cut).
-      std::vector<std::uint64_t>& mark = scratch.involvedMark;
+      auto& mark = scratch.involvedMark;
       mark.assign((faceCount + 63) / 64, 0);
       const auto markFace = [&](int p, int f) {
         const size_t a = 4 * static_cast<size_t>(p) + f;
@@ -220,7 +220,7 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
       for (int p : crackStale)
         for (int f = 0; f < 4; ++f)
           if (faceTag[p][f] == kFaceFracture) markFace(p, f);
-      std::vector<size_t>& involved = scratch.involvedFaces;
+      auto& involved = scratch.involvedFaces;
       involved.clear();
       for (size_t w = 0; w < mark.size(); ++w)
         for (std::uint64_t bits = mark[w]; bits != 0; bits &= bits - 1)
@@ -236,10 +236,10 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
       patchSorted(lists.glued, mark, in.glued, pairKey);
       patchSorted(lists.open, mark, in.open, pairKey, &lists.openApart, &in.openApart);
       patchSorted(lists.single, mark, in.single, [](size_t e) { return e; });
-      pairs.glued = lists.glued;
-      pairs.open = lists.open;
-      pairs.openApart = lists.openApart;
-      pairs.single = lists.single;
+      pairs.glued.assign(lists.glued.begin(), lists.glued.end());
+      pairs.open.assign(lists.open.begin(), lists.open.end());
+      pairs.openApart.assign(lists.openApart.begin(), lists.openApart.end());
+      pairs.single.assign(lists.single.begin(), lists.single.end());
     } else {
       pairs.glued.clear();
       pairs.open.clear();
@@ -247,25 +247,25 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
       pairs.single.clear();
       for (size_t a = 0; a < faceCount; ++a) listFace(a, pairs);
       if (raw) {
-        raw->lists.glued = pairs.glued;
-        raw->lists.open = pairs.open;
-        raw->lists.openApart = pairs.openApart;
-        raw->lists.single = pairs.single;
+        raw->lists.glued.assign(pairs.glued.begin(), pairs.glued.end());
+        raw->lists.open.assign(pairs.open.begin(), pairs.open.end());
+        raw->lists.openApart.assign(pairs.openApart.begin(), pairs.openApart.end());
+        raw->lists.single.assign(pairs.single.begin(), pairs.single.end());
       }
     }
     if (raw) {
       // Every pair touching a stale piece was classified afresh: the lists now answer for all of them.
       raw->anchor.assign(anchor.begin(), anchor.end());
       if (!reuse || round == 0) {
-        raw->memberOffsets = memberships.offsets;
-        raw->memberClusters = memberships.cluster;
+        raw->memberOffsets.assign(memberships.offsets.begin(), memberships.offsets.end());
+        raw->memberClusters.assign(memberships.cluster.begin(), memberships.cluster.end());
         if (reuse) {
           raw->clusterOffsets.swap(scratch.clusterOffsets);
           raw->clusterParticles.swap(scratch.clusterParticles);
         } else {
           clusterParticles(memberships, raw->clusterOffsets, raw->clusterParticles);
         }
-        if (particleGroup) raw->group = *particleGroup;
+        if (particleGroup) raw->group.assign(particleGroup->begin(), particleGroup->end());
         else raw->group.clear();
         raw->grouped = particleGroup != nullptr;
         raw->valid = true;
@@ -277,8 +277,8 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
     // from the rest of their group stays closed (Kruskal order over the faces: deterministic).
     Dsu joined(scratch.joined, static_cast<size_t>(np));
     for (const auto& [a, b] : pairs.glued) joined.unite(static_cast<int>(a / 4), static_cast<int>(b / 4));
-    std::vector<std::pair<size_t, size_t>>& stillOpen = scratch.stillOpen;
-    std::vector<std::uint8_t>& stillApart = scratch.stillApart;
+    auto& stillOpen = scratch.stillOpen;
+    auto& stillApart = scratch.stillApart;
     stillOpen.clear();
     stillApart.clear();
     for (size_t k = 0; k < pairs.open.size(); ++k) {
@@ -293,10 +293,10 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
     }
     pairs.open.swap(stillOpen);
     pairs.openApart.swap(stillApart);
-    std::vector<std::uint8_t>& rootHasParticle = scratch.rootHasParticle;
+    auto& rootHasParticle = scratch.rootHasParticle;
     rootHasParticle.assign(np, 0);
     for (int p = 0; p < np; ++p) rootHasParticle[joined.find(p)] |= hasParticle[p];
-    std::vector<int>& adopt = scratch.adopt;  // orphan root → anchor to take
+    auto& adopt = scratch.adopt;  // orphan root → anchor to take
     adopt.assign(np, -1);
     bool orphans = false;
     for (const auto& [a, b] : pairs.open) {
@@ -394,9 +394,9 @@ void numberSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Ve
   g.vertexNode.clear();
   g.vertexParent.clear();
   g.vertexOffset.clear();
-  std::vector<int>& rootVertex = g.scratch.rootVertex;
+  auto& rootVertex = g.scratch.rootVertex;
   rootVertex.assign(static_cast<size_t>(np) * 4, -1);
-  std::vector<double>& parentDist = g.scratch.parentDistance;
+  auto& parentDist = g.scratch.parentDistance;
   parentDist.clear();
   for (int p = 0; p < np; ++p)
     for (int k = 0; k < 4; ++k) {
@@ -427,7 +427,7 @@ void numberSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Ve
 }
 
 void labelFragments(FractureGeometry& g, const FacePairs& pairs,
-                    const std::vector<std::uint8_t>& heldClosed, const std::vector<int>* joinedByGlued) {
+                    std::span<const std::uint8_t> heldClosed, const PageArray<int>* joinedByGlued) {
   const int np = static_cast<int>(g.pieces.size());
   // A lower-root union-find names each component by its lowest piece whatever the order of the
   // unions, so starting from the slit rule's (the same glued pairs) gives the same roots.
@@ -448,7 +448,7 @@ void labelFragments(FractureGeometry& g, const FacePairs& pairs,
   previous.swap(g.pieceFragment);
   previous.resize(np, -1);
   const int previousCount = g.fragmentCount;
-  std::vector<int>& rootFragment = g.scratch.rootFragment;
+  auto& rootFragment = g.scratch.rootFragment;
   rootFragment.assign(np, -1);
   std::vector<std::uint8_t> idTaken(previousCount, 0);
   std::vector<int> fresh;  // roots without an id, ascending
@@ -491,7 +491,7 @@ void labelFragments(FractureGeometry& g, const FacePairs& pairs,
   for (int p = 0; p < np; ++p) g.pieceFragment[p] = rootFragment[frag.find(p)];
 }
 
-void emitSurfaceFaces(FractureGeometry& g, const std::vector<std::uint8_t>& emitted) {
+void emitSurfaceFaces(FractureGeometry& g, std::span<const std::uint8_t> emitted) {
   g.surfaceTriangles.clear();
   g.surfaceKind.clear();
   g.surfaceFragment.clear();

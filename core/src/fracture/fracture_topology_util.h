@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 #include <numeric>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -28,12 +29,12 @@ inline std::array<int, 3> sortedTriple(int a, int b, int c) {
 // Union-find over 0 .. n−1 (the lower root wins), on its own storage or on a caller's (kept between
 // calls so that it is not allocated afresh).
 struct Dsu {
-  std::vector<int> own;
-  std::vector<int>& parent;
+  PageArray<int> own;
+  PageArray<int>& parent;
   explicit Dsu(size_t n) : parent(own) { reset(n); }
-  Dsu(std::vector<int>& storage, size_t n) : parent(storage) { reset(n); }
+  Dsu(PageArray<int>& storage, size_t n) : parent(storage) { reset(n); }
   static constexpr struct Keep {} keep{};
-  Dsu(std::vector<int>& storage, Keep) : parent(storage) {}  // the parents already in storage
+  Dsu(PageArray<int>& storage, Keep) : parent(storage) {}  // the parents already in storage
   Dsu(const Dsu&) = delete;
   Dsu& operator=(const Dsu&) = delete;
   void reset(size_t n) {
@@ -73,7 +74,8 @@ inline int cornerOf(const Tet& piece, int node) {
 }
 
 // Per piece: 1 if any of its corners is a particle (into `has`, reusing its storage).
-inline void piecesHoldingParticles(const FractureGeometry& g, std::vector<std::uint8_t>& has) {
+template <class Bytes>
+void piecesHoldingParticles(const FractureGeometry& g, Bytes& has) {
   has.assign(g.pieces.size(), 0);
   for (size_t p = 0; p < g.pieces.size(); ++p)
     for (int n : g.pieces[p]) has[p] |= n < g.particleCount;
@@ -104,7 +106,7 @@ inline Tri surfaceFaceVertices(const FractureGeometry& g, size_t i) {
 // `changedPieces` lists the pieces whose faces or neighbours changed since it was (cutByPlane's list).
 void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& faceNeighbour,
                        const std::vector<std::array<std::uint8_t, 4>>& faceTag, const ParticleMemberships& memberships,
-                       const std::vector<int>* particleGroup, const std::vector<std::uint8_t>& hasParticle,
+                       const std::vector<int>* particleGroup, std::span<const std::uint8_t> hasParticle,
                        std::vector<int>& anchor, FacePairs& pairs, TopologyScratch& scratch,
                        RawPairCache* raw = nullptr, const std::vector<int>& changedPieces = {});
 
@@ -126,7 +128,7 @@ void numberSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Ve
 
 // g.surfaceTriangles, surfaceKind, surfaceFragment from the faces flagged in `emitted` (face i: face i % 4
 // of piece i / 4), in (piece, face) order; faces exposed by separation (crack faces, or inner faces a crack opened) are fracture faces.
-void emitSurfaceFaces(FractureGeometry& g, const std::vector<std::uint8_t>& emitted);
+void emitSurfaceFaces(FractureGeometry& g, std::span<const std::uint8_t> emitted);
 
 // g.pieceFragment / g.fragmentCount: pieces joined by closed or held-closed faces. Ids are stable: a
 // fragment keeps the id its pieces had (g.pieceFragment on entry; a split fragment keeps it on the part
@@ -135,6 +137,6 @@ void emitSurfaceFaces(FractureGeometry& g, const std::vector<std::uint8_t>& emit
 // `joinedByGlued`, if given, is a lower-root union-find parent array over the pieces already joined
 // through pairs.glued (classifyFacePairs' last one), so those unions are not made again.
 void labelFragments(FractureGeometry& g, const FacePairs& pairs,
-                    const std::vector<std::uint8_t>& heldClosed, const std::vector<int>* joinedByGlued = nullptr);
+                    std::span<const std::uint8_t> heldClosed, const PageArray<int>* joinedByGlued = nullptr);
 
 }  // namespace cleave::fracture_detail

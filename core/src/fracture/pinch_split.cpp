@@ -21,7 +21,7 @@ int cornerVertexOf(const FractureGeometry& g, int piece, int node) { return g.co
 
 }  // namespace
 
-int splitPinchedVertices(FractureGeometry& g, const std::vector<std::uint8_t>& emitted,
+int splitPinchedVertices(FractureGeometry& g, std::span<const std::uint8_t> emitted,
                          const std::vector<size_t>& pinchedFaces) {
   g.splitCorners.clear();
   if (pinchedFaces.empty()) return 0;

@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "fracture_geometry.h"
@@ -18,7 +19,7 @@ namespace cleave::fracture_detail {
 // Each set of faces so joined beyond the first (the one holding the lowest face) takes a new vertex (same
 // node, parent and offset) in g.splitCorners. Returns the emitted faces at those vertices still open: with
 // a directed edge at one of them used twice, or whose reverse is missing (0 when every fragment is closed).
-int splitPinchedVertices(FractureGeometry& g, const std::vector<std::uint8_t>& emitted,
+int splitPinchedVertices(FractureGeometry& g, std::span<const std::uint8_t> emitted,
                          const std::vector<size_t>& pinchedFaces);
 
 }  // namespace cleave::fracture_detail

@@ -14,7 +14,7 @@ void recordSurfaceVertices(FractureGeometry& g) {
     if (c.vertexHead[v] < 0) c.vertexHead[v] = static_cast<int>(s);
   }
   c.vertexCount = static_cast<int>(vertices);
-  c.numberedAnchor = g.anchor;
+  c.numberedAnchor.assign(g.anchor.begin(), g.anchor.end());
   c.numberedPieces = static_cast<int>(g.pieces.size());
 }
 
@@ -25,7 +25,7 @@ void updateSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Ve
   const int np = static_cast<int>(g.pieces.size()), known = std::min(c.numberedPieces, np);
   // The nodes re-derived: those listed, and the corners of pieces whose anchor changed (a vertex's
   // parent is the nearest anchor of its pieces).
-  std::vector<std::uint8_t>& redo = t.nodeMark;
+  auto& redo = t.nodeMark;
   redo.assign(g.nodeRest.size(), 0);
   std::vector<int>& at = t.redoNodes;
   at.clear();
@@ -61,7 +61,7 @@ void updateSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Ve
   g.vertexNode.resize(static_cast<size_t>(oldCount));  // drop the last call's pinch-split copies
   g.vertexParent.resize(static_cast<size_t>(oldCount));
   g.vertexOffset.resize(static_cast<size_t>(oldCount));
-  std::vector<int>& rename = t.rootVertex;  // old id → new id, −1: re-derived
+  auto& rename = t.rootVertex;  // old id → new id, −1: re-derived
   rename.assign(static_cast<size_t>(oldCount), -1);
   std::vector<int>& node = t.newVertexNode;
   std::vector<int>& parent = t.newVertexParent;
@@ -116,7 +116,7 @@ void updateSurfaceVertices(FractureGeometry& g, Dsu& slots, const std::vector<Ve
   g.vertexOffset.swap(offset);
   c.vertexHead.swap(head);
   c.vertexCount = static_cast<int>(g.vertexNode.size());
-  c.numberedAnchor = g.anchor;
+  c.numberedAnchor.assign(g.anchor.begin(), g.anchor.end());
   c.numberedPieces = np;
 }
 
