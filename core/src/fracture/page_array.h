@@ -1,8 +1,8 @@
 // PageArray<T>: an array of plain values T whose growth does not move its contents into fresh pages.
 //
 // A std::vector grows by allocating a new block and copying into it. For a block of megabytes every page
-// of the copy is a first-touch page fault (~10 µs per 4 KB page on the 2-core VM, docs/performance.md),
-// and the topology pass's per-face arrays all outgrow their blocks in the same call. Here a large block is
+// of the copy is a first-touch page fault (their cost: docs/performance.md), and the topology pass's
+// per-face arrays all outgrow their blocks in the same call. Here a large block is
 // its own anonymous mapping, grown by mremap: the kernel moves the page table, so what the array holds is
 // neither copied nor faulted again, and the spare capacity is address space that takes memory only when
 // first written. Small blocks (and every block off Linux) use realloc. Contents past size() are not kept
