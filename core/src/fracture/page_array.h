@@ -120,7 +120,7 @@ class PageArray {
   static constexpr size_t kMappedBytes = size_t{64} << 10;
 
   void reserveFor(size_t n) {
-    if (n > capacity_) grow(std::max(n, capacity_ + capacity_ / 2));  // geometric: spare room is only address space
+    if (n > capacity_) grow(std::max(n, 2 * capacity_));  // geometric: spare room is only address space
   }
   void grow(size_t n) {
     size_t bytes = n * sizeof(T);
