@@ -69,14 +69,16 @@ class PageArray {
   void resize(size_t n) { resize(n, T{}); }
   void resize(size_t n, const T& value) {
     if (n > size_) {
+      const T v = value;  // value may lie in this array
       reserveFor(n);
-      std::fill(data_ + size_, data_ + n, value);
+      std::fill(data_ + size_, data_ + n, v);
     }
     size_ = n;
   }
   void assign(size_t n, const T& value) {
+    const T v = value;
     reserveFor(n);
-    std::fill(data_, data_ + n, value);
+    std::fill(data_, data_ + n, v);
     size_ = n;
   }
   template <class It>
