@@ -9,7 +9,7 @@
 if(TARGET cleave_bullet)
   add_executable(cleave_soak soak.cpp)
   target_link_libraries(cleave_soak PRIVATE cleave::bullet cleaveBullet::SoftBody)  # the tests' world (btSoftRigidDynamicsWorld)
-  target_include_directories(cleave_soak PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../plugin)
+  target_include_directories(cleave_soak PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../plugin ${PROJECT_SOURCE_DIR}/core/src)
   target_compile_options(cleave_soak PRIVATE ${CLEAVE_WARNINGS})
   add_test(NAME soak_short COMMAND cleave_soak --steps 12000 --lifetime 250)
   set_tests_properties(soak_short PROPERTIES LABELS "soak;plugin" TIMEOUT 600)

@@ -6,7 +6,8 @@
 // the body is removed and a fresh one created, so the whole lifecycle (create, fracture, proxy rebuilds,
 // destroy) repeats many times.
 //
-// Memory: the heap in use between two bodies (the old one deleted, the next not made; glibc's mallinfo2)
+// Memory: the heap in use between two bodies (the old one deleted, the next not made; glibc's mallinfo2
+// and the fracture arrays' mappings)
 // must not grow: pass when the last quarter's is within 1 % of the first quarter's (after a warm-up of one
 // body lifetime). VmRSS from /proc/self/status every 20 steps: its peak in the last quarter within 10 % of
 // the first quarter's (RSS also holds freed memory the allocator keeps, so it moves with the heap's layout).
@@ -27,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "fracture/page_array.h"
 #include "plugin_test_world.h"
 
 namespace {
@@ -56,10 +58,11 @@ long rssKiB() {
 }
 
 // Bytes the allocator has handed out and not got back (glibc's mallinfo2: the heap's in-use chunks plus
-// mmapped blocks): exact, unlike RSS, which also holds freed memory the allocator keeps.
+// mmapped blocks), plus the fracture arrays' own mappings (PageArray, which malloc does not see): exact,
+// unlike RSS, which also holds freed memory the allocator keeps.
 long heapInUseKiB() {
   const struct mallinfo2 m = mallinfo2();
-  return long((m.uordblks + m.hblkhd) / 1024);
+  return long((m.uordblks + m.hblkhd + cleave::pageArrayMappedBytes()) / 1024);
 }
 
 bool finiteBt(const btVector3& v) {

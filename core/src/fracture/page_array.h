@@ -10,6 +10,7 @@
 #pragma once
 
 #include <algorithm>
+#include <atomic>
 #include <cstddef>
 #include <cstdlib>
 #include <cstring>
@@ -24,6 +25,13 @@
 #endif
 
 namespace cleave {
+
+namespace page_array_detail {
+inline std::atomic<std::size_t> mappedBytes{0};
+}
+
+// Bytes held in PageArray mappings, process-wide: malloc's statistics do not see them (soak, tests).
+inline std::size_t pageArrayMappedBytes() { return page_array_detail::mappedBytes.load(std::memory_order_relaxed); }
 
 template <class T>
 class PageArray {
@@ -120,6 +128,7 @@ class PageArray {
  private:
   // Blocks from this size on are mappings of their own (what realloc would copy is larger than a few pages).
   static constexpr size_t kMappedBytes = size_t{64} << 10;
+  static constexpr size_t kPageBytes = 4096;
 
   void reserveFor(size_t n) {
     if (n > capacity_) grow(std::max(n, 2 * capacity_));  // geometric: spare room is only address space
@@ -128,17 +137,17 @@ class PageArray {
     size_t bytes = n * sizeof(T);
 #if defined(__linux__)
     if (bytes >= kMappedBytes) {
-      constexpr size_t kPage = 4096;
-      bytes = (bytes + kPage - 1) / kPage * kPage;
+      bytes = (bytes + kPageBytes - 1) / kPageBytes * kPageBytes;
       void* p;
       if (mapped_) {
-        p = mremap(static_cast<void*>(data_), capacity_ * sizeof(T), bytes, MREMAP_MAYMOVE);
+        p = mremap(static_cast<void*>(data_), mappedLength(), bytes, MREMAP_MAYMOVE);
       } else {
         p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
         if (p != MAP_FAILED && size_ > 0) std::memcpy(p, static_cast<const void*>(data_), size_ * sizeof(T));
         if (p != MAP_FAILED) std::free(static_cast<void*>(data_));
       }
       if (p == MAP_FAILED) throw std::bad_alloc();
+      page_array_detail::mappedBytes.fetch_add(bytes - (mapped_ ? mappedLength() : 0), std::memory_order_relaxed);
       data_ = static_cast<T*>(p);
       capacity_ = bytes / sizeof(T);
       mapped_ = true;
@@ -150,10 +159,13 @@ class PageArray {
     data_ = static_cast<T*>(p);
     capacity_ = n;
   }
+  // The mapping's length: capacity_ elements rounded up to whole pages (what mmap gave).
+  size_t mappedLength() const { return (capacity_ * sizeof(T) + kPageBytes - 1) / kPageBytes * kPageBytes; }
   void release() {
 #if defined(__linux__)
     if (mapped_) {
-      munmap(static_cast<void*>(data_), capacity_ * sizeof(T));
+      munmap(static_cast<void*>(data_), mappedLength());
+      page_array_detail::mappedBytes.fetch_sub(mappedLength(), std::memory_order_relaxed);
       return;
     }
 #endif

@@ -7,6 +7,8 @@
 #include <utility>
 #include <vector>
 
+#include "cleave/body.h"
+#include "cleave/mesh_generators.h"
 #include "fracture/page_array.h"
 
 namespace cleave {
@@ -87,6 +89,51 @@ TEST(PageArray, GrowthFaultsOnlyThePagesGrownInto) {
   const long f0 = minorFaults();
   v.resize(v.capacity() + 1);
   EXPECT_GT(minorFaults() - f0, static_cast<long>(kHeld * sizeof(int) / 4096)) << "faults are not counted here";
+}
+
+
+// Mappings are not malloc's, so neither its statistics nor LeakSanitizer would see one kept: the count of
+// mapped bytes must return to where it was once the arrays, their copies and moved-to arrays are gone.
+TEST(PageArray, EveryMappingIsReturnedWhenItsArraysAreGone) {
+  const size_t base = pageArrayMappedBytes();
+  {
+    PageArray<double> a;
+    a.resize(100000, 1.0);  // 800 KB: a mapping, grown by mremap below
+    a.resize(300000, 2.0);
+    EXPECT_GE(pageArrayMappedBytes(), base + 300000 * sizeof(double));
+    PageArray<double> b = a, c;
+    c = std::move(b);
+    b = c;
+    a.swap(c);
+  }
+  EXPECT_EQ(pageArrayMappedBytes(), base);
+}
+
+// The same for a body whose cracks grew its topology arrays into mappings, and a copy of it (snapshots).
+TEST(PageArray, ABreakingBodyReturnsItsMappings) {
+  const size_t base = pageArrayMappedBytes();
+  const TetMesh mesh = makeBox(Vec3(0.8, 0.8, 0.8), 0.08).value();
+  auto asset = cookBody(mesh, CookSettings{.density = 500, .rings = 1}).value();
+  BodySettings settings;
+  settings.iterations = 10;
+  settings.gravity.setZero();
+  settings.fracture.enabled = true;
+  settings.fracture.toughness = 0.05;
+  settings.fracture.deformationLimit = 0.2;
+  {
+    Body body = Body::create(asset, settings).value();
+    for (int i = 0; i < body.particleCount(); ++i) {
+      if ((mesh.rest[i] - Vec3(0, 0, 0.4)).norm() < 0.25) {
+        ASSERT_TRUE(body.setVelocity(i, Vec3(0, 0, -30)));
+      }
+    }
+    for (int k = 0; k < 20; ++k) body.step(1.0 / 60);
+    ASSERT_GT(body.surfaceFragmentCount(), 1) << "the box did not break";
+    EXPECT_GT(pageArrayMappedBytes(), base) << "no topology array grew into a mapping: the test checks nothing";
+    Body copy = body;
+    copy.step(1.0 / 60);
+  }
+  EXPECT_EQ(pageArrayMappedBytes(), base);
 }
 
 }  // namespace
