@@ -46,6 +46,8 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
   const int n = static_cast<int>(s.x.size());
   const int nc = s.clusters->count();
   const auto& mass = asset.mass;
+  StepScratch& t = s.scratch;
+  t.p.resize(n);
   // The step's loops over all particles run on the task system, each thread over its own index range
   // as in the solver's passes, so a thread's particles stay in its caches from pass to pass (a serial
   // loop over all particles moved the other threads' halves to the caller's core and back every step).
@@ -68,18 +70,18 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
         outOfBounds.store(true, std::memory_order_relaxed);
         return;
       }
-    predictPositions(b, e, h, settings.gravity, origin, mass, s.x, s.v, s.force, s.held, s.pinVelocity, s.p);
+    predictPositions(b, e, h, settings.gravity, origin, mass, s.x, s.v, s.force, s.held, s.pinVelocity, t.p);
   });
   if (outOfBounds.load()) return false;
   // Each free group's rigid turn over the substep, in its prediction and its clusters' warm starts (see
   // group_motion.h).
-  GroupMotion& motion = s.groupMotion;
-  measureGroupMotion(s.group, s.groupCount, mass, s.held, origin, s.x, s.p, h, motion);
-  forParticleBlocks(tasks, blocks, [&](int b, int e) { rotateOffsets(b, e, s.group, motion, h, origin, s.x, s.p); });
+  GroupMotion& motion = t.groupMotion;
+  measureGroupMotion(s.group, s.groupCount, mass, s.held, origin, s.x, t.p, h, motion);
+  forParticleBlocks(tasks, blocks, [&](int b, int e) { rotateOffsets(b, e, s.group, motion, h, origin, s.x, t.p); });
   s.stats.predictMs += msSince(t0);
 
   t0 = Clock::now();
-  s.goalFrame.resize(nc);
+  t.goalFrame.resize(nc);
   const auto& rest = asset.mesh.rest;
   const Vec3 restRef = n > 0 ? rest[s.referenceParticle] : Vec3::Zero();
   // Built once per substep, not per iteration (a std::function of a large closure allocates).
@@ -89,41 +91,41 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
     const int b = blocks.clusterStart[bb], e = blocks.clusterStart[be];
     const bool last = it + 1 == settings.iterations;
     if (it == 0) advanceWarmStarts(b, e, *s.clusters, s.group, motion, s.warmRotation);
-    matchClusters(b, e, *s.clusters, s.clusterRest, restRef, s.p, settings.rotationSource, settings.rotationMethod,
-                  settings.quaternionIterations, s.warmRotation, last ? &s.rotation : nullptr, s.centre, s.goalFrame);
+    matchClusters(b, e, *s.clusters, s.clusterRest, restRef, t.p, settings.rotationSource, settings.rotationMethod,
+                  settings.quaternionIterations, s.warmRotation, last ? &s.rotation : nullptr, s.centre, t.goalFrame);
     if (settings.linearGoals > 0)
-      blendLinearGoals(b, e, *s.clusters, s.clusterRest, restRef, s.p, s.centre, settings.linearGoals, s.goalFrame);
+      blendLinearGoals(b, e, *s.clusters, s.clusterRest, restRef, t.p, s.centre, settings.linearGoals, t.goalFrame);
     if (last)
       for (int c = b; c < e; ++c) s.centre[c] += origin;  // back to world space (the goal pass uses the frames)
   };
-  s.contactShift.assign(contacts.size(), Vec3::Zero());
-  const bool touching = !s.contactTable.index.empty();
+  t.contactShift.assign(contacts.size(), Vec3::Zero());
+  const bool touching = !t.contactTable.index.empty();
   const double decay = settings.linearDamping > 0 ? std::exp(-settings.linearDamping * h) : 1.0;
   // The velocity update writes the end positions into p (world; the prediction is not needed past it) and
   // the velocities into vNext: x and v stay the last good state until the momenta's pass takes them, so
   // a quarantined step changes neither.
-  s.vNext.resize(n);
+  t.vNext.resize(n);
   auto updateBlock = [&](int b, int e) {
     if (touching)
       for (int i = b; i < e; ++i)
-        if (const Vec3& d = s.frictionMove[s.group[i]]; !d.isZero()) s.p[i] += d;
-    updateVelocities(b, e, h, settings.linearDamping, settings.maxSpeed, origin, s.x, s.p, s.p, s.vNext);
-    transportVelocities(b, e, s.group, motion, h, decay, origin, s.p, s.vNext);
+        if (const Vec3& d = t.frictionMove[s.group[i]]; !d.isZero()) t.p[i] += d;
+    updateVelocities(b, e, h, settings.linearDamping, settings.maxSpeed, origin, s.x, t.p, t.p, t.vNext);
+    transportVelocities(b, e, s.group, motion, h, decay, origin, t.p, t.vNext);
     if (lastSubstep)
       for (int i = b; i < e; ++i) s.force[i].setZero();  // forces apply to one step (each of its substeps)
   };
   // Without contacts a block's last goal pass leaves its p final, so its velocity update runs right
   // after it, on the same thread (no pass of its own); the contacts' friction balance and the face
   // contacts need every block's last pass first.
-  const bool updateInLastPass = !touching && s.contactTable.faces.empty();
+  const bool updateInLastPass = !touching && t.contactTable.faces.empty();
   std::atomic<bool> nonFinite{false};
   const std::function<void(int, int, int)> move = [&](int it, int bb, int be) {
     const int b = blocks.particleStart[bb], e = blocks.particleStart[be];
-    moveTowardGoals(b, e, s.memberships, s.goalFrame, rest, restRef, settings.stiffness, s.held, s.p);
-    if (touching) projectContacts(b, e, s.contactTable, contacts, h, origin, s.x, mass, s.held, s.p, s.contactShift);
+    moveTowardGoals(b, e, s.memberships, t.goalFrame, rest, restRef, settings.stiffness, s.held, t.p);
+    if (touching) projectContacts(b, e, t.contactTable, contacts, h, origin, s.x, mass, s.held, t.p, t.contactShift);
     if (it + 1 == settings.iterations) {
       bool finite = true;
-      for (int i = b; i < e && finite; ++i) finite = isFinite(s.p[i]);
+      for (int i = b; i < e && finite; ++i) finite = isFinite(t.p[i]);
       if (!finite) nonFinite.store(true, std::memory_order_relaxed);
       // A block gone non-finite is not updated: the step is refused, and its comparisons with NaN would
       // raise the invalid-operation flag (a trap, where the host enables them, on any thread).
@@ -132,56 +134,56 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
   };
   // A face contact moves three particles of any blocks: after the blocks' pass, in one range.
   const std::function<void(int, int, int)> faces = [&](int, int, int) {
-    projectFaceContacts(s.contactTable, contacts, h, origin, s.x, mass, s.held, s.p, s.contactShift);
+    projectFaceContacts(t.contactTable, contacts, h, origin, s.x, mass, s.held, t.p, t.contactShift);
   };
   // Each iteration: the clusters' goal frames, then the particles toward their goals (one job on a pool),
   // block by block, then the face contacts.
   const TaskSystem::RoundLoop iteration[] = {
       {blocks.clusterBlocks(), 1, &match}, {blocks.particleBlocks(), 1, &move}, {1, 1, &faces}};
-  tasks.parallelRounds(settings.iterations, iteration, s.contactTable.faces.empty() ? 2 : 3);
+  tasks.parallelRounds(settings.iterations, iteration, t.contactTable.faces.empty() ? 2 : 3);
   s.stats.clustersMatched += static_cast<std::int64_t>(nc) * settings.iterations;
 
   // Quarantine: a non-finite prediction leaves the last good state in place and freezes the body.
   if (nonFinite.load()) return false;
   if (!updateInLastPass) {
     // The net friction on immovable obstacles against each group's rigid slip only (see balanceFriction).
-    if (touching) balanceFriction(s.contactTable, contacts, h, s.group, mass, motion, s.p, s.contactShift, s.frictionMove);
+    if (touching) balanceFriction(t.contactTable, contacts, h, s.group, mass, motion, t.p, t.contactShift, t.frictionMove);
     forParticleBlocks(tasks, blocks, updateBlock);
   }
   // The contacts' impulses, and in particle order (the table's: the sums then do not depend on the input's).
-  s.pushParticle.clear();
-  s.pushImpulse.clear();
-  s.pushRolling.clear();
-  s.substepImpulse.assign(contacts.size(), Vec3::Zero());
-  for (const int k : s.contactTable.index) {
-    if (s.contactShift[k].isZero()) continue;
+  t.pushParticle.clear();
+  t.pushImpulse.clear();
+  t.pushRolling.clear();
+  t.substepImpulse.assign(contacts.size(), Vec3::Zero());
+  for (const int k : t.contactTable.index) {
+    if (t.contactShift[k].isZero()) continue;
     const int i = contacts[k].particle;
-    const Vec3 impulse = s.contactShift[k] * (mass[i] / h);
+    const Vec3 impulse = t.contactShift[k] * (mass[i] / h);
     s.contactImpulse[k] += impulse;  // the step's: the sum over its substeps
-    s.substepImpulse[k] = impulse;
-    s.pushParticle.push_back(i);
-    s.pushImpulse.push_back(impulse);
-    s.pushRolling.push_back(contacts[k].rolling * std::max(0.0, contacts[k].normal.dot(impulse)));
+    t.substepImpulse[k] = impulse;
+    t.pushParticle.push_back(i);
+    t.pushImpulse.push_back(impulse);
+    t.pushRolling.push_back(contacts[k].rolling * std::max(0.0, contacts[k].normal.dot(impulse)));
   }
-  for (const int f : s.contactTable.faces)
+  for (const int f : t.contactTable.faces)
     for (int k = f; k < f + 3; ++k) {
-      if (s.contactShift[k].isZero()) continue;
+      if (t.contactShift[k].isZero()) continue;
       const int i = contacts[k].particle;
-      const Vec3 impulse = s.contactShift[k] * (mass[i] / h);
+      const Vec3 impulse = t.contactShift[k] * (mass[i] / h);
       s.contactImpulse[k] += impulse;
-      s.substepImpulse[k] = impulse;
-      s.pushParticle.push_back(i);
-      s.pushImpulse.push_back(impulse);
-      s.pushRolling.push_back(0.0);  // a face contact has no rolling resistance
+      t.substepImpulse[k] = impulse;
+      t.pushParticle.push_back(i);
+      t.pushImpulse.push_back(impulse);
+      t.pushRolling.push_back(0.0);  // a face contact has no rolling resistance
     }
   // What the passes took from each free group's momenta, back as a rigid motion (the contacts' impulses kept).
-  measureMomentaLoss(s.group, s.groupCount, mass, decay, origin, s.p, s.vNext, s.pushParticle, s.pushImpulse,
-                     s.pushRolling, motion);
+  measureMomentaLoss(s.group, s.groupCount, mass, decay, origin, t.p, t.vNext, t.pushParticle, t.pushImpulse,
+                     t.pushRolling, motion);
   // The end positions are final now (restoreMomenta changes velocities only).
-  if (inputs) inputs->origin = s.p[s.referenceParticle];
+  if (inputs) inputs->origin = t.p[s.referenceParticle];
   forParticleBlocks(tasks, blocks, [&](int b, int e) {
-    std::copy(s.p.begin() + b, s.p.begin() + e, s.x.begin() + b);
-    restoreMomenta(b, e, s.group, motion, settings.maxSpeed, origin, s.x, s.vNext, s.v);
+    std::copy(t.p.begin() + b, t.p.begin() + e, s.x.begin() + b);
+    restoreMomenta(b, e, s.group, motion, settings.maxSpeed, origin, s.x, t.vNext, s.v);
     if (inputs) takeFractureInputs(s, *inputs, b, e);
   });
   s.stats.shapeMatchingMs += msSince(t0);
@@ -248,7 +250,7 @@ Result<Body> Body::create(std::shared_ptr<const BodyAsset> asset, const BodySett
   s.x.resize(n);
   for (int i = 0; i < n; ++i) s.x[i] = transform * mesh.rest[i];
   s.v.assign(n, Vec3::Zero());
-  s.p = s.x;
+  s.scratch.p = s.x;  // sized here for white-box use; a copy's first step sizes its own
   s.force.assign(n, Vec3::Zero());
   s.held.assign(n, 0);
   s.pinVelocity.assign(n, Vec3::Zero());
@@ -304,11 +306,11 @@ Result<void> Body::step(double dt, std::span<const ParticleContact> contacts, co
     return Error{"Body::step: the body is frozen (its state turned non-finite or out of bounds at step " +
                  std::to_string(s.stepCount + 1) + "); the step was not taken"};
   if (!contacts.empty()) {
-    buildContactTable(contacts, particleCount(), s.contactTable);
-    s.stats.contactsIgnored = s.contactTable.ignored;
+    buildContactTable(contacts, particleCount(), s.scratch.contactTable);
+    s.stats.contactsIgnored = s.scratch.contactTable.ignored;
   } else {
-    s.contactTable.index.clear();
-    s.contactTable.faces.clear();
+    s.scratch.contactTable.index.clear();
+    s.scratch.contactTable.faces.clear();
   }
   // N substeps of h = dt/N, each a whole solve (Macklin et al. 2019, "Small steps in physics simulation"):
   // a substep's prediction strays h²·g from the last solved shape, so its passes start N² times closer.
@@ -324,7 +326,7 @@ Result<void> Body::step(double dt, std::span<const ParticleContact> contacts, co
                    std::to_string(s.stepCount + 1) + "; the step was undone and the body frozen"};
     }
     if (!afterSubstep) continue;
-    const std::span<const ParticleContact> next = afterSubstep(k, s.substepImpulse);
+    const std::span<const ParticleContact> next = afterSubstep(k, s.scratch.substepImpulse);
     if (k + 1 == substeps) break;
     if (next.size() != contacts.size()) {
       freeze();
@@ -333,8 +335,8 @@ Result<void> Body::step(double dt, std::span<const ParticleContact> contacts, co
     }
     contacts = next;
     if (!contacts.empty()) {
-      buildContactTable(contacts, particleCount(), s.contactTable);
-      s.stats.contactsIgnored = std::max(s.stats.contactsIgnored, s.contactTable.ignored);
+      buildContactTable(contacts, particleCount(), s.scratch.contactTable);
+      s.stats.contactsIgnored = std::max(s.stats.contactsIgnored, s.scratch.contactTable.ignored);
     }
   }
   ++s.stepCount;
@@ -358,7 +360,6 @@ void Body::freeze() {
     if (!isFiniteWithin(s.x[i], kMaxCoordinate)) s.x[i] = asset_->mesh.rest[i];  // last resort: rest shape
   for (Vec3& v : s.v) v.setZero();
   for (Vec3& f : s.force) f.setZero();
-  s.p = s.x;
 }
 
 std::span<const FractureEvent> Body::fractureEvents() const { return state_->fracture.events; }

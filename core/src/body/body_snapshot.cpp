@@ -182,7 +182,7 @@ Result<void> Body::restoreState(std::span<const std::uint8_t> bytes) {
   }
   t.clusters = std::make_shared<const Clusters>(std::move(tc));
   t.frozen = frozen != 0;
-  t.p = t.x;
+  t.scratch.p = t.x;  // as Body::create sizes it
   std::vector<Quat> warm = t.warmRotation;
   std::vector<Mat3> rot = t.rotation;
   std::vector<Vec3> centre = t.centre;

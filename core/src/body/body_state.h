@@ -7,7 +7,9 @@
 
 #include "cleave/body.h"
 #include "cleave/clusters.h"
+#include "body/step_scratch.h"
 #include "clusters/cluster_rest.h"
+#include "fracture/dropped_on_copy.h"
 #include "fracture/fracture_step.h"
 #include "solver/contacts.h"
 #include "solver/group_motion.h"
@@ -20,8 +22,6 @@ struct BodyState {
   // Particles (#V each).
   std::vector<Vec3> x;            // positions (m)
   std::vector<Vec3> v;            // velocities (m/s)
-  std::vector<Vec3> p;            // during a step: predicted positions (m, relative), then the end positions (m)
-  std::vector<Vec3> vNext;        // during a step: the velocity update's velocities, until its last pass (m/s)
   std::vector<Vec3> force;        // external force for the next step (N)
   std::vector<std::uint8_t> held;  // why each particle is out of the solve: kHeldByPin | Body::Hold bits (0: free)
   std::vector<Vec3> pinVelocity;   // m/s, of a pin (a held particle moves with it only when held by a pin alone)
@@ -34,17 +34,14 @@ struct BodyState {
   std::vector<Quat> warmRotation;  // #C last rotation, warm start of the quaternion method
   std::vector<Mat3> rotation;      // #C
   std::vector<Vec3> centre;        // #C current centre (m)
-  // Scratch of Body::step: each cluster's goal map as of the last cluster pass (see GoalFrame).
-  std::vector<GoalFrame> goalFrame;  // #C
   // The step's loops in blocks of about equal work (see WorkBlocks), for the clusters and memberships above.
   WorkBlocks workBlocks;
   // The particle nearest the body's rest centroid: Body::step works relative to its position (and
   // the goal frames to its rest position), so the solver's sums stay at the body's half-size.
   int referenceParticle = 0;
-  // The particle groups of `clusters` (particleGroups), and Body::step's scratch of their rigid motion.
+  // The particle groups of `clusters` (particleGroups).
   std::vector<int> group;  // #V
   int groupCount = 0;
-  GroupMotion groupMotion;
   // Ductile mode (empty until plasticity first runs): plastic deformation Fᵖ of each cluster's rest
   // shape and its accumulated plastic strain.
   std::vector<Mat3> plastic;
@@ -52,16 +49,11 @@ struct BodyState {
 
   FractureState fracture;
 
-  // The last step's contacts grouped by particle, each contact's change of its particle's position
-  // over the passes (m) and the impulse that is (N·s). Scratch: a step's input, not carried over.
-  ContactTable contactTable;
-  std::vector<Vec3> contactShift;
-  std::vector<Vec3> frictionMove;  // #G: balanceFriction's translation of each group (m)
+  // Body::step's per-step arrays (positions in flight, goal frames, contact tables): not copied.
+  DroppedOnCopy<StepScratch> scratch;
+
+  // The last step's impulse of each of its contacts (N·s; Body::contactImpulses).
   std::vector<Vec3> contactImpulse;
-  std::vector<Vec3> substepImpulse;  // the last substep's part of contactImpulse
-  std::vector<int> pushParticle;   // the contacts that pushed, in particle order: particle, impulse
-  std::vector<Vec3> pushImpulse;
-  std::vector<double> pushRolling;  // N·m·s: rolling resistance × normal impulse
 
   std::int64_t stepCount = 0;
   bool frozen = false;

@@ -12,6 +12,7 @@
 
 #include "body/body_internals.h"
 #include "cleave/body.h"
+#include "cleave/contact.h"
 #include "cleave/mesh_generators.h"
 #include "cleave/rotation.h"
 #include "cleave/thread_pool.h"
@@ -76,13 +77,13 @@ TEST_P(RigidRecovery, GoalEqualsPositionForARigidlyMovedBody) {
   settings.quaternionIterations = 30;
   Body body = Body::create(asset, settings, someTransform()).value();
   BodyState& s = BodyInternals::state(body);
-  s.p = s.x;
+  s.scratch.p = s.x;
   for (auto& q : s.warmRotation) q = Quat::Identity();  // the quaternion path must find R from scratch
   // From identity the quaternion iteration converges linearly (rate set by the cluster's anisotropy).
   std::vector<GoalFrame> frame(s.clusters->count());
-  matchClusters(0, s.clusters->count(), *s.clusters, s.clusterRest, body.asset().mesh.rest[0], s.p, source, method, 300,
+  matchClusters(0, s.clusters->count(), *s.clusters, s.clusterRest, body.asset().mesh.rest[0], s.scratch.p, source, method, 300,
                 s.warmRotation, &s.rotation, s.centre, frame);
-  std::vector<Vec3> p = s.p;  // moved as Body::step moves it, with matchClusters' own frames
+  std::vector<Vec3> p = s.scratch.p;  // moved as Body::step moves it, with matchClusters' own frames
   moveTowardGoals(0, body.particleCount(), s.memberships, frame, body.asset().mesh.rest, body.asset().mesh.rest[0], 1.0,
                   s.held, p);
   double worst = 0, scale = 0;
@@ -113,20 +114,20 @@ TEST(Body, OnePassClusterMatchingEqualsTheTwoPassDefinition) {
   shear(2, 0) = -0.2;
   const Vec3 far(1e3, -2e3, 5e2);
   for (int i = 0; i < body.particleCount(); ++i)
-    s.p[i] = far + someTransform().linear() * shear * s.x[i] + 1e-3 * Vec3(u(rng), u(rng), u(rng));
+    s.scratch.p[i] = far + someTransform().linear() * shear * s.x[i] + 1e-3 * Vec3(u(rng), u(rng), u(rng));
   std::vector<GoalFrame> frame(s.clusters->count());
-  matchClusters(0, s.clusters->count(), *s.clusters, s.clusterRest, body.asset().mesh.rest[0], s.p, RotationSource::Apq,
+  matchClusters(0, s.clusters->count(), *s.clusters, s.clusterRest, body.asset().mesh.rest[0], s.scratch.p, RotationSource::Apq,
                 RotationMethod::Svd, 0, s.warmRotation, &s.rotation, s.centre, frame);
   const ClusterRest& r = s.clusterRest;
   double worstCentre = 0, worstRotation = 0;
   for (int c = 0; c < s.clusters->count(); ++c) {
     Vec3 sum = Vec3::Zero();
     for (int k = s.clusters->memberOffsets[c]; k < s.clusters->memberOffsets[c + 1]; ++k)
-      sum += r.weightedOffset[k].weightedMass() * s.p[s.clusters->members[k]];
+      sum += r.weightedOffset[k].weightedMass() * s.scratch.p[s.clusters->members[k]];
     const Vec3 centre = sum / r.mass[c];
     Mat3 apq = Mat3::Zero();
     for (int k = s.clusters->memberOffsets[c]; k < s.clusters->memberOffsets[c + 1]; ++k)
-      apq += r.weightedOffset[k].weightedMass() * (s.p[s.clusters->members[k]] - centre) * r.weightedOffset[k].offset().transpose();
+      apq += r.weightedOffset[k].weightedMass() * (s.scratch.p[s.clusters->members[k]] - centre) * r.weightedOffset[k].offset().transpose();
     worstCentre = std::max(worstCentre, (centre - s.centre[c]).norm());
     worstRotation = std::max(worstRotation, (rotationBySvd(apq) - s.rotation[c]).cwiseAbs().maxCoeff());
   }
@@ -153,12 +154,12 @@ TEST(Body, GoalFramesGiveTheMeanOfTheClusterGoals) {
     centre[c] = far + Vec3(u(rng), u(rng), u(rng));
   }
   s.held[5] = 1;
-  std::vector<Vec3> p = s.p;
+  std::vector<Vec3> p = s.scratch.p;
   moveByFrames(body, s, rotation, centre, 1.0, p);
   double worst = 0;
   for (int i = 0; i < body.particleCount(); ++i) {
     if (s.held[i]) {
-      EXPECT_EQ(p[i], s.p[i]) << "a pinned particle moved";
+      EXPECT_EQ(p[i], s.scratch.p[i]) << "a pinned particle moved";
       continue;
     }
     Vec3 sum = Vec3::Zero();
@@ -186,7 +187,7 @@ TEST(Body, OneGoalPassMovesEachParticleAlphaOfTheWayToItsGoal) {
     Mat3 shear = Mat3::Identity();
     shear(0, 1) = 0.3;
     shear(2, 0) = -0.2;
-    for (int i = 0; i < body.particleCount(); ++i) s.p[i] = shear * s.x[i] + 0.05 * Vec3(u(rng), u(rng), u(rng));
+    for (int i = 0; i < body.particleCount(); ++i) s.scratch.p[i] = shear * s.x[i] + 0.05 * Vec3(u(rng), u(rng), u(rng));
     s.held[3] = kHeldByPin;
     const Clusters& cl = *s.clusters;
     const ClusterRest& r = s.clusterRest;
@@ -196,11 +197,11 @@ TEST(Body, OneGoalPassMovesEachParticleAlphaOfTheWayToItsGoal) {
     for (int c = 0; c < cl.count(); ++c) {
       Vec3 sum = Vec3::Zero();
       for (int k = cl.memberOffsets[c]; k < cl.memberOffsets[c + 1]; ++k)
-        sum += r.weightedOffset[k].weightedMass() * s.p[cl.members[k]];
+        sum += r.weightedOffset[k].weightedMass() * s.scratch.p[cl.members[k]];
       centre[c] = sum / r.mass[c];
       Mat3 apq = Mat3::Zero();
       for (int k = cl.memberOffsets[c]; k < cl.memberOffsets[c + 1]; ++k)
-        apq += r.weightedOffset[k].weightedMass() * (s.p[cl.members[k]] - centre[c]) * r.weightedOffset[k].offset().transpose();
+        apq += r.weightedOffset[k].weightedMass() * (s.scratch.p[cl.members[k]] - centre[c]) * r.weightedOffset[k].offset().transpose();
       const Eigen::JacobiSVD<Mat3> svd(apq, Eigen::ComputeFullU | Eigen::ComputeFullV);
       Mat3 d = Mat3::Identity();
       d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1 : 1;
@@ -216,23 +217,23 @@ TEST(Body, OneGoalPassMovesEachParticleAlphaOfTheWayToItsGoal) {
         sum += rotation[c] * r.weightedOffset[s.memberships.membership[e]].offset() + centre[c];
       }
       goal[i] = sum / (e1 - e0);
-      meanDistance += (goal[i] - s.p[i]).norm() / body.particleCount();
+      meanDistance += (goal[i] - s.scratch.p[i]).norm() / body.particleCount();
     }
     ASSERT_GT(meanDistance, 0.02) << "the goals must be well away from p for the test to mean anything";
     std::vector<GoalFrame> frame(cl.count());
     std::vector<Quat> warm = s.warmRotation;
-    matchClusters(0, cl.count(), cl, r, rest[0], s.p, RotationSource::Apq, RotationMethod::Svd, 0, warm, nullptr,
+    matchClusters(0, cl.count(), cl, r, rest[0], s.scratch.p, RotationSource::Apq, RotationMethod::Svd, 0, warm, nullptr,
                   s.centre, frame);
     for (const double alpha : {0.0, 0.1, 0.37, 0.8, 1.0}) {
-      std::vector<Vec3> p = s.p;
+      std::vector<Vec3> p = s.scratch.p;
       moveTowardGoals(0, body.particleCount(), s.memberships, frame, rest, rest[0], alpha, s.held, p);
       double worst = 0;
       for (int i = 0; i < body.particleCount(); ++i) {
         if (s.held[i]) {
-          EXPECT_EQ(p[i], s.p[i]) << "a pinned particle moved";
+          EXPECT_EQ(p[i], s.scratch.p[i]) << "a pinned particle moved";
           continue;
         }
-        worst = std::max(worst, (p[i] - (s.p[i] + alpha * (goal[i] - s.p[i]))).norm());
+        worst = std::max(worst, (p[i] - (s.scratch.p[i] + alpha * (goal[i] - s.scratch.p[i]))).norm());
       }
       EXPECT_LT(worst, 1e-11) << rings << " ring(s), alpha " << alpha;
     }
@@ -251,7 +252,7 @@ TEST(Body, AvxAndSse2ShapeMatchingGiveTheSameBits) {
   std::uniform_real_distribution<double> u(-1, 1);
   const Vec3 far(1e3, -2e3, 5e2);
   for (int i = 0; i < body.particleCount(); ++i)
-    s.p[i] = far + someTransform().linear() * (s.x[i] + 0.05 * Vec3(u(rng), u(rng), u(rng)));
+    s.scratch.p[i] = far + someTransform().linear() * (s.x[i] + 0.05 * Vec3(u(rng), u(rng), u(rng)));
   s.held[3] = 1;
   const int nc = s.clusters->count();
   for (RotationSource source : {RotationSource::Apq, RotationSource::DeformationGradient})
@@ -264,11 +265,11 @@ TEST(Body, AvxAndSse2ShapeMatchingGiveTheSameBits) {
       const Clusters& cl = *s.clusters;
       {
         const Sse2KernelsOnThisThread sse2;
-        matchClusters(0, nc, cl, s.clusterRest, restRef, s.p, source, method, 3, warmA, &rotA, centreA, frameA);
+        matchClusters(0, nc, cl, s.clusterRest, restRef, s.scratch.p, source, method, 3, warmA, &rotA, centreA, frameA);
       }
-      matchClusters(0, nc, cl, s.clusterRest, restRef, s.p, source, method, 3, warmB, &rotB, centreB, frameB);
+      matchClusters(0, nc, cl, s.clusterRest, restRef, s.scratch.p, source, method, 3, warmB, &rotB, centreB, frameB);
       makeGoalFrames(0, nc, s.clusterRest, restRef, rotA, centreA, frameRef);
-      std::vector<Vec3> pA = s.p, pB = s.p;
+      std::vector<Vec3> pA = s.scratch.p, pB = s.scratch.p;
       moveByFrames(body, s, rotA, centreA, 0.7, pA, true);
       moveByFrames(body, s, rotA, centreA, 0.7, pB, false);
       for (int c = 0; c < nc; ++c) {
@@ -308,7 +309,7 @@ TEST(Body, PrefetchingTheOffsetsOfALargeTableChangesNoBits) {
   ASSERT_FALSE(prefetchesOffsets(part));
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(-1, 1);
-  for (int i = 0; i < body.particleCount(); ++i) s.p[i] = s.x[i] + 0.002 * Vec3(u(rng), u(rng), u(rng));
+  for (int i = 0; i < body.particleCount(); ++i) s.scratch.p[i] = s.x[i] + 0.002 * Vec3(u(rng), u(rng), u(rng));
   const int nc = full.count();
   const Vec3& restRef = body.asset().mesh.rest[0];
   for (RotationSource source : {RotationSource::Apq, RotationSource::DeformationGradient})
@@ -317,8 +318,8 @@ TEST(Body, PrefetchingTheOffsetsOfALargeTableChangesNoBits) {
       std::vector<Mat3> rotA(nc), rotB(m);
       std::vector<Vec3> centreA(nc), centreB(m);
       std::vector<GoalFrame> frameA(nc), frameB(m);
-      matchClusters(0, nc, full, s.clusterRest, restRef, s.p, source, method, 3, warmA, &rotA, centreA, frameA);
-      matchClusters(0, m, part, partRest, restRef, s.p, source, method, 3, warmB, &rotB, centreB, frameB);
+      matchClusters(0, nc, full, s.clusterRest, restRef, s.scratch.p, source, method, 3, warmA, &rotA, centreA, frameA);
+      matchClusters(0, m, part, partRest, restRef, s.scratch.p, source, method, 3, warmB, &rotB, centreB, frameB);
       for (int c = 0; c < m; ++c) {
         ASSERT_EQ(std::memcmp(centreA[c].data(), centreB[c].data(), sizeof(Vec3)), 0) << "centre " << c;
         ASSERT_EQ(std::memcmp(rotA[c].data(), rotB[c].data(), sizeof(Mat3)), 0) << "rotation " << c;
@@ -328,8 +329,8 @@ TEST(Body, PrefetchingTheOffsetsOfALargeTableChangesNoBits) {
     }
   for (int c = 0; c < m; ++c) {
     Mat3 fa, fb;
-    ASSERT_TRUE(clusterDeformationBySums(c, full, s.clusterRest, s.p, fa));
-    ASSERT_TRUE(clusterDeformationBySums(c, part, partRest, s.p, fb));
+    ASSERT_TRUE(clusterDeformationBySums(c, full, s.clusterRest, s.scratch.p, fa));
+    ASSERT_TRUE(clusterDeformationBySums(c, part, partRest, s.scratch.p, fb));
     ASSERT_EQ(std::memcmp(fa.data(), fb.data(), sizeof(Mat3)), 0) << "F of cluster " << c;
   }
 }
@@ -589,14 +590,15 @@ TEST(Body, StepRunsTheConfiguredNumberOfPasses) {
     const auto& rest = body.asset().mesh.rest;
     const Vec3 origin = r.x[r.referenceParticle], restRef = rest[r.referenceParticle];
     const int n = body.particleCount(), nc = r.clusters->count();
-    predictPositions(0, n, dt, settings.gravity, origin, body.asset().mass, r.x, r.v, r.force, r.held, r.pinVelocity, r.p);
+    std::vector<Vec3> p(n);  // the step's positions in flight (a copy of the state leaves its scratch out)
+    predictPositions(0, n, dt, settings.gravity, origin, body.asset().mass, r.x, r.v, r.force, r.held, r.pinVelocity, p);
     std::vector<GoalFrame> frame(nc);
     for (int it = 0; it < iterations; ++it) {
-      matchClusters(0, nc, *r.clusters, r.clusterRest, restRef, r.p, settings.rotationSource, settings.rotationMethod,
+      matchClusters(0, nc, *r.clusters, r.clusterRest, restRef, p, settings.rotationSource, settings.rotationMethod,
                     settings.quaternionIterations, r.warmRotation, &r.rotation, r.centre, frame);
-      moveTowardGoals(0, n, r.memberships, frame, rest, restRef, settings.stiffness, r.held, r.p);
+      moveTowardGoals(0, n, r.memberships, frame, rest, restRef, settings.stiffness, r.held, p);
     }
-    updateVelocities(0, n, dt, settings.linearDamping, settings.maxSpeed, origin, r.x, r.p, r.x, r.v);
+    updateVelocities(0, n, dt, settings.linearDamping, settings.maxSpeed, origin, r.x, p, r.x, r.v);
     double worstX = 0, worstV = 0, moved = 0;
     for (int i = 0; i < n; ++i) {
       worstX = std::max(worstX, (body.positions()[i] - r.x[i]).norm());
@@ -639,6 +641,42 @@ TEST(Body, SnapshotRestoreContinuesBitIdentically) {
   for (int k = 0; k < 50; ++k) other.step(1.0 / 60);
   EXPECT_EQ(other.stateHash(), expected);
   for (int i = 0; i < body.particleCount(); ++i) ASSERT_EQ(other.positions()[i], body.positions()[i]);
+}
+
+// A body's per-step arrays (positions in flight, velocities before the momenta's pass, goal frames,
+// contact tables) stay out of its copies, and a copy steps on, on 2 threads, as the original does, with
+// contacts on the floor each step (so the contact scratch is filled and then rebuilt by the copy).
+TEST(Body, ACopyLeavesTheStepScratchOutAndStepsAsTheOriginal) {
+  auto asset = boxAsset(Vec3(2, 1, 1), Eigen::Vector3i(8, 4, 4), 1);
+  Body body = Body::create(asset, {}).value();  // the box's bottom at y = −0.5, resting on the floor there
+  ThreadPoolTaskSystem pool(2);
+  auto floorContacts = [](const Body& b) {
+    std::vector<ParticleContact> contacts;
+    for (int i = 0; i < b.particleCount(); ++i)
+      if (b.positions()[i].y() < -0.45) contacts.push_back(ParticleContact{.particle = i, .point = Vec3(b.positions()[i].x(), -0.5, b.positions()[i].z())});
+    return contacts;
+  };
+  for (int k = 0; k < 20; ++k) ASSERT_TRUE(body.step(1.0 / 60, floorContacts(body), pool).ok());
+  const StepScratch& used = BodyInternals::state(body).scratch;
+  ASSERT_EQ(used.vNext.size(), static_cast<size_t>(body.particleCount()));
+  ASSERT_FALSE(used.contactShift.empty());
+
+  Body copy = body;
+  const StepScratch& dropped = BodyInternals::state(copy).scratch;
+  EXPECT_TRUE(dropped.p.empty() && dropped.vNext.empty() && dropped.goalFrame.empty() && dropped.contactShift.empty() &&
+              dropped.contactTable.index.empty() && dropped.groupMotion.held.empty());
+  EXPECT_EQ(copy.stateHash(), body.stateHash());
+  for (int k = 0; k < 20; ++k) {
+    const std::vector<ParticleContact> contacts = floorContacts(body);
+    ASSERT_TRUE(body.step(1.0 / 60, contacts, pool).ok());
+    ASSERT_TRUE(copy.step(1.0 / 60, contacts, pool).ok());
+    ASSERT_EQ(copy.stateHash(), body.stateHash()) << "step " << k;
+  }
+  for (int i = 0; i < body.particleCount(); ++i) {
+    ASSERT_EQ(copy.positions()[i], body.positions()[i]);
+    ASSERT_EQ(copy.velocities()[i], body.velocities()[i]);
+  }
+  for (size_t k = 0; k < body.contactImpulses().size(); ++k) ASSERT_EQ(copy.contactImpulses()[k], body.contactImpulses()[k]);
 }
 
 TEST(Body, CorruptOrForeignSnapshotsAreRejectedWithoutDamage) {
