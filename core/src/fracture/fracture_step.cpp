@@ -26,9 +26,11 @@ constexpr int kDetectionGrain = 64;
 // Particles per range of the relative-position copy (the step's per-particle grain).
 constexpr int kRelativeGrain = 128;
 // Crack-vertex parents per range of the surface update (a rotation sum and a Newton polar rotation each,
-// ~0.15 µs), and surface vertices per range of its positions (~3 ns each).
+// ~0.15 µs), surface vertices per range of their positions and normals (~3 ns each), and triangles per
+// range of their cross products.
 constexpr int kSurfaceSlotGrain = 16;
 constexpr int kSurfaceVertexGrain = 1024;
+constexpr int kSurfaceTriangleGrain = 2048;
 
 // Directions where Aqq's eigenvalue is below this × its largest carry no stretch measure: members
 // (nearly) on a plane or a line fix F only along their span (a split leaves such clusters).
@@ -645,6 +647,15 @@ void updateSurface(BodyState& s, const BodyAsset& asset, TaskSystem& tasks, bool
     out.vertexFragment.assign(nv, -1);
     for (size_t t = 0; t < out.triangles.size(); ++t)
       for (int k : out.triangles[t]) out.vertexFragment[k] = out.triangleFragment[t];
+    // Each vertex's triangles in triangle order (a counting sort), for the normals' gather.
+    sc.vertexTriangleStart.assign(nv + 1, 0);
+    for (const Tri& tr : out.triangles)
+      for (int k : tr) ++sc.vertexTriangleStart[k + 1];
+    for (size_t v = 0; v < nv; ++v) sc.vertexTriangleStart[v + 1] += sc.vertexTriangleStart[v];
+    sc.vertexTriangle.resize(3 * out.triangles.size());
+    std::vector<int> next(sc.vertexTriangleStart.begin(), sc.vertexTriangleStart.end() - 1);
+    for (size_t t = 0; t < out.triangles.size(); ++t)
+      for (int k : out.triangles[t]) sc.vertexTriangle[next[k]++] = static_cast<int>(t);
   }
   // Mean rotation of each slot's particle's clusters, re-orthonormalised (paper eq. 2 averaged) by
   // Newton's polar iteration (the SVD's rotation to rounding, ~7x cheaper; rotationByNewtonPolar).
@@ -658,15 +669,25 @@ void updateSurface(BodyState& s, const BodyAsset& asset, TaskSystem& tasks, bool
     out.positions.resize(nv);
     tasks.parallelFor(static_cast<int>(nv), kSurfaceVertexGrain, [&](int b, int e) { takeSurfacePositions(s, b, e); });
   }
-  out.normals.assign(nv, Vec3::Zero());
-  for (const Tri& tr : out.triangles) {
-    const Vec3 nrm = (out.positions[tr[1]] - out.positions[tr[0]]).cross(out.positions[tr[2]] - out.positions[tr[0]]);
-    for (int k : tr) out.normals[k] += nrm;  // area-weighted
-  }
-  for (Vec3& n : out.normals) {
-    const double len = n.norm();
-    n = len > 1e-300 ? Vec3(n / len) : Vec3(0, 1, 0);
-  }
+  // Area-weighted vertex normals: each triangle's cross product, then each vertex's sum of its triangles'
+  // in triangle order (the bits of a scatter over the triangles in order), normalised.
+  const int triangles = static_cast<int>(out.triangles.size());
+  sc.triangleNormal.resize(out.triangles.size());
+  tasks.parallelFor(triangles, kSurfaceTriangleGrain, [&](int b, int e) {
+    for (int t = b; t < e; ++t) {
+      const Tri& tr = out.triangles[t];
+      sc.triangleNormal[t] = (out.positions[tr[1]] - out.positions[tr[0]]).cross(out.positions[tr[2]] - out.positions[tr[0]]);
+    }
+  });
+  out.normals.resize(nv);
+  tasks.parallelFor(static_cast<int>(nv), kSurfaceVertexGrain, [&](int b, int e) {
+    for (int v = b; v < e; ++v) {
+      Vec3 n = Vec3::Zero();
+      for (int k = sc.vertexTriangleStart[v]; k < sc.vertexTriangleStart[v + 1]; ++k) n += sc.triangleNormal[sc.vertexTriangle[k]];
+      const double len = n.norm();
+      out.normals[v] = len > 1e-300 ? Vec3(n / len) : Vec3(0, 1, 0);
+    }
+  });
   f.surfaceStep = s.stepCount;
 }
 

@@ -67,6 +67,9 @@ struct SurfaceScratch {
   std::vector<int> particleVertexStart;  // #P + 1: particle i's vertices are particleVertex[start[i], start[i+1])
   std::vector<int> particleVertex;       // #S: the vertices by parent particle, ascending within one
   std::vector<Mat3> meanRotation;   // per slot, this step: its particle's cluster rotations summed, re-orthonormalised
+  std::vector<int> vertexTriangleStart;  // #S + 1: vertex v's triangles are vertexTriangle[start[v], start[v+1])
+  std::vector<int> vertexTriangle;       // 3 per triangle, ascending within a vertex (twice where it is twice a corner)
+  std::vector<Vec3> triangleNormal;      // per triangle, this step: its cross product (twice its area, outward)
 };
 
 struct FractureState {

@@ -58,11 +58,12 @@ Body pulledBody(const Scene& scene, BodySettings settings) {
   return body;
 }
 
-// A step without contacts runs its iterations' two passes each and four more: the prediction, its rigid
+// A step without contacts runs its iterations' two passes each and six more: the prediction, its rigid
 // turn, the momenta (with the velocity update in the last goal pass, and detection's and the surface's
-// per-particle inputs in the momenta's pass) and detection. A step that splits places its surface again
-// (up to two passes more); a step with contacts has its velocity update in a pass of its own.
-TEST(StepPasses, AStepWithoutContactsRunsTwoPassesAnIterationAndFourMore) {
+// per-particle inputs in the momenta's pass), detection, and the surface normals' two (the triangles'
+// cross products, then each vertex's sum). A step that splits places its surface again (up to two
+// passes more); a step with contacts has its velocity update in a pass of its own.
+TEST(StepPasses, AStepWithoutContactsRunsTwoPassesAnIterationAndSixMore) {
   for (const Scene& scene : scenes()) {
     for (int iterations : {3, 10}) {
       BodySettings settings = test::pulledBarSettings();
@@ -77,10 +78,10 @@ TEST(StepPasses, AStepWithoutContactsRunsTwoPassesAnIterationAndFourMore) {
         const bool split = body.lastStepStats().clustersSplit > 0;
         splits += split;
         if (k == 0 || split) {
-          EXPECT_LE(tasks.passes, 2 * iterations + 6) << scene.name << ", step " << k;
+          EXPECT_LE(tasks.passes, 2 * iterations + 8) << scene.name << ", step " << k;
           continue;
         }
-        EXPECT_EQ(tasks.passes, 2 * iterations + 4) << scene.name << ", " << iterations << " iterations, step " << k;
+        EXPECT_EQ(tasks.passes, 2 * iterations + 6) << scene.name << ", " << iterations << " iterations, step " << k;
         ++plain;
       }
       EXPECT_GT(plain, 10) << scene.name;
@@ -93,7 +94,7 @@ TEST(StepPasses, AStepWithoutContactsRunsTwoPassesAnIterationAndFourMore) {
       ASSERT_TRUE(body.step(1.0 / 60, std::span<const ParticleContact>(&floor, 1), tasks).ok());
       ASSERT_EQ(body.lastStepStats().contactsIgnored, 0) << scene.name;
       if (body.lastStepStats().clustersSplit == 0) {
-        EXPECT_EQ(tasks.passes, 2 * iterations + 5) << scene.name;
+        EXPECT_EQ(tasks.passes, 2 * iterations + 7) << scene.name;
       }
     }
   }

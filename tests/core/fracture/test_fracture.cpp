@@ -451,9 +451,9 @@ TEST(Fracture, CrackVerticesMoveWithTheMeanRotationOfTheirParentsClusters) {
   }
 }
 
-// The surface update runs its crack vertices' mean rotations and every vertex's position on the task
-// system (the normals' scatter stays serial): through a pull that cracks, the surface must not depend on
-// the thread count, bit for bit.
+// The surface update runs its crack vertices' mean rotations, every vertex's position, the triangles'
+// cross products and the vertices' normals on the task system: through a pull that cracks, the surface
+// must not depend on the thread count, bit for bit.
 TEST(Fracture, SurfaceIsBitIdenticalOnOneTwoAndFourThreads) {
   auto asset = test::pulledBarAsset();
   Body serial = Body::create(asset, test::pulledBarSettings()).value();
