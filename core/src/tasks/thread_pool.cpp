@@ -82,8 +82,6 @@ struct ThreadPoolTaskSystem::Pool {
   // thread, had it), the caller runs the next jobs alone (serialJobs_), doubling the spell at each such
   // loss.
   static constexpr int kStallMicroseconds = 100;
-  // The longest a thread done with its segment waits for the others before looking at their counters.
-  static constexpr int kGraceMicroseconds = 20;
   // A loss costs up to a scheduler time slice (milliseconds, a whole step of a mid-sized body), so a
   // spell is long enough to pay for it: 64 jobs at first, up to 2048 (a few seconds of a game's steps).
   static constexpr int kMinSerialJobs = 64, kMaxSerialJobs = 2048;
@@ -124,7 +122,7 @@ struct ThreadPoolTaskSystem::Pool {
 
   Phase phaseOf(const Job& job, int k) const;
   void runJob(const Job& job, int self, int gate);  // phases gate.., with the barriers between them
-  void runPhase(const Job& job, const Phase& phase, int k, int self, std::uint64_t present);
+  void runPhase(const Phase& phase, int k, int self);
   void runSegment(const Phase& phase, int k, int owner, int leave);  // claims while > leave unclaimed
   void runInline(const Job& job);
   void resetClaims(const Job& job, int k, int w);                   // w's counter for phase k
@@ -223,41 +221,10 @@ void ThreadPoolTaskSystem::Pool::runSegment(const Phase& phase, int k, int owner
 // trip) taking over the last chunks of each pass made the 2-thread dumbbell step slower than never
 // taking over (speed-up 1.40–1.50 against 1.53–1.58), and this rule 1.54–1.61. It still takes over a
 // segment whose thread is far behind (woken late, or descheduled).
-//
-// Looking at another's counter takes a copy of its line, which its owner's next claim must then take
-// back (a round trip between the cores, on the slower thread, every pass). So a thread done with its own
-// segment first waits, for up to half the time its segment took (a thread behind by less has less than
-// half of its segment left, which no one takes over) and at most kGraceMicroseconds, for the threads it
-// knows to be in the job to finish, and then looks only at those that have not.
-void ThreadPoolTaskSystem::Pool::runPhase(const Job& job, const Phase& phase, int k, int self, std::uint64_t present) {
-  const auto started = std::chrono::steady_clock::now();
-  if (self < phase.segments) runSegment(phase, k, self, 0);
-  const unsigned long target = job.firstPhase + static_cast<unsigned long>(k) + 1;
-  std::uint64_t done = 0;  // of the first 64 segments: their owners have finished phase k
-  if (self < phase.segments && phase.segments > 1) {
-    const auto now = std::chrono::steady_clock::now();
-    const auto until = now + std::min<std::chrono::steady_clock::duration>((now - started) / 2,
-                                                                           std::chrono::microseconds(kGraceMicroseconds));
-    const int watched = std::min(phase.segments, 64);
-    for (int spin = 0;; ++spin) {
-      bool all = true;
-      for (int w = 0; w < watched; ++w) {
-        if (w == self || (done >> w & 1) != 0) continue;
-        const bool known = w == 0 || (self == 0 ? callerSeesIn_[static_cast<size_t>(w)] != 0 : (present >> w & 1) != 0);
-        if (!known) continue;  // (not known to be in the job: looked at below, as before)
-        if (mailboxes_[static_cast<size_t>(w)].finished.load(std::memory_order_acquire) >= target)
-          done |= std::uint64_t{1} << w;
-        else
-          all = false;
-      }
-      if (all || ((spin & 15) == 15 && std::chrono::steady_clock::now() >= until)) break;
-      cpuRelax();
-    }
-  }
-  for (int d = 1; d <= phase.segments; ++d) {
+void ThreadPoolTaskSystem::Pool::runPhase(const Phase& phase, int k, int self) {
+  for (int d = 0; d < phase.segments; ++d) {
     const int owner = (self + d) % phase.segments;
-    if (owner == self || (owner < 64 && (done >> owner & 1) != 0)) continue;
-    runSegment(phase, k, owner, (phase.end(owner) - phase.begin(owner)) / 2);
+    runSegment(phase, k, owner, owner == self ? 0 : (phase.end(owner) - phase.begin(owner)) / 2);
   }
 }
 
@@ -339,7 +306,7 @@ void ThreadPoolTaskSystem::Pool::runJob(const Job& job, int self, int gate) {
       for (int w = 1; w < job.postCount; ++w)
         if (!callerSeesIn_[static_cast<size_t>(w)]) resetClaims(job, k + 1, w);
     const Phase phase = phaseOf(job, k);
-    runPhase(job, phase, k, self, present);
+    runPhase(phase, k, self);
     if (self == 0) {
       const bool last = k + 1 == phaseCount;
       for (int w = 1; w < job.postCount; ++w) {
