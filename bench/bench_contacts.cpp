@@ -6,8 +6,8 @@
 // DIR/contacts_fast_ball.csv one per round and ball speed)
 // Per substep: the whole stepSimulation (Bullet and every cleave body), the detection
 // (FractureBody::contactQueryMs) and the enforcement, timed as Body::step(dt, contacts) − Body::step(dt)
-// on two copies of each body's state after the substep with that substep's contacts (paired, same state,
-// the order alternating).
+// on two copies of each body's state after the substep with that substep's contacts (paired, the order
+// alternating; each copy's timed step follows an untimed one that sizes its step scratch).
 #include <algorithm>
 #include <cstdio>
 #include <memory>
@@ -84,6 +84,10 @@ void run(const char* name, World& w, int frames) {
       d += b->contactQueryMs();
       Body with = b->body(), without = b->body();
       const std::vector<ParticleContact>& contacts = b->particleContacts();
+      // A copy starts without the step's scratch, which a body keeps from step to step: each copy takes one
+      // untimed step first (sizing it), then the timed one from there on the same contacts.
+      with.step(double(dt), contacts);
+      without.step(double(dt));
       double withMs = 0, withoutMs = 0;
       for (int k = 0; k < 2; ++k) {
         const double a = bench::nowMs();

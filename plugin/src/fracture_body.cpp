@@ -306,6 +306,12 @@ bool FractureBody::lockCompression(btScalar dt) {
   if (!(coupling_.contactLock > 0) ||
       std::none_of(contactMovers_.begin(), contactMovers_.end(), [](const btRigidBody* b) { return b != nullptr; }))
     return false;
+  // Contact work too: its time, and that of the query it repeats, adds to the substep's query time.
+  const auto t0 = std::chrono::steady_clock::now();
+  const double queried = contactQueryMs_;
+  const auto addTime = [&] {
+    contactQueryMs_ = queried + std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  };
   std::vector<Vec3> change;
   const std::vector<CompressionLock> locks =
       compressionLocks(body_, groups_, contacts_, contactMovers_, coupling_.contactLock, double(dt), change);
@@ -315,7 +321,10 @@ bool FractureBody::lockCompression(btScalar dt) {
       body_.addVelocity(i, change[std::size_t(i)]);
       changed = true;
     }
-  if (!changed) return false;
+  if (!changed) {
+    addTime();
+    return false;
+  }
   const double h = double(dt);
   const std::span<const Vec3> x = body_.positions();
   for (const CompressionLock& l : locks) {
@@ -325,6 +334,7 @@ bool FractureBody::lockCompression(btScalar dt) {
       if (groups_[std::size_t(i)] == l.group && !body_.isHeld(i)) body_.addVelocity(i, l.linear + l.spin.cross(x[i] - l.centre));
   }
   findContacts(dt);
+  addTime();
   return true;
 }
 

@@ -154,8 +154,8 @@ class FractureBody : public btActionInterface {
   const BulletCouplingSettings& couplingSettings() const { return coupling_; }
   // With BulletCouplingSettings::particleContacts: the contacts of the last substep (the core's input; of
   // its last contact substep when it took several) and the impulse each gave its particle (N·s,
-  // Body::contactImpulses), and the wall time of finding them over the substep (ms; broadphase and narrow
-  // phase, the core's enforcement is in its step).
+  // Body::contactImpulses), and the wall time of finding them over the substep (ms; broadphase, narrow
+  // phase and the compression lock with its second query; the core's enforcement is in its step).
   const std::vector<ParticleContact>& particleContacts() const { return contacts_; }
   double contactQueryMs() const { return contactQueryMs_; }
   // The contact substeps the last Bullet substep took (BulletCouplingSettings::contactTravel; 1 when no fast
