@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "cleave/body.h"
-#include "cleave/mesh_generators.h"
 #include "fracture/page_array.h"
+#include "struck_box.h"
 
 namespace cleave {
 namespace {
@@ -109,24 +109,11 @@ TEST(PageArray, EveryMappingIsReturnedWhenItsArraysAreGone) {
   EXPECT_EQ(pageArrayMappedBytes(), base);
 }
 
-// The same for a body whose cracks grew its topology arrays into mappings, and a copy of it (snapshots).
+// The same for a body whose cracks grew its topology arrays into mappings (struck_box.h), and a copy of it.
 TEST(PageArray, ABreakingBodyReturnsItsMappings) {
   const size_t base = pageArrayMappedBytes();
-  const TetMesh mesh = makeBox(Vec3(0.8, 0.8, 0.8), 0.08).value();
-  auto asset = cookBody(mesh, CookSettings{.density = 500, .rings = 1}).value();
-  BodySettings settings;
-  settings.iterations = 10;
-  settings.gravity.setZero();
-  settings.fracture.enabled = true;
-  settings.fracture.toughness = 0.05;
-  settings.fracture.deformationLimit = 0.2;
   {
-    Body body = Body::create(asset, settings).value();
-    for (int i = 0; i < body.particleCount(); ++i) {
-      if ((mesh.rest[i] - Vec3(0, 0, 0.4)).norm() < 0.25) {
-        ASSERT_TRUE(body.setVelocity(i, Vec3(0, 0, -30)));
-      }
-    }
+    Body body = test::struckBox();
     for (int k = 0; k < 20; ++k) body.step(1.0 / 60);
     ASSERT_GT(body.surfaceFragmentCount(), 1) << "the box did not break";
     EXPECT_GT(pageArrayMappedBytes(), base) << "no topology array grew into a mapping: the test checks nothing";

@@ -14,6 +14,7 @@
 #include "dumbbell_pull_setup.h"
 #include "fracture/fracture_topology_util.h"
 #include "gmsh_torus.h"
+#include "struck_box.h"
 #include "topology_reference.h"
 
 using namespace cleave;
@@ -94,23 +95,9 @@ TEST(TopologyPasses, DumbbellPullEqualsTheReferenceThroughPinchSplits) {
   EXPECT_GE(r.split, 3) << "the run no longer splits vertices at pinches";
 }
 
-// A shatter like the bench's (a 1-ring box struck hard at one face), smaller: 0.8 m at 0.08 m cells.
+// A shatter like the bench's (a 1-ring box struck hard at one face), smaller (struck_box.h).
 TEST(TopologyPasses, StruckBoxEqualsTheReference) {
-  const TetMesh mesh = makeBox(Vec3(0.8, 0.8, 0.8), 0.08).value();
-  auto asset = cookBody(mesh, CookSettings{.density = 500, .rings = 1}).value();
-  BodySettings settings;
-  settings.iterations = 10;
-  settings.gravity.setZero();
-  settings.fracture.enabled = true;
-  settings.fracture.toughness = 0.05;
-  settings.fracture.deformationLimit = 0.2;
-  Body body = Body::create(asset, settings).value();
-  // The particles within 0.25 m of the middle of the +z face are struck at 30 m/s into the box.
-  for (int i = 0; i < body.particleCount(); ++i) {
-    if ((mesh.rest[i] - Vec3(0, 0, 0.4)).norm() < 0.25) {
-      ASSERT_TRUE(body.setVelocity(i, Vec3(0, 0, -30)));
-    }
-  }
+  Body body = test::struckBox();
   RunCounts r;
   ASSERT_NO_FATAL_FAILURE(compareThroughRun("struck box 1 ring", body, 60, 2, 30, r));
   EXPECT_GE(r.compared, 5);
