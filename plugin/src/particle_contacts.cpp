@@ -282,11 +282,8 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
         if ((pathHi.array() < no.localLo.array()).any() || (pathLo.array() > no.localHi.array()).any()) continue;
         swept = sweptEntry(*o->getCollisionShape(), q0, q1, spacing, !no.own, no.localLo, no.localHi, s);
         if (!swept && !nearestSurfacePoint(*o->getCollisionShape(), local, r, s, !no.own)) continue;
-      } else if (no.plane) {  // surface_distance.cpp's plane, its normal read once
-        const Vec3 local = no.r.transpose() * (x[i] - no.origin);
-        const double d = no.planeLocalNormal.dot(local) - no.planeConstant;
-        if (d > r) continue;
-        s = {d, local - d * no.planeLocalNormal, no.planeLocalNormal};
+      } else if (no.plane) {  // its normal and constant read once per query
+        if (!planeSurfacePoint(no.planeLocalNormal, no.planeConstant, no.r.transpose() * (x[i] - no.origin), r, s)) continue;
       } else if (!nearestSurfacePoint(*o->getCollisionShape(), no.r.transpose() * (x[i] - no.origin), r, s, !no.own)) {
         continue;
       }

@@ -25,11 +25,7 @@ namespace cleave::bullet {
 namespace {
 
 bool plane(const btStaticPlaneShape& s, const Vec3& x, double reach, SurfacePoint& out) {
-  const Vec3 n = toVec3(s.getPlaneNormal()).normalized();
-  const double d = n.dot(x) - double(s.getPlaneConstant());
-  if (d > reach) return false;
-  out = {d, x - d * n, n};
-  return true;
+  return planeSurfacePoint(toVec3(s.getPlaneNormal()).normalized(), double(s.getPlaneConstant()), x, reach, out);
 }
 
 // Box [−e, e]: outside, the clamped point; inside, the nearest face.

@@ -27,6 +27,15 @@ struct SurfacePoint {
 bool nearestSurfacePoint(const btCollisionShape& shape, const Vec3& x, double reach, SurfacePoint& out,
                          bool coreDistance = true);
 
+// A plane n·x = c (unit n, shape frame): its point nearest to x when x lies within `reach` above it or
+// anywhere below (the closed form nearestSurfacePoint takes for a btStaticPlaneShape).
+inline bool planeSurfacePoint(const Vec3& n, double c, const Vec3& x, double reach, SurfacePoint& out) {
+  const double d = n.dot(x) - c;
+  if (d > reach) return false;
+  out = {d, x - d * n, n};
+  return true;
+}
+
 // Whether nearestSurfacePoint answers for this shape (a compound: for every child).
 bool hasSurfaceQuery(const btCollisionShape& shape);
 
