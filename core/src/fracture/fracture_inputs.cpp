@@ -10,9 +10,9 @@ FractureInputs planFractureInputs(BodyState& s, const BodySettings& settings) {
   if (!settings.fracture.enabled || s.x.empty()) return inputs;
   FractureState& f = s.fracture;
   inputs.relative = true;
-  f.relative.resize(s.x.size());
-  // surfaceStep ≥ 0: the slot and per-particle vertex tables were built for the topology of now.
-  inputs.surface = settings.fracture.surfaces && f.geometryReady && f.surfaceStep >= 0;
+  f.detection.relative.resize(s.x.size());
+  // surfaceStep ≥ 0 and built: the slot and per-particle vertex tables follow the topology of now.
+  inputs.surface = settings.fracture.surfaces && f.geometryReady && f.surfaceStep >= 0 && f.surfaceScratch.built;
   if (inputs.surface) {
     SurfaceScratch& sc = f.surfaceScratch;
     sc.meanRotation.resize(sc.slotParticle.size());
@@ -52,7 +52,7 @@ void takeSurfacePositions(BodyState& s, int begin, int end) {
 void takeFractureInputs(BodyState& s, const FractureInputs& inputs, int begin, int end) {
   FractureState& f = s.fracture;
   if (inputs.relative)
-    for (int i = begin; i < end; ++i) f.relative[i] = s.x[i] - inputs.origin;
+    for (int i = begin; i < end; ++i) f.detection.relative[i] = s.x[i] - inputs.origin;
   if (!inputs.surface) return;
   const SurfaceScratch& sc = f.surfaceScratch;
   for (int i = begin; i < end; ++i)

@@ -15,7 +15,7 @@ namespace cleave {
 struct BodyState;
 
 struct FractureInputs {
-  bool relative = false;       // detection's relative positions (FractureState::relative)
+  bool relative = false;       // detection's relative positions (FractureState::detection.relative)
   bool surface = false;        // the surface's mean rotations and vertex positions
   Vec3 origin = Vec3::Zero();  // the reference particle's end position: set before the pass
 };

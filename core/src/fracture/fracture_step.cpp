@@ -132,16 +132,16 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   // relative to the body's reference particle (as Body::step takes its sums).
   auto t0 = Clock::now();
   const int particles = static_cast<int>(s.x.size());
-  f.relative.resize(particles);
+  f.detection.relative.resize(particles);
   if (particles > 0 && !relativeTaken) {
     const Vec3 origin = s.x[s.referenceParticle];
     tasks.parallelFor(particles, kRelativeGrain, [&](int b, int e) {
-      for (int i = b; i < e; ++i) f.relative[i] = s.x[i] - origin;
+      for (int i = b; i < e; ++i) f.detection.relative[i] = s.x[i] - origin;
     });
   }
-  f.probes.resize(nc);
-  f.tested.resize(nc);
-  f.candidate.resize(nc);
+  f.detection.probes.resize(nc);
+  f.detection.tested.resize(nc);
+  f.detection.candidate.resize(nc);
   // σ₁² = λmax(FᵀF) ≤ max row sum of |FᵀF| (Gershgorin circle theorem): clusters whose bound stays
   // below (1 + toughness)² by a margin far above the rounding of the bound and of the SVD (~1e-14
   // relative) cannot have σ₁ − 1 ≥ toughness, so they skip the SVD with the decision unchanged.
@@ -184,16 +184,16 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
         }
         int r1 = r0 + 1;
         while (r1 < c0 + n && !gripped[r1]) ++r1;
-        clusterDeformationsBySums(r0, r1 - r0, *s.clusters, s.clusterRest, f.relative, deformation + (r0 - c0), massive + (r0 - c0));
+        clusterDeformationsBySums(r0, r1 - r0, *s.clusters, s.clusterRest, f.detection.relative, deformation + (r0 - c0), massive + (r0 - c0));
         r0 = r1;
       }
       for (int c = c0; c < c0 + n; ++c) {
-        f.tested[c] = f.candidate[c] = 0;
+        f.detection.tested[c] = f.detection.candidate[c] = 0;
         const int k0 = s.clusters->memberOffsets[c], k1 = s.clusters->memberOffsets[c + 1];
         // One particle cannot stretch; a cluster below the size floor is tested against the limit only.
         if (k1 - k0 < 2 || !(s.clusterRest.mass[c] > 0)) continue;
         if (gripped[c]) continue;
-        f.tested[c] = k1 - k0 >= fs.minClusterSize;
+        f.detection.tested[c] = k1 - k0 >= fs.minClusterSize;
         const Mat3& fc = deformation[c - c0];
         // FᵀF's six entries (dot products of F's columns) and its rows' sums of |entries|.
         const Vec3 a = fc.col(0), b = fc.col(1), d = fc.col(2);
@@ -239,8 +239,8 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
           if (!(stretch > fs.deformationLimit)) continue;
         }
         if (stretch > fs.toughness) {
-          f.candidate[c] = 1;
-          f.probes[c] = {info[j], stretch};
+          f.detection.candidate[c] = 1;
+          f.detection.probes[c] = {info[j], stretch};
         }
       }
     }
@@ -248,8 +248,8 @@ void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& se
   std::vector<Candidate> candidates;
   // (Flags in their own byte arrays: this serial scan reads 2 bytes a cluster, not each probe.)
   for (int c = 0; c < nc; ++c) {
-    s.stats.clustersTested += f.tested[c];
-    if (f.candidate[c]) candidates.push_back({f.probes[c].stretch, c, f.probes[c].info});
+    s.stats.clustersTested += f.detection.tested[c];
+    if (f.detection.candidate[c]) candidates.push_back({f.detection.probes[c].stretch, c, f.detection.probes[c].info});
   }
   std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
     return a.stretch != b.stretch ? a.stretch > b.stretch : a.cluster < b.cluster;
@@ -615,9 +615,10 @@ void updateSurface(BodyState& s, const BodyAsset& asset, TaskSystem& tasks, bool
   BodySurface& out = f.surface;
   SurfaceScratch& sc = f.surfaceScratch;
   const size_t nv = g.vertexNode.size();
-  const bool rebuilt = f.surfaceStep < 0;
+  const bool rebuilt = f.surfaceStep < 0 || !sc.built;
   if (rebuilt) {
-    // The topology changed (or the surface was never filled): the fields that follow from it alone.
+    // The topology changed (or the surface was never filled, or the body is a copy): the fields that
+    // follow from it alone.
     // A vertex off its parent particle (a crack vertex) moves with its parent's mean rotation; each
     // such parent gets one rotation slot. Each particle's vertices listed (a counting sort), for the
     // step's last pass to place them with the particle.
@@ -661,6 +662,7 @@ void updateSurface(BodyState& s, const BodyAsset& asset, TaskSystem& tasks, bool
     std::vector<int> next(sc.vertexTriangleStart.begin(), sc.vertexTriangleStart.end() - 1);
     for (size_t t = 0; t < out.triangles.size(); ++t)
       for (int k : out.triangles[t]) sc.vertexTriangle[next[k]++] = static_cast<int>(t);
+    sc.built = true;
   }
   // Mean rotation of each slot's particle's clusters, re-orthonormalised (paper eq. 2 averaged) by
   // Newton's polar iteration (the SVD's rotation to rounding, ~7x cheaper; rotationByNewtonPolar).

@@ -33,7 +33,8 @@ struct StretchProbe {
 // What a split writes its new cluster table and per-cluster arrays into: swapped with the arrays they
 // replace, so a split step reuses the last split's storage instead of allocating and first-touching it
 // afresh (every fresh page costs a page fault when first written).
-// Holds no state: everything is overwritten before it is read. prepareFracture touches it at load.
+// Holds no state: everything is overwritten before it is read, so a copy of the body leaves it out.
+// prepareFracture touches it at load.
 struct SplitBuffers {
   // The body's own cluster table when s.clusters points at it. A split overwrites it in place (after
   // swapping the new table in from `spare`) only while nothing else shares it (a copied body, a snapshot
@@ -59,8 +60,9 @@ struct GrippedClusters {
 
 // updateSurface's lists that follow from the topology alone and its per-step rotations: a cache of the
 // geometry, rebuilt whenever the topology changes (surfaceStep = -1, as after a split, a first build or a
-// snapshot restore), so it holds nothing a snapshot must carry.
+// snapshot restore) or the body was copied (`built` false), so it holds nothing a snapshot must carry.
 struct SurfaceScratch {
+  bool built = false;               // the lists below follow the topology of FractureState::surfaceStep
   PageArray<int> rotationSlot;      // #S: the slot of the vertex's parent's mean rotation, -1 on its parent
   PageArray<int> slotParticle;      // per slot: the parent particle
   PageArray<int> slotOfParticle;    // #P: the particle's slot, or -1
@@ -72,6 +74,15 @@ struct SurfaceScratch {
   std::vector<Vec3> triangleNormal;      // per triangle, this step: its cross product (twice its area, outward)
 };
 
+// detectAndSplit's per-cluster and per-particle arrays, written afresh in every detection (the step's last
+// pass may fill `relative`) before they are read: a copy of the body leaves them out.
+struct DetectionScratch {
+  std::vector<StretchProbe> probes;     // #C: set for candidates
+  std::vector<std::uint8_t> tested;     // #C: big enough, massive, not gripped
+  std::vector<std::uint8_t> candidate;  // #C: tested, not cooling, strain > toughness
+  std::vector<Vec3> relative;           // #P: positions relative to the reference particle
+};
+
 struct FractureState {
   std::vector<std::uint8_t> cooling;  // #C: split recently; breaks again only past the deformation limit until its strain < toughness
   std::vector<FractureEvent> events;  // of the last step
@@ -80,21 +91,18 @@ struct FractureState {
   FractureGeometry geometry;
   BodySurface surface;                // cached; positions valid for surfaceStep
   std::int64_t surfaceStep = -1;      // -1: the topology changed since `surface` was last filled
-  SurfaceScratch surfaceScratch;
-  std::vector<StretchProbe> probes;   // #C, detection scratch
-  std::vector<std::uint8_t> tested;     // #C, detection scratch: big enough, massive, not gripped
-  std::vector<std::uint8_t> candidate;  // #C, detection scratch: tested, not cooling, strain > toughness
+  DroppedOnCopy<SurfaceScratch> surfaceScratch;
+  DroppedOnCopy<DetectionScratch> detection;
   DroppedOnCopy<GrippedClusters> gripped;  // detection cache (a copy marks afresh)
   double meanEdge = 0;                // cache: meanEdgeLength of the asset's mesh (0: not taken yet)
-  std::vector<Vec3> relative;         // #P, detection scratch: positions relative to the reference particle
-  SplitBuffers split;
+  DroppedOnCopy<SplitBuffers> split;
 };
 
 // Tests every cluster, splits the most stretched one (and all past the deformation limit) with the
 // clusters overlapping it, and divides the pieces they own. Updates the state's clusters.
 // Detection runs on `tasks` (clusters are independent; the candidates are then ordered serially, so
 // the result does not depend on the thread count); splitting is serial. relativeTaken: the step's last
-// pass has filled FractureState::relative (fracture_inputs.h).
+// pass has filled FractureState::detection.relative (fracture_inputs.h).
 void detectAndSplit(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
                     TaskSystem& tasks = serialTaskSystem(), bool relativeTaken = false);
 

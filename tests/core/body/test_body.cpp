@@ -18,6 +18,7 @@
 #include "cleave/thread_pool.h"
 #include "solver/rotation_batch.h"
 #include "solver/shape_matching.h"
+#include "struck_box.h"
 
 using namespace cleave;
 
@@ -677,6 +678,44 @@ TEST(Body, ACopyLeavesTheStepScratchOutAndStepsAsTheOriginal) {
     ASSERT_EQ(copy.velocities()[i], body.velocities()[i]);
   }
   for (size_t k = 0; k < body.contactImpulses().size(); ++k) ASSERT_EQ(copy.contactImpulses()[k], body.contactImpulses()[k]);
+}
+
+// A cracked body's fracture scratch (detection's arrays, the split buffers, the surface's vertex and
+// triangle lists) stays out of its copies, and a copy steps on, on 2 threads, as the original does: the
+// same state and the same surface bit for bit, in a step that cracks again and in one that does not.
+TEST(Body, ACrackedCopyLeavesTheFractureScratchOutAndStepsAsTheOriginal) {
+  Body body = test::struckBox();
+  ThreadPoolTaskSystem pool(2);
+  for (int k = 0; k < 3; ++k) ASSERT_TRUE(body.step(1.0 / 60, {}, pool).ok());
+  const auto& used = BodyInternals::state(body).fracture;
+  ASSERT_GT(used.cracks.size(), 0u) << "the struck box did not crack";
+  bool cracked = false, quiet = false;
+  for (int k = 0; k < 40 && !(cracked && quiet); ++k) {
+    ASSERT_TRUE(used.surfaceScratch.built && !used.surfaceScratch.particleVertex.empty() && !used.detection.tested.empty());
+    Body copy = body;
+    const auto& dropped = BodyInternals::state(copy).fracture;
+    ASSERT_TRUE(!dropped.surfaceScratch.built && dropped.surfaceScratch.particleVertex.empty() &&
+                dropped.surfaceScratch.vertexTriangle.empty() && dropped.surfaceScratch.slotParticle.empty());
+    ASSERT_TRUE(dropped.detection.relative.empty() && dropped.detection.tested.empty() && dropped.detection.probes.empty());
+    ASSERT_TRUE(!dropped.split.owned && dropped.split.spare.count() == 0 && dropped.split.rotation.empty());
+    const size_t cracksBefore = used.cracks.size();
+    ASSERT_TRUE(body.step(1.0 / 60, {}, pool).ok());
+    bool& seen = used.cracks.size() > cracksBefore ? cracked : quiet;
+    if (seen) continue;  // this kind of step was compared already
+    seen = true;
+    ASSERT_TRUE(copy.step(1.0 / 60, {}, pool).ok());
+    ASSERT_EQ(copy.stateHash(), body.stateHash()) << "step " << k;
+    const BodySurface& a = body.surface();
+    const BodySurface& b = copy.surface();
+    ASSERT_EQ(a.triangles, b.triangles) << "step " << k;
+    ASSERT_EQ(a.positions.size(), b.positions.size()) << "step " << k;
+    for (size_t v = 0; v < a.positions.size(); ++v) {
+      ASSERT_EQ(a.positions[v], b.positions[v]) << "step " << k << ", vertex " << v;
+      ASSERT_EQ(a.normals[v], b.normals[v]) << "step " << k << ", vertex " << v;
+    }
+  }
+  EXPECT_TRUE(cracked) << "no copy cracked again: the split buffers went untested";
+  EXPECT_TRUE(quiet) << "every copy cracked again: the kept surface lists went untested";
 }
 
 TEST(Body, CorruptOrForeignSnapshotsAreRejectedWithoutDamage) {

@@ -119,7 +119,7 @@ TEST(StepPasses, FractureInputsAreTakenAtTheEndPositions) {
                                     std::to_string(substeps) + " substeps, step " + std::to_string(k);
           const Vec3 origin = s.x[s.referenceParticle];
           for (int i = 0; i < body.particleCount(); ++i)
-            ASSERT_TRUE(sameBits(s.fracture.relative[i], Vec3(s.x[i] - origin))) << where << ", particle " << i;
+            ASSERT_TRUE(sameBits(s.fracture.detection.relative[i], Vec3(s.x[i] - origin))) << where << ", particle " << i;
           const FractureGeometry& g = s.fracture.geometry;
           const BodySurface& surface = s.fracture.surface;
           ASSERT_EQ(s.fracture.surfaceStep, s.stepCount) << where;

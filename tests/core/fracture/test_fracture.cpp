@@ -218,7 +218,7 @@ TEST(Fracture, PastTheLimitCoolingAndSmallClustersAreCandidatesToo) {
   for (int k = 0; k < static_cast<int>(cooling.size()); ++k) {
     const int size = c.memberOffsets[k + 1] - c.memberOffsets[k];
     if ((cooling[k] || size < settings.fracture.minClusterSize) && size >= 2 && spansX[k]) {
-      EXPECT_TRUE(s.fracture.candidate[k]) << "cluster " << k << " (" << size << " members, cooling " << int(cooling[k]) << ")";
+      EXPECT_TRUE(s.fracture.detection.candidate[k]) << "cluster " << k << " (" << size << " members, cooling " << int(cooling[k]) << ")";
     }
   }
 }
@@ -264,7 +264,7 @@ TEST(Fracture, FlatClustersAtRestOrMovedRigidlyAreNoSquash) {
       s.fracture.events.clear();
       s.stats = StepStats{};
       detectAndSplit(s, *asset, settings);
-      for (int k = 0; k < s.clusters->count(); ++k) EXPECT_FALSE(s.fracture.candidate[k]) << "cluster " << k;
+      for (int k = 0; k < s.clusters->count(); ++k) EXPECT_FALSE(s.fracture.detection.candidate[k]) << "cluster " << k;
       EXPECT_EQ(s.stats.clustersSplit, 0);
       EXPECT_TRUE(body.fractureEvents().empty());
     }
