@@ -60,6 +60,8 @@ struct RawPairCache {
   PageArray<std::uint8_t> lowerKind;
   PageArray<int> component;
   PageArray<std::uint8_t> rootHasParticle;
+  // Rounds that redid the rule around a region and the pieces those regions held, and rounds over every pair.
+  long slitRoundsAround = 0, slitRegionPieces = 0, slitRoundsAll = 0;
 };
 constexpr std::uint8_t kRawGlued = 1, kRawOpen = 2, kRawApart = 3, kRawKindMask = 3, kSlitGlued = 4;
 

@@ -196,6 +196,8 @@ bool slitRuleAround(const std::vector<std::array<int, 4>>& faceNeighbour, std::s
     if (k == kRawGlued) glued.emplace_back(p, q);
     else if ((k & kRawKindMask) == kRawOpen) open.push_back(lo);
   });
+  ++raw.slitRoundsAround;
+  raw.slitRegionPieces += static_cast<long>(region.size());
   for (int p : region) component[p] = p, rootHasParticle[p] = 0;
   Dsu joined(component, Dsu::keep);
   for (const auto& [p, q] : glued) joined.unite(p, q);
@@ -429,6 +431,7 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
       continue;
     }
     PageArray<int>& parent = raw ? raw->component : scratch.joined;
+    if (raw) ++raw->slitRoundsAll;
     Dsu joined(parent, static_cast<size_t>(np));
     for (const auto& [a, b] : pairs.glued) joined.unite(static_cast<int>(a / 4), static_cast<int>(b / 4));
     auto& stillOpen = scratch.stillOpen;
