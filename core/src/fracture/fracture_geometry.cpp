@@ -168,16 +168,12 @@ void FractureGeometry::reserveGrowth(double headroom) {
   grow(c.raw.lists.openApart, room(c.raw.lists.openApart.size()));
   grow(c.raw.lists.single, room(surfaceTriangles.size()));
   grow(c.raw.anchor, np);
-  grow(c.raw.lowerKind, nf);
-  grow(c.raw.component, np);
-  grow(c.raw.rootHasParticle, np);
   grow(c.hasParticle, np);
   TopologyScratch& t = scratch;
   for (auto* v : {&t.closed, &t.faceLogged}) grow(*v, nf);
   for (auto* v : {&t.hasParticle, &t.rootHasParticle, &t.pieceMark}) grow(*v, np);
   for (auto* v : {&t.candidatePair, &t.rootVertex}) grow(*v, nf);
   grow(t.faceMark, nf);
-  grow(t.regionMark, np);
   for (auto* v : {&t.joined, &t.adopt, &t.fragments, &t.rootFragment, &t.piecePosition}) grow(*v, np);
   grow(t.previousFragment, np);
   grow(t.parentDistance, room(vertexNode.size()));
@@ -874,7 +870,7 @@ void FractureGeometry::rebuildTopology(const ParticleMemberships& memberships, c
   const size_t unsplit = vertexNode.size();
   pinchedFacesLeft = splitPinchedVertices(*this, emittedFlag, pinchedFaces);
   pinchVerticesSplit = static_cast<int>(vertexNode.size() - unsplit);
-  labelFragments(*this, pairs, heldClosed, &cache.raw.component);
+  labelFragments(*this, pairs, heldClosed, &scratch.joined);
   emitSurfaceFaces(*this, emittedFlag);
   // The cache back to the state before the rounds.
   for (const FaceStateUndo& u : undoFaces) {

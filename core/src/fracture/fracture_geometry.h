@@ -53,17 +53,8 @@ struct RawPairCache {
   PageArray<int> clusterOffsets, clusterParticles;  // and each cluster's particles (ascending)
   PageArray<int> group;               // the particle groups then
   bool grouped = false;               // whether groups were given
-  // The slit rule's result, redone each round only in the components holding a pair classified afresh
-  // (classifyFacePairs): per face, the raw kind of the pair it lists as its lower face (0: none), with
-  // kSlitGlued on an open pair the rule glued; per piece, the lowest piece of its component; per
-  // component's lowest piece, whether a piece of it holds a particle.
-  PageArray<std::uint8_t> lowerKind;
-  PageArray<int> component;
-  PageArray<std::uint8_t> rootHasParticle;
-  // Rounds that redid the rule around a region and the pieces those regions held, and rounds over every pair.
-  long slitRoundsAround = 0, slitRegionPieces = 0, slitRoundsAll = 0;
 };
-constexpr std::uint8_t kRawGlued = 1, kRawOpen = 2, kRawApart = 3, kRawKindMask = 3, kSlitGlued = 4;
+constexpr std::uint8_t kRawGlued = 1, kRawOpen = 2, kRawApart = 3;
 
 // One face's surface state before a pinch round changed it (rebuildTopology puts it back after the pass).
 struct FaceStateUndo {
@@ -92,13 +83,6 @@ struct TopologyScratch {
   PageArray<size_t> involvedFaces;              // their faces and those faces' partners, ascending
   PageArray<std::uint64_t> involvedMark;        // the same as one bit per face
   FacePairs inserted;                           // their pairs classified afresh
-  // classifyFacePairs' slit rule redone around them: the pieces of the components reached (marked
-  // regionMark[p] == regionStamp), their glued pairs, and the lower faces of their open pairs
-  PageArray<int> regionPieces, adoptRoots;
-  PageArray<std::pair<int, int>> regionGlued;
-  PageArray<size_t> regionOpen;
-  PageArray<std::uint32_t> regionMark;
-  std::uint32_t regionStamp = 0;
   // updateSurfaceVertices': the nodes and slots re-derived, each slot's new vertex, the new arrays
   std::vector<int> redoNodes, redoVertex, newVertexNode, newVertexParent, newVertexHead, pinchNodes, numberNodes;
   std::vector<std::pair<int, int>> redoSlots, redoClasses;

@@ -131,145 +131,6 @@ void patchSorted(PageArray<T>& list, const PageArray<std::uint64_t>& mark, const
   }
 }
 
-// The slit rule (classifyFacePairs) redone only where its result can differ from the one kept in `raw`
-// (of the last round or call), then orphan adoption. The rule is Kruskal over the open pairs inside a
-// group (in list order) on top of the glued pairs, so its components are those of the graph of glued
-// and open-inside-a-group pairs, and each open pair's decision depends only on the pairs of its own
-// component. A component none of whose pieces holds a face classified afresh (scratch.involvedFaces: every
-// face whose pair, kind or pieces changed, with its partner) has the same pairs as then, so the same
-// decisions, lowest piece and particles. The others are exactly the components reached from those
-// pieces through the graph as it is now (each changed pair joins two such pieces): the rule is redone
-// there. Adoption: a pair between two kept components qualified then neither (its orphan would have
-// been re-anchored, so its pieces classified afresh), so only pairs at the region are tried, in list
-// order. Fills pairs.glued and pairs.open as the rule over every pair does; returns whether orphans
-// were re-anchored.
-bool slitRuleAround(const std::vector<std::array<int, 4>>& faceNeighbour, std::span<const std::uint8_t> hasParticle,
-                    std::vector<int>& anchor, FacePairs& pairs, TopologyScratch& scratch, RawPairCache& raw) {
-  const int np = static_cast<int>(anchor.size());
-  auto& kind = raw.lowerKind;
-  auto& component = raw.component;
-  auto& rootHasParticle = raw.rootHasParticle;
-  for (int p = static_cast<int>(component.size()); p < np; ++p) component.push_back(p);  // new: on its own
-  rootHasParticle.resize(static_cast<size_t>(np), 0);
-  auto& mark = scratch.regionMark;
-  mark.resize(static_cast<size_t>(np), 0);
-  auto newStamp = [&] {
-    if (++scratch.regionStamp == 0) {  // wrapped: start the marks afresh
-      std::fill(mark.begin(), mark.end(), 0);
-      scratch.regionStamp = 1;
-    }
-    return scratch.regionStamp;
-  };
-  // The pieces joined to those already in `out` (from `from` on) through glued and open-inside-a-group
-  // pairs, appended to `out`; calls pairAt(piece, face, lower face, kind, other piece) for each face.
-  auto walk = [&](PageArray<int>& out, std::uint32_t stamp, auto&& pairAt) {
-    for (size_t j = 0; j < out.size(); ++j) {  // out grows while walked
-      const int p = out[j];
-      for (int f = 0; f < 4; ++f) {
-        const int nb = faceNeighbour[p][f];
-        if (nb < 0) continue;
-        const size_t face = 4 * static_cast<size_t>(p) + f, lo = std::min(face, static_cast<size_t>(nb));
-        const int q = nb / 4;
-        const std::uint8_t k = kind[lo];
-        pairAt(p, face, lo, k, q);
-        if ((k & kRawKindMask) != kRawApart && mark[q] != stamp) {
-          mark[q] = stamp;
-          out.push_back(q);
-        }
-      }
-    }
-  };
-  auto& region = scratch.regionPieces;
-  auto& glued = scratch.regionGlued;
-  auto& open = scratch.regionOpen;
-  region.clear();
-  glued.clear();
-  open.clear();
-  const std::uint32_t stamp = newStamp();
-  for (size_t a : scratch.involvedFaces)
-    if (const int p = static_cast<int>(a / 4); mark[p] != stamp) {
-      mark[p] = stamp;
-      region.push_back(p);
-    }
-  walk(region, stamp, [&](int p, size_t face, size_t lo, std::uint8_t k, int q) {
-    if (face != lo) return;  // each pair once, at its lower face
-    if (k == kRawGlued) glued.emplace_back(p, q);
-    else if ((k & kRawKindMask) == kRawOpen) open.push_back(lo);
-  });
-  ++raw.slitRoundsAround;
-  raw.slitRegionPieces += static_cast<long>(region.size());
-  for (int p : region) component[p] = p, rootHasParticle[p] = 0;
-  Dsu joined(component, Dsu::keep);
-  for (const auto& [p, q] : glued) joined.unite(p, q);
-  std::sort(open.begin(), open.end());  // list order
-  for (size_t lo : open) {
-    const int pa = static_cast<int>(lo / 4), pb = faceNeighbour[lo / 4][lo % 4] / 4;
-    const bool glue = joined.find(pa) != joined.find(pb);
-    if (glue) joined.unite(pa, pb);
-    kind[lo] = glue ? kRawOpen | kSlitGlued : kRawOpen;
-  }
-  for (int p : region) {
-    component[p] = joined.find(p);
-    rootHasParticle[component[p]] |= hasParticle[p];
-  }
-  // The rule's outcome over every pair, from the decisions kept per lower face.
-  auto& stillOpen = scratch.stillOpen;
-  auto& stillApart = scratch.stillApart;
-  stillOpen.clear();
-  stillApart.clear();
-  for (size_t k = 0; k < pairs.open.size(); ++k) {
-    if (!pairs.openApart[k] && (kind[pairs.open[k].first] & kSlitGlued)) {
-      pairs.glued.push_back(pairs.open[k]);
-    } else {
-      stillOpen.push_back(pairs.open[k]);
-      stillApart.push_back(pairs.openApart[k]);
-    }
-  }
-  pairs.open.swap(stillOpen);
-  pairs.openApart.swap(stillApart);
-  // Orphans: the open pairs left at the region (lower faces, list order).
-  open.clear();
-  for (int p : region)
-    for (int f = 0; f < 4; ++f) {
-      const int nb = faceNeighbour[p][f];
-      if (nb < 0) continue;
-      const size_t face = 4 * static_cast<size_t>(p) + f, lo = std::min(face, static_cast<size_t>(nb));
-      const std::uint8_t k = kind[lo];
-      const bool stays = (k & kRawKindMask) == kRawApart || k == kRawOpen;
-      if (stays && (face == lo || mark[nb / 4] != stamp)) open.push_back(lo);  // once per pair
-    }
-  std::sort(open.begin(), open.end());
-  auto& adopt = scratch.adopt;  // orphan root → anchor to take
-  adopt.resize(static_cast<size_t>(np));
-  for (int p : region) adopt[p] = -1;
-  for (size_t lo : open) adopt[component[lo / 4]] = adopt[component[faceNeighbour[lo / 4][lo % 4] / 4]] = -1;
-  auto& adopted = scratch.adoptRoots;
-  adopted.clear();
-  for (size_t lo : open) {
-    const int pa = static_cast<int>(lo / 4), pb = faceNeighbour[lo / 4][lo % 4] / 4;
-    const int ra = component[pa], rb = component[pb];
-    if (!rootHasParticle[ra] && rootHasParticle[rb] && adopt[ra] < 0) adopt[ra] = anchor[pb], adopted.push_back(ra);
-    if (!rootHasParticle[rb] && rootHasParticle[ra] && adopt[rb] < 0) adopt[rb] = anchor[pa], adopted.push_back(rb);
-  }
-  if (adopted.empty()) return false;
-  for (int p : region)
-    if (const int r = component[p]; adopt[r] >= 0) anchor[p] = adopt[r];
-  // Orphan components outside the region: their pieces by the same walk.
-  auto& outside = scratch.regionGlued;  // reused as a list of roots below
-  outside.clear();
-  for (int r : adopted)
-    if (mark[r] != stamp) outside.emplace_back(r, adopt[r]);
-  for (const auto& [r, take] : outside) {
-    const std::uint32_t s = newStamp();
-    region.clear();
-    region.push_back(r);
-    mark[r] = s;
-    walk(region, s, [](int, size_t, size_t, std::uint8_t, int) {});
-    for (int p : region) anchor[p] = take;
-  }
-  return true;
-}
-
 }  // namespace
 
 void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& faceNeighbour,
@@ -313,7 +174,6 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
     }
   };
   for (int round = 0; round < 8; ++round) {
-    const size_t knownPieces = raw ? raw->anchor.size() : 0;  // pieces the kept slit rule result covers
     // The pieces the lists cannot answer for, their faces and those faces' partners: every pair
     // whose faces, pieces or kind can have changed has one of these faces as its lower face (a face
     // whose partner changed is the new partner of a listed piece's face). A piece whose anchor's
@@ -371,11 +231,6 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
       in.openApart.clear();
       in.single.clear();
       for (size_t a : involved) listFace(a, in);  // a pair is listed at its lower face, involved too
-      auto& kind = raw->lowerKind;
-      kind.resize(faceCount, 0);
-      for (size_t a : involved) kind[a] = 0;
-      for (const auto& e : in.glued) kind[e.first] = kRawGlued;
-      for (size_t k = 0; k < in.open.size(); ++k) kind[in.open[k].first] = in.openApart[k] ? kRawApart : kRawOpen;
       FacePairs& lists = raw->lists;
       const auto pairKey = [](const std::pair<size_t, size_t>& e) { return e.first; };
       patchSorted(lists.glued, mark, in.glued, pairKey);
@@ -392,10 +247,6 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
       pairs.single.clear();
       for (size_t a = 0; a < faceCount; ++a) listFace(a, pairs);
       if (raw) {
-        auto& kind = raw->lowerKind;
-        kind.assign(faceCount, 0);
-        for (const auto& e : pairs.glued) kind[e.first] = kRawGlued;
-        for (size_t k = 0; k < pairs.open.size(); ++k) kind[pairs.open[k].first] = pairs.openApart[k] ? kRawApart : kRawOpen;
         raw->lists.glued.assign(pairs.glued.begin(), pairs.glued.end());
         raw->lists.open.assign(pairs.open.begin(), pairs.open.end());
         raw->lists.openApart.assign(pairs.openApart.begin(), pairs.openApart.end());
@@ -423,16 +274,8 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
       }
     }
     // Within one particle group a crack opens only as a slit: a crack face that would cut pieces off
-    // from the rest of their group stays closed (Kruskal order over the faces: deterministic). Patched,
-    // the rule is redone only in the components holding a piece of a pair classified afresh (see
-    // slitRuleAround); otherwise over every pair, and with `raw` its result is kept for that.
-    if (patch && raw->component.size() == knownPieces) {
-      if (!slitRuleAround(faceNeighbour, hasParticle, anchor, pairs, scratch, *raw)) break;
-      continue;
-    }
-    PageArray<int>& parent = raw ? raw->component : scratch.joined;
-    if (raw) ++raw->slitRoundsAll;
-    Dsu joined(parent, static_cast<size_t>(np));
+    // from the rest of their group stays closed (Kruskal order over the faces: deterministic).
+    Dsu joined(scratch.joined, static_cast<size_t>(np));
     for (const auto& [a, b] : pairs.glued) joined.unite(static_cast<int>(a / 4), static_cast<int>(b / 4));
     auto& stillOpen = scratch.stillOpen;
     auto& stillApart = scratch.stillApart;
@@ -440,37 +283,31 @@ void classifyFacePairs(size_t faceCount, const std::vector<std::array<int, 4>>& 
     stillApart.clear();
     for (size_t k = 0; k < pairs.open.size(); ++k) {
       const int pa = static_cast<int>(pairs.open[k].first / 4), pb = static_cast<int>(pairs.open[k].second / 4);
-      const bool glue = !pairs.openApart[k] && joined.find(pa) != joined.find(pb);
-      if (glue) {
+      if (!pairs.openApart[k] && joined.find(pa) != joined.find(pb)) {
         joined.unite(pa, pb);
         pairs.glued.push_back(pairs.open[k]);
       } else {
         stillOpen.push_back(pairs.open[k]);
         stillApart.push_back(pairs.openApart[k]);
       }
-      if (raw && !pairs.openApart[k]) raw->lowerKind[pairs.open[k].first] = glue ? kRawOpen | kSlitGlued : kRawOpen;
     }
     pairs.open.swap(stillOpen);
     pairs.openApart.swap(stillApart);
-    auto& rootHasParticle = raw ? raw->rootHasParticle : scratch.rootHasParticle;
+    auto& rootHasParticle = scratch.rootHasParticle;
     rootHasParticle.assign(np, 0);
-    for (int p = 0; p < np; ++p) {
-      const int r = joined.find(p);
-      parent[p] = r;  // each piece straight to its component's lowest piece
-      rootHasParticle[r] |= hasParticle[p];
-    }
+    for (int p = 0; p < np; ++p) rootHasParticle[joined.find(p)] |= hasParticle[p];
     auto& adopt = scratch.adopt;  // orphan root → anchor to take
     adopt.assign(np, -1);
     bool orphans = false;
     for (const auto& [a, b] : pairs.open) {
       const int pa = static_cast<int>(a / 4), pb = static_cast<int>(b / 4);
-      const int ra = parent[pa], rb = parent[pb];
+      const int ra = joined.find(pa), rb = joined.find(pb);
       if (!rootHasParticle[ra] && rootHasParticle[rb] && adopt[ra] < 0) adopt[ra] = anchor[pb], orphans = true;
       if (!rootHasParticle[rb] && rootHasParticle[ra] && adopt[rb] < 0) adopt[rb] = anchor[pa], orphans = true;
     }
     if (!orphans) break;
     for (int p = 0; p < np; ++p)
-      if (const int r = parent[p]; adopt[r] >= 0) anchor[p] = adopt[r];
+      if (const int r = joined.find(p); adopt[r] >= 0) anchor[p] = adopt[r];
   }
 }
 
