@@ -7,9 +7,15 @@
 // Per substep: the whole stepSimulation (Bullet and every cleave body), the detection
 // (FractureBody::contactQueryMs) and the enforcement, timed as Body::step(dt, contacts) − Body::step(dt)
 // on two copies of each body's state after the substep with that substep's contacts (paired, the order
-// alternating; each copy's timed step follows an untimed one that sizes its step scratch).
+// alternating; each copy's timed step follows an untimed one that sizes its step scratch). The copies are
+// timed in a second run of the scene, which replays the first bit for bit (checked: each substep's contacts
+// and positions): stepped between the substeps they measure, they left the next query and step a colder
+// cache (the pile's detection median 0.032 against 0.027 ms without them).
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -69,44 +75,88 @@ double median(std::vector<double> v) {
 std::unique_ptr<bench::Csv> csv;
 int round_ = 1;
 
-void run(const char* name, World& w, int frames) {
+// FNV-1a over the bytes of the values (a substep's contacts and positions, to check that a run replays).
+void hashBytes(std::uint64_t& h, const void* data, std::size_t size) {
+  const auto* b = static_cast<const unsigned char*>(data);
+  for (std::size_t k = 0; k < size; ++k) h = (h ^ b[k]) * 1099511628211ull;
+}
+std::uint64_t substepHash(const World& w) {
+  std::uint64_t h = 14695981039346656037ull;
+  for (const auto& b : w.bodies) {
+    for (const ParticleContact& c : b->particleContacts()) {
+      hashBytes(h, &c.particle, sizeof c.particle);
+      for (const Vec3* v : {&c.point, &c.normal, &c.velocity}) hashBytes(h, v->data(), 3 * sizeof(double));
+      for (const double* d : {&c.friction, &c.rolling, &c.obstacleInverseMass, &c.weight}) hashBytes(h, d, sizeof *d);
+      hashBytes(h, &c.face, sizeof c.face);
+    }
+    for (const Vec3& x : b->body().positions()) hashBytes(h, x.data(), 3 * sizeof(double));
+  }
+  return h;
+}
+
+// `build` makes the scene (false: it could not). Two runs of it: the first times the steps and the
+// detection, the second (the same substeps: each one's hash is checked against the first's) the enforcement.
+bool run(const char* name, const std::function<bool(World&)>& build, int frames) {
   const btScalar dt = btScalar(1.0 / 120.0);
   std::vector<double> total, detect, enforce;
-  double sumTotal = 0, sumContacts = 0, touchTotal = 0, touchContacts = 0;
-  for (int s = 0; s < 2 * frames; ++s) {
-    const double t0 = bench::nowMs();
-    w.world.stepSimulation(dt, 0);
-    const double step = bench::nowMs() - t0;
-    double d = 0, e = 0;
-    bool touching = false;
-    for (auto& b : w.bodies) {
-      touching = touching || !b->particleContacts().empty();
-      d += b->contactQueryMs();
-      Body with = b->body(), without = b->body();
-      const std::vector<ParticleContact>& contacts = b->particleContacts();
-      // A copy starts without the step's scratch, which a body keeps from step to step: each copy takes one
-      // untimed step first (sizing it), then the timed one from there on the same contacts.
-      with.step(double(dt), contacts);
-      without.step(double(dt));
-      double withMs = 0, withoutMs = 0;
-      for (int k = 0; k < 2; ++k) {
-        const double a = bench::nowMs();
-        if ((s + k) % 2 == 0) with.step(double(dt), contacts); else without.step(double(dt));
-        ((s + k) % 2 == 0 ? withMs : withoutMs) = bench::nowMs() - a;
+  std::vector<std::uint64_t> hashes;
+  std::vector<std::uint8_t> touchingAt;
+  {
+    World w;
+    if (!build(w)) return false;
+    for (int s = 0; s < 2 * frames; ++s) {
+      const double t0 = bench::nowMs();
+      w.world.stepSimulation(dt, 0);
+      total.push_back(bench::nowMs() - t0);
+      double d = 0;
+      bool touching = false;
+      for (auto& b : w.bodies) {
+        touching = touching || !b->particleContacts().empty();
+        d += b->contactQueryMs();
       }
-      e += withMs - withoutMs;
+      detect.push_back(d);
+      touchingAt.push_back(touching);
+      hashes.push_back(substepHash(w));
+      if (s % 20 == 0 && bench::argFlag(argc_, argv_, "--verbose"))
+        for (auto& b : w.bodies)
+          std::printf("  substep %d: %d particles, %zu contacts, shape matching %.3f ms, asleep %d, frozen %d\n", s,
+                      b->particleCount(), b->particleContacts().size(), b->body().lastStepStats().shapeMatchingMs,
+                      int(b->isGroupSleeping(0)), int(b->isFrozen()));
     }
-    if (s % 20 == 0 && bench::argFlag(argc_, argv_, "--verbose"))
-      for (auto& b : w.bodies)
-        std::printf("  substep %d: %d particles, %zu contacts, shape matching %.3f ms, asleep %d, frozen %d\n", s,
-                    b->particleCount(), b->particleContacts().size(), b->body().lastStepStats().shapeMatchingMs,
-                    int(b->isGroupSleeping(0)), int(b->isFrozen()));
-    total.push_back(step);
-    detect.push_back(d);
-    enforce.push_back(e);
-    sumTotal += step;
-    sumContacts += d + e;
-    if (touching) touchTotal += step, touchContacts += d + e;
+  }
+  {
+    World w;
+    if (!build(w)) return false;
+    for (int s = 0; s < 2 * frames; ++s) {
+      w.world.stepSimulation(dt, 0);
+      if (substepHash(w) != hashes[std::size_t(s)]) {
+        std::fprintf(stderr, "%s: substep %d of the enforcement's run differs from the first run's\n", name, s);
+        return false;
+      }
+      double e = 0;
+      for (auto& b : w.bodies) {
+        Body with = b->body(), without = b->body();
+        const std::vector<ParticleContact>& contacts = b->particleContacts();
+        // A copy starts without the step's scratch, which a body keeps from step to step: each copy takes one
+        // untimed step first (sizing it), then the timed one from there on the same contacts.
+        with.step(double(dt), contacts);
+        without.step(double(dt));
+        double withMs = 0, withoutMs = 0;
+        for (int k = 0; k < 2; ++k) {
+          const double a = bench::nowMs();
+          if ((s + k) % 2 == 0) with.step(double(dt), contacts); else without.step(double(dt));
+          ((s + k) % 2 == 0 ? withMs : withoutMs) = bench::nowMs() - a;
+        }
+        e += withMs - withoutMs;
+      }
+      enforce.push_back(e);
+    }
+  }
+  double sumTotal = 0, sumContacts = 0, touchTotal = 0, touchContacts = 0;
+  for (std::size_t s = 0; s < total.size(); ++s) {
+    sumTotal += total[s];
+    sumContacts += detect[s] + enforce[s];
+    if (touchingAt[s]) touchTotal += total[s], touchContacts += detect[s] + enforce[s];
   }
   std::printf("%-12s substeps %d: step median %.3f ms; detection median %.3f ms (%.1f %%), enforcement median %.3f ms "
               "(%.1f %%); contact work over the run %.1f %% of the steps, %.1f %% of the substeps with contacts\n",
@@ -117,6 +167,7 @@ void run(const char* name, World& w, int frames) {
     csv->row(bench::fmt("%d,%s,%d,%.4f,%.4f,%.4f,%.2f,%.2f", round_, name, 2 * frames, median(total), median(detect),
                         median(enforce), 100 * sumContacts / sumTotal,
                         touchTotal > 0 ? 100 * touchContacts / touchTotal : 0.0));
+  return true;
 }
 
 // A preset's body settings with fracture on at the given toughness and deformation limit.
@@ -130,22 +181,20 @@ BodySettings breakable(Preset preset, double toughness, double deformationLimit)
 
 // Fig. 8: radius 0.5 m, 1,398 particles, 5 rings, balanced preset, thrown down at 8 m/s from 2 cm.
 bool sphereDrop(int frames) {
-  World w;
   const BodySettings s = breakable(Preset::Balanced, 0.05, 0.3);
   auto asset = cookBody(makeSphere(0.5, 0.098).value(), CookSettings{.density = 1000, .rings = 5}).value();
-  FractureBody& b = w.add(asset, s, btVector3(0, 0.52f, 0));
-  if (!b.setVelocity(btVector3(0, -8, 0))) return false;
-  run("sphere drop", w, frames);
-  return true;
+  return run("sphere drop", [&](World& w) { return bool(w.add(asset, s, btVector3(0, 0.52f, 0)).setVelocity(btVector3(0, -8, 0))); },
+             frames);
 }
 
 // A column of eight 0.3 m boxes (64 particles, 1 ring, fracture on) dropped onto the ground.
-void pile(int frames) {
-  World w;
+bool pile(int frames) {
   const BodySettings s = breakable(Preset::Fast, 0.4, 1.0);
   auto asset = cookBody(makeBox(Vec3::Constant(0.3), 0.1).value(), CookSettings{.density = 800, .rings = 1}).value();
-  for (int k = 0; k < 8; ++k) w.add(asset, s, btVector3(btScalar(0.05 * (k % 3)), btScalar(0.2 + 0.4 * k), 0));
-  run("pile", w, frames);
+  return run("pile", [&](World& w) -> bool {
+    for (int k = 0; k < 8; ++k) w.add(asset, s, btVector3(btScalar(0.05 * (k % 3)), btScalar(0.2 + 0.4 * k), 0));
+    return true;
+  }, frames);
 }
 
 std::unique_ptr<bench::Csv> fastCsv;
@@ -255,8 +304,7 @@ int main(int argc, char** argv) {
     if (!fastCsv->ok()) return 1;
   }
   for (round_ = 1; round_ <= rounds; ++round_) {
-    if (!sphereDrop(frames)) return 1;
-    pile(frames);
+    if (!sphereDrop(frames) || !pile(frames)) return 1;
     fastBalls();
   }
   return 0;
