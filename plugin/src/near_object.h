@@ -19,7 +19,7 @@ struct NearObject {
   double radius = 0;                    // m: its shape's bounding radius, when moving
   Mat3 startR;                          // its rotation and origin at the step's start, when moving
   Vec3 startOrigin;
-  Vec3 localLo, localHi;                // its shape's bounds in its own frame, grown by kBoundsSlack, when moving
+  Vec3 localLo, localHi;                // its shape's bounds in its own frame, grown by a slack (.cpp), when moving
   // When moving: a plane of its frame that its bounds lie behind, facing the querying fragment (m·q ≤ side
   // for its frame's points q of them), as world planes at the step's end and start: m·q = n·x − c there.
   bool facing = false;

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <typeinfo>
 
 #include <BulletCollision/BroadphaseCollision/btBroadphaseInterface.h>
+#include <BulletCollision/CollisionShapes/btCompoundShape.h>
 #include <BulletCollision/CollisionShapes/btStaticPlaneShape.h>
 #include <BulletDynamics/Dynamics/btRigidBody.h>
 
@@ -80,6 +82,21 @@ bool sweptEntry(const btCollisionShape& shape, const Vec3& q0, const Vec3& q1, d
 // m: a shape's bounds are grown by this before a particle is left out by them (surface queries may
 // place the surface a little outside, e.g. 0.1 mm for triangle meshes).
 constexpr double kBoundsSlack = 0.01;
+// m: the same for a convex shape (or a compound of them) queried with the exact distance outside its core,
+// whose surface points lie in its bounds but for the float rounding of Bullet's bounds (~1e-7 m; EPA, which
+// is not exact, only answers inside the core, so inside the bounds). A moving proxy's bounds grown by
+// kBoundsSlack let every particle within 1 cm of them through to the sweep and GJK.
+constexpr double kExactBoundsSlack = 1e-5;
+
+// Whether a shape's surface queries outside its core are exact (convex shapes; compounds of them).
+bool exactOutside(const btCollisionShape& shape) {
+  if (shape.isConvex()) return true;
+  if (shape.getShapeType() != COMPOUND_SHAPE_PROXYTYPE) return false;
+  const auto& c = static_cast<const btCompoundShape&>(shape);
+  for (int k = 0; k < c.getNumChildShapes(); ++k)
+    if (!exactOutside(*c.getChildShape(k))) return false;
+  return true;
+}
 
 NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, double dt, std::uint64_t self,
                       const Vec3& toward) {
@@ -113,8 +130,10 @@ NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, doubl
     no.startR = turned.norm() > 0 ? Mat3(Eigen::AngleAxisd(-turned.norm(), turned.normalized()) * no.r) : no.r;
     no.startOrigin = no.origin - dt * toVec3(no.rigid->getLinearVelocity());
     o.getCollisionShape()->getAabb(btTransform::getIdentity(), lo, hi);
-    no.localLo = toVec3(lo) - Vec3::Constant(kBoundsSlack);
-    no.localHi = toVec3(hi) + Vec3::Constant(kBoundsSlack);
+    // Another fragment's proxy is asked by EPA on both sides (surface_distance.h): the wide slack.
+    const double slack = !no.own && exactOutside(*o.getCollisionShape()) ? kExactBoundsSlack : kBoundsSlack;
+    no.localLo = toVec3(lo) - Vec3::Constant(slack);
+    no.localHi = toVec3(hi) + Vec3::Constant(slack);
     const Vec3 m = no.r.transpose() * (toward - no.origin);  // toward the fragment's centre, in its frame
     if (m.norm() > 0) {
       const Vec3 u = m.normalized(), mid = 0.5 * (no.localLo + no.localHi), half = 0.5 * (no.localHi - no.localLo);
@@ -157,10 +176,16 @@ bool meetsSomeParticle(const NearObject& no, const Vec3& lo, const Vec3& hi, dou
   return !((hi.array() < no.lo.array()).any() || (lo.array() > no.hi.array()).any());
 }
 
+// The object as a cleave body's own rigid body, else null. OwnedRigidBody is final, so its exact type
+// decides (a type_info comparison; dynamic_cast's hierarchy walk was 2 % of the pile's query).
+const OwnedRigidBody* asOwned(const btCollisionObject& object) {
+  return typeid(object) == typeid(OwnedRigidBody) ? static_cast<const OwnedRigidBody*>(&object) : nullptr;
+}
+
 }  // namespace
 
 bool meetsAtParticles(const btCollisionObject& object, std::uint64_t self, int fragment, const std::vector<int>& order) {
-  const auto* owned = dynamic_cast<const OwnedRigidBody*>(&object);
+  const OwnedRigidBody* owned = asOwned(object);
   if (!owned) return true;
   // Of one body: the earlier fragment's particles against the later one's proxy (one side per pair).
   if (owned->ownerSerial == self) {
@@ -173,7 +198,7 @@ bool meetsAtParticles(const btCollisionObject& object, std::uint64_t self, int f
 }
 
 bool ownedBy(const btCollisionObject& object, std::uint64_t self) {
-  const auto* owned = dynamic_cast<const OwnedRigidBody*>(&object);
+  const OwnedRigidBody* owned = asOwned(object);
   return owned && owned->ownerSerial == self;
 }
 

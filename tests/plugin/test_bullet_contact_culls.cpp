@@ -170,23 +170,34 @@ double boxDistance(const Vec3& x, const Vec3& e) { return (x - x.cwiseMax(-e).cw
 // Particles at rest around a moving box hull (8 corners, a 1 cm margin), turned and turning, on all its
 // sides at 0.2–1.8 × their reach from its rounded surface; or, unturned, a grid off one face (as a
 // neighbour's fragment lies, so the bounds plane facing the fragment is that face's), sliding along it at
-// 4.5 m/s (a reach of 4.8 cm, more than the bounds' slack), at seven gaps from 0.2 to 1.8 × reach, 0.95
-// among them, each gap also a fragment of its own: each gets it exactly when within reach. Fails if a cull
-// of moving bodies (that plane, per particle or per fragment, the path box) is too eager, even by a path's
-// growth.
+// 4.5 m/s (a reach of 4.8 cm, more than the bounds' slack), at seven gaps from 0.2 to 1.8 × reach, 0.98
+// among them, each gap also a fragment of its own: each gets it exactly when within reach. The same as a
+// btBoxShape, whose bounds are its surface (a hull's are grown by its margin once more, as Bullet takes it).
+// Fails if a cull of moving bodies (that plane, per particle or per fragment, the path box) is too eager,
+// even by a path's growth, or the box's bounds' slack by 0.3 mm (for a reach of 1.07 cm, 0.98 × reach is
+// 0.21 mm inside it).
 TEST(ContactCulls, AMovingHullIsMetExactlyWithinReach) {
+  for (const bool asBox : {false, true})
   for (const bool oneSide : {false, true})
   for (const double spin : {0.0, 3.0}) {
     if (oneSide && spin > 0) continue;
     QueryWorld w;
     const Vec3 e(0.15, 0.1, 0.12);
-    auto hull = std::make_unique<btConvexHullShape>();
-    for (int c = 0; c < 8; ++c)
-      hull->addPoint(btVector3(btScalar(c & 1 ? e.x() : -e.x()), btScalar(c & 2 ? e.y() : -e.y()), btScalar(c & 4 ? e.z() : -e.z())));
-    hull->setMargin(0.01f);
-    hull->recalcLocalAabb();  // its bounds with this margin (as the proxies' are)
+    std::unique_ptr<btCollisionShape> shape;
+    if (asBox) {
+      auto box = std::make_unique<btBoxShape>(toBt(Vec3(e + Vec3::Constant(0.01))));  // with its margin
+      box->setMargin(0.01f);
+      shape = std::move(box);
+    } else {
+      auto hull = std::make_unique<btConvexHullShape>();
+      for (int c = 0; c < 8; ++c)
+        hull->addPoint(btVector3(btScalar(c & 1 ? e.x() : -e.x()), btScalar(c & 2 ? e.y() : -e.y()), btScalar(c & 4 ? e.z() : -e.z())));
+      hull->setMargin(0.01f);
+      hull->recalcLocalAabb();  // its bounds with this margin (as the proxies' are)
+      shape = std::move(hull);
+    }
     btTransform t(btQuaternion(btVector3(1, 2, 3).normalized(), oneSide ? 0.0f : 0.7f), btVector3(0.3f, 1.0f, -0.2f));
-    btRigidBody& b = w.add(std::move(hull), 2.0, t);
+    btRigidBody& b = w.add(std::move(shape), 2.0, t);
     b.setLinearVelocity(btVector3(0.05f, -0.04f, 0.02f));
     b.setAngularVelocity(btVector3(0, btScalar(spin), 0));
     const Mat3 r = toMat3(t.getBasis());
@@ -198,7 +209,7 @@ TEST(ContactCulls, AMovingHullIsMetExactlyWithinReach) {
     std::mt19937 rng(7);
     std::uniform_real_distribution<double> u(-1, 1), f(0.2, 1.8);
     std::vector<double> gap(std::size_t(body.particleCount()));
-    const double gaps[7] = {0.2, 0.5, 0.8, 0.95, 1.05, 1.3, 1.8};
+    const double gaps[7] = {0.2, 0.5, 0.8, 0.98, 1.05, 1.3, 1.8};
     for (int i = 0; i < body.particleCount(); ++i) {
       // Off a face's inner part (away from its edges) along the face's normal: the distance is the offset.
       const int axis = oneSide ? 0 : i % 3;
@@ -232,7 +243,7 @@ TEST(ContactCulls, AMovingHullIsMetExactlyWithinReach) {
             << (oneSide ? "one side" : "all sides") << (fragments ? " by fragment" : "") << ", spin " << spin
             << ", particle " << i << " at " << gap[std::size_t(i)] / reach << " × reach";
       }
-      std::printf("[moving hull cull, %s%s, spin %.0f rad/s] %d particles within reach, %d beyond\n",
+      std::printf("[moving %s cull, %s%s, spin %.0f rad/s] %d particles within reach, %d beyond\n", asBox ? "box" : "hull",
                   oneSide ? "one side" : "all sides", fragments ? " by fragment" : "", spin, within, beyond);
       EXPECT_GT(within, 50);
       EXPECT_GT(beyond, 50);
