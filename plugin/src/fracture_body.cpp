@@ -176,6 +176,7 @@ void FractureBody::forgetObjectsGone() {
     const auto at = std::lower_bound(listed.begin(), listed.end(), static_cast<const btCollisionObject*>(objects[i]));
     if (at != listed.end() && *at == objects[i]) present[std::size_t(at - listed.begin())] = 1;
   }
+  if (std::find(present.begin(), present.end(), 0) == present.end()) return;  // none gone (every substep but a few)
   const auto gone = [&](const btCollisionObject* o) {
     return !present[std::size_t(std::lower_bound(listed.begin(), listed.end(), o) - listed.begin())];
   };

@@ -272,12 +272,13 @@ void findParticleContacts(btCollisionWorld& world, const Body& body, const std::
     for (const NearObject* p = nearBegin; p != nearEnd; ++p) {
       const NearObject& no = *p;
       const btCollisionObject* o = no.object;
-      if (!no.mover && (held < 0 ? (held = body.isHeld(i)) : held)) continue;
       // A plane is met within reach of it (its bounds are unbounded); the query then asks it in its own frame.
       if (no.plane && no.planeNormal.dot(x[i]) - no.planeOffset > reach[i] + kBoundsSlack) continue;
       // A body that does not move is met only within reach of its bounds (which hold its shape).
       if (!no.moving && ((x[i] + Vec3::Constant(reach[i])).array() < no.lo.array()).any()) continue;
       if (!no.moving && ((x[i] - Vec3::Constant(reach[i])).array() > no.hi.array()).any()) continue;
+      // (After the culls: most pairs with the ground plane end at its cull, and this is a call into Body.)
+      if (!no.mover && (held < 0 ? (held = body.isHeld(i)) : held)) continue;
       // Another fragment's proxy moves with the particles around it: its reach is their relative travel (a
       // fragment broken off at 100 m/s would otherwise ask the convex query metres deep, where EPA is wrong).
       const double r = no.own ? std::min(reach[i], (no.rigid->getVelocityInLocalPoint(toBt(x[i] - toVec3(no.rigid->getCenterOfMassPosition()))) -
