@@ -8,9 +8,9 @@
 // (FractureBody::contactQueryMs) and the enforcement, timed as Body::step(dt, contacts) − Body::step(dt)
 // on two copies of each body's state after the substep with that substep's contacts (paired, the order
 // alternating; each copy's timed step follows an untimed one that sizes its step scratch). The copies are
-// timed in a second run of the scene, which replays the first bit for bit (checked: each substep's contacts
-// and positions): stepped between the substeps they measure, they left the next query and step a colder
-// cache (the pile's detection median 0.032 against 0.027 ms without them).
+// timed in a second run of the scene, which replays the first bit for bit (checked: each substep's contact
+// count, and every contact and position at the end): stepped between the substeps they measure, they left
+// the next query and step a colder cache (the pile's detection median 0.032 against 0.027 ms without them).
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
@@ -75,12 +75,13 @@ double median(std::vector<double> v) {
 std::unique_ptr<bench::Csv> csv;
 int round_ = 1;
 
-// FNV-1a over the bytes of the values (a substep's contacts and positions, to check that a run replays).
+// FNV-1a over the bytes of the values (the last substep's contacts and the positions, to check that a run
+// replays; only at the end, so that reading the bodies does not warm the timed run's cache).
 void hashBytes(std::uint64_t& h, const void* data, std::size_t size) {
   const auto* b = static_cast<const unsigned char*>(data);
   for (std::size_t k = 0; k < size; ++k) h = (h ^ b[k]) * 1099511628211ull;
 }
-std::uint64_t substepHash(const World& w) {
+std::uint64_t stateHash(const World& w) {
   std::uint64_t h = 14695981039346656037ull;
   for (const auto& b : w.bodies) {
     for (const ParticleContact& c : b->particleContacts()) {
@@ -95,11 +96,12 @@ std::uint64_t substepHash(const World& w) {
 }
 
 // `build` makes the scene (false: it could not). Two runs of it: the first times the steps and the
-// detection, the second (the same substeps: each one's hash is checked against the first's) the enforcement.
+// detection, the second (the same substeps: checked against the first) the enforcement.
 bool run(const char* name, const std::function<bool(World&)>& build, int frames) {
   const btScalar dt = btScalar(1.0 / 120.0);
   std::vector<double> total, detect, enforce;
-  std::vector<std::uint64_t> hashes;
+  std::vector<std::size_t> counts;  // per substep, the bodies' contacts
+  std::uint64_t hash = 0;
   std::vector<std::uint8_t> touchingAt;
   {
     World w;
@@ -109,32 +111,31 @@ bool run(const char* name, const std::function<bool(World&)>& build, int frames)
       w.world.stepSimulation(dt, 0);
       total.push_back(bench::nowMs() - t0);
       double d = 0;
-      bool touching = false;
+      std::size_t count = 0;
       for (auto& b : w.bodies) {
-        touching = touching || !b->particleContacts().empty();
+        count += b->particleContacts().size();
         d += b->contactQueryMs();
       }
       detect.push_back(d);
-      touchingAt.push_back(touching);
-      hashes.push_back(substepHash(w));
+      touchingAt.push_back(count > 0);
+      counts.push_back(count);
       if (s % 20 == 0 && bench::argFlag(argc_, argv_, "--verbose"))
         for (auto& b : w.bodies)
           std::printf("  substep %d: %d particles, %zu contacts, shape matching %.3f ms, asleep %d, frozen %d\n", s,
                       b->particleCount(), b->particleContacts().size(), b->body().lastStepStats().shapeMatchingMs,
                       int(b->isGroupSleeping(0)), int(b->isFrozen()));
     }
+    hash = stateHash(w);
   }
   {
     World w;
     if (!build(w)) return false;
     for (int s = 0; s < 2 * frames; ++s) {
       w.world.stepSimulation(dt, 0);
-      if (substepHash(w) != hashes[std::size_t(s)]) {
-        std::fprintf(stderr, "%s: substep %d of the enforcement's run differs from the first run's\n", name, s);
-        return false;
-      }
       double e = 0;
+      std::size_t count = 0;
       for (auto& b : w.bodies) {
+        count += b->particleContacts().size();
         Body with = b->body(), without = b->body();
         const std::vector<ParticleContact>& contacts = b->particleContacts();
         // A copy starts without the step's scratch, which a body keeps from step to step: each copy takes one
@@ -150,6 +151,15 @@ bool run(const char* name, const std::function<bool(World&)>& build, int frames)
         e += withMs - withoutMs;
       }
       enforce.push_back(e);
+      if (count != counts[std::size_t(s)]) {
+        std::fprintf(stderr, "%s: substep %d of the enforcement's run has %zu contacts, the first run %zu\n", name, s,
+                     count, counts[std::size_t(s)]);
+        return false;
+      }
+    }
+    if (stateHash(w) != hash) {
+      std::fprintf(stderr, "%s: the enforcement's run ends in another state than the first run\n", name);
+      return false;
     }
   }
   double sumTotal = 0, sumContacts = 0, touchTotal = 0, touchContacts = 0;
