@@ -172,7 +172,7 @@ double boxDistance(const Vec3& x, const Vec3& e) { return (x - x.cwiseMax(-e).cw
 // neighbour's fragment lies, so the bounds plane facing the fragment is that face's), sliding along it at
 // 4.5 m/s (a reach of 4.8 cm, more than the bounds' slack), at seven gaps from 0.2 to 1.8 × reach, 0.98
 // among them, each gap also a fragment of its own: each gets it exactly when within reach. The same as a
-// btBoxShape, whose bounds are its surface (a hull's are grown by its margin once more, as Bullet takes it).
+// btBoxShape, whose bounds are its surface (a hull's lie more than 1 mm outside it in Bullet's bounds).
 // Fails if a cull of moving bodies (that plane, per particle or per fragment, the path box) is too eager,
 // even by a path's growth, or the box's bounds' slack by 0.3 mm (for a reach of 1.07 cm, 0.98 × reach is
 // 0.21 mm inside it).
