@@ -83,10 +83,12 @@ bool sweptEntry(const btCollisionShape& shape, const Vec3& q0, const Vec3& q1, d
 // place the surface a little outside, e.g. 0.1 mm for triangle meshes).
 constexpr double kBoundsSlack = 0.01;
 // m: the same for a convex shape (or a compound of them) queried with the exact distance outside its core,
-// whose surface points lie in its bounds but for the float rounding of Bullet's bounds (~1e-7 m; EPA, which
-// is not exact, only answers inside the core, so inside the bounds). A moving proxy's bounds grown by
-// kBoundsSlack let every particle within 1 cm of them through to the sweep and GJK.
+// whose surface points lie in its bounds but for the float rounding of Bullet's bounds (EPA, which is not
+// exact, only answers inside the core, so inside the bounds). A moving proxy's bounds grown by
+// kBoundsSlack let every particle within 1 cm of them through to the sweep and GJK. Plus
+// kExactBoundsRelativeSlack × the bounds' largest coordinate, as float rounding grows with the shape.
 constexpr double kExactBoundsSlack = 1e-5;
+constexpr double kExactBoundsRelativeSlack = 1e-6;
 
 // Whether a shape's surface queries outside its core are exact (convex shapes; compounds of them).
 bool exactOutside(const btCollisionShape& shape) {
@@ -131,7 +133,10 @@ NearObject nearObject(btCollisionWorld& world, const btCollisionObject& o, doubl
     no.startOrigin = no.origin - dt * toVec3(no.rigid->getLinearVelocity());
     o.getCollisionShape()->getAabb(btTransform::getIdentity(), lo, hi);
     // Another fragment's proxy is asked by EPA on both sides (surface_distance.h): the wide slack.
-    const double slack = !no.own && exactOutside(*o.getCollisionShape()) ? kExactBoundsSlack : kBoundsSlack;
+    const double size = std::max(toVec3(lo).cwiseAbs().maxCoeff(), toVec3(hi).cwiseAbs().maxCoeff());
+    const double slack = !no.own && exactOutside(*o.getCollisionShape())
+                             ? kExactBoundsSlack + kExactBoundsRelativeSlack * size
+                             : kBoundsSlack;
     no.localLo = toVec3(lo) - Vec3::Constant(slack);
     no.localHi = toVec3(hi) + Vec3::Constant(slack);
     const Vec3 m = no.r.transpose() * (toward - no.origin);  // toward the fragment's centre, in its frame
