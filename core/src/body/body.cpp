@@ -12,7 +12,9 @@
 #include "fracture/fracture_inputs.h"
 #include "solver/linear_goals.h"
 #include "solver/plasticity.h"
+#include "solver/rotation_batch.h"
 #include "solver/shape_matching.h"
+#include "solver/work_blocks.h"
 
 namespace cleave {
 
@@ -35,6 +37,22 @@ template <class F>
 void forParticleBlocks(TaskSystem& tasks, const WorkBlocks& blocks, const F& body) {
   tasks.parallelFor(blocks.particleBlocks(), 1,
                     [&](int b, int e) { body(blocks.particleStart[b], blocks.particleStart[e]); });
+}
+
+// Blocks that end within a page of Vec3s (the narrowest array the passes write per index: the clusters'
+// centres, the particles' positions) below the end of a thread's segment run top down, a rotation
+// batch at a time: run upward, the thread's hardware prefetcher follows its writes past the segment's
+// end into the next thread's first lines of the page, which that thread writes next (docs/threads.md).
+constexpr int kSegmentEndReach = 4096 / static_cast<int>(sizeof(Vec3));
+
+// f(begin, end) over [b, e): in one call, or top down in ranges of kRotationBatch when `topDown`.
+template <class F>
+void inOrder(int b, int e, bool topDown, const F& f) {
+  if (!topDown) {
+    f(b, e);
+    return;
+  }
+  for (int hi = e; hi > b; hi -= kRotationBatch) f(std::max(b, hi - kRotationBatch), hi);
 }
 
 // One substep of h seconds: predict, `iterations` shape-matching passes with the contacts inside, the
@@ -87,16 +105,21 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
   // Built once per substep, not per iteration (a std::function of a large closure allocates).
   // The warm starts turn in the first pass and the quarantine check of the prediction runs in the last,
   // each on the thread whose blocks they are: no pass of their own, and no thread writes another's data.
+  const int threads = tasks.workerCount();
   const std::function<void(int, int, int)> match = [&](int it, int bb, int be) {
-    const int b = blocks.clusterStart[bb], e = blocks.clusterStart[be];
     const bool last = it + 1 == settings.iterations;
-    if (it == 0) advanceWarmStarts(b, e, *s.clusters, s.group, motion, s.warmRotation);
-    matchClusters(b, e, *s.clusters, s.clusterRest, restRef, t.p, settings.rotationSource, settings.rotationMethod,
-                  settings.quaternionIterations, s.warmRotation, last ? &s.rotation : nullptr, s.centre, t.goalFrame);
-    if (settings.linearGoals > 0)
-      blendLinearGoals(b, e, *s.clusters, s.clusterRest, restRef, t.p, s.centre, settings.linearGoals, t.goalFrame);
-    if (last)
-      for (int c = b; c < e; ++c) s.centre[c] += origin;  // back to world space (the goal pass uses the frames)
+    for (int k = bb; k < be; ++k) {
+      const bool topDown = nearASegmentEnd(blocks.clusterStart, k, threads, kSegmentEndReach);
+      inOrder(blocks.clusterStart[k], blocks.clusterStart[k + 1], topDown, [&](int b, int e) {
+        if (it == 0) advanceWarmStarts(b, e, *s.clusters, s.group, motion, s.warmRotation);
+        matchClusters(b, e, *s.clusters, s.clusterRest, restRef, t.p, settings.rotationSource, settings.rotationMethod,
+                      settings.quaternionIterations, s.warmRotation, last ? &s.rotation : nullptr, s.centre, t.goalFrame);
+        if (settings.linearGoals > 0)
+          blendLinearGoals(b, e, *s.clusters, s.clusterRest, restRef, t.p, s.centre, settings.linearGoals, t.goalFrame);
+        if (last)
+          for (int c = b; c < e; ++c) s.centre[c] += origin;  // back to world space (the goal pass uses the frames)
+      });
+    }
   };
   t.contactShift.assign(contacts.size(), Vec3::Zero());
   const bool touching = !t.contactTable.index.empty();
@@ -121,7 +144,11 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
   std::atomic<bool> nonFinite{false};
   const std::function<void(int, int, int)> move = [&](int it, int bb, int be) {
     const int b = blocks.particleStart[bb], e = blocks.particleStart[be];
-    moveTowardGoals(b, e, s.memberships, t.goalFrame, rest, restRef, settings.stiffness, s.held, t.p);
+    for (int k = bb; k < be; ++k)
+      inOrder(blocks.particleStart[k], blocks.particleStart[k + 1],
+              nearASegmentEnd(blocks.particleStart, k, threads, kSegmentEndReach), [&](int pb, int pe) {
+                moveTowardGoals(pb, pe, s.memberships, t.goalFrame, rest, restRef, settings.stiffness, s.held, t.p);
+              });
     if (touching) projectContacts(b, e, t.contactTable, contacts, h, origin, s.x, mass, s.held, t.p, t.contactShift);
     if (it + 1 == settings.iterations) {
       bool finite = true;

@@ -36,4 +36,14 @@ WorkBlocks makeWorkBlocks(const Clusters& clusters, const ParticleMemberships& m
   return w;
 }
 
+bool nearASegmentEnd(const std::vector<int>& starts, int k, int threads, int reach) {
+  const long blocks = static_cast<long>(starts.size()) - 1;
+  const long segments = std::min<long>(threads, blocks);
+  for (long w = 1; w < segments; ++w) {
+    const long first = (w - 1) * blocks / segments, end = w * blocks / segments;  // the segment before end
+    if (k >= first && k < end) return starts[static_cast<size_t>(k) + 1] > starts[static_cast<size_t>(end)] - reach;
+  }
+  return false;
+}
+
 }  // namespace cleave

@@ -35,4 +35,9 @@ std::vector<int> equalWeightStarts(const std::vector<int>& offsets, int blocks, 
 WorkBlocks makeWorkBlocks(const Clusters& clusters, const ParticleMemberships& memberships, int particleGrain,
                           int clusterGrain);
 
+// Whether block k (of the blocks `starts` delimits) ends less than `reach` indices below the end of a
+// thread's segment other than the last, when `threads` threads split the blocks into contiguous segments
+// as ThreadPoolTaskSystem does: thread w's are blocks [w·B/S, (w+1)·B/S), S = min(threads, B).
+bool nearASegmentEnd(const std::vector<int>& starts, int k, int threads, int reach);
+
 }  // namespace cleave

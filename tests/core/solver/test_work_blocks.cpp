@@ -102,3 +102,69 @@ TEST(WorkBlocks, ClusterBlocksStayLinedUpWithTheParticlesThroughSplits) {
   // After the splits, halves by index cross the particle halves much more (the test can tell the two apart).
   EXPECT_GT(worseByIndex, 300) << worseByIndex;
 }
+
+// The blocks run top down (Body::step) are the ones ending less than `reach` indices below the end of
+// a thread's segment under ThreadPoolTaskSystem's split, in every segment but the last, and no others;
+// one thread has no segment end.
+TEST(WorkBlocks, NearASegmentEndAreTheBlocksJustBelowEachThreadsEnd) {
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 200; ++trial) {
+    const int blocks = 1 + static_cast<int>(rng() % 90);
+    std::vector<int> starts{0};
+    for (int k = 0; k < blocks; ++k) starts.push_back(starts.back() + static_cast<int>(rng() % 60));
+    const int reach = 1 + static_cast<int>(rng() % 200);
+    for (int threads : {1, 2, 3, 4, 8}) {
+      const int segments = std::min(threads, blocks);
+      int flagged = 0;
+      for (int w = 0; w < segments; ++w) {
+        const int first = w * blocks / segments, end = (w + 1) * blocks / segments;
+        for (int k = first; k < end; ++k) {
+          const bool expected = w + 1 < segments && starts[static_cast<size_t>(k) + 1] > starts[static_cast<size_t>(end)] - reach;
+          flagged += nearASegmentEnd(starts, k, threads, reach);
+          EXPECT_EQ(nearASegmentEnd(starts, k, threads, reach), expected)
+              << "trial " << trial << " threads " << threads << " block " << k << " of " << blocks;
+        }
+      }
+      if (threads == 1) {
+        EXPECT_EQ(flagged, 0);
+      }
+    }
+  }
+}
+
+// On real bodies' blocks split between two threads (the dumbbell, a lattice box; before and after the
+// dumbbell's splits), the top-down blocks are the first thread's last ones in both loops: the page of
+// Vec3s below the boundary, and no block more.
+TEST(WorkBlocks, TopDownBlocksHoldAPageBelowTheBoundaryOfRealBodies) {
+  constexpr int reach = 4096 / static_cast<int>(sizeof(Vec3));
+  auto dumbbell = cookBody(makePaperDumbbell().value(),
+                           CookSettings{.density = 1000, .rings = 1, .particleOrder = ParticleOrder::Slabs})
+                      .value();
+  auto box = cookBody(makeBox(Vec3(0.6, 0.3, 0.3), Eigen::Vector3i(24, 12, 12)).value(), CookSettings{.density = 1000, .rings = 2})
+                 .value();
+  Body pulled = Body::create(dumbbell, demo::dumbbellPullSettings(10)).value();
+  demo::pinDumbbellPull(pulled);
+  std::vector<Body> bodies;
+  bodies.push_back(Body::create(box, BodySettings{}).value());
+  bodies.push_back(pulled);
+  for (int k = 0; k < 12; ++k) pulled.step(1.0 / 60);
+  ASSERT_GT(pulled.clusters().count(), bodies[1].clusters().count());  // it split
+  bodies.push_back(std::move(pulled));
+  for (const Body& body : bodies) {
+    const WorkBlocks& w = BodyInternals::state(body).workBlocks;
+    for (const std::vector<int>* starts : {&w.particleStart, &w.clusterStart}) {
+      const int count = static_cast<int>(starts->size()) - 1, half = count / 2;
+      ASSERT_GE(count, 4);
+      const int boundary = (*starts)[static_cast<size_t>(half)];
+      int covered = 0, longest = 0;
+      for (int k = 0; k < count; ++k) {
+        longest = std::max(longest, (*starts)[static_cast<size_t>(k) + 1] - (*starts)[static_cast<size_t>(k)]);
+        const bool topDown = nearASegmentEnd(*starts, k, 2, reach);
+        EXPECT_EQ(topDown, k < half && (*starts)[static_cast<size_t>(k) + 1] > boundary - reach) << "block " << k;
+        if (topDown) covered += (*starts)[static_cast<size_t>(k) + 1] - (*starts)[static_cast<size_t>(k)];
+      }
+      EXPECT_GE(covered, std::min(reach, boundary));
+      EXPECT_LT(covered, reach + longest);  // no more than the blocks that reach into the page
+    }
+  }
+}
