@@ -106,11 +106,17 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
   // The warm starts turn in the first pass and the quarantine check of the prediction runs in the last,
   // each on the thread whose blocks they are: no pass of their own, and no thread writes another's data.
   const int threads = tasks.workerCount();
+  const auto markTopDown = [threads](const std::vector<int>& starts, std::vector<std::uint8_t>& topDown) {
+    topDown.resize(starts.empty() ? 0 : starts.size() - 1);
+    for (size_t k = 0; k < topDown.size(); ++k)
+      topDown[k] = nearASegmentEnd(starts, static_cast<int>(k), threads, kSegmentEndReach);
+  };
+  markTopDown(blocks.clusterStart, t.clusterTopDown);
+  markTopDown(blocks.particleStart, t.particleTopDown);
   const std::function<void(int, int, int)> match = [&](int it, int bb, int be) {
     const bool last = it + 1 == settings.iterations;
     for (int k = bb; k < be; ++k) {
-      const bool topDown = nearASegmentEnd(blocks.clusterStart, k, threads, kSegmentEndReach);
-      inOrder(blocks.clusterStart[k], blocks.clusterStart[k + 1], topDown, [&](int b, int e) {
+      inOrder(blocks.clusterStart[k], blocks.clusterStart[k + 1], t.clusterTopDown[k] != 0, [&](int b, int e) {
         if (it == 0) advanceWarmStarts(b, e, *s.clusters, s.group, motion, s.warmRotation);
         matchClusters(b, e, *s.clusters, s.clusterRest, restRef, t.p, settings.rotationSource, settings.rotationMethod,
                       settings.quaternionIterations, s.warmRotation, last ? &s.rotation : nullptr, s.centre, t.goalFrame);
@@ -145,10 +151,9 @@ bool advance(BodyState& s, const BodyAsset& asset, const BodySettings& settings,
   const std::function<void(int, int, int)> move = [&](int it, int bb, int be) {
     const int b = blocks.particleStart[bb], e = blocks.particleStart[be];
     for (int k = bb; k < be; ++k)
-      inOrder(blocks.particleStart[k], blocks.particleStart[k + 1],
-              nearASegmentEnd(blocks.particleStart, k, threads, kSegmentEndReach), [&](int pb, int pe) {
-                moveTowardGoals(pb, pe, s.memberships, t.goalFrame, rest, restRef, settings.stiffness, s.held, t.p);
-              });
+      inOrder(blocks.particleStart[k], blocks.particleStart[k + 1], t.particleTopDown[k] != 0, [&](int pb, int pe) {
+        moveTowardGoals(pb, pe, s.memberships, t.goalFrame, rest, restRef, settings.stiffness, s.held, t.p);
+      });
     if (touching) projectContacts(b, e, t.contactTable, contacts, h, origin, s.x, mass, s.held, t.p, t.contactShift);
     if (it + 1 == settings.iterations) {
       bool finite = true;

@@ -34,6 +34,9 @@ struct StepScratch {
   std::vector<int> pushParticle;
   std::vector<Vec3> pushImpulse;
   std::vector<double> pushRolling;
+  // Per cluster block and per particle block: 1 when it runs top down on this task system
+  // (nearASegmentEnd, body.cpp), marked once per substep.
+  std::vector<std::uint8_t> clusterTopDown, particleTopDown;
 };
 
 }  // namespace cleave
